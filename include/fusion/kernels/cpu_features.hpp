@@ -1,0 +1,33 @@
+// CPU feature detection and the choice of kernel path.
+//
+// The engine carries three kernel paths in one binary: AVX-512 (avx512f), AVX2 + FMA and a portable
+// SSE2 path (the x86-64 baseline). `detect_isa()` reads CPUID and XGETBV itself (xsimd 8.1's own
+// detection reads the wrong leaf and ignores XCR0). The environment variable FUSION_ISA
+// (avx512 | avx2 | sse2) forces a path no higher than the machine supports, for tests and
+// comparisons; asking for a higher one is an error, not a silent fallback.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace fusion {
+
+enum class Isa { sse2 = 0, avx2 = 1, avx512 = 2 };
+
+std::string_view isa_name(Isa isa);
+
+// What the CPU and the OS allow (CPUID feature bits and XCR0 register state), ignoring FUSION_ISA.
+Isa detect_isa();
+
+// The path to use: detect_isa(), lowered by FUSION_ISA when set. Throws std::runtime_error when
+// FUSION_ISA names an unknown path or one this machine cannot run.
+Isa selected_isa();
+
+// Parses "avx512", "avx2" or "sse2"; throws std::runtime_error naming the value otherwise.
+Isa parse_isa(std::string_view name);
+
+// Every path this machine can run, best first.
+std::vector<Isa> runnable_isas();
+
+}  // namespace fusion

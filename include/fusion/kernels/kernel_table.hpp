@@ -1,0 +1,90 @@
+// The per-ISA micro-kernels, reached through one table of function pointers per kernel path.
+//
+// Micro-kernels take pointers and sizes only: no allocation, no error paths, no threading. The
+// operators around them (conv2d.hpp, linear.hpp, avg_pool.hpp) check shapes, pack weights at
+// creation, split work over threads and call these. Names follow `<dtype>_<op>_<epilogue>_<tile>__<isa>`.
+#pragma once
+
+#include <cstddef>
+
+#include "fusion/kernels/cpu_features.hpp"
+
+namespace fusion {
+
+enum class Activation { none = 0, relu = 1, leaky_relu = 2 };
+
+// One MR x NR tile of an implicit-GEMM convolution, C[m][n] = act(bias[n] + sum_k A[m][k] B[k][n]).
+// Row m of A is the receptive field of one output pixel: `kernel_rows` runs of `row_run` contiguous
+// floats (KW * Cin, channels innermost), run r starting at a_rows[m] + r * input_row_stride.
+// B is one packed panel: [NR bias][kernel_rows * row_run][NR], zero-padded past Cout.
+// Rows m >= m_valid must still point at readable memory (callers alias the last valid row) and are
+// not stored; only the first n_valid columns of each C row are stored. Nothing is read past the
+// runs of A and the panel of B.
+struct ConvTileArgs {
+  const float* const* a_rows;   // [MR]
+  std::size_t kernel_rows;
+  std::size_t row_run;
+  std::size_t input_row_stride;  // floats
+  const float* panel;            // [NR + K * NR], 64-byte aligned
+  float* const* c_rows;          // [MR], each pointing at column n0 of an output pixel
+  std::size_t m_valid;           // 1..MR
+  std::size_t n_valid;           // 1..NR
+  Activation activation;
+  float slope;                   // leaky_relu: y = x < 0 ? slope * x : x
+};
+using ConvTileFn = void (*)(const ConvTileArgs&);
+
+// Batch-1 linear rows: y[r] = act(bias[r] + dot(W[r][0..in), x)) for r in [row_begin, row_end).
+// W is row-major [rows][in] with rows `row_stride` floats apart.
+struct LinearArgs {
+  const float* weight;
+  std::size_t row_stride;
+  const float* input;  // [in]
+  std::size_t in;
+  const float* bias;   // [rows]
+  float* output;       // [rows]
+  std::size_t row_begin;
+  std::size_t row_end;
+  Activation activation;
+  float slope;
+};
+using LinearFn = void (*)(const LinearArgs&);
+
+// Average pooling without padding over a channels-innermost image: out[oh][ow][c] = mean of the
+// kernel_h x kernel_w window at (oh * stride_h, ow * stride_w). Row strides in floats.
+struct AvgPoolArgs {
+  const float* input;
+  std::size_t input_row_stride;
+  float* output;
+  std::size_t output_row_stride;
+  std::size_t out_height, out_width, channels;
+  std::size_t kernel_h, kernel_w, stride_h, stride_w;
+};
+using AvgPoolFn = void (*)(const AvgPoolArgs&);
+
+// y[i] = 1 / (1 + exp(-x[i])) for i < n; x and y may alias.
+using SigmoidFn = void (*)(const float* x, float* y, std::size_t n);
+
+struct KernelTable {
+  Isa isa;
+  const char* conv_name;     // e.g. "f32_conv_gemm_bias_act_12x32__avx512f"
+  std::size_t mr, nr;        // conv tile
+  ConvTileFn conv_tile;
+  const char* linear_name;
+  LinearFn linear;
+  const char* avg_pool_name;
+  AvgPoolFn avg_pool;
+  const char* sigmoid_name;
+  SigmoidFn sigmoid;
+};
+
+// The table of one path. Calling a path the CPU cannot run is the caller's error (check
+// runnable_isas() first).
+const KernelTable& kernel_table(Isa isa);
+
+// Each per-ISA file exports exactly one of these.
+const KernelTable& kernel_table_sse2();
+const KernelTable& kernel_table_avx2();
+const KernelTable& kernel_table_avx512();
+
+}  // namespace fusion

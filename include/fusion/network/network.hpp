@@ -1,0 +1,115 @@
+// The fusion-v1 graph (spec §5) built from a weight file: packed layers and preallocated buffers.
+//
+//   laser:  scans [L] x 2 -> (L, 2) * laser_scale -> 6 x [conv1d + ReLU (+ avg pool)] -> flatten
+//           (position, channel) -> laser.fc + ReLU -> [laser_features]
+//   camera: images [H][W][3] x 2 -> (H, W, 6) normalised -> 9 x [conv2d + bias + LeakyReLU 0.1]
+//           -> flatten (h, w, c) -> camera.fc + ReLU -> [camera_features]
+//   heads:  features = [camera | laser] -> fc1 + ReLU -> fc2 -> logits [K - 1] -> sigmoid ->
+//           hard and soft decoding (ordinal.hpp)
+// Every buffer is allocated at construction; `run` allocates nothing. One Network per thread.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fusion/kernels/aligned_buffer.hpp"
+#include "fusion/kernels/avg_pool.hpp"
+#include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/image_view.hpp"
+#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/linear.hpp"
+#include "fusion/network/model_config.hpp"
+
+namespace fusion {
+
+class WeightFile;
+
+struct NetworkOptions {
+  int threads = 2;
+  bool force_isa = false;  // use `isa` instead of selected_isa()
+  Isa isa = Isa::sse2;
+};
+
+// One frame's inputs; the sensors the model does not use may be left empty.
+struct FrameInput {
+  std::span<const float> scan_prev, scan_curr;            // [laser_length] mean ranges in m
+  std::span<const std::uint8_t> image_prev, image_curr;  // [camera_height][camera_width][3] RGB
+};
+
+struct HeadOutput {
+  std::span<const float> logits;         // [K - 1]
+  std::span<const float> probabilities;  // [K - 1], sigmoid of the logits
+  std::size_t rank = 0;                  // #{logit > 0}
+  double hard = 0.0;                     // bin centre of the rank
+  double soft = 0.0;                     // from the expected rank
+};
+
+struct FrameOutput {
+  HeadOutput rotation;     // delta_theta, rad
+  HeadOutput translation;  // delta_d, m
+};
+
+// One layer of the graph as the benchmark and `fusion info` see it.
+struct LayerInfo {
+  std::string name;
+  std::size_t flops = 0;  // per frame
+};
+
+class Network {
+ public:
+  explicit Network(const WeightFile& weights, const NetworkOptions& options = {});
+  static Network load(const std::string& path, const NetworkOptions& options = {});
+
+  Network(Network&&) = default;
+  Network& operator=(Network&&) = default;
+
+  const ModelConfig& config() const { return config_; }
+  const KernelTable& kernels() const { return *kernels_; }
+  int threads() const { return threads_; }
+  void set_threads(int threads);
+
+  // Runs one frame. Throws std::invalid_argument if a needed input is missing, has the wrong size
+  // or holds a non-finite range. The spans of the result stay valid until the next run.
+  const FrameOutput& run(const FrameInput& input);
+
+  std::vector<LayerInfo> layers() const;
+  std::size_t flops_per_frame() const;
+
+ private:
+  struct ConvStage {
+    std::string name;
+    Conv2d conv;
+    ImageView input, output;  // output: conv result (pool source when pooled)
+    bool pooled = false;
+    AvgPoolShape pool;
+    ImageView pooled_output;
+  };
+  struct Head {
+    Linear fc1, fc2;
+    AlignedFloats hidden, logits, probabilities;
+  };
+
+  void build_laser(const WeightFile& weights);
+  void build_camera(const WeightFile& weights);
+  void run_stages(std::vector<ConvStage>& stages);
+  void run_head(Head& head, const OrdinalBins& bins, HeadOutput& out);
+
+  ModelConfig config_;
+  const KernelTable* kernels_ = nullptr;
+  int threads_ = 2;
+
+  std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
+  std::vector<ConvStage> laser_stages_, camera_stages_;
+  Linear laser_fc_, camera_fc_;
+  ImageView laser_flat_, camera_flat_;
+  AlignedFloats features_;  // [camera_features | laser_features]
+  Head rotation_, translation_;
+  float camera_lut_[3][256] = {};  // normalised value of each 8-bit level, per RGB channel
+  FrameOutput output_;
+};
+
+}  // namespace fusion

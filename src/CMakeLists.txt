@@ -1,0 +1,31 @@
+# The engine library `fusion_engine`. Per-ISA kernel files are compiled with their own flags; each
+# exports one kernel table and keeps everything else in an anonymous namespace (engine notes, ODR).
+add_library(fusion_engine
+  kernels/cpu_features.cpp
+  kernels/kernel_table.cpp
+  kernels/kernels_sse2.cpp
+  kernels/kernels_avx2.cpp
+  kernels/kernels_avx512.cpp
+  kernels/conv2d.cpp
+  kernels/linear.cpp
+  kernels/avg_pool.cpp
+  weights/crc32.cpp
+  weights/half.cpp
+  weights/weight_file.cpp
+  weights/weight_writer.cpp
+  weights/golden_file.cpp
+  network/model_config.cpp
+  network/ordinal.cpp
+  network/network.cpp
+)
+add_library(fusion::engine ALIAS fusion_engine)
+target_include_directories(fusion_engine
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fusion_engine PUBLIC OpenMP::OpenMP_CXX)
+# xsimd is header-only; its CMake target drags in an xtl link flag that Debian does not ship as a library.
+target_include_directories(fusion_engine SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
+
+set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
+set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-Wno-maybe-uninitialized;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")

@@ -1,0 +1,82 @@
+// CPUID + XGETBV feature detection (see cpu_features.hpp). Compiled at the x86-64 baseline.
+#include "fusion/kernels/cpu_features.hpp"
+
+#include <cpuid.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <stdexcept>
+
+namespace fusion {
+namespace {
+
+std::uint64_t read_xcr0() {
+  std::uint32_t eax = 0, edx = 0;
+  __asm__ volatile("xgetbv" : "=a"(eax), "=d"(edx) : "c"(0));
+  return (std::uint64_t(edx) << 32) | eax;
+}
+
+}  // namespace
+
+std::string_view isa_name(Isa isa) {
+  switch (isa) {
+    case Isa::avx512: return "avx512";
+    case Isa::avx2: return "avx2";
+    case Isa::sse2: return "sse2";
+  }
+  return "unknown";
+}
+
+Isa detect_isa() {
+  unsigned eax, ebx, ecx, edx;
+  if (!__get_cpuid(1, &eax, &ebx, &ecx, &edx)) return Isa::sse2;
+  const bool osxsave = (ecx >> 27) & 1u;
+  const bool avx = (ecx >> 28) & 1u;
+  const bool fma = (ecx >> 12) & 1u;
+  const bool f16c = (ecx >> 29) & 1u;
+  if (!osxsave || !avx) return Isa::sse2;
+  const std::uint64_t xcr0 = read_xcr0();
+  const bool ymm_state = (xcr0 & 0x6) == 0x6;     // SSE and AVX state saved by the OS
+  const bool zmm_state = (xcr0 & 0xe6) == 0xe6;   // plus opmask, ZMM_Hi256, Hi16_ZMM
+  if (!ymm_state) return Isa::sse2;
+  if (__get_cpuid_max(0, nullptr) < 7) return Isa::sse2;
+  __cpuid_count(7, 0, eax, ebx, ecx, edx);
+  const bool avx2 = (ebx >> 5) & 1u;
+  const bool avx512f = (ebx >> 16) & 1u;
+  const bool avx512dq = (ebx >> 17) & 1u;
+  const bool avx512cd = (ebx >> 28) & 1u;
+  const bool avx512bw = (ebx >> 30) & 1u;
+  const bool avx512vl = (ebx >> 31) & 1u;
+  if (!(avx2 && fma && f16c)) return Isa::sse2;
+  if (zmm_state && avx512f && avx512dq && avx512cd && avx512bw && avx512vl) return Isa::avx512;
+  return Isa::avx2;
+}
+
+Isa parse_isa(std::string_view name) {
+  if (name == "avx512") return Isa::avx512;
+  if (name == "avx2") return Isa::avx2;
+  if (name == "sse2") return Isa::sse2;
+  throw std::runtime_error("FUSION_ISA: expected one of avx512, avx2, sse2; found \"" +
+                           std::string(name) + "\"");
+}
+
+Isa selected_isa() {
+  const Isa best = detect_isa();
+  const char* forced = std::getenv("FUSION_ISA");
+  if (forced == nullptr || *forced == '\0') return best;
+  const Isa wanted = parse_isa(forced);
+  if (static_cast<int>(wanted) > static_cast<int>(best)) {
+    throw std::runtime_error("FUSION_ISA: \"" + std::string(forced) +
+                             "\" is not supported by this CPU (best available: " +
+                             std::string(isa_name(best)) + ")");
+  }
+  return wanted;
+}
+
+std::vector<Isa> runnable_isas() {
+  std::vector<Isa> out;
+  for (int i = static_cast<int>(detect_isa()); i >= 0; --i) out.push_back(static_cast<Isa>(i));
+  return out;
+}
+
+}  // namespace fusion

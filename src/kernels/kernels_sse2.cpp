@@ -1,0 +1,33 @@
+// The sse2 kernel path: the micro-kernel templates of kernels_impl.hpp instantiated for
+// xsimd::sse2, 4x8 conv tiles. Compiled with the x86-64 baseline (no extra flags); exports only
+// kernel_table_sse2().
+#include <xsimd/xsimd.hpp>
+
+#include "kernels/kernels_impl.hpp"
+
+namespace fusion {
+namespace {
+
+using Arch = xsimd::sse2;
+constexpr std::size_t kMr = 4;
+constexpr std::size_t kVectors = 2;  // NR = 8 floats
+
+const KernelTable table = {
+    Isa::sse2,
+    "f32_conv_gemm_bias_act_4x8__sse2",
+    kMr,
+    kVectors * xsimd::batch<float, Arch>::size,
+    &conv_tile<Arch, kMr, kVectors>,
+    "f32_linear_bias_act_4rows__sse2",
+    &linear_rows<Arch>,
+    "f32_avg_pool__sse2",
+    &avg_pool<Arch>,
+    "f32_sigmoid__sse2",
+    &sigmoid<Arch>,
+};
+
+}  // namespace
+
+const KernelTable& kernel_table_sse2() { return table; }
+
+}  // namespace fusion

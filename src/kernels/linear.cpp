@@ -1,0 +1,36 @@
+// Linear operator: copies the weights once and splits rows over threads (see linear.hpp).
+#include "fusion/kernels/linear.hpp"
+
+#include <omp.h>
+
+#include <cstring>
+
+namespace fusion {
+
+Linear::Linear(const KernelTable& kernels, std::size_t out, std::size_t in, const float* weight,
+               const float* bias, Activation activation, float slope)
+    : kernels_(&kernels), out_(out), in_(in), activation_(activation), slope_(slope),
+      weight_(out * in), bias_(out) {
+  if (out != 0 && in != 0) std::memcpy(weight_.data(), weight, out * in * sizeof(float));
+  if (bias && out) std::memcpy(bias_.data(), bias, out * sizeof(float));
+}
+
+void Linear::run(const float* x, float* y, int threads) const {
+  // Rows in groups of 4; each thread takes a contiguous range. Per-row arithmetic does not depend
+  // on the split, so results are identical for any thread count.
+  const std::size_t groups = (out_ + 3) / 4;
+  const int team = threads > 1 && groups > 1 ? threads : 1;
+#pragma omp parallel num_threads(team) if (team > 1)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t g0 = groups * t / nt, g1 = groups * (t + 1) / nt;
+    const std::size_t r0 = g0 * 4, r1 = g1 * 4 < out_ ? g1 * 4 : out_;
+    if (r0 < r1) {
+      LinearArgs args{weight_.data(), in_, x, in_, bias_.data(), y, r0, r1, activation_, slope_};
+      kernels_->linear(args);
+    }
+  }
+}
+
+}  // namespace fusion

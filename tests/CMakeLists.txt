@@ -1,0 +1,28 @@
+# fusion_tests (doctest), run by ctest in suites; the AVX2 path is also run under
+# `qemu-x86_64 -cpu Haswell` when qemu-user is installed, so no AVX-512 instruction can leak into it.
+find_package(doctest REQUIRED)
+
+add_executable(fusion_tests
+  test_main.cpp
+  test_cpu_features.cpp
+  test_conv2d.cpp
+  test_linear_pool_sigmoid.cpp
+  test_ordinal.cpp
+  test_weight_file.cpp
+  test_golden.cpp
+)
+target_include_directories(fusion_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(fusion_tests PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest)
+
+add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*)
+add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
+add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*)
+add_test(NAME ordinal COMMAND fusion_tests --test-case=*classes and decoding*)
+add_test(NAME all_tests_listed COMMAND fusion_tests)
+
+find_program(QEMU_X86_64 qemu-x86_64)
+if(QEMU_X86_64)
+  add_test(NAME haswell_qemu COMMAND ${QEMU_X86_64} -cpu Haswell $<TARGET_FILE:fusion_tests>
+           --test-case-exclude=*flip*,*truncation*)
+endif()

@@ -1,0 +1,151 @@
+// Conv2d (implicit GEMM, packed weights) against the naive double reference, on every kernel path
+// this machine can run: odd shapes, every kernel size and stride of fusion-v1, tails in M and N,
+// and the micro-kernel alone on power-of-two operands (exact).
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "fusion/kernels/conv2d.hpp"
+#include "support/naive_reference.hpp"
+#include "support/test_support.hpp"
+
+using namespace fusion;
+using namespace fusion::test;
+
+namespace {
+
+struct ConvCase {
+  std::size_t cin, cout, h, w, kh, kw, sh, sw, ph, pw;
+  Activation act;
+};
+
+void check_conv(const KernelTable& kt, const ConvCase& c, int threads, std::uint32_t seed) {
+  const auto input = random_floats(c.h * c.w * c.cin, seed);
+  const auto weight = random_floats(c.cout * c.cin * c.kh * c.kw, seed + 1);
+  const auto bias = random_floats(c.cout, seed + 2);
+  std::size_t ho = 0, wo = 0;
+  std::vector<double> magnitude;
+  const auto ref = conv2d_reference(input, c.h, c.w, c.cin, weight, bias, c.cout, c.kh, c.kw, c.sh, c.sw, c.ph, c.pw, c.act,
+                                    0.1, ho, wo, &magnitude);
+  PaddedImage in(c.h, c.w, c.cin, c.ph, c.pw, &input);
+  // Output with a border too, to check that nothing is written outside the interior.
+  PaddedImage out(ho, wo, c.cout, 1, 1);
+  for (std::size_t i = 0; i < out.storage.size(); ++i) out.storage[i] = 12345.0f;
+  const Conv2d conv(kt, {c.cin, c.cout, c.kh, c.kw, c.sh, c.sw, c.ph, c.pw}, weight.data(), bias.data(), c.act, 0.1f);
+  conv.run(in.view, out.view, threads);
+  std::size_t bad = 0;
+  for (std::size_t y = 0; y < ho; ++y)
+    for (std::size_t x = 0; x < wo; ++x)
+      for (std::size_t n = 0; n < c.cout; ++n) {
+        const std::size_t o = (y * wo + x) * c.cout + n;
+        const double got = out.view.pixel(y, x)[n];
+        if (std::fabs(got - ref[o]) > 2e-6 * magnitude[o] + 1e-6) ++bad;
+      }
+  std::size_t touched_border = 0, interior = 0;
+  for (std::size_t i = 0; i < out.storage.size(); ++i) touched_border += out.storage[i] != 12345.0f;
+  interior = ho * wo * c.cout;
+  INFO(kt.conv_name, " cin=", c.cin, " cout=", c.cout, " h=", c.h, " w=", c.w, " k=", c.kh, "x", c.kw, " s=", c.sh,
+       " p=", c.ph, " threads=", threads);
+  CHECK(bad == 0);
+  CHECK(touched_border == interior);
+}
+
+}  // namespace
+
+TEST_CASE("conv2d matches the naive reference on odd shapes, every path") {
+  std::uint32_t seed = 1;
+  for (Isa isa : runnable_isas()) {
+    const KernelTable& kt = kernel_table(isa);
+    SUBCASE(std::string(isa_name(isa)).c_str()) {
+      for (std::size_t cin : {1, 3, 5, 17, 33})
+        for (std::size_t cout : {1, 5, 17, 33})
+          for (std::size_t k : {1, 3, 5, 7})
+            for (std::size_t s : {1, 2}) {
+              const std::size_t p = k / 2;
+              check_conv(kt, {cin, cout, 9, 11, k, k, s, s, p, p, Activation::leaky_relu}, 2, seed++);
+            }
+      // No padding, ReLU and no activation; 1D (height 1) as CNN-Laser uses it.
+      check_conv(kt, {6, 64, 13, 21, 7, 7, 2, 2, 0, 0, Activation::relu}, 2, seed++);
+      check_conv(kt, {8, 48, 7, 7, 3, 3, 1, 1, 1, 1, Activation::none}, 1, seed++);
+      for (std::size_t cin : {1, 2, 5, 32})
+        for (std::size_t s : {1, 2})
+          check_conv(kt, {cin, 37, 1, 101, 1, 3, 1, s, 0, 1, Activation::relu}, 2, seed++);
+      // Wider than one N panel and many M tiles.
+      check_conv(kt, {16, 2 * kt.nr + 3, 17, 19, 3, 3, 1, 1, 1, 1, Activation::leaky_relu}, 2, seed++);
+    }
+  }
+}
+
+TEST_CASE("conv2d results do not depend on the thread count") {
+  for (Isa isa : runnable_isas()) {
+    const KernelTable& kt = kernel_table(isa);
+    const std::size_t cin = 8, cout = 40, h = 15, w = 17;
+    const auto input = random_floats(h * w * cin, 7);
+    const auto weight = random_floats(cout * cin * 9, 8);
+    const auto bias = random_floats(cout, 9);
+    const Conv2d conv(kt, {cin, cout, 3, 3, 1, 1, 1, 1}, weight.data(), bias.data(), Activation::leaky_relu, 0.1f);
+    PaddedImage in(h, w, cin, 1, 1, &input);
+    PaddedImage one(h, w, cout, 0, 0), two(h, w, cout, 0, 0), three(h, w, cout, 0, 0);
+    conv.run(in.view, one.view, 1);
+    conv.run(in.view, two.view, 2);
+    conv.run(in.view, three.view, 3);
+    INFO(kt.conv_name);
+    CHECK(std::memcmp(one.storage.data(), two.storage.data(), one.storage.size() * 4) == 0);
+    CHECK(std::memcmp(one.storage.data(), three.storage.data(), one.storage.size() * 4) == 0);
+  }
+}
+
+TEST_CASE("conv micro-kernel: every m in 1..MR, n in 1..NR, several K, exact on powers of two") {
+  for (Isa isa : runnable_isas()) {
+    const KernelTable& kt = kernel_table(isa);
+    const std::size_t mr = kt.mr, nr = kt.nr;
+    for (std::size_t kernel_rows : {1, 3})
+      for (std::size_t row_run : {1, 2, 7, 16, 33}) {
+        const std::size_t k_total = kernel_rows * row_run;
+        const std::size_t row_stride = row_run + 5;  // kernel rows are not contiguous with each other
+        // A: MR distinct rows, each kernel_rows runs of row_run floats, row_stride apart.
+        const std::size_t a_row_floats = (kernel_rows - 1) * row_stride + row_run;
+        const auto a = power_of_two_floats(mr * a_row_floats, std::uint32_t(k_total));
+        const auto bvals = power_of_two_floats(nr * k_total, std::uint32_t(k_total + 100));
+        const auto bias = power_of_two_floats(nr, std::uint32_t(k_total + 200));
+        AlignedFloats panel(nr + k_total * nr);
+        for (std::size_t j = 0; j < nr; ++j) panel[j] = bias[j];
+        for (std::size_t k = 0; k < k_total; ++k)
+          for (std::size_t j = 0; j < nr; ++j) panel[nr + k * nr + j] = bvals[k * nr + j];
+        for (std::size_t m_valid = 1; m_valid <= mr; ++m_valid)
+          for (std::size_t n_valid = 1; n_valid <= nr; ++n_valid) {
+            std::vector<float> c(mr * (nr + 1), -7.0f);  // one sentinel column past NR per row
+            const float* a_rows[16];
+            float* c_rows[16];
+            for (std::size_t i = 0; i < mr; ++i) {
+              const std::size_t src = i < m_valid ? i : m_valid - 1;
+              a_rows[i] = a.data() + src * a_row_floats;
+              c_rows[i] = c.data() + i * (nr + 1);
+            }
+            kt.conv_tile({a_rows, kernel_rows, row_run, row_stride, panel.data(), c_rows, m_valid, n_valid,
+                          Activation::none, 0.0f});
+            std::size_t bad = 0;
+            for (std::size_t i = 0; i < mr; ++i)
+              for (std::size_t j = 0; j <= nr; ++j) {
+                double want = -7.0;
+                if (i < m_valid && j < n_valid) {
+                  want = bias[j];
+                  for (std::size_t r = 0; r < kernel_rows; ++r)
+                    for (std::size_t q = 0; q < row_run; ++q)
+                      want += double(a[i * a_row_floats + r * row_stride + q]) * double(bvals[(r * row_run + q) * nr + j]);
+                }
+                bad += double(c[i * (nr + 1) + j]) != want;
+              }
+            INFO(kt.conv_name, " m=", m_valid, " n=", n_valid, " kernel_rows=", kernel_rows, " row_run=", row_run);
+            REQUIRE(bad == 0);
+          }
+      }
+  }
+}
+
+TEST_CASE("conv_output_size follows PyTorch's floor arithmetic") {
+  CHECK(conv_output_size(416, 7, 2, 3) == 208);
+  CHECK(conv_output_size(13, 3, 2, 1) == 7);
+  CHECK(conv_output_size(3601, 3, 2, 1) == 1801);
+  CHECK(conv_output_size(2, 5, 1, 1) == 0);
+}

@@ -1,0 +1,51 @@
+// Kernel-path selection: FUSION_ISA forces a lower path, refuses an unknown or unsupported one,
+// and every table names its own ISA.
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+
+#include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/kernel_table.hpp"
+
+using namespace fusion;
+
+namespace {
+struct EnvGuard {
+  std::string saved;
+  bool had;
+  EnvGuard() {
+    const char* v = std::getenv("FUSION_ISA");
+    had = v != nullptr;
+    if (had) saved = v;
+  }
+  ~EnvGuard() {
+    if (had) setenv("FUSION_ISA", saved.c_str(), 1);
+    else unsetenv("FUSION_ISA");
+  }
+};
+}  // namespace
+
+TEST_CASE("FUSION_ISA selects, lowers and refuses") {
+  EnvGuard guard;
+  unsetenv("FUSION_ISA");
+  CHECK(selected_isa() == detect_isa());
+  setenv("FUSION_ISA", "sse2", 1);
+  CHECK(selected_isa() == Isa::sse2);
+  setenv("FUSION_ISA", "avx9", 1);
+  CHECK_THROWS_WITH(selected_isa(), doctest::Contains("expected one of avx512, avx2, sse2; found \"avx9\""));
+  if (detect_isa() != Isa::avx512) {
+    setenv("FUSION_ISA", "avx512", 1);
+    CHECK_THROWS_WITH(selected_isa(), doctest::Contains("not supported by this CPU"));
+  }
+}
+
+TEST_CASE("kernel tables name their paths") {
+  for (Isa isa : runnable_isas()) {
+    const KernelTable& kt = kernel_table(isa);
+    CHECK(kt.isa == isa);
+    CHECK(kt.mr >= 1);
+    CHECK(kt.mr <= 16);
+    CHECK(kt.nr % 4 == 0);
+  }
+  CHECK(runnable_isas().back() == Isa::sse2);
+}

@@ -1,0 +1,61 @@
+// Golden parity: the engine's logits against PyTorch's (tools/export_weights.py --golden) for the
+// tiny fixtures in tests/golden, on every kernel path this machine can run, within 1e-4 of the
+// largest logit; and bit-identical outputs for 1 and 2 threads.
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "fusion/network/network.hpp"
+#include "fusion/weights/golden_file.hpp"
+#include "fusion/weights/weight_file.hpp"
+#include "support/test_support.hpp"
+
+using namespace fusion;
+using namespace fusion::test;
+
+namespace {
+constexpr double kParityTolerance = 1e-4;
+}
+
+TEST_CASE("golden parity with PyTorch on every kernel path") {
+  const std::string dir = test_data_dir() + "/golden/";
+  for (const char* name : {"tiny_fusion", "tiny_laser", "tiny_camera", "tiny_fusion_f16"}) {
+    const std::string weights_path = dir + name + ".fwt";
+    const std::string golden_path = dir + name + "_golden.bin";
+    REQUIRE_MESSAGE(std::filesystem::exists(weights_path), weights_path, " is missing (tests/golden/make_fixtures.sh)");
+    const WeightFile wf = WeightFile::load(weights_path);
+    const GoldenFile golden = load_golden_file(golden_path);
+    REQUIRE(!golden.cases.empty());
+    for (Isa isa : runnable_isas()) {
+      NetworkOptions options;
+      options.force_isa = true;
+      options.isa = isa;
+      Network net(wf, options);
+      const auto results = compare_golden(net, golden);
+      for (std::size_t i = 0; i < results.size(); ++i) {
+        INFO(name, " on ", isa_name(isa), " case ", i, ": rotation ", results[i].rotation_error, ", translation ",
+             results[i].translation_error);
+        CHECK(results[i].worst() <= kParityTolerance);
+      }
+    }
+  }
+}
+
+TEST_CASE("network output is bit-identical for 1 and 2 threads") {
+  const std::string dir = test_data_dir() + "/golden/";
+  const WeightFile wf = WeightFile::load(dir + "tiny_fusion.fwt");
+  const GoldenFile golden = load_golden_file(dir + "tiny_fusion_golden.bin");
+  for (Isa isa : runnable_isas()) {
+    NetworkOptions options{1, true, isa};
+    Network one(wf, options);
+    options.threads = 2;
+    Network two(wf, options);
+    for (const GoldenCase& gc : golden.cases) {
+      const FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
+      const std::vector<float> a(one.run(in).translation.logits.begin(), one.run(in).translation.logits.end());
+      const FrameOutput& b = two.run(in);
+      CHECK(std::memcmp(a.data(), b.translation.logits.data(), a.size() * 4) == 0);
+    }
+  }
+}

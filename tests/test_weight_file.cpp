@@ -1,0 +1,196 @@
+// The weight-file reader: a valid file round-trips, and every kind of corruption gets its clear
+// error — truncation at every header and table offset, single-byte flips anywhere, a missing or
+// misshapen tensor, non-finite values, sizes that do not chain, wrong magic, version or checksum.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+
+#include "fusion/weights/crc32.hpp"
+#include "fusion/weights/half.hpp"
+#include "fusion/weights/weight_file.hpp"
+#include "fusion/weights/weight_writer.hpp"
+#include "support/tiny_config.hpp"
+
+using namespace fusion;
+using namespace fusion::test;
+
+namespace {
+
+std::vector<std::uint8_t> tiny_file(ModelKind kind = ModelKind::fusion, TensorDtype dtype = TensorDtype::f32) {
+  const ModelConfig c = tiny_config(kind);
+  return write_weight_file(c, random_weights(c, 5), dtype);
+}
+
+std::string error_of(const std::vector<std::uint8_t>& bytes, const ParseOptions& options = {}) {
+  try {
+    WeightFile::parse(bytes, "w.fwt", options);
+  } catch (const WeightFileError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void refresh_checksum(std::vector<std::uint8_t>& b) {
+  const std::uint32_t crc = crc32(b.data() + 16, b.size() - 16);
+  std::memcpy(b.data() + 12, &crc, 4);
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+}  // namespace
+
+TEST_CASE("crc32 matches zlib's check value") {
+  CHECK(crc32("123456789", 9) == 0xCBF43926u);
+  CHECK(crc32("", 0) == 0u);
+  // Streaming gives the same value as one call.
+  const char* text = "The quick brown fox jumps over the lazy dog";
+  CHECK(crc32(text + 10, std::strlen(text) - 10, crc32(text, 10)) == crc32(text, std::strlen(text)));
+  CHECK(crc32(text, std::strlen(text)) == 0x414FA339u);
+}
+
+TEST_CASE("half conversion round-trips every binary16 value") {
+  std::size_t bad = 0;
+  for (std::uint32_t h = 0; h < 65536; ++h) {
+    const float f = half_to_float(std::uint16_t(h));
+    if (std::isnan(f)) continue;
+    bad += float_to_half(f) != h;
+  }
+  CHECK(bad == 0);
+  CHECK(half_to_float(0x3c00) == 1.0f);
+  CHECK(half_to_float(0x0001) == std::ldexp(1.0f, -24));
+  CHECK(float_to_half(65520.0f) == 0x7c00);         // rounds to infinity
+  CHECK(float_to_half(1.0f + 1.0f / 2048) == 0x3c00);  // tie to even
+}
+
+TEST_CASE("a valid file parses to its configuration and values, f32 and f16") {
+  for (ModelKind kind : {ModelKind::fusion, ModelKind::laser, ModelKind::camera}) {
+    const ModelConfig c = tiny_config(kind);
+    const auto tensors = random_weights(c, 3);
+    const WeightFile wf = WeightFile::parse(write_weight_file(c, tensors), "w.fwt");
+    CHECK(wf.config().kind == kind);
+    CHECK(wf.tensors().size() == tensors.size());
+    for (const WeightTensor& t : tensors) CHECK(wf.values(t.name) == t.values);
+    const WeightFile wh = WeightFile::parse(write_weight_file(c, tensors, TensorDtype::f16), "w.fwt");
+    CHECK(wh.dtype_summary() == "f16");
+    for (const WeightTensor& t : tensors)
+      for (std::size_t i = 0; i < t.values.size(); ++i) CHECK(wh.values(t.name)[i] == half_to_float(float_to_half(t.values[i])));
+  }
+}
+
+TEST_CASE("truncation at every header and table offset is reported, never a crash") {
+  const auto full = tiny_file();
+  const std::size_t table_end = kWeightHeaderBytes + 96 * 60;
+  for (std::size_t len = 0; len < full.size(); len += len < table_end ? 1 : 97) {
+    std::vector<std::uint8_t> cut(full.begin(), full.begin() + long(len));
+    const std::string e = error_of(cut);
+    INFO("length ", len);
+    REQUIRE(!e.empty());
+    if (len >= 16) CHECK(contains(e, "truncated"));
+  }
+}
+
+TEST_CASE("every single-byte flip is detected; without the checksum none crashes") {
+  const auto full = tiny_file();
+  std::mt19937 rng(42);
+  for (int trial = 0; trial < 3000; ++trial) {
+    auto b = full;
+    const std::size_t pos = trial < 1024 ? std::size_t(trial) : rng() % b.size();
+    b[pos] ^= std::uint8_t(1 + rng() % 255);
+    INFO("byte ", pos);
+    REQUIRE(!error_of(b).empty());
+    // With the checksum skipped the deeper checks run; they may accept a flipped weight value,
+    // but must never crash or throw anything but WeightFileError.
+    try {
+      WeightFile::parse(b, "w.fwt", {false});
+    } catch (const WeightFileError&) {
+    }
+  }
+}
+
+TEST_CASE("each corruption names its field") {
+  const ModelConfig c = tiny_config(ModelKind::fusion);
+  const auto tensors = random_weights(c, 5);
+  const auto good = write_weight_file(c, tensors);
+
+  SUBCASE("magic") {
+    auto b = good;
+    b[0] = 'X';
+    CHECK(contains(error_of(b), "w.fwt: magic (byte 0): expected \"FUSIONWT\", found \"XUSIONWT\""));
+  }
+  SUBCASE("version") {
+    auto b = good;
+    b[8] = 2;
+    CHECK(contains(error_of(b), "format_version (byte 8): expected 1, found 2"));
+  }
+  SUBCASE("checksum") {
+    auto b = good;
+    b[b.size() - 1] ^= 0x40;
+    CHECK(contains(error_of(b), "checksum (byte 12)"));
+  }
+  SUBCASE("trailing bytes") {
+    auto b = good;
+    b.push_back(0);
+    CHECK(contains(error_of(b), "trailing bytes"));
+  }
+  SUBCASE("missing tensor") {
+    auto t = tensors;
+    t[1].name = "laser.conv1.bias_renamed";
+    CHECK(contains(error_of(write_weight_file(c, t)), "tensor 'laser.conv1.bias': expected present with shape [4], found missing"));
+  }
+  SUBCASE("wrong shape") {
+    auto t = tensors;
+    for (auto& x : t)
+      if (x.name == "camera.fc.weight") {
+        x.shape[1] += 1;
+        x.values.resize(x.shape[0] * x.shape[1]);
+      }
+    CHECK(contains(error_of(write_weight_file(c, t)), "tensor 'camera.fc.weight' shape: expected [8, 16], found [8, 17]"));
+  }
+  SUBCASE("non-finite weight") {
+    auto t = tensors;
+    t[4].values[3] = std::numeric_limits<float>::quiet_NaN();
+    CHECK(contains(error_of(write_weight_file(c, t)), "element 3: expected a finite value, found NaN"));
+    t[4].values[3] = std::numeric_limits<float>::infinity();
+    CHECK(contains(error_of(write_weight_file(c, t, TensorDtype::f16)), "found infinity"));
+  }
+  SUBCASE("sizes that do not chain") {
+    ModelConfig bad = c;
+    bad.laser_length = 3;  // too short for three stride-2 convs and three pools
+    CHECK(contains(error_of(write_weight_file(bad, random_weights(c, 5))), "laser_conv["));
+    bad = c;
+    bad.camera_convs[3].padding = 3;  // padding must be smaller than the kernel
+    CHECK(contains(error_of(write_weight_file(bad, tensors)), "camera_conv[3] (conv3_1).padding: expected 0..2, found 3"));
+  }
+  SUBCASE("a laser model must not carry camera fields") {
+    ModelConfig bad = tiny_config(ModelKind::laser);
+    const auto t = random_weights(bad, 1);
+    bad.camera_height = 10;
+    CHECK(contains(error_of(write_weight_file(bad, t)), "camera_height: expected 0 (laser model), found 10"));
+  }
+  SUBCASE("wrong model kind") {
+    auto b = good;
+    b[24] = 7;
+    refresh_checksum(b);
+    CHECK(contains(error_of(b), "model_kind: expected 1 (fusion), 2 (laser) or 3 (camera), found 7"));
+  }
+  SUBCASE("misaligned or out-of-file tensor") {
+    auto b = good;
+    b[kWeightHeaderBytes + 80] += 4;  // first tensor's offset
+    refresh_checksum(b);
+    CHECK(contains(error_of(b), "offset: expected a multiple of 64"));
+  }
+  SUBCASE("overlapping tensors") {
+    auto b = good;
+    std::uint64_t second;
+    std::memcpy(&second, b.data() + kWeightHeaderBytes + 96 + 80, 8);
+    std::memcpy(b.data() + kWeightHeaderBytes + 80, &second, 8);  // tensor 0 now sits on tensor 1
+    refresh_checksum(b);
+    CHECK(contains(error_of(b), "expected no overlap"));
+  }
+  SUBCASE("unreadable file") {
+    CHECK_THROWS_WITH_AS(WeightFile::load("/nonexistent/w.fwt"), doctest::Contains("/nonexistent/w.fwt: file"), WeightFileError);
+  }
+}

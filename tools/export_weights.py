@@ -1,0 +1,320 @@
+"""Export a fusion-v1 checkpoint to the engine's weight file (docs/weight-format.md), and goldens.
+
+    /usr/bin/python3 tools/export_weights.py CHECKPOINT OUT.fwt [--dtype f32|f16]
+        [--golden GOLDEN.bin [--golden-cases N] [--seed S]]
+
+Steps: load the checkpoint (tools/model.py format), eval mode; fold every camera BatchNorm into its
+conv in float64 (w' = w * g / sqrt(var + eps), b' = beta - mean * g / sqrt(var + eps)); permute the
+columns of the first Linear of each sensor from PyTorch's channel-major flatten to the engine's
+channel-innermost order (laser: l*C + c; camera: (h*W + w)*C + c); cast to the file dtype; write
+
+    [header 512 B][tensor table, 96 B per tensor][zero pad][tensor data, each 64-aligned]
+
+with the CRC-32 (zlib) of bytes [16, file_size) at offset 12. Non-finite weights are refused.
+
+--golden writes fixed random inputs (seeded numpy PCG64: scans uniform in [0, 80) m with ~10 % of
+bins zeroed, images uniform random uint8 HWC RGB) and the reference logits, stored as f32. The
+reference is computed in float64 from the tensors exactly as written to the file (folded, permuted,
+rounded to f32 or f16, then widened to f64), with activations channel-innermost like the engine; so
+with --dtype f16 the golden reflects the f16-rounded weights. It is also checked against the
+original unfolded PyTorch model run in float64 (model.double()): for f32 the two must agree to about
+1e-6 relative, which verifies the folding and the column permutation.
+"""
+
+import argparse
+import os
+import struct
+import sys
+import zlib
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE,  # noqa: E402
+                   MODEL_KIND_CODES, FusionV1, ModelConfig, load_checkpoint)
+
+MAGIC = b"FUSIONWT"
+FORMAT_VERSION = 1
+HEADER_SIZE = 512
+ENTRY_SIZE = 96
+ALIGN = 64
+DTYPES = {"f32": (1, np.dtype("<f4")), "f16": (2, np.dtype("<f2"))}
+
+GOLDEN_MAGIC = b"FUSIONGD"
+GOLDEN_VERSION = 1
+GOLDEN_HEADER_SIZE = 36
+
+
+def align_up(n: int, a: int = ALIGN) -> int:
+    return (n + a - 1) // a * a
+
+
+def fail(msg: str) -> None:
+    sys.exit(f"export_weights: {msg}")
+
+
+def check_finite(where: str, name: str, t: np.ndarray) -> None:
+    bad = ~np.isfinite(t)
+    if bad.any():
+        first = np.unravel_index(int(np.argmax(bad)), t.shape)
+        fail(f"{where}: tensor {name} has {int(bad.sum())} non-finite value(s) "
+             f"(expected all finite; first at index {tuple(int(i) for i in first)}: {t[first]})")
+
+
+# ---- folded, permuted tensors (float64) ---------------------------------------------------------
+
+def engine_tensors(model: FusionV1, where: str) -> list:
+    """[(name, float64 array)] in the file's layout, in the order of weight-format.md's table."""
+    cfg, kind = model.cfg, model.kind
+    sd = {k: v.detach().to(torch.float64).numpy() for k, v in model.state_dict().items()
+          if v.is_floating_point()}
+    for k, v in sd.items():
+        check_finite(where, k, v)
+    out = []
+    if kind in ("fusion", "laser"):
+        for name in LASER_LAYER_NAMES:
+            out.append((f"laser.{name}.weight", sd[f"laser.{name}.weight"]))   # [out, in, k]
+            out.append((f"laser.{name}.bias", sd[f"laser.{name}.bias"]))       # [out]
+        c, l = cfg.laser_convs[-1][0], cfg.laser_lengths()[-1]
+        w = sd["laser.fc.weight"]                                              # [F, C*L] (c*L + l)
+        w = w.reshape(w.shape[0], c, l).transpose(0, 2, 1).reshape(w.shape[0], l * c)  # l*C + c
+        out.append(("laser.fc.weight", np.ascontiguousarray(w)))
+        out.append(("laser.fc.bias", sd["laser.fc.bias"]))
+    if kind in ("fusion", "camera"):
+        for name in CAMERA_LAYER_NAMES:
+            block = getattr(model.camera, name)
+            w = sd[f"camera.{name}.conv.weight"]                               # [out, in, k, k]
+            mean, var = sd[f"camera.{name}.bn.running_mean"], sd[f"camera.{name}.bn.running_var"]
+            gamma, beta = sd[f"camera.{name}.bn.weight"], sd[f"camera.{name}.bn.bias"]
+            if (var < 0).any():
+                fail(f"{where}: camera.{name}.bn.running_var: expected >= 0, found {var.min()}")
+            s = gamma / np.sqrt(var + block.bn.eps)                            # [out]
+            out.append((f"camera.{name}.weight", w * s[:, None, None, None]))
+            out.append((f"camera.{name}.bias", beta - mean * s))
+        c = cfg.camera_convs[-1][0]
+        h, wd = cfg.camera_sizes()[-1]
+        w = sd["camera.fc.weight"]                                     # [F, C*H*W] (c*H*W + h*W + w)
+        w = w.reshape(w.shape[0], c, h, wd).transpose(0, 2, 3, 1).reshape(w.shape[0], h * wd * c)
+        out.append(("camera.fc.weight", np.ascontiguousarray(w)))     # (h*W + w)*C + c
+        out.append(("camera.fc.bias", sd["camera.fc.bias"]))
+    for head in ("head_rotation", "head_translation"):
+        for fc in ("fc1", "fc2"):
+            out.append((f"{head}.{fc}.weight", sd[f"{head}.{fc}.weight"]))   # [out, in]
+            out.append((f"{head}.{fc}.bias", sd[f"{head}.{fc}.bias"]))       # [out]
+    for name, t in out:
+        check_finite(where, name + " (after folding)", t)
+    return out
+
+
+# ---- the weight file ------------------------------------------------------------------------------
+
+def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int) -> bytearray:
+    """512-byte header; checksum and file_size are filled in later."""
+    h = bytearray(HEADER_SIZE)
+    laser = kind in ("fusion", "laser")
+    camera = kind in ("fusion", "camera")
+    struct.pack_into("<8sI", h, 0, MAGIC, FORMAT_VERSION)
+    struct.pack_into("<II", h, 24, MODEL_KIND_CODES[kind], tensor_count)
+    struct.pack_into("<QQ", h, 32, HEADER_SIZE, data_offset)
+    if laser:
+        struct.pack_into("<III", h, 48, cfg.laser_channels, cfg.laser_length, len(cfg.laser_convs))
+        struct.pack_into("<I", h, 76, cfg.laser_features)
+        struct.pack_into("<f", h, 88, cfg.laser_scale)
+        for i, row in enumerate(cfg.laser_convs):
+            struct.pack_into("<5I", h, 160 + 20 * i, *row)
+    if camera:
+        struct.pack_into("<IIII", h, 60, cfg.camera_channels, cfg.camera_height, cfg.camera_width,
+                         len(cfg.camera_convs))
+        struct.pack_into("<I", h, 80, cfg.camera_features)
+        struct.pack_into("<3f", h, 92, *cfg.camera_mean)
+        struct.pack_into("<3f", h, 104, *cfg.camera_std)
+        for i, row in enumerate(cfg.camera_convs):
+            struct.pack_into("<4I", h, 280 + 16 * i, *row)
+    struct.pack_into("<I", h, 84, cfg.head_hidden)
+    struct.pack_into("<Idd", h, 116, cfg.rotation_classes, cfg.rotation_lo, cfg.rotation_width)
+    struct.pack_into("<I", h, 136, cfg.translation_classes)
+    struct.pack_into("<dd", h, 144, cfg.translation_lo, cfg.translation_width)
+    return h
+
+
+def build_file(cfg: ModelConfig, kind: str, tensors: list) -> bytes:
+    """tensors: [(name, array of the file dtype)] -> the complete file."""
+    n = len(tensors)
+    data_offset = align_up(HEADER_SIZE + ENTRY_SIZE * n)
+    table = bytearray()
+    blobs = []
+    offset = data_offset
+    for name, t in tensors:
+        raw = name.encode("ascii")
+        if len(raw) > 55 or not all(0x20 <= b < 0x7f for b in raw):
+            fail(f"tensor name {name!r}: expected at most 55 printable ASCII characters")
+        code = {np.dtype("<f4"): 1, np.dtype("<f2"): 2}[t.dtype]
+        if not 1 <= t.ndim <= 4:
+            fail(f"tensor {name}: expected 1-4 dims, found {t.ndim}")
+        dims = list(t.shape) + [0] * (4 - t.ndim)
+        blob = np.ascontiguousarray(t).tobytes()
+        table += struct.pack("<56sII4IQQ", raw, code, t.ndim, *dims, offset, len(blob))
+        blobs.append((offset, blob))
+        offset = align_up(offset + len(blob))
+    file_size = blobs[-1][0] + len(blobs[-1][1])          # no padding after the last tensor
+    buf = bytearray(file_size)
+    buf[0:HEADER_SIZE] = pack_header(cfg, kind, n, data_offset)
+    buf[HEADER_SIZE:HEADER_SIZE + len(table)] = table
+    for off, blob in blobs:
+        buf[off:off + len(blob)] = blob
+    struct.pack_into("<Q", buf, 16, file_size)
+    struct.pack_into("<I", buf, 12, zlib.crc32(bytes(buf[16:])) & 0xFFFFFFFF)
+    return bytes(buf)
+
+
+# ---- golden cases -----------------------------------------------------------------------------------
+
+def golden_inputs(cfg: ModelConfig, kind: str, cases: int, seed: int):
+    """scans [N, 2, L] f32 metres (or None), images [N, 2, H, W, 3] uint8 RGB (or None)."""
+    rng = np.random.default_rng(seed)
+    scans = images = None
+    if kind in ("fusion", "laser"):
+        scans = rng.uniform(0.0, 80.0, size=(cases, 2, cfg.laser_length)).astype(np.float32)
+        scans[rng.random(scans.shape) < 0.1] = 0.0                 # empty bins
+    if kind in ("fusion", "camera"):
+        images = rng.integers(0, 256, size=(cases, 2, cfg.camera_height, cfg.camera_width, 3),
+                              dtype=np.uint8)
+    return scans, images
+
+
+def model_inputs(scans, images):
+    """Golden layout -> model layout, float64: [N, 2, L] and [N, 6, H, W] (prev RGB, curr RGB)."""
+    s = None if scans is None else torch.from_numpy(scans.astype(np.float64))
+    im = None
+    if images is not None:
+        n, _, h, w, _ = images.shape
+        im = torch.from_numpy(images.astype(np.float64)).permute(0, 1, 4, 2, 3).reshape(n, 6, h, w)
+    return s, im
+
+
+def f32(x) -> float:
+    """A header constant as the engine reads it (stored as f32)."""
+    return float(np.float32(x))
+
+
+def reference_forward(cfg: ModelConfig, kind: str, t: dict, scans, images):
+    """float64 forward from the file's tensors (folded, permuted), channel-innermost flattens.
+
+    t: name -> float64 torch tensor. scans [N, 2, L] m, images [N, 6, H, W] 0..255.
+    Returns (rotation_logits [N, K_r-1], translation_logits [N, K_t-1]), float64.
+    """
+    feats = []
+    if kind in ("fusion", "camera"):
+        groups = cfg.camera_channels // 3
+        mean = torch.tensor([f32(v) for v in cfg.camera_mean] * groups, dtype=torch.float64)
+        std = torch.tensor([f32(v) for v in cfg.camera_std] * groups, dtype=torch.float64)
+        x = (images / 255.0 - mean.view(1, -1, 1, 1)) / std.view(1, -1, 1, 1)   # [N, C, H, W]
+        for name, (_, _, s, p) in zip(CAMERA_LAYER_NAMES, cfg.camera_convs):
+            x = F.leaky_relu(F.conv2d(x, t[f"camera.{name}.weight"], t[f"camera.{name}.bias"],
+                                      stride=s, padding=p), LEAKY_SLOPE)
+        x = x.permute(0, 2, 3, 1).reshape(x.shape[0], -1)                       # [N, H*W*C] NHWC
+        feats.append(F.relu(F.linear(x, t["camera.fc.weight"], t["camera.fc.bias"])))
+    if kind in ("fusion", "laser"):
+        x = scans * f32(cfg.laser_scale)                                        # [N, C, L]
+        for name, (_, _, s, p, pool) in zip(LASER_LAYER_NAMES, cfg.laser_convs):
+            x = F.relu(F.conv1d(x, t[f"laser.{name}.weight"], t[f"laser.{name}.bias"],
+                                stride=s, padding=p))
+            if pool > 0:
+                x = F.avg_pool1d(x, pool, pool)
+        x = x.permute(0, 2, 1).reshape(x.shape[0], -1)                          # [N, L*C] NLC
+        feats.append(F.relu(F.linear(x, t["laser.fc.weight"], t["laser.fc.bias"])))
+    f = torch.cat(feats, dim=1)                                                 # camera first
+    outs = []
+    for head in ("head_rotation", "head_translation"):
+        hdn = F.relu(F.linear(f, t[f"{head}.fc1.weight"], t[f"{head}.fc1.bias"]))
+        outs.append(F.linear(hdn, t[f"{head}.fc2.weight"], t[f"{head}.fc2.bias"]))
+    return outs[0], outs[1]
+
+
+def write_golden(path: str, cfg: ModelConfig, kind: str, scans, images, rot, trans) -> int:
+    n = rot.shape[0]
+    L = cfg.laser_length if scans is not None else 0
+    H = cfg.camera_height if images is not None else 0
+    W = cfg.camera_width if images is not None else 0
+    parts = [struct.pack("<8sIIIIIII", GOLDEN_MAGIC, GOLDEN_VERSION, n, L, H, W,
+                         rot.shape[1], trans.shape[1])]
+    for i in range(n):
+        if scans is not None:
+            parts.append(scans[i].astype("<f4").tobytes())       # scan_prev[L], scan_curr[L]
+        if images is not None:
+            parts.append(images[i].tobytes())                    # image_prev[H][W][3], image_curr
+        parts.append(rot[i].astype("<f4").tobytes())
+        parts.append(trans[i].astype("<f4").tobytes())
+    blob = b"".join(parts)
+    with open(path, "wb") as fh:
+        fh.write(blob)
+    return len(blob)
+
+
+# ---- main ----------------------------------------------------------------------------------------------
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("checkpoint")
+    ap.add_argument("out", help="output weight file (.fwt)")
+    ap.add_argument("--dtype", choices=sorted(DTYPES), default="f32")
+    ap.add_argument("--golden", help="also write a golden file here")
+    ap.add_argument("--golden-cases", type=int, default=4)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the golden inputs")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+
+    model = load_checkpoint(args.checkpoint).eval()
+    cfg, kind = model.cfg, model.kind
+    _, np_dtype = DTYPES[args.dtype]
+
+    tensors64 = engine_tensors(model, args.checkpoint)
+    tensors = []
+    for name, t in tensors64:
+        with np.errstate(over="ignore"):
+            c = t.astype(np_dtype)
+        bad = ~np.isfinite(c)
+        if bad.any():
+            fail(f"{args.checkpoint}: tensor {name} does not fit {args.dtype}: {int(bad.sum())} "
+                 f"value(s) overflow (largest magnitude {np.abs(t).max():.6g})")
+        tensors.append((name, c))
+    blob = build_file(cfg, kind, tensors)
+    with open(args.out, "wb") as fh:
+        fh.write(blob)
+    n_values = sum(t.size for _, t in tensors)
+    print(f"{args.out}: fusion-v1 {kind}, {args.dtype}, {len(tensors)} tensors, {n_values} values, "
+          f"{len(blob)} bytes, crc32 {struct.unpack_from('<I', blob, 12)[0]:08x}")
+
+    if args.golden:
+        if args.golden_cases <= 0:
+            fail(f"--golden-cases: expected > 0, found {args.golden_cases}")
+        if kind in ("fusion", "laser") and cfg.laser_channels != 2:
+            fail(f"golden: the format stores 2 scans per case; laser_channels is {cfg.laser_channels}")
+        if kind in ("fusion", "camera") and cfg.camera_channels != 6:
+            fail(f"golden: the format stores 2 RGB images per case; camera_channels is "
+                 f"{cfg.camera_channels}")
+        scans, images = golden_inputs(cfg, kind, args.golden_cases, args.seed)
+        s64, im64 = model_inputs(scans, images)
+        # The exported values, widened back to float64: exactly what the engine computes with.
+        t64 = {name: torch.from_numpy(c.astype(np.float64)) for name, c in tensors}
+        with torch.no_grad():
+            rot, trans = reference_forward(cfg, kind, t64, s64, im64)
+            ref_rot, ref_trans = model.double()(s64, im64)      # unfolded PyTorch model, float64
+        scale = max(float(ref_rot.abs().max()), float(ref_trans.abs().max()), 1.0)
+        diff = max(float((rot - ref_rot).abs().max()), float((trans - ref_trans).abs().max()))
+        print(f"  golden reference vs unfolded model.double(): max |diff| {diff:.3g} "
+              f"(max |logit| {scale:.3g})")
+        if args.dtype == "f32" and diff > 1e-5 * scale:
+            fail(f"golden: the exported f32 tensors disagree with the PyTorch model "
+                 f"(max |diff| {diff:.3g}, expected <= {1e-5 * scale:.3g}): folding or permutation bug")
+        size = write_golden(args.golden, cfg, kind, scans, images, rot.numpy(), trans.numpy())
+        print(f"{args.golden}: {args.golden_cases} cases, seed {args.seed}, {size} bytes; "
+              f"rotation logits std {float(rot.std()):.3g}, translation logits std "
+              f"{float(trans.std()):.3g}, {float((rot > 0).double().mean()) * 100:.0f} % / "
+              f"{float((trans > 0).double().mean()) * 100:.0f} % positive")
+
+
+if __name__ == "__main__":
+    main()
