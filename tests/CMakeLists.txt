@@ -26,3 +26,6 @@ if(QEMU_X86_64)
   add_test(NAME haswell_qemu COMMAND ${QEMU_X86_64} -cpu Haswell $<TARGET_FILE:fusion_tests>
            --test-case-exclude=*flip*,*truncation*)
 endif()
+
+# Tests of the data library (readers, pre-processing, odometry, simulator).
+include(${CMAKE_CURRENT_SOURCE_DIR}/data_tests.cmake OPTIONAL)

@@ -1,0 +1,125 @@
+// fusion info WEIGHTS [--json]: what a weight file holds and which kernel path this machine uses.
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/network/network.hpp"
+#include "fusion/weights/weight_file.hpp"
+
+namespace fusion::cli {
+namespace {
+
+struct InfoOptions {
+  std::string weights;
+  bool json = false;
+};
+
+void run_info(const InfoOptions& o) {
+  const WeightFile wf = WeightFile::load(o.weights);
+  const ModelConfig& c = wf.config();
+  const Isa isa = selected_isa();
+  const KernelTable& kt = kernel_table(isa);
+  const Network net(wf, NetworkOptions{1, true, isa});
+  const double rad_to_deg = 180.0 / 3.14159265358979323846;
+
+  nlohmann::json j;
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "0x%08x", wf.checksum());
+  j["file"] = o.weights;
+  j["format_version"] = wf.format_version();
+  j["model_kind"] = std::string(model_kind_name(c.kind));
+  j["file_size"] = wf.file_size();
+  j["checksum"] = crc;
+  j["dtype"] = wf.dtype_summary();
+  j["tensor_count"] = wf.tensors().size();
+  std::size_t parameters = 0;
+  for (const TensorInfo& t : wf.tensors()) parameters += t.elements();
+  j["parameters"] = parameters;
+  if (c.has_laser()) {
+    nlohmann::json convs = nlohmann::json::array();
+    const auto sizes = laser_layer_sizes(c);
+    for (std::size_t i = 0; i < kLaserConvCount; ++i) {
+      const LaserConvSpec& s = c.laser_convs[i];
+      convs.push_back({{"out_channels", s.out_channels}, {"kernel", s.kernel}, {"stride", s.stride},
+                       {"padding", s.padding}, {"pool", s.pool}, {"output_length", sizes[i].width}});
+    }
+    j["laser"] = {{"channels", c.laser_channels}, {"length", c.laser_length}, {"convs", convs},
+                  {"features", c.laser_features}, {"scale", c.laser_scale}};
+  }
+  if (c.has_camera()) {
+    nlohmann::json convs = nlohmann::json::array();
+    const auto sizes = camera_layer_sizes(c);
+    for (std::size_t i = 0; i < kCameraConvCount; ++i) {
+      const CameraConvSpec& s = c.camera_convs[i];
+      convs.push_back({{"name", std::string(kCameraConvNames[i])}, {"out_channels", s.out_channels}, {"kernel", s.kernel},
+                       {"stride", s.stride}, {"padding", s.padding},
+                       {"output", {sizes[i].channels, sizes[i].height, sizes[i].width}}});
+    }
+    j["camera"] = {{"channels", c.camera_channels}, {"height", c.camera_height}, {"width", c.camera_width},
+                   {"convs", convs}, {"features", c.camera_features}, {"mean", c.camera_mean}, {"std", c.camera_std}};
+  }
+  j["head_hidden"] = c.head_hidden;
+  j["rotation"] = {{"classes", c.rotation.classes}, {"lo_deg", c.rotation.lo * rad_to_deg},
+                   {"width_deg", c.rotation.width * rad_to_deg}};
+  j["translation"] = {{"classes", c.translation.classes}, {"lo_m", c.translation.lo}, {"width_m", c.translation.width}};
+  j["gflop_per_frame"] = double(net.flops_per_frame()) * 1e-9;
+  j["kernel_path"] = {{"isa", std::string(isa_name(isa))},
+                      {"detected", std::string(isa_name(detect_isa()))},
+                      {"conv", kt.conv_name},
+                      {"linear", kt.linear_name},
+                      {"avg_pool", kt.avg_pool_name},
+                      {"sigmoid", kt.sigmoid_name}};
+
+  if (o.json) {
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::printf("%s: fusion-v1 weight file, format %u, %s model\n", o.weights.c_str(), wf.format_version(),
+              std::string(model_kind_name(c.kind)).c_str());
+  std::printf("  size %llu bytes, checksum %s (CRC-32, verified), dtype %s, %zu tensors, %zu parameters\n",
+              static_cast<unsigned long long>(wf.file_size()), crc, wf.dtype_summary().c_str(), wf.tensors().size(),
+              parameters);
+  if (c.has_laser()) {
+    std::printf("  laser:  %u x %u, scale %g; convs (out/k/s/p/pool -> length):", c.laser_channels, c.laser_length,
+                double(c.laser_scale));
+    const auto sizes = laser_layer_sizes(c);
+    for (std::size_t i = 0; i < kLaserConvCount; ++i) {
+      const LaserConvSpec& s = c.laser_convs[i];
+      std::printf(" %u/%u/%u/%u/%u->%zu", s.out_channels, s.kernel, s.stride, s.padding, s.pool, sizes[i].width);
+    }
+    std::printf("; features %u\n", c.laser_features);
+  }
+  if (c.has_camera()) {
+    std::printf("  camera: %u x %u x %u (C x H x W), mean (%g, %g, %g), std (%g, %g, %g)\n", c.camera_channels,
+                c.camera_height, c.camera_width, double(c.camera_mean[0]), double(c.camera_mean[1]),
+                double(c.camera_mean[2]), double(c.camera_std[0]), double(c.camera_std[1]), double(c.camera_std[2]));
+    const auto sizes = camera_layer_sizes(c);
+    for (std::size_t i = 0; i < kCameraConvCount; ++i) {
+      const CameraConvSpec& s = c.camera_convs[i];
+      std::printf("    %-8s %4u out, k %u, stride %u, pad %u -> %zu x %zu x %zu\n", std::string(kCameraConvNames[i]).c_str(),
+                  s.out_channels, s.kernel, s.stride, s.padding, sizes[i].channels, sizes[i].height, sizes[i].width);
+    }
+    std::printf("    features %u\n", c.camera_features);
+  }
+  std::printf("  heads: hidden %u; rotation %u classes from %.3f deg by %.3f deg; translation %u classes from %.3f m by %.3f m\n",
+              c.head_hidden, c.rotation.classes, c.rotation.lo * rad_to_deg, c.rotation.width * rad_to_deg,
+              c.translation.classes, c.translation.lo, c.translation.width);
+  std::printf("  %.3f GFLOP per frame\n", double(net.flops_per_frame()) * 1e-9);
+  std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),
+              std::string(isa_name(detect_isa())).c_str(), kt.conv_name, kt.linear_name);
+}
+
+}  // namespace
+
+void add_info_command(CLI::App& app) {
+  auto opts = std::make_shared<InfoOptions>();
+  CLI::App* cmd = app.add_subcommand("info", "Print a weight file's kind, sizes, dtype, checksum and the kernel path");
+  cmd->add_option("weights", opts->weights, "weight file (.fwt)")->required();
+  cmd->add_flag("--json", opts->json, "print JSON");
+  cmd->callback([opts] { run_info(*opts); });
+}
+
+}  // namespace fusion::cli
