@@ -28,7 +28,7 @@ target_include_directories(fusion_engine SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
 
 set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
 set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
-  COMPILE_OPTIONS "-Wno-maybe-uninitialized;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
 
 # Sensor pre-processing, KITTI readers, odometry and the simulator (their own library, which needs
 # OpenCV imgcodecs; the engine library does not).

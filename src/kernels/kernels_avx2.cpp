@@ -24,6 +24,8 @@ const KernelTable table = {
     &avg_pool<Arch>,
     "f32_sigmoid__fma3_avx2",
     &sigmoid<Arch>,
+    &fma_peak<Arch>,
+    12 * 2 * xsimd::batch<float, Arch>::size,
 };
 
 }  // namespace

@@ -24,6 +24,8 @@ const KernelTable table = {
     &avg_pool<Arch>,
     "f32_sigmoid__avx512f",
     &sigmoid<Arch>,
+    &fma_peak<Arch>,
+    12 * 2 * xsimd::batch<float, Arch>::size,
 };
 
 }  // namespace

@@ -188,5 +188,21 @@ void sigmoid(const float* x, float* y, std::size_t n) {
   }
 }
 
+template <class Arch>
+[[gnu::noinline]] float fma_peak(std::size_t iterations) {
+  using batch = xsimd::batch<float, Arch>;
+  constexpr std::size_t kAcc = 12;
+  batch acc[kAcc];
+  for (std::size_t i = 0; i < kAcc; ++i) acc[i] = batch(float(i) * 1e-3f);
+  const batch a(0.999999f), b(1e-7f);
+  for (std::size_t it = 0; it < iterations; ++it) {
+#pragma GCC unroll 12
+    for (std::size_t i = 0; i < kAcc; ++i) acc[i] = xsimd::fma(acc[i], a, b);
+  }
+  batch s = acc[0];
+  for (std::size_t i = 1; i < kAcc; ++i) s += acc[i];
+  return xsimd::hadd(s);
+}
+
 }  // namespace
 }  // namespace fusion

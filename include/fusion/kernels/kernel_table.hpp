@@ -65,6 +65,11 @@ using AvgPoolFn = void (*)(const AvgPoolArgs&);
 // y[i] = 1 / (1 + exp(-x[i])) for i < n; x and y may alias.
 using SigmoidFn = void (*)(const float* x, float* y, std::size_t n);
 
+// A register-only loop of independent FMAs (12 accumulators) for `iterations` steps: the machine's
+// FMA peak for this path, as the benchmark measures it. Returns a value that depends on the work
+// so the loop cannot be optimised away.
+using FmaPeakFn = float (*)(std::size_t iterations);
+
 struct KernelTable {
   Isa isa;
   const char* conv_name;     // e.g. "f32_conv_gemm_bias_act_12x32__avx512f"
@@ -76,6 +81,8 @@ struct KernelTable {
   AvgPoolFn avg_pool;
   const char* sigmoid_name;
   SigmoidFn sigmoid;
+  FmaPeakFn fma_peak;
+  std::size_t fma_peak_flops_per_iteration;  // 12 accumulators x lanes x 2
 };
 
 // The table of one path. Calling a path the CPU cannot run is the caller's error (check

@@ -1,0 +1,244 @@
+// fusion_bench: per-frame latency of the fusion-v1 engine, in tiers (style notes):
+//   fma_peak/<isa>/threads:T       register-only FMA loop: the ceiling the other figures are read against
+//   layer/<name>/<isa>             each conv and linear layer of the paper network, 2 threads, GFLOP/s
+//                                  and share of the measured 2-thread peak
+//   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
+//   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
+//                                  so weights come from memory as on a loaded ECU
+//   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
+// Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
+// Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/linear.hpp"
+#include "fusion/network/network.hpp"
+#include "fusion/weights/weight_file.hpp"
+#include "fusion/weights/weight_writer.hpp"
+
+using namespace fusion;
+
+namespace {
+
+const WeightFile& bench_weights() {
+  static const WeightFile wf = [] {
+    if (const char* path = std::getenv("FUSION_BENCH_WEIGHTS")) return WeightFile::load(path);
+    const ModelConfig c = paper_config(ModelKind::fusion);
+    return WeightFile::parse(write_weight_file(c, random_weights(c, 1)), "paper-size random weights");
+  }();
+  return wf;
+}
+
+struct FrameData {
+  std::vector<float> scan_prev, scan_curr;
+  std::vector<std::uint8_t> image_prev, image_curr;
+  FrameInput input() const { return {scan_prev, scan_curr, image_prev, image_curr}; }
+};
+
+FrameData random_frame(const ModelConfig& c, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> range(0.0f, 80.0f);
+  FrameData f;
+  f.scan_prev.resize(c.laser_length);
+  f.scan_curr.resize(c.laser_length);
+  for (float& r : f.scan_prev) r = range(rng);
+  for (float& r : f.scan_curr) r = range(rng);
+  f.image_prev.resize(std::size_t(c.camera_height) * c.camera_width * 3);
+  f.image_curr.resize(f.image_prev.size());
+  for (auto& p : f.image_prev) p = std::uint8_t(rng());
+  for (auto& p : f.image_curr) p = std::uint8_t(rng());
+  return f;
+}
+
+double measured_peak_gflops(Isa isa, int threads) {
+  static std::map<std::pair<int, int>, double> cache;
+  const auto key = std::make_pair(int(isa), threads);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  const KernelTable& kt = kernel_table(isa);
+  const std::size_t iterations = 20'000'000;
+  double best = 0.0;
+  for (int rep = 0; rep < 3; ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    float sink = 0.0f;
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+    sink += kt.fma_peak(iterations);
+    benchmark::DoNotOptimize(sink);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    best = std::max(best, double(iterations) * double(kt.fma_peak_flops_per_iteration) * threads / s * 1e-9);
+  }
+  return cache[key] = best;
+}
+
+void bm_fma_peak(benchmark::State& state, Isa isa, int threads) {
+  const KernelTable& kt = kernel_table(isa);
+  const std::size_t iterations = 10'000'000;
+  for (auto _ : state) {
+    float sink = 0.0f;
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+    sink += kt.fma_peak(iterations);
+    benchmark::DoNotOptimize(sink);
+  }
+  state.counters["GFLOP/s"] = benchmark::Counter(double(iterations) * double(kt.fma_peak_flops_per_iteration) * threads *
+                                                     double(state.iterations()) * 1e-9,
+                                                 benchmark::Counter::kIsRate);
+}
+
+void set_frame_counters(benchmark::State& state, const Network& net) {
+  state.counters["GFLOP/s"] =
+      benchmark::Counter(double(net.flops_per_frame()) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
+}
+
+void bm_frame(benchmark::State& state, Isa isa, int threads) {
+  Network net(bench_weights(), NetworkOptions{threads, true, isa});
+  const FrameData frame = random_frame(net.config(), 7);
+  net.run(frame.input());
+  for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
+  set_frame_counters(state, net);
+  state.SetLabel(kernel_table(isa).conv_name);
+}
+
+void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
+  std::vector<std::unique_ptr<Network>> nets;
+  for (int i = 0; i < 4; ++i) nets.push_back(std::make_unique<Network>(bench_weights(), NetworkOptions{threads, true, isa}));
+  const FrameData frame = random_frame(nets[0]->config(), 7);
+  std::size_t next = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(nets[next]->run(frame.input()).translation.soft);
+    next = (next + 1) % nets.size();
+  }
+  set_frame_counters(state, *nets[0]);
+}
+
+void bm_frame_tail(benchmark::State& state, Isa isa, int threads) {
+  Network net(bench_weights(), NetworkOptions{threads, true, isa});
+  const FrameData frame = random_frame(net.config(), 7);
+  for (int i = 0; i < 10; ++i) net.run(frame.input());
+  std::vector<double> ms;
+  for (auto _ : state) {
+    ms.clear();
+    ms.reserve(1000);
+    for (int i = 0; i < 1000; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  std::sort(ms.begin(), ms.end());
+  state.counters["p50_ms"] = ms[ms.size() / 2];
+  state.counters["p99_ms"] = ms[ms.size() * 99 / 100];
+  state.counters["max_ms"] = ms.back();
+  state.counters["frames"] = double(ms.size());
+}
+
+// One conv layer of the paper network with its real shape, random weights, 2 threads.
+void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::size_t h, std::size_t w, int threads) {
+  const KernelTable& kt = kernel_table(isa);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> dist(-0.1f, 0.1f);
+  std::vector<float> weight(shape.out_channels * shape.in_channels * shape.kernel_h * shape.kernel_w), bias(shape.out_channels);
+  for (float& x : weight) x = dist(rng);
+  const Conv2d conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f);
+  const std::size_t ho = conv_output_size(h, shape.kernel_h, shape.stride_h, shape.pad_h);
+  const std::size_t wo = conv_output_size(w, shape.kernel_w, shape.stride_w, shape.pad_w);
+  const std::size_t in_stride = (w + 2 * shape.pad_w) * shape.in_channels;
+  AlignedFloats in((h + 2 * shape.pad_h) * in_stride), out(ho * wo * shape.out_channels);
+  for (std::size_t i = 0; i < in.size(); ++i) in[i] = dist(rng);
+  const ImageView iv{in.data() + shape.pad_h * in_stride + shape.pad_w * shape.in_channels, h, w, shape.in_channels, in_stride};
+  const ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
+  for (auto _ : state) {
+    conv.run(iv, ov, threads);
+    benchmark::ClobberMemory();
+  }
+  const double flops = double(conv.flops(ho, wo));
+  const double gflops_rate = flops * double(state.iterations()) * 1e-9;
+  state.counters["GFLOP/s"] = benchmark::Counter(gflops_rate, benchmark::Counter::kIsRate);
+  state.counters["GFLOP"] = flops * 1e-9;
+  state.counters["peak_GFLOP/s"] = measured_peak_gflops(isa, threads);
+}
+
+void bm_linear_layer(benchmark::State& state, Isa isa, std::size_t out, std::size_t in, int threads) {
+  const KernelTable& kt = kernel_table(isa);
+  std::vector<float> weight(out * in, 0.01f), bias(out, 0.0f), x(in, 1.0f), y(out);
+  const Linear lin(kt, out, in, weight.data(), bias.data(), Activation::relu);
+  for (auto _ : state) {
+    lin.run(x.data(), y.data(), threads);
+    benchmark::ClobberMemory();
+  }
+  state.counters["GFLOP/s"] = benchmark::Counter(2.0 * double(out * in) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
+  state.counters["GB/s"] = benchmark::Counter(4.0 * double(out * in) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
+}
+
+void register_all() {
+  const ModelConfig c = bench_weights().config();
+  for (Isa isa : runnable_isas()) {
+    if (isa == Isa::sse2 && !std::getenv("FUSION_BENCH_SSE2")) continue;  // the fallback is not a product path
+    const std::string n(isa_name(isa));
+    for (int t : {1, 2}) {
+      benchmark::RegisterBenchmark(("fma_peak/" + n + "/threads:" + std::to_string(t)).c_str(), bm_fma_peak, isa, t)
+          ->Unit(benchmark::kMillisecond)->UseRealTime();
+      benchmark::RegisterBenchmark(("frame/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t)
+          ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+      benchmark::RegisterBenchmark(("frame_cold/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_cold, isa, t)
+          ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+    }
+    benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:2").c_str(), bm_frame_tail, isa, 2)
+        ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+    if (c.has_camera()) {
+      std::size_t h = c.camera_height, w = c.camera_width, cin = c.camera_channels;
+      for (std::size_t i = 0; i < kCameraConvCount; ++i) {
+        const CameraConvSpec& s = c.camera_convs[i];
+        const Conv2dShape shape{cin, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding};
+        benchmark::RegisterBenchmark(("layer/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(), bm_conv_layer,
+                                     isa, shape, h, w, 2)
+            ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        h = conv_output_size(h, s.kernel, s.stride, s.padding);
+        w = conv_output_size(w, s.kernel, s.stride, s.padding);
+        cin = s.out_channels;
+      }
+      benchmark::RegisterBenchmark(("layer/camera.fc/" + n).c_str(), bm_linear_layer, isa, std::size_t(c.camera_features),
+                                   h * w * cin, 2)
+          ->Unit(benchmark::kMicrosecond)->UseRealTime();
+    }
+    if (c.has_laser()) {
+      std::size_t length = c.laser_length, cin = c.laser_channels;
+      const auto sizes = laser_layer_sizes(c);
+      for (std::size_t i = 0; i < kLaserConvCount; ++i) {
+        const LaserConvSpec& s = c.laser_convs[i];
+        const Conv2dShape shape{cin, s.out_channels, 1, s.kernel, 1, s.stride, 0, s.padding};
+        benchmark::RegisterBenchmark(("layer/laser.conv" + std::to_string(i + 1) + "/" + n).c_str(), bm_conv_layer, isa,
+                                     shape, std::size_t(1), length, 2)
+            ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        length = sizes[i].width;
+        cin = s.out_channels;
+      }
+      benchmark::RegisterBenchmark(("layer/laser.fc/" + n).c_str(), bm_linear_layer, isa, std::size_t(c.laser_features),
+                                   length * cin, 2)
+          ->Unit(benchmark::kMicrosecond)->UseRealTime();
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::AddCustomContext("weights", std::getenv("FUSION_BENCH_WEIGHTS") ? std::getenv("FUSION_BENCH_WEIGHTS")
+                                                                             : "paper-size random weights (seed 1)");
+  benchmark::AddCustomContext("kernel_path_detected", std::string(isa_name(detect_isa())));
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

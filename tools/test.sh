@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The project's test command (README; .ci/run calls it): installs the Debian packages, builds in
+# Release, runs every ctest suite (kernels and golden parity on every kernel path this CPU has,
+# the AVX2 path again under `qemu-x86_64 -cpu Haswell`, the weight-file corruption sweep, the
+# exporter-to-engine parity on fresh PyTorch exports, paper size included), then builds the
+# libFuzzer targets with clang and runs each for a bounded time.
+#   FUSION_FUZZ_SECONDS  seconds per fuzz target (default 60; 0 skips fuzzing)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+tools/install_deps.sh
+jobs=$(nproc)
+
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j"$jobs"
+(cd build && ctest --output-on-failure -j1)
+
+fuzz_seconds=${FUSION_FUZZ_SECONDS:-60}
+if [ "$fuzz_seconds" -gt 0 ]; then
+  CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DFUSION_BUILD_FUZZ=ON \
+      -DFUSION_BUILD_TESTS=OFF -DFUSION_BUILD_BENCH=OFF -DFUSION_BUILD_TOOLS=OFF
+  cmake --build build-fuzz -j"$jobs"
+  for target in build-fuzz/fuzz/fuzz_*; do
+    name=$(basename "$target")
+    corpus=fuzz/corpus/${name#fuzz_}
+    work=$(mktemp -d)
+    echo "fuzzing $name for ${fuzz_seconds}s (seed corpus $corpus)"
+    "$target" -max_total_time="$fuzz_seconds" -rss_limit_mb=2048 -print_final_stats=1 "$work" "$corpus" 2>&1 | tail -n 3
+    rm -rf "$work"
+  done
+fi
+echo "tools/test.sh: all tests passed"
