@@ -31,6 +31,8 @@ endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/data_tests.cmake OPTIONAL)
 
 # PyTorch -> exporter -> engine parity on fresh random checkpoints (skipped without torch).
+if(TARGET fusion)
 add_test(NAME python_export_parity COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_export_parity.sh $<TARGET_FILE:fusion>)
 add_test(NAME python_export_parity_paper COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_export_parity.sh $<TARGET_FILE:fusion> --paper)
 set_tests_properties(python_export_parity python_export_parity_paper PROPERTIES SKIP_RETURN_CODE 77)
+endif()
