@@ -36,3 +36,9 @@ add_test(NAME python_export_parity COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_ex
 add_test(NAME python_export_parity_paper COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_export_parity.sh $<TARGET_FILE:fusion> --paper)
 set_tests_properties(python_export_parity python_export_parity_paper PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# No heap allocation per frame after warm-up (a binary of its own: it interposes malloc).
+add_executable(fusion_no_allocation_test test_no_allocation.cpp)
+target_compile_definitions(fusion_no_allocation_test PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(fusion_no_allocation_test PRIVATE fusion_engine)
+add_test(NAME no_allocation_per_frame COMMAND fusion_no_allocation_test)

@@ -50,32 +50,47 @@ void Conv2d::run(const ImageView& input, const ImageView& output, int threads) c
   const std::size_t m_total = ho * wo;
   const std::size_t m_tiles = (m_total + mr - 1) / mr;
   const std::size_t n_tiles = (shape_.out_channels + nr - 1) / nr;
-  const long tiles = static_cast<long>(m_tiles * n_tiles);
+  const std::size_t tiles = m_tiles * n_tiles;
   const std::size_t cin = shape_.in_channels;
   const std::size_t row_run = shape_.kernel_w * cin;
   const std::size_t sh = shape_.stride_h, sw = shape_.stride_w;
   // Pixel (0,0)'s receptive field starts at the top-left of the padded border.
   const float* origin = input.data - shape_.pad_h * input.row_stride - shape_.pad_w * cin;
 
-#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1 && tiles > 1)
-  for (long t = 0; t < tiles; ++t) {
-    const std::size_t nt = static_cast<std::size_t>(t) / m_tiles;
-    const std::size_t mt = static_cast<std::size_t>(t) % m_tiles;
-    const std::size_t m0 = mt * mr;
-    const std::size_t m_valid = m_total - m0 < mr ? m_total - m0 : mr;
-    const std::size_t n0 = nt * nr;
-    const std::size_t n_valid = shape_.out_channels - n0 < nr ? shape_.out_channels - n0 : nr;
+  auto run_tiles = [&](std::size_t begin, std::size_t end) {
     const float* a_rows[kMaxMr];
     float* c_rows[kMaxMr];
-    for (std::size_t i = 0; i < mr; ++i) {
-      const std::size_t m = m0 + (i < m_valid ? i : m_valid - 1);
-      const std::size_t oh = m / wo, ow = m % wo;
-      a_rows[i] = origin + oh * sh * input.row_stride + ow * sw * cin;
-      c_rows[i] = output.data + oh * output.row_stride + ow * output.channels + n0;
+    for (std::size_t t = begin; t < end; ++t) {
+      const std::size_t nt = t / m_tiles;
+      const std::size_t mt = t % m_tiles;
+      const std::size_t m0 = mt * mr;
+      const std::size_t m_valid = m_total - m0 < mr ? m_total - m0 : mr;
+      const std::size_t n0 = nt * nr;
+      const std::size_t n_valid = shape_.out_channels - n0 < nr ? shape_.out_channels - n0 : nr;
+      for (std::size_t i = 0; i < mr; ++i) {
+        const std::size_t m = m0 + (i < m_valid ? i : m_valid - 1);
+        const std::size_t oh = m / wo, ow = m % wo;
+        a_rows[i] = origin + oh * sh * input.row_stride + ow * sw * cin;
+        c_rows[i] = output.data + oh * output.row_stride + ow * output.channels + n0;
+      }
+      ConvTileArgs args{a_rows, shape_.kernel_h, row_run, input.row_stride,
+                        packed_.data() + nt * panel_floats_, c_rows, m_valid, n_valid, activation_, slope_};
+      kt.conv_tile(args);
     }
-    ConvTileArgs args{a_rows, shape_.kernel_h, row_run, input.row_stride,
-                      packed_.data() + nt * panel_floats_, c_rows, m_valid, n_valid, activation_, slope_};
-    kt.conv_tile(args);
+  };
+  // One thread: no OpenMP region at all (a serialised region allocates its team every time).
+  // Several: always the full team, each thread a contiguous block of tiles (N-major, so mostly
+  // one weight panel per thread); a constant team size lets libgomp reuse its team, so the frame
+  // loop allocates nothing.
+  if (threads <= 1) {
+    run_tiles(0, tiles);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
+    run_tiles(tiles * t / nt, tiles * (t + 1) / nt);
   }
 }
 

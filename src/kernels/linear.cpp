@@ -19,17 +19,22 @@ void Linear::run(const float* x, float* y, int threads) const {
   // Rows in groups of 4; each thread takes a contiguous range. Per-row arithmetic does not depend
   // on the split, so results are identical for any thread count.
   const std::size_t groups = (out_ + 3) / 4;
-  const int team = threads > 1 && groups > 1 ? threads : 1;
-#pragma omp parallel num_threads(team) if (team > 1)
+  auto run_groups = [&](std::size_t g0, std::size_t g1) {
+    const std::size_t r0 = g0 * 4, r1 = g1 * 4 < out_ ? g1 * 4 : out_;
+    if (r0 >= r1) return;
+    LinearArgs args{weight_.data(), in_, x, in_, bias_.data(), y, r0, r1, activation_, slope_};
+    kernels_->linear(args);
+  };
+  // As in Conv2d::run: no region for one thread, the full team otherwise (no per-frame allocation).
+  if (threads <= 1) {
+    run_groups(0, groups);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
   {
     const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
     const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
-    const std::size_t g0 = groups * t / nt, g1 = groups * (t + 1) / nt;
-    const std::size_t r0 = g0 * 4, r1 = g1 * 4 < out_ ? g1 * 4 : out_;
-    if (r0 < r1) {
-      LinearArgs args{weight_.data(), in_, x, in_, bias_.data(), y, r0, r1, activation_, slope_};
-      kernels_->linear(args);
-    }
+    run_groups(groups * t / nt, groups * (t + 1) / nt);
   }
 }
 

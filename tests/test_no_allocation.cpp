@@ -1,0 +1,85 @@
+// No heap allocation per frame after warm-up: malloc and friends are interposed (glibc lets an
+// executable define them; operator new goes through malloc) and counted over a loop of frames,
+// for every model kind and kernel path, with 1 and 2 threads. A separate binary, so the counter
+// sees nothing but the engine.
+#include <dlfcn.h>
+#include <malloc.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "fusion/network/network.hpp"
+#include "fusion/weights/golden_file.hpp"
+#include "fusion/weights/weight_file.hpp"
+
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* __libc_calloc(std::size_t, std::size_t);
+extern "C" void* __libc_realloc(void*, std::size_t);
+extern "C" void* __libc_memalign(std::size_t, std::size_t);
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+inline void count() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t n) {
+  count();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t a, std::size_t b) {
+  count();
+  return __libc_calloc(a, b);
+}
+void* realloc(void* p, std::size_t n) {
+  count();
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) {
+  count();
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) {
+  count();
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
+  count();
+  *out = __libc_memalign(alignment, n);
+  return *out ? 0 : 12;
+}
+}
+
+int main() {
+  const std::string dir = FUSION_TEST_DATA_DIR "/golden/";
+  int failures = 0;
+  for (const char* name : {"tiny_fusion", "tiny_laser", "tiny_camera"}) {
+    const fusion::WeightFile wf = fusion::WeightFile::load(dir + name + ".fwt");
+    const fusion::GoldenFile golden = fusion::load_golden_file(dir + name + "_golden.bin");
+    for (fusion::Isa isa : fusion::runnable_isas())
+      for (int threads : {1, 2}) {
+        fusion::Network net(wf, fusion::NetworkOptions{threads, true, isa});
+        const auto& gc = golden.cases[0];
+        const fusion::FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
+        for (int i = 0; i < 3; ++i) net.run(in);  // warm-up: OpenMP creates its team here
+        g_allocations = 0;
+        g_counting = true;
+        double sink = 0;
+        for (int i = 0; i < 100; ++i) sink += net.run(in).translation.soft;
+        g_counting = false;
+        const long n = g_allocations.load();
+        std::printf("%-12s %-7s threads %d: %ld heap allocations in 100 frames (sink %.3f)\n", name,
+                    std::string(fusion::isa_name(isa)).c_str(), threads, n, sink);
+        failures += n != 0;
+      }
+  }
+  if (failures) std::printf("FAIL: %d configurations allocated per frame\n", failures);
+  return failures ? 1 : 0;
+}
