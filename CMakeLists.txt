@@ -17,6 +17,7 @@ option(FUSION_BUILD_TESTS "Build the doctest suite" ON)
 option(FUSION_BUILD_BENCH "Build fusion_bench (Google Benchmark)" ON)
 option(FUSION_BUILD_TOOLS "Build the fusion command-line tool" ON)
 option(FUSION_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(FUSION_BUILD_DATA "Build the sensor/data library and its tools (needs OpenCV imgcodecs)" ON)
 option(FUSION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(FUSION_SANITIZE)

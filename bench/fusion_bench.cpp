@@ -105,7 +105,7 @@ void bm_frame(benchmark::State& state, Isa isa, int threads) {
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
   set_frame_counters(state, net);
-  state.SetLabel(kernel_table(isa).conv_name);
+  state.SetLabel(kernel_table(isa).conv[0].name);
 }
 
 void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
@@ -165,6 +165,9 @@ void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::siz
   state.counters["GFLOP/s"] = benchmark::Counter(gflops_rate, benchmark::Counter::kIsRate);
   state.counters["GFLOP"] = flops * 1e-9;
   state.counters["peak_GFLOP/s"] = measured_peak_gflops(isa, threads);
+  state.counters["share_of_peak"] =
+      benchmark::Counter(flops * double(state.iterations()) * 1e-9 / measured_peak_gflops(isa, threads), benchmark::Counter::kIsRate);
+  state.SetLabel(conv_variant_for(kt, ho * wo).name);
 }
 
 void bm_linear_layer(benchmark::State& state, Isa isa, std::size_t out, std::size_t in, int threads) {

@@ -32,4 +32,6 @@ set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
 
 # Sensor pre-processing, KITTI readers, odometry and the simulator (their own library, which needs
 # OpenCV imgcodecs; the engine library does not).
-include(${CMAKE_CURRENT_SOURCE_DIR}/data_library.cmake OPTIONAL)
+if(FUSION_BUILD_DATA)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/data_library.cmake OPTIONAL)
+endif()

@@ -28,7 +28,9 @@ if(QEMU_X86_64)
 endif()
 
 # Tests of the data library (readers, pre-processing, odometry, simulator).
-include(${CMAKE_CURRENT_SOURCE_DIR}/data_tests.cmake OPTIONAL)
+if(FUSION_BUILD_DATA)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/data_tests.cmake OPTIONAL)
+endif()
 
 # PyTorch -> exporter -> engine parity on fresh random checkpoints (skipped without torch).
 if(TARGET fusion)

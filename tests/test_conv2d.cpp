@@ -44,7 +44,7 @@ void check_conv(const KernelTable& kt, const ConvCase& c, int threads, std::uint
   std::size_t touched_border = 0, interior = 0;
   for (std::size_t i = 0; i < out.storage.size(); ++i) touched_border += out.storage[i] != 12345.0f;
   interior = ho * wo * c.cout;
-  INFO(kt.conv_name, " cin=", c.cin, " cout=", c.cout, " h=", c.h, " w=", c.w, " k=", c.kh, "x", c.kw, " s=", c.sh,
+  INFO(conv_variant_for(kt, ho * wo).name, " cin=", c.cin, " cout=", c.cout, " h=", c.h, " w=", c.w, " k=", c.kh, "x", c.kw, " s=", c.sh,
        " p=", c.ph, " threads=", threads);
   CHECK(bad == 0);
   CHECK(touched_border == interior);
@@ -89,7 +89,7 @@ TEST_CASE("conv2d results do not depend on the thread count") {
     conv.run(in.view, one.view, 1);
     conv.run(in.view, two.view, 2);
     conv.run(in.view, three.view, 3);
-    INFO(kt.conv_name);
+    INFO(isa_name(isa));
     CHECK(std::memcmp(one.storage.data(), two.storage.data(), one.storage.size() * 4) == 0);
     CHECK(std::memcmp(one.storage.data(), three.storage.data(), one.storage.size() * 4) == 0);
   }
@@ -98,7 +98,9 @@ TEST_CASE("conv2d results do not depend on the thread count") {
 TEST_CASE("conv micro-kernel: every m in 1..MR, n in 1..NR, several K, exact on powers of two") {
   for (Isa isa : runnable_isas()) {
     const KernelTable& kt = kernel_table(isa);
-    const std::size_t mr = kt.mr, nr = kt.nr;
+    for (std::size_t vi = 0; vi < kt.conv_count; ++vi) {
+    const ConvVariant& variant = kt.conv[vi];
+    const std::size_t mr = variant.mr, nr = kt.nr;
     for (std::size_t kernel_rows : {1, 3})
       for (std::size_t row_run : {1, 2, 7, 16, 33}) {
         const std::size_t k_total = kernel_rows * row_run;
@@ -122,7 +124,7 @@ TEST_CASE("conv micro-kernel: every m in 1..MR, n in 1..NR, several K, exact on 
               a_rows[i] = a.data() + src * a_row_floats;
               c_rows[i] = c.data() + i * (nr + 1);
             }
-            kt.conv_tile({a_rows, kernel_rows, row_run, row_stride, panel.data(), c_rows, m_valid, n_valid,
+            variant.tile({a_rows, kernel_rows, row_run, row_stride, panel.data(), c_rows, m_valid, n_valid,
                           Activation::none, 0.0f});
             std::size_t bad = 0;
             for (std::size_t i = 0; i < mr; ++i)
@@ -136,11 +138,21 @@ TEST_CASE("conv micro-kernel: every m in 1..MR, n in 1..NR, several K, exact on 
                 }
                 bad += double(c[i * (nr + 1) + j]) != want;
               }
-            INFO(kt.conv_name, " m=", m_valid, " n=", n_valid, " kernel_rows=", kernel_rows, " row_run=", row_run);
+            INFO(variant.name, " m=", m_valid, " n=", n_valid, " kernel_rows=", kernel_rows, " row_run=", row_run);
             REQUIRE(bad == 0);
           }
       }
+    }
   }
+}
+
+TEST_CASE("conv variant choice wastes the fewest rows") {
+  const KernelTable& kt = kernel_table(Isa::avx512);  // choosing needs no AVX-512 instruction
+  CHECK(conv_variant_for(kt, 64 * 208).mr == 13);
+  CHECK(conv_variant_for(kt, 4 * 13).mr == 13);
+  CHECK(conv_variant_for(kt, 2 * 7).mr == 7);
+  CHECK(conv_variant_for(kt, 24).mr == 12);
+  CHECK(conv_variant_for(kernel_table(Isa::sse2), 14).mr == 4);
 }
 
 TEST_CASE("conv_output_size follows PyTorch's floor arithmetic") {

@@ -43,8 +43,13 @@ TEST_CASE("kernel tables name their paths") {
   for (Isa isa : runnable_isas()) {
     const KernelTable& kt = kernel_table(isa);
     CHECK(kt.isa == isa);
-    CHECK(kt.mr >= 1);
-    CHECK(kt.mr <= 16);
+    REQUIRE(kt.conv_count >= 1);
+    REQUIRE(kt.conv_count <= kMaxConvVariants);
+    for (std::size_t i = 0; i < kt.conv_count; ++i) {
+      CHECK(kt.conv[i].mr >= 1);
+      CHECK(kt.conv[i].mr <= kMaxMr);
+      if (i > 0) CHECK(kt.conv[i].mr < kt.conv[i - 1].mr);
+    }
     CHECK(kt.nr % 4 == 0);
   }
   CHECK(runnable_isas().back() == Isa::sse2);

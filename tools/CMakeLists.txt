@@ -11,4 +11,6 @@ add_executable(fusion
 target_link_libraries(fusion PRIVATE fusion_engine CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # Subcommands over sensor data (scan, prep, sim, ...) are added by this file when present.
-include(${CMAKE_CURRENT_SOURCE_DIR}/fusion/data_commands.cmake OPTIONAL)
+if(FUSION_BUILD_DATA)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/fusion/data_commands.cmake OPTIONAL)
+endif()

@@ -6,10 +6,6 @@
 #include <stdexcept>
 
 namespace fusion {
-namespace {
-constexpr std::size_t kMaxMr = 16;
-}
-
 std::size_t conv_output_size(std::size_t in, std::size_t kernel, std::size_t stride, std::size_t pad) {
   if (stride == 0 || in + 2 * pad < kernel) return 0;
   return (in + 2 * pad - kernel) / stride + 1;
@@ -18,7 +14,8 @@ std::size_t conv_output_size(std::size_t in, std::size_t kernel, std::size_t str
 Conv2d::Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
                Activation activation, float slope)
     : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope) {
-  if (kernels.mr > kMaxMr) throw std::logic_error("Conv2d: tile MR larger than kMaxMr");
+  for (std::size_t i = 0; i < kernels.conv_count; ++i)
+    if (kernels.conv[i].mr > kMaxMr) throw std::logic_error("Conv2d: tile MR larger than kMaxMr");
   const std::size_t nr = kernels.nr;
   const std::size_t cin = shape.in_channels, cout = shape.out_channels;
   const std::size_t kh = shape.kernel_h, kw = shape.kernel_w;
@@ -45,9 +42,10 @@ Conv2d::Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float
 
 void Conv2d::run(const ImageView& input, const ImageView& output, int threads) const {
   const KernelTable& kt = *kernels_;
-  const std::size_t mr = kt.mr, nr = kt.nr;
   const std::size_t ho = output.height, wo = output.width;
   const std::size_t m_total = ho * wo;
+  const ConvVariant& variant = conv_variant_for(kt, m_total);
+  const std::size_t mr = variant.mr, nr = kt.nr;
   const std::size_t m_tiles = (m_total + mr - 1) / mr;
   const std::size_t n_tiles = (shape_.out_channels + nr - 1) / nr;
   const std::size_t tiles = m_tiles * n_tiles;
@@ -75,7 +73,7 @@ void Conv2d::run(const ImageView& input, const ImageView& output, int threads) c
       }
       ConvTileArgs args{a_rows, shape_.kernel_h, row_run, input.row_stride,
                         packed_.data() + nt * panel_floats_, c_rows, m_valid, n_valid, activation_, slope_};
-      kt.conv_tile(args);
+      variant.tile(args);
     }
   };
   // One thread: no OpenMP region at all (a serialised region allocates its team every time).

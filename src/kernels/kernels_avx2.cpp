@@ -1,5 +1,5 @@
 // The avx2 kernel path: the micro-kernel templates of kernels_impl.hpp instantiated for
-// xsimd::fma3<xsimd::avx2>, 6x16 conv tiles. Compiled with -mavx2 -mfma -mf16c (x86-64-v3); exports only
+// xsimd::fma3<xsimd::avx2>, conv tiles of 6x16, 4x16. Compiled with -mavx2 -mfma -mf16c (x86-64-v3); exports only
 // kernel_table_avx2().
 #include <xsimd/xsimd.hpp>
 
@@ -9,15 +9,16 @@ namespace fusion {
 namespace {
 
 using Arch = xsimd::fma3<xsimd::avx2>;
-constexpr std::size_t kMr = 6;
 constexpr std::size_t kVectors = 2;  // NR = 16 floats
 
 const KernelTable table = {
     Isa::avx2,
-    "f32_conv_gemm_bias_act_6x16__fma3_avx2",
-    kMr,
     kVectors * xsimd::batch<float, Arch>::size,
-    &conv_tile<Arch, kMr, kVectors>,
+    {
+     {"f32_conv_gemm_bias_act_6x16__fma3_avx2", 6, &conv_tile<Arch, 6, kVectors>},
+     {"f32_conv_gemm_bias_act_4x16__fma3_avx2", 4, &conv_tile<Arch, 4, kVectors>},
+    },
+    2,
     "f32_linear_bias_act_4rows__fma3_avx2",
     &linear_rows<Arch>,
     "f32_avg_pool__fma3_avx2",

@@ -1,5 +1,5 @@
 // The avx512 kernel path: the micro-kernel templates of kernels_impl.hpp instantiated for
-// xsimd::avx512f, 12x32 conv tiles. Compiled with -mavx512f and friends; exports only
+// xsimd::avx512f, conv tiles of 13x32, 12x32, 7x32. Compiled with -mavx512f and friends; exports only
 // kernel_table_avx512().
 #include <xsimd/xsimd.hpp>
 
@@ -9,15 +9,17 @@ namespace fusion {
 namespace {
 
 using Arch = xsimd::avx512f;
-constexpr std::size_t kMr = 12;
 constexpr std::size_t kVectors = 2;  // NR = 32 floats
 
 const KernelTable table = {
     Isa::avx512,
-    "f32_conv_gemm_bias_act_12x32__avx512f",
-    kMr,
     kVectors * xsimd::batch<float, Arch>::size,
-    &conv_tile<Arch, kMr, kVectors>,
+    {
+     {"f32_conv_gemm_bias_act_13x32__avx512f", 13, &conv_tile<Arch, 13, kVectors>},
+     {"f32_conv_gemm_bias_act_12x32__avx512f", 12, &conv_tile<Arch, 12, kVectors>},
+     {"f32_conv_gemm_bias_act_7x32__avx512f", 7, &conv_tile<Arch, 7, kVectors>},
+    },
+    3,
     "f32_linear_bias_act_4rows__avx512f",
     &linear_rows<Arch>,
     "f32_avg_pool__avx512f",

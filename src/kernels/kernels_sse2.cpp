@@ -1,5 +1,5 @@
 // The sse2 kernel path: the micro-kernel templates of kernels_impl.hpp instantiated for
-// xsimd::sse2, 4x8 conv tiles. Compiled with the x86-64 baseline (no extra flags); exports only
+// xsimd::sse2, conv tiles of 4x8. Compiled with the x86-64 baseline (no extra flags); exports only
 // kernel_table_sse2().
 #include <xsimd/xsimd.hpp>
 
@@ -9,15 +9,15 @@ namespace fusion {
 namespace {
 
 using Arch = xsimd::sse2;
-constexpr std::size_t kMr = 4;
 constexpr std::size_t kVectors = 2;  // NR = 8 floats
 
 const KernelTable table = {
     Isa::sse2,
-    "f32_conv_gemm_bias_act_4x8__sse2",
-    kMr,
     kVectors * xsimd::batch<float, Arch>::size,
-    &conv_tile<Arch, kMr, kVectors>,
+    {
+     {"f32_conv_gemm_bias_act_4x8__sse2", 4, &conv_tile<Arch, 4, kVectors>},
+    },
+    1,
     "f32_linear_bias_act_4rows__sse2",
     &linear_rows<Arch>,
     "f32_avg_pool__sse2",

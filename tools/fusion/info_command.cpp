@@ -12,6 +12,12 @@
 namespace fusion::cli {
 namespace {
 
+std::string conv_names(const KernelTable& kt) {
+  std::string names;
+  for (std::size_t i = 0; i < kt.conv_count; ++i) names += (i ? ", " : "") + std::string(kt.conv[i].name);
+  return names;
+}
+
 struct InfoOptions {
   std::string weights;
   bool json = false;
@@ -68,7 +74,7 @@ void run_info(const InfoOptions& o) {
   j["gflop_per_frame"] = double(net.flops_per_frame()) * 1e-9;
   j["kernel_path"] = {{"isa", std::string(isa_name(isa))},
                       {"detected", std::string(isa_name(detect_isa()))},
-                      {"conv", kt.conv_name},
+                      {"conv", conv_names(kt)},
                       {"linear", kt.linear_name},
                       {"avg_pool", kt.avg_pool_name},
                       {"sigmoid", kt.sigmoid_name}};
@@ -109,7 +115,7 @@ void run_info(const InfoOptions& o) {
               c.translation.classes, c.translation.lo, c.translation.width);
   std::printf("  %.3f GFLOP per frame\n", double(net.flops_per_frame()) * 1e-9);
   std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),
-              std::string(isa_name(detect_isa())).c_str(), kt.conv_name, kt.linear_name);
+              std::string(isa_name(detect_isa())).c_str(), conv_names(kt).c_str(), kt.linear_name);
 }
 
 }  // namespace

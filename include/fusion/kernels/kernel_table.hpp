@@ -70,11 +70,20 @@ using SigmoidFn = void (*)(const float* x, float* y, std::size_t n);
 // so the loop cannot be optimised away.
 using FmaPeakFn = float (*)(std::size_t iterations);
 
+// One conv micro-kernel: MR rows x the table's NR columns.
+struct ConvVariant {
+  const char* name;  // e.g. "f32_conv_gemm_bias_act_13x32__avx512f"
+  std::size_t mr;
+  ConvTileFn tile;
+};
+inline constexpr std::size_t kMaxConvVariants = 4;
+inline constexpr std::size_t kMaxMr = 16;
+
 struct KernelTable {
   Isa isa;
-  const char* conv_name;     // e.g. "f32_conv_gemm_bias_act_12x32__avx512f"
-  std::size_t mr, nr;        // conv tile
-  ConvTileFn conv_tile;
+  std::size_t nr;                          // conv tile columns, common to all variants
+  ConvVariant conv[kMaxConvVariants];      // largest MR first
+  std::size_t conv_count;
   const char* linear_name;
   LinearFn linear;
   const char* avg_pool_name;
@@ -84,6 +93,10 @@ struct KernelTable {
   FmaPeakFn fma_peak;
   std::size_t fma_peak_flops_per_iteration;  // 12 accumulators x lanes x 2
 };
+
+// The conv variant that wastes the fewest rows on M output pixels (ceil(M / MR) * MR), the larger
+// MR on a tie: 13 divides every camera layer's M of the paper network, 7 its conv6 (M = 14).
+const ConvVariant& conv_variant_for(const KernelTable& table, std::size_t m);
 
 // The table of one path. Calling a path the CPU cannot run is the caller's error (check
 // runnable_isas() first).
