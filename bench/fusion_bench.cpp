@@ -3,6 +3,7 @@
 //   layer/<name>/<isa>             each conv and linear layer of the paper network, 2 threads, GFLOP/s
 //                                  and share of the measured 2-thread peak
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
+//   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
 //   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
@@ -99,8 +100,8 @@ void set_frame_counters(benchmark::State& state, const Network& net) {
       benchmark::Counter(double(net.flops_per_frame()) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
 }
 
-void bm_frame(benchmark::State& state, Isa isa, int threads) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa});
+void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision) {
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision});
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
@@ -190,8 +191,12 @@ void register_all() {
     for (int t : {1, 2}) {
       benchmark::RegisterBenchmark(("fma_peak/" + n + "/threads:" + std::to_string(t)).c_str(), bm_fma_peak, isa, t)
           ->Unit(benchmark::kMillisecond)->UseRealTime();
-      benchmark::RegisterBenchmark(("frame/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t)
+      benchmark::RegisterBenchmark(("frame/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t, Precision::f32)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+      if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
+        benchmark::RegisterBenchmark(("frame_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
+                                     Precision::bf16)
+            ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
       benchmark::RegisterBenchmark(("frame_cold/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_cold, isa, t)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     }

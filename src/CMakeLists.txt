@@ -6,6 +6,8 @@ add_library(fusion_engine
   kernels/kernels_sse2.cpp
   kernels/kernels_avx2.cpp
   kernels/kernels_avx512.cpp
+  kernels/kernels_avx512_bf16.cpp
+  kernels/conv2d_bf16.cpp
   kernels/conv2d.cpp
   kernels/linear.cpp
   kernels/avg_pool.cpp
@@ -27,6 +29,8 @@ target_link_libraries(fusion_engine PUBLIC OpenMP::OpenMP_CXX)
 target_include_directories(fusion_engine SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
 
 set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
+set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
 set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
 
@@ -35,3 +39,6 @@ set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
 if(FUSION_BUILD_DATA)
   include(${CMAKE_CURRENT_SOURCE_DIR}/data_library.cmake OPTIONAL)
 endif()
+
+# The synthetic sequence generator (fusion sim).
+include(${CMAKE_CURRENT_SOURCE_DIR}/sim_library.cmake OPTIONAL)

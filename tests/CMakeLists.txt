@@ -17,7 +17,7 @@ target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest)
 
 add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*)
 add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
-add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*)
+add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16*)
 add_test(NAME ordinal COMMAND fusion_tests --test-case=*classes and decoding*)
 add_test(NAME all_tests_listed COMMAND fusion_tests)
 

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "fusion/kernels/conv2d_bf16.hpp"
 #include "fusion/network/network.hpp"
 #include "fusion/weights/golden_file.hpp"
 #include "fusion/weights/weight_file.hpp"
@@ -58,4 +59,29 @@ TEST_CASE("network output is bit-identical for 1 and 2 threads") {
       CHECK(std::memcmp(a.data(), b.translation.logits.data(), a.size() * 4) == 0);
     }
   }
+}
+
+TEST_CASE("bf16 precision: close to PyTorch where AVX512_BF16 exists, a clear refusal elsewhere") {
+  const std::string dir = test_data_dir() + "/golden/";
+  const WeightFile wf = WeightFile::load(dir + "tiny_fusion.fwt");
+  const GoldenFile golden = load_golden_file(dir + "tiny_fusion_golden.bin");
+  if (bf16_kernels() == nullptr) {
+    CHECK_THROWS_WITH_AS(Network(wf, NetworkOptions{2, true, detect_isa(), Precision::bf16}),
+                         doctest::Contains("precision bf16: expected a CPU with AVX512_BF16"), std::invalid_argument);
+    return;
+  }
+  CHECK_THROWS_AS(Network(wf, NetworkOptions{2, true, Isa::avx2, Precision::bf16}), std::invalid_argument);
+  Network net(wf, NetworkOptions{2, true, Isa::avx512, Precision::bf16});
+  for (const auto& r : compare_golden(net, golden)) {
+    INFO("bf16 parity: rotation ", r.rotation_error, ", translation ", r.translation_error);
+    CHECK(r.worst() <= 5e-2);  // bf16 keeps 8 significant bits; measured 1.3e-2 on this fixture
+    CHECK(r.worst() > 0.0);    // and it really ran in reduced precision
+  }
+}
+
+TEST_CASE("bf16 conversion rounds to nearest even") {
+  CHECK(float_to_bf16(1.0f) == 0x3f80);
+  CHECK(bf16_to_float(float_to_bf16(1.0f + 1.0f / 256)) == 1.0f);            // tie, even stays
+  CHECK(bf16_to_float(float_to_bf16(1.0f + 3.0f / 256)) == 1.0f + 4.0f / 256);  // tie, odd rounds up
+  CHECK(bf16_to_float(float_to_bf16(-2.5f)) == -2.5f);
 }

@@ -64,8 +64,12 @@ int main() {
     const fusion::WeightFile wf = fusion::WeightFile::load(dir + name + ".fwt");
     const fusion::GoldenFile golden = fusion::load_golden_file(dir + name + "_golden.bin");
     for (fusion::Isa isa : fusion::runnable_isas())
-      for (int threads : {1, 2}) {
-        fusion::Network net(wf, fusion::NetworkOptions{threads, true, isa});
+      for (int threads : {1, 2})
+      for (fusion::Precision precision : {fusion::Precision::f32, fusion::Precision::bf16}) {
+        if (precision == fusion::Precision::bf16 && (isa != fusion::Isa::avx512 || !fusion::bf16_kernels() ||
+                                                     !wf.config().has_camera()))
+          continue;
+        fusion::Network net(wf, fusion::NetworkOptions{threads, true, isa, precision});
         const auto& gc = golden.cases[0];
         const fusion::FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
         for (int i = 0; i < 3; ++i) net.run(in);  // warm-up: OpenMP creates its team here
@@ -75,8 +79,9 @@ int main() {
         for (int i = 0; i < 100; ++i) sink += net.run(in).translation.soft;
         g_counting = false;
         const long n = g_allocations.load();
-        std::printf("%-12s %-7s threads %d: %ld heap allocations in 100 frames (sink %.3f)\n", name,
-                    std::string(fusion::isa_name(isa)).c_str(), threads, n, sink);
+        std::printf("%-12s %-7s %-4s threads %d: %ld heap allocations in 100 frames (sink %.3f)\n", name,
+                    std::string(fusion::isa_name(isa)).c_str(), std::string(fusion::precision_name(precision)).c_str(),
+                    threads, n, sink);
         failures += n != 0;
       }
   }

@@ -35,7 +35,23 @@ void check_image(std::span<const std::uint8_t> image, std::size_t h, std::size_t
                                 " x 3 = " + std::to_string(h * w * 3) + " bytes (RGB), found " + std::to_string(image.size()));
 }
 
+Bf16ImageView padded_view_bf16(std::vector<AlignedFloats>& buffers, std::size_t h, std::size_t w, std::size_t c,
+                               std::size_t pad_h, std::size_t pad_w) {
+  const std::size_t row_stride = (w + 2 * pad_w) * c;
+  buffers.emplace_back(((h + 2 * pad_h) * row_stride + 1) / 2);
+  auto* base = reinterpret_cast<std::uint16_t*>(buffers.back().data());
+  return Bf16ImageView{base + pad_h * row_stride + pad_w * c, h, w, c, row_stride};
+}
+
 }  // namespace
+
+std::string_view precision_name(Precision precision) { return precision == Precision::bf16 ? "bf16" : "f32"; }
+
+Precision parse_precision(std::string_view name) {
+  if (name == "f32") return Precision::f32;
+  if (name == "bf16") return Precision::bf16;
+  throw std::invalid_argument("precision: expected f32 or bf16, found \"" + std::string(name) + "\"");
+}
 
 Network Network::load(const std::string& path, const NetworkOptions& options) {
   return Network(WeightFile::load(path), options);
@@ -44,6 +60,10 @@ Network Network::load(const std::string& path, const NetworkOptions& options) {
 Network::Network(const WeightFile& weights, const NetworkOptions& options) : config_(weights.config()) {
   kernels_ = &kernel_table(options.force_isa ? options.isa : selected_isa());
   set_threads(options.threads);
+  precision_ = options.precision;
+  if (precision_ == Precision::bf16 && (kernels_->isa != Isa::avx512 || bf16_kernels() == nullptr))
+    throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
+                                (cpu_has_avx512_bf16() ? "the " + std::string(isa_name(kernels_->isa)) + " path" : "no AVX512_BF16"));
   features_ = AlignedFloats(config_.head_input());
   if (config_.has_laser()) build_laser(weights);
   if (config_.has_camera()) build_camera(weights);
@@ -61,8 +81,10 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
   }
   if (config_.has_camera()) {
     for (std::size_t c = 0; c < 3; ++c)
-      for (int v = 0; v < 256; ++v)
+      for (int v = 0; v < 256; ++v) {
         camera_lut_[c][v] = static_cast<float>((v / 255.0 - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
+        camera_lut_bf16_[c][v] = float_to_bf16(camera_lut_[c][v]);
+      }
   }
 }
 
@@ -107,22 +129,46 @@ void Network::build_laser(const WeightFile& weights) {
 }
 
 void Network::build_camera(const WeightFile& weights) {
+  const bool bf16 = precision_ == Precision::bf16;
   std::size_t h = config_.camera_height, w = config_.camera_width, channels = config_.camera_channels;
+  if (bf16) {
+    std::size_t cin = channels;
+    for (std::size_t i = 0; i < kCameraConvCount; ++i) {
+      if (cin % 2 != 0)
+        throw std::invalid_argument("precision bf16: camera." + std::string(kCameraConvNames[i]) +
+                                    " has " + std::to_string(cin) + " input channels; expected an even count");
+      cin = config_.camera_convs[i].out_channels;
+    }
+  }
   const std::size_t pad0 = config_.camera_convs[0].padding;
-  ImageView input = padded_view(buffers_, h, w, channels, pad0, pad0);
+  ImageView input = bf16 ? ImageView{} : padded_view(buffers_, h, w, channels, pad0, pad0);
+  Bf16ImageView input_bf16 = bf16 ? padded_view_bf16(buffers_, h, w, channels, pad0, pad0) : Bf16ImageView{};
   for (std::size_t i = 0; i < kCameraConvCount; ++i) {
     const CameraConvSpec& s = config_.camera_convs[i];
     ConvStage st;
     st.name = "camera." + std::string(kCameraConvNames[i]);
     const Conv2dShape shape{channels, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding};
-    st.conv = Conv2d(*kernels_, shape, weights.values(st.name + ".weight").data(), weights.values(st.name + ".bias").data(),
-                     Activation::leaky_relu, kCameraLeakySlope);
-    st.input = input;
+    const float* weight = weights.values(st.name + ".weight").data();
+    const float* bias = weights.values(st.name + ".bias").data();
+    const bool last = i + 1 == kCameraConvCount;
     h = conv_output_size(h, s.kernel, s.stride, s.padding);
     w = conv_output_size(w, s.kernel, s.stride, s.padding);
-    const std::size_t next_pad = i + 1 == kCameraConvCount ? 0 : config_.camera_convs[i + 1].padding;
-    st.output = padded_view(buffers_, h, w, s.out_channels, next_pad, next_pad);
-    input = st.output;
+    const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
+    if (bf16) {
+      st.bf16 = true;
+      st.conv_bf16 = Conv2dBf16(*bf16_kernels(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.input_bf16 = input_bf16;
+      if (last) st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
+      else st.output_bf16 = input_bf16 = padded_view_bf16(buffers_, h, w, s.out_channels, next_pad, next_pad);
+      st.output.height = h;
+      st.output.width = w;
+      input = st.output;
+    } else {
+      st.conv = Conv2d(*kernels_, shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.input = input;
+      st.output = padded_view(buffers_, h, w, s.out_channels, next_pad, next_pad);
+      input = st.output;
+    }
     channels = s.out_channels;
     camera_stages_.push_back(std::move(st));
   }
@@ -133,6 +179,11 @@ void Network::build_camera(const WeightFile& weights) {
 
 void Network::run_stages(std::vector<ConvStage>& stages) {
   for (ConvStage& st : stages) {
+    if (st.bf16) {
+      if (st.output_bf16.data) st.conv_bf16.run(st.input_bf16, st.output_bf16, threads_);
+      else st.conv_bf16.run(st.input_bf16, st.output, threads_);
+      continue;
+    }
     st.conv.run(st.input, st.output, threads_);
     if (st.pooled) avg_pool(*kernels_, st.pool, st.output, st.pooled_output);
   }
@@ -156,8 +207,23 @@ const FrameOutput& Network::run(const FrameInput& in) {
     const std::size_t h = config_.camera_height, w = config_.camera_width;
     check_image(in.image_prev, h, w, "image_prev");
     check_image(in.image_curr, h, w, "image_curr");
+    if (precision_ == Precision::bf16) {
+      const Bf16ImageView& x = camera_stages_.front().input_bf16;
+      for (std::size_t r = 0; r < h; ++r) {
+        std::uint16_t* row = x.data + r * x.row_stride;
+        const std::uint8_t* p = in.image_prev.data() + r * w * 3;
+        const std::uint8_t* q = in.image_curr.data() + r * w * 3;
+        for (std::size_t c = 0; c < w; ++c) {
+          std::uint16_t* px = row + c * 6;
+          for (std::size_t j = 0; j < 3; ++j) {
+            px[j] = camera_lut_bf16_[j][p[3 * c + j]];
+            px[3 + j] = camera_lut_bf16_[j][q[3 * c + j]];
+          }
+        }
+      }
+    }
     const ImageView& x = camera_stages_.front().input;
-    for (std::size_t r = 0; r < h; ++r) {
+    for (std::size_t r = 0; r < h && precision_ == Precision::f32; ++r) {
       float* row = x.data + r * x.row_stride;
       const std::uint8_t* p = in.image_prev.data() + r * w * 3;
       const std::uint8_t* q = in.image_curr.data() + r * w * 3;
@@ -196,7 +262,10 @@ const FrameOutput& Network::run(const FrameInput& in) {
 std::vector<LayerInfo> Network::layers() const {
   std::vector<LayerInfo> out;
   for (const auto* stages : {&camera_stages_, &laser_stages_})
-    for (const ConvStage& st : *stages) out.push_back({st.name, st.conv.flops(st.output.height, st.output.width)});
+    for (const ConvStage& st : *stages) {
+      const Conv2dShape& sh = st.bf16 ? st.conv_bf16.shape() : st.conv.shape();
+      out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels});
+    }
   if (config_.has_camera()) out.push_back({"camera.fc", 2 * camera_fc_.in_features() * camera_fc_.out_features()});
   if (config_.has_laser()) out.push_back({"laser.fc", 2 * laser_fc_.in_features() * laser_fc_.out_features()});
   for (const auto& [name, head] : {std::pair{"head_rotation", &rotation_}, std::pair{"head_translation", &translation_}}) {

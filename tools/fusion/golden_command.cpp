@@ -19,6 +19,7 @@ struct GoldenOptions {
   std::string weights, golden;
   double tolerance = 1e-4;
   int threads = 2;
+  std::string precision = "f32";
   bool json = false;
 };
 
@@ -31,8 +32,11 @@ void run_golden(const GoldenOptions& o) {
   j["tolerance"] = o.tolerance;
   j["paths"] = nlohmann::json::array();
   double worst = 0.0;
+  const Precision precision = parse_precision(o.precision);
+  j["precision"] = o.precision;
   for (Isa isa : runnable_isas()) {
-    Network net(wf, NetworkOptions{o.threads, true, isa});
+    if (precision == Precision::bf16 && isa != Isa::avx512) continue;  // bf16 runs on the AVX-512 path only
+    Network net(wf, NetworkOptions{o.threads, true, isa, precision});
     const auto results = compare_golden(net, golden);
     double path_worst = 0.0;
     nlohmann::json cases = nlohmann::json::array();
@@ -62,6 +66,8 @@ void add_golden_command(CLI::App& app) {
   cmd->add_option("golden", opts->golden, "golden file from export_weights.py --golden")->required();
   cmd->add_option("--tolerance", opts->tolerance, "largest accepted parity error")->capture_default_str();
   cmd->add_option("--threads", opts->threads, "engine threads")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--precision", opts->precision, "f32, or bf16 (AVX512_BF16 CPUs)")
+      ->check(CLI::IsMember({"f32", "bf16"}))->capture_default_str();
   cmd->add_flag("--json", opts->json, "print JSON");
   cmd->callback([opts] { run_golden(*opts); });
 }

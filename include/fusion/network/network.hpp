@@ -18,6 +18,7 @@
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/avg_pool.hpp"
 #include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/conv2d_bf16.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/image_view.hpp"
 #include "fusion/kernels/kernel_table.hpp"
@@ -28,10 +29,18 @@ namespace fusion {
 
 class WeightFile;
 
+// f32: every layer in fp32 (the reference). bf16: the camera convolutions with bf16 activations
+// and weights and fp32 accumulation (AVX512_BF16 only; twice the multiply rate; the accuracy cost
+// is measured in the README), everything else fp32.
+enum class Precision { f32 = 0, bf16 = 1 };
+std::string_view precision_name(Precision precision);
+Precision parse_precision(std::string_view name);  // "f32" | "bf16"; throws std::invalid_argument
+
 struct NetworkOptions {
   int threads = 2;
   bool force_isa = false;  // use `isa` instead of selected_isa()
   Isa isa = Isa::sse2;
+  Precision precision = Precision::f32;
 };
 
 // One frame's inputs; the sensors the model does not use may be left empty.
@@ -70,6 +79,7 @@ class Network {
   const ModelConfig& config() const { return config_; }
   const KernelTable& kernels() const { return *kernels_; }
   int threads() const { return threads_; }
+  Precision precision() const { return precision_; }
   void set_threads(int threads);
 
   // Runs one frame. Throws std::invalid_argument if a needed input is missing, has the wrong size
@@ -84,6 +94,9 @@ class Network {
     std::string name;
     Conv2d conv;
     ImageView input, output;  // output: conv result (pool source when pooled)
+    bool bf16 = false;        // Precision::bf16 camera stage: the views below instead
+    Conv2dBf16 conv_bf16;
+    Bf16ImageView input_bf16, output_bf16;  // output_bf16 unused by the last stage (fp32 output)
     bool pooled = false;
     AvgPoolShape pool;
     ImageView pooled_output;
@@ -101,6 +114,7 @@ class Network {
   ModelConfig config_;
   const KernelTable* kernels_ = nullptr;
   int threads_ = 2;
+  Precision precision_ = Precision::f32;
 
   std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
   std::vector<ConvStage> laser_stages_, camera_stages_;
@@ -109,6 +123,7 @@ class Network {
   AlignedFloats features_;  // [camera_features | laser_features]
   Head rotation_, translation_;
   float camera_lut_[3][256] = {};  // normalised value of each 8-bit level, per RGB channel
+  std::uint16_t camera_lut_bf16_[3][256] = {};
   FrameOutput output_;
 };
 

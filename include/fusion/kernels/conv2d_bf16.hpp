@@ -1,0 +1,86 @@
+// The reduced-precision convolution: bf16 activations and weights, fp32 accumulation, through
+// AVX-512 BF16 (`vdpbf16ps`, two multiply-adds per lane per instruction: twice the fp32 rate).
+//
+// Same implicit GEMM as conv2d.hpp, with K taken in pairs: each kernel row's run of KW * Cin
+// bf16 values (Cin even) is read as KW * Cin / 2 32-bit pairs, one broadcast per output pixel,
+// against a panel [NR f32 bias][K / 2][NR][2] bf16. The epilogue (bias, activation) runs in fp32
+// and stores bf16 for the next bf16 layer or fp32 for the Linear after the last one.
+// Only on CPUs with AVX512_BF16 (bf16_kernels() is null elsewhere); the accuracy cost is
+// measured, not assumed (README, performance).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "fusion/kernels/aligned_buffer.hpp"
+#include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/kernel_table.hpp"
+
+namespace fusion {
+
+// A channels-innermost activation of bf16 values (raw bits), as ImageView.
+struct Bf16ImageView {
+  std::uint16_t* data = nullptr;
+  std::size_t height = 0, width = 0, channels = 0, row_stride = 0;  // row_stride in elements
+};
+
+struct Bf16ConvTileArgs {
+  const std::uint16_t* const* a_rows;  // [MR], 4-byte aligned
+  std::size_t kernel_rows;
+  std::size_t row_run;                 // bf16 elements per kernel row, even
+  std::size_t input_row_stride;        // elements
+  const void* panel;                   // 64-byte aligned
+  void* const* c_rows;                 // [MR]: std::uint16_t* (bf16 output) or float*
+  bool output_bf16;
+  std::size_t m_valid, n_valid;
+  Activation activation;
+  float slope;
+};
+using Bf16ConvTileFn = void (*)(const Bf16ConvTileArgs&);
+
+struct Bf16KernelTable {
+  std::size_t nr;  // 32
+  struct Variant {
+    const char* name;
+    std::size_t mr;
+    Bf16ConvTileFn tile;
+  } conv[kMaxConvVariants];
+  std::size_t conv_count;  // largest MR first
+};
+
+// CPUID leaf 7 subleaf 1, EAX bit 5, on top of the AVX-512 path.
+bool cpu_has_avx512_bf16();
+// The bf16 kernels, or nullptr when this CPU lacks AVX512_BF16.
+const Bf16KernelTable* bf16_kernels();
+const Bf16KernelTable& bf16_kernel_table_avx512();  // exported by kernels_avx512_bf16.cpp
+
+// Round-to-nearest-even float -> bf16 bits (finite inputs), and back.
+std::uint16_t float_to_bf16(float f);
+float bf16_to_float(std::uint16_t b);
+
+class Conv2dBf16 {
+ public:
+  Conv2dBf16() = default;
+  // weight [Cout][Cin][KH][KW] (Cin even), bias [Cout] or nullptr.
+  Conv2dBf16(const Bf16KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
+             Activation activation, float slope);
+
+  // input: bf16 with a zero border of pad rows/columns; output: bf16 view or fp32 view.
+  void run(const Bf16ImageView& input, const Bf16ImageView& output, int threads) const;
+  void run(const Bf16ImageView& input, const ImageView& output, int threads) const;
+
+  const Conv2dShape& shape() const { return shape_; }
+
+ private:
+  void run_any(const Bf16ImageView& input, void* out, std::size_t out_h, std::size_t out_w, std::size_t out_c,
+               std::size_t out_stride, bool output_bf16, int threads) const;
+
+  const Bf16KernelTable* kernels_ = nullptr;
+  Conv2dShape shape_;
+  Activation activation_ = Activation::none;
+  float slope_ = 0.0f;
+  std::size_t panel_bytes_ = 0;
+  AlignedFloats packed_;  // raw storage of the panels
+};
+
+}  // namespace fusion
