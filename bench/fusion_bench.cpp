@@ -4,6 +4,7 @@
 //                                  and share of the measured 2-thread peak
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
+//   frame_profile/<isa>/threads:2  per-layer ms inside the real frame (Network::set_profiling)
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
 //   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
@@ -109,6 +110,20 @@ void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision
   state.SetLabel(kernel_table(isa).conv[0].name);
 }
 
+// The frame with per-layer timing on: each layer's mean ms inside the real frame, as counters.
+void bm_frame_profile(benchmark::State& state, Isa isa, int threads, Precision precision) {
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision});
+  net.set_profiling(true);
+  const FrameData frame = random_frame(net.config(), 7);
+  net.run(frame.input());
+  std::map<std::string, double> total;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
+    for (const auto& t : net.last_timings()) total[t.name] += t.ms;
+  }
+  for (const auto& [name, ms] : total) state.counters[name] = ms / double(state.iterations());
+}
+
 void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
   std::vector<std::unique_ptr<Network>> nets;
   for (int i = 0; i < 4; ++i) nets.push_back(std::make_unique<Network>(bench_weights(), NetworkOptions{threads, true, isa}));
@@ -200,6 +215,12 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_cold/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_cold, isa, t)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     }
+    benchmark::RegisterBenchmark(("frame_profile/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2, Precision::f32)
+        ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+    if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
+      benchmark::RegisterBenchmark(("frame_profile_bf16/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
+                                   Precision::bf16)
+          ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:2").c_str(), bm_frame_tail, isa, 2)
         ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
     if (c.has_camera()) {

@@ -177,15 +177,31 @@ void Network::build_camera(const WeightFile& weights) {
                       weights.values("camera.fc.bias").data(), Activation::relu);
 }
 
-void Network::run_stages(std::vector<ConvStage>& stages) {
+void Network::mark(const char* name, std::chrono::steady_clock::time_point& since) {
+  if (!profiling_ || timing_count_ >= kMaxTimings) return;
+  const auto now = std::chrono::steady_clock::now();
+  timing_names_[timing_count_] = name;
+  timing_ms_[timing_count_++] = std::chrono::duration<double, std::milli>(now - since).count();
+  since = now;
+}
+
+std::vector<Network::LayerTiming> Network::last_timings() const {
+  std::vector<LayerTiming> out;
+  for (std::size_t i = 0; i < timing_count_; ++i) out.push_back({timing_names_[i], timing_ms_[i]});
+  return out;
+}
+
+void Network::run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since) {
   for (ConvStage& st : stages) {
     if (st.bf16) {
       if (st.output_bf16.data) st.conv_bf16.run(st.input_bf16, st.output_bf16, threads_);
       else st.conv_bf16.run(st.input_bf16, st.output, threads_);
+      mark(st.name.c_str(), since);
       continue;
     }
     st.conv.run(st.input, st.output, threads_);
     if (st.pooled) avg_pool(*kernels_, st.pool, st.output, st.pooled_output);
+    mark(st.name.c_str(), since);
   }
 }
 
@@ -203,6 +219,8 @@ void Network::run_head(Head& head, const OrdinalBins& bins, HeadOutput& out) {
 
 const FrameOutput& Network::run(const FrameInput& in) {
   std::size_t feature_offset = 0;
+  timing_count_ = 0;
+  auto since = std::chrono::steady_clock::now();
   if (config_.has_camera()) {
     const std::size_t h = config_.camera_height, w = config_.camera_width;
     check_image(in.image_prev, h, w, "image_prev");
@@ -237,8 +255,10 @@ const FrameOutput& Network::run(const FrameInput& in) {
         px[5] = camera_lut_[2][q[3 * c + 2]];
       }
     }
-    run_stages(camera_stages_);
+    mark("camera.input", since);
+    run_stages(camera_stages_, since);
     camera_fc_.run(camera_flat_.data, features_.data(), threads_);
+    mark("camera.fc", since);
     feature_offset = config_.camera_features;
   }
   if (config_.has_laser()) {
@@ -251,11 +271,14 @@ const FrameOutput& Network::run(const FrameInput& in) {
       x.data[2 * i] = in.scan_prev[i] * scale;
       x.data[2 * i + 1] = in.scan_curr[i] * scale;
     }
-    run_stages(laser_stages_);
+    mark("laser.input", since);
+    run_stages(laser_stages_, since);
     laser_fc_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
+    mark("laser.fc", since);
   }
   run_head(rotation_, config_.rotation, output_.rotation);
   run_head(translation_, config_.translation, output_.translation);
+  mark("heads", since);
   return output_;
 }
 

@@ -1,9 +1,13 @@
 // fusion info WEIGHTS [--json]: what a weight file holds and which kernel path this machine uses.
+#include <sys/resource.h>
+
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "fusion/kernels/conv2d_bf16.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 #include "fusion/network/network.hpp"
@@ -23,12 +27,25 @@ struct InfoOptions {
   bool json = false;
 };
 
+long peak_rss_kib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss;
+}
+
 void run_info(const InfoOptions& o) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
   const WeightFile wf = WeightFile::load(o.weights);
+  const auto t1 = clock::now();
   const ModelConfig& c = wf.config();
   const Isa isa = selected_isa();
   const KernelTable& kt = kernel_table(isa);
   const Network net(wf, NetworkOptions{1, true, isa});
+  const auto t2 = clock::now();
+  const double load_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  const double pack_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  const double rss_mib = double(peak_rss_kib()) / 1024.0;
   const double rad_to_deg = 180.0 / 3.14159265358979323846;
 
   nlohmann::json j;
@@ -72,6 +89,8 @@ void run_info(const InfoOptions& o) {
                    {"width_deg", c.rotation.width * rad_to_deg}};
   j["translation"] = {{"classes", c.translation.classes}, {"lo_m", c.translation.lo}, {"width_m", c.translation.width}};
   j["gflop_per_frame"] = double(net.flops_per_frame()) * 1e-9;
+  j["startup"] = {{"load_ms", load_ms}, {"pack_ms", pack_ms}, {"peak_rss_mib", rss_mib}};
+  j["bf16_available"] = bf16_kernels() != nullptr;
   j["kernel_path"] = {{"isa", std::string(isa_name(isa))},
                       {"detected", std::string(isa_name(detect_isa()))},
                       {"conv", conv_names(kt)},
@@ -114,6 +133,9 @@ void run_info(const InfoOptions& o) {
               c.head_hidden, c.rotation.classes, c.rotation.lo * rad_to_deg, c.rotation.width * rad_to_deg,
               c.translation.classes, c.translation.lo, c.translation.width);
   std::printf("  %.3f GFLOP per frame\n", double(net.flops_per_frame()) * 1e-9);
+  std::printf("  start-up: load + checks %.1f ms, packing %.1f ms; peak RSS of this process %.1f MiB\n", load_ms, pack_ms,
+              rss_mib);
+  std::printf("  bf16 precision (AVX512_BF16): %s\n", bf16_kernels() ? "available" : "not on this CPU");
   std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),
               std::string(isa_name(detect_isa())).c_str(), conv_names(kt).c_str(), kt.linear_name);
 }

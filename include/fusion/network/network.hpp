@@ -9,6 +9,8 @@
 // Every buffer is allocated at construction; `run` allocates nothing. One Network per thread.
 #pragma once
 
+#include <array>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -87,6 +89,15 @@ class Network {
   const FrameOutput& run(const FrameInput& input);
 
   std::vector<LayerInfo> layers() const;
+
+  // Per-layer wall time of the last run, when enabled (off by default; two clock reads per layer).
+  // Names: "camera.input", each conv stage, "camera.fc", "laser.input", ..., "heads".
+  void set_profiling(bool enabled) { profiling_ = enabled; }
+  struct LayerTiming {
+    std::string name;
+    double ms = 0.0;
+  };
+  std::vector<LayerTiming> last_timings() const;
   std::size_t flops_per_frame() const;
 
  private:
@@ -108,7 +119,7 @@ class Network {
 
   void build_laser(const WeightFile& weights);
   void build_camera(const WeightFile& weights);
-  void run_stages(std::vector<ConvStage>& stages);
+  void run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since);
   void run_head(Head& head, const OrdinalBins& bins, HeadOutput& out);
 
   ModelConfig config_;
@@ -125,6 +136,13 @@ class Network {
   float camera_lut_[3][256] = {};  // normalised value of each 8-bit level, per RGB channel
   std::uint16_t camera_lut_bf16_[3][256] = {};
   FrameOutput output_;
+
+  static constexpr std::size_t kMaxTimings = 32;
+  bool profiling_ = false;
+  std::size_t timing_count_ = 0;
+  std::array<const char*, kMaxTimings> timing_names_{};
+  std::array<double, kMaxTimings> timing_ms_{};
+  void mark(const char* name, std::chrono::steady_clock::time_point& since);
 };
 
 }  // namespace fusion
