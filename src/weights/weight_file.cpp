@@ -5,7 +5,11 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <fstream>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <limits>
 #include <sstream>
 
@@ -112,16 +116,28 @@ std::string WeightFile::dtype_summary() const {
 }
 
 WeightFile WeightFile::load(const std::string& path, const ParseOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw WeightFileError(path, "file", "a readable weight file", std::string("cannot open (") + std::strerror(errno) + ")");
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw WeightFileError(path, "file", "a regular file", "an unseekable stream");
-  in.seekg(0);
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
-  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), size))
-    throw WeightFileError(path, "file", std::to_string(size) + " readable bytes", "a read error");
-  return parse(bytes, path, options);
+  // Mapped, not read: the bytes are checked and converted straight from the page cache.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw WeightFileError(path, "file", "a readable weight file", std::string("cannot open (") + std::strerror(errno) + ")");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw WeightFileError(path, "file", "a regular file", "something else");
+  }
+  const std::size_t size = static_cast<std::size_t>(st.st_size);
+  if (size == 0) {
+    ::close(fd);
+    return parse({}, path, options);
+  }
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED) throw WeightFileError(path, "file", "a mappable file", std::string("mmap failed (") + std::strerror(errno) + ")");
+  struct Unmap {
+    void* p;
+    std::size_t n;
+    ~Unmap() { ::munmap(p, n); }
+  } unmap{map, size};
+  return parse({static_cast<const std::uint8_t*>(map), size}, path, options);
 }
 
 WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string& source, const ParseOptions& options) {
@@ -251,11 +267,13 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   }
   // Values: convert to f32 and refuse non-finite ones.
   for (const TensorInfo& t : wf.tensors_) {
-    std::vector<float> v(t.elements());
+    std::vector<float> v;
     const std::uint8_t* p = b.data() + t.offset;
     if (t.dtype == TensorDtype::f32) {
+      v.resize(t.elements());
       std::memcpy(v.data(), p, v.size() * sizeof(float));  // x86-64 is little-endian, as the file
     } else {
+      v.resize(t.elements());
       for (std::size_t i = 0; i < v.size(); ++i) v[i] = half_to_float(std::uint16_t(p[2 * i] | p[2 * i + 1] << 8));
     }
     for (std::size_t i = 0; i < v.size(); ++i)
