@@ -1,0 +1,72 @@
+// Laser pre-processing (spec §3): one 360° layer of a Velodyne scan -> the CNN-Laser input vector.
+//
+//   points [N][4] (x, y, z, reflectance; velodyne frame: x forward, y left, z up)
+//     1. drop points with a non-finite value (or a horizontal range beyond float32) and points at
+//        zero horizontal range (at the origin or straight above it: no azimuth)
+//     2. rings from azimuth wrap-arounds in point order (points are stored laser by laser, each laser
+//        sweeping azimuth once): with a = atan2(y, x) in (-180°, 180°], the sweep direction is the
+//        sign of most small steps between consecutive points (+1 in KITTI: a increases), and a new
+//        ring starts where a jumps by more than kRingWrapDeg against it (KITTI: from ~+180° to ~-180°)
+//        once the current ring has turned at least kMinRingSweepDeg
+//     3. the layer: the ring whose median elevation atan2(z, hypot(x, y)) is closest to 0° (default),
+//        or a ring index given by the caller
+//     4. bins [3601]: azimuth in [0°, 360°), bin = round(azimuth / 0.1°) in 0..3600; value = mean
+//        horizontal range hypot(x, y) of the layer's points in the bin, 0 where empty
+//
+// Any input gives a result: an empty scan or a missing layer gives a vector of zeros (layer = -1).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace fusion {
+
+inline constexpr std::size_t kLaserBins = 3601;
+inline constexpr double kLaserBinWidthDeg = 0.1;
+// A jump of atan2(y, x) this large against the sweep direction is a wrap-around (a new ring). KITTI's
+// wraps are >= 290° (gaps at the ring ends), steps inside a ring go back by at most 0.02°; 90° keeps
+// rings apart even when up to 270° of azimuth is missing around a ring boundary.
+inline constexpr double kRingWrapDeg = 90.0;
+// A wrap-around only ends a ring that has turned this far (steps taken modulo 360°): a laser whose
+// sweep overshoots the ±180° seam by a point or two (seen in simulated scans) jitters across it,
+// and each crossing would otherwise start a ring of one or two points.
+inline constexpr double kMinRingSweepDeg = 10.0;
+
+struct LaserOptions {
+  int layer = -1;  // ring index in point order (0 = first ring stored); -1: median elevation closest to 0°
+};
+
+struct RingInfo {
+  std::size_t first_point = 0;      // index in the scan of the ring's first kept point
+  std::size_t points = 0;           // kept points in the ring
+  double median_elevation_deg = 0;  // mean of the two middle values for an even count
+  double min_azimuth_deg = 0, max_azimuth_deg = 0;  // atan2(y, x), (-180, 180]
+};
+
+struct LaserStats {
+  std::size_t points_read = 0;
+  std::size_t points_dropped = 0;  // = dropped_non_finite + dropped_at_origin
+  std::size_t dropped_non_finite = 0, dropped_at_origin = 0;
+  int sweep_direction = 0;         // +1: atan2(y, x) increases in point order; -1: decreases; 0: no steps
+  std::vector<RingInfo> rings;     // rings found, in point order
+  int layer = -1;                  // ring used; -1 if none (empty scan, or the requested ring is absent)
+  bool layer_auto = true;          // chosen by median elevation
+  double layer_median_elevation_deg = 0.0;
+  std::size_t layer_points = 0;
+  std::size_t bins_filled = 0;
+};
+
+struct LaserVector {
+  std::vector<float> ranges;  // [kLaserBins], mean horizontal range in m, 0 where empty
+  LaserStats stats;
+};
+
+// points: [N][4] floats (a PointCloud's xyzr); a trailing partial point is ignored.
+LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& options = {});
+
+// The bin of an azimuth in degrees (any finite value; it is brought into [0, 360) first).
+std::size_t laser_bin(double azimuth_deg);
+
+}  // namespace fusion

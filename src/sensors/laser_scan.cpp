@@ -1,0 +1,154 @@
+// Laser pre-processing (see laser_scan.hpp): drop, recover rings, choose the layer, bin.
+//
+// One pass keeps the usable points with their azimuth, elevation and horizontal range (double
+// precision from the float inputs); a second splits them into rings at the wrap-arounds; medians pick
+// the layer; a last pass averages the layer's ranges per bin.
+#include "fusion/sensors/laser_scan.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace fusion {
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+struct KeptPoint {
+  std::size_t index;   // in the scan
+  double azimuth_deg;  // atan2(y, x), (-180, 180]
+  double elevation_deg;
+  double range;        // hypot(x, y), > 0
+};
+
+double median_of(std::vector<double>& v) {
+  const std::size_t n = v.size();
+  if (n == 0) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  const double upper = *mid;
+  if (n % 2 == 1) return upper;
+  const double lower = *std::max_element(v.begin(), mid);
+  return 0.5 * (lower + upper);
+}
+
+}  // namespace
+
+std::size_t laser_bin(double azimuth_deg) {
+  double a = std::fmod(azimuth_deg, 360.0);
+  if (a < 0.0) a += 360.0;
+  if (!(a < 360.0)) a = 0.0;  // -tiny + 360 rounds to 360; NaN (never passed here) goes to bin 0
+  const double b = std::round(a / kLaserBinWidthDeg);
+  return b >= double(kLaserBins - 1) ? kLaserBins - 1 : static_cast<std::size_t>(b);
+}
+
+LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& options) {
+  LaserVector out;
+  out.ranges.assign(kLaserBins, 0.0f);
+  LaserStats& st = out.stats;
+  st.layer_auto = options.layer < 0;
+  const std::size_t n = points.size() / 4;
+  st.points_read = n;
+
+  // 1. Usable points.
+  std::vector<KeptPoint> kept;
+  kept.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p = points.data() + 4 * i;
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]) || !std::isfinite(p[3])) {
+      ++st.dropped_non_finite;
+      continue;
+    }
+    const double x = p[0], y = p[1], z = p[2];
+    const double range = std::hypot(x, y);
+    if (range > std::numeric_limits<float>::max()) {  // its range would be inf in the float vector
+      ++st.dropped_non_finite;
+      continue;
+    }
+    if (!(range > 0.0)) {
+      ++st.dropped_at_origin;
+      continue;
+    }
+    kept.push_back({i, std::atan2(y, x) * kRadToDeg, std::atan2(z, range) * kRadToDeg, range});
+  }
+  st.points_dropped = st.dropped_non_finite + st.dropped_at_origin;
+  if (kept.empty()) return out;
+
+  // 2. Sweep direction from the small steps, then rings at the wrap-arounds against it.
+  std::size_t up = 0, down = 0;
+  for (std::size_t k = 1; k < kept.size(); ++k) {
+    const double d = kept[k].azimuth_deg - kept[k - 1].azimuth_deg;
+    if (d > 0.0 && d < 180.0) ++up;
+    if (d < 0.0 && d > -180.0) ++down;
+  }
+  st.sweep_direction = up == 0 && down == 0 ? 0 : up >= down ? 1 : -1;
+  const double direction = st.sweep_direction < 0 ? -1.0 : 1.0;
+  // `swept`: how far the current ring has turned (sum of the steps taken modulo 360°, in the sweep
+  // direction; at most its largest value so far). A wrap counts only once the ring has turned
+  // kMinRingSweepDeg, so points that jitter across the ±180° seam do not make rings of 1-2 points.
+  std::vector<std::size_t> ring_start = {0};  // index into `kept`
+  double turned = 0.0, swept = 0.0;
+  for (std::size_t k = 1; k < kept.size(); ++k) {
+    const double d = kept[k].azimuth_deg - kept[k - 1].azimuth_deg;
+    if (direction * d < -kRingWrapDeg && swept >= kMinRingSweepDeg) {
+      ring_start.push_back(k);
+      turned = swept = 0.0;
+      continue;
+    }
+    turned += direction * std::remainder(d, 360.0);
+    swept = std::max(swept, turned);
+  }
+  // The same at the end of the scan: the last ring's overshoot past the seam is not a ring of its own.
+  if (ring_start.size() > 1 && swept < kMinRingSweepDeg) ring_start.pop_back();
+  ring_start.push_back(kept.size());
+
+  // 3. Per-ring statistics and the layer.
+  std::vector<double> elevations;
+  for (std::size_t r = 0; r + 1 < ring_start.size(); ++r) {
+    const std::size_t a = ring_start[r], b = ring_start[r + 1];
+    RingInfo info;
+    info.first_point = kept[a].index;
+    info.points = b - a;
+    elevations.clear();
+    info.min_azimuth_deg = info.max_azimuth_deg = kept[a].azimuth_deg;
+    for (std::size_t k = a; k < b; ++k) {
+      elevations.push_back(kept[k].elevation_deg);
+      info.min_azimuth_deg = std::min(info.min_azimuth_deg, kept[k].azimuth_deg);
+      info.max_azimuth_deg = std::max(info.max_azimuth_deg, kept[k].azimuth_deg);
+    }
+    info.median_elevation_deg = median_of(elevations);
+    st.rings.push_back(info);
+  }
+  if (st.layer_auto) {
+    std::size_t best = 0;
+    for (std::size_t r = 1; r < st.rings.size(); ++r)
+      if (std::fabs(st.rings[r].median_elevation_deg) < std::fabs(st.rings[best].median_elevation_deg)) best = r;
+    st.layer = static_cast<int>(best);
+  } else if (static_cast<std::size_t>(options.layer) < st.rings.size()) {
+    st.layer = options.layer;
+  } else {
+    return out;  // the requested ring is not in this scan: zeros, layer -1
+  }
+  const RingInfo& ring = st.rings[static_cast<std::size_t>(st.layer)];
+  st.layer_median_elevation_deg = ring.median_elevation_deg;
+  st.layer_points = ring.points;
+
+  // 4. Mean horizontal range per azimuth bin.
+  std::vector<double> sum(kLaserBins, 0.0);
+  std::vector<std::uint32_t> count(kLaserBins, 0);
+  const std::size_t a = ring_start[static_cast<std::size_t>(st.layer)], b = ring_start[static_cast<std::size_t>(st.layer) + 1];
+  for (std::size_t k = a; k < b; ++k) {
+    const std::size_t bin = laser_bin(kept[k].azimuth_deg);
+    sum[bin] += kept[k].range;
+    ++count[bin];
+  }
+  for (std::size_t i = 0; i < kLaserBins; ++i)
+    if (count[i] > 0) {
+      out.ranges[i] = static_cast<float>(sum[i] / count[i]);
+      ++st.bins_filled;
+    }
+  return out;
+}
+
+}  // namespace fusion

@@ -1,0 +1,245 @@
+// Laser pre-processing (spec §3): ring recovery on synthetic laser-by-laser scans (both sweep
+// directions, points missing, a partial first ring as in KITTI), the layer choice, the binning
+// against a naive reference, the dropped points and degenerate scans. With FUSION_KITTI_SAMPLES set
+// to a folder holding KITTI's 0000000000.bin, also the figures on that real scan.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <vector>
+
+#include "data/data_test_support.hpp"
+#include "fusion/data/kitti_files.hpp"
+#include "fusion/sensors/laser_scan.hpp"
+
+using namespace fusion;
+using fusion::test::ScanSpec;
+using fusion::test::synthetic_scan;
+
+namespace {
+
+// The naive reference: the points of one ring (known by construction), each bin's mean range by a
+// full search of the bins, in long double.
+std::vector<float> naive_bins(const std::vector<float>& pts, const std::vector<int>& ring_of, int ring) {
+  std::vector<long double> sum(kLaserBins, 0.0L);
+  std::vector<int> count(kLaserBins, 0);
+  const long double pi = 3.14159265358979323846264338327950288L;
+  for (std::size_t i = 0; i < ring_of.size(); ++i) {
+    if (ring_of[i] != ring) continue;
+    const long double x = pts[4 * i], y = pts[4 * i + 1];
+    long double az = std::atan2(y, x) * 180.0L / pi;
+    if (az < 0) az += 360.0L;
+    for (std::size_t b = 0; b < kLaserBins; ++b)
+      if (std::fabs(az * 10.0L - (long double)b) <= 0.5L) {
+        sum[b] += std::sqrt(x * x + y * y);
+        ++count[b];
+        break;
+      }
+  }
+  std::vector<float> out(kLaserBins, 0.0f);
+  for (std::size_t b = 0; b < kLaserBins; ++b)
+    if (count[b]) out[b] = static_cast<float>(sum[b] / count[b]);
+  return out;
+}
+
+void check_bins_equal(const std::vector<float>& got, const std::vector<float>& want) {
+  REQUIRE(got.size() == want.size());
+  std::size_t mismatches = 0;
+  for (std::size_t b = 0; b < got.size(); ++b)
+    if (std::fabs(got[b] - want[b]) > 1e-5f * std::max(1.0f, want[b])) ++mismatches;
+  CHECK(mismatches == 0);
+}
+
+}  // namespace
+
+TEST_CASE("data/laser: rings from wrap-arounds, layer nearest 0 deg, bins against the naive reference") {
+  for (int direction : {1, -1}) {
+    for (double missing : {0.0, 0.3}) {
+      CAPTURE(direction);
+      CAPTURE(missing);
+      ScanSpec s;
+      s.direction = direction;
+      s.start_deg = direction > 0 ? -180.0 : 180.0;
+      s.missing = missing;
+      s.seed = 7;
+      std::vector<int> ring_of;
+      const std::vector<float> pts = synthetic_scan(s, &ring_of);
+      const LaserVector v = preprocess_scan(pts);
+      CHECK(v.stats.points_read == ring_of.size());
+      CHECK(v.stats.points_dropped == 0);
+      CHECK(v.stats.sweep_direction == direction);
+      REQUIRE(v.stats.rings.size() == s.elevations_deg.size());
+      for (std::size_t r = 0; r < s.elevations_deg.size(); ++r)
+        CHECK(v.stats.rings[r].median_elevation_deg == doctest::Approx(s.elevations_deg[r]).epsilon(1e-6));
+      CHECK(v.stats.layer == 4);  // -0.5 deg
+      CHECK(v.stats.layer_auto);
+      check_bins_equal(v.ranges, naive_bins(pts, ring_of, 4));
+      std::size_t filled = 0;
+      for (float r : v.ranges) filled += r > 0;
+      CHECK(v.stats.bins_filled == filled);
+
+      const LaserVector v2 = preprocess_scan(pts, LaserOptions{1});
+      CHECK(v2.stats.layer == 1);
+      CHECK_FALSE(v2.stats.layer_auto);
+      CHECK(v2.stats.layer_median_elevation_deg == doctest::Approx(-6.0).epsilon(1e-6));
+      check_bins_equal(v2.ranges, naive_bins(pts, ring_of, 1));
+    }
+  }
+}
+
+TEST_CASE("data/laser: a scan that starts mid-sweep, and rings with large gaps") {
+  // KITTI's first ring starts near the front (about +9 deg) and the last ends early: every ring of
+  // this scan starts at -180 except that the first point of the scan is at +10.
+  ScanSpec s;
+  s.per_ring = 1800;
+  std::vector<int> ring_of;
+  std::vector<float> pts = synthetic_scan(s, &ring_of);
+  const std::size_t skip = 950;  // drop ring 0's points below +10 deg
+  pts.erase(pts.begin(), pts.begin() + 4 * skip);
+  ring_of.erase(ring_of.begin(), ring_of.begin() + skip);
+  // Ring 3 loses [-180, -60) and [60, 180): the wrap into ring 4 spans 240 deg less than a full turn.
+  std::vector<float> kept;
+  std::vector<int> kept_ring;
+  for (std::size_t i = 0; i < ring_of.size(); ++i) {
+    const double az = std::atan2(pts[4 * i + 1], pts[4 * i]) * 180.0 / 3.14159265358979323846;
+    if (ring_of[i] == 3 && std::fabs(az) > 60.0) continue;
+    kept.insert(kept.end(), pts.begin() + 4 * i, pts.begin() + 4 * i + 4);
+    kept_ring.push_back(ring_of[i]);
+  }
+  const LaserVector v = preprocess_scan(kept);
+  REQUIRE(v.stats.rings.size() == s.elevations_deg.size());
+  CHECK(v.stats.rings[0].points == s.per_ring - skip);
+  CHECK(v.stats.rings[3].min_azimuth_deg > -60.5);
+  CHECK(v.stats.rings[3].max_azimuth_deg < 60.5);
+  CHECK(v.stats.layer == 4);
+  check_bins_equal(preprocess_scan(kept, LaserOptions{3}).ranges, naive_bins(kept, kept_ring, 3));
+}
+
+TEST_CASE("data/laser: sweeps that overshoot the seam do not make extra rings") {
+  // Each ring starts just before the seam (+179.97) and ends just past it (-179.91), so consecutive
+  // points cross the seam back and forth at every ring boundary (as `fusion sim` writes them).
+  for (int direction : {1, -1}) {
+    CAPTURE(direction);
+    ScanSpec s;
+    s.direction = direction;
+    s.start_deg = direction * -180.12;
+    s.sweep_deg = 360.3;
+    s.per_ring = 2000;
+    const LaserVector v = preprocess_scan(synthetic_scan(s));
+    REQUIRE(v.stats.rings.size() == s.elevations_deg.size());
+    for (const RingInfo& r : v.stats.rings) CHECK(std::abs(int(r.points) - int(s.per_ring)) <= 1);
+    CHECK(v.stats.layer == 4);
+  }
+}
+
+TEST_CASE("data/laser: bin edges and the 3600 / 0 seam") {
+  CHECK(laser_bin(0.0) == 0);
+  CHECK(laser_bin(0.04) == 0);
+  CHECK(laser_bin(0.06) == 1);
+  CHECK(laser_bin(359.94) == 3599);
+  CHECK(laser_bin(359.96) == 3600);
+  CHECK(laser_bin(-0.01) == 3600);  // -0.01 deg = 359.99 deg
+  CHECK(laser_bin(-180.0) == 1800);
+  CHECK(laser_bin(180.0) == 1800);
+  CHECK(laser_bin(-1e-300) == 0);   // rounds to 360.0, brought back to 0
+  CHECK(laser_bin(720.07) == 1);
+  // Two points in one bin average; points behind (azimuth 180) land in bin 1800.
+  const std::vector<float> pts = {10, 0, 0, 1, 12, 0.0001f, 0, 1, -5, 0, 0, 1};
+  const LaserVector v = preprocess_scan(pts);
+  CHECK(v.ranges[0] == doctest::Approx(11.0));
+  CHECK(v.ranges[1800] == doctest::Approx(5.0));
+  CHECK(v.stats.bins_filled == 2);
+}
+
+TEST_CASE("data/laser: dropped points, empty scans, absent layers, odd input") {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  SUBCASE("empty") {
+    const LaserVector v = preprocess_scan({});
+    CHECK(v.ranges.size() == kLaserBins);
+    CHECK(v.stats.points_read == 0);
+    CHECK(v.stats.rings.empty());
+    CHECK(v.stats.layer == -1);
+    CHECK(v.stats.bins_filled == 0);
+  }
+  SUBCASE("only unusable points") {
+    const std::vector<float> pts = {0, 0, 0, 0, nan, 1, 1, 1, 1, inf, 1, 1, 0, 0, 5, 1, 1, 1, 1, nan};
+    const LaserVector v = preprocess_scan(pts);
+    CHECK(v.stats.points_read == 5);
+    CHECK(v.stats.dropped_non_finite == 3);
+    CHECK(v.stats.dropped_at_origin == 2);  // (0, 0, 0) and (0, 0, 5): no azimuth
+    CHECK(v.stats.points_dropped == 5);
+    CHECK(v.stats.layer == -1);
+    for (float r : v.ranges) CHECK(r == 0.0f);
+  }
+  SUBCASE("dropped points do not split rings and do not count") {
+    ScanSpec s;
+    std::vector<int> ring_of;
+    std::vector<float> pts = synthetic_scan(s, &ring_of);
+    const LaserVector clean = preprocess_scan(pts);
+    for (std::size_t i = 5; i < ring_of.size(); i += 97) pts[4 * i + (i % 4)] = i % 2 ? nan : -inf;
+    const LaserVector v = preprocess_scan(pts);
+    CHECK(v.stats.dropped_non_finite == (ring_of.size() - 5 + 96) / 97);
+    CHECK(v.stats.rings.size() == clean.stats.rings.size());
+    CHECK(v.stats.layer == clean.stats.layer);
+  }
+  SUBCASE("a single ring, a single point, a partial point") {
+    ScanSpec s;
+    s.elevations_deg = {12.0};
+    const LaserVector one = preprocess_scan(synthetic_scan(s));
+    CHECK(one.stats.rings.size() == 1);
+    CHECK(one.stats.layer == 0);
+    CHECK(preprocess_scan(synthetic_scan(s), LaserOptions{1}).stats.layer == -1);  // ring 1 absent
+    const std::vector<float> p = {3, 4, 1, 0, 9, 9};  // 1.5 points: the trailing half is ignored
+    const LaserVector v = preprocess_scan(p);
+    CHECK(v.stats.points_read == 1);
+    CHECK(v.stats.rings.size() == 1);
+    CHECK(v.stats.sweep_direction == 0);
+    CHECK(v.ranges[laser_bin(std::atan2(4.0, 3.0) * 180.0 / 3.14159265358979323846)] == doctest::Approx(5.0));
+  }
+  SUBCASE("a shuffled scan still gives a result") {
+    ScanSpec s;
+    std::vector<float> pts = synthetic_scan(s);
+    std::mt19937 rng(3);
+    const std::size_t n = pts.size() / 4;
+    for (std::size_t i = n - 1; i > 0; --i) {
+      const std::size_t j = rng() % (i + 1);
+      for (int c = 0; c < 4; ++c) std::swap(pts[4 * i + c], pts[4 * j + c]);
+    }
+    const LaserVector v = preprocess_scan(pts);
+    CHECK(v.stats.rings.size() > 50);  // not laser by laser: many small "rings"
+    CHECK(v.stats.layer >= 0);
+  }
+  SUBCASE("huge and tiny coordinates") {
+    const std::vector<float> pts = {3e38f, 3e38f, 0, 0, 1e-30f, 1e-30f, 0, 0, -3e38f, 1, 3e38f, 0};
+    const LaserVector v = preprocess_scan(pts);
+    CHECK(v.stats.dropped_non_finite == 1);  // hypot(3e38, 3e38) is beyond float32
+    CHECK(v.stats.points_dropped == 1);
+    for (float r : v.ranges) CHECK(std::isfinite(r));
+  }
+}
+
+TEST_CASE("data/laser: the real KITTI scan (FUSION_KITTI_SAMPLES)") {
+  const char* dir = std::getenv("FUSION_KITTI_SAMPLES");
+  if (!dir) {
+    MESSAGE("FUSION_KITTI_SAMPLES not set: skipped");
+    return;
+  }
+  const std::string path = std::string(dir) + "/0000000000.bin";
+  if (!std::filesystem::exists(path)) {
+    MESSAGE("no " << path << ": skipped");
+    return;
+  }
+  const PointCloud cloud = read_velodyne_bin(path);
+  const LaserVector v = preprocess_scan(cloud.xyzr);
+  MESSAGE("points " << v.stats.points_read << ", rings " << v.stats.rings.size() << ", layer " << v.stats.layer
+                    << " at " << v.stats.layer_median_elevation_deg << " deg, bins filled " << v.stats.bins_filled);
+  // An HDL-64E scan: 64 lasers (65 pieces: the scan starts and ends mid-sweep), about 114k points.
+  CHECK(v.stats.points_read > 100000);
+  CHECK(v.stats.sweep_direction == 1);
+  CHECK(v.stats.rings.size() >= 64);
+  CHECK(v.stats.rings.size() <= 66);
+  CHECK(std::fabs(v.stats.layer_median_elevation_deg) < 0.5);
+  CHECK(v.stats.bins_filled > 1500);
+}
