@@ -44,3 +44,6 @@ add_executable(fusion_no_allocation_test test_no_allocation.cpp)
 target_compile_definitions(fusion_no_allocation_test PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(fusion_no_allocation_test PRIVATE fusion_engine)
 add_test(NAME no_allocation_per_frame COMMAND fusion_no_allocation_test)
+
+# Tests of the simulator (fusion sim) when its library is present.
+include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake OPTIONAL)

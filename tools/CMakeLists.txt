@@ -14,3 +14,6 @@ target_link_libraries(fusion PRIVATE fusion_engine CLI11::CLI11 nlohmann_json::n
 if(FUSION_BUILD_DATA)
   include(${CMAKE_CURRENT_SOURCE_DIR}/fusion/data_commands.cmake OPTIONAL)
 endif()
+
+# The simulator subcommand (fusion sim) when its library is present.
+include(${CMAKE_CURRENT_SOURCE_DIR}/fusion/sim_commands.cmake OPTIONAL)
