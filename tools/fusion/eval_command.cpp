@@ -35,9 +35,16 @@ void run_eval(const EvalOptions& o) {
                 "or t_rel", "or r_rel", "sigma_r", "sigma_t");
   auto print_row = [&](const std::string& name, const DriftScore& off, const DriftScore& pl, const DriftScore& orc,
                        double sr, double st) {
-    if (!o.json)
-      std::printf("%-28s %8.2f %8.2f | %8.2f %8.2f | %8.2f %8.2f | %7.4f %7.4f\n", name.c_str(), off.t_rel, off.r_rel,
-                  pl.t_rel, pl.r_rel, orc.t_rel, orc.r_rel, sr, st);
+    if (o.json) return;
+    auto cell = [](const DriftScore& d, bool rotation) {
+      char buf[16];
+      if (d.segments == 0) return std::string("-");  // no 100 m segment: no score, not a zero
+      std::snprintf(buf, sizeof buf, "%.2f", rotation ? d.r_rel : d.t_rel);
+      return std::string(buf);
+    };
+    std::printf("%-28s %8s %8s | %8s %8s | %8s %8s | %7.4f %7.4f\n", name.c_str(), cell(off, false).c_str(),
+                cell(off, true).c_str(), cell(pl, false).c_str(), cell(pl, true).c_str(), cell(orc, false).c_str(),
+                cell(orc, true).c_str(), sr, st);
   };
   for (std::size_t i = 0; i < o.files.size(); i += 2) {
     const std::vector<Pose> gt = read_kitti_poses(o.files[i]);

@@ -146,11 +146,15 @@ void run_sequence(const RunOptions& o) {
               inf.p50, inf.p99, inf.max, end.p50, end.p99, end.max);
   if (j.contains("metrics")) {
     const auto& m = j["metrics"];
-    std::printf("  KITTI metrics vs %s: official t_rel %.2f %%, r_rel %.2f deg/100 m (%zu segments); planar %.2f %% / %.2f; "
-                "sigma_r %.4f deg, sigma_t %.4f m\n",
-                seq.poses_path().c_str(), double(m["official"]["t_rel_percent"]), double(m["official"]["r_rel_deg_per_100m"]),
-                std::size_t(m["official"]["segments"]), double(m["planar"]["t_rel_percent"]),
-                double(m["planar"]["r_rel_deg_per_100m"]), double(m["sigma_r_deg"]), double(m["sigma_t_m"]));
+    if (std::size_t(m["official"]["segments"]) == 0)
+      std::printf("  KITTI metrics vs %s: path shorter than 100 m, no t_rel / r_rel; sigma_r %.4f deg, sigma_t %.4f m\n",
+                  seq.poses_path().c_str(), double(m["sigma_r_deg"]), double(m["sigma_t_m"]));
+    else
+      std::printf("  KITTI metrics vs %s: official t_rel %.2f %%, r_rel %.2f deg/100 m (%zu segments); planar %.2f %% / %.2f; "
+                  "sigma_r %.4f deg, sigma_t %.4f m\n",
+                  seq.poses_path().c_str(), double(m["official"]["t_rel_percent"]), double(m["official"]["r_rel_deg_per_100m"]),
+                  std::size_t(m["official"]["segments"]), double(m["planar"]["t_rel_percent"]),
+                  double(m["planar"]["r_rel_deg_per_100m"]), double(m["sigma_r_deg"]), double(m["sigma_t_m"]));
   }
   std::printf("  wrote %s/poses.txt, %s/frames.csv, %s/summary.json\n", o.out.c_str(), o.out.c_str(), o.out.c_str());
 }
