@@ -1,4 +1,10 @@
-# fusion_bench: Google Benchmark over the FMA peak, each layer of fusion-v1, and the whole frame.
+# fusion_bench: Google Benchmark over the FMA peak, each layer of fusion-v1, the whole frame, and
+# (with the data library) the sensor pre-processing and the end-to-end frame from PNG and points.
 find_package(benchmark REQUIRED)
 add_executable(fusion_bench fusion_bench.cpp)
 target_link_libraries(fusion_bench PRIVATE fusion_engine benchmark::benchmark)
+if(TARGET fusion_data)
+  target_sources(fusion_bench PRIVATE preprocessing_bench.cpp)
+  target_link_libraries(fusion_bench PRIVATE fusion_data fusion_opencv_imgcodecs)
+  target_compile_definitions(fusion_bench PRIVATE FUSION_BENCH_WITH_DATA=1)
+endif()

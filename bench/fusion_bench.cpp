@@ -8,6 +8,7 @@
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
 //   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
+//   preprocess/..., end_to_end/... pre-processing and PNG-to-estimate frames (preprocessing_bench.cpp)
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
 #include <benchmark/benchmark.h>
@@ -260,8 +261,16 @@ void register_all() {
 
 }  // namespace
 
+namespace fusion::bench {
+const WeightFile& bench_weights_for_preprocessing() { return bench_weights(); }
+void register_preprocessing_benchmarks();  // preprocessing_bench.cpp
+}  // namespace fusion::bench
+
 int main(int argc, char** argv) {
   register_all();
+#ifdef FUSION_BENCH_WITH_DATA
+  fusion::bench::register_preprocessing_benchmarks();
+#endif
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::AddCustomContext("weights", std::getenv("FUSION_BENCH_WEIGHTS") ? std::getenv("FUSION_BENCH_WEIGHTS")
