@@ -47,3 +47,8 @@ add_test(NAME no_allocation_per_frame COMMAND fusion_no_allocation_test)
 
 # Tests of the simulator (fusion sim) when its library is present.
 include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake OPTIONAL)
+
+# tools/train.py end to end on tiny synthetic caches: each kind, resume, two-stage init, export
+# (skipped without torch).
+add_test(NAME train_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_smoke.sh ${CMAKE_CURRENT_BINARY_DIR}/train_smoke)
+set_tests_properties(train_smoke PROPERTIES SKIP_RETURN_CODE 77)

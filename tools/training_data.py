@@ -1,0 +1,258 @@
+"""Reading `fusion prep` training caches (docs/data.md §5) for tools/train.py.
+
+A cache folder holds raw little-endian arrays described by its meta.json: scans.f32 [N][3601],
+images.u8 [N][128][416][3] RGB, pairs.bin [N-1] records (delta_d <f8, delta_theta <f8,
+translation_class <u4, rotation_class <u4) for frames (i, i+1). Everything is np.memmap'ed; nothing
+is loaded up front except pairs.bin. `open_cache` checks the meta.json against the files (format,
+version, dtypes, shapes, byte sizes, N vs N-1, class bins vs the model's) and raises CacheError naming
+the file, the field, what was expected and what was found.
+
+`PairSet` is the deterministic, augmentation-free loader: a list of (cache, pair) indices, batches
+gathered by memmap slicing in the calling thread (no worker processes). Pair i gives
+    scans  [2, 3601]       float32 m, [scans[i], scans[i+1]]
+    images [6, 128, 416]   uint8 -> float on the device, [RGB of images[i], RGB of images[i+1]] (CHW)
+and the ordinal classes of pairs.bin; the model normalises the raw inputs itself.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+CACHE_FORMAT = "fusion-v1 training cache"
+CACHE_VERSION = 1
+LASER_BINS = 3601
+IMAGE_HEIGHT, IMAGE_WIDTH = 128, 416
+PAIR_DTYPE = np.dtype([("delta_d", "<f8"), ("delta_theta", "<f8"),
+                       ("translation_class", "<u4"), ("rotation_class", "<u4")])
+FRAME_DTYPE = np.dtype([("layer", "<i4"), ("rings", "<u4"), ("points", "<u4"),
+                        ("bins_filled", "<u4"), ("layer_elevation_deg", "<f4")])
+
+
+class CacheError(ValueError):
+    """A training cache that cannot be used; the message names file, field, expected and found."""
+
+
+def _dtype_of(spec, where: str) -> np.dtype:
+    try:
+        if isinstance(spec, list):
+            return np.dtype([tuple(f) for f in spec])
+        return np.dtype(spec)
+    except (TypeError, ValueError) as e:
+        raise CacheError(f"{where}: expected a numpy dtype, found {spec!r} ({e})") from None
+
+
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-12 * max(1.0, abs(a), abs(b))
+
+
+@dataclass
+class Cache:
+    """One opened cache folder."""
+    path: str
+    name: str
+    frames: int
+    pairs: np.ndarray                    # [N-1] PAIR_DTYPE, in memory
+    scans: Optional[np.memmap]           # [N, 3601] <f4 or None
+    images: Optional[np.memmap]          # [N, 128, 416, 3] u1 or None
+    frames_without_layer: int = 0
+
+
+def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cache:
+    """Open and check one cache folder. cfg: a model.ModelConfig whose class bins and input sizes
+    the cache must match (None skips those checks)."""
+    if not os.path.isdir(path):
+        raise CacheError(f"{path}: expected a `fusion prep` cache folder, found "
+                         f"{'a file' if os.path.exists(path) else 'nothing'}")
+    meta_path = os.path.join(path, "meta.json")
+    if not os.path.isfile(meta_path):
+        raise CacheError(f"{meta_path}: file missing (expected the meta.json that `fusion prep` writes "
+                         f"last; a folder without it is an incomplete cache)")
+    try:
+        with open(meta_path, "r", encoding="utf-8") as fh:
+            meta = json.load(fh)
+    except (OSError, ValueError) as e:
+        raise CacheError(f"{meta_path}: expected valid JSON, found an error: {e}") from None
+    if not isinstance(meta, dict):
+        raise CacheError(f"{meta_path}: expected a JSON object, found {type(meta).__name__}")
+
+    def field(obj, key, where, kind=None):
+        if not isinstance(obj, dict) or key not in obj:
+            raise CacheError(f"{meta_path}: field {where}: expected present, found missing")
+        v = obj[key]
+        if kind is not None and not isinstance(v, kind):
+            raise CacheError(f"{meta_path}: field {where}: expected {kind.__name__ if isinstance(kind, type) else kind}, "
+                             f"found {v!r}")
+        return v
+
+    fmt = field(meta, "format", "format", str)
+    if fmt != CACHE_FORMAT:
+        raise CacheError(f"{meta_path}: field format: expected {CACHE_FORMAT!r}, found {fmt!r}")
+    version = field(meta, "version", "version", int)
+    if version != CACHE_VERSION:
+        raise CacheError(f"{meta_path}: field version: expected {CACHE_VERSION}, found {version}")
+    order = meta.get("byte_order", "little")
+    if order != "little":
+        raise CacheError(f"{meta_path}: field byte_order: expected 'little', found {order!r}")
+    n = field(meta, "frames", "frames", int)
+    if n < 2:
+        raise CacheError(f"{meta_path}: field frames: expected >= 2 (one pair needs two frames), found {n}")
+    arrays = field(meta, "arrays", "arrays", dict)
+
+    def array(key: str, dtype: np.dtype, shape: tuple, in_memory: bool = False):
+        where = f"arrays.{key}"
+        if key not in arrays:
+            raise CacheError(f"{meta_path}: field {where}: expected present, found missing")
+        spec = arrays[key]
+        fname = field(spec, "file", where + ".file", str)
+        found_dtype = _dtype_of(field(spec, "dtype", where + ".dtype"), f"{meta_path}: field {where}.dtype")
+        if found_dtype != dtype:
+            show = lambda t: t.str if t.names is None else t.descr  # noqa: E731
+            raise CacheError(f"{meta_path}: field {where}.dtype: expected {show(dtype)}, found {show(found_dtype)}")
+        found_shape = tuple(field(spec, "shape", where + ".shape", list))
+        if found_shape != shape:
+            raise CacheError(f"{meta_path}: field {where}.shape: expected {list(shape)} "
+                             f"(frames = {n}), found {list(found_shape)}")
+        fpath = os.path.join(path, fname)
+        if not os.path.isfile(fpath):
+            raise CacheError(f"{fpath}: file missing (named by {meta_path} field {where}.file)")
+        want = int(np.prod(shape)) * dtype.itemsize
+        got = os.path.getsize(fpath)
+        if got != want:
+            raise CacheError(f"{fpath}: size: expected {want} bytes ({list(shape)} x {dtype.itemsize} B, "
+                             f"as {meta_path} says), found {got} bytes")
+        if in_memory:
+            return np.fromfile(fpath, dtype=dtype).reshape(shape)
+        return np.memmap(fpath, mode="r", dtype=dtype, shape=shape)
+
+    if "pairs" not in arrays:
+        raise CacheError(f"{meta_path}: field arrays.pairs: expected present (pairs.bin, written when the "
+                         f"sequence has poses), found missing: the cache has no ground truth to train on")
+    n_pairs = field(meta, "pairs", "pairs", int)
+    if n_pairs != n - 1:
+        raise CacheError(f"{meta_path}: field pairs: expected frames - 1 = {n - 1}, found {n_pairs}")
+    pairs = array("pairs", PAIR_DTYPE, (n - 1,), in_memory=True)
+
+    scans = images = None
+    if need_scans:
+        if "scans" not in arrays:
+            raise CacheError(f"{meta_path}: field arrays.scans: expected present (the laser model needs "
+                             f"scans.f32), found missing: the sequence had no velodyne/")
+        scans = array("scans", np.dtype("<f4"), (n, LASER_BINS))
+    if need_images:
+        if "images" not in arrays:
+            raise CacheError(f"{meta_path}: field arrays.images: expected present (the camera model needs "
+                             f"images.u8), found missing: the sequence had no image_2/")
+        images = array("images", np.dtype("u1"), (n, IMAGE_HEIGHT, IMAGE_WIDTH, 3))
+
+    if cfg is not None:
+        if need_scans and cfg.laser_length != LASER_BINS:
+            raise CacheError(f"{meta_path}: arrays.scans: the model expects laser_length "
+                             f"{cfg.laser_length}, the cache has {LASER_BINS} bins")
+        if need_images and (cfg.camera_height, cfg.camera_width) != (IMAGE_HEIGHT, IMAGE_WIDTH):
+            raise CacheError(f"{meta_path}: arrays.images: the model expects {cfg.camera_width}x"
+                             f"{cfg.camera_height} images, the cache has {IMAGE_WIDTH}x{IMAGE_HEIGHT}")
+        classes = field(meta, "classes", "classes", dict)
+        for head, k, lo, width in (("translation", cfg.translation_classes, cfg.translation_lo,
+                                    cfg.translation_width),
+                                   ("rotation", cfg.rotation_classes, cfg.rotation_lo, cfg.rotation_width)):
+            b = field(classes, head, f"classes.{head}", dict)
+            found = (field(b, "classes", f"classes.{head}.classes"), field(b, "lo", f"classes.{head}.lo"),
+                     field(b, "width", f"classes.{head}.width"))
+            if found[0] != k or not _close(float(found[1]), lo) or not _close(float(found[2]), width):
+                raise CacheError(f"{meta_path}: field classes.{head}: expected the model's bins "
+                                 f"(classes {k}, lo {lo!r}, width {width!r}), found (classes {found[0]}, "
+                                 f"lo {found[1]!r}, width {found[2]!r}); re-run `fusion prep --weights` "
+                                 f"or train with matching bins")
+        for col, k in (("translation_class", cfg.translation_classes), ("rotation_class", cfg.rotation_classes)):
+            bad = np.flatnonzero(pairs[col] >= k)
+            if bad.size:
+                raise CacheError(f"{os.path.join(path, arrays['pairs']['file'])}: record {int(bad[0])} "
+                                 f"field {col}: expected < {k}, found {int(pairs[col][bad[0]])}")
+    bad = np.flatnonzero(~np.isfinite(pairs["delta_d"]) | ~np.isfinite(pairs["delta_theta"]))
+    if bad.size:
+        raise CacheError(f"{os.path.join(path, arrays['pairs']['file'])}: record {int(bad[0])}: expected "
+                         f"finite delta_d and delta_theta, found {pairs[bad[0]]}")
+    laser = meta.get("laser", {}) if isinstance(meta.get("laser"), dict) else {}
+    return Cache(path=path, name=str(meta.get("name", os.path.basename(os.path.normpath(path)))),
+                 frames=n, pairs=pairs, scans=scans, images=images,
+                 frames_without_layer=int(laser.get("frames_without_layer", 0) or 0))
+
+
+def open_caches(paths: Sequence[str], need_scans: bool, need_images: bool, cfg=None) -> List[Cache]:
+    return [open_cache(p, need_scans, need_images, cfg) for p in paths]
+
+
+class PairSet:
+    """The pairs of several caches as one indexable set; `batch(rows)` gathers by memmap slicing."""
+
+    def __init__(self, caches: List[Cache], need_scans: bool, need_images: bool):
+        self.caches = caches
+        self.need_scans, self.need_images = need_scans, need_images
+        ci = [np.full(len(c.pairs), k, dtype=np.int64) for k, c in enumerate(caches)]
+        pi = [np.arange(len(c.pairs), dtype=np.int64) for c in caches]
+        self.cache_index = np.concatenate(ci) if ci else np.zeros(0, np.int64)
+        self.pair_index = np.concatenate(pi) if pi else np.zeros(0, np.int64)
+        self.rows = np.arange(len(self.cache_index), dtype=np.int64)   # the (sub)set in use
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def subsample_random(self, count: int, seed: int) -> None:
+        """Keep `count` pairs drawn without replacement (seeded), in their original order."""
+        if 0 < count < len(self.rows):
+            rng = np.random.default_rng([seed, 0x5EED])
+            self.rows = np.sort(rng.choice(self.rows, size=count, replace=False))
+
+    def subsample_even(self, count: int) -> None:
+        """Keep `count` evenly spaced pairs (validation)."""
+        if 0 < count < len(self.rows):
+            self.rows = self.rows[np.linspace(0, len(self.rows) - 1, count).round().astype(np.int64)]
+
+    def order(self, shuffle: bool, seed: int, epoch: int) -> np.ndarray:
+        """Positions into self.rows for one epoch; the shuffle depends only on (seed, epoch)."""
+        if not shuffle:
+            return np.arange(len(self.rows))
+        return np.random.default_rng([seed, epoch]).permutation(len(self.rows))
+
+    def batch(self, positions: np.ndarray) -> dict:
+        """scans [B, 2, 3601] f32 | None, images [B, 2, 128, 416, 3] u8 | None (HWC, converted on
+        the device), classes and true deltas [B]."""
+        rows = self.rows[positions]
+        b = len(rows)
+        scans = np.empty((b, 2, LASER_BINS), np.float32) if self.need_scans else None
+        images = np.empty((b, 2, IMAGE_HEIGHT, IMAGE_WIDTH, 3), np.uint8) if self.need_images else None
+        rec = np.empty(b, PAIR_DTYPE)
+        for j, r in enumerate(rows):
+            c = self.caches[self.cache_index[r]]
+            i = int(self.pair_index[r])
+            if scans is not None:
+                scans[j] = c.scans[i:i + 2]
+            if images is not None:
+                images[j] = c.images[i:i + 2]
+            rec[j] = c.pairs[i]
+        return {"scans": scans, "images": images,
+                "translation_class": rec["translation_class"].astype(np.int64),
+                "rotation_class": rec["rotation_class"].astype(np.int64),
+                "delta_d": rec["delta_d"].copy(), "delta_theta": rec["delta_theta"].copy()}
+
+    def batches(self, batch_size: int, shuffle: bool, seed: int, epoch: int):
+        order = self.order(shuffle, seed, epoch)
+        for s in range(0, len(order), batch_size):
+            yield self.batch(order[s:s + batch_size])
+
+    def num_batches(self, batch_size: int) -> int:
+        return math.ceil(len(self.rows) / batch_size)
+
+
+def images_to_chw(images_u8, device):
+    """[B, 2, H, W, 3] uint8 numpy -> [B, 6, H, W] float32 0..255 on `device` (prev RGB, curr RGB)."""
+    import torch
+    t = torch.from_numpy(images_u8).to(device, non_blocking=True)
+    b, _, h, w, _ = t.shape
+    return t.permute(0, 1, 4, 2, 3).reshape(b, 6, h, w).float()
