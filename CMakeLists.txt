@@ -44,3 +44,21 @@ endif()
 if(FUSION_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# Installation: headers, the engine (and data) libraries, and a package config, so that another
+# CMake project does `find_package(fusion_odometry)` and links `fusion::engine` (or `fusion::data`).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(FUSION_INSTALL_TARGETS fusion_engine)
+if(TARGET fusion_data)
+  list(APPEND FUSION_INSTALL_TARGETS fusion_data fusion_opencv_imgcodecs)
+endif()
+install(TARGETS ${FUSION_INSTALL_TARGETS} EXPORT fusion_odometry_targets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/fusion DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT fusion_odometry_targets NAMESPACE fusion:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fusion_odometry)
+configure_package_config_file(cmake/fusion_odometryConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/fusion_odometryConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fusion_odometry)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/fusion_odometryConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/fusion_odometryConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/fusion_odometryConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fusion_odometry)

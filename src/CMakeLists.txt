@@ -21,6 +21,7 @@ add_library(fusion_engine
   network/network.cpp
 )
 add_library(fusion::engine ALIAS fusion_engine)
+set_target_properties(fusion_engine PROPERTIES EXPORT_NAME engine)
 target_include_directories(fusion_engine
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -28,6 +28,7 @@ add_library(fusion_data
   odometry/kitti_metrics.cpp
 )
 add_library(fusion::data ALIAS fusion_data)
+set_target_properties(fusion_data PROPERTIES EXPORT_NAME data)
 target_include_directories(fusion_data
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
