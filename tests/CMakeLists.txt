@@ -52,3 +52,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake OPTIONAL)
 # (skipped without torch).
 add_test(NAME train_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_smoke.sh ${CMAKE_CURRENT_BINARY_DIR}/train_smoke)
 set_tests_properties(train_smoke PROPERTIES SKIP_RETURN_CODE 77)
+
+# find_package(fusion_odometry) from an installed tree: examples/ecu_loop builds and runs against it.
+if(TARGET fusion_data AND TARGET fusion)
+  add_test(NAME install_example COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_example.sh ${PROJECT_BINARY_DIR} $<TARGET_FILE:fusion>)
+endif()
