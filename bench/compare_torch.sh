@@ -16,7 +16,7 @@ fi
 /usr/bin/python3 tools/export_weights.py "$ckpt" "$work/model.fwt" > /dev/null
 for round in 1 2; do
   /usr/bin/python3 bench/torch_baseline.py "$ckpt" --threads 2 --frames 200 --json > "$work/torch_$round.json"
-  FUSION_BENCH_WEIGHTS=$work/model.fwt build/bench/fusion_bench --benchmark_filter='^frame/.*threads:2' \
+  FUSION_BENCH_WEIGHTS=$work/model.fwt build/bench/fusion_bench --benchmark_filter='^frame(_bf16)?/.*threads:2' \
       --benchmark_repetitions=3 --benchmark_format=json 2>/dev/null > "$work/engine_$round.json"
 done
 /usr/bin/python3 - "$work" <<'PY'
@@ -33,7 +33,8 @@ engine = {}
 for r in engine_runs:
     for b in r["benchmarks"]:
         if b.get("run_type") == "aggregate" and b["aggregate_name"] == "median":
-            engine.setdefault(b["run_name"].split("/")[1], []).append(b["real_time"])
+            parts = b["run_name"].split("/")
+            engine.setdefault(parts[1] + (" bf16" if parts[0] == "frame_bf16" else " f32"), []).append(b["real_time"])
 print(f"{'peer':28s} {'p50 ms':>8s} {'PyTorch best / this':>20s}")
 for k in variants:
     print(f"{'torch ' + k:28s} {torch_p50[k]:8.2f} {best_torch / torch_p50[k]:20.2f}")
