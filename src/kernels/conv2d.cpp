@@ -1,7 +1,7 @@
 // Conv2d operator: weight packing and the threaded loop over tiles (see conv2d.hpp).
 #include "fusion/kernels/conv2d.hpp"
 
-#include <omp.h>
+#include "fusion/kernels/parallel_blocks.hpp"
 
 #include <stdexcept>
 
@@ -76,20 +76,7 @@ void Conv2d::run(const ImageView& input, const ImageView& output, int threads) c
       variant.tile(args);
     }
   };
-  // One thread: no OpenMP region at all (a serialised region allocates its team every time).
-  // Several: always the full team, each thread a contiguous block of tiles (N-major, so mostly
-  // one weight panel per thread); a constant team size lets libgomp reuse its team, so the frame
-  // loop allocates nothing.
-  if (threads <= 1) {
-    run_tiles(0, tiles);
-    return;
-  }
-#pragma omp parallel num_threads(threads)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
-    run_tiles(tiles * t / nt, tiles * (t + 1) / nt);
-  }
+  parallel_blocks(threads, tiles, run_tiles);
 }
 
 }  // namespace fusion

@@ -3,7 +3,7 @@
 #include "fusion/kernels/conv2d_bf16.hpp"
 
 #include <cpuid.h>
-#include <omp.h>
+#include "fusion/kernels/parallel_blocks.hpp"
 
 #include <cstring>
 #include <stdexcept>
@@ -79,15 +79,7 @@ void Conv2dBf16::run_any(const Bf16ImageView& input, void* out, std::size_t ho, 
                          std::size_t out_stride, bool output_bf16, int threads) const {
   const Bf16KernelTable& kt = *kernels_;
   const std::size_t m_total = ho * wo;
-  const Bf16KernelTable::Variant* variant = &kt.conv[0];
-  std::size_t best_rows = (m_total + variant->mr - 1) / variant->mr * variant->mr;
-  for (std::size_t i = 1; i < kt.conv_count; ++i) {
-    const std::size_t rows = (m_total + kt.conv[i].mr - 1) / kt.conv[i].mr * kt.conv[i].mr;
-    if (rows < best_rows) {
-      variant = &kt.conv[i];
-      best_rows = rows;
-    }
-  }
+  const Bf16KernelTable::Variant* variant = &least_waste_variant(kt.conv, kt.conv_count, m_total);
   const std::size_t mr = variant->mr, nr = kt.nr;
   const std::size_t m_tiles = (m_total + mr - 1) / mr;
   const std::size_t n_tiles = (shape_.out_channels + nr - 1) / nr;
@@ -119,16 +111,7 @@ void Conv2dBf16::run_any(const Bf16ImageView& input, void* out, std::size_t ho, 
       variant->tile(args);
     }
   };
-  if (threads <= 1) {
-    run_tiles(0, tiles);
-    return;
-  }
-#pragma omp parallel num_threads(threads)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
-    run_tiles(tiles * t / nt, tiles * (t + 1) / nt);
-  }
+  parallel_blocks(threads, tiles, run_tiles);
 }
 
 }  // namespace fusion

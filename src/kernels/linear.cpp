@@ -1,7 +1,7 @@
 // Linear operator: copies the weights once and splits rows over threads (see linear.hpp).
 #include "fusion/kernels/linear.hpp"
 
-#include <omp.h>
+#include "fusion/kernels/parallel_blocks.hpp"
 
 #include <cstring>
 
@@ -25,17 +25,7 @@ void Linear::run(const float* x, float* y, int threads) const {
     LinearArgs args{weight_.data(), in_, x, in_, bias_.data(), y, r0, r1, activation_, slope_};
     kernels_->linear(args);
   };
-  // As in Conv2d::run: no region for one thread, the full team otherwise (no per-frame allocation).
-  if (threads <= 1) {
-    run_groups(0, groups);
-    return;
-  }
-#pragma omp parallel num_threads(threads)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads());
-    run_groups(groups * t / nt, groups * (t + 1) / nt);
-  }
+  parallel_blocks(threads, groups, run_groups);
 }
 
 }  // namespace fusion

@@ -94,9 +94,25 @@ struct KernelTable {
   std::size_t fma_peak_flops_per_iteration;  // 12 accumulators x lanes x 2
 };
 
-// The conv variant that wastes the fewest rows on M output pixels (ceil(M / MR) * MR), the larger
-// MR on a tie: 13 divides every camera layer's M of the paper network, 7 its conv6 (M = 14).
-const ConvVariant& conv_variant_for(const KernelTable& table, std::size_t m);
+// Of `count` variants (each with an `mr`, largest first), the one that wastes the fewest rows on M
+// output pixels (ceil(M / MR) * MR), the larger MR on a tie: 13 divides every camera layer's M of
+// the paper network, 7 its conv6 (M = 14).
+template <class Variant>
+const Variant& least_waste_variant(const Variant* variants, std::size_t count, std::size_t m) {
+  const Variant* best = &variants[0];
+  std::size_t best_rows = (m + best->mr - 1) / best->mr * best->mr;
+  for (std::size_t i = 1; i < count; ++i) {
+    const std::size_t rows = (m + variants[i].mr - 1) / variants[i].mr * variants[i].mr;
+    if (rows < best_rows) {
+      best = &variants[i];
+      best_rows = rows;
+    }
+  }
+  return *best;
+}
+inline const ConvVariant& conv_variant_for(const KernelTable& table, std::size_t m) {
+  return least_waste_variant(table.conv, table.conv_count, m);
+}
 
 // The table of one path. Calling a path the CPU cannot run is the caller's error (check
 // runnable_isas() first).
