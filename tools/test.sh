@@ -18,7 +18,7 @@ cmake --build build -j"$jobs"
 fuzz_seconds=${FUSION_FUZZ_SECONDS:-60}
 if [ "$fuzz_seconds" -gt 0 ]; then
   CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DFUSION_BUILD_FUZZ=ON \
-      -DFUSION_BUILD_TESTS=OFF -DFUSION_BUILD_BENCH=OFF -DFUSION_BUILD_TOOLS=OFF
+      -DFUSION_BUILD_TESTS=OFF -DFUSION_BUILD_BENCH=OFF -DFUSION_BUILD_TOOLS=OFF -DFUSION_BUILD_DATA=OFF
   cmake --build build-fuzz -j"$jobs"
   for target in build-fuzz/fuzz/fuzz_*; do
     name=$(basename "$target")
