@@ -1,10 +1,20 @@
-# libFuzzer targets (clang only): configure a separate build with
+# libFuzzer targets (clang only), one per reader: the weight file, Velodyne .bin (+ laser
+# pre-processing), PNG (+ resize) and the KITTI text files (poses, calib, times, timestamps).
+# Configure a separate build with
 #   CXX=clang++ cmake -S . -B build-fuzz -DFUSION_BUILD_FUZZ=ON -DFUSION_BUILD_TESTS=OFF -DFUSION_BUILD_BENCH=OFF -DFUSION_BUILD_TOOLS=OFF
-# and run e.g. build-fuzz/fuzz/fuzz_weight_file -max_total_time=60 fuzz/corpus/weight_file
+# and run e.g. build-fuzz/fuzz/fuzz_png -max_total_time=60 fuzz/corpus/png (tools/test.sh does).
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "FUSION_BUILD_FUZZ needs clang++ (libFuzzer)")
 endif()
-add_executable(fuzz_weight_file fuzz_weight_file.cpp)
-target_compile_options(fuzz_weight_file PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(fuzz_weight_file PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_libraries(fuzz_weight_file PRIVATE fusion_engine)
+function(fusion_fuzz_target name)
+  add_executable(${name} ${name}.cpp)
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+endfunction()
+fusion_fuzz_target(fuzz_weight_file fusion_engine)
+if(TARGET fusion_data)
+  fusion_fuzz_target(fuzz_velodyne_bin fusion_data)
+  fusion_fuzz_target(fuzz_png fusion_data)
+  fusion_fuzz_target(fuzz_kitti_text fusion_data)
+endif()

@@ -4,7 +4,7 @@
 # the AVX2 path again under `qemu-x86_64 -cpu Haswell`, the weight-file corruption sweep, the
 # exporter-to-engine parity on fresh PyTorch exports, paper size included), then builds the
 # libFuzzer targets with clang and runs each for a bounded time.
-#   FUSION_FUZZ_SECONDS  seconds per fuzz target (default 60; 0 skips fuzzing)
+#   FUSION_FUZZ_SECONDS  seconds per fuzz target (default 45; 0 skips fuzzing)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -15,10 +15,10 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$jobs"
 (cd build && ctest --output-on-failure -j1)
 
-fuzz_seconds=${FUSION_FUZZ_SECONDS:-60}
+fuzz_seconds=${FUSION_FUZZ_SECONDS:-45}
 if [ "$fuzz_seconds" -gt 0 ]; then
   CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DFUSION_BUILD_FUZZ=ON \
-      -DFUSION_BUILD_TESTS=OFF -DFUSION_BUILD_BENCH=OFF -DFUSION_BUILD_TOOLS=OFF -DFUSION_BUILD_DATA=OFF
+      -DFUSION_BUILD_TESTS=OFF -DFUSION_BUILD_BENCH=OFF -DFUSION_BUILD_TOOLS=OFF
   cmake --build build-fuzz -j"$jobs"
   for target in build-fuzz/fuzz/fuzz_*; do
     name=$(basename "$target")
