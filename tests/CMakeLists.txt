@@ -39,11 +39,14 @@ add_test(NAME python_export_parity_paper COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pyt
 set_tests_properties(python_export_parity python_export_parity_paper PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
-# No heap allocation per frame after warm-up (a binary of its own: it interposes malloc).
-add_executable(fusion_no_allocation_test test_no_allocation.cpp)
-target_compile_definitions(fusion_no_allocation_test PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(fusion_no_allocation_test PRIVATE fusion_engine)
-add_test(NAME no_allocation_per_frame COMMAND fusion_no_allocation_test)
+# No heap allocation per frame after warm-up (a binary of its own: it interposes malloc, which
+# AddressSanitizer owns, so not in a sanitizer build).
+if(NOT FUSION_SANITIZE)
+  add_executable(fusion_no_allocation_test test_no_allocation.cpp)
+  target_compile_definitions(fusion_no_allocation_test PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(fusion_no_allocation_test PRIVATE fusion_engine)
+  add_test(NAME no_allocation_per_frame COMMAND fusion_no_allocation_test)
+endif()
 
 # Tests of the simulator (fusion sim) when its library is present.
 include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake OPTIONAL)

@@ -3,7 +3,8 @@
 # Release, runs every ctest suite (kernels and golden parity on every kernel path this CPU has,
 # the AVX2 path again under `qemu-x86_64 -cpu Haswell`, the weight-file corruption sweep, the
 # exporter-to-engine parity on fresh PyTorch exports, paper size included), then builds the
-# libFuzzer targets with clang and runs each for a bounded time.
+# libFuzzer targets with clang and runs each for a bounded time. Also runs the suite under
+# ASan + UBSan (FUSION_SANITIZER_JOB=0 skips that).
 #   FUSION_FUZZ_SECONDS  seconds per fuzz target (default 45; 0 skips fuzzing)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -14,6 +15,14 @@ jobs=$(nproc)
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$jobs"
 (cd build && ctest --output-on-failure -j1)
+
+# The test suite again under AddressSanitizer + UndefinedBehaviorSanitizer (small inputs: the
+# doctest suites, data and simulator included; not the PyTorch, qemu or install tests).
+if [ "${FUSION_SANITIZER_JOB:-1}" = "1" ]; then
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFUSION_SANITIZE=ON -DFUSION_BUILD_BENCH=OFF
+  cmake --build build-asan -j"$jobs" --target fusion_tests
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j1 -E 'python|train_smoke|install_example|haswell_qemu|all_tests_listed')
+fi
 
 fuzz_seconds=${FUSION_FUZZ_SECONDS:-45}
 if [ "$fuzz_seconds" -gt 0 ]; then
