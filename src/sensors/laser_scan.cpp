@@ -18,18 +18,20 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 struct KeptPoint {
   std::size_t index;   // in the scan
   double azimuth_deg;  // atan2(y, x), (-180, 180]
-  double elevation_deg;
-  double range;        // hypot(x, y), > 0
+  double elevation_tan;  // z / range: tan(elevation), monotonic in it, so the median needs no atan per point
+  double range;          // hypot(x, y), > 0
 };
 
-double median_of(std::vector<double>& v) {
-  const std::size_t n = v.size();
+// The median elevation in degrees of points given by tan(elevation): the median is taken on the
+// tangents (the order is the same) and only the one or two middle values go through atan.
+double median_elevation_deg(std::vector<double>& tans) {
+  const std::size_t n = tans.size();
   if (n == 0) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(n / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  const double upper = *mid;
+  const auto mid = tans.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(tans.begin(), mid, tans.end());
+  const double upper = std::atan(*mid) * kRadToDeg;
   if (n % 2 == 1) return upper;
-  const double lower = *std::max_element(v.begin(), mid);
+  const double lower = std::atan(*std::max_element(tans.begin(), mid)) * kRadToDeg;
   return 0.5 * (lower + upper);
 }
 
@@ -70,7 +72,7 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
       ++st.dropped_at_origin;
       continue;
     }
-    kept.push_back({i, std::atan2(y, x) * kRadToDeg, std::atan2(z, range) * kRadToDeg, range});
+    kept.push_back({i, std::atan2(y, x) * kRadToDeg, z / range, range});
   }
   st.points_dropped = st.dropped_non_finite + st.dropped_at_origin;
   if (kept.empty()) return out;
@@ -113,11 +115,11 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
     elevations.clear();
     info.min_azimuth_deg = info.max_azimuth_deg = kept[a].azimuth_deg;
     for (std::size_t k = a; k < b; ++k) {
-      elevations.push_back(kept[k].elevation_deg);
+      elevations.push_back(kept[k].elevation_tan);
       info.min_azimuth_deg = std::min(info.min_azimuth_deg, kept[k].azimuth_deg);
       info.max_azimuth_deg = std::max(info.max_azimuth_deg, kept[k].azimuth_deg);
     }
-    info.median_elevation_deg = median_of(elevations);
+    info.median_elevation_deg = median_elevation_deg(elevations);
     st.rings.push_back(info);
   }
   if (st.layer_auto) {
