@@ -26,6 +26,7 @@ add_library(fusion_data
   odometry/planar_motion.cpp
   odometry/pose_file.cpp
   odometry/kitti_metrics.cpp
+  odometry/icp_2d.cpp
 )
 add_library(fusion::data ALIAS fusion_data)
 set_target_properties(fusion_data PROPERTIES EXPORT_NAME data)
@@ -33,3 +34,6 @@ target_include_directories(fusion_data
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fusion_data PUBLIC fusion_engine OpenMP::OpenMP_CXX PRIVATE fusion_opencv_imgcodecs)
+# Eigen (header-only) for the ICP baseline; include path only, so the installed package needs no Eigen target.
+find_package(Eigen3 REQUIRED NO_MODULE)
+target_include_directories(fusion_data SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})

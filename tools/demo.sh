@@ -3,8 +3,9 @@
 # KITTI-format sequence (`fusion sim`), exports a paper-size fusion-v1 from PyTorch, checks the
 # engine against PyTorch on it, runs it over the sequence (`fusion run`: pre-processing, inference,
 # pose integration, latency) in fp32 and, where the CPU has AVX512_BF16, in bf16, and scores the
-# poses (`fusion eval`). No trained model ships yet (issue 4), so the model has RANDOM weights and
-# its trajectory means nothing; the demo says so. Everything is written under out/demo/.
+# poses (`fusion eval`), beside the ICP scan-matching baseline. No trained model ships yet
+# (issue 4), so the model has RANDOM weights and its trajectory means nothing; the demo says so.
+# Everything is written under out/demo/.
 #   FUSION_DEMO_FRAMES  frames to generate (default 150)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -43,7 +44,12 @@ if "$fusion" info "$out/random_fusion.fwt" | grep -q "bf16 precision (AVX512_BF1
 fi
 
 echo
-echo "=== fusion eval (random weights: t_rel is meaningless; the 2D oracle column is the floor of any planar estimator) ==="
+echo "=== the classical baseline: point-to-line ICP on the same laser layer ==="
+"$fusion" run icp "$out/kitti/sequences/00" --out "$out/run_icp"
+
+echo
+echo "=== fusion eval: random-weight network (meaningless), then ICP; the oracle column is the floor of any planar estimator ==="
 "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_f32/poses.txt"
+"$fusion" eval "$out/kitti/poses/00.txt" "$out/run_icp/poses.txt"
 echo
 echo "demo outputs: $out/ (sequence, weights, poses.txt, frames.csv, summary.json per run)"

@@ -1,5 +1,7 @@
-// fusion run WEIGHTS SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16] [--decode soft|hard]
+// fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16] [--decode soft|hard]
 //            [--layer N] [--json]
+// With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
+// ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the C++ engine, pre-processing included (the same
 // code as `fusion prep`): for every frame pair, (delta_d, delta_theta) with both decodings, the
 // spec §7 integration, and the latency. Writes DIR/poses.txt (KITTI format, N poses, the first the
@@ -14,11 +16,13 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "commands.hpp"
 #include "fusion/data/kitti_sequence.hpp"
 #include "fusion/network/network.hpp"
+#include "fusion/odometry/icp_2d.hpp"
 #include "fusion/odometry/kitti_metrics.hpp"
 #include "fusion/odometry/planar_motion.hpp"
 #include "fusion/odometry/pose_file.hpp"
@@ -53,8 +57,15 @@ Percentiles percentiles(std::vector<double> v) {
 
 void run_sequence(const RunOptions& o) {
   using clock = std::chrono::steady_clock;
-  Network net = Network::load(o.weights, NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision)});
-  const ModelConfig& c = net.config();
+  const bool use_icp = o.weights == "icp";
+  std::optional<Network> network;
+  ModelConfig icp_config;  // what the baseline reads: the laser only
+  icp_config.kind = ModelKind::laser;
+  icp_config.laser_length = kLaserBins;
+  if (!use_icp) network.emplace(Network::load(o.weights, NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision)}));
+  const ModelConfig& c = use_icp ? icp_config : network->config();
+  Icp2d icp;
+  IcpResult icp_last;
   if (c.has_laser() && c.laser_length != kLaserBins)
     throw std::invalid_argument(o.weights + ": laser_length: expected " + std::to_string(kLaserBins) +
                                 " (the pre-processing's bins) to run on a sequence, found " + std::to_string(c.laser_length));
@@ -88,9 +99,22 @@ void run_sequence(const RunOptions& o) {
     const auto t0 = clock::now();
     read_sensors(i, scan_curr, image_curr);
     const auto t1 = clock::now();
-    const FrameOutput& r = net.run({scan_prev, scan_curr, image_prev.pixels, image_curr.pixels});
+    double d_hard, d_soft, theta_hard, theta_soft;
+    if (use_icp) {
+      // Starts from the previous frame's motion; too few points: hold that motion rather than jump.
+      const IcpResult m = icp.match(scan_prev, scan_curr, icp_last);
+      if (m.ok) icp_last = m;
+      d_hard = d_soft = icp_last.motion.delta_d;
+      theta_hard = theta_soft = icp_last.motion.delta_theta;
+    } else {
+      const FrameOutput& r = network->run({scan_prev, scan_curr, image_prev.pixels, image_curr.pixels});
+      d_hard = r.translation.hard;
+      d_soft = r.translation.soft;
+      theta_hard = r.rotation.hard;
+      theta_soft = r.rotation.soft;
+    }
     const auto t2 = clock::now();
-    const PlanarMotion motion{soft ? r.translation.soft : r.translation.hard, soft ? r.rotation.soft : r.rotation.hard};
+    const PlanarMotion motion{soft ? d_soft : d_hard, soft ? theta_soft : theta_hard};
     poses.push_back(integrator.step(motion));
     infer_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
     frame_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
@@ -101,8 +125,8 @@ void run_sequence(const RunOptions& o) {
       std::snprintf(line, sizeof line, "%.6f,%.8f", g.delta_d, g.delta_theta);
       gt = line;
     }
-    std::snprintf(line, sizeof line, "%zu,%.6f,%.6f,%.8f,%.8f,%s,%.3f,%.3f\n", i, r.translation.hard, r.translation.soft,
-                  r.rotation.hard, r.rotation.soft, gt.c_str(), infer_ms.back(), frame_ms.back());
+    std::snprintf(line, sizeof line, "%zu,%.6f,%.6f,%.8f,%.8f,%s,%.3f,%.3f\n", i, d_hard, d_soft, theta_hard, theta_soft,
+                  gt.c_str(), infer_ms.back(), frame_ms.back());
     csv << line;
     std::swap(scan_prev, scan_curr);
     std::swap(image_prev, image_curr);
@@ -114,8 +138,8 @@ void run_sequence(const RunOptions& o) {
   nlohmann::json j;
   j["weights"] = o.weights;
   j["sequence"] = o.sequence;
-  j["model_kind"] = std::string(model_kind_name(c.kind));
-  j["kernel_path"] = std::string(isa_name(net.kernels().isa));
+  j["model_kind"] = use_icp ? std::string("icp") : std::string(model_kind_name(c.kind));
+  j["kernel_path"] = use_icp ? std::string("none") : std::string(isa_name(network->kernels().isa));
   j["precision"] = o.precision;
   j["threads"] = o.threads;
   j["decode"] = o.decode;
@@ -139,9 +163,12 @@ void run_sequence(const RunOptions& o) {
     std::cout << j.dump(2) << "\n";
     return;
   }
-  std::printf("%s: %zu frames, %s model on %s (%s, %d threads), %s decoding\n", o.sequence.c_str(), seq.size(),
-              std::string(model_kind_name(c.kind)).c_str(), std::string(isa_name(net.kernels().isa)).c_str(),
-              o.precision.c_str(), o.threads, o.decode.c_str());
+  if (use_icp)
+    std::printf("%s: %zu frames, ICP baseline (point-to-line, laser layer)\n", o.sequence.c_str(), seq.size());
+  else
+    std::printf("%s: %zu frames, %s model on %s (%s, %d threads), %s decoding\n", o.sequence.c_str(), seq.size(),
+                std::string(model_kind_name(c.kind)).c_str(), std::string(isa_name(network->kernels().isa)).c_str(),
+                o.precision.c_str(), o.threads, o.decode.c_str());
   std::printf("  inference ms: p50 %.2f, p99 %.2f, max %.2f; end to end (read + pre-process + inference): p50 %.2f, p99 %.2f, max %.2f\n",
               inf.p50, inf.p99, inf.max, end.p50, end.p99, end.max);
   if (j.contains("metrics")) {
@@ -164,7 +191,7 @@ void run_sequence(const RunOptions& o) {
 void add_run_command(CLI::App& app) {
   auto opts = std::make_shared<RunOptions>();
   CLI::App* cmd = app.add_subcommand("run", "Run a model over a KITTI-format sequence: poses, per-frame CSV, latency");
-  cmd->add_option("weights", opts->weights, "weight file (.fwt)")->required();
+  cmd->add_option("weights", opts->weights, "weight file (.fwt), or `icp` for the scan-matching baseline")->required();
   cmd->add_option("sequence", opts->sequence, "sequence folder (odometry sequences/NN or a raw drive)")->required();
   cmd->add_option("--out", opts->out, "output folder (created)")->required();
   cmd->add_option("--threads", opts->threads, "engine threads")->capture_default_str()->check(CLI::Range(1, 256));
