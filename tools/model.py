@@ -1,6 +1,6 @@
 """fusion-v1 in PyTorch: CNN-Laser, CNN-Cam, the two ordinal heads, and the ordinal helpers.
 
-The network of ../shared/spec/fusion-v1.md §5 with every size taken from a `ModelConfig`, whose
+The network of the shared spec (spec/fusion-v1.md) §5 with every size taken from a `ModelConfig`, whose
 fields mirror the header of the weight file (docs/weight-format.md). Three model kinds share the
 heads: "fusion" (camera features first, then laser features), "laser" and "camera".
 
