@@ -392,6 +392,18 @@ bool World::trace_impl(const Ray& r, double t_max, Hit& hit, bool with_ground, b
   double t_enter = 0.0;
   bool found = false;
   const std::size_t row = std::size_t(nx_ + 1);
+  // Leaving the grid at cell (ix, iy): beyond it lies an endless flat ground at the edge height.
+  auto hit_edge_ground = [&] {
+    if (!with_ground || dz >= 0.0) return;
+    const double t = (height_at_vertex(ix, iy) - r.o.z()) / dz;
+    if (t > t_enter && t < best) {
+      best = t;
+      found = true;
+      hit.prim = kGroundHit;
+      hit.face = 2;
+      hit.n = Eigen::Vector3d::UnitZ();
+    }
+  };
   while (true) {
     // Skip the whole block when the ray passes above everything in it.
     {
@@ -419,17 +431,7 @@ bool World::trace_impl(const Ray& r, double t_max, Hit& hit, bool with_ground, b
           t_next_x = std::abs(dx) > 1e-15 ? ((origin_x_ + double(ix + (dx > 0 ? 1 : 0)) * kCell) - r.o.x()) / dx : kInf;
           t_next_y = std::abs(dy) > 1e-15 ? ((origin_y_ + double(iy + (dy > 0 ? 1 : 0)) * kCell) - r.o.y()) / dy : kInf;
           if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) {
-            if (with_ground && dz < 0.0) {
-              const double h = height_at_vertex(ix, iy);
-              const double t = (h - r.o.z()) / dz;
-              if (t > t_enter && t < best) {
-                best = t;
-                found = true;
-                hit.prim = kGroundHit;
-                hit.face = 2;
-                hit.n = Eigen::Vector3d::UnitZ();
-              }
-            }
+            hit_edge_ground();
             break;
           }
           continue;
@@ -490,18 +492,7 @@ bool World::trace_impl(const Ray& r, double t_max, Hit& hit, bool with_ground, b
       t_next_y += t_delta_y;
     }
     if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) {
-      // Past the grid: an endless flat ground at the edge height.
-      if (with_ground && dz < 0.0) {
-        const double h = height_at_vertex(ix, iy);
-        const double t = (h - r.o.z()) / dz;
-        if (t > t_enter && t < best) {
-          best = t;
-          found = true;
-          hit.prim = kGroundHit;
-          hit.face = 2;
-          hit.n = Eigen::Vector3d::UnitZ();
-        }
-      }
+      hit_edge_ground();
       break;
     }
   }
