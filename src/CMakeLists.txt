@@ -19,6 +19,11 @@ add_library(fusion_engine
   network/model_config.cpp
   network/ordinal.cpp
   network/network.cpp
+  sensors/laser_scan.cpp
+  sensors/area_resize.cpp
+  odometry/pose.cpp
+  odometry/planar_motion.cpp
+  odometer/odometer.cpp
 )
 add_library(fusion::engine ALIAS fusion_engine)
 set_target_properties(fusion_engine PROPERTIES EXPORT_NAME engine)

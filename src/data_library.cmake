@@ -20,10 +20,7 @@ add_library(fusion_data
   data/kitti_files.cpp
   data/kitti_sequence.cpp
   data/training_cache.cpp
-  sensors/laser_scan.cpp
   sensors/camera_image.cpp
-  odometry/pose.cpp
-  odometry/planar_motion.cpp
   odometry/pose_file.cpp
   odometry/kitti_metrics.cpp
   odometry/icp_2d.cpp

@@ -12,6 +12,9 @@ target_sources(fusion_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_training_cache.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_kitti_metrics.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_icp_2d.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer.cpp
 )
 target_link_libraries(fusion_tests PRIVATE fusion_data fusion_opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_test(NAME data COMMAND fusion_tests --test-case=data/*)
+# The embedding API's sensor faults (it decodes PNGs the way an application would, hence here).
+add_test(NAME odometer COMMAND fusion_tests --test-case=odometer/*)

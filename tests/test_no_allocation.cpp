@@ -12,7 +12,12 @@
 #include <string>
 #include <vector>
 
+#include <cmath>
+
 #include "fusion/network/network.hpp"
+#include "fusion/odometer.hpp"
+#include "fusion/weights/weight_writer.hpp"
+#include "support/tiny_config.hpp"
 #include "fusion/weights/golden_file.hpp"
 #include "fusion/weights/weight_file.hpp"
 
@@ -57,6 +62,54 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
 }
 }
 
+// The embedding API's per-frame call with raw inputs (laser pre-processing and resize included),
+// through nominal frames, faults and fallbacks.
+int odometer_allocations() {
+  using namespace fusion;
+  auto bytes = [](ModelKind kind, std::uint32_t seed) {
+    const ModelConfig c = test::paper_inputs_tiny_config(kind);
+    return write_weight_file(c, random_weights(c, seed));
+  };
+  const auto fusion_model = bytes(ModelKind::fusion, 1), laser = bytes(ModelKind::laser, 2), camera = bytes(ModelKind::camera, 3);
+  std::vector<float> scan;
+  for (int i = 0; i < 3600; ++i) {
+    const double a = (-180.0 + 0.1 * i + 0.05) * 3.14159265358979323846 / 180.0;
+    scan.insert(scan.end(), {float(9 * std::cos(a)), float(9 * std::sin(a) + 0.01 * i), 0.0f, 0.5f});
+  }
+  std::vector<std::uint8_t> image(1241 * 376 * 3);
+  for (std::size_t i = 0; i < image.size(); ++i) image[i] = std::uint8_t(i * 7 % 251);
+  const std::vector<float> nan_scan(scan.size(), std::nanf(""));
+  int failures = 0;
+  for (int threads : {1, 2}) {
+    OdometerConfig c;
+    c.model_bytes = fusion_model;
+    c.laser_fallback_bytes = laser;
+    c.camera_fallback_bytes = camera;
+    c.network.threads = threads;
+    Odometer odo(c);
+    auto frame = [&](int i) {
+      SensorFrame f;
+      f.timestamp_s = 0.1 * i;
+      const int k = i % 7;
+      if (k != 2) f.laser = LaserScanView::points(k == 4 ? std::span<const float>(nan_scan) : std::span<const float>(scan));
+      if (k != 3) f.camera = CameraImageView{image.data(), 1241, 376, 0};
+      if (k == 5) f.timestamp_s -= 0.5;  // out of order
+      return f;
+    };
+    for (int i = 0; i < 10; ++i) odo.push(frame(i));  // warm-up
+    g_allocations = 0;
+    g_counting = true;
+    double sink = 0;
+    for (int i = 10; i < 80; ++i) sink += odo.push(frame(i)).delta_d;
+    g_counting = false;
+    const long n = g_allocations.load();
+    std::printf("%-12s threads %d: %ld heap allocations in 70 Odometer::push calls with faults (sink %.3f)\n", "odometer",
+                threads, n, sink);
+    failures += n != 0;
+  }
+  return failures;
+}
+
 int main() {
   const std::string dir = FUSION_TEST_DATA_DIR "/golden/";
   int failures = 0;
@@ -85,6 +138,7 @@ int main() {
         failures += n != 0;
       }
   }
+  failures += odometer_allocations();
   if (failures) std::printf("FAIL: %d configurations allocated per frame\n", failures);
   return failures ? 1 : 0;
 }

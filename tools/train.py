@@ -60,7 +60,18 @@ def tiny_channels_config() -> ModelConfig:
         laser_features=64, camera_features=64, head_hidden=32)
 
 
-CONFIGS = {"paper": ModelConfig.paper, "tiny-channels": tiny_channels_config}
+def quarter_camera_config() -> ModelConfig:
+    """The paper's network with a quarter of the camera channels (16 -> 32 -> 64 -> 64 -> 128 -> 128
+    -> 128 -> 128 -> 256; flatten 256 x 2 x 7 = 3,584): ~1/16 of CNN-Cam's ~3.15 GMAC, so that the
+    camera and fusion models train for several epochs within a 2-core CPU session. CNN-Laser, the
+    256 features per sensor and the heads are the paper's. The shipped models use it (README)."""
+    p = ModelConfig.paper()
+    return dataclasses.replace(
+        p, camera_convs=tuple((c // 4, k, s, pd) for c, k, s, pd in p.camera_convs))
+
+
+CONFIGS = {"paper": ModelConfig.paper, "quarter-camera": quarter_camera_config,
+           "tiny-channels": tiny_channels_config}
 
 # Options that define a run; on --resume they default to the checkpoint's and must not differ.
 RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, "beta": 1.0,

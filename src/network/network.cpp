@@ -215,6 +215,7 @@ void Network::run_head(Head& head, const OrdinalBins& bins, HeadOutput& out) {
   out.rank = hard_rank(out.logits);
   out.hard = decode_hard(bins, out.logits);
   out.soft = decode_soft(bins, out.probabilities);
+  out.spread = ordinal_spread(out.probabilities);
 }
 
 const FrameOutput& Network::run(const FrameInput& in) {

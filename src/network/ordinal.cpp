@@ -21,6 +21,24 @@ double decode_soft(const OrdinalBins& bins, std::span<const float> probabilities
   return bins.lo + (expected + 0.5) * bins.width;
 }
 
+double ordinal_spread(std::span<const float> probabilities) {
+  double mean = 0.0, second = 0.0, disorder = 0.0;
+  for (std::size_t k = 0; k < probabilities.size(); ++k) {
+    const double p = probabilities[k];
+    mean += p;
+    second += double(2 * k + 1) * p;
+    if (k + 1 < probabilities.size() && probabilities[k + 1] > probabilities[k])
+      disorder += double(probabilities[k + 1]) - p;
+  }
+  const double variance = second - mean * mean;
+  return std::sqrt(variance > 0.0 ? variance : 0.0) + disorder;
+}
+
+double ordinal_confidence(double rotation_spread_bins, double translation_spread_bins) {
+  const double s = 0.5 * (rotation_spread_bins + translation_spread_bins);
+  return s >= 0.0 ? 1.0 / (1.0 + s) : 0.0;  // NaN or a negative spread: no confidence
+}
+
 std::uint32_t ordinal_class(const OrdinalBins& bins, double value) {
   const double y = std::floor((value - bins.lo) / bins.width);
   if (!(y > 0.0)) return 0;  // also NaN

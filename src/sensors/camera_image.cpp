@@ -91,34 +91,6 @@ void check_png_structure(std::span<const std::uint8_t> b, const std::string& sou
   }
 }
 
-struct AxisWeights {
-  struct Tap {
-    std::size_t src;
-    double weight;
-  };
-  std::vector<std::size_t> begin;  // [out + 1] offsets into taps
-  std::vector<Tap> taps;
-};
-
-AxisWeights axis_weights(std::size_t in, std::size_t out) {
-  AxisWeights w;
-  w.begin.reserve(out + 1);
-  const double scale = double(in) / double(out);
-  for (std::size_t o = 0; o < out; ++o) {
-    w.begin.push_back(w.taps.size());
-    const double lo = double(o) * double(in) / double(out);
-    const double hi = o + 1 == out ? double(in) : double(o + 1) * double(in) / double(out);
-    const std::size_t first = static_cast<std::size_t>(std::floor(lo));
-    const std::size_t last = std::min(in, static_cast<std::size_t>(std::ceil(hi)));
-    for (std::size_t i = first; i < last; ++i) {
-      const double cover = std::min(hi, double(i + 1)) - std::max(lo, double(i));
-      if (cover > 1e-12) w.taps.push_back({i, cover / scale});
-    }
-  }
-  w.begin.push_back(w.taps.size());
-  return w;
-}
-
 }  // namespace
 
 RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& source, DecodedFormat* format) {
@@ -175,59 +147,6 @@ RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& sour
 
 RgbImage read_png(const std::string& path, DecodedFormat* format) {
   return decode_png(detail::read_binary_file(path, kMaxPngBytes), path, format);
-}
-
-std::vector<double> area_resize_exact(const RgbImage& src, std::size_t out_width, std::size_t out_height) {
-  if (src.width == 0 || src.height == 0 || src.pixels.size() != src.width * src.height * 3)
-    throw std::invalid_argument("area_resize: empty or inconsistent source image");
-  if (out_width == 0 || out_height == 0) throw std::invalid_argument("area_resize: zero output size");
-  const AxisWeights wx = axis_weights(src.width, out_width);
-  const AxisWeights wy = axis_weights(src.height, out_height);
-
-  // Pass 1: [H][W][3] -> [H][out_w][3].
-  std::vector<double> rows(src.height * out_width * 3, 0.0);
-  for (std::size_t y = 0; y < src.height; ++y) {
-    const std::uint8_t* s = src.pixels.data() + y * src.width * 3;
-    double* d = rows.data() + y * out_width * 3;
-    for (std::size_t ox = 0; ox < out_width; ++ox) {
-      double r = 0, g = 0, b = 0;
-      for (std::size_t t = wx.begin[ox]; t < wx.begin[ox + 1]; ++t) {
-        const std::uint8_t* p = s + wx.taps[t].src * 3;
-        const double w = wx.taps[t].weight;
-        r += w * p[0];
-        g += w * p[1];
-        b += w * p[2];
-      }
-      d[3 * ox] = r;
-      d[3 * ox + 1] = g;
-      d[3 * ox + 2] = b;
-    }
-  }
-  // Pass 2: [H][out_w][3] -> [out_h][out_w][3].
-  const std::size_t row_len = out_width * 3;
-  std::vector<double> out(out_height * row_len, 0.0);
-  for (std::size_t oy = 0; oy < out_height; ++oy) {
-    double* d = out.data() + oy * row_len;
-    for (std::size_t t = wy.begin[oy]; t < wy.begin[oy + 1]; ++t) {
-      const double* s = rows.data() + wy.taps[t].src * row_len;
-      const double w = wy.taps[t].weight;
-      for (std::size_t k = 0; k < row_len; ++k) d[k] += w * s[k];
-    }
-  }
-  return out;
-}
-
-RgbImage area_resize(const RgbImage& src, std::size_t out_width, std::size_t out_height) {
-  const std::vector<double> v = area_resize_exact(src, out_width, out_height);
-  RgbImage out;
-  out.width = out_width;
-  out.height = out_height;
-  out.pixels.resize(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    const double r = std::floor(v[i] + 0.5);
-    out.pixels[i] = static_cast<std::uint8_t>(r < 0.0 ? 0.0 : r > 255.0 ? 255.0 : r);
-  }
-  return out;
 }
 
 }  // namespace fusion

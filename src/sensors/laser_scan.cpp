@@ -1,4 +1,5 @@
-// Laser pre-processing (see laser_scan.hpp): drop, recover rings, choose the layer, bin.
+// Laser pre-processing (see laser_scan.hpp): drop, recover rings, choose the layer, bin. Every
+// buffer is a LaserPreprocessor member reserved at construction, so `run` never allocates.
 //
 // One pass keeps the usable points with their azimuth, elevation and horizontal range (double
 // precision from the float inputs); a second splits them into rings at the wrap-arounds; medians pick
@@ -11,16 +12,11 @@
 
 namespace fusion {
 
+using KeptPoint = LaserPreprocessor::KeptPoint;
+
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
-struct KeptPoint {
-  std::size_t index;   // in the scan
-  double azimuth_deg;  // atan2(y, x), (-180, 180]
-  double elevation_tan;  // z / range: tan(elevation), monotonic in it, so the median needs no atan per point
-  double range;          // hypot(x, y), > 0
-};
 
 // The median elevation in degrees of points given by tan(elevation): the median is taken on the
 // tangents (the order is the same) and only the one or two middle values go through atan.
@@ -45,17 +41,33 @@ std::size_t laser_bin(double azimuth_deg) {
   return b >= double(kLaserBins - 1) ? kLaserBins - 1 : static_cast<std::size_t>(b);
 }
 
-LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& options) {
-  LaserVector out;
-  out.ranges.assign(kLaserBins, 0.0f);
-  LaserStats& st = out.stats;
+LaserPreprocessor::LaserPreprocessor(std::size_t max_points, std::size_t max_rings)
+    : max_points_(max_points), max_rings_(max_rings), sum_(kLaserBins, 0.0), count_(kLaserBins, 0) {
+  kept_.reserve(max_points);
+  elevations_.reserve(max_points);
+  ring_start_.reserve(max_rings + 2);
+  stats_.rings.reserve(max_rings + 1);
+}
+
+LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, std::span<float> ranges,
+                                                 const LaserOptions& options) noexcept {
+  std::fill(ranges.begin(), ranges.end(), 0.0f);
+  stats_.rings.clear();
+  LaserStats& st = stats_;
+  st.points_read = st.points_dropped = st.dropped_non_finite = st.dropped_at_origin = 0;
+  st.sweep_direction = 0;
+  st.layer = -1;
+  st.layer_median_elevation_deg = 0.0;
+  st.layer_points = st.bins_filled = 0;
   st.layer_auto = options.layer < 0;
+  if (ranges.size() != kLaserBins) return Result::wrong_output_size;
   const std::size_t n = points.size() / 4;
   st.points_read = n;
+  if (n > max_points_) return Result::too_many_points;
 
   // 1. Usable points.
-  std::vector<KeptPoint> kept;
-  kept.reserve(n);
+  std::vector<KeptPoint>& kept = kept_;
+  kept.clear();
   for (std::size_t i = 0; i < n; ++i) {
     const float* p = points.data() + 4 * i;
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]) || !std::isfinite(p[3])) {
@@ -75,7 +87,7 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
     kept.push_back({i, std::atan2(y, x) * kRadToDeg, z / range, range});
   }
   st.points_dropped = st.dropped_non_finite + st.dropped_at_origin;
-  if (kept.empty()) return out;
+  if (kept.empty()) return Result::ok;
 
   // 2. Sweep direction from the small steps, then rings at the wrap-arounds against it.
   std::size_t up = 0, down = 0;
@@ -89,11 +101,15 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
   // `swept`: how far the current ring has turned (sum of the steps taken modulo 360°, in the sweep
   // direction; at most its largest value so far). A wrap counts only once the ring has turned
   // kMinRingSweepDeg, so points that jitter across the ±180° seam do not make rings of 1-2 points.
-  std::vector<std::size_t> ring_start = {0};  // index into `kept`
+  std::vector<std::size_t>& ring_start = ring_start_;  // index into `kept`
+  ring_start.clear();
+  ring_start.push_back(0);
   double turned = 0.0, swept = 0.0;
   for (std::size_t k = 1; k < kept.size(); ++k) {
     const double d = kept[k].azimuth_deg - kept[k - 1].azimuth_deg;
     if (direction * d < -kRingWrapDeg && swept >= kMinRingSweepDeg) {
+      // One more ring than the capacity is allowed: the last one may be dropped as an overshoot.
+      if (ring_start.size() > max_rings_) return Result::too_many_rings;
       ring_start.push_back(k);
       turned = swept = 0.0;
       continue;
@@ -103,10 +119,11 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
   }
   // The same at the end of the scan: the last ring's overshoot past the seam is not a ring of its own.
   if (ring_start.size() > 1 && swept < kMinRingSweepDeg) ring_start.pop_back();
+  if (ring_start.size() > max_rings_) return Result::too_many_rings;
   ring_start.push_back(kept.size());
 
   // 3. Per-ring statistics and the layer.
-  std::vector<double> elevations;
+  std::vector<double>& elevations = elevations_;
   for (std::size_t r = 0; r + 1 < ring_start.size(); ++r) {
     const std::size_t a = ring_start[r], b = ring_start[r + 1];
     RingInfo info;
@@ -130,26 +147,37 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
   } else if (static_cast<std::size_t>(options.layer) < st.rings.size()) {
     st.layer = options.layer;
   } else {
-    return out;  // the requested ring is not in this scan: zeros, layer -1
+    return Result::ok;  // the requested ring is not in this scan: zeros, layer -1
   }
   const RingInfo& ring = st.rings[static_cast<std::size_t>(st.layer)];
   st.layer_median_elevation_deg = ring.median_elevation_deg;
   st.layer_points = ring.points;
 
   // 4. Mean horizontal range per azimuth bin.
-  std::vector<double> sum(kLaserBins, 0.0);
-  std::vector<std::uint32_t> count(kLaserBins, 0);
+  std::fill(sum_.begin(), sum_.end(), 0.0);
+  std::fill(count_.begin(), count_.end(), 0u);
   const std::size_t a = ring_start[static_cast<std::size_t>(st.layer)], b = ring_start[static_cast<std::size_t>(st.layer) + 1];
   for (std::size_t k = a; k < b; ++k) {
     const std::size_t bin = laser_bin(kept[k].azimuth_deg);
-    sum[bin] += kept[k].range;
-    ++count[bin];
+    sum_[bin] += kept[k].range;
+    ++count_[bin];
   }
   for (std::size_t i = 0; i < kLaserBins; ++i)
-    if (count[i] > 0) {
-      out.ranges[i] = static_cast<float>(sum[i] / count[i]);
+    if (count_[i] > 0) {
+      ranges[i] = static_cast<float>(sum_[i] / count_[i]);
       ++st.bins_filled;
     }
+  return Result::ok;
+}
+
+LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& options) {
+  // Sized for this scan (rings <= kept points), so it never reports an overflow.
+  const std::size_t n = points.size() / 4;
+  LaserPreprocessor preprocessor(n, n + 1);
+  LaserVector out;
+  out.ranges.assign(kLaserBins, 0.0f);
+  preprocessor.run(points, out.ranges, options);
+  out.stats = preprocessor.stats();
   return out;
 }
 

@@ -34,3 +34,19 @@ inline ModelConfig tiny_config(ModelKind kind) {
 }
 
 }  // namespace fusion::test
+
+namespace fusion::test {
+
+// The paper's input sizes (3601 laser bins, 416 x 128 images, so raw scans and raw KITTI-size
+// images go through the real pre-processing) with the tiny configuration's channels.
+inline ModelConfig paper_inputs_tiny_config(ModelKind kind) {
+  ModelConfig c = tiny_config(kind);
+  if (c.has_laser()) c.laser_length = 3601;
+  if (c.has_camera()) {
+    c.camera_height = 128;
+    c.camera_width = 416;
+  }
+  return c;
+}
+
+}  // namespace fusion::test

@@ -57,6 +57,7 @@ struct HeadOutput {
   std::size_t rank = 0;                  // #{logit > 0}
   double hard = 0.0;                     // bin centre of the rank
   double soft = 0.0;                     // from the expected rank
+  double spread = 0.0;                   // ordinal_spread, in bins (ordinal.hpp)
 };
 
 struct FrameOutput {

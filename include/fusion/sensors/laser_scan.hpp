@@ -66,6 +66,38 @@ struct LaserVector {
 // points: [N][4] floats (a PointCloud's xyzr); a trailing partial point is ignored.
 LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& options = {});
 
+// The same pre-processing for a per-frame loop: every buffer is reserved at construction, so `run`
+// allocates nothing, throws nothing and gives preprocess_scan's result for scans of up to
+// `max_points` points in up to `max_rings` rings. A larger scan is refused, not truncated:
+// ranges all zero, layer -1, and the Result says why. Memory: ~40 bytes per point of capacity.
+class LaserPreprocessor {
+ public:
+  enum class Result { ok, too_many_points, too_many_rings, wrong_output_size };
+  explicit LaserPreprocessor(std::size_t max_points = 262144, std::size_t max_rings = 256);
+
+  // points [N][4] -> ranges [kLaserBins] (any other size: wrong_output_size).
+  Result run(std::span<const float> points, std::span<float> ranges, const LaserOptions& options = {}) noexcept;
+  // Of the last run; `rings` holds at most max_rings + 1 entries.
+  const LaserStats& stats() const { return stats_; }
+  std::size_t max_points() const { return max_points_; }
+
+  struct KeptPoint {
+    std::size_t index;     // in the scan
+    double azimuth_deg;    // atan2(y, x), (-180, 180]
+    double elevation_tan;  // z / range: tan(elevation), monotonic in it, so the median needs no atan per point
+    double range;          // hypot(x, y), > 0
+  };
+
+ private:
+  std::size_t max_points_, max_rings_;
+  std::vector<KeptPoint> kept_;
+  std::vector<double> elevations_;
+  std::vector<std::size_t> ring_start_;
+  std::vector<double> sum_;
+  std::vector<std::uint32_t> count_;
+  LaserStats stats_;
+};
+
 // The bin of an azimuth in degrees (any finite value; it is brought into [0, 360) first).
 std::size_t laser_bin(double azimuth_deg);
 

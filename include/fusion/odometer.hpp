@@ -1,0 +1,147 @@
+// The embedding API (docs/embedding.md): construct once, then push one frame per sensor period and
+// get the motion, the integrated pose, a confidence and a status.
+//
+//   SensorFrame {timestamp, laser (raw points [N][4] or pre-processed ranges [3601]), camera (RGB8,
+//   the configured raw size or the model's 416 x 128)}
+//     -> checks (timestamp order and gap, each sensor usable?) -> pre-processing into preallocated
+//        buffers -> the fusion model, or the single-sensor fallback model for the sensor that is
+//        left, or nothing (pose held)
+//     -> Estimate {status, faults, delta_d, delta_theta, spreads, confidence, pose}
+//
+// `push` is noexcept, allocates nothing, does no I/O and never returns NaN: every buffer (networks,
+// pre-processing, resize) is sized at construction, so memory is bounded. A frame that cannot be
+// estimated is flagged (status `held`, the reason in `faults`), its motion is zero and the pose is
+// held. One Odometer per thread (an instance is not shared between threads; separate instances
+// are independent). Construction reads files and may throw (std::runtime_error / WeightFileError,
+// naming the file and field); `Odometer::create` reports the same as a string instead.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fusion/network/network.hpp"
+#include "fusion/odometry/planar_motion.hpp"
+#include "fusion/odometry/pose.hpp"
+#include "fusion/sensors/area_resize.hpp"
+#include "fusion/sensors/laser_scan.hpp"
+
+namespace fusion {
+
+// One laser scan, in one of two forms (or absent).
+struct LaserScanView {
+  enum class Form : std::uint8_t { absent, points, ranges };
+  Form form = Form::absent;
+  std::span<const float> values;  // points: [N][4] x, y, z, reflectance (a velodyne .bin); ranges: [laser_length] m
+
+  static LaserScanView points(std::span<const float> xyzr) { return {Form::points, xyzr}; }
+  static LaserScanView ranges(std::span<const float> bins) { return {Form::ranges, bins}; }
+};
+
+// One camera image, 8-bit RGB interleaved; pixels == nullptr: absent. Either the raw size given in
+// OdometerConfig (resized by area averaging, spec §4) or already the model's input size.
+struct CameraImageView {
+  const std::uint8_t* pixels = nullptr;
+  std::size_t width = 0, height = 0;
+  std::size_t stride_bytes = 0;  // 0: 3 * width (rows not padded)
+};
+
+struct SensorFrame {
+  double timestamp_s = 0.0;  // sensor time of the frame, s; must increase
+  LaserScanView laser;
+  CameraImageView camera;
+};
+
+enum class FrameStatus : std::uint8_t {
+  fusion = 0,       // both sensors, the fusion model (or the one model loaded, when it has one sensor)
+  laser_only = 1,   // the camera is unusable for this pair: the laser fallback model
+  camera_only = 2,  // the laser is unusable for this pair: the camera fallback model
+  held = 3,         // not estimated: delta 0, pose held, confidence 0; `faults` says why
+};
+std::string_view frame_status_name(FrameStatus status);
+
+// Why a sensor, or the frame, was not used; several at once. A sensor is used for a pair only
+// when it was usable in both frames of the pair.
+namespace fault {
+inline constexpr std::uint32_t none = 0;
+inline constexpr std::uint32_t first_frame = 1u << 0;         // nothing to pair with yet (start, or after reset())
+inline constexpr std::uint32_t timestamp_invalid = 1u << 1;   // NaN / inf: frame rejected, state unchanged
+inline constexpr std::uint32_t timestamp_not_increasing = 1u << 2;  // <= previous: rejected, state unchanged
+inline constexpr std::uint32_t timestamp_gap = 1u << 3;       // > max_frame_gap_s after the previous: not estimated; pairs restart here
+inline constexpr std::uint32_t laser_absent = 1u << 4;
+inline constexpr std::uint32_t laser_invalid = 1u << 5;       // empty, all zero, NaN ranges, too few bins filled, too many points
+inline constexpr std::uint32_t laser_previous_unusable = 1u << 6;  // this scan is fine; the previous frame's was not
+inline constexpr std::uint32_t camera_absent = 1u << 7;
+inline constexpr std::uint32_t camera_invalid = 1u << 8;      // wrong size or stride, or a blank (uniform) image
+inline constexpr std::uint32_t camera_previous_unusable = 1u << 9;
+inline constexpr std::uint32_t no_model_for_sensors = 1u << 10;  // the usable sensors have no loaded model
+inline constexpr std::uint32_t non_finite_output = 1u << 11;  // the network gave NaN / inf (bad weights): not used
+inline constexpr std::uint32_t internal_error = 1u << 12;     // an exception inside the engine (a bug): not used
+}  // namespace fault
+// "first_frame|laser_absent" style; into a caller's buffer (no allocation); returns the length.
+std::size_t describe_faults(std::uint32_t faults, std::span<char> out);
+
+struct Estimate {
+  FrameStatus status = FrameStatus::held;
+  std::uint32_t faults = fault::none;
+  double timestamp_s = 0.0;
+  double delta_d = 0.0;      // m, this frame against the previous (decoding per OdometerConfig)
+  double delta_theta = 0.0;  // rad, positive turns right
+  double delta_d_hard = 0.0, delta_theta_hard = 0.0;  // the paper's decoding (bin centre of the rank)
+  double translation_spread_m = 0.0;    // ordinal_spread of each head, in its unit
+  double rotation_spread_rad = 0.0;
+  double confidence = 0.0;   // ordinal_confidence, (0, 1]; 0 when held
+  Pose pose;                 // integrated (spec §7) since construction / reset(), KITTI camera frame
+  double x = 0.0, z = 0.0, theta = 0.0;  // the planar state of `pose`
+  double inference_ms = 0.0; // pre-processing + network of this call
+  bool estimated() const { return status != FrameStatus::held; }
+};
+
+enum class Decoding : std::uint8_t { soft = 0, hard = 1 };
+
+struct OdometerConfig {
+  // The main model (any kind), from a file or from a caller's buffer (read at construction, not kept).
+  std::string model_path;
+  std::span<const std::uint8_t> model_bytes;
+  // Optional fallbacks for a fusion main model: used when only their sensor is usable.
+  std::string laser_fallback_path, camera_fallback_path;
+  std::span<const std::uint8_t> laser_fallback_bytes, camera_fallback_bytes;
+
+  NetworkOptions network;            // threads, kernel path, precision (shared by every model)
+  Decoding decoding = Decoding::soft;
+  std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
+  std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
+  LaserOptions laser;                                   // the layer (default: nearest 0°)
+  std::size_t min_laser_bins = 200;  // fewer filled bins (of 3601): laser_invalid (KITTI fills ~1900)
+  double max_frame_gap_s = 0.15;     // 1.5 periods at 10 Hz; the models learnt 0.1 s motions
+};
+
+class Odometer {
+ public:
+  explicit Odometer(const OdometerConfig& config);
+  // The same, but a failure is returned in `error` (and nullptr), never thrown.
+  static std::unique_ptr<Odometer> create(const OdometerConfig& config, std::string& error) noexcept;
+  ~Odometer();
+  Odometer(const Odometer&) = delete;
+  Odometer& operator=(const Odometer&) = delete;
+
+  // One frame. noexcept, allocation-free, no I/O; see the header comment and docs/embedding.md.
+  Estimate push(const SensorFrame& frame) noexcept;
+  // Forget the previous frame and restart the pose at the identity.
+  void reset() noexcept;
+
+  const ModelConfig& model() const;  // the main model's configuration
+  bool has_laser_fallback() const;
+  bool has_camera_fallback() const;
+  std::size_t memory_bytes() const;  // buffers owned (networks excluded)
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace fusion

@@ -1,0 +1,344 @@
+// The embedding API (odometer.hpp): per-frame checks, pre-processing into preallocated buffers, the
+// choice between the fusion model and a fallback, decoding, confidence and the §7 integration.
+//
+// State between frames: the previous frame's timestamp and, per sensor, its pre-processed input
+// and whether it was usable. Two buffers per sensor are swapped, never reallocated.
+#include "fusion/odometer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "fusion/network/ordinal.hpp"
+#include "fusion/weights/weight_file.hpp"
+
+namespace fusion {
+
+std::string_view frame_status_name(FrameStatus status) {
+  switch (status) {
+    case FrameStatus::fusion: return "fusion";
+    case FrameStatus::laser_only: return "laser_only";
+    case FrameStatus::camera_only: return "camera_only";
+    case FrameStatus::held: return "held";
+  }
+  return "unknown";
+}
+
+std::size_t describe_faults(std::uint32_t faults, std::span<char> out) {
+  static constexpr const char* kNames[] = {
+      "first_frame",   "timestamp_invalid", "timestamp_not_increasing", "timestamp_gap",
+      "laser_absent",  "laser_invalid",     "laser_previous_unusable",  "camera_absent",
+      "camera_invalid", "camera_previous_unusable", "no_model_for_sensors", "non_finite_output",
+      "internal_error"};
+  std::size_t n = 0;
+  auto put = [&](const char* s) {
+    for (; *s != '\0'; ++s)
+      if (n + 1 < out.size()) out[n++] = *s;
+  };
+  if (faults == fault::none) put("none");
+  bool first = true;
+  for (std::size_t b = 0; b < std::size(kNames); ++b)
+    if (faults & (1u << b)) {
+      if (!first) put("|");
+      put(kNames[b]);
+      first = false;
+    }
+  if (!out.empty()) out[std::min(n, out.size() - 1)] = '\0';
+  return n;
+}
+
+namespace {
+
+std::optional<Network> load_network(const std::string& path, std::span<const std::uint8_t> bytes,
+                                     const NetworkOptions& options, const char* role) {
+  if (!bytes.empty()) return Network(WeightFile::parse(bytes, std::string(role) + " (memory buffer)"), options);
+  if (!path.empty()) return Network::load(path, options);
+  return std::nullopt;
+}
+
+bool all_finite(std::span<const float> v) {
+  for (float x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+}  // namespace
+
+struct Odometer::State {
+  OdometerConfig config;
+  std::optional<Network> main, laser_fallback, camera_fallback;
+  const ModelConfig* main_config = nullptr;
+  bool want_laser = false, want_camera = false;
+  std::size_t laser_length = 0, image_bytes = 0;
+  std::size_t image_width = 0, image_height = 0;  // the models' camera input
+
+  LaserPreprocessor laser_pre;
+  std::optional<AreaResizer> resizer;
+  std::vector<float> scans[2];
+  std::vector<std::uint8_t> images[2];
+  int current = 0;  // index of the buffers this frame is written to
+
+  bool have_previous = false;
+  double previous_timestamp = 0.0;
+  bool previous_laser_ok = false, previous_camera_ok = false;
+  PlanarIntegrator integrator;
+
+  explicit State(const OdometerConfig& c) : config(c), laser_pre(0, 0) {}
+};
+
+Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State>(config)) {
+  State& s = *state_;
+  s.main = load_network(config.model_path, config.model_bytes, config.network, "model");
+  if (!s.main) throw std::invalid_argument("OdometerConfig: model_path / model_bytes: expected a weight file, found neither");
+  const ModelConfig& m = s.main->config();
+  s.main_config = &m;
+  s.laser_fallback = load_network(config.laser_fallback_path, config.laser_fallback_bytes, config.network, "laser fallback");
+  s.camera_fallback = load_network(config.camera_fallback_path, config.camera_fallback_bytes, config.network, "camera fallback");
+  const std::string main_name = config.model_path.empty() ? std::string("model (memory buffer)") : config.model_path;
+  auto check_fallback = [&](const std::optional<Network>& n, ModelKind kind, const std::string& name) {
+    if (!n) return;
+    const ModelConfig& f = n->config();
+    if (m.kind != ModelKind::fusion)
+      throw std::invalid_argument(name + ": a fallback model needs a fusion main model; " + main_name + " is a " +
+                                  std::string(model_kind_name(m.kind)) + " model");
+    if (f.kind != kind)
+      throw std::invalid_argument(name + ": kind: expected " + std::string(model_kind_name(kind)) + ", found " +
+                                  std::string(model_kind_name(f.kind)));
+    if (kind == ModelKind::laser && f.laser_length != m.laser_length)
+      throw std::invalid_argument(name + ": laser_length: expected " + std::to_string(m.laser_length) + " (the main model's), found " +
+                                  std::to_string(f.laser_length));
+    if (kind == ModelKind::camera && (f.camera_width != m.camera_width || f.camera_height != m.camera_height))
+      throw std::invalid_argument(name + ": camera_width x camera_height: expected " + std::to_string(m.camera_width) + " x " +
+                                  std::to_string(m.camera_height) + " (the main model's), found " + std::to_string(f.camera_width) +
+                                  " x " + std::to_string(f.camera_height));
+  };
+  check_fallback(s.laser_fallback, ModelKind::laser,
+                 config.laser_fallback_path.empty() ? "laser fallback (memory buffer)" : config.laser_fallback_path);
+  check_fallback(s.camera_fallback, ModelKind::camera,
+                 config.camera_fallback_path.empty() ? "camera fallback (memory buffer)" : config.camera_fallback_path);
+
+  s.want_laser = m.has_laser();
+  s.want_camera = m.has_camera();
+  if (s.want_laser) {
+    s.laser_pre = LaserPreprocessor(config.max_laser_points);
+    s.laser_length = m.laser_length;
+    for (auto& b : s.scans) b.assign(s.laser_length, 0.0f);
+  }
+  if (s.want_camera) {
+    s.image_width = m.camera_width;
+    s.image_height = m.camera_height;
+    s.image_bytes = s.image_width * s.image_height * 3;
+    for (auto& b : s.images) b.assign(s.image_bytes, 0);
+    if (config.camera_width == 0 || config.camera_height == 0)
+      throw std::invalid_argument("OdometerConfig: camera_width x camera_height: expected the raw image size, found 0");
+    s.resizer.emplace(config.camera_width, config.camera_height, s.image_width, s.image_height);
+  }
+  if (!(config.max_frame_gap_s > 0.0))
+    throw std::invalid_argument("OdometerConfig: max_frame_gap_s: expected > 0, found " + std::to_string(config.max_frame_gap_s));
+}
+
+Odometer::~Odometer() = default;
+
+std::unique_ptr<Odometer> Odometer::create(const OdometerConfig& config, std::string& error) noexcept {
+  try {
+    error.clear();
+    return std::make_unique<Odometer>(config);
+  } catch (const std::exception& e) {
+    try { error = e.what(); } catch (...) {}
+  } catch (...) {
+    try { error = "unknown error constructing the Odometer"; } catch (...) {}
+  }
+  return nullptr;
+}
+
+const ModelConfig& Odometer::model() const { return *state_->main_config; }
+bool Odometer::has_laser_fallback() const { return state_->laser_fallback.has_value(); }
+bool Odometer::has_camera_fallback() const { return state_->camera_fallback.has_value(); }
+
+std::size_t Odometer::memory_bytes() const {
+  const State& s = *state_;
+  return 2 * (s.laser_length * sizeof(float) + s.image_bytes) +
+         s.laser_pre.max_points() * (sizeof(LaserPreprocessor::KeptPoint) + sizeof(double));
+}
+
+void Odometer::reset() noexcept {
+  State& s = *state_;
+  s.have_previous = false;
+  s.previous_laser_ok = s.previous_camera_ok = false;
+  s.integrator = PlanarIntegrator{};
+}
+
+namespace {
+
+// Laser of this frame -> ranges [laser_length]; false (and the fault) when unusable.
+bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const LaserOptions& options,
+                  std::size_t min_bins, std::span<float> ranges, std::uint32_t& faults) noexcept {
+  if (in.form == LaserScanView::Form::absent || (in.form == LaserScanView::Form::points && in.values.empty())) {
+    faults |= in.form == LaserScanView::Form::absent ? fault::laser_absent : fault::laser_invalid;
+    return false;
+  }
+  std::size_t filled = 0;
+  if (in.form == LaserScanView::Form::points) {
+    if (ranges.size() != kLaserBins || pre.run(in.values, ranges, options) != LaserPreprocessor::Result::ok) {
+      faults |= fault::laser_invalid;
+      return false;
+    }
+    filled = pre.stats().bins_filled;
+  } else {
+    if (in.values.size() != ranges.size()) {
+      faults |= fault::laser_invalid;
+      return false;
+    }
+    for (std::size_t i = 0; i < ranges.size(); ++i) {
+      const float v = in.values[i];
+      if (!std::isfinite(v) || v < 0.0f) {
+        faults |= fault::laser_invalid;
+        return false;
+      }
+      ranges[i] = v;
+      filled += v > 0.0f ? 1 : 0;
+    }
+  }
+  if (filled < std::min(min_bins, ranges.size())) {
+    faults |= fault::laser_invalid;
+    return false;
+  }
+  return true;
+}
+
+// Camera of this frame -> [H][W][3]; false (and the fault) when unusable.
+bool ingest_camera(const CameraImageView& in, std::optional<AreaResizer>& resizer, std::size_t width, std::size_t height,
+                   std::span<std::uint8_t> out, std::uint32_t& faults) noexcept {
+  if (in.pixels == nullptr) {
+    faults |= fault::camera_absent;
+    return false;
+  }
+  const std::size_t stride = in.stride_bytes == 0 ? in.width * 3 : in.stride_bytes;
+  if (in.width == 0 || in.height == 0 || stride < in.width * 3) {
+    faults |= fault::camera_invalid;
+    return false;
+  }
+  if (in.width == width && in.height == height) {
+    for (std::size_t y = 0; y < height; ++y) std::memcpy(out.data() + y * width * 3, in.pixels + y * stride, width * 3);
+  } else if (resizer && in.width == resizer->src_width() && in.height == resizer->src_height()) {
+    if (!resizer->resize(in.pixels, stride, out)) {
+      faults |= fault::camera_invalid;
+      return false;
+    }
+  } else {
+    faults |= fault::camera_invalid;
+    return false;
+  }
+  // A uniform image (all pixels within 2 levels: a blank, black or saturated frame) carries no motion.
+  const auto [lo, hi] = std::minmax_element(out.begin(), out.end());
+  if (int(*hi) - int(*lo) <= 2) {
+    faults |= fault::camera_invalid;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Estimate Odometer::push(const SensorFrame& frame) noexcept {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  State& s = *state_;
+  Estimate e;
+  e.timestamp_s = frame.timestamp_s;
+  auto finish = [&](Estimate& r) -> Estimate {
+    r.x = s.integrator.x();
+    r.z = s.integrator.z();
+    r.theta = s.integrator.theta();
+    r.pose = s.integrator.pose();
+    r.inference_ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+    return r;
+  };
+  if (!std::isfinite(frame.timestamp_s)) {
+    e.faults |= fault::timestamp_invalid;
+    return finish(e);
+  }
+  if (s.have_previous && !(frame.timestamp_s > s.previous_timestamp)) {
+    e.faults |= fault::timestamp_not_increasing;
+    return finish(e);
+  }
+  try {
+    const int cur = s.current, prev = 1 - s.current;
+    bool laser_ok = false, camera_ok = false;
+    if (s.want_laser)
+      laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config.laser, s.config.min_laser_bins, s.scans[cur], e.faults);
+    if (s.want_camera)
+      camera_ok = ingest_camera(frame.camera, s.resizer, s.image_width, s.image_height, s.images[cur], e.faults);
+
+    bool pairable = true;
+    if (!s.have_previous) {
+      e.faults |= fault::first_frame;
+      pairable = false;
+    } else if (frame.timestamp_s - s.previous_timestamp > s.config.max_frame_gap_s) {
+      e.faults |= fault::timestamp_gap;
+      pairable = false;
+    }
+    if (pairable && laser_ok && !s.previous_laser_ok) e.faults |= fault::laser_previous_unusable;
+    if (pairable && camera_ok && !s.previous_camera_ok) e.faults |= fault::camera_previous_unusable;
+    const bool use_laser = pairable && laser_ok && s.previous_laser_ok;
+    const bool use_camera = pairable && camera_ok && s.previous_camera_ok;
+
+    // The model for the sensors left.
+    Network* net = nullptr;
+    FrameStatus status = FrameStatus::held;
+    const ModelKind kind = s.main_config->kind;
+    if ((kind == ModelKind::fusion && use_laser && use_camera) || (kind == ModelKind::laser && use_laser) ||
+        (kind == ModelKind::camera && use_camera)) {
+      net = &*s.main;
+      status = FrameStatus::fusion;
+    } else if (kind == ModelKind::fusion && use_laser && s.laser_fallback) {
+      net = &*s.laser_fallback;
+      status = FrameStatus::laser_only;
+    } else if (kind == ModelKind::fusion && use_camera && s.camera_fallback) {
+      net = &*s.camera_fallback;
+      status = FrameStatus::camera_only;
+    } else if (pairable && (use_laser || use_camera)) {
+      e.faults |= fault::no_model_for_sensors;
+    }
+
+    if (net != nullptr) {
+      FrameInput in;
+      if (net->config().has_laser()) in.scan_prev = s.scans[prev], in.scan_curr = s.scans[cur];
+      if (net->config().has_camera()) in.image_prev = s.images[prev], in.image_curr = s.images[cur];
+      const FrameOutput& r = net->run(in);
+      const bool soft = s.config.decoding == Decoding::soft;
+      const double d = soft ? r.translation.soft : r.translation.hard;
+      const double th = soft ? r.rotation.soft : r.rotation.hard;
+      if (!std::isfinite(d) || !std::isfinite(th) || !std::isfinite(r.translation.spread) ||
+          !std::isfinite(r.rotation.spread) || !all_finite(r.translation.probabilities) ||
+          !all_finite(r.rotation.probabilities)) {
+        e.faults |= fault::non_finite_output;
+      } else {
+        e.status = status;
+        e.delta_d = d;
+        e.delta_theta = th;
+        e.delta_d_hard = r.translation.hard;
+        e.delta_theta_hard = r.rotation.hard;
+        e.translation_spread_m = r.translation.spread * net->config().translation.width;
+        e.rotation_spread_rad = r.rotation.spread * net->config().rotation.width;
+        e.confidence = ordinal_confidence(r.rotation.spread, r.translation.spread);
+        s.integrator.step(PlanarMotion{d, th});
+      }
+    }
+
+    s.previous_laser_ok = laser_ok;
+    s.previous_camera_ok = camera_ok;
+    s.previous_timestamp = frame.timestamp_s;
+    s.have_previous = true;
+    s.current = prev;
+  } catch (...) {
+    e = Estimate{};
+    e.timestamp_s = frame.timestamp_s;
+    e.faults = fault::internal_error;
+  }
+  return finish(e);
+}
+
+}  // namespace fusion

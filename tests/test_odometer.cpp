@@ -1,0 +1,400 @@
+// The embedding API (fusion/odometer.hpp): nominal frames, raw against pre-processed inputs, every
+// sensor fault of issue 6 (empty / all-zero / NaN scan, missing / truncated / corrupt / wrong-size /
+// blank image, out-of-order / repeated / NaN timestamps, gaps, one sensor absent) with and without
+// fallback models, determinism across thread counts, and a long random fault sequence in which no
+// output is ever NaN and every unestimated frame is flagged. Models: the paper's input sizes with
+// tiny channels and random weights, built in memory.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "data/data_test_support.hpp"
+#include "fusion/data/data_error.hpp"
+#include "fusion/odometer.hpp"
+#include "fusion/sensors/camera_image.hpp"
+#include "fusion/weights/weight_writer.hpp"
+#include "support/tiny_config.hpp"
+
+namespace {
+
+using namespace fusion;
+
+std::vector<std::uint8_t> model_bytes(ModelKind kind, std::uint32_t seed) {
+  const ModelConfig c = test::paper_inputs_tiny_config(kind);
+  return write_weight_file(c, random_weights(c, seed));
+}
+
+struct Models {
+  std::vector<std::uint8_t> fusion = model_bytes(ModelKind::fusion, 1), laser = model_bytes(ModelKind::laser, 2),
+                            camera = model_bytes(ModelKind::camera, 3);
+};
+const Models& models() {
+  static const Models m;
+  return m;
+}
+
+OdometerConfig config(bool laser_fallback, bool camera_fallback, int threads = 1) {
+  OdometerConfig c;
+  c.model_bytes = models().fusion;
+  if (laser_fallback) c.laser_fallback_bytes = models().laser;
+  if (camera_fallback) c.camera_fallback_bytes = models().camera;
+  c.network.threads = threads;
+  return c;
+}
+
+// One ring at 0° elevation sweeping the full turn (3600 points), walls at a range that depends on
+// the azimuth and the frame, so consecutive frames differ.
+std::vector<float> ring_scan(int frame) {
+  std::vector<float> p;
+  for (int i = 0; i < 3600; ++i) {
+    const double a = (-180.0 + 0.1 * i + 0.05) * 3.14159265358979323846 / 180.0;
+    const double r = 8.0 + 3.0 * std::sin(3 * a) + 0.05 * frame;
+    p.insert(p.end(), {float(r * std::cos(a)), float(r * std::sin(a)), 0.0f, 0.5f});
+  }
+  return p;
+}
+
+// A KITTI-size RGB image with structure that moves with the frame.
+std::vector<std::uint8_t> raw_image(int frame, std::size_t w = 1241, std::size_t h = 376) {
+  std::vector<std::uint8_t> px(w * h * 3);
+  for (std::size_t y = 0; y < h; ++y)
+    for (std::size_t x = 0; x < w; ++x)
+      for (std::size_t c = 0; c < 3; ++c)
+        px[(y * w + x) * 3 + c] = std::uint8_t((x * 3 + y * 5 + c * 40 + std::size_t(frame) * 7) % 256);
+  return px;
+}
+
+struct Frame {
+  std::vector<float> scan;
+  std::vector<std::uint8_t> image;
+  bool has_scan = true, has_image = true;  // false: the sensor delivered nothing (absent)
+  SensorFrame view(double t) const {
+    SensorFrame f;
+    f.timestamp_s = t;
+    if (has_scan) f.laser = LaserScanView::points(scan);
+    if (has_image) f.camera = CameraImageView{image.data(), 1241, 376, 0};
+    return f;
+  }
+};
+Frame good_frame(int i) { return {ring_scan(i), raw_image(i)}; }
+
+void check_finite(const Estimate& e) {
+  for (double v : {e.delta_d, e.delta_theta, e.delta_d_hard, e.delta_theta_hard, e.translation_spread_m,
+                   e.rotation_spread_rad, e.confidence, e.x, e.z, e.theta, e.inference_ms})
+    REQUIRE(std::isfinite(v));
+  for (double v : e.pose.m) REQUIRE(std::isfinite(v));
+}
+
+void check_held(const Estimate& e, const Estimate& before) {
+  CHECK(e.status == FrameStatus::held);
+  CHECK(e.faults != fault::none);
+  CHECK(e.delta_d == 0.0);
+  CHECK(e.delta_theta == 0.0);
+  CHECK(e.confidence == 0.0);
+  CHECK(e.x == before.x);
+  CHECK(e.z == before.z);
+  CHECK(e.theta == before.theta);
+}
+
+}  // namespace
+
+TEST_CASE("odometer/nominal: first frame held, then fusion estimates integrated as spec §7") {
+  Odometer odo(config(false, false));
+  Estimate e = odo.push(good_frame(0).view(0.0));
+  CHECK(e.status == FrameStatus::held);
+  CHECK(e.faults == fault::first_frame);
+  PlanarIntegrator ref;
+  for (int i = 1; i < 6; ++i) {
+    e = odo.push(good_frame(i).view(0.1 * i));
+    check_finite(e);
+    CHECK(e.status == FrameStatus::fusion);
+    CHECK(e.faults == fault::none);
+    CHECK(e.confidence > 0.0);
+    CHECK(e.confidence <= 1.0);
+    CHECK(e.delta_d >= 0.0);
+    ref.step(PlanarMotion{e.delta_d, e.delta_theta});
+    CHECK(e.x == ref.x());
+    CHECK(e.z == ref.z());
+    CHECK(e.theta == ref.theta());
+  }
+  odo.reset();
+  CHECK(odo.push(good_frame(9).view(9.0)).faults == fault::first_frame);
+}
+
+TEST_CASE("odometer/inputs: raw points and raw images give the pre-processed inputs' bits") {
+  Odometer raw(config(false, false)), pre(config(false, false));
+  for (int i = 0; i < 3; ++i) {
+    const Frame f = good_frame(i);
+    const LaserVector v = preprocess_scan(f.scan);
+    RgbImage img{376, 1241, f.image};
+    const RgbImage small = area_resize(img);
+    SensorFrame p;
+    p.timestamp_s = 0.1 * i;
+    p.laser = LaserScanView::ranges(v.ranges);
+    p.camera = CameraImageView{small.pixels.data(), 416, 128, 0};
+    const Estimate a = raw.push(f.view(0.1 * i)), b = pre.push(p);
+    CHECK(a.status == b.status);
+    CHECK(a.delta_d == b.delta_d);
+    CHECK(a.delta_theta == b.delta_theta);
+    CHECK(a.confidence == b.confidence);
+  }
+  // Padded rows (stride) are read as such.
+  Odometer padded(config(false, false)), plain(config(false, false));
+  for (int i = 0; i < 2; ++i) {
+    const Frame f = good_frame(i);
+    std::vector<std::uint8_t> wide(376 * (1241 * 3 + 17), 0xEE);
+    for (std::size_t y = 0; y < 376; ++y) std::memcpy(&wide[y * (1241 * 3 + 17)], &f.image[y * 1241 * 3], 1241 * 3);
+    SensorFrame s = f.view(0.1 * i);
+    s.camera = CameraImageView{wide.data(), 1241, 376, 1241 * 3 + 17};
+    const Estimate a = padded.push(s), b = plain.push(f.view(0.1 * i));
+    CHECK(a.delta_d == b.delta_d);
+    CHECK(a.delta_theta == b.delta_theta);
+  }
+}
+
+TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many points") {
+  std::vector<std::vector<float>> bad_points;
+  bad_points.push_back({});                                          // empty scan (0 points)
+  bad_points.push_back(std::vector<float>(4 * 5000, 0.0f));           // all zero: every point at the origin
+  bad_points.push_back(std::vector<float>(4 * 5000, std::nanf("")));  // all NaN
+  {
+    std::vector<float> few = ring_scan(0);
+    few.resize(4 * 50);  // 50 points: 50 bins < min_laser_bins
+    bad_points.push_back(few);
+  }
+  for (bool camera_fallback : {false, true}) {
+    for (std::size_t k = 0; k < bad_points.size(); ++k) {
+      CAPTURE(k);
+      CAPTURE(camera_fallback);
+      Odometer odo(config(false, camera_fallback));
+      odo.push(good_frame(0).view(0.0));
+      Estimate before = odo.push(good_frame(1).view(0.1));
+      REQUIRE(before.status == FrameStatus::fusion);
+      Frame f = good_frame(2);
+      f.scan = bad_points[k];
+      const Estimate e = odo.push(f.view(0.2));
+      check_finite(e);
+      CHECK((e.faults & fault::laser_invalid) != 0);
+      if (camera_fallback) {
+        CHECK(e.status == FrameStatus::camera_only);
+        CHECK(e.confidence > 0.0);
+      } else {
+        check_held(e, before);
+        CHECK((e.faults & fault::no_model_for_sensors) != 0);
+      }
+      // The next good scan cannot pair with the bad one: still one frame without the laser.
+      const Estimate next = odo.push(good_frame(3).view(0.3));
+      CHECK((next.faults & fault::laser_previous_unusable) != 0);
+      CHECK(next.status == (camera_fallback ? FrameStatus::camera_only : FrameStatus::held));
+      CHECK(odo.push(good_frame(4).view(0.4)).status == FrameStatus::fusion);
+    }
+  }
+  SUBCASE("pre-processed ranges with NaN, negative or wrong length") {
+    for (int k = 0; k < 3; ++k) {
+      Odometer odo(config(false, false));
+      const LaserVector v = preprocess_scan(ring_scan(0));
+      std::vector<float> r = v.ranges;
+      if (k == 0) r[100] = std::nanf("");
+      if (k == 1) r[100] = -1.0f;
+      if (k == 2) r.pop_back();
+      SensorFrame s = good_frame(0).view(0.0);
+      s.laser = LaserScanView::ranges(r);
+      CHECK((odo.push(s).faults & fault::laser_invalid) != 0);
+    }
+  }
+  SUBCASE("a scan above max_laser_points is refused, not truncated") {
+    OdometerConfig c = config(false, false);
+    c.max_laser_points = 1000;
+    Odometer odo(c);
+    CHECK((odo.push(good_frame(0).view(0.0)).faults & fault::laser_invalid) != 0);
+  }
+  SUBCASE("laser absent, laser fallback present: held without a camera model") {
+    Odometer odo(config(true, false));
+    odo.push(good_frame(0).view(0.0));
+    Frame f = good_frame(1);
+    f.has_scan = false;
+    const Estimate e = odo.push(f.view(0.1));
+    CHECK(e.status == FrameStatus::held);
+    CHECK((e.faults & fault::laser_absent) != 0);
+    CHECK((e.faults & fault::no_model_for_sensors) != 0);
+  }
+}
+
+TEST_CASE("odometer/camera faults: missing, truncated or corrupt PNG, wrong size, blank") {
+  // What an application does with a file it cannot decode: decode_png throws DataError, the frame
+  // goes in without a camera.
+  const Frame f2 = good_frame(2);
+  cv::Mat m(376, 1241, CV_8UC3, const_cast<std::uint8_t*>(f2.image.data()));
+  const std::vector<std::uint8_t> png = fusion::test::encode_png(m);
+  std::vector<std::uint8_t> truncated(png.begin(), png.begin() + png.size() / 2);
+  std::vector<std::uint8_t> corrupt = png;
+  corrupt[corrupt.size() / 2] ^= 0x5A;
+  for (const auto* bytes : {&truncated, &corrupt})
+    CHECK_THROWS_AS(decode_png(*bytes, "frame.png"), DataError);
+
+  enum Case { missing, undecodable, wrong_size, blank, bad_stride };
+  for (Case k : {missing, undecodable, wrong_size, blank, bad_stride})
+    for (bool laser_fallback : {false, true}) {
+      CAPTURE(int(k));
+      CAPTURE(laser_fallback);
+      Odometer odo(config(laser_fallback, false));
+      odo.push(good_frame(0).view(0.0));
+      const Estimate before = odo.push(good_frame(1).view(0.1));
+      Frame f = good_frame(2);
+      SensorFrame s = f.view(0.2);
+      std::vector<std::uint8_t> other;
+      std::uint32_t expected = fault::camera_invalid;
+      if (k == missing || k == undecodable) {
+        s.camera = CameraImageView{};  // nothing to give (no file, or decode_png threw)
+        expected = fault::camera_absent;
+      } else if (k == wrong_size) {
+        other = raw_image(2, 640, 480);
+        s.camera = CameraImageView{other.data(), 640, 480, 0};
+      } else if (k == blank) {
+        other.assign(1241 * 376 * 3, 0);
+        s.camera = CameraImageView{other.data(), 1241, 376, 0};
+      } else {
+        s.camera.stride_bytes = 100;  // shorter than a row
+      }
+      const Estimate e = odo.push(s);
+      check_finite(e);
+      CHECK((e.faults & expected) != 0);
+      if (laser_fallback) {
+        CHECK(e.status == FrameStatus::laser_only);
+      } else {
+        check_held(e, before);
+      }
+      const Estimate next = odo.push(good_frame(3).view(0.3));
+      CHECK((next.faults & fault::camera_previous_unusable) != 0);
+      CHECK(odo.push(good_frame(4).view(0.4)).status == FrameStatus::fusion);
+    }
+}
+
+TEST_CASE("odometer/timestamps: out of order, repeated and NaN frames are rejected; a gap restarts the pair") {
+  Odometer odo(config(true, true));
+  odo.push(good_frame(0).view(0.0));
+  const Estimate before = odo.push(good_frame(1).view(0.1));
+  for (double t : {0.05, 0.1, std::nan(""), double(INFINITY)}) {
+    CAPTURE(t);
+    const Estimate e = odo.push(good_frame(7).view(t));
+    check_held(e, before);
+    CHECK((e.faults & (fault::timestamp_not_increasing | fault::timestamp_invalid)) != 0);
+  }
+  // The rejected frames changed nothing: the next frame pairs with frame 1, as if they never came.
+  Odometer clean(config(true, true));
+  clean.push(good_frame(0).view(0.0));
+  clean.push(good_frame(1).view(0.1));
+  const Estimate a = odo.push(good_frame(2).view(0.2)), b = clean.push(good_frame(2).view(0.2));
+  CHECK(a.status == FrameStatus::fusion);
+  CHECK(a.delta_d == b.delta_d);
+  CHECK(a.x == b.x);
+  // A gap: not estimated (a 0.5 s motion is not what the model learnt), pose held, pairs restart.
+  const Estimate g = odo.push(good_frame(3).view(0.7));
+  check_held(g, a);
+  CHECK(g.faults == fault::timestamp_gap);
+  CHECK(odo.push(good_frame(4).view(0.8)).status == FrameStatus::fusion);
+}
+
+TEST_CASE("odometer/one sensor absent for a stretch: fallbacks take over and hand back") {
+  Odometer odo(config(true, true));
+  odo.push(good_frame(0).view(0.0));
+  int statuses[4] = {};
+  for (int i = 1; i < 30; ++i) {
+    Frame f = good_frame(i);
+    if (i >= 5 && i < 12) f.has_image = false;  // camera drops out
+    if (i >= 18 && i < 24) f.has_scan = false;  // laser drops out
+    const Estimate e = odo.push(f.view(0.1 * i));
+    check_finite(e);
+    ++statuses[int(e.status)];
+    if (i >= 5 && i < 13) CHECK(e.status == FrameStatus::laser_only);
+    if (i >= 18 && i < 25) CHECK(e.status == FrameStatus::camera_only);
+  }
+  CHECK(statuses[int(FrameStatus::held)] == 0);
+  CHECK(statuses[int(FrameStatus::fusion)] == 29 - 8 - 7);
+}
+
+TEST_CASE("odometer/determinism: bit-identical estimates for 1 and 2 threads and across runs") {
+  Odometer one(config(true, true, 1)), two(config(true, true, 2)), again(config(true, true, 1));
+  for (int i = 0; i < 6; ++i) {
+    Frame f = good_frame(i);
+    if (i == 3) f.has_image = false;
+    const Estimate a = one.push(f.view(0.1 * i)), b = two.push(f.view(0.1 * i)), c = again.push(f.view(0.1 * i));
+    CHECK(a.delta_d == b.delta_d);
+    CHECK(a.delta_theta == b.delta_theta);
+    CHECK(a.confidence == b.confidence);
+    CHECK(a.delta_d == c.delta_d);
+    CHECK(a.x == c.x);
+  }
+}
+
+TEST_CASE("odometer/random faults: 300 frames, never NaN, every unestimated frame flagged") {
+  Odometer odo(config(true, true));
+  std::mt19937 rng(5);
+  double t = 0.0;
+  Estimate last;
+  int held = 0;
+  for (int i = 0; i < 300; ++i) {
+    Frame f = good_frame(i % 13);
+    const int fault_kind = int(rng() % 10);
+    if (fault_kind == 1) f.has_scan = false;
+    if (fault_kind == 2) std::fill(f.scan.begin(), f.scan.end(), std::nanf(""));
+    if (fault_kind == 3) f.has_image = false;
+    if (fault_kind == 4) std::fill(f.image.begin(), f.image.end(), 255);
+    if (fault_kind == 5) f.has_scan = f.has_image = false;
+    if (fault_kind == 8) f.scan.clear();  // a scan of zero points
+    const double dt = fault_kind == 6 ? -0.05 : fault_kind == 7 ? 0.4 : 0.1;
+    t += dt;
+    const Estimate e = odo.push(f.view(t));
+    check_finite(e);
+    if (e.status == FrameStatus::held) {
+      ++held;
+      CHECK(e.faults != fault::none);
+      if (i > 0) check_held(e, last);
+    } else {
+      CHECK(e.confidence > 0.0);
+      CHECK((e.faults & (fault::timestamp_not_increasing | fault::timestamp_gap | fault::timestamp_invalid)) == 0);
+    }
+    if (dt < 0) t -= dt;  // the rejected frame's time is not the stream's
+    last = e;
+  }
+  CHECK(held > 0);
+  CHECK(held < 300);
+}
+
+TEST_CASE("odometer/construction errors name the file and field") {
+  std::string error;
+  OdometerConfig c;
+  c.model_path = "/nonexistent/model.fwt";
+  CHECK(Odometer::create(c, error) == nullptr);
+  CHECK(error.find("/nonexistent/model.fwt") != std::string::npos);
+
+  OdometerConfig none;
+  CHECK(Odometer::create(none, error) == nullptr);
+  CHECK(error.find("model_path") != std::string::npos);
+
+  OdometerConfig swapped = config(false, false);
+  swapped.laser_fallback_bytes = models().camera;  // a camera model where the laser one goes
+  CHECK(Odometer::create(swapped, error) == nullptr);
+  CHECK(error.find("kind: expected laser, found camera") != std::string::npos);
+
+  OdometerConfig laser_main;
+  laser_main.model_bytes = models().laser;
+  laser_main.camera_fallback_bytes = models().camera;
+  CHECK(Odometer::create(laser_main, error) == nullptr);
+  CHECK(error.find("needs a fusion main model") != std::string::npos);
+
+  std::vector<std::uint8_t> broken = models().fusion;
+  broken[broken.size() / 2] ^= 1;
+  OdometerConfig b;
+  b.model_bytes = broken;
+  CHECK(Odometer::create(b, error) == nullptr);
+  CHECK(error.find("memory buffer") != std::string::npos);
+  char text[128];
+  describe_faults(fault::laser_absent | fault::timestamp_gap, text);
+  CHECK(std::string(text) == "timestamp_gap|laser_absent");
+}
