@@ -184,6 +184,25 @@ def golden_inputs(cfg: ModelConfig, kind: str, cases: int, seed: int):
     return scans, images
 
 
+def golden_inputs_from_cache(cfg: ModelConfig, kind: str, cases: int, cache_dir: str):
+    """The same layout from real pre-processed frames: `cases` pairs evenly spaced over a `fusion
+    prep` cache (the frames the engine sees on a sequence)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import training_data as td
+    need_s, need_i = kind in ("fusion", "laser"), kind in ("fusion", "camera")
+    try:
+        cache = td.open_cache(cache_dir, need_s, need_i, cfg)
+    except td.CacheError as e:
+        fail(str(e))
+    n = len(cache.pairs)
+    if n == 0:
+        fail(f"--golden-cache {cache_dir}: expected frame pairs, found none")
+    rows = np.linspace(0, n - 1, min(cases, n)).round().astype(np.int64)
+    scans = np.stack([cache.scans[i:i + 2] for i in rows]).astype(np.float32) if need_s else None
+    images = np.stack([cache.images[i:i + 2] for i in rows]).astype(np.uint8) if need_i else None
+    return scans, images
+
+
 def model_inputs(scans, images):
     """Golden layout -> model layout, float64: [N, 2, L] and [N, 6, H, W] (prev RGB, curr RGB)."""
     s = None if scans is None else torch.from_numpy(scans.astype(np.float64))
@@ -263,6 +282,9 @@ def main() -> None:
     ap.add_argument("--golden", help="also write a golden file here")
     ap.add_argument("--golden-cases", type=int, default=4)
     ap.add_argument("--seed", type=int, default=0, help="seed of the golden inputs")
+    ap.add_argument("--golden-cache", metavar="DIR",
+                    help="take the golden inputs from this `fusion prep` cache (evenly spaced pairs) "
+                         "instead of random ones")
     args = ap.parse_args()
     torch.set_num_threads(1)
 
@@ -295,7 +317,10 @@ def main() -> None:
         if kind in ("fusion", "camera") and cfg.camera_channels != 6:
             fail(f"golden: the format stores 2 RGB images per case; camera_channels is "
                  f"{cfg.camera_channels}")
-        scans, images = golden_inputs(cfg, kind, args.golden_cases, args.seed)
+        if args.golden_cache:
+            scans, images = golden_inputs_from_cache(cfg, kind, args.golden_cases, args.golden_cache)
+        else:
+            scans, images = golden_inputs(cfg, kind, args.golden_cases, args.seed)
         s64, im64 = model_inputs(scans, images)
         # The exported values, widened back to float64: exactly what the engine computes with.
         t64 = {name: torch.from_numpy(c.astype(np.float64)) for name, c in tensors}

@@ -92,6 +92,7 @@ struct Estimate {
   double delta_d = 0.0;      // m, this frame against the previous (decoding per OdometerConfig)
   double delta_theta = 0.0;  // rad, positive turns right
   double delta_d_hard = 0.0, delta_theta_hard = 0.0;  // the paper's decoding (bin centre of the rank)
+  double delta_d_soft = 0.0, delta_theta_soft = 0.0;  // the expected rank (spec §6)
   double translation_spread_m = 0.0;    // ordinal_spread of each head, in its unit
   double rotation_spread_rad = 0.0;
   double confidence = 0.0;   // ordinal_confidence, (0, 1]; 0 when held

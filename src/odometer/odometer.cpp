@@ -321,6 +321,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         e.delta_theta = th;
         e.delta_d_hard = r.translation.hard;
         e.delta_theta_hard = r.rotation.hard;
+        e.delta_d_soft = r.translation.soft;
+        e.delta_theta_soft = r.rotation.soft;
         e.translation_spread_m = r.translation.spread * net->config().translation.width;
         e.rotation_spread_rad = r.rotation.spread * net->config().rotation.width;
         e.confidence = ordinal_confidence(r.rotation.spread, r.translation.spread);
