@@ -1,5 +1,6 @@
 # libFuzzer targets (clang only), one per reader: the weight file, Velodyne .bin (+ laser
-# pre-processing), PNG (+ resize) and the KITTI text files (poses, calib, times, timestamps).
+# pre-processing), PNG (+ resize), the KITTI text files (poses, calib, times, timestamps) and the
+# command line (fuzz_cli).
 # Configure a separate build with
 #   CXX=clang++ cmake -S . -B build-fuzz -DFUSION_BUILD_FUZZ=ON -DFUSION_BUILD_TESTS=OFF -DFUSION_BUILD_BENCH=OFF -DFUSION_BUILD_TOOLS=OFF
 # and run e.g. build-fuzz/fuzz/fuzz_png -max_total_time=60 fuzz/corpus/png (tools/test.sh does).
@@ -17,4 +18,14 @@ if(TARGET fusion_data)
   fusion_fuzz_target(fuzz_velodyne_bin fusion_data)
   fusion_fuzz_target(fuzz_png fusion_data)
   fusion_fuzz_target(fuzz_kitti_text fusion_data)
+endif()
+# The command line: the tool's command files compiled into the fuzzer (fuzz_cli.cpp says what runs).
+find_package(CLI11 QUIET)
+find_package(nlohmann_json QUIET)
+if(TARGET fusion_data AND TARGET fusion_sim AND CLI11_FOUND AND nlohmann_json_FOUND)
+  file(GLOB FUSION_COMMAND_SOURCES ${PROJECT_SOURCE_DIR}/tools/fusion/*_command.cpp)
+  fusion_fuzz_target(fuzz_cli fusion_data fusion_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_sources(fuzz_cli PRIVATE ${FUSION_COMMAND_SOURCES} ${PROJECT_SOURCE_DIR}/tools/fusion/app.cpp
+                 ${PROJECT_SOURCE_DIR}/tools/fusion/data_commands.cpp)
+  target_include_directories(fuzz_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/fusion)
 endif()

@@ -4,6 +4,7 @@ find_package(nlohmann_json REQUIRED)
 
 add_executable(fusion
   fusion/main.cpp
+  fusion/app.cpp
   fusion/info_command.cpp
   fusion/golden_command.cpp
   fusion/random_weights_command.cpp

@@ -117,7 +117,8 @@ std::string WeightFile::dtype_summary() const {
 
 WeightFile WeightFile::load(const std::string& path, const ParseOptions& options) {
   // Mapped, not read: the bytes are checked and converted straight from the page cache.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: a FIFO given as the path must not block the open; no effect on a regular file.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw WeightFileError(path, "file", "a readable weight file", std::string("cannot open (") + std::strerror(errno) + ")");
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {

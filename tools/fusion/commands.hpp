@@ -5,6 +5,15 @@
 
 namespace fusion::cli {
 
+void add_commands(CLI::App& app);  // all of the below (app.cpp)
+
+// True in the command-line fuzz target: the commands that write files (sim, prep, run,
+// random-weights) stop after parsing and validating their arguments.
+inline bool& parse_only() {
+  static bool value = false;
+  return value;
+}
+
 void add_info_command(CLI::App& app);            // fusion info WEIGHTS [--json]
 void add_golden_command(CLI::App& app);          // fusion golden WEIGHTS GOLDEN [--json]
 void add_random_weights_command(CLI::App& app);  // fusion random-weights OUT --kind K

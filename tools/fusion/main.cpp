@@ -7,12 +7,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"fusion-v1 odometry engine"};
-  app.require_subcommand(1);
-  fusion::cli::add_info_command(app);
-  fusion::cli::add_golden_command(app);
-  fusion::cli::add_random_weights_command(app);
-  if (&fusion::cli::add_data_commands != nullptr) fusion::cli::add_data_commands(app);
-  if (&fusion::cli::add_sim_commands != nullptr) fusion::cli::add_sim_commands(app);
+  fusion::cli::add_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -79,7 +79,9 @@ void add_prep_command(CLI::App& app) {
   cmd->add_option("--threads", opts->threads, "threads for the per-frame work")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--poses", opts->poses, "pose file (default: <sequence>/../../poses/NN.txt when it exists)");
   cmd->add_option("--weights", opts->weights, "take the class bins from this weight file (default: the paper's)");
-  cmd->callback([opts] { run_prep(*opts); });
+  cmd->callback([opts] {
+    if (!parse_only()) run_prep(*opts);
+  });
 }
 
 }  // namespace fusion::cli

@@ -32,7 +32,9 @@ void add_random_weights_command(CLI::App& app) {
   cmd->add_option("--kind", opts->kind, "model kind")->check(CLI::IsMember({"fusion", "laser", "camera"}))->capture_default_str();
   cmd->add_option("--dtype", opts->dtype, "storage dtype")->check(CLI::IsMember({"f32", "f16"}))->capture_default_str();
   cmd->add_option("--seed", opts->seed, "random seed")->capture_default_str();
-  cmd->callback([opts] { run_random(*opts); });
+  cmd->callback([opts] {
+    if (!parse_only()) run_random(*opts);
+  });
 }
 
 }  // namespace fusion::cli

@@ -289,6 +289,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--poses", opts->poses, "ground-truth poses file (default: the sequence's own, if any)");
   cmd->add_flag("--json", opts->json, "print the summary as JSON");
   cmd->callback([opts] {
+    if (parse_only()) return;
     std::filesystem::create_directories(opts->out);
     run_sequence(*opts);
   });

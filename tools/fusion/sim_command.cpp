@@ -101,7 +101,9 @@ void add_sim_commands(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10.0));
   cmd->add_flag("--quiet", opts->quiet, "no progress bar or world summary");
-  cmd->callback([opts] { run_sim(*opts); });
+  cmd->callback([opts] {
+    if (!parse_only()) run_sim(*opts);
+  });
 }
 
 }  // namespace fusion::cli
