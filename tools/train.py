@@ -76,7 +76,7 @@ CONFIGS = {"paper": ModelConfig.paper, "quarter-camera": quarter_camera_config,
 # Options that define a run; on --resume they default to the checkpoint's and must not differ.
 RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, "beta": 1.0,
                "lr": 1e-4, "batch_size": 8, "max_pairs": 0, "max_val_pairs": 0, "seed": 0,
-               "freeze_branches": False}
+               "freeze_branches": False, "augment": False, "strides": [0, 1, 2]}
 
 
 def fail(msg: str) -> None:
@@ -268,6 +268,11 @@ def parse_args(argv=None):
     ap.add_argument("--batch-size", type=int, default=None, help="default 8")
     ap.add_argument("--lr", type=float, default=None, help="Adam learning rate (default 1e-4)")
     ap.add_argument("--beta", type=float, default=None, help="L = BCE_t + beta * BCE_r (default 1)")
+    ap.add_argument("--augment", action="store_true", default=None,
+                    help="training pairs at frame strides --strides (motion from the cache's poses) and "
+                         "mirrored with probability 1/2 (training_data.py)")
+    ap.add_argument("--strides", type=int, nargs="+", default=None, metavar="K",
+                    help="frame strides of --augment (default 0 1 2)")
     ap.add_argument("--max-pairs", type=int, default=None,
                     help="train on a seeded random subset of this many pairs (0 = all)")
     ap.add_argument("--max-val-pairs", type=int, default=None,
@@ -441,6 +446,11 @@ def main(argv=None) -> None:
         fail(str(e))
     train_set = td.PairSet(train_caches, need_s, need_i)
     val_set = td.PairSet(val_caches, need_s, need_i)
+    if run["augment"]:
+        try:
+            train_set.augment(tuple(run["strides"]), True, cfg)
+        except td.CacheError as e:
+            fail(str(e))
     train_set.subsample_random(run["max_pairs"], run["seed"])
     val_set.subsample_even(run["max_val_pairs"])
     for tag, caches, s in (("train", train_caches, train_set), ("val", val_caches, val_set)):

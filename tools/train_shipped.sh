@@ -8,8 +8,14 @@
 # Train on 00 02 03 04 05 08 09, validate (model selection) on 06; 01 07 10 are the test sequences
 # and are never read here. Config quarter-camera (tools/train.py): the paper's network with a
 # quarter of the camera channels, so that the camera trains for several epochs on a 2-core CPU.
+# Augmentation (--augment): pairs at frame strides 0, 1 and 2 (13,431 training pairs) and left-right
+# mirroring. Without it both branches only memorised the training places: after 2-3 epochs their
+# validation errors were those of a constant prediction (σ_t 0.32 m, σ_r 0.43°) while the training
+# loss kept falling. Adam lr 1e-3 for the branches (1e-4, the paper's, moved σ_t from 0.32 to only
+# 0.25 m in 3 epochs, against 0.26 for 1e-3 with a lower validation loss), 3e-4 for the fusion stage.
+# Epochs are what fits the 2-core budget (~40 min for stage 1, ~25 min for stage 2).
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
-#   FUSION_LASER_EPOCHS (12) FUSION_CAMERA_EPOCHS (12) FUSION_FUSION_EPOCHS (8)
+#   FUSION_LASER_EPOCHS (16) FUSION_CAMERA_EPOCHS (4) FUSION_FUSION_EPOCHS (3)
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -23,7 +29,8 @@ py=/usr/bin/python3
 train=()
 for s in 00 02 03 04 05 08 09; do train+=("$data/cache/$s"); done
 val=("$data/cache/06")
-common=(--config quarter-camera --train "${train[@]}" --val "${val[@]}" --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0)
+common=(--config quarter-camera --train "${train[@]}" --val "${val[@]}" --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0
+        --augment --strides 0 1 2)
 mkdir -p "$runs"
 
 stage() {  # kind epochs threads extra...
@@ -37,14 +44,14 @@ stage() {  # kind epochs threads extra...
 }
 
 start=$(date +%s)
-stage laser "${FUSION_LASER_EPOCHS:-12}" 1 &
+stage laser "${FUSION_LASER_EPOCHS:-16}" 1 --lr 1e-3 &
 laser_pid=$!
-stage camera "${FUSION_CAMERA_EPOCHS:-12}" 1 &
+stage camera "${FUSION_CAMERA_EPOCHS:-4}" 1 --lr 1e-3 &
 camera_pid=$!
 wait $laser_pid
 wait $camera_pid
 echo "stage 1 (laser, camera): $(( $(date +%s) - start )) s"
-stage fusion "${FUSION_FUSION_EPOCHS:-8}" 2 --init-from "$runs/laser/best.pt" "$runs/camera/best.pt"
+stage fusion "${FUSION_FUSION_EPOCHS:-3}" 2 --lr 3e-4 --init-from "$runs/laser/best.pt" "$runs/camera/best.pt"
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
 for kind in fusion laser camera; do

@@ -7,11 +7,21 @@ is loaded up front except pairs.bin. `open_cache` checks the meta.json against t
 version, dtypes, shapes, byte sizes, N vs N-1, class bins vs the model's) and raises CacheError naming
 the file, the field, what was expected and what was found.
 
-`PairSet` is the deterministic, augmentation-free loader: a list of (cache, pair) indices, batches
-gathered by memmap slicing in the calling thread (no worker processes). Pair i gives
+`PairSet` is the deterministic loader: a list of (cache, frame, stride) indices, batches gathered by
+memmap slicing in the calling thread (no worker processes). Without augmentation pair i gives
     scans  [2, 3601]       float32 m, [scans[i], scans[i+1]]
     images [6, 128, 416]   uint8 -> float on the device, [RGB of images[i], RGB of images[i+1]] (CHW)
 and the ordinal classes of pairs.bin; the model normalises the raw inputs itself.
+
+Augmentation (training only, `PairSet.augment(strides, mirror)`):
+  strides  pairs (i, i + k) for each k given (k = 1 is the recording's rate, 2 doubles the motion,
+           0 is a standstill); their motion comes from the cache's poses (spec §2: delta_d =
+           hypot(t.x, t.z), delta_theta = atan2(R[0][2], R[2][2]) of P_i^-1 P_(i+k)) and their classes
+           from spec §6 (clamped), so one place is seen with several motions and cannot be
+           memorised as one speed;
+  mirror   with probability 1/2 per pair (seeded by seed and epoch), the world mirrored left-right:
+           both scans reversed (bin b -> 3600 - b, azimuth a -> -a), both images flipped
+           horizontally, delta_theta -> -delta_theta, delta_d unchanged.
 """
 
 from __future__ import annotations
@@ -61,6 +71,7 @@ class Cache:
     scans: Optional[np.memmap]           # [N, 3601] <f4 or None
     images: Optional[np.memmap]          # [N, 128, 416, 3] u1 or None
     frames_without_layer: int = 0
+    poses: Optional[np.ndarray] = None   # [N, 3, 4] <f8 (camera 0 of frame i in frame 0), when present
 
 
 def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cache:
@@ -179,9 +190,24 @@ def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cach
         raise CacheError(f"{os.path.join(path, arrays['pairs']['file'])}: record {int(bad[0])}: expected "
                          f"finite delta_d and delta_theta, found {pairs[bad[0]]}")
     laser = meta.get("laser", {}) if isinstance(meta.get("laser"), dict) else {}
+    poses = array("poses", np.dtype("<f8"), (n, 3, 4), in_memory=True) if "poses" in arrays else None
     return Cache(path=path, name=str(meta.get("name", os.path.basename(os.path.normpath(path)))),
                  frames=n, pairs=pairs, scans=scans, images=images,
-                 frames_without_layer=int(laser.get("frames_without_layer", 0) or 0))
+                 frames_without_layer=int(laser.get("frames_without_layer", 0) or 0), poses=poses)
+
+
+def planar_motions(poses: np.ndarray, first: np.ndarray, stride: int):
+    """(delta_d, delta_theta) of P_i^-1 P_(i+stride) for each i in `first` (spec §2)."""
+    a, b = poses[first], poses[first + stride]
+    ra, rb = a[:, :, :3], b[:, :, :3]
+    rel_r = np.einsum("nji,njk->nik", ra, rb)                               # Ra^T Rb
+    rel_t = np.einsum("nji,nj->ni", ra, b[:, :, 3] - a[:, :, 3])            # Ra^T (tb - ta)
+    return np.hypot(rel_t[:, 0], rel_t[:, 2]), np.arctan2(rel_r[:, 0, 2], rel_r[:, 2, 2])
+
+
+def ordinal_class(value: np.ndarray, classes: int, lo: float, width: float) -> np.ndarray:
+    """Spec §6: clamp(floor((v - lo) / width), 0, K - 1)."""
+    return np.clip(np.floor((value - lo) / width), 0, classes - 1).astype(np.int64)
 
 
 def open_caches(paths: Sequence[str], need_scans: bool, need_images: bool, cfg=None) -> List[Cache]:
@@ -197,11 +223,45 @@ class PairSet:
         ci = [np.full(len(c.pairs), k, dtype=np.int64) for k, c in enumerate(caches)]
         pi = [np.arange(len(c.pairs), dtype=np.int64) for c in caches]
         self.cache_index = np.concatenate(ci) if ci else np.zeros(0, np.int64)
-        self.pair_index = np.concatenate(pi) if pi else np.zeros(0, np.int64)
-        self.rows = np.arange(len(self.cache_index), dtype=np.int64)   # the (sub)set in use
+        self.pair_index = np.concatenate(pi) if pi else np.zeros(0, np.int64)   # first frame i
+        self.stride = np.ones(len(self.cache_index), np.int64)                 # second frame i + stride
+        n = len(self.cache_index)
+        self.delta_d = np.concatenate([c.pairs["delta_d"] for c in caches]) if n else np.zeros(0)
+        self.delta_theta = np.concatenate([c.pairs["delta_theta"] for c in caches]) if n else np.zeros(0)
+        self.translation_class = np.concatenate([c.pairs["translation_class"] for c in caches]).astype(np.int64) if n else np.zeros(0, np.int64)
+        self.rotation_class = np.concatenate([c.pairs["rotation_class"] for c in caches]).astype(np.int64) if n else np.zeros(0, np.int64)
+        self.rows = np.arange(n, dtype=np.int64)   # the (sub)set in use
+        self.mirror = False
+        self.rotation_bins = None                  # (classes, lo, width), set by augment()
 
     def __len__(self) -> int:
         return len(self.rows)
+
+    def augment(self, strides: Sequence[int], mirror: bool, cfg) -> None:
+        """Pairs (i, i + k) for every k in `strides` (replacing the k = 1 set), and mirroring; see
+        the module docstring. Needs the caches' poses."""
+        ci, pi, st, dd, dt = [], [], [], [], []
+        for k, c in enumerate(self.caches):
+            if c.poses is None:
+                raise CacheError(f"{c.path}: arrays.poses: expected present for stride augmentation, found missing")
+            for stride in strides:
+                if stride < 0 or stride >= c.frames:
+                    raise CacheError(f"{c.path}: stride {stride}: expected 0 <= stride < frames ({c.frames})")
+                first = np.arange(c.frames - max(stride, 1), dtype=np.int64) if stride else np.arange(c.frames, dtype=np.int64)
+                d, th = planar_motions(c.poses, first, stride)
+                ci.append(np.full(len(first), k, np.int64))
+                pi.append(first)
+                st.append(np.full(len(first), stride, np.int64))
+                dd.append(d)
+                dt.append(th)
+        self.cache_index, self.pair_index, self.stride = np.concatenate(ci), np.concatenate(pi), np.concatenate(st)
+        self.delta_d, self.delta_theta = np.concatenate(dd), np.concatenate(dt)
+        self.translation_class = ordinal_class(self.delta_d, cfg.translation_classes, cfg.translation_lo,
+                                               cfg.translation_width)
+        self.rotation_bins = (cfg.rotation_classes, cfg.rotation_lo, cfg.rotation_width)
+        self.rotation_class = ordinal_class(self.delta_theta, *self.rotation_bins)
+        self.rows = np.arange(len(self.cache_index), dtype=np.int64)
+        self.mirror = mirror
 
     def subsample_random(self, count: int, seed: int) -> None:
         """Keep `count` pairs drawn without replacement (seeded), in their original order."""
@@ -220,31 +280,40 @@ class PairSet:
             return np.arange(len(self.rows))
         return np.random.default_rng([seed, epoch]).permutation(len(self.rows))
 
-    def batch(self, positions: np.ndarray) -> dict:
+    def batch(self, positions: np.ndarray, mirror: Optional[np.ndarray] = None) -> dict:
         """scans [B, 2, 3601] f32 | None, images [B, 2, 128, 416, 3] u8 | None (HWC, converted on
-        the device), classes and true deltas [B]."""
+        the device), classes and true deltas [B]. mirror [B] bool: mirror those pairs."""
         rows = self.rows[positions]
         b = len(rows)
         scans = np.empty((b, 2, LASER_BINS), np.float32) if self.need_scans else None
         images = np.empty((b, 2, IMAGE_HEIGHT, IMAGE_WIDTH, 3), np.uint8) if self.need_images else None
-        rec = np.empty(b, PAIR_DTYPE)
         for j, r in enumerate(rows):
             c = self.caches[self.cache_index[r]]
-            i = int(self.pair_index[r])
+            i, k = int(self.pair_index[r]), int(self.stride[r])
             if scans is not None:
-                scans[j] = c.scans[i:i + 2]
+                scans[j, 0], scans[j, 1] = c.scans[i], c.scans[i + k]
             if images is not None:
-                images[j] = c.images[i:i + 2]
-            rec[j] = c.pairs[i]
+                images[j, 0], images[j, 1] = c.images[i], c.images[i + k]
+        dtheta = self.delta_theta[rows].copy()
+        rclass = self.rotation_class[rows].copy()
+        if mirror is not None and mirror.any():
+            if scans is not None:
+                scans[mirror] = scans[mirror][:, :, ::-1]
+            if images is not None:
+                images[mirror] = images[mirror][:, :, :, ::-1]
+            dtheta[mirror] = -dtheta[mirror]
+            if self.rotation_bins is None:
+                raise CacheError("mirror: expected augment() to have set the rotation bins")
+            rclass[mirror] = ordinal_class(dtheta[mirror], *self.rotation_bins)
         return {"scans": scans, "images": images,
-                "translation_class": rec["translation_class"].astype(np.int64),
-                "rotation_class": rec["rotation_class"].astype(np.int64),
-                "delta_d": rec["delta_d"].copy(), "delta_theta": rec["delta_theta"].copy()}
+                "translation_class": self.translation_class[rows].copy(), "rotation_class": rclass,
+                "delta_d": self.delta_d[rows].copy(), "delta_theta": dtheta}
 
     def batches(self, batch_size: int, shuffle: bool, seed: int, epoch: int):
         order = self.order(shuffle, seed, epoch)
+        flips = (np.random.default_rng([seed, epoch, 0x4D17]).random(len(order)) < 0.5) if self.mirror else None
         for s in range(0, len(order), batch_size):
-            yield self.batch(order[s:s + batch_size])
+            yield self.batch(order[s:s + batch_size], None if flips is None else flips[s:s + batch_size])
 
     def num_batches(self, batch_size: int) -> int:
         return math.ceil(len(self.rows) / batch_size)

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The README's results table: the shipped models and the ICP baseline over the test sequences
+# (generated along KITTI 01, 07, 10 by tools/make_kitti_split.sh), scored by `fusion eval`.
+#   OUT/<model>/<seq>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
+#   OUT/eval_<model>.json `fusion eval --json` over the three sequences (per sequence and pooled)
+#   OUT/results.md       the table (tools/results_table.py), OUT/plots/ the figures (tools/plot.py)
+# Models: fusion (with the laser and camera models as fallbacks; on these clean sequences every
+# frame is a fusion frame), fusion in bf16 (where the CPU has AVX512_BF16), laser, camera, icp.
+# Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
+set -euo pipefail
+if [[ $# -ne 3 ]]; then
+    echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights /work/data out/results)" >&2
+    exit 2
+fi
+w=$1
+data=$2
+out=$3
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+fusion=${FUSION_BIN:-build/tools/fusion}
+mkdir -p "$out"
+models=(fusion laser camera icp)
+if "$fusion" info "$w/fusion-v1-fusion.fwt" | grep -q "bf16 precision (AVX512_BF16): available"; then
+    models+=(fusion_bf16)
+fi
+for m in "${models[@]}"; do
+    for s in 01 07 10; do
+        seq="$data/kitti/sequences/$s"
+        run="$out/$m/$s"
+        case $m in
+            fusion)      "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" \
+                             --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+            fusion_bf16) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --precision bf16 ;;
+            laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
+            icp)         "$fusion" run icp "$seq" --out "$run" ;;
+        esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
+        tail -n 4 "$run.log" | head -n 3
+    done
+    pairs=()
+    for s in 01 07 10; do pairs+=("$data/kitti/poses/$s.txt" "$out/$m/$s/poses.txt"); done
+    "$fusion" eval "${pairs[@]}" --json > "$out/eval_$m.json"
+done
+/usr/bin/python3 tools/results_table.py "$out" "${models[@]}" | tee "$out/results.md"
+for s in 07 10; do
+    /usr/bin/python3 tools/plot.py --gt "$data/kitti/poses/$s.txt" --name "$s" --out-dir "$out/plots" \
+        fusion="$out/fusion/$s" laser="$out/laser/$s" camera="$out/camera/$s" icp="$out/icp/$s"
+done
+/usr/bin/python3 tools/plot.py --gt "$data/kitti/poses/01.txt" --name 01 --out-dir "$out/plots" fusion="$out/fusion/01"
