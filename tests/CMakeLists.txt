@@ -18,6 +18,15 @@ target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest)
 add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*)
 add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
 add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16*)
+# The shipped models (weights/): the engine against PyTorch on their golden frames (two frame pairs
+# of the sequence along 07, exported with them by tools/train_shipped.sh), every kernel path.
+if(TARGET fusion)
+  foreach(kind fusion laser camera)
+    add_test(NAME golden_shipped_${kind}
+             COMMAND fusion golden ${PROJECT_SOURCE_DIR}/weights/fusion-v1-${kind}.fwt
+                     ${PROJECT_SOURCE_DIR}/weights/fusion-v1-${kind}_golden.bin)
+  endforeach()
+endif()
 add_test(NAME ordinal COMMAND fusion_tests --test-case=*classes and decoding*)
 add_test(NAME all_tests_listed COMMAND fusion_tests)
 

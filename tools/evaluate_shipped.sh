@@ -40,6 +40,19 @@ for m in "${models[@]}"; do
     "$fusion" eval "${pairs[@]}" --json > "$out/eval_$m.json"
 done
 /usr/bin/python3 tools/results_table.py "$out" "${models[@]}" | tee "$out/results.md"
+
+# Kernel paths: the fusion model on 07 again on the AVX2 path, against the default path's frames.csv.
+FUSION_ISA=avx2 "$fusion" run "$w/fusion-v1-fusion.fwt" "$data/kitti/sequences/07" --out "$out/fusion_avx2/07" \
+    > "$out/fusion_avx2_07.log" 2>&1 || { cat "$out/fusion_avx2_07.log"; exit 1; }
+/usr/bin/python3 - "$out/fusion/07/frames.csv" "$out/fusion_avx2/07/frames.csv" <<'PY' | tee "$out/isa_difference.txt"
+import csv, math, sys
+a, b = ([r for r in csv.DictReader(open(p))] for p in sys.argv[1:3])
+for col, unit, scale in (("delta_d_soft", "m", 1.0), ("delta_theta_soft", "deg", 180 / math.pi),
+                         ("delta_d_hard", "m", 1.0), ("delta_theta_hard", "deg", 180 / math.pi)):
+    d = [abs(float(x[col]) - float(y[col])) * scale for x, y in zip(a, b)]
+    print(f"{col}: max |default path - avx2| = {max(d):.3g} {unit}, frames differing: {sum(v > 0 for v in d)} of {len(d)}")
+PY
+"$fusion" eval "$data/kitti/poses/07.txt" "$out/fusion_avx2/07/poses.txt" | tail -n 2
 for s in 07 10; do
     /usr/bin/python3 tools/plot.py --gt "$data/kitti/poses/$s.txt" --name "$s" --out-dir "$out/plots" \
         fusion="$out/fusion/$s" laser="$out/laser/$s" camera="$out/camera/$s" icp="$out/icp/$s"

@@ -15,7 +15,7 @@
 # 0.25 m in 3 epochs, against 0.26 for 1e-3 with a lower validation loss), 3e-4 for the fusion stage.
 # Epochs are what fits the 2-core budget (~40 min for stage 1, ~25 min for stage 2).
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
-#   FUSION_LASER_EPOCHS (16) FUSION_CAMERA_EPOCHS (4) FUSION_FUSION_EPOCHS (3)
+#   FUSION_LASER_EPOCHS (16) FUSION_CAMERA_EPOCHS (7) FUSION_FUSION_EPOCHS (3)
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -46,7 +46,7 @@ stage() {  # kind epochs threads extra...
 start=$(date +%s)
 stage laser "${FUSION_LASER_EPOCHS:-16}" 1 --lr 1e-3 &
 laser_pid=$!
-stage camera "${FUSION_CAMERA_EPOCHS:-4}" 1 --lr 1e-3 &
+stage camera "${FUSION_CAMERA_EPOCHS:-7}" 1 --lr 1e-3 &
 camera_pid=$!
 wait $laser_pid
 wait $camera_pid

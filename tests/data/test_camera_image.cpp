@@ -220,3 +220,29 @@ TEST_CASE("data/camera: the real KITTI image (FUSION_KITTI_SAMPLES)") {
   const RgbImage r = area_resize(img);
   CHECK(r.pixels.size() == kCameraInputHeight * kCameraInputWidth * 3);
 }
+
+TEST_CASE("data/camera: AreaResizer gives area_resize's bytes without allocating, padded rows too") {
+  const std::size_t cases[][4] = {{1241, 376, 416, 128}, {1226, 370, 416, 128}, {37, 23, 5, 7}, {3, 2, 7, 5}};
+  for (const auto& c : cases) {
+    CAPTURE(c[0]);
+    CAPTURE(c[1]);
+    const RgbImage src = random_image(c[0], c[1], static_cast<std::uint32_t>(c[0] + 7 * c[1]));
+    const RgbImage want = area_resize(src, c[2], c[3]);
+    AreaResizer resizer(c[0], c[1], c[2], c[3]);
+    std::vector<std::uint8_t> out(c[2] * c[3] * 3);
+    REQUIRE(resizer.resize(src.pixels.data(), c[0] * 3, out));
+    CHECK(out == want.pixels);
+    const std::size_t stride = c[0] * 3 + 5;  // rows padded by 5 bytes of garbage
+    std::vector<std::uint8_t> padded(stride * c[1], 0xA5);
+    for (std::size_t y = 0; y < c[1]; ++y)
+      std::copy_n(src.pixels.data() + y * c[0] * 3, c[0] * 3, padded.data() + y * stride);
+    std::vector<std::uint8_t> out2(out.size());
+    REQUIRE(resizer.resize(padded.data(), stride, out2));
+    CHECK(out2 == want.pixels);
+    std::vector<std::uint8_t> wrong(out.size() + 3);
+    CHECK_FALSE(resizer.resize(src.pixels.data(), c[0] * 3, wrong));   // wrong output size
+    CHECK_FALSE(resizer.resize(src.pixels.data(), c[0] * 3 - 1, out));  // stride shorter than a row
+    CHECK_FALSE(resizer.resize(nullptr, c[0] * 3, out));
+  }
+  CHECK_THROWS_AS(AreaResizer(0, 10), std::invalid_argument);
+}

@@ -243,3 +243,32 @@ TEST_CASE("data/laser: the real KITTI scan (FUSION_KITTI_SAMPLES)") {
   CHECK(std::fabs(v.stats.layer_median_elevation_deg) < 0.5);
   CHECK(v.stats.bins_filled > 1500);
 }
+
+TEST_CASE("data/laser: LaserPreprocessor reuses its buffers and matches preprocess_scan; refuses what it cannot hold") {
+  fusion::LaserPreprocessor pre(200000, 128);
+  std::vector<float> ranges(fusion::kLaserBins);
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    ScanSpec spec;
+    spec.seed = seed;
+    spec.missing = 0.1 * seed;
+    const std::vector<float> pts = synthetic_scan(spec);
+    const fusion::LaserVector want = fusion::preprocess_scan(pts);
+    REQUIRE(pre.run(pts, ranges) == fusion::LaserPreprocessor::Result::ok);
+    CHECK(ranges == want.ranges);
+    CHECK(pre.stats().layer == want.stats.layer);
+    CHECK(pre.stats().bins_filled == want.stats.bins_filled);
+    CHECK(pre.stats().rings.size() == want.stats.rings.size());
+  }
+  ScanSpec spec;
+  spec.seed = 9;
+  const std::vector<float> pts = synthetic_scan(spec);
+  fusion::LaserPreprocessor small(pts.size() / 4 - 1);
+  CHECK(small.run(pts, ranges) == fusion::LaserPreprocessor::Result::too_many_points);
+  for (float r : ranges) REQUIRE(r == 0.0f);
+  CHECK(small.stats().layer == -1);
+  fusion::LaserPreprocessor one_ring(pts.size(), 1);
+  REQUIRE(fusion::preprocess_scan(pts).stats.rings.size() == spec.elevations_deg.size());
+  CHECK(one_ring.run(pts, ranges) == fusion::LaserPreprocessor::Result::too_many_rings);
+  std::vector<float> short_out(100);
+  CHECK(pre.run(pts, short_out) == fusion::LaserPreprocessor::Result::wrong_output_size);
+}
