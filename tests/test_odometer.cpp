@@ -202,7 +202,8 @@ TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many p
       if (k == 0) r[100] = std::nanf("");
       if (k == 1) r[100] = -1.0f;
       if (k == 2) r.pop_back();
-      SensorFrame s = good_frame(0).view(0.0);
+      const Frame f = good_frame(0);  // outlives the view
+      SensorFrame s = f.view(0.0);
       s.laser = LaserScanView::ranges(r);
       CHECK((odo.push(s).faults & fault::laser_invalid) != 0);
     }
