@@ -5,7 +5,8 @@
 #   OUT/eval_<model>.json `fusion eval --json` over the three sequences (per sequence and pooled)
 #   OUT/results.md       the table (tools/results_table.py), OUT/plots/ the figures (tools/plot.py)
 # Models: fusion (with the laser and camera models as fallbacks; on these clean sequences every
-# frame is a fusion frame), fusion in bf16 (where the CPU has AVX512_BF16), laser, camera, icp.
+# frame is a fusion frame except where the laser layer sees too little on 01), the same in bf16 (where
+# the CPU has AVX512_BF16), laser, camera, icp.
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
@@ -26,10 +27,12 @@ for m in "${models[@]}"; do
     for s in 01 07 10; do
         seq="$data/kitti/sequences/$s"
         run="$out/$m/$s"
+        mkdir -p "$out/$m"
         case $m in
             fusion)      "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" \
                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
-            fusion_bf16) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --precision bf16 ;;
+            fusion_bf16) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --precision bf16 \
+                             --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
             laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
             icp)         "$fusion" run icp "$seq" --out "$run" ;;
         esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }

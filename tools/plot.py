@@ -75,7 +75,7 @@ def spearman(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(ra, rb)[0, 1])
 
 
-def confidence_table(label: str, f: dict) -> None:
+def confidence_table(label: str, name: str, f: dict) -> None:
     if "confidence" not in f or "status" not in f or np.isnan(f["delta_d_gt"]).all():
         return
     est = np.array([s != "held" and s != "icp" for s in f["status"]])
@@ -86,7 +86,7 @@ def confidence_table(label: str, f: dict) -> None:
     et = np.abs(f["delta_d_soft"][est] - f["delta_d_gt"][est])
     order = np.argsort(-conf)  # most confident first
     groups = np.array_split(order, 4)
-    print(f"{label}: per-frame error by confidence quartile (most confident first), {est.sum()} estimated frames")
+    print(f"{label} ({name}): per-frame error by confidence quartile (most confident first), {est.sum()} estimated frames")
     print("  confidence range    | mean |dtheta err| deg | mean |dd err| m")
     for g in groups:
         print(f"  {conf[g].min():.3f} .. {conf[g].max():.3f}    | {er[g].mean():21.4f} | {et[g].mean():.4f}")
@@ -153,7 +153,7 @@ def main(argv=None) -> None:
     plt.close(fig)
     print(f"wrote {tpath}, {mpath}")
     for label, _, f in runs:
-        confidence_table(label, f)
+        confidence_table(label, args.name, f)
 
 
 if __name__ == "__main__":

@@ -13,10 +13,11 @@
 # validation errors were those of a constant prediction (σ_t 0.32 m, σ_r 0.43°) while the training
 # loss kept falling. Adam lr 1e-3 for the branches (1e-4, the paper's, moved σ_t from 0.32 to only
 # 0.25 m in 3 epochs, against 0.26 for 1e-3 with a lower validation loss), 3e-4 for the fusion stage.
-# Epochs are what fits the 2-core budget (~40 min for stage 1, ~25 min for stage 2).
+# Epochs are what fits the 2-core budget: stage 1 took ~54 min here (the camera sets it, ~450 s per
+# epoch on one thread), stage 2 ~15 min (~300 s per epoch on two).
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
 #   FUSION_LASER_EPOCHS (16) FUSION_CAMERA_EPOCHS (7) FUSION_FUSION_EPOCHS (3)
-#   FUSION_TRAIN_DEVICE (auto: CUDA when present)
+#   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 DATA_ROOT RUNS_DIR   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
@@ -29,7 +30,7 @@ py=/usr/bin/python3
 train=()
 for s in 00 02 03 04 05 08 09; do train+=("$data/cache/$s"); done
 val=("$data/cache/06")
-common=(--config quarter-camera --train "${train[@]}" --val "${val[@]}" --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0
+common=(--config "${FUSION_TRAIN_CONFIG:-quarter-camera}" --train "${train[@]}" --val "${val[@]}" --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0
         --augment --strides 0 1 2)
 mkdir -p "$runs"
 
