@@ -5,6 +5,8 @@
 #          has 271), so that generation and CPU training fit one session;
 #   test:  01 07 10, whole.
 # Each sequence has its own world (seed 1000 + NN); 16 laser rings, no camera noise.
+#   FUSION_SPLIT_SEQUENCES  which sequences to generate (default all eleven; "01 07 10" is enough to
+#                           reproduce the README's table with the shipped weights: ~10 min)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/kitti/{sequences/NN,poses/NN.txt}  the generated sequences
 #   OUT_ROOT/cache/NN                          the training caches
@@ -20,7 +22,9 @@ fusion=${FUSION_BIN:-build/tools/fusion}
 train_frames=${FUSION_TRAIN_FRAMES:-700}
 mkdir -p "$root/poses_in" "$root/kitti" "$root/cache"
 
-for seq in 00 01 02 03 04 05 06 07 08 09 10; do
+sequences=${FUSION_SPLIT_SEQUENCES:-00 01 02 03 04 05 06 07 08 09 10}
+for seq in $sequences; do
+    [[ $seq =~ ^(0[0-9]|10)$ ]] || { echo "$0: FUSION_SPLIT_SEQUENCES: expected KITTI sequence numbers 00..10, found '$seq'" >&2; exit 2; }
     src="$trajectories/$seq.txt"
     [[ -f "$src" ]] || { echo "$0: $src: expected a KITTI poses file, found nothing" >&2; exit 1; }
     case $seq in

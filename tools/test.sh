@@ -17,10 +17,11 @@ cmake --build build -j"$jobs"
 (cd build && ctest --output-on-failure -j1)
 
 # The test suite again under AddressSanitizer + UndefinedBehaviorSanitizer (small inputs: the
-# doctest suites, data and simulator included; not the PyTorch, qemu or install tests).
+# doctest suites, data and simulator included, and the shipped models' golden check through the
+# `fusion` tool; not the PyTorch, qemu or install tests).
 if [ "${FUSION_SANITIZER_JOB:-1}" = "1" ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFUSION_SANITIZE=ON -DFUSION_BUILD_BENCH=OFF
-  cmake --build build-asan -j"$jobs" --target fusion_tests
+  cmake --build build-asan -j"$jobs" --target fusion_tests fusion
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j1 -E 'python|train_smoke|install_example|haswell_qemu|all_tests_listed')
 fi
 
