@@ -13,9 +13,9 @@ if [[ $# -ne 3 ]]; then
     echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights /work/data out/results)" >&2
     exit 2
 fi
-w=$1
-data=$2
-out=$3
+w=$(realpath -m -- "$1")       # paths are the caller's, resolved before the cd below
+data=$(realpath -m -- "$2")
+out=$(realpath -m -- "$3")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 mkdir -p "$out"

@@ -15,8 +15,8 @@ if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /work/data)" >&2
     exit 2
 fi
-trajectories=$1
-root=$2
+trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before the cd below
+root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 train_frames=${FUSION_TRAIN_FRAMES:-700}

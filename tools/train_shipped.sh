@@ -23,8 +23,8 @@ if [[ $# -ne 2 ]]; then
     echo "usage: $0 DATA_ROOT RUNS_DIR   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
     exit 2
 fi
-data=$1
-runs=$2
+data=$(realpath -m -- "$1")    # paths are the caller's, resolved before the cd below
+runs=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 py=/usr/bin/python3
 train=()
