@@ -1,8 +1,8 @@
 // The embedding API (fusion/odometer.hpp): nominal frames, raw against pre-processed inputs, every
 // sensor fault of issue 6 (empty / all-zero / NaN scan, missing / truncated / corrupt / wrong-size /
 // blank image, out-of-order / repeated / NaN timestamps, gaps, one sensor absent) with and without
-// fallback models, determinism across thread counts, concurrent instances, and a long random fault sequence in which no
-// output is ever NaN and every unestimated frame is flagged. Models: the paper's input sizes with
+// fallback models, determinism across thread counts, concurrent instances, and a long random fault
+// sequence in which no output is ever NaN and every unestimated frame is flagged. Models: the paper's input sizes with
 // tiny channels and random weights, built in memory.
 #include <doctest/doctest.h>
 
@@ -337,31 +337,31 @@ TEST_CASE("odometer/determinism: bit-identical estimates for 1 and 2 threads and
 // One instance per thread: two Odometers pushed at the same time from two threads (each with a
 // 2-thread OpenMP team of its own) give the estimates that one instance alone gives.
 TEST_CASE("odometer/one instance per thread: concurrent instances give the sequential estimates") {
-  constexpr int frames = 12;
+  constexpr std::size_t frames = 12;
   std::vector<Frame> stream;
-  for (int i = 0; i < frames; ++i) {
-    stream.push_back(good_frame(i));
+  for (std::size_t i = 0; i < frames; ++i) {
+    stream.push_back(good_frame(int(i)));
     if (i == 4) stream.back().has_image = false;
     if (i == 7) stream.back().has_scan = false;
   }
   auto run = [&](std::vector<Estimate>& out) {
     Odometer odo(config(true, true, 2));
-    for (int i = 0; i < frames; ++i) out[std::size_t(i)] = odo.push(stream[std::size_t(i)].view(0.1 * i));
+    for (std::size_t i = 0; i < frames; ++i) out[i] = odo.push(stream[i].view(0.1 * double(i)));
   };
   std::vector<Estimate> alone(frames), first(frames), second(frames);
   run(alone);
   std::thread a([&] { run(first); }), b([&] { run(second); });
   a.join();
   b.join();
-  for (int i = 0; i < frames; ++i) {
-    for (const auto* e : {&first[std::size_t(i)], &second[std::size_t(i)]}) {
-      CHECK(e->status == alone[std::size_t(i)].status);
-      CHECK(e->faults == alone[std::size_t(i)].faults);
-      CHECK(e->delta_d == alone[std::size_t(i)].delta_d);
-      CHECK(e->delta_theta == alone[std::size_t(i)].delta_theta);
-      CHECK(e->confidence == alone[std::size_t(i)].confidence);
-      CHECK(e->x == alone[std::size_t(i)].x);
-      CHECK(e->z == alone[std::size_t(i)].z);
+  for (std::size_t i = 0; i < frames; ++i) {
+    for (const Estimate* e : {&first[i], &second[i]}) {
+      CHECK(e->status == alone[i].status);
+      CHECK(e->faults == alone[i].faults);
+      CHECK(e->delta_d == alone[i].delta_d);
+      CHECK(e->delta_theta == alone[i].delta_theta);
+      CHECK(e->confidence == alone[i].confidence);
+      CHECK(e->x == alone[i].x);
+      CHECK(e->z == alone[i].z);
     }
   }
 }

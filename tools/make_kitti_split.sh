@@ -6,7 +6,7 @@
 #   test:  01 07 10, whole.
 # Each sequence has its own world (seed 1000 + NN); 16 laser rings, no camera noise.
 #   FUSION_SPLIT_SEQUENCES  which sequences to generate (default all eleven; "01 07 10" is enough to
-#                           reproduce the README's table with the shipped weights: ~10 min)
+#                           reproduce the README's table with the shipped weights: 8 min here)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/kitti/{sequences/NN,poses/NN.txt}  the generated sequences
 #   OUT_ROOT/cache/NN                          the training caches
