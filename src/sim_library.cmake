@@ -1,6 +1,7 @@
 # The synthetic KITTI-format sequence generator `fusion_sim` (world, sensors, sequence writer).
 # It needs Eigen3 and OpenCV imgcodecs for PNG; Debian's libopencv-imgcodecs-dev has no CMake
-# config, so the headers and the two libraries are found by hand. The engine does not depend on it.
+# config, so the headers and the two libraries are found by hand. The engine does not depend on it;
+# it uses the engine's AreaResizer for network-size camera output.
 # Built with the data library (FUSION_BUILD_DATA, which also needs OpenCV).
 if(DEFINED FUSION_BUILD_DATA AND NOT FUSION_BUILD_DATA)
   return()
@@ -24,4 +25,4 @@ target_include_directories(fusion_sim
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/sim)
 target_include_directories(fusion_sim SYSTEM PRIVATE ${FUSION_OPENCV_INCLUDE_DIR})
-target_link_libraries(fusion_sim PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE ${FUSION_OPENCV_IMGCODECS} ${FUSION_OPENCV_CORE})
+target_link_libraries(fusion_sim PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE fusion_engine ${FUSION_OPENCV_IMGCODECS} ${FUSION_OPENCV_CORE})

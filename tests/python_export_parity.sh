@@ -25,6 +25,14 @@ if [ "$mode" = "--paper" ]; then
   exit 0
 fi
 seed=31
+for kind in fusion laser; do   # the laser branch as tools/train.py trains it: BatchNorm and difference input folded
+  "$py" "$tools/make_random_checkpoint.py" --kind "$kind" --config tiny --seed "$seed" --laser-recipe "$work/$kind-recipe.pt"
+  "$py" "$tools/export_weights.py" "$work/$kind-recipe.pt" "$work/$kind-recipe.fwt" \
+      --golden "$work/$kind-recipe.bin" --golden-cases 3 --seed $((seed + 1))
+  echo "== $kind f32, laser recipe (BatchNorm1d + difference input folded)"
+  "$fusion_bin" golden "$work/$kind-recipe.fwt" "$work/$kind-recipe.bin"
+  seed=$((seed + 2))
+done
 for kind in fusion laser camera; do
   for dtype in f32 f16; do
     "$py" "$tools/make_random_checkpoint.py" --kind "$kind" --config tiny --seed "$seed" "$work/$kind.pt"

@@ -3,7 +3,9 @@
     /usr/bin/python3 tools/export_weights.py CHECKPOINT OUT.fwt [--dtype f32|f16]
         [--golden GOLDEN.bin [--golden-cases N] [--seed S]]
 
-Steps: load the checkpoint (tools/model.py format), eval mode; fold every camera BatchNorm into its
+Steps: load the checkpoint (tools/model.py format), eval mode; fold every camera BatchNorm (and the
+laser BatchNorms of a `laser_batchnorm` model, after folding a `laser_difference_gain` input
+reparametrisation into laser.conv1) into its
 conv in float64 (w' = w * g / sqrt(var + eps), b' = beta - mean * g / sqrt(var + eps)); permute the
 columns of the first Linear of each sensor from PyTorch's channel-major flatten to the engine's
 channel-innermost order (laser: l*C + c; camera: (h*W + w)*C + c); cast to the file dtype; write
@@ -74,9 +76,21 @@ def engine_tensors(model: FusionV1, where: str) -> list:
         check_finite(where, k, v)
     out = []
     if kind in ("fusion", "laser"):
-        for name in LASER_LAYER_NAMES:
-            out.append((f"laser.{name}.weight", sd[f"laser.{name}.weight"]))   # [out, in, k]
-            out.append((f"laser.{name}.bias", sd[f"laser.{name}.bias"]))       # [out]
+        for i, name in enumerate(LASER_LAYER_NAMES, 1):
+            w, b = sd[f"laser.{name}.weight"], sd[f"laser.{name}.bias"]        # [out, in, k], [out]
+            if i == 1 and cfg.laser_difference_gain > 0:   # W [a, G (b - a)] = (W0 - G W1) a + G W1 b
+                g = cfg.laser_difference_gain
+                w = np.stack((w[:, 0] - g * w[:, 1], g * w[:, 1]), axis=1)
+            if cfg.laser_batchnorm:                # BatchNorm1d(conv(x)) = conv'(x): fold it in
+                bn = f"laser.bn{i}"
+                mean, var = sd[f"{bn}.running_mean"], sd[f"{bn}.running_var"]
+                gamma, beta = sd[f"{bn}.weight"], sd[f"{bn}.bias"]
+                if (var < 0).any():
+                    fail(f"{where}: {bn}.running_var: expected >= 0, found {var.min()}")
+                s = gamma / np.sqrt(var + getattr(model.laser, f"bn{i}").eps)  # [out]
+                w, b = w * s[:, None, None], beta + (b - mean) * s
+            out.append((f"laser.{name}.weight", w))
+            out.append((f"laser.{name}.bias", b))
         c, l = cfg.laser_convs[-1][0], cfg.laser_lengths()[-1]
         w = sd["laser.fc.weight"]                                              # [F, C*L] (c*L + l)
         w = w.reshape(w.shape[0], c, l).transpose(0, 2, 1).reshape(w.shape[0], l * c)  # l*C + c

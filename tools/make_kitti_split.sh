@@ -1,15 +1,26 @@
 #!/usr/bin/env bash
-# The experiment's data (issue 4, README "Results"): synthetic KITTI-format sequences driven along the
-# real KITTI ground-truth trajectories, and their `fusion prep` training caches.
-#   train: 00 02 03 04 05 06 08 09, the first FUSION_TRAIN_FRAMES frames of each (default 700; 04
-#          has 271), so that generation and CPU training fit one session;
-#   test:  01 07 10, whole.
-# Each sequence has its own world (seed 1000 + NN); 16 laser rings, no camera noise.
-#   FUSION_SPLIT_SEQUENCES  which sequences to generate (default all eleven; "01 07 10" is enough to
-#                           reproduce the README's table with the shipped weights: 8 min here)
+# The experiment's data (README "Results"): synthetic KITTI-format sequences along the real KITTI
+# ground-truth trajectories and along procedural drives, and their `fusion prep` training caches.
+# Every world (the streets, buildings, cars around a trajectory) comes from its seed; no world is
+# shared between two parts:
+#   laser      training, laser only (--camera none, 1 ring: the laser nearest 0°, the one the
+#              pre-processor keeps): the WHOLE of 00 02 03 05 08 09 in FUSION_LASER_WORLDS worlds
+#              each (seeds 2000 + 100 w + NN), plus FUSION_DRIVES procedural drives of
+#              FUSION_DRIVE_FRAMES frames (seeds 3000 + d: stops, crawls, sharp turns, highway);
+#   camera     training with images (--camera network: 416x128, what prep makes of a full frame):
+#              FUSION_CAMERA_SEGMENTS segments of FUSION_SEGMENT_FRAMES frames spread along each of
+#              00 02 03 05 08 09 (one world each, seeds 4000 + NN), plus two procedural drives;
+#   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
+#              world each (seeds 5000 + NN), images at network size, plus a procedural drive;
+#   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN) that no
+#              training or tuning touches: full-size images, 16 rings, as a user's recording.
+# All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
+#   FUSION_DATA_PARTS   which parts (default "laser camera val test"; "test" alone reproduces the
+#                       README's table with the shipped weights)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
-#   OUT_ROOT/kitti/{sequences/NN,poses/NN.txt}  the generated sequences
-#   OUT_ROOT/cache/NN                          the training caches
+#   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
+#   OUT_ROOT/cache/NAME                             their training caches
+#   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, val-NN, val-drive, test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /work/data)" >&2
@@ -19,23 +30,72 @@ trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before 
 root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
-train_frames=${FUSION_TRAIN_FRAMES:-700}
-mkdir -p "$root/poses_in" "$root/kitti" "$root/cache"
+parts=${FUSION_DATA_PARTS:-laser camera val test}
+laser_worlds=${FUSION_LASER_WORLDS:-2}
+drives=${FUSION_DRIVES:-6}
+drive_frames=${FUSION_DRIVE_FRAMES:-2500}
+segments=${FUSION_CAMERA_SEGMENTS:-3}
+segment_frames=${FUSION_SEGMENT_FRAMES:-250}
+test_worlds=${FUSION_TEST_WORLDS:-2}
+threads=${FUSION_SIM_THREADS:-2}
+train_seqs=(00 02 03 05 08 09)
+mkdir -p "$root/poses_in" "$root/sim" "$root/cache"
 
-sequences=${FUSION_SPLIT_SEQUENCES:-00 01 02 03 04 05 06 07 08 09 10}
-for seq in $sequences; do
-    [[ $seq =~ ^(0[0-9]|10)$ ]] || { echo "$0: FUSION_SPLIT_SEQUENCES: expected KITTI sequence numbers 00..10, found '$seq'" >&2; exit 2; }
-    src="$trajectories/$seq.txt"
+# one NAME SEQ SEED POSES_FILE|--frames=N CAMERA RINGS: simulate and prep, unless its cache exists.
+one() {
+    local name=$1 seq=$2 seed=$3 drive=$4 camera=$5 rings=$6
+    [[ -f "$root/cache/$name/meta.json" ]] && return 0
+    local start traj=()
+    start=$(date +%s)
+    if [[ $drive == --frames=* ]]; then traj=(--frames "${drive#--frames=}"); else traj=(--poses "$drive"); fi
+    rm -rf "$root/sim/$name"
+    "$fusion" sim --out "$root/sim/$name" --sequence "$((10#$seq))" --seed "$seed" "${traj[@]}" \
+        --rings "$rings" --camera "$camera" --noise 0 --threads "$threads" --quiet > /dev/null
+    "$fusion" prep "$root/sim/$name/sequences/$seq" "$root/cache/$name" --threads "$threads" > /dev/null
+    echo "$name: $(ls "$root/sim/$name/sequences/$seq/velodyne" | wc -l) frames, seed $seed, camera $camera, $rings rings, $(( $(date +%s) - start )) s"
+}
+
+trajectory() {  # SEQ -> the KITTI poses file
+    local src="$trajectories/$1.txt"
     [[ -f "$src" ]] || { echo "$0: $src: expected a KITTI poses file, found nothing" >&2; exit 1; }
-    case $seq in
-        01|07|10) cp "$src" "$root/poses_in/$seq.txt" ;;
-        *)        head -n "$train_frames" "$src" > "$root/poses_in/$seq.txt" ;;
+    echo "$src"
+}
+
+for part in $parts; do
+    case $part in
+        laser)
+            for s in "${train_seqs[@]}"; do
+                for ((w = 0; w < laser_worlds; w++)); do
+                    one "laser-$s-w$w" "$s" "$((2000 + 100 * w + 10#$s))" "$(trajectory "$s")" none 1
+                done
+            done
+            for ((d = 0; d < drives; d++)); do
+                one "laser-drive-$d" 50 "$((3000 + d))" "--frames=$drive_frames" none 1
+            done ;;
+        camera)
+            for s in "${train_seqs[@]}"; do
+                src=$(trajectory "$s")
+                n=$(wc -l < "$src")
+                for ((k = 0; k < segments; k++)); do   # segments evenly spread along the trajectory
+                    first=$(( (n - segment_frames) * k / (segments > 1 ? segments - 1 : 1) ))
+                    seg="$root/poses_in/camera-$s-s$k.txt"
+                    sed -n "$((first + 1)),$((first + segment_frames))p" "$src" > "$seg"
+                    one "camera-$s-s$k" "$s" "$((4000 + 10 * k + 10#$s))" "$seg" network 1
+                done
+            done
+            for d in 0 1; do
+                one "camera-drive-$d" 60 "$((4500 + d))" "--frames=$((2 * segment_frames))" network 1
+            done ;;
+        val)
+            for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done
+            one "val-drive" 70 5100 "--frames=1000" network 1 ;;
+        test)
+            for s in 01 07 10; do
+                for ((w = 0; w < test_worlds; w++)); do
+                    one "test-$s-w$w" "$s" "$((7000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
+                done
+            done ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, val or test, found '$part'" >&2; exit 2 ;;
     esac
-    if [[ ! -f "$root/cache/$seq/meta.json" ]]; then
-        start=$(date +%s)
-        "$fusion" sim --out "$root/kitti" --sequence "$((10#$seq))" --seed "$((1000 + 10#$seq))" \
-            --poses "$root/poses_in/$seq.txt" --rings 16 --noise 0 --quiet
-        "$fusion" prep "$root/kitti/sequences/$seq" "$root/cache/$seq"
-        echo "sequence $seq: $(wc -l < "$root/poses_in/$seq.txt") frames, $(( $(date +%s) - start )) s"
-    fi
 done
+echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"

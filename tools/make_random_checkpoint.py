@@ -1,7 +1,7 @@
 """Write a randomly initialised fusion-v1 checkpoint, for export and parity tests.
 
     /usr/bin/python3 tools/make_random_checkpoint.py --kind fusion|laser|camera \
-        --config tiny|paper --seed S OUT.pt
+        --config tiny|paper --seed S [--laser-recipe] OUT.pt
 
 Weights are He-normal (fan-in, ReLU gain), biases uniform in [-0.1, 0.1]; then, layer by layer in
 forward order, each conv / Linear is rescaled (weight and bias together) so that its output has
@@ -9,11 +9,15 @@ std 1 on a fixed random calibration batch (std 2 for the heads' fc2), in the man
 logits then depend on the inputs at an O(1) scale, neither vanishing nor saturated, which gives the
 parity tests something to see. Every camera BatchNorm gets NON-TRIVIAL statistics (running_mean
 ~ N(0, 0.2^2), running_var uniform in [0.5, 2], weight uniform in [0.5, 1.5], bias uniform in
-[-0.2, 0.2]) so that folding at export is exercised. Deterministic for a given seed.
+[-0.2, 0.2]) so that folding at export is exercised. --laser-recipe builds the laser branch as
+tools/train.py trains it (BatchNorm1d after each conv, with such statistics too, and the difference
+input reparametrisation, gain 16), so that both foldings into the laser convs are exercised.
+Deterministic for a given seed.
 The output is the checkpoint format of tools/model.py: {"config", "kind", "state_dict"}.
 """
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -35,7 +39,7 @@ def randomize(model: FusionV1, seed: int) -> None:
                 w.copy_(torch.randn(w.shape, generator=g) * math.sqrt(2.0 / fan_in))
                 if module.bias is not None:
                     module.bias.copy_(torch.rand(module.bias.shape, generator=g) * 0.2 - 0.1)
-            elif isinstance(module, torch.nn.BatchNorm2d):
+            elif isinstance(module, (torch.nn.BatchNorm1d, torch.nn.BatchNorm2d)):
                 n = module.num_features
                 module.running_mean.copy_(torch.randn(n, generator=g) * 0.2)
                 module.running_var.copy_(torch.rand(n, generator=g) * 1.5 + 0.5)   # [0.5, 2]
@@ -89,11 +93,15 @@ def main() -> None:
     ap.add_argument("--kind", choices=MODEL_KINDS, required=True)
     ap.add_argument("--config", choices=("tiny", "paper"), required=True)
     ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--laser-recipe", action="store_true",
+                    help="laser branch with BatchNorm and the difference input (tools/train.py's defaults)")
     ap.add_argument("out", help="output checkpoint (.pt)")
     args = ap.parse_args()
     torch.set_num_threads(1)
 
     cfg = ModelConfig.tiny() if args.config == "tiny" else ModelConfig.paper()
+    if args.laser_recipe:
+        cfg = dataclasses.replace(cfg, laser_batchnorm=True, laser_difference_gain=16.0)
     torch.manual_seed(args.seed)
     model = FusionV1(cfg, args.kind)
     randomize(model, args.seed)

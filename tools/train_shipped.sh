@@ -1,23 +1,24 @@
 #!/usr/bin/env bash
 # How the shipped models (weights/) were trained, on the caches of tools/make_kitti_split.sh:
-#   stage 1: CNN-Laser and CNN-Cam alone, each with its own heads, at the same time (1 torch thread
-#            each: on 2 cores that beats taking turns at 2 threads);
-#   stage 2: the fusion network initialised from both (--init-from) and trained end to end;
+#   stage 1: CNN-Laser on the laser-only caches (the whole of 00 02 03 05 08 09 in two worlds each,
+#            and six procedural drives) and CNN-Cam on the camera caches, at the same time (one
+#            torch thread each: on 2 cores that beats taking turns at 2 threads);
+#   stage 2: the fusion network initialised from both branches, its heads from the laser model's
+#            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model), trained
+#            end to end on the camera caches (they hold scans too);
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
-#            the sequence along 07 (inputs only: the golden test checks the engine against PyTorch).
-# Train on 00 02 03 04 05 08 09, validate (model selection) on 06; 01 07 10 are the test sequences
-# and are never read here. Config quarter-camera (tools/train.py): the paper's network with a
-# quarter of the camera channels, so that the camera trains for several epochs on a 2-core CPU.
-# Augmentation (--augment): pairs at frame strides 0, 1 and 2 (13,431 training pairs) and left-right
-# mirroring. Without it both branches only memorised the training places: after 2-3 epochs their
-# validation errors were those of a constant prediction (σ_t 0.32 m, σ_r 0.43°) while the training
-# loss kept falling. Adam lr 1e-3 for the branches (1e-4, the paper's, moved σ_t from 0.32 to only
-# 0.25 m in 3 epochs, against 0.26 for 1e-3 with a lower validation loss), 3e-4 for the fusion stage.
-# Epochs are what fits the 2-core budget: stage 1 took ~54 min here (the camera sets it, ~450 s per
-# epoch on one thread), stage 2 ~15 min (~300 s per epoch on two).
+#            the first world along 07 (inputs only: the golden test checks the engine against PyTorch).
+# Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
+# 01 07 10 are the test sequences and are never read here. The recipe (tools/train.py defaults):
+# Kaiming initialisation, BatchNorm on the laser convs (folded at export), AdamW lr 1e-3 (fusion
+# 3e-4), weight decay 1e-4, batch 32, 2000-pair warm-up then cosine decay, frame strides 1 and 2,
+# mirroring; an "epoch" is FUSION_EPOCH_PAIRS pairs so that validation and checkpoints come often.
+# Config quarter-camera: the paper's network with a quarter of the camera channels, so that the
+# camera trains within a 2-core CPU budget (README "Results").
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
-#   FUSION_LASER_EPOCHS (16) FUSION_CAMERA_EPOCHS (7) FUSION_FUSION_EPOCHS (3)
+#   FUSION_LASER_EPOCHS (36) FUSION_CAMERA_EPOCHS (10) FUSION_FUSION_EPOCHS (6) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
+# Interrupted? Run it again: each stage resumes from its last.pt exactly.
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 DATA_ROOT RUNS_DIR   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
@@ -27,11 +28,17 @@ data=$(realpath -m -- "$1")    # paths are the caller's, resolved before the cd 
 runs=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 py=/usr/bin/python3
-train=()
-for s in 00 02 03 04 05 08 09; do train+=("$data/cache/$s"); done
-val=("$data/cache/06")
-common=(--config "${FUSION_TRAIN_CONFIG:-quarter-camera}" --train "${train[@]}" --val "${val[@]}" --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0
-        --augment --strides 0 1 2)
+caches() {  # PATTERN -> the cache folders matching it
+    local found=("$data"/cache/$1)
+    [[ -f "${found[0]}/meta.json" ]] || { echo "$0: $data/cache/$1: expected caches of tools/make_kitti_split.sh, found none" >&2; exit 1; }
+    echo "${found[@]}"
+}
+laser_train=$(caches 'laser-*')
+camera_train=$(caches 'camera-*')
+val=$(caches 'val-*')
+epoch_pairs=${FUSION_EPOCH_PAIRS:-8000}
+common=(--config "${FUSION_TRAIN_CONFIG:-quarter-camera}" --val $val --device "${FUSION_TRAIN_DEVICE:-auto}"
+        --seed 0 --augment --epoch-pairs "$epoch_pairs")
 mkdir -p "$runs"
 
 stage() {  # kind epochs threads extra...
@@ -45,17 +52,18 @@ stage() {  # kind epochs threads extra...
 }
 
 start=$(date +%s)
-stage laser "${FUSION_LASER_EPOCHS:-16}" 1 --lr 1e-3 &
+stage laser "${FUSION_LASER_EPOCHS:-36}" 1 --train $laser_train &
 laser_pid=$!
-stage camera "${FUSION_CAMERA_EPOCHS:-7}" 1 --lr 1e-3 &
+stage camera "${FUSION_CAMERA_EPOCHS:-10}" 1 --train $camera_train &
 camera_pid=$!
 wait $laser_pid
 wait $camera_pid
 echo "stage 1 (laser, camera): $(( $(date +%s) - start )) s"
-stage fusion "${FUSION_FUSION_EPOCHS:-3}" 2 --lr 3e-4 --init-from "$runs/laser/best.pt" "$runs/camera/best.pt"
+stage fusion "${FUSION_FUSION_EPOCHS:-6}" 2 --train $camera_train --lr 3e-4 \
+    --init-from "$runs/laser/best.pt" "$runs/camera/best.pt" --heads-from laser
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
 for kind in fusion laser camera; do
     $py tools/export_weights.py "$runs/$kind/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 \
-        --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/07"
+        --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
 done

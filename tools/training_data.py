@@ -2,8 +2,8 @@
 
 A cache folder holds raw little-endian arrays described by its meta.json: scans.f32 [N][3601],
 images.u8 [N][128][416][3] RGB, pairs.bin [N-1] records (delta_d <f8, delta_theta <f8,
-translation_class <u4, rotation_class <u4) for frames (i, i+1). Everything is np.memmap'ed; nothing
-is loaded up front except pairs.bin. `open_cache` checks the meta.json against the files (format,
+translation_class <u4, rotation_class <u4) for frames (i, i+1). pairs.bin, the poses and the scans
+(14 kB a frame) are read into memory; the images (160 kB a frame) are np.memmap'ed. `open_cache` checks the meta.json against the files (format,
 version, dtypes, shapes, byte sizes, N vs N-1, class bins vs the model's) and raises CacheError naming
 the file, the field, what was expected and what was found.
 
@@ -11,11 +11,14 @@ the file, the field, what was expected and what was found.
 memmap slicing in the calling thread (no worker processes). Without augmentation pair i gives
     scans  [2, 3601]       float32 m, [scans[i], scans[i+1]]
     images [6, 128, 416]   uint8 -> float on the device, [RGB of images[i], RGB of images[i+1]] (CHW)
-and the ordinal classes of pairs.bin; the model normalises the raw inputs itself.
+and the ordinal classes of pairs.bin; the model normalises the raw inputs itself. Under torchrun,
+`batches(..., rank, world)` gives each rank its contiguous slice of every global batch (shard_slice).
 
 Augmentation (training only, `PairSet.augment(strides, mirror)`):
-  strides  pairs (i, i + k) for each k given (k = 1 is the recording's rate, 2 doubles the motion,
-           0 is a standstill); their motion comes from the cache's poses (spec §2: delta_d =
+  strides  pairs (i, i + k) for each k >= 1 given (k = 1 is the recording's rate, 2 doubles the
+           motion; 0, a frame paired with itself, is refused: it taught the shipped models that two
+           identical scans mean a stop, while real stops give two scans with independent noise,
+           which the simulated drives' stops provide); their motion comes from the cache's poses (spec §2: delta_d =
            hypot(t.x, t.z), delta_theta = atan2(R[0][2], R[2][2]) of P_i^-1 P_(i+k)) and their classes
            from spec §6 (clamped), so one place is seen with several motions and cannot be
            memorised as one speed;
@@ -154,7 +157,7 @@ def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cach
         if "scans" not in arrays:
             raise CacheError(f"{meta_path}: field arrays.scans: expected present (the laser model needs "
                              f"scans.f32), found missing: the sequence had no velodyne/")
-        scans = array("scans", np.dtype("<f4"), (n, LASER_BINS))
+        scans = array("scans", np.dtype("<f4"), (n, LASER_BINS), in_memory=True)   # 14 kB a frame
     if need_images:
         if "images" not in arrays:
             raise CacheError(f"{meta_path}: field arrays.images: expected present (the camera model needs "
@@ -245,9 +248,14 @@ class PairSet:
             if c.poses is None:
                 raise CacheError(f"{c.path}: arrays.poses: expected present for stride augmentation, found missing")
             for stride in strides:
-                if stride < 0 or stride >= c.frames:
-                    raise CacheError(f"{c.path}: stride {stride}: expected 0 <= stride < frames ({c.frames})")
-                first = np.arange(c.frames - max(stride, 1), dtype=np.int64) if stride else np.arange(c.frames, dtype=np.int64)
+                if stride == 0:
+                    raise CacheError(f"{c.path}: stride 0: expected >= 1; a pair of one frame with itself "
+                                     f"teaches the model that 'identical inputs' means 'standing still', "
+                                     f"which real stops (two scans with independent noise) never show; "
+                                     f"stationary pairs come from the stops of the drives")
+                if stride < 1 or stride >= c.frames:
+                    raise CacheError(f"{c.path}: stride {stride}: expected 1 <= stride < frames ({c.frames})")
+                first = np.arange(c.frames - stride, dtype=np.int64)
                 d, th = planar_motions(c.poses, first, stride)
                 ci.append(np.full(len(first), k, np.int64))
                 pi.append(first)
@@ -274,11 +282,25 @@ class PairSet:
         if 0 < count < len(self.rows):
             self.rows = self.rows[np.linspace(0, len(self.rows) - 1, count).round().astype(np.int64)]
 
-    def order(self, shuffle: bool, seed: int, epoch: int) -> np.ndarray:
-        """Positions into self.rows for one epoch; the shuffle depends only on (seed, epoch)."""
+    def epoch_size(self, epoch_pairs: int = 0) -> int:
+        return epoch_pairs if epoch_pairs > 0 else len(self.rows)
+
+    def order(self, shuffle: bool, seed: int, epoch: int, epoch_pairs: int = 0) -> np.ndarray:
+        """Positions into self.rows for one epoch. epoch_pairs 0: one pass, shuffled by (seed, epoch).
+        epoch_pairs P > 0: pairs [(epoch - 1) P, epoch P) of an endless stream of passes, pass c
+        shuffled by (seed, c): every pair once per pass whatever P, and the order depends only on
+        (seed, epoch, P)."""
+        n = len(self.rows)
         if not shuffle:
-            return np.arange(len(self.rows))
-        return np.random.default_rng([seed, epoch]).permutation(len(self.rows))
+            return np.arange(n)
+        if epoch_pairs <= 0:
+            return np.random.default_rng([seed, epoch]).permutation(n)
+        g = np.arange((epoch - 1) * epoch_pairs, epoch * epoch_pairs, dtype=np.int64)
+        out = np.empty(len(g), np.int64)
+        for c in np.unique(g // n):
+            at = (g // n) == c
+            out[at] = np.random.default_rng([seed, 0xC7C1E, int(c)]).permutation(n)[g[at] % n]
+        return out
 
     def batch(self, positions: np.ndarray, mirror: Optional[np.ndarray] = None) -> dict:
         """scans [B, 2, 3601] f32 | None, images [B, 2, 128, 416, 3] u8 | None (HWC, converted on
@@ -309,14 +331,32 @@ class PairSet:
                 "translation_class": self.translation_class[rows].copy(), "rotation_class": rclass,
                 "delta_d": self.delta_d[rows].copy(), "delta_theta": dtheta}
 
-    def batches(self, batch_size: int, shuffle: bool, seed: int, epoch: int):
-        order = self.order(shuffle, seed, epoch)
+    def batches(self, batch_size: int, shuffle: bool, seed: int, epoch: int, epoch_pairs: int = 0,
+                rank: int = 0, world: int = 1):
+        """The epoch's global batches of `batch_size` pairs (the last one shorter) in `order`, with
+        their mirror flips. rank / world (distributed training, the DistributedSampler's job): each
+        global batch's contiguous slice shard_slice(len, rank, world) only, which may be empty;
+        the world's slices are disjoint and their union, in rank order, is the 1-process batch.
+        Every batch dict also gives "global_pairs", the size of the global batch."""
+        order = self.order(shuffle, seed, epoch, epoch_pairs)
         flips = (np.random.default_rng([seed, epoch, 0x4D17]).random(len(order)) < 0.5) if self.mirror else None
         for s in range(0, len(order), batch_size):
-            yield self.batch(order[s:s + batch_size], None if flips is None else flips[s:s + batch_size])
+            pos = order[s:s + batch_size]
+            mine = shard_slice(len(pos), rank, world)
+            b = self.batch(pos[mine], None if flips is None else flips[s:s + batch_size][mine])
+            b["global_pairs"] = len(pos)
+            yield b
 
     def num_batches(self, batch_size: int) -> int:
         return math.ceil(len(self.rows) / batch_size)
+
+
+def shard_slice(count: int, rank: int, world: int) -> slice:
+    """Rank `rank`'s contiguous part of `count` items split over `world` ranks: [count * rank //
+    world, count * (rank + 1) // world). Sizes differ by at most one; disjoint, covering, in order."""
+    if not 0 <= rank < world:
+        raise ValueError(f"shard_slice: expected 0 <= rank < world, found rank {rank}, world {world}")
+    return slice(count * rank // world, count * (rank + 1) // world)
 
 
 def images_to_chw(images_u8, device):

@@ -272,9 +272,11 @@ std::vector<LaserPoint> simulate_scan(const World& world, const Trajectory& traj
   points.reserve(laser.beams.size() * N);
   if (ring_of) ring_of->clear();
   const std::uint64_t frame_hash = hash_of(seed, 0x1A5E2ull, frame);
+  const double turn_phase = laser.firing_jitter ? unit_from(hash_of(frame_hash, 0x7E2Bull)) : 0.0;  // in column steps
   for (std::size_t ring = 0; ring < laser.beams.size(); ++ring) {
     const LaserBeam& b = laser.beams[ring];
-    const double phase = b.azimuth_offset / step - std::floor(b.azimuth_offset / step);
+    const double shifted = b.azimuth_offset / step + turn_phase;
+    const double phase = shifted - std::floor(shifted);
     for (std::size_t k = 0; k < N; ++k) {
       const std::uint64_t h = hash_of(frame_hash, b.index, k);
       const double az = -kPi + (double(k) + phase) * step;

@@ -13,10 +13,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <vector>
 
+#include "fusion/sensors/area_resize.hpp"
 #include "fusion/sim/png.hpp"
 #include "fusion/sim/sensors.hpp"
 #include "fusion/sim/trajectory.hpp"
@@ -92,6 +94,21 @@ std::string sequence_name(int sequence) {
   return buf;
 }
 
+const char* camera_output_name(CameraOutput c) {
+  switch (c) {
+    case CameraOutput::full: return "full";
+    case CameraOutput::network: return "network";
+    case CameraOutput::none: return "none";
+  }
+  return "?";
+}
+
+CameraOutput parse_camera_output(const std::string& name) {
+  for (CameraOutput c : {CameraOutput::full, CameraOutput::network, CameraOutput::none})
+    if (name == camera_output_name(c)) return c;
+  throw std::invalid_argument("--camera: expected full, network or none, found '" + name + "'");
+}
+
 void validate_options(const SimOptions& o) {
   auto bad = [](const std::string& what) { throw std::invalid_argument(what); };
   if (o.out_dir.empty()) bad("--out: an output directory is required");
@@ -143,12 +160,17 @@ SimReport generate_sequence(const SimOptions& o, const std::function<void(const 
   CameraModel camera = CameraModel::kitti(calib);
   if (o.image_downscale > 1) camera = camera.downscaled(o.image_downscale);
   camera.noise_sigma = o.noise;
-  const LaserModel laser = LaserModel::hdl64e_like(o.rings, o.laser_columns);
+  LaserModel laser = LaserModel::hdl64e_like(o.rings, o.laser_columns);
+  laser.firing_jitter = o.firing_jitter;
+  const bool with_camera = o.camera != CameraOutput::none;
+  const bool network_size = o.camera == CameraOutput::network;
 
   const fs::path seq_dir = fs::path(o.out_dir) / "sequences" / sequence_name(o.sequence);
   const fs::path poses_dir = fs::path(o.out_dir) / "poses";
   std::error_code ec;
-  for (const fs::path& d : {seq_dir / "velodyne", seq_dir / "image_2", poses_dir}) {
+  std::vector<fs::path> dirs{seq_dir / "velodyne", poses_dir};
+  if (with_camera) dirs.push_back(seq_dir / "image_2");
+  for (const fs::path& d : dirs) {
     fs::create_directories(d, ec);
     if (ec) throw std::runtime_error(d.string() + ": cannot create the directory: " + ec.message());
   }
@@ -183,21 +205,33 @@ SimReport generate_sequence(const SimOptions& o, const std::function<void(const 
   const auto t1 = Clock::now();
 #pragma omp parallel num_threads(o.threads)
   {
-    std::vector<std::uint8_t> rgb(std::size_t(camera.width) * std::size_t(camera.height) * 3);
+    std::vector<std::uint8_t> rgb(with_camera ? std::size_t(camera.width) * std::size_t(camera.height) * 3 : 0);
+    // network: the full frame box-filtered to the CNN-Cam input in memory, exactly what `fusion prep`
+    // makes of the full-size PNG (the same AreaResizer; tests/sim/test_sim_sequence.cpp checks it).
+    std::vector<std::uint8_t> small(network_size ? kCameraInputWidth * kCameraInputHeight * 3 : 0);
+    std::unique_ptr<AreaResizer> resizer;
+    if (network_size) resizer = std::make_unique<AreaResizer>(std::size_t(camera.width), std::size_t(camera.height));
 #pragma omp for schedule(dynamic, 1)
     for (long fi = long(o.first); fi < long(end); ++fi) {
       if (failed.load()) continue;
       const auto i = std::size_t(fi);
       try {
         const auto a = Clock::now();
-        render_image(world, traj, i, calib, camera, o.seed, rgb.data());
+        std::vector<std::uint8_t> png;
+        if (with_camera) render_image(world, traj, i, calib, camera, o.seed, rgb.data());
         const auto b = Clock::now();
-        const std::vector<std::uint8_t> png = encode_png_rgb(rgb.data(), camera.width, camera.height, o.png_level);
+        if (network_size) {
+          if (!resizer->resize(rgb.data(), std::size_t(camera.width) * 3, small))
+            throw std::logic_error("network-size camera: the resizer refused the frame");
+          png = encode_png_rgb(small.data(), int(kCameraInputWidth), int(kCameraInputHeight), o.png_level);
+        } else if (with_camera) {
+          png = encode_png_rgb(rgb.data(), camera.width, camera.height, o.png_level);
+        }
         const auto c = Clock::now();
         const std::vector<LaserPoint> scan = simulate_scan(world, traj, i, calib, laser, o.seed);
         const auto d = Clock::now();
         static_assert(sizeof(LaserPoint) == 16, "KITTI .bin: 4 float32 per point");
-        write_file(seq_dir / "image_2" / (frame_name(i) + ".png"), png.data(), png.size());
+        if (with_camera) write_file(seq_dir / "image_2" / (frame_name(i) + ".png"), png.data(), png.size());
         write_file(seq_dir / "velodyne" / (frame_name(i) + ".bin"), scan.data(), scan.size() * sizeof(LaserPoint));
         const auto e = Clock::now();
         us_camera += micros(a, b), us_png += micros(b, c), us_laser += micros(c, d), us_write += micros(d, e);

@@ -187,3 +187,24 @@ TEST_CASE("sim: the camera projects like P2 in calib.txt and sees sky above and 
   const int cy = int(std::lround(cam.cy));
   CHECK(depth[std::size_t((cy + 4) * cam.width + 10)] > depth[std::size_t((cy + 10) * cam.width + 10)]);
 }
+
+TEST_CASE("sim: the firing azimuths drift from turn to turn (a real HDL-64E), or repeat without jitter") {
+  World w = World::flat(60.0, -kCameraHeight);
+  w.add_cylinder(0, 0, 30.0, -5.0, 60.0, w.add_style(Style{}));
+  w.build_index();
+  const Trajectory traj = standing_still();
+  const Calibration calib = Calibration::kitti_like();
+  LaserModel laser = LaserModel::hdl64e_like(1, 720);
+  // The azimuth of the first shot of the ring in frames 0 and 1 (the car stands still).
+  auto first_azimuth = [&](std::size_t frame) {
+    const std::vector<LaserPoint> pts = simulate_scan(w, traj, frame, calib, laser, 3);
+    REQUIRE(pts.size() > 600);
+    return std::atan2(double(pts[0].y), double(pts[0].x));
+  };
+  const double step = 2 * 3.14159265358979 / 720;
+  const double a0 = first_azimuth(0), a1 = first_azimuth(1);
+  CHECK(std::abs(a1 - a0) > 1e-3 * step);  // another phase this turn ...
+  CHECK(std::abs(a1 - a0) < 1.01 * step);  // ... within one column step
+  laser.firing_jitter = false;
+  CHECK(std::abs(first_azimuth(1) - first_azimuth(0)) < 1e-6);
+}

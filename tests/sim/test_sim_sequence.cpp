@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "fusion/sensors/area_resize.hpp"
+#include "fusion/sensors/camera_image.hpp"
 #include "fusion/sim/png.hpp"
 #include "fusion/sim/sequence.hpp"
 #include "fusion/sim/trajectory.hpp"
@@ -233,4 +235,32 @@ TEST_CASE("sim: bad arguments are rejected with clear errors") {
   // An output path that cannot be a directory.
   { std::ofstream(dir.path / "file") << "x"; }
   CHECK(with([&](SimOptions& x) { x.out_dir = (dir.path / "file").string(); }).find("cannot create") != std::string::npos);
+}
+
+TEST_CASE("sim: --camera network writes what fusion prep makes of the full frame; --camera none the laser alone") {
+  TempDir full("cam_full"), net("cam_net"), none("cam_none");
+  SimOptions o = small_options(full.path);
+  o.frames = 3;
+  generate_sequence(o);
+  o.out_dir = net.path.string();
+  o.camera = CameraOutput::network;
+  generate_sequence(o);
+  o.out_dir = none.path.string();
+  o.camera = CameraOutput::none;
+  generate_sequence(o);
+  for (const char* name : {"000000", "000001", "000002"}) {
+    const fs::path rel_png = fs::path("sequences") / "03" / "image_2" / (std::string(name) + ".png");
+    const fs::path rel_bin = fs::path("sequences") / "03" / "velodyne" / (std::string(name) + ".bin");
+    const fusion::RgbImage resized = fusion::area_resize(fusion::read_png((full.path / rel_png).string()));
+    const fusion::RgbImage small = fusion::read_png((net.path / rel_png).string());
+    REQUIRE(small.width == fusion::kCameraInputWidth);
+    REQUIRE(small.height == fusion::kCameraInputHeight);
+    CHECK(small.pixels == resized.pixels);  // byte for byte
+    CHECK(slurp(net.path / rel_bin) == slurp(full.path / rel_bin));
+    CHECK(slurp(none.path / rel_bin) == slurp(full.path / rel_bin));
+  }
+  CHECK_FALSE(fs::exists(none.path / "sequences" / "03" / "image_2"));
+  CHECK(parse_camera_output("network") == CameraOutput::network);
+  CHECK_THROWS_WITH_AS(parse_camera_output("half"), "--camera: expected full, network or none, found 'half'",
+                       std::invalid_argument);
 }

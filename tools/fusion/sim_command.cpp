@@ -1,5 +1,6 @@
 // fusion sim --out DIR --sequence NN --seed S (--frames N | --poses FILE) [--rings N] [--threads N]
-//            [--first F --count C] [--png-level L] [--noise SIGMA] [--quiet]
+//            [--first F --count C] [--png-level L] [--noise SIGMA] [--camera full|network|none]
+//            [--no-firing-jitter] [--quiet]
 // Writes a synthetic sequence in the KITTI odometry layout (include/fusion/sim/sequence.hpp),
 // with a progress bar on stderr, then what it wrote: frames per second, bytes per frame, the disk
 // use of the sequence, and what the paper's training split would cost at that rate.
@@ -17,6 +18,8 @@ namespace {
 struct SimCliOptions {
   sim::SimOptions sim;
   std::string sequence;  // "07": parsed in base 10 here (CLI11 would read a leading 0 as octal)
+  std::string camera = "full";
+  bool no_firing_jitter = false;
   bool quiet = false;
 };
 
@@ -39,6 +42,8 @@ std::string human(double bytes) {
 
 void run_sim(SimCliOptions& c) {
   c.sim.sequence = std::stoi(c.sequence, nullptr, 10);
+  c.sim.camera = sim::parse_camera_output(c.camera);
+  c.sim.firing_jitter = !c.no_firing_jitter;
   const sim::SimOptions& o = c.sim;
   sim::validate_options(o);
   if (!c.quiet)
@@ -47,6 +52,8 @@ void run_sim(SimCliOptions& c) {
                  o.poses_file.empty() ? ("procedural trajectory of " + std::to_string(o.frames) + " frames").c_str()
                                       : ("poses " + o.poses_file).c_str(),
                  o.rings, o.threads);
+  if (!c.quiet && o.camera != sim::CameraOutput::full)
+    std::fprintf(stderr, "fusion sim: camera %s\n", o.camera == sim::CameraOutput::none ? "none (laser only)" : "network size (416x128)");
   sim::SimOptions run = o;
   run.progress = !c.quiet;
   const sim::SimReport r = sim::generate_sequence(run, [&](const std::string& line) {
@@ -100,6 +107,13 @@ void add_sim_commands(CLI::App& app) {
   cmd->add_option("--noise", o.noise, "camera sensor noise, std. dev. in 8-bit levels (0 halves the PNGs)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--camera", opts->camera,
+                  "image_2: full (1241x376), network (416x128: the full frame area-resized in memory, as fusion prep would), "
+                  "none (laser only)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"full", "network", "none"}));
+  cmd->add_flag("--no-firing-jitter", opts->no_firing_jitter,
+                "fire the laser at the same azimuths every turn (default: a random phase per turn, as a real HDL-64E drifts)");
   cmd->add_flag("--quiet", opts->quiet, "no progress bar or world summary");
   cmd->callback([opts] {
     if (!parse_only()) run_sim(*opts);

@@ -64,6 +64,10 @@ struct LaserModel {
   double range_noise = 0.02;      // m, standard deviation
   double base_dropout = 0.005;    // probability of losing any return
   bool motion_distortion = true;  // points measured along the 0.1 s sweep, not compensated
+  // The shots of one turn start at a random fraction of a column step, new every frame: a real
+  // HDL-64E's firing azimuths drift from turn to turn, so which 0.1° bins are hit (and stay empty)
+  // changes from scan to scan instead of being a fixed pattern.
+  bool firing_jitter = true;
 
   // The 64-laser head (fixed calibration, like one physical sensor), keeping `rings` lasers:
   // evenly spaced in laser number and always including the laser nearest 0° elevation.

@@ -1,7 +1,9 @@
 // `fusion sim`: writes one synthetic sequence in the KITTI odometry layout,
 //
 //   OUT/sequences/NN/velodyne/000000.bin   N x 4 float32 (x, y, z, reflectance), laser by laser
-//   OUT/sequences/NN/image_2/000000.png    1241 x 376 RGB
+//   OUT/sequences/NN/image_2/000000.png    1241 x 376 RGB (camera full), 416 x 128 (camera network:
+//                                          the full frame area-resized in memory, the bytes `fusion prep`
+//                                          would make of the full PNG), or absent (camera none)
 //   OUT/sequences/NN/times.txt             seconds, 10 Hz
 //   OUT/sequences/NN/calib.txt             P0..P3, Tr (velodyne -> camera 0)
 //   OUT/poses/NN.txt                       3x4 camera-0 poses in the camera-0 frame of frame 0
@@ -19,6 +21,12 @@
 
 namespace fusion::sim {
 
+// What `image_2` holds. Training data only needs the network's input: `network` renders the full
+// frame, area-resizes it in memory (the pre-processor's resizer, spec §4) and writes 416 x 128, so
+// no full-size PNG is encoded, stored or decoded again; `none` writes the laser alone (a few ms a
+// frame instead of ~0.15 s).
+enum class CameraOutput { full, network, none };
+
 struct SimOptions {
   std::string out_dir;
   int sequence = 0;          // 0..99, written as two digits
@@ -32,6 +40,8 @@ struct SimOptions {
   int png_level = 3;         // zlib level of the PNGs, 0..9
   double noise = 1.0;        // camera sensor noise, standard deviation in 8-bit levels (0..10)
   bool progress = true;      // progress bar on stderr
+  CameraOutput camera = CameraOutput::full;
+  bool firing_jitter = true;  // the laser's firing azimuths drift from turn to turn (a real HDL-64E)
   // Reduced sensors, for tests: image resolution divided by this, shots per laser revolution.
   int image_downscale = 1;
   std::size_t laser_columns = 2000;
@@ -57,5 +67,9 @@ void validate_options(const SimOptions& options);
 SimReport generate_sequence(const SimOptions& options, const std::function<void(const std::string&)>& log = {});
 
 std::string sequence_name(int sequence);  // "07"
+
+// "full" / "network" / "none" and back; parse throws std::invalid_argument naming the value.
+const char* camera_output_name(CameraOutput c);
+CameraOutput parse_camera_output(const std::string& name);
 
 }  // namespace fusion::sim
