@@ -65,6 +65,10 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake OPTIONAL)
 # (skipped without torch).
 add_test(NAME train_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_smoke.sh ${CMAKE_CURRENT_BINARY_DIR}/train_smoke)
 set_tests_properties(train_smoke PROPERTIES SKIP_RETURN_CODE 77)
+# tools/train.py under torchrun (2 processes, gloo) against one process: weights, logs, gradients,
+# resume (skipped without torch.distributed). Serial: torchrun --standalone takes port 29400.
+add_test(NAME train_ddp COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_ddp.sh ${CMAKE_CURRENT_BINARY_DIR}/train_ddp)
+set_tests_properties(train_ddp PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE PROCESSORS 2)
 
 # find_package(fusion_odometry) from an installed tree: examples/ecu_loop builds and runs against it.
 if(TARGET fusion_data AND TARGET fusion)

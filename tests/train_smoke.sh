@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Smoke test of tools/train.py without the C++ tools: writes two tiny `fusion prep` caches with numpy
-# (random scans and images, poses integrated from random planar motions, pairs.bin classes from the
-# paper bins, meta.json with the keys prep writes; docs/data.md §5), trains each kind for one epoch on
-# 16 pairs with --config tiny-channels, resumes the laser run for a second epoch and checks that it
-# equals an uninterrupted 2-epoch run bit for bit, initialises a fusion model from the laser and camera
-# checkpoints (--freeze-branches, so the branches must come out unchanged), exports it with
-# tools/export_weights.py, and checks two malformed caches are refused with a clear message.
+# (tests/train_caches.py: random scans and images, poses integrated from random planar motions,
+# pairs.bin classes from the paper bins, meta.json with the keys prep writes; docs/data.md §5),
+# trains each kind for one epoch on 16 pairs with --config tiny-channels, resumes the laser run for a
+# second epoch and checks that it equals an uninterrupted 2-epoch run bit for bit, initialises a
+# fusion model from the laser and camera checkpoints (--freeze-branches, so the branches must come
+# out unchanged), exports it with tools/export_weights.py, and checks two malformed caches are
+# refused with a clear message.
 # Usage: tests/train_smoke.sh [TMPDIR]   Exit 77 (skip) when /usr/bin/python3 has no torch.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -25,80 +26,17 @@ trap 'rm -rf "$work"' EXIT
 export OMP_NUM_THREADS=2
 start=$(date +%s%N)
 
-"$py" - "$work" <<'EOF'
-import json, math, os, sys
-import numpy as np
-work = sys.argv[1]
-L, H, W = 3601, 128, 416
-T_LO, T_W, T_K = 0.0, 0.01, 270
-R_LO, R_W, R_K = math.radians(-5.6), math.radians(0.1), 112
-
-def write_cache(d, name, n, seed):
-    os.makedirs(d)
-    rng = np.random.default_rng(seed)
-    scans = rng.uniform(1, 80, (n, L)).astype("<f4")
-    scans[rng.random(scans.shape) < 0.45] = 0                       # about half the bins empty
-    scans.tofile(f"{d}/scans.f32")
-    frames = np.zeros(n, [("layer", "<i4"), ("rings", "<u4"), ("points", "<u4"),
-                          ("bins_filled", "<u4"), ("layer_elevation_deg", "<f4")])
-    frames["layer"], frames["rings"], frames["points"] = 11, 65, 114000
-    frames["bins_filled"] = (scans > 0).sum(1)
-    frames["layer_elevation_deg"] = -0.27
-    frames.tofile(f"{d}/frames.bin")
-    rng.integers(0, 256, (n, H, W, 3), dtype=np.uint8).tofile(f"{d}/images.u8")
-    np.arange(n, dtype="<f8").__mul__(0.1).tofile(f"{d}/times.f64")
-    dd = rng.uniform(0, 2.7, n - 1)
-    dth = np.radians(rng.uniform(-4, 4, n - 1))
-    poses = np.zeros((n, 3, 4))
-    th = x = z = 0.0
-    for i in range(n):                                              # spec §7 integration
-        if i:
-            x += dd[i - 1] * math.sin(th + dth[i - 1] / 2); z += dd[i - 1] * math.cos(th + dth[i - 1] / 2)
-            th += dth[i - 1]
-        c, s = math.cos(th), math.sin(th)
-        poses[i] = [[c, 0, s, x], [0, 1, 0, 0], [-s, 0, c, z]]
-    poses.astype("<f8").tofile(f"{d}/poses.f64")
-    pairs = np.zeros(n - 1, [("delta_d", "<f8"), ("delta_theta", "<f8"),
-                             ("translation_class", "<u4"), ("rotation_class", "<u4")])
-    pairs["delta_d"], pairs["delta_theta"] = dd, dth
-    pairs["translation_class"] = np.clip(np.floor((dd - T_LO) / T_W), 0, T_K - 1)
-    pairs["rotation_class"] = np.clip(np.floor((dth - R_LO) / R_W), 0, R_K - 1)
-    pairs.tofile(f"{d}/pairs.bin")
-    meta = {
-        "format": "fusion-v1 training cache", "version": 1, "sequence": f"/synthetic/sequences/{name}",
-        "name": name, "layout": "odometry", "frames": n, "pairs": n - 1, "byte_order": "little",
-        "arrays": {
-            "scans": {"file": "scans.f32", "dtype": "<f4", "shape": [n, L], "unit": "m"},
-            "frames": {"file": "frames.bin", "dtype": [["layer", "<i4"], ["rings", "<u4"], ["points", "<u4"],
-                       ["bins_filled", "<u4"], ["layer_elevation_deg", "<f4"]], "shape": [n]},
-            "images": {"file": "images.u8", "dtype": "|u1", "shape": [n, H, W, 3], "channels": "RGB"},
-            "times": {"file": "times.f64", "dtype": "<f8", "shape": [n], "unit": "s"},
-            "poses": {"file": "poses.f64", "dtype": "<f8", "shape": [n, 3, 4]},
-            "pairs": {"file": "pairs.bin", "dtype": [["delta_d", "<f8"], ["delta_theta", "<f8"],
-                      ["translation_class", "<u4"], ["rotation_class", "<u4"]], "shape": [n - 1],
-                      "pair": "frames (i, i + 1)", "units": {"delta_d": "m", "delta_theta": "rad"}}},
-        "laser": {"bins": L, "bin_width_deg": 0.1, "layer": "auto", "frames_without_layer": 0,
-                  "layers_used": {"11": n}},
-        "camera": {"height": H, "width": W, "resize": "area", "source_sizes": {"1241x376": n}},
-        "classes": {"source": "paper_config",
-                    "translation": {"classes": T_K, "lo": T_LO, "width": T_W, "unit": "m"},
-                    "rotation": {"classes": R_K, "lo": R_LO, "width": R_W, "unit": "rad",
-                                 "lo_deg": -5.6, "width_deg": 0.1}}}
-    with open(f"{d}/meta.json", "w") as fh:
-        json.dump(meta, fh, indent=2)
-
-write_cache(f"{work}/c00", "00", 17, 1)      # 16 training pairs
-write_cache(f"{work}/c07", "07", 9, 2)       # 8 validation pairs
-EOF
+"$py" "$here/train_caches.py" "$work"        # c00: 16 training pairs, c07: 8 validation pairs
 
 train() { "$py" "$tools/train.py" --config tiny-channels --train "$work/c00" --val "$work/c07" \
             --batch-size 8 --threads 2 --device cpu --seed 5 "$@"; }
 
-for kind in laser camera fusion; do
+for kind in camera fusion; do
   echo "== $kind, 1 epoch"
   train --kind "$kind" --epochs 1 --out "$work/$kind" 2>/dev/null
 done
-echo "== laser, resume for epoch 2; and 2 epochs in one go"
+echo "== laser, a 2-epoch run interrupted after epoch 1 and resumed; and 2 epochs in one go"
+train --kind laser --epochs 2 --stop-after-epoch 1 --out "$work/laser" 2>/dev/null
 train --epochs 2 --out "$work/laser" --resume 2>/dev/null
 train --kind laser --epochs 2 --out "$work/laser2" 2>/dev/null
 echo "== fusion from the laser and camera checkpoints, branches frozen"
@@ -115,15 +53,18 @@ from train import CONFIGS
 cfg = CONFIGS["tiny-channels"]()
 c = td.open_cache(f"{work}/c00", True, True, cfg)
 s = td.PairSet([c], True, True)
-s.augment((0, 1, 2), True, cfg)
-assert len(s) == 17 + 16 + 15, len(s)
+try:
+    s.augment((0, 1), True, cfg)
+    raise AssertionError("stride 0 (a frame paired with itself) was accepted")
+except td.CacheError as e:
+    assert "stride 0" in str(e), e
+s.augment((1, 2), True, cfg)
+assert len(s) == 16 + 15, len(s)
 one = s.stride == 1
 assert np.allclose(s.delta_d[one], c.pairs["delta_d"], atol=1e-9), "stride-1 delta_d differs from pairs.bin"
 assert np.allclose(s.delta_theta[one], c.pairs["delta_theta"], atol=1e-9), "stride-1 delta_theta differs"
 assert (s.translation_class[one] == c.pairs["translation_class"]).all()
 assert (s.rotation_class[one] == c.pairs["rotation_class"]).all()
-zero = s.stride == 0
-assert np.abs(s.delta_d[zero]).max() < 1e-9 and np.abs(s.delta_theta[zero]).max() < 1e-9
 two = np.flatnonzero(s.stride == 2)[3]
 i = int(s.pair_index[two])                      # stride 2 = two steps of the spec §7 integration
 dd, dt = c.pairs["delta_d"][i:i + 2], c.pairs["delta_theta"][i:i + 2]
@@ -139,7 +80,7 @@ want = min(max(math.floor((-plain["delta_theta"][0] - cfg.rotation_lo) / cfg.rot
 assert mirrored["rotation_class"][0] == want
 print("augmentation: strides match the integrated poses, mirroring flips scans, images and delta_theta")
 EOF2
-train --kind laser --epochs 1 --out "$work/laser_aug" --augment --strides 0 1 2 2>/dev/null
+train --kind laser --epochs 1 --out "$work/laser_aug" --augment --strides 1 2 2>/dev/null
 echo "== export"
 "$py" "$tools/export_weights.py" "$work/fusion_init/best.pt" "$work/fusion_init.fwt" \
       --golden "$work/fusion_init_golden.bin" --golden-cases 1

@@ -34,7 +34,7 @@ parts=${FUSION_DATA_PARTS:-laser camera val test}
 laser_worlds=${FUSION_LASER_WORLDS:-2}
 drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}
-segments=${FUSION_CAMERA_SEGMENTS:-3}
+segments=${FUSION_CAMERA_SEGMENTS:-2}
 segment_frames=${FUSION_SEGMENT_FRAMES:-250}
 test_worlds=${FUSION_TEST_WORLDS:-2}
 threads=${FUSION_SIM_THREADS:-2}
@@ -84,7 +84,7 @@ for part in $parts; do
                 done
             done
             for d in 0 1; do
-                one "camera-drive-$d" 60 "$((4500 + d))" "--frames=$((2 * segment_frames))" network 1
+                one "camera-drive-$d" 60 "$((4500 + d))" "--frames=$segment_frames" network 1
             done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done

@@ -13,7 +13,15 @@ and returns (rotation_logits [B, K_r - 1], translation_logits [B, K_t - 1]); a s
 gives P(class > k). The ordinal helpers at the end implement §6 (classes, targets, loss, decoding).
 
 Module names map onto the weight file's tensor names: laser.conv1..6 / laser.fc are the tensors
-themselves; camera.convN.conv + camera.convN.bn fold into camera.convN.{weight,bias} at export.
+themselves (with `laser_batchnorm`, laser.bnN folds into laser.convN at export; with
+`laser_difference_gain`, the input reparametrisation folds into laser.conv1); camera.convN.conv +
+camera.convN.bn fold into camera.convN.{weight,bias} at export.
+
+Initialisation (`init_weights`, applied by FusionV1): Kaiming-normal (fan-in) for every convolution
+and linear layer, with the slope of the activation that follows it (0 for ReLU, 0.1 for the camera's
+LeakyReLU, linear for the heads' last layer), zero biases. PyTorch's default (uniform ±1/sqrt(fan-in),
+gain 1/sqrt(3)) shrinks the laser features by ~3x a layer: at init the 256 laser features had std
+~9e-3 and varied across inputs by ~2e-4, and training sat on the label prior for 20-40k pairs.
 """
 
 from __future__ import annotations
@@ -70,6 +78,17 @@ class ModelConfig:
     translation_classes: int = 270
     translation_lo: float = 0.0                  # m
     translation_width: float = 0.01              # m
+    # Training only, not in the weight file: BatchNorm1d after each laser conv (before its ReLU),
+    # folded into the conv's weight and bias at export, so the engine sees the same graph.
+    laser_batchnorm: bool = False
+    # Training only, folded into laser.conv1 at export: with G > 0 conv1 sees [s_{t-1}, G (s_t - s_{t-1})]
+    # instead of [s_{t-1}, s_t]. The same function class (a linear map of conv1's input channels),
+    # but the motion signal (range differences of cm, 1e-4 of the scaled input) gets its own weights
+    # at a usable scale instead of being the small difference of two large terms to learn.
+    laser_difference_gain: float = 0.0
+    # Training only, not in the weight file: the dropout probability of the heads' two Dropout
+    # layers (identity at inference; the paper's 0.5). Checkpoints without the field get 0.5.
+    dropout: float = 0.5
 
     @classmethod
     def paper(cls) -> "ModelConfig":
@@ -155,6 +174,9 @@ class ModelConfig:
                      "camera_width", "laser_features", "camera_features", "head_hidden"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"ModelConfig.{name}: expected > 0, found {getattr(self, name)}")
+        if self.laser_difference_gain < 0 or (self.laser_difference_gain > 0 and self.laser_channels != 2):
+            raise ValueError(f"ModelConfig.laser_difference_gain: expected 0, or > 0 with 2 laser channels, "
+                             f"found {self.laser_difference_gain} with {self.laser_channels} channels")
         if self.camera_channels % 3 != 0:
             raise ValueError(f"ModelConfig.camera_channels: expected a multiple of 3 (RGB images), "
                              f"found {self.camera_channels}")
@@ -164,6 +186,8 @@ class ModelConfig:
         for name in ("rotation_width", "translation_width", "laser_scale"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"ModelConfig.{name}: expected > 0, found {getattr(self, name)}")
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"ModelConfig.dropout: expected 0 <= p < 1, found {self.dropout}")
         if any(not s > 0 for s in self.camera_std):
             raise ValueError(f"ModelConfig.camera_std: expected all > 0, found {self.camera_std}")
         for i, row in enumerate(self.laser_convs):
@@ -194,7 +218,8 @@ def check_kind(kind: str) -> None:
 # ---- the network ----------------------------------------------------------------------------------
 
 class LaserCNN(nn.Module):
-    """[B, C, L] ranges in m -> [B, laser_features]. Conv1d + ReLU (+ AvgPool1d) x6, Linear, ReLU."""
+    """[B, C, L] ranges in m -> [B, laser_features]. Conv1d (+ BatchNorm1d) + ReLU (+ AvgPool1d) x6,
+    Linear, ReLU."""
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
@@ -202,17 +227,26 @@ class LaserCNN(nn.Module):
         self.register_buffer("scale", torch.tensor(cfg.laser_scale, dtype=torch.float32),
                              persistent=False)
         self.pools = []
+        self.batchnorm = cfg.laser_batchnorm
+        self.difference_gain = cfg.laser_difference_gain
         in_c = cfg.laser_channels
-        for name, (out_c, k, s, p, pool) in zip(LASER_LAYER_NAMES, cfg.laser_convs):
+        for i, (name, (out_c, k, s, p, pool)) in enumerate(zip(LASER_LAYER_NAMES, cfg.laser_convs), 1):
             self.add_module(name, nn.Conv1d(in_c, out_c, k, stride=s, padding=p, bias=True))
+            if self.batchnorm:
+                self.add_module(f"bn{i}", nn.BatchNorm1d(out_c, eps=BATCHNORM_EPS))
             self.pools.append(pool)
             in_c = out_c
         self.fc = nn.Linear(cfg.laser_flat(), cfg.laser_features)
 
     def forward(self, scans: torch.Tensor) -> torch.Tensor:
         x = scans * self.scale                          # [B, C, L]
-        for name, pool in zip(LASER_LAYER_NAMES, self.pools):
-            x = F.relu(getattr(self, name)(x))          # [B, out, L']
+        if self.difference_gain > 0:                    # [s_{t-1}, G (s_t - s_{t-1})], folded at export
+            x = torch.stack((x[:, 0], self.difference_gain * (x[:, 1] - x[:, 0])), dim=1)
+        for i, (name, pool) in enumerate(zip(LASER_LAYER_NAMES, self.pools), 1):
+            x = getattr(self, name)(x)                  # [B, out, L']
+            if self.batchnorm:
+                x = getattr(self, f"bn{i}")(x)
+            x = F.relu(x)
             if pool > 0:
                 x = F.avg_pool1d(x, pool, pool)         # [B, out, L' // pool]
         x = torch.flatten(x, 1)                         # [B, out*L6], channel-major (c*L + l)
@@ -256,13 +290,14 @@ class CameraCNN(nn.Module):
 
 
 class Head(nn.Module):
-    """Dropout(0.5) -> Linear(in, hidden) -> ReLU -> Dropout(0.5) -> Linear(hidden, K - 1)."""
+    """Dropout(p) -> Linear(in, hidden) -> ReLU -> Dropout(p) -> Linear(hidden, K - 1); p is
+    ModelConfig.dropout (the paper's 0.5)."""
 
-    def __init__(self, in_features: int, hidden: int, outputs: int):
+    def __init__(self, in_features: int, hidden: int, outputs: int, dropout: float = 0.5):
         super().__init__()
-        self.drop1 = nn.Dropout(0.5)
+        self.drop1 = nn.Dropout(dropout)
         self.fc1 = nn.Linear(in_features, hidden)
-        self.drop2 = nn.Dropout(0.5)
+        self.drop2 = nn.Dropout(dropout)
         self.fc2 = nn.Linear(hidden, outputs)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -283,8 +318,9 @@ class FusionV1(nn.Module):
         if kind in ("fusion", "laser"):
             self.laser = LaserCNN(cfg)
         n_in = cfg.head_inputs(kind)
-        self.head_rotation = Head(n_in, cfg.head_hidden, cfg.rotation_classes - 1)
-        self.head_translation = Head(n_in, cfg.head_hidden, cfg.translation_classes - 1)
+        self.head_rotation = Head(n_in, cfg.head_hidden, cfg.rotation_classes - 1, cfg.dropout)
+        self.head_translation = Head(n_in, cfg.head_hidden, cfg.translation_classes - 1, cfg.dropout)
+        init_weights(self)
 
     def features(self, scans: Optional[torch.Tensor], images: Optional[torch.Tensor]) -> torch.Tensor:
         parts = []
@@ -301,6 +337,34 @@ class FusionV1(nn.Module):
     def forward(self, scans: Optional[torch.Tensor] = None, images: Optional[torch.Tensor] = None):
         f = self.features(scans, images)
         return self.head_rotation(f), self.head_translation(f)
+
+
+def init_weights(model: "FusionV1") -> None:
+    """Kaiming-normal (fan-in) weights for the activation that follows each layer, zero biases;
+    BatchNorm at (1, 0). See the module docstring."""
+    def kaiming(layer: nn.Module, slope) -> None:
+        if slope is None:                               # no activation after it
+            nn.init.kaiming_normal_(layer.weight, nonlinearity="linear")
+        else:
+            nn.init.kaiming_normal_(layer.weight, a=slope, nonlinearity="leaky_relu")
+        if layer.bias is not None:
+            nn.init.zeros_(layer.bias)
+
+    for m in model.modules():
+        if isinstance(m, LaserCNN):
+            for name in LASER_LAYER_NAMES:
+                kaiming(getattr(m, name), 0.0)
+            kaiming(m.fc, 0.0)
+        elif isinstance(m, CameraCNN):
+            for name in CAMERA_LAYER_NAMES:
+                kaiming(getattr(m, name).conv, LEAKY_SLOPE)
+            kaiming(m.fc, 0.0)
+        elif isinstance(m, Head):
+            kaiming(m.fc1, 0.0)
+            kaiming(m.fc2, None)
+        elif isinstance(m, (nn.BatchNorm1d, nn.BatchNorm2d)):
+            nn.init.ones_(m.weight)
+            nn.init.zeros_(m.bias)
 
 
 # ---- checkpoints ----------------------------------------------------------------------------------
@@ -344,10 +408,13 @@ def ordinal_targets(classes: torch.Tensor, k: int) -> torch.Tensor:
     return (classes.unsqueeze(-1) > j).to(torch.float32)
 
 
-def ordinal_bce(logits: torch.Tensor, classes: torch.Tensor) -> torch.Tensor:
-    """BCE summed over the K-1 outputs, averaged over the batch. logits [B, K-1], classes [B]."""
+def ordinal_bce(logits: torch.Tensor, classes: torch.Tensor, count: Optional[int] = None) -> torch.Tensor:
+    """BCE summed over the K-1 outputs, averaged over the batch. logits [B, K-1], classes [B].
+    count: divide the sum by this instead of B (B pairs that are one shard of a batch of `count`;
+    B may be 0)."""
     targets = ordinal_targets(classes, logits.shape[-1] + 1).to(logits.dtype)
-    return F.binary_cross_entropy_with_logits(logits, targets, reduction="sum") / logits.shape[0]
+    return F.binary_cross_entropy_with_logits(logits, targets, reduction="sum") / \
+        (logits.shape[0] if count is None else count)
 
 
 def fusion_loss(rotation_logits, translation_logits, rotation_classes, translation_classes,

@@ -1,12 +1,24 @@
 // Procedural drives and KITTI pose files (include/fusion/sim/trajectory.hpp).
 //
-// The procedural driver is a small vehicle model integrated at 100 Hz and sampled at 10 Hz:
-// city blocks (8-14 m/s, 90-300 s) that end at an intersection where the car goes straight, turns
-// 90° on a 9-22 m radius at 4-6.5 m/s (lateral acceleration <= 3.5 m/s²), or stops 2-20 s first;
-// highway stretches (19-25 m/s, 30-90 s, curvature radius >= 800 m). Acceleration is limited to
-// +2 / -3.5 m/s² with a jerk limit, curvature ramps in and out like a clothoid, the road height is smooth noise (grades
-// up to about 3 %), and the body pitches with acceleration and rolls with lateral acceleration.
-// The drive steers back toward the start when it wanders over ~1.5 km away, so the world stays small.
+// The procedural driver is a small vehicle model integrated at 100 Hz and sampled at 10 Hz, made
+// to cover the odometry network's labels (delta_d 0-2.70 m, delta_theta ±5.6° per frame):
+//  - city stretches (90-300 s) of blocks (8-14 m/s, 60-250 m) that end at an intersection where the
+//    car goes straight, turns 90° on a 9-22 m radius at 4-6.5 m/s (lateral acceleration <= 3.5 m/s²),
+//    or takes a tight corner (90°, 5-8 m) or a U-turn / hairpin (180°, 5-6.5 m) at 4-6 m/s, near
+//    full lock, up to 5.5°/frame (yaw rate <= 0.96 rad/s, lateral acceleration <= 4.7 m/s²);
+//    before that it may stop for 2-20 s (a real standstill: the pose does not move) or crawl in a
+//    queue at 0.3-3 m/s for 3-8 s. The manoeuvres are dealt from shuffled decks (every 11 blocks
+//    hold each turn kind, every 10 blocks two stops, a crawl and a crawl then stop), so that
+//    even a short drive covers them;
+//  - highway stretches (30-90 s) at 19-26.9 m/s (up to 2.69 m/frame; the fast end dealt twice as
+//    often), speed changes every 300-900 m, curvature radius >= 800 m. World::around lays highway
+//    road above kHighwaySceneSpeed (16 m/s), which the city never reaches and the highway never
+//    drops under while cruising.
+// Acceleration is limited to +2 / -3.5 m/s² with a jerk limit, curvature ramps in and out like a
+// clothoid, the road height is smooth noise over the map (grades up to about 3 %; by place, so a
+// road driven twice is at the same height), and the body pitches with acceleration and rolls with
+// lateral acceleration. The drive steers back toward the start when it wanders over ~1.5 km away,
+// so the world stays small.
 #include "fusion/sim/trajectory.hpp"
 
 #include <algorithm>
@@ -16,6 +28,8 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "fusion/sim/random.hpp"
 
@@ -119,10 +133,44 @@ Trajectory parse_poses_text(const std::string& text, const std::string& name) {
 
 // ---- procedural driver ------------------------------------------------------------------------
 
+// Speeds and manoeuvre limits of the procedural driver.
+constexpr double kCitySpeedMin = 8.0, kCitySpeedMax = 14.0;         // m/s, cruise in a city block
+constexpr double kHighwaySpeedMin = 19.0, kHighwaySpeedMax = 26.9;  // m/s: delta_d stays under 2.70 m/frame
+static_assert(kCitySpeedMax < kHighwaySceneSpeed && kHighwaySceneSpeed < kHighwaySpeedMin,
+              "World::around must see city blocks as town and highway stretches as highway");
+static_assert(kHighwaySpeedMax <= kMaxProceduralSpeed, "highway cruise above the speed clamp");
+constexpr double kTurnLateralAccel = 3.5;       // m/s², ordinary 90° turns
+constexpr double kTightTurnLateralAccel = 4.7;  // m/s², tight corners and U-turns at low speed (~0.48 g)
+constexpr double kMaxYawRate = 0.96;            // rad/s: 5.5°/frame
+constexpr double kMaxCurvature = 0.2;           // 1/m: a 5 m radius, about a car's full lock
+constexpr double kCurvatureSlope = 0.1 / 6.0;   // 1/m², curvature ramp per metre of travel
+constexpr double kTightCurvatureSlope = 0.1 / 2.5;  // 1/m², quicker steering into a tight turn
+constexpr double kCrawlSpeedMin = 0.3, kCrawlSpeedMax = 3.0;  // m/s, creeping in a queue
+constexpr double kPlannedBraking = 1.8;         // m/s², braking planned ahead of a stop, turn or queue
+
+// A shuffled bag of cards, dealt one at a time and reshuffled when empty, so that every run of
+// `cards.size()` deals holds each card: even a short drive meets every manoeuvre.
+template <class Card>
+struct Deck {
+  std::vector<Card> cards;
+  std::size_t next = 0;
+
+  Card deal(Rng& rng) {
+    if (next == 0)
+      for (std::size_t i = cards.size(); i > 1; --i) std::swap(cards[i - 1], cards[rng.below(std::uint32_t(i))]);
+    const Card card = cards[next];
+    next = (next + 1) % cards.size();
+    return card;
+  }
+};
+
 struct Driver {
   enum class Regime { city, highway };
   enum class Event { straight, left, right };
-  enum class Phase { drive, stopped, turning };
+  enum class Phase { drive, stopped, turning, crawling };
+  // What a city block ends with, and what holds the car up before that.
+  enum class Manoeuvre { straight, left, right, tight_left, tight_right, u_turn_left, u_turn_right };
+  enum class Hold { none, stop, crawl, crawl_then_stop };
 
   Rng rng;
   std::uint32_t noise_seed;
@@ -130,14 +178,25 @@ struct Driver {
   Phase phase = Phase::drive;
   double t = 0, x = 0, y = 0, psi = 0, v = 0, a = 0, kappa = 0, s = 0;
   double cruise_v = 10, regime_end = 0;
-  double s_event = 0, turn_radius = 12, turn_v = 5, heading_goal = 0, wait_until = 0;
+  double s_event = 0, turn_radius = 12, turn_v = 5, wait_until = 0;
+  double turn_angle = kPi / 2, turned = 0, curvature_slope = kCurvatureSlope;
+  double s_crawl = 0, crawl_v = 1, crawl_hold = 5, crawl_until = 0;
   Event event = Event::straight;
-  bool stop_first = false, ramping_out = false;
+  bool stop_first = false, ramping_out = false, crawl_ahead = false, crawl_reached = false;
+  Deck<Manoeuvre> manoeuvres{{Manoeuvre::straight, Manoeuvre::straight, Manoeuvre::straight, Manoeuvre::left,
+                              Manoeuvre::left, Manoeuvre::right, Manoeuvre::right, Manoeuvre::tight_left,
+                              Manoeuvre::tight_right, Manoeuvre::u_turn_left, Manoeuvre::u_turn_right}};
+  Deck<Hold> holds{{Hold::none, Hold::none, Hold::none, Hold::none, Hold::none, Hold::none, Hold::stop, Hold::stop,
+                    Hold::crawl, Hold::crawl_then_stop}};
+  // Highway cruise bands, m/s: the fast end twice, so that frames near 2.7 m are not rare.
+  Deck<std::pair<double, double>> highway_speeds{{{kHighwaySpeedMin, 22.0}, {22.0, 24.5}, {24.5, kHighwaySpeedMax},
+                                                  {24.5, kHighwaySpeedMax}}};
 
   explicit Driver(std::uint64_t seed) : rng(hash_of(seed, 0x7A11ull)), noise_seed(std::uint32_t(hash_of(seed, 0xBEEFull))) {
     regime = rng.chance(0.2) ? Regime::highway : Regime::city;
     regime_end = regime == Regime::city ? rng.uniform(90, 300) : rng.uniform(30, 90);
-    cruise_v = regime == Regime::city ? rng.uniform(8, 14) : rng.uniform(19, kMaxProceduralSpeed);
+    cruise_v = regime == Regime::city ? rng.uniform(kCitySpeedMin, kCitySpeedMax)
+                                      : highway_cruise_speed();
     v = rng.chance(0.4) ? 0.0 : cruise_v * rng.uniform(0.6, 1.0);
     psi = rng.uniform(-kPi, kPi);
     new_block();
@@ -145,46 +204,105 @@ struct Driver {
 
   double distance_from_start() const { return std::hypot(x, y); }
 
+  double highway_cruise_speed() {
+    const auto [lo, hi] = highway_speeds.deal(rng);
+    return rng.uniform(lo, hi);
+  }
+
   void new_block() {
     phase = Phase::drive;
     ramping_out = false;
+    crawl_ahead = false;
+    curvature_slope = kCurvatureSlope;
     if (t >= regime_end) {
       regime = regime == Regime::city ? Regime::highway : Regime::city;
       regime_end = t + (regime == Regime::city ? rng.uniform(90, 300) : rng.uniform(30, 90));
     }
     if (regime == Regime::highway) {
-      cruise_v = rng.uniform(19, kMaxProceduralSpeed);
-      s_event = s + rng.uniform(400, 1200);
+      cruise_v = highway_cruise_speed();
+      s_event = s + rng.uniform(300, 900);
       event = Event::straight;
       stop_first = false;
       return;
     }
-    cruise_v = rng.uniform(8, 14);
-    s_event = s + rng.uniform(60, 250);
-    const double r = rng.uniform();
-    event = r < 0.45 ? Event::straight : r < 0.72 ? Event::left : Event::right;
+    cruise_v = rng.uniform(kCitySpeedMin, kCitySpeedMax);
+    double length = rng.uniform(60, 250);
+    const Manoeuvre m = manoeuvres.deal(rng);
+    const Hold hold = holds.deal(rng);
+    const bool tight = m == Manoeuvre::tight_left || m == Manoeuvre::tight_right || m == Manoeuvre::u_turn_left ||
+                       m == Manoeuvre::u_turn_right;
+    event = m == Manoeuvre::straight ? Event::straight
+            : m == Manoeuvre::left || m == Manoeuvre::tight_left || m == Manoeuvre::u_turn_left ? Event::left
+                                                                                                  : Event::right;
     if (distance_from_start() > 1200 && event != Event::straight && rng.chance(0.85)) {
       // Turn toward the start: left if the start lies to the left of the heading.
       const double to_start = std::atan2(-y, -x);
       event = wrap_angle(to_start - psi) > 0 ? Event::left : Event::right;
     }
-    stop_first = rng.chance(0.3);
-    turn_radius = event == Event::right ? rng.uniform(9, 16) : rng.uniform(12, 22);
-    turn_v = std::min(rng.uniform(4.0, 6.5), std::sqrt(3.5 * turn_radius));
+    stop_first = hold == Hold::stop || hold == Hold::crawl_then_stop;
+    if (tight) {
+      // Near full lock: a tight corner (90°) or a U-turn / hairpin (180°) on a 5-8 m radius.
+      turn_angle = m == Manoeuvre::u_turn_left || m == Manoeuvre::u_turn_right ? kPi : kPi / 2;
+      turn_radius = turn_angle > kPi / 2 ? rng.uniform(5, 6.5) : rng.uniform(5, 8);
+      turn_v = std::min({rng.uniform(4.0, 6.2), std::sqrt(kTightTurnLateralAccel * turn_radius), kMaxYawRate * turn_radius});
+      curvature_slope = kTightCurvatureSlope;
+    } else {
+      turn_angle = kPi / 2;
+      turn_radius = event == Event::right ? rng.uniform(9, 16) : rng.uniform(12, 22);
+      turn_v = std::min(rng.uniform(4.0, 6.5), std::sqrt(kTurnLateralAccel * turn_radius));
+    }
+    // Room to brake for the intersection (coming off a fast highway stretch, say).
+    const double v_at_event = stop_first ? 0.0 : event == Event::straight ? v : turn_v;
+    length = std::max(length, (v * v - v_at_event * v_at_event) / (2 * kPlannedBraking) + 15.0);
+    if (hold == Hold::crawl || hold == Hold::crawl_then_stop) {
+      // Queueing traffic in the block: slow to a crawl for a few seconds, then go on. The queue
+      // lies past the braking distance and the crawl ends well before the intersection.
+      crawl_v = rng.uniform(kCrawlSpeedMin, kCrawlSpeedMax);
+      crawl_hold = rng.uniform(3, 8);
+      const double v_before = std::max(v, cruise_v);
+      const double braking = (v_before * v_before - crawl_v * crawl_v) / (2 * kPlannedBraking) + 5.0;
+      const double crawl_and_margin = 1.4 * kCrawlSpeedMax * crawl_hold + 15.0;
+      length = std::max(length, braking + crawl_and_margin + 10.0);
+      crawl_ahead = true;
+      crawl_reached = false;
+      s_crawl = s + rng.uniform(braking, length - crawl_and_margin);
+    }
+    s_event = s + length;
+  }
+
+  void start_turn() {
+    phase = Phase::turning;
+    turned = 0.0;
   }
 
   void step(double dt) {
-    const double b = 1.8;  // planned braking, m/s²
+    const double b = kPlannedBraking;
     double v_cmd = cruise_v;
     double kappa_goal = 0.0;
     const double dist = s_event - s;
     if (phase == Phase::stopped) {
       v_cmd = 0.0;
       if (t >= wait_until) {
-        phase = event == Event::straight ? Phase::drive : Phase::turning;
         stop_first = false;
-        if (event == Event::straight) s_event = s;  // cross the intersection, then a new block
-        else heading_goal = psi + (event == Event::left ? kPi / 2 : -kPi / 2);
+        if (event == Event::straight) {
+          phase = Phase::drive;
+          s_event = s;  // cross the intersection, then a new block
+        } else {
+          start_turn();
+        }
+      }
+    } else if (phase == Phase::crawling) {
+      // Creep with the queue, its pace wandering ±30 %; the hold starts once down to crawling speed.
+      v_cmd = std::clamp(crawl_v * (1.0 + 0.3 * value_noise2(t / 1.5, 9.5, noise_seed + 31)), kCrawlSpeedMin,
+                         kCrawlSpeedMax);
+      kappa_goal = (1.0 / 600) * value_noise2(s / 150.0, 0.5, noise_seed);  // the block's gentle bends
+      if (!crawl_reached && v < crawl_v * 1.3 + 0.2) {
+        crawl_reached = true;
+        crawl_until = t + crawl_hold;
+      }
+      if ((crawl_reached && t >= crawl_until) || dist < 10.0) {
+        phase = Phase::drive;
+        crawl_ahead = false;
       }
     } else if (phase == Phase::drive) {
       // Gentle bends inside a block; on the highway, home toward the start when far out.
@@ -196,30 +314,29 @@ struct Driver {
       }
       if (stop_first) v_cmd = std::min(v_cmd, std::sqrt(std::max(0.0, 2 * b * (dist - 1.0))));
       if (event != Event::straight) v_cmd = std::min(v_cmd, std::sqrt(turn_v * turn_v + 2 * b * std::max(0.0, dist)));
-      if (stop_first && dist < 2.0 && v < 0.4) {
+      if (crawl_ahead) v_cmd = std::min(v_cmd, std::sqrt(crawl_v * crawl_v + 2 * b * std::max(0.0, s_crawl - s)));
+      if (crawl_ahead && s >= s_crawl) {
+        phase = Phase::crawling;
+      } else if (stop_first && dist < 2.0 && v < 0.4) {
         phase = Phase::stopped;
         v = a = 0.0;
         wait_until = t + rng.uniform(2, 20);
       } else if (dist <= 0.0) {
-        if (event == Event::straight) {
-          new_block();
-        } else {
-          phase = Phase::turning;
-          heading_goal = psi + (event == Event::left ? kPi / 2 : -kPi / 2);
-        }
+        if (event == Event::straight) new_block();
+        else start_turn();
       }
     }
     if (phase == Phase::turning) {
       v_cmd = turn_v;
       const double dir = event == Event::left ? 1.0 : -1.0;
-      const double remaining = dir * wrap_angle(heading_goal - psi);
-      const double ramp = 6.0;  // m of curvature ramp in and out
-      if (!ramping_out && remaining <= std::abs(kappa) * ramp * 0.5) ramping_out = true;
+      // Straighten out so that the curvature reaches zero as the heading reaches the goal.
+      const double remaining = turn_angle - turned;
+      if (!ramping_out && remaining <= kappa * kappa / (2.0 * curvature_slope)) ramping_out = true;
       kappa_goal = ramping_out ? 0.0 : dir / turn_radius;
       if (ramping_out && std::abs(kappa) < 1e-4) new_block();
     }
-    // Speed: proportional controller with braking feed-forward for a stop line or a turn ahead,
-    // acceleration and jerk limited.
+    // Speed: proportional controller with braking feed-forward for a stop line, a turn or a queue
+    // ahead, acceleration and jerk limited.
     double a_cmd = std::clamp(0.8 * (v_cmd - v), -3.0, regime == Regime::city ? 2.0 : 1.5);
     if (phase == Phase::drive && stop_first) {
       const double need = v * v / (2.0 * std::max(dist - 1.0, 0.05));
@@ -228,25 +345,39 @@ struct Driver {
       const double need = (v * v - turn_v * turn_v) / (2.0 * std::max(dist, 0.5));
       if (need > 0.3) a_cmd = std::min(a_cmd, -std::min(need, 3.0));
     }
+    if (phase == Phase::drive && crawl_ahead && v > crawl_v && s < s_crawl) {
+      const double need = (v * v - crawl_v * crawl_v) / (2.0 * std::max(s_crawl - s, 0.5));
+      if (need > 0.3) a_cmd = std::min(a_cmd, -std::min(need, 3.0));
+    }
     a += std::clamp(a_cmd - a, -4.0 * dt, 4.0 * dt);
     if (phase == Phase::stopped) a = 0.0;
-    // Curvature: a clothoid-like ramp, 0.1 1/m over 6 m of travel at most.
-    const double kappa_rate = std::max(v, 1.0) * (1.0 / 10.0) / 6.0;
+    // Curvature: a clothoid-like ramp (0.1 1/m over 6 m of travel, 2.5 m into a tight turn).
+    kappa_goal = std::clamp(kappa_goal, -kMaxCurvature, kMaxCurvature);
+    const double kappa_rate = std::max(v, 1.0) * curvature_slope;
     kappa += std::clamp(kappa_goal - kappa, -kappa_rate * dt, kappa_rate * dt);
     v = std::clamp(v + a * dt, 0.0, kMaxProceduralSpeed);
     if (v == 0.0 && a < 0.0) a = 0.0;
-    psi = wrap_angle(psi + v * kappa * dt);
+    // Never beyond full lock, the yaw-rate limit or the tight-turn lateral acceleration, whatever
+    // the speed on entering a turn.
+    const double kappa_limit = std::min({kMaxCurvature, kMaxYawRate / std::max(v, 1e-3),
+                                         kTightTurnLateralAccel / std::max(v * v, 1e-6)});
+    kappa = std::clamp(kappa, -kappa_limit, kappa_limit);
+    const double dpsi = v * kappa * dt;
+    if (phase == Phase::turning) turned += event == Event::left ? dpsi : -dpsi;
+    psi = wrap_angle(psi + dpsi);
     x += v * std::cos(psi) * dt;
     y += v * std::sin(psi) * dt;
     s += v * dt;
     t += dt;
   }
 
-  // Road height and its grade at arc length s.
-  double height(double at) const { return 5.0 * fbm2(at / 400.0, 3.7, noise_seed + 11, 3); }
+  // Road height at a place (not at an arc length: a U-turn or a loop that comes back past a place
+  // finds the road there at the height it had before).
+  double height(double at_x, double at_y) const { return 5.0 * fbm2(at_x / 400.0, at_y / 400.0, noise_seed + 11, 3); }
 
   Eigen::Isometry3d camera_pose() const {
-    const double grade = (height(s + 1.0) - height(s - 1.0)) / 2.0;
+    const double ahead_x = std::cos(psi), ahead_y = std::sin(psi);
+    const double grade = (height(x + ahead_x, y + ahead_y) - height(x - ahead_x, y - ahead_y)) / 2.0;
     const double vib_p = 0.05 * kDeg * value_noise2(t * 2.0, 1.5, noise_seed + 21);
     const double vib_r = 0.05 * kDeg * value_noise2(t * 2.0, 7.5, noise_seed + 23);
     const double pitch_up = std::atan(grade) + 0.25 * kDeg * a + vib_p;   // nose up when accelerating
@@ -257,7 +388,7 @@ struct Driver {
                                                 .toRotationMatrix();
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = R_world_vehicle * world_from_camera_axes();
-    T.translation() = Eigen::Vector3d(x, y, height(s) + kCameraHeight);
+    T.translation() = Eigen::Vector3d(x, y, height(x, y) + kCameraHeight);
     return T;
   }
 };

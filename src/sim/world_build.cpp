@@ -2,10 +2,13 @@
 //  1. the driven path: camera centres resampled every 1 m of travel, extended 200 m straight
 //     before the first and after the last frame, smoothed (Gaussian, 2 m) into the road's
 //     reference line; the ground under it is 1.65 m below the camera;
-//  2. scene type per metre: highway where the vehicle averages over 16 m/s (over ±100 m), else a
+//  2. scene type per metre: highway where the vehicle averages over kHighwaySceneSpeed (16 m/s,
+//     over ±100 m; the procedural driver's city blocks stay below it, its highway above), else a
 //     smooth noise field over the map (urban, suburban, rural), runs shorter than 80 m merged;
 //  3. the grid over the path's bounding box plus 170 m, ground heights at its corners: a
-//     Gaussian-weighted mean of nearby path heights, a diffused far field, gentle hills beyond 40 m;
+//     Gaussian-weighted plane fit through nearby path heights (a plane, not a mean: around a tight
+//     turn on a slope the samples lie to one side; the straight extensions count little next to
+//     driven samples), a diffused far field, gentle hills beyond 40 m;
 //  4. roads: 2 m segments of the reference line, plus straight side streets in town;
 //  5. objects, walking each side of the road: buildings (front and back rows), lamps, trees,
 //     parked cars, curbs, guard rails, signs and gantries, hedges, distant tree lines. Each is
@@ -146,7 +149,7 @@ struct WorldBuilder {
 
   // ---- 2. scenes ------------------------------------------------------------------------------
   void assign_scenes() {
-    for (auto& p : path) p.scene = p.speed > 16.0 ? SceneType::highway : w.scene_at(p.x, p.y);
+    for (auto& p : path) p.scene = p.speed > kHighwaySceneSpeed ? SceneType::highway : w.scene_at(p.x, p.y);
     // Merge runs shorter than 80 m into the run before them.
     std::size_t i = 0;
     while (i < path.size()) {
@@ -221,28 +224,52 @@ struct WorldBuilder {
     };
     const std::uint32_t hill_seed = std::uint32_t(hash_of(seed, 0x41115ull));
     const double sigma = 7.0, radius = 21.0;
+    const double kExtensionWeight = 0.01;
     for (long iy = 0; iy <= w.ny_; ++iy)
       for (long ix = 0; ix <= w.nx_; ++ix) {
         const double x = w.origin_x_ + double(ix) * World::kCell, y = w.origin_y_ + double(iy) * World::kCell;
         const long bx = long(std::floor(x / bucket)), by = long(std::floor(y / bucket));
+        // Weighted moments of the nearby path samples (positions relative to the corner).
         double wsum = 0, zsum = 0, dmin = 1e9;
+        double mx = 0, my = 0, mxx = 0, mxy = 0, myy = 0, mxz = 0, myz = 0;
+        bool any_driven = false;
         for (long b = by - 2; b <= by + 2; ++b)
           for (long a = bx - 2; a <= bx + 2; ++a) {
             auto it = buckets.find(key(a, b));
             if (it == buckets.end()) continue;
             for (std::uint32_t i : it->second) {
-              const double d2 = (path[i].x - x) * (path[i].x - x) + (path[i].y - y) * (path[i].y - y);
+              const double dx = path[i].x - x, dy = path[i].y - y;
+              const double d2 = dx * dx + dy * dy;
               if (d2 > radius * radius) continue;
-              const double wk = std::exp(-0.5 * d2 / (sigma * sigma));
+              // The straight extensions past the ends run at the end heights and may cut across
+              // the drive: where driven samples are near, they decide.
+              const double wk = std::exp(-0.5 * d2 / (sigma * sigma)) * (path[i].driven ? 1.0 : kExtensionWeight);
+              any_driven = any_driven || path[i].driven;
               wsum += wk;
               zsum += wk * path[i].z;
+              mx += wk * dx, my += wk * dy;
+              mxx += wk * dx * dx, mxy += wk * dx * dy, myy += wk * dy * dy;
+              mxz += wk * dx * path[i].z, myz += wk * dy * path[i].z;
               dmin = std::min(dmin, std::sqrt(d2));
             }
           }
         double dfar = 0.0;
         const double hfar = far_at(x, y, dfar);
-        const double w0 = 0.02;
+        const double w0 = 0.02 * (any_driven ? 1.0 : kExtensionWeight);  // the far field's pull
         double h = (zsum + w0 * hfar) / (wsum + w0);
+        if (wsum > 0.05 * (any_driven ? 1.0 : kExtensionWeight)) {
+          // A plane through the samples (weighted least squares, ridge-regularised so that a
+          // straight road fixes no slope across itself): where the path curls around a tight turn
+          // its samples lie to one side and their mean would sit at the height of the inside.
+          const double cx_ = mx / wsum, cy_ = my / wsum, cz = zsum / wsum;
+          const double sxx = mxx / wsum - cx_ * cx_ + 1.0, sxy = mxy / wsum - cx_ * cy_, syy = myy / wsum - cy_ * cy_ + 1.0;
+          const double sxz = mxz / wsum - cx_ * cz, syz = myz / wsum - cy_ * cz;
+          const double det = sxx * syy - sxy * sxy;
+          const double gx = std::clamp((syy * sxz - sxy * syz) / det, -0.15, 0.15);
+          const double gy = std::clamp((sxx * syz - sxy * sxz) / det, -0.15, 0.15);
+          const double plane = cz - gx * cx_ - gy * cy_;  // the plane at the corner
+          h = (wsum * plane + w0 * hfar) / (wsum + w0);
+        }
         const double droad = dmin < radius ? dmin : std::max(radius, dfar);
         const SceneType region = w.scene_at(x, y);
         // Gentle hills away from the roads; beyond 40 m so that on open roads the horizontal laser
@@ -719,16 +746,22 @@ struct WorldBuilder {
             frame_at(i, 0.0, l, x, y, yaw);
             frame_at(i + 4, 0.0, l, x2, y2, yaw2);
             const double mx = (x + x2) / 2, my = (y + y2) / 2, len = std::hypot(x2 - x, y2 - y);
+            // Not across another road (a later pass of the drive crossing the highway).
+            if (w.in_road_zone(x, y, World::Zone::asphalt, 0.3) || w.in_road_zone(mx, my, World::Zone::asphalt, 0.3) ||
+                w.in_road_zone(x2, y2, World::Zone::asphalt, 0.3))
+              continue;
             const double z = w.ground_height(mx, my);
             w.add_box(mx, my, std::atan2(y2 - y, x2 - x), len / 2 + 0.02, 0.05, z + 0.45, z + 0.78, rail_style);
             w.add_cylinder(x, y, 0.06, z - 0.2, z + 0.76, rail_style);
             ++w.stats_.rails;
           }
-          if (path[i].s > next_gantry) {
+          double xa, ya, yaw, xb, yb;
+          frame_at(i, 0.0, pr.guard_rails[0] - 0.6, xa, ya, yaw);
+          frame_at(i, 0.0, pr.guard_rails[1], xb, yb, yaw);
+          // Not with a post on another road; then a later sample tries again.
+          if (path[i].s > next_gantry && !w.in_road_zone(xa, ya, World::Zone::asphalt, 0.5) &&
+              !w.in_road_zone(xb, yb, World::Zone::asphalt, 0.5)) {
             next_gantry = path[i].s + r.uniform(600, 1200);
-            double xa, ya, yaw, xb, yb;
-            frame_at(i, 0.0, pr.guard_rails[0] - 0.6, xa, ya, yaw);
-            frame_at(i, 0.0, pr.guard_rails[1], xb, yb, yaw);
             const double za = w.ground_height(xa, ya), zb = w.ground_height(xb, yb);
             w.add_cylinder(xa, ya, 0.25, za - 0.3, za + 7.2, gantry_style);
             w.add_cylinder(xb, yb, 0.25, zb - 0.3, zb + 7.2, gantry_style);

@@ -190,7 +190,7 @@ TEST_CASE("sim: the procedural drive is deterministic and realistic") {
   }
   CHECK(max_speed <= kMaxProceduralSpeed + 0.01);
   CHECK(max_speed > 10.0);
-  CHECK(max_dtheta < 5.0 * 3.14159265358979 / 180);  // KITTI's largest is 4.78°
+  CHECK(max_dtheta < 5.6 * 3.14159265358979 / 180);  // within the rotation bins (KITTI's largest is 4.78°)
   CHECK(max_acc < 4.5);
   CHECK(turned > 3.14159265358979);  // at least a couple of turns
   CHECK(length > 1000.0);

@@ -1,8 +1,8 @@
 // Vehicle trajectories for the simulator, in KITTI's convention (fusion-v1 spec §2): one camera-0
 // pose per frame at 10 Hz, the pose of camera 0 at frame i in the frame of camera 0 at frame 0
-// (camera x right, y down, z forward). Either procedural (city blocks with turns and stops,
-// highway stretches; speeds 0-25 m/s) or read from a KITTI `poses/NN.txt` file with its full 6-DoF
-// motion (height, pitch and roll included).
+// (camera x right, y down, z forward). Either procedural (city blocks with turns, tight turns and
+// U-turns, stops and crawls in queues, highway stretches; speeds 0-27 m/s, up to 5.5°/frame) or
+// read from a KITTI `poses/NN.txt` file with its full 6-DoF motion (height, pitch and roll included).
 //
 // The simulator's world frame W is z-up: W = A * (camera-0 frame of frame 0), with
 //   A = [0 0 1; -1 0 0; 0 -1 0]   (camera z forward -> W x, camera x right -> W -y, camera y down -> W -z),
@@ -18,7 +18,10 @@ namespace fusion::sim {
 
 inline constexpr double kFramePeriod = 0.1;     // s (10 Hz)
 inline constexpr double kCameraHeight = 1.65;   // m, camera 0 above the road
-inline constexpr double kMaxProceduralSpeed = 25.0;  // m/s
+inline constexpr double kMaxProceduralSpeed = 27.0;  // m/s (2.7 m/frame)
+// World::around lays a highway where the vehicle averages more than this; the procedural driver
+// keeps its city blocks below it and its highway stretches above it.
+inline constexpr double kHighwaySceneSpeed = 16.0;  // m/s
 
 // Rotation taking camera-0 coordinates to W (and the camera axes into vehicle axes).
 Eigen::Matrix3d world_from_camera_axes();
