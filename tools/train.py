@@ -108,11 +108,11 @@ CONFIGS = {"paper": ModelConfig.paper, "quarter-camera": quarter_camera_config,
            "tiny-channels": tiny_channels_config}
 
 # Options that define a run; on --resume they default to the checkpoint's and must not differ.
-RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, "beta": 1.0,
+RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, "beta": 10.0,
                "lr": 1e-3, "batch_size": 32, "max_pairs": 0, "max_val_pairs": 0, "seed": 0,
                "freeze_branches": False, "augment": False, "strides": [1, 2],
                "weight_decay": 1e-4, "lr_schedule": "cosine", "warmup_pairs": 2000, "epoch_pairs": 0,
-               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.5}
+               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1}
 
 
 def fail(msg: str) -> None:
@@ -477,7 +477,7 @@ def parse_args(argv=None):
                     help="BatchNorm1d after each laser conv, folded into it at export (default on; off "
                          "is the paper's CNN-Laser)")
     ap.add_argument("--dropout", type=float, default=None, metavar="P",
-                    help="dropout probability in the heads, training only (default 0.5, the paper's; "
+                    help="dropout probability in the heads, training only (default 0.1; 0.5 is the paper's; "
                          "0 makes a torchrun run match one process, see the module docstring)")
     ap.add_argument("--laser-difference-gain", type=float, default=None, metavar="G",
                     help="conv1 sees [s_{t-1}, G (s_t - s_{t-1})], folded into it at export (default 16; "
@@ -486,7 +486,7 @@ def parse_args(argv=None):
                     help="with --init-from: start the fusion heads from that single-sensor model's heads "
                          "(the other sensor's inputs weighted 0), so that fusion starts where that model "
                          "is (default none: random heads, the paper's)")
-    ap.add_argument("--beta", type=float, default=None, help="L = BCE_t + beta * BCE_r (default 1)")
+    ap.add_argument("--beta", type=float, default=None, help="L = BCE_t + beta * BCE_r (default 10; the paper's Eq. 4 leaves beta open)")
     ap.add_argument("--augment", action="store_true", default=None,
                     help="training pairs at frame strides --strides (motion from the cache's poses) and "
                          "mirrored with probability 1/2 (training_data.py)")
