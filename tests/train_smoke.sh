@@ -42,6 +42,30 @@ train --kind laser --epochs 2 --out "$work/laser2" 2>/dev/null
 echo "== fusion from the laser and camera checkpoints, branches frozen"
 train --kind fusion --epochs 1 --out "$work/fusion_init" --init-from "$work/laser/last.pt" \
       "$work/camera/last.pt" --freeze-branches 2>/dev/null
+echo "== fusion with the laser model's heads (--heads-from laser): the initial model is the laser model"
+train --kind fusion --epochs 1 --out "$work/fusion_heads" --init-from "$work/laser/last.pt" \
+      "$work/camera/last.pt" --heads-from laser --freeze-branches 2>/dev/null
+"$py" - "$work" "$tools" <<'EOF3'
+import sys
+import numpy as np, torch
+work, tools = sys.argv[1], sys.argv[2]
+sys.path.insert(0, tools)
+from model import FusionV1, ModelConfig, load_checkpoint
+import train
+laser = load_checkpoint(f"{work}/laser/last.pt").eval()
+ckpt = torch.load(f"{work}/fusion_heads/best.pt", map_location="cpu")
+fusion = FusionV1(ModelConfig.from_dict(ckpt["config"]), "fusion")
+train.init_from(fusion, [f"{work}/laser/last.pt", f"{work}/camera/last.pt"], "laser")
+fusion.eval()
+g = torch.Generator().manual_seed(3)
+scans = torch.rand((3, 2, laser.cfg.laser_length), generator=g) * 40
+images = torch.randint(0, 256, (3, 6, fusion.cfg.camera_height, fusion.cfg.camera_width), generator=g).float()
+with torch.no_grad():
+    (lr, lt), (fr, ft) = laser(scans, None), fusion(scans, images)
+assert torch.allclose(lr, fr, atol=1e-5) and torch.allclose(lt, ft, atol=1e-5), (lr - fr).abs().max()
+assert ckpt["epoch"] in (0, 1), ckpt["epoch"]     # best.pt: the initial model is a candidate (epoch 0)
+print("heads from the laser model: the fusion model starts with the laser model's logits")
+EOF3
 echo "== augmentation: strides from the poses, mirroring"
 "$py" - "$work" "$tools" <<'EOF2'
 import math, sys

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Learning curves from tools/train.py runs: validation σ_t and σ_r against training pairs seen and
-against training time, one line per run; with --volume, the last epoch's σ of each run against the
-number of distinct training pairs it could draw from (its --max-pairs, else its whole set).
+against training time, one line per run; with --volume, the last epoch's σ of each run that saw as
+many pairs as the first one (equal compute) against the number of distinct training pairs it could
+draw from (its --max-pairs, else its whole set).
 
     /usr/bin/python3 tools/plot_learning_curves.py --out FIG.png [--volume] [--title T] LABEL=RUN_DIR ...
 
@@ -85,12 +86,13 @@ def main() -> None:
         print(f"| {label} | {len(rows)} | {x_pairs[-1]} | {x_min[-1]:.1f} | {st[-1]:.4f} | {sr[-1]:.4f} | "
               f"{best['sigma_t_soft_m']:.4f} | {best['sigma_r_soft_deg']:.4f} |")
     if args.volume:
-        pts = sorted((data_volume(d, rows), rows[-1]) for _, d, rows in runs)
+        compute = runs[0][2][-1]["pairs_seen"]      # equal compute: runs that saw as many pairs as the first
+        pts = sorted((data_volume(d, rows), rows[-1]) for _, d, rows in runs if rows[-1]["pairs_seen"] == compute)
         for row, key in enumerate(("sigma_t_soft_m", "sigma_r_soft_deg")):
             axes[row][2].plot([p[0] for p in pts], [p[1][key] for p in pts], marker="o")
             axes[row][2].set_xscale("log")
             axes[row][2].set_xlabel("distinct training pairs (log)")
-        axes[0][2].set_title("last epoch against data volume")
+        axes[0][2].set_title(f"after {compute} pairs, against data volume")
     for row, name in enumerate(("σ_t (m)", "σ_r (°)")):
         axes[row][0].set_ylabel(f"validation {name}")
         for c in range(cols):

@@ -3,14 +3,15 @@
     /usr/bin/python3 tools/train.py --kind fusion|laser|camera --config paper|quarter-camera|tiny-channels \
         --train DIR [DIR ...] --val DIR [DIR ...] --out OUT [--epochs E] [--epoch-pairs P]
         [--batch-size 32] [--lr 1e-3] [--lr-schedule cosine|constant] [--warmup-pairs 2000]
-        [--weight-decay 1e-4] [--laser-batchnorm on|off] [--dropout 0.5] [--beta 1]
+        [--weight-decay 1e-4] [--laser-batchnorm on|off] [--laser-difference-gain 16] [--dropout 0.1] [--beta 10]
         [--augment [--strides 1 2]] [--max-pairs N] [--max-val-pairs N] [--seed S] [--threads 2] [--device auto]
         [--init-from LASER.pt CAMERA.pt [--heads-from laser|camera] [--freeze-branches]] [--resume [CKPT]]
     /usr/bin/python3 tools/train.py --benchmark STEPS --kind K --config C [--batch-size B]
 
 Loss L = BCE_t + beta * BCE_r over the ordinal targets of spec §6 (model.fusion_loss). The recipe
 (README "Training"): Kaiming initialisation (model.init_weights), BatchNorm on the laser convs
-(folded at export), AdamW at batch 32 with a linear warm-up and a cosine decay over the run, frame
+(folded at export) and a difference input folded into conv1, beta 10, head dropout 0.1, AdamW at batch 32
+with a linear warm-up and a cosine decay over the run, frame
 strides 1 and 2 and mirroring, no stride-0 copies. The split is by sequence: each --train / --val
 DIR is one cache folder (tools/training_data.py). The paper's two stages: train a laser and a camera
 model, then `--kind fusion --init-from LASER.pt CAMERA.pt` copies their branches into the fusion
@@ -750,6 +751,18 @@ def train_main(argv=None) -> None:
     if start >= args.epochs:
         print(f"nothing to do: the checkpoint is at epoch {start}, --epochs is {args.epochs}")
         return
+
+    if start == 0 and run["heads_from"] != "none":
+        # The initial model is the single-sensor model (--heads-from): it is a candidate too, so
+        # that best.pt is never worse on validation than where the fusion stage started.
+        va = evaluate(model, val_set, args, 0, device, world)
+        best = va["val_loss"]
+        rng_ranks = gather_rng(device, world)
+        if world.main:
+            save_training_checkpoint(best_path, model, opt, 0, best, history, run, device, rng_ranks)
+        print(f"epoch 0 (initial: the {run['heads_from']} model's heads)  val {va['val_loss']:.4f}  "
+              f"sigma_r {va['sigma_r_soft_deg']:.4f}/{va['sigma_r_hard_deg']:.4f} deg  "
+              f"sigma_t {va['sigma_t_soft_m']:.4f}/{va['sigma_t_hard_m']:.4f} m (soft/hard)  *best", flush=True)
 
     for epoch in range(start + 1, args.epochs + 1):
         if args.stop_after_epoch and epoch > args.stop_after_epoch:
