@@ -7,8 +7,8 @@
 #   time:   the shipped laser run of tools/train_shipped.sh (RUNS_DIR/laser), when it exists.
 # Validation is the val-* caches (model selection worlds); nothing here reads a test sequence.
 # Usage: tools/learning_curves.sh DATA_ROOT RUNS_DIR OUT.png
-#   FUSION_CURVE_SUBSETS ("4000 16000"), FUSION_CURVE_EPOCHS (6); one torch thread per run, two
-#   runs at a time.
+#   FUSION_CURVE_SUBSETS ("8000 32000"), FUSION_CURVE_EPOCHS (6), FUSION_CURVE_JOBS (runs at a time,
+#   default 2; one torch thread each).
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
     echo "usage: $0 DATA_ROOT RUNS_DIR OUT.png   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
@@ -19,7 +19,8 @@ runs=$(realpath -m -- "$2")
 png=$(realpath -m -- "$3")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 epochs=${FUSION_CURVE_EPOCHS:-6}
-subsets=${FUSION_CURVE_SUBSETS:-4000 16000}
+subsets=${FUSION_CURVE_SUBSETS:-8000 32000}
+jobs=${FUSION_CURVE_JOBS:-2}
 mkdir -p "$runs/curves"
 
 run() {  # NAME MAX_PAIRS (0 = all)
@@ -35,7 +36,7 @@ for n in $subsets 0; do
     name=$([[ $n == 0 ]] && echo all || echo "pairs-$n")
     run "$name" "$n" &
     pids+=($!)
-    if (( ${#pids[@]} == 2 )); then wait "${pids[0]}"; pids=("${pids[1]}"); fi
+    if (( ${#pids[@]} >= jobs )); then wait "${pids[0]}"; pids=("${pids[@]:1}"); fi
 done
 wait "${pids[@]}"
 

@@ -4,8 +4,10 @@
 #            and six procedural drives) and CNN-Cam on the camera caches, at the same time (one
 #            torch thread each: on 2 cores that beats taking turns at 2 threads);
 #   stage 2: the fusion network initialised from both branches, its heads from the laser model's
-#            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model), trained
-#            end to end on the camera caches (they hold scans too);
+#            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model; that
+#            initial model is a best.pt candidate too); the heads trained on the camera caches (they
+#            hold scans too) with both branches frozen (--freeze-branches): the camera caches are
+#            few worlds, and the laser branch must not forget the laser caches' many;
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
 #            the first world along 07 (inputs only: the golden test checks the engine against PyTorch).
 # Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
@@ -60,7 +62,7 @@ wait $laser_pid
 wait $camera_pid
 echo "stage 1 (laser, camera): $(( $(date +%s) - start )) s"
 stage fusion "${FUSION_FUSION_EPOCHS:-6}" 2 --train $camera_train --lr 3e-4 \
-    --init-from "$runs/laser/best.pt" "$runs/camera/best.pt" --heads-from laser
+    --init-from "$runs/laser/best.pt" "$runs/camera/best.pt" --heads-from laser --freeze-branches
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
 for kind in fusion laser camera; do
