@@ -7,7 +7,9 @@
 #            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model; that
 #            initial model is a best.pt candidate too); the heads trained on the camera caches (they
 #            hold scans too) with both branches frozen (--freeze-branches): the camera caches are
-#            few worlds, and the laser branch must not forget the laser caches' many;
+#            few worlds, and the laser branch must not forget the laser caches' many; epochs of
+#            3000 pairs, validated on 800 evenly spaced validation pairs (the camera forward pass
+#            sets the cost: ~20 pairs/s here);
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
 #            the first world along 07 (inputs only: the golden test checks the engine against PyTorch).
 # Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
@@ -18,7 +20,9 @@
 # Config quarter-camera: the paper's network with a quarter of the camera channels, so that the
 # camera trains within a 2-core CPU budget (README "Results").
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
-#   FUSION_LASER_EPOCHS (36) FUSION_CAMERA_EPOCHS (10) FUSION_FUSION_EPOCHS (6) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_LASER_EPOCHS (36) FUSION_CAMERA_EPOCHS (10) FUSION_FUSION_EPOCHS (4) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
+#   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
 # Interrupted? Run it again: each stage resumes from its last.pt exactly.
 set -euo pipefail
@@ -56,12 +60,14 @@ stage() {  # kind epochs threads extra...
 start=$(date +%s)
 stage laser "${FUSION_LASER_EPOCHS:-36}" 1 --train $laser_train &
 laser_pid=$!
-stage camera "${FUSION_CAMERA_EPOCHS:-10}" 1 --train $camera_train &
+camera_stop=()
+[[ ${FUSION_CAMERA_STOP_AFTER:-0} != 0 ]] && camera_stop=(--stop-after-epoch "$FUSION_CAMERA_STOP_AFTER")
+stage camera "${FUSION_CAMERA_EPOCHS:-10}" 1 --train $camera_train "${camera_stop[@]}" &
 camera_pid=$!
 wait $laser_pid
 wait $camera_pid
 echo "stage 1 (laser, camera): $(( $(date +%s) - start )) s"
-stage fusion "${FUSION_FUSION_EPOCHS:-6}" 2 --train $camera_train --lr 3e-4 \
+stage fusion "${FUSION_FUSION_EPOCHS:-4}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
     --init-from "$runs/laser/best.pt" "$runs/camera/best.pt" --heads-from laser --freeze-branches
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
