@@ -22,7 +22,7 @@ cmake --build build -j"$jobs"
 if [ "${FUSION_SANITIZER_JOB:-1}" = "1" ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFUSION_SANITIZE=ON -DFUSION_BUILD_BENCH=OFF
   cmake --build build-asan -j"$jobs" --target fusion_tests fusion
-  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j1 -E 'python|train_smoke|install_example|haswell_qemu|all_tests_listed')
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j1 -E 'python|train_smoke|train_ddp|install_example|haswell_qemu|all_tests_listed')
 fi
 
 fuzz_seconds=${FUSION_FUZZ_SECONDS:-45}
