@@ -70,6 +70,10 @@ set_tests_properties(train_smoke PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME train_ddp COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_ddp.sh ${CMAKE_CURRENT_BINARY_DIR}/train_ddp)
 set_tests_properties(train_ddp PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE PROCESSORS 2)
 
+# Python unit tests (tests/python, pytest; skipped without torch or pytest).
+add_test(NAME python_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_unit.sh ${CMAKE_CURRENT_BINARY_DIR}/python_unit)
+set_tests_properties(python_unit PROPERTIES SKIP_RETURN_CODE 77)
+
 # find_package(fusion_odometry) from an installed tree: examples/ecu_loop builds and runs against it.
 if(TARGET fusion_data AND TARGET fusion)
   add_test(NAME install_example COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_example.sh ${PROJECT_BINARY_DIR} $<TARGET_FILE:fusion>)

@@ -66,7 +66,8 @@ sys.path.insert(0, tools)
 from model import FusionV1, load_checkpoint
 TOL = 1e-5
 
-def ck(p): return torch.load(p, map_location="cpu")
+import safe_checkpoint
+def ck(p): return safe_checkpoint.load(p)
 def log(d): return [json.loads(l) for l in open(f"{work}/{d}/train_log.jsonl")]
 
 def max_rel_diff(a, b, what):

@@ -53,7 +53,8 @@ sys.path.insert(0, tools)
 from model import FusionV1, ModelConfig, load_checkpoint
 import train
 laser = load_checkpoint(f"{work}/laser/last.pt").eval()
-ckpt = torch.load(f"{work}/fusion_heads/best.pt", map_location="cpu")
+import safe_checkpoint
+ckpt = safe_checkpoint.load(f"{work}/fusion_heads/best.pt")
 fusion = FusionV1(ModelConfig.from_dict(ckpt["config"]), "fusion")
 train.init_from(fusion, [f"{work}/laser/last.pt", f"{work}/camera/last.pt"], "laser")
 fusion.eval()
@@ -109,11 +110,13 @@ echo "== export"
 "$py" "$tools/export_weights.py" "$work/fusion_init/best.pt" "$work/fusion_init.fwt" \
       --golden "$work/fusion_init_golden.bin" --golden-cases 1
 
-"$py" - "$work" <<'EOF'
+"$py" - "$work" "$tools" <<'EOF'
 import json, os, sys
 import torch
 work = sys.argv[1]
-def sd(p): return torch.load(p, map_location="cpu")["state_dict"]
+sys.path.insert(0, sys.argv[2])
+import safe_checkpoint
+def sd(p): return safe_checkpoint.load(p)["state_dict"]
 a, b = sd(f"{work}/laser/last.pt"), sd(f"{work}/laser2/last.pt")
 bad = [k for k in a if not torch.equal(a[k], b[k])]
 assert not bad, f"resumed run differs from the uninterrupted one in {bad}"

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev libxsimd-dev libopencv-imgcodecs-dev doctest-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
-  python3-torch python3-numpy python3-matplotlib
+  python3-torch python3-numpy python3-matplotlib python3-pytest
   qemu-user clang libclang-rt-14-dev
 )
 

@@ -48,8 +48,11 @@ def read_log(run_dir: str) -> list:
 
 def data_volume(run_dir: str, rows: list) -> int:
     """Distinct training pairs of the run: its --max-pairs when set, else pairs per pass."""
-    import torch  # only for --volume
-    ckpt = torch.load(os.path.join(run_dir, "last.pt"), map_location="cpu")
+    import safe_checkpoint  # only for --volume (imports torch)
+    try:
+        ckpt = safe_checkpoint.load(os.path.join(run_dir, "last.pt"))
+    except safe_checkpoint.CheckpointError as e:
+        fail(str(e))
     run = ckpt.get("run", {})
     if run.get("max_pairs", 0):
         return int(run["max_pairs"])

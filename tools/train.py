@@ -77,6 +77,7 @@ import torch.distributed as dist  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from model import (FusionV1, ModelConfig, decode, fusion_loss, load_checkpoint,  # noqa: E402
                    ordinal_bce)
+import safe_checkpoint  # noqa: E402
 import training_data as td  # noqa: E402
 
 CHECKPOINT_TRAIN_VERSION = 1
@@ -113,7 +114,8 @@ RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, 
                "lr": 1e-3, "batch_size": 32, "max_pairs": 0, "max_val_pairs": 0, "seed": 0,
                "freeze_branches": False, "augment": False, "strides": [1, 2],
                "weight_decay": 1e-4, "lr_schedule": "cosine", "warmup_pairs": 2000, "epoch_pairs": 0,
-               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1}
+               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1,
+               "laser_correlation": 0}
 
 
 def fail(msg: str) -> None:
@@ -483,6 +485,10 @@ def parse_args(argv=None):
     ap.add_argument("--laser-difference-gain", type=float, default=None, metavar="G",
                     help="conv1 sees [s_{t-1}, G (s_t - s_{t-1})], folded into it at export (default 16; "
                          "0 is the paper's [s_{t-1}, s_t])")
+    ap.add_argument("--laser-correlation", type=int, default=None, metavar="K",
+                    help="fusion-v2's CNN-Laser (docs/fusion-v2-proposal.md): a shared conv1-conv2 per scan "
+                         "and a circular correlation over shifts -K..K before conv3 (default 0: fusion-v1; "
+                         "implies --laser-difference-gain 0)")
     ap.add_argument("--heads-from", choices=("none", "laser", "camera"), default=None,
                     help="with --init-from: start the fusion heads from that single-sensor model's heads "
                          "(the other sensor's inputs weighted 0), so that fusion starts where that model "
@@ -531,6 +537,8 @@ def resolve_run(args, ckpt_run) -> dict:
             run[key] = old
         else:
             run[key] = default if given is None else given
+    if ckpt_run is None and run["laser_correlation"] > 0 and args.laser_difference_gain is None:
+        run["laser_difference_gain"] = 0.0     # the correlation trunk sees each scan alone
     return run
 
 
@@ -638,7 +646,10 @@ def train_main(argv=None) -> None:
         rpath = args.resume or last_path
         if not os.path.isfile(rpath):
             fail(f"--resume: {rpath}: file missing (expected a checkpoint written by tools/train.py)")
-        ckpt = torch.load(rpath, map_location="cpu")
+        try:
+            ckpt = safe_checkpoint.load(rpath)
+        except safe_checkpoint.CheckpointError as e:
+            fail(f"--resume: {e}")
         for key in ("config", "kind", "state_dict", "optimizer", "epoch", "rng", "run", "history"):
             if key not in ckpt:
                 fail(f"--resume: {rpath}: checkpoint lacks the key {key!r} (expected a tools/train.py "
@@ -683,7 +694,7 @@ def train_main(argv=None) -> None:
     cfg = ModelConfig.from_dict(ckpt["config"]) if ckpt else \
         dataclasses.replace(CONFIGS[run["config"]](), laser_batchnorm=run["laser_batchnorm"],
                             laser_difference_gain=run["laser_difference_gain"],
-                            dropout=run["dropout"])
+                            laser_correlation=run["laser_correlation"], dropout=run["dropout"])
     need_s, need_i = uses(run["kind"])
     try:
         train_caches = td.open_caches(run["train"], need_s, need_i, cfg)
