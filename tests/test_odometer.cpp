@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -275,6 +276,70 @@ TEST_CASE("odometer/camera faults: missing, truncated or corrupt PNG, wrong size
       CHECK((next.faults & fault::camera_previous_unusable) != 0);
       CHECK(odo.push(good_frame(4).view(0.4)).status == FrameStatus::fusion);
     }
+}
+
+// A ring whose walls move by `step` m a frame (ring_scan's 0.05 is a crawl).
+std::vector<float> moving_scan(int frame, double step) {
+  std::vector<float> p = ring_scan(0);
+  for (std::size_t i = 0; i < p.size(); i += 4) {
+    const double r = std::hypot(p[i], p[i + 1]), k = (r + step * frame) / r;
+    p[i] = float(p[i] * k);
+    p[i + 1] = float(p[i + 1] * k);
+  }
+  return p;
+}
+
+TEST_CASE("odometer/frozen camera: the same image while the laser moves is flagged and falls back") {
+  for (bool laser_fallback : {false, true}) {
+    CAPTURE(laser_fallback);
+    Odometer odo(config(laser_fallback, false));
+    const std::vector<std::uint8_t> stuck = raw_image(2);
+    Estimate before;
+    for (int i = 0; i < 10; ++i) {
+      CAPTURE(i);
+      Frame f{moving_scan(i, 0.2), i >= 2 && i <= 6 ? stuck : raw_image(i)};
+      const Estimate e = odo.push(f.view(0.1 * i));
+      check_finite(e);
+      const bool frozen = i >= 3 && i <= 6;  // frame 2 is the first delivery of the stuck image
+      CHECK(((e.faults & fault::camera_frozen) != 0) == frozen);
+      if (frozen) {
+        if (laser_fallback) CHECK(e.status == FrameStatus::laser_only);
+        else check_held(e, before);
+      }
+      if (i == 7) {  // the camera is back; its previous image was the frozen one
+        CHECK((e.faults & fault::camera_previous_unusable) != 0);
+        CHECK(e.status == (laser_fallback ? FrameStatus::laser_only : FrameStatus::held));
+      }
+      if (i == 8 || (i >= 1 && i <= 2)) CHECK(e.status == FrameStatus::fusion);
+      before = e;
+    }
+  }
+  char names[256];
+  describe_faults(fault::camera_frozen, names);
+  CHECK(std::string(names) == "camera_frozen");
+}
+
+TEST_CASE("odometer/frozen camera: a still scene, a noisy still camera and a crawl are not flagged") {
+  Odometer odo(config(true, false));
+  std::vector<std::uint8_t> image = raw_image(0);
+  std::mt19937 rng(5);
+  for (int i = 0; i < 12; ++i) {
+    CAPTURE(i);
+    Frame f{i < 4 ? ring_scan(0) : i < 8 ? moving_scan(i, 0.2) : ring_scan(i), image};
+    if (i >= 4 && i < 8)  // sensor noise: 2 % of the bytes one level off, mean difference ~0.02
+      for (std::size_t k = 0; k < f.image.size() / 50; ++k) {
+        std::uint8_t& px = f.image[rng() % f.image.size()];
+        px = px < 255 ? px + 1 : px - 1;
+      }
+    const Estimate e = odo.push(f.view(0.1 * i));
+    CHECK((e.faults & fault::camera_frozen) == 0);  // 0-3: still laser; 4-7: noisy camera; 8-11: 0.05 m crawl
+    if (i > 0) CHECK(e.status == FrameStatus::fusion);
+  }
+  OdometerConfig bad = config(false, false);
+  bad.frozen_camera_max_difference = -1.0;
+  std::string error;
+  CHECK(Odometer::create(bad, error) == nullptr);
+  CHECK(error.find("frozen_camera_max_difference") != std::string::npos);
 }
 
 TEST_CASE("odometer/timestamps: out of order, repeated and NaN frames are rejected; a gap restarts the pair") {

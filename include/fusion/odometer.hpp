@@ -81,6 +81,9 @@ inline constexpr std::uint32_t camera_previous_unusable = 1u << 9;
 inline constexpr std::uint32_t no_model_for_sensors = 1u << 10;  // the usable sensors have no loaded model
 inline constexpr std::uint32_t non_finite_output = 1u << 11;  // the network gave NaN / inf (bad weights): not used
 inline constexpr std::uint32_t internal_error = 1u << 12;     // an exception inside the engine (a bug): not used
+// The image is (nearly) the previous one while the laser says the car moves: a frozen camera (a
+// driver delivering the same buffer again). The camera is unusable for this pair, like camera_invalid.
+inline constexpr std::uint32_t camera_frozen = 1u << 13;
 }  // namespace fault
 // "first_frame|laser_absent" style; into a caller's buffer (no allocation); returns the length.
 std::size_t describe_faults(std::uint32_t faults, std::span<char> out);
@@ -119,6 +122,14 @@ struct OdometerConfig {
   LaserOptions laser;                                   // the layer (default: nearest 0°)
   std::size_t min_laser_bins = 200;  // fewer filled bins (of 3601): laser_invalid (KITTI fills ~1900)
   double max_frame_gap_s = 0.15;     // 1.5 periods at 10 Hz; the models learnt 0.1 s motions
+  // Frozen camera (fault::camera_frozen): the model-size image differs from the previous one by at
+  // most this mean absolute difference (levels of 255; 0 = byte-identical only) while the median
+  // range change of the bins both scans filled is at least frozen_camera_min_laser_change_m. A
+  // real camera's noise alone gives more than 0.005; the simulator's stopped frames give 0.015 to
+  // 1.9 and their scans a median change of 0.019 to 0.058 m (validation worlds; README "Embedding").
+  // Without a usable laser pair a frozen camera cannot be told from a still scene: not flagged.
+  double frozen_camera_max_difference = 0.005;
+  double frozen_camera_min_laser_change_m = 0.06;
 };
 
 class Odometer {

@@ -31,7 +31,7 @@ std::size_t describe_faults(std::uint32_t faults, std::span<char> out) {
       "first_frame",   "timestamp_invalid", "timestamp_not_increasing", "timestamp_gap",
       "laser_absent",  "laser_invalid",     "laser_previous_unusable",  "camera_absent",
       "camera_invalid", "camera_previous_unusable", "no_model_for_sensors", "non_finite_output",
-      "internal_error"};
+      "internal_error", "camera_frozen"};
   std::size_t n = 0;
   auto put = [&](const char* s) {
     for (; *s != '\0'; ++s)
@@ -78,11 +78,13 @@ struct Odometer::State {
   std::optional<AreaResizer> resizer;
   std::vector<float> scans[2];
   std::vector<std::uint8_t> images[2];
+  std::vector<float> range_changes;  // [laser_length] scratch of the frozen-camera check
   int current = 0;  // index of the buffers this frame is written to
 
   bool have_previous = false;
   double previous_timestamp = 0.0;
   bool previous_laser_ok = false, previous_camera_ok = false;
+  bool previous_camera_ingested = false;  // the previous image was read (frozen or not)
   PlanarIntegrator integrator;
 
   explicit State(const OdometerConfig& c) : config(c), laser_pre(0, 0) {}
@@ -125,6 +127,7 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     s.laser_pre = LaserPreprocessor(config.max_laser_points);
     s.laser_length = m.laser_length;
     for (auto& b : s.scans) b.assign(s.laser_length, 0.0f);
+    s.range_changes.assign(s.laser_length, 0.0f);
   }
   if (s.want_camera) {
     s.image_width = m.camera_width;
@@ -135,6 +138,10 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
       throw std::invalid_argument("OdometerConfig: camera_width x camera_height: expected the raw image size, found 0");
     s.resizer.emplace(config.camera_width, config.camera_height, s.image_width, s.image_height);
   }
+  if (!(config.frozen_camera_max_difference >= 0.0) || !(config.frozen_camera_min_laser_change_m >= 0.0))
+    throw std::invalid_argument("OdometerConfig: frozen_camera_max_difference / frozen_camera_min_laser_change_m: expected >= 0, found " +
+                                std::to_string(config.frozen_camera_max_difference) + " / " +
+                                std::to_string(config.frozen_camera_min_laser_change_m));
   if (!(config.max_frame_gap_s > 0.0))
     throw std::invalid_argument("OdometerConfig: max_frame_gap_s: expected > 0, found " + std::to_string(config.max_frame_gap_s));
 }
@@ -159,14 +166,14 @@ bool Odometer::has_camera_fallback() const { return state_->camera_fallback.has_
 
 std::size_t Odometer::memory_bytes() const {
   const State& s = *state_;
-  return 2 * (s.laser_length * sizeof(float) + s.image_bytes) +
+  return 2 * (s.laser_length * sizeof(float) + s.image_bytes) + s.range_changes.size() * sizeof(float) +
          s.laser_pre.max_points() * (sizeof(LaserPreprocessor::KeptPoint) + sizeof(double));
 }
 
 void Odometer::reset() noexcept {
   State& s = *state_;
   s.have_previous = false;
-  s.previous_laser_ok = s.previous_camera_ok = false;
+  s.previous_laser_ok = s.previous_camera_ok = s.previous_camera_ingested = false;
   s.integrator = PlanarIntegrator{};
 }
 
@@ -240,6 +247,24 @@ bool ingest_camera(const CameraImageView& in, std::optional<AreaResizer>& resize
   return true;
 }
 
+// Mean absolute difference of two images of the same size, in levels.
+double mean_abs_difference(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) noexcept {
+  std::uint64_t sum = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) sum += std::uint64_t(std::abs(int(a[i]) - int(b[i])));
+  return a.empty() ? 0.0 : double(sum) / double(a.size());
+}
+
+// Median |r_t - r_{t-1}| over the bins both scans filled (m); 0 when none. `scratch` [bins].
+double median_range_change(std::span<const float> prev, std::span<const float> cur, std::span<float> scratch) noexcept {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < cur.size(); ++i)
+    if (prev[i] > 0.0f && cur[i] > 0.0f) scratch[n++] = std::abs(cur[i] - prev[i]);
+  if (n == 0) return 0.0;
+  const auto mid = scratch.begin() + std::ptrdiff_t(n / 2);
+  std::nth_element(scratch.begin(), mid, scratch.begin() + std::ptrdiff_t(n));
+  return *mid;
+}
+
 }  // namespace
 
 Estimate Odometer::push(const SensorFrame& frame) noexcept {
@@ -279,6 +304,14 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     } else if (frame.timestamp_s - s.previous_timestamp > s.config.max_frame_gap_s) {
       e.faults |= fault::timestamp_gap;
       pairable = false;
+    }
+    // A frozen camera: the same image again while the laser pair says the car moved.
+    const bool camera_ingested = camera_ok;
+    if (pairable && camera_ok && s.previous_camera_ingested && laser_ok && s.previous_laser_ok &&
+        mean_abs_difference(s.images[cur], s.images[prev]) <= s.config.frozen_camera_max_difference &&
+        median_range_change(s.scans[prev], s.scans[cur], s.range_changes) >= s.config.frozen_camera_min_laser_change_m) {
+      e.faults |= fault::camera_frozen;
+      camera_ok = false;
     }
     if (pairable && laser_ok && !s.previous_laser_ok) e.faults |= fault::laser_previous_unusable;
     if (pairable && camera_ok && !s.previous_camera_ok) e.faults |= fault::camera_previous_unusable;
@@ -332,6 +365,7 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
 
     s.previous_laser_ok = laser_ok;
     s.previous_camera_ok = camera_ok;
+    s.previous_camera_ingested = camera_ingested;
     s.previous_timestamp = frame.timestamp_s;
     s.have_previous = true;
     s.current = prev;
