@@ -126,7 +126,7 @@ struct OdometerConfig {
   // most this mean absolute difference (levels of 255; 0 = byte-identical only) while the median
   // range change of the bins both scans filled is at least frozen_camera_min_laser_change_m. A
   // real camera's noise alone gives more than 0.005; the simulator's stopped frames give 0.015 to
-  // 1.9 and their scans a median change of 0.019 to 0.058 m (validation worlds; README "Embedding").
+  // 1.9 and their scans a median change of 0.019 to 0.058 m (validation worlds; docs/embedding.md).
   // Without a usable laser pair a frozen camera cannot be told from a still scene: not flagged.
   double frozen_camera_max_difference = 0.005;
   double frozen_camera_min_laser_change_m = 0.06;
