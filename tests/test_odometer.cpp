@@ -319,6 +319,29 @@ TEST_CASE("odometer/frozen camera: the same image while the laser moves is flagg
   CHECK(std::string(names) == "camera_frozen");
 }
 
+TEST_CASE("odometer/cropped scan: a scan that does not turn a full circle is flagged, not used") {
+  for (bool camera_fallback : {false, true}) {
+    CAPTURE(camera_fallback);
+    Odometer odo(config(false, camera_fallback));
+    odo.push(good_frame(0).view(0.0));
+    const Estimate before = odo.push(good_frame(1).view(0.1));
+    Frame f = good_frame(2);
+    std::vector<float> crop;  // ring_scan's points within ±45° ahead: 900 bins, plenty for min_laser_bins
+    for (std::size_t i = 0; i < f.scan.size(); i += 4)
+      if (std::abs(std::atan2(f.scan[i + 1], f.scan[i])) <= 3.14159265358979 / 4)
+        crop.insert(crop.end(), f.scan.begin() + std::ptrdiff_t(i), f.scan.begin() + std::ptrdiff_t(i) + 4);
+    f.scan = crop;
+    const Estimate e = odo.push(f.view(0.2));
+    check_finite(e);
+    CHECK((e.faults & fault::laser_cropped) != 0);
+    CHECK((e.faults & fault::laser_invalid) == 0);
+    if (camera_fallback) CHECK(e.status == FrameStatus::camera_only);
+    else check_held(e, before);
+    CHECK((odo.push(good_frame(3).view(0.3)).faults & fault::laser_previous_unusable) != 0);
+    CHECK(odo.push(good_frame(4).view(0.4)).status == FrameStatus::fusion);
+  }
+}
+
 TEST_CASE("odometer/frozen camera: a still scene, a noisy still camera and a crawl are not flagged") {
   Odometer odo(config(true, false));
   std::vector<std::uint8_t> image = raw_image(0);

@@ -73,7 +73,7 @@ inline constexpr std::uint32_t timestamp_invalid = 1u << 1;   // NaN / inf: fram
 inline constexpr std::uint32_t timestamp_not_increasing = 1u << 2;  // <= previous: rejected, state unchanged
 inline constexpr std::uint32_t timestamp_gap = 1u << 3;       // > max_frame_gap_s after the previous: not estimated; pairs restart here
 inline constexpr std::uint32_t laser_absent = 1u << 4;
-inline constexpr std::uint32_t laser_invalid = 1u << 5;       // empty, all zero, NaN ranges, too few bins filled, too many points
+inline constexpr std::uint32_t laser_invalid = 1u << 5;       // empty, all zero, NaN ranges, too few bins filled, too many points, mixed lasers
 inline constexpr std::uint32_t laser_previous_unusable = 1u << 6;  // this scan is fine; the previous frame's was not
 inline constexpr std::uint32_t camera_absent = 1u << 7;
 inline constexpr std::uint32_t camera_invalid = 1u << 8;      // wrong size or stride, or a blank (uniform) image
@@ -84,6 +84,9 @@ inline constexpr std::uint32_t internal_error = 1u << 12;     // an exception in
 // The image is (nearly) the previous one while the laser says the car moves: a frozen camera (a
 // driver delivering the same buffer again). The camera is unusable for this pair, like camera_invalid.
 inline constexpr std::uint32_t camera_frozen = 1u << 13;
+// A scan of points whose rings do not turn a full circle (a camera-field-of-view crop, as in KITTI's
+// object benchmark; LaserStats::cropped): the models learnt 360° layers. Laser unusable, like laser_invalid.
+inline constexpr std::uint32_t laser_cropped = 1u << 14;
 }  // namespace fault
 // "first_frame|laser_absent" style; into a caller's buffer (no allocation); returns the length.
 std::size_t describe_faults(std::uint32_t faults, std::span<char> out);

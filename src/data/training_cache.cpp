@@ -92,6 +92,23 @@ void process_frame(const KittiSequence& seq, std::size_t i, const CacheOptions& 
   if (seq.has_scans()) {
     const PointCloud cloud = seq.read_scan(i);
     slot.scan = preprocess_scan(cloud.xyzr, o.laser);
+    const LaserStats& st = slot.scan.stats;
+    char found[200];
+    if (st.mixed_lasers) {
+      std::snprintf(found, sizeof found, "%zu rings, azimuth coverage %.1f deg, layer %d with elevations spread over %.1f deg",
+                    st.rings.size(), st.coverage_deg, st.layer, st.layer_elevation_spread_deg);
+      throw DataError(seq.scan_path(i), "laser rings",
+                      "one ring per laser (elevations of the layer within " + std::to_string(int(kMaxLayerElevationSpreadDeg)) +
+                          " deg; points stored laser by laser, docs/data.md)",
+                      found);
+    }
+    if (st.cropped) {
+      std::snprintf(found, sizeof found, "a cropped scan: %zu rings, azimuth coverage %.1f deg", st.rings.size(), st.coverage_deg);
+      throw DataError(seq.scan_path(i), "laser azimuth coverage",
+                      "full 360-degree rings (a ring turning >= " + std::to_string(int(kFullTurnSweepDeg)) +
+                          " deg; the models learn full layers)",
+                      found);
+    }
   }
   if (seq.has_images()) {
     const RgbImage src = seq.read_image(i);

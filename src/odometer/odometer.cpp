@@ -31,7 +31,7 @@ std::size_t describe_faults(std::uint32_t faults, std::span<char> out) {
       "first_frame",   "timestamp_invalid", "timestamp_not_increasing", "timestamp_gap",
       "laser_absent",  "laser_invalid",     "laser_previous_unusable",  "camera_absent",
       "camera_invalid", "camera_previous_unusable", "no_model_for_sensors", "non_finite_output",
-      "internal_error", "camera_frozen"};
+      "internal_error", "camera_frozen", "laser_cropped"};
   std::size_t n = 0;
   auto put = [&](const char* s) {
     for (; *s != '\0'; ++s)
@@ -193,6 +193,11 @@ bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const LaserOp
       return false;
     }
     filled = pre.stats().bins_filled;
+    if (pre.stats().cropped) {  // and too few bins too, when so: both are said
+      faults |= fault::laser_cropped;
+      if (filled < std::min(min_bins, ranges.size())) faults |= fault::laser_invalid;
+      return false;
+    }
   } else {
     if (in.values.size() != ranges.size()) {
       faults |= fault::laser_invalid;

@@ -31,7 +31,64 @@ double median_elevation_deg(std::vector<double>& tans) {
   return 0.5 * (lower + upper);
 }
 
+// The 10th to 90th percentile spread, in degrees, of elevations given by their tangents (reordered).
+double percentile_spread_deg(std::vector<double>& tans) {
+  const std::size_t n = tans.size();
+  if (n < 2) return 0.0;
+  const auto lo = tans.begin() + static_cast<std::ptrdiff_t>(n / 10);
+  const auto hi = tans.begin() + static_cast<std::ptrdiff_t>((9 * n) / 10);
+  std::nth_element(tans.begin(), hi, tans.end());
+  std::nth_element(tans.begin(), lo, hi);
+  return (std::atan(*hi) - std::atan(*lo)) * kRadToDeg;
+}
+
 }  // namespace
+
+// Rings of `kept_` into ring_start_ (indices into kept_, with kept_.size() last) and ring_sweep_.
+// Full-turn rule: a jump against the sweep by more than kRingWrapDeg (raw azimuths: the seam).
+// Cropped rule: a step back by more than kCroppedRingBackDeg modulo 360° (the seam is a small step),
+// or a step that would turn the ring past kFullTurnSweepDeg.
+// Either only once the ring has turned kMinRingSweepDeg.
+LaserPreprocessor::Result LaserPreprocessor::split_rings(bool cropped) noexcept {
+  const std::vector<KeptPoint>& kept = kept_;
+  const double direction = stats_.sweep_direction < 0 ? -1.0 : 1.0;
+  // `swept`: how far the current ring has turned (sum of the steps taken modulo 360°, in the sweep
+  // direction; at most its largest value so far). A wrap counts only once the ring has turned
+  // kMinRingSweepDeg, so points that jitter across the ±180° seam do not make rings of 1-2 points.
+  std::vector<std::size_t>& ring_start = ring_start_;
+  ring_start.clear();
+  ring_sweep_.clear();
+  ring_start.push_back(0);
+  double turned = 0.0, swept = 0.0;
+  for (std::size_t k = 1; k < kept.size(); ++k) {
+    const double d = kept[k].azimuth_deg - kept[k - 1].azimuth_deg;
+    const double step = direction * std::remainder(d, 360.0);
+    // Cropped: also a forward step that would make the ring turn a full circle (which no ring of a
+    // cropped scan does): the next ring's start in a crop wider than 180°.
+    const bool wrap = cropped ? step < -kCroppedRingBackDeg || turned + step > kFullTurnSweepDeg
+                              : direction * d < -kRingWrapDeg;
+    if (wrap && swept >= kMinRingSweepDeg) {
+      // One more ring than the capacity is allowed: the last one may be dropped as an overshoot.
+      if (ring_start.size() > max_rings_) return Result::too_many_rings;
+      ring_start.push_back(k);
+      ring_sweep_.push_back(swept);
+      turned = swept = 0.0;
+      continue;
+    }
+    turned += step;
+    swept = std::max(swept, turned);
+  }
+  // The same at the end of the scan: the last ring's overshoot past the seam is not a ring of its own.
+  if (ring_start.size() > 1 && swept < kMinRingSweepDeg) {
+    ring_start.pop_back();
+    swept = ring_sweep_.back() + std::max(0.0, swept);
+    ring_sweep_.pop_back();
+  }
+  if (ring_start.size() > max_rings_) return Result::too_many_rings;
+  ring_start.push_back(kept.size());
+  ring_sweep_.push_back(swept);
+  return Result::ok;
+}
 
 std::size_t laser_bin(double azimuth_deg) {
   double a = std::fmod(azimuth_deg, 360.0);
@@ -46,6 +103,7 @@ LaserPreprocessor::LaserPreprocessor(std::size_t max_points, std::size_t max_rin
   kept_.reserve(max_points);
   elevations_.reserve(max_points);
   ring_start_.reserve(max_rings + 2);
+  ring_sweep_.reserve(max_rings + 2);
   stats_.rings.reserve(max_rings + 1);
 }
 
@@ -60,6 +118,8 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
   st.layer_median_elevation_deg = 0.0;
   st.layer_points = st.bins_filled = 0;
   st.layer_auto = options.layer < 0;
+  st.layer_elevation_spread_deg = st.coverage_deg = 0.0;
+  st.cropped = st.mixed_lasers = false;
   if (ranges.size() != kLaserBins) return Result::wrong_output_size;
   const std::size_t n = points.size() / 4;
   st.points_read = n;
@@ -97,30 +157,19 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
     if (d < 0.0 && d > -180.0) ++down;
   }
   st.sweep_direction = up == 0 && down == 0 ? 0 : up >= down ? 1 : -1;
-  const double direction = st.sweep_direction < 0 ? -1.0 : 1.0;
-  // `swept`: how far the current ring has turned (sum of the steps taken modulo 360°, in the sweep
-  // direction; at most its largest value so far). A wrap counts only once the ring has turned
-  // kMinRingSweepDeg, so points that jitter across the ±180° seam do not make rings of 1-2 points.
-  std::vector<std::size_t>& ring_start = ring_start_;  // index into `kept`
-  ring_start.clear();
-  ring_start.push_back(0);
-  double turned = 0.0, swept = 0.0;
-  for (std::size_t k = 1; k < kept.size(); ++k) {
-    const double d = kept[k].azimuth_deg - kept[k - 1].azimuth_deg;
-    if (direction * d < -kRingWrapDeg && swept >= kMinRingSweepDeg) {
-      // One more ring than the capacity is allowed: the last one may be dropped as an overshoot.
-      if (ring_start.size() > max_rings_) return Result::too_many_rings;
-      ring_start.push_back(k);
-      turned = swept = 0.0;
-      continue;
-    }
-    turned += direction * std::remainder(d, 360.0);
-    swept = std::max(swept, turned);
+  Result split = split_rings(false);
+  if (split != Result::ok) return split;
+  double coverage = 0.0;
+  for (double s : ring_sweep_) coverage = std::max(coverage, s);
+  if (coverage < kFullTurnSweepDeg) {  // no full turn: a cropped scan, split at the back-steps
+    st.cropped = true;
+    split = split_rings(true);
+    if (split != Result::ok) return split;
+    coverage = 0.0;
+    for (double s : ring_sweep_) coverage = std::max(coverage, s);
   }
-  // The same at the end of the scan: the last ring's overshoot past the seam is not a ring of its own.
-  if (ring_start.size() > 1 && swept < kMinRingSweepDeg) ring_start.pop_back();
-  if (ring_start.size() > max_rings_) return Result::too_many_rings;
-  ring_start.push_back(kept.size());
+  st.coverage_deg = coverage;
+  const std::vector<std::size_t>& ring_start = ring_start_;
 
   // 3. Per-ring statistics and the layer.
   std::vector<double>& elevations = elevations_;
@@ -137,6 +186,7 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
       info.max_azimuth_deg = std::max(info.max_azimuth_deg, kept[k].azimuth_deg);
     }
     info.median_elevation_deg = median_elevation_deg(elevations);
+    info.sweep_deg = ring_sweep_[r];
     st.rings.push_back(info);
   }
   if (st.layer_auto) {
@@ -152,11 +202,18 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
   const RingInfo& ring = st.rings[static_cast<std::size_t>(st.layer)];
   st.layer_median_elevation_deg = ring.median_elevation_deg;
   st.layer_points = ring.points;
+  const std::size_t a = ring_start[static_cast<std::size_t>(st.layer)], b = ring_start[static_cast<std::size_t>(st.layer) + 1];
+  elevations.clear();
+  for (std::size_t k = a; k < b; ++k) elevations.push_back(kept[k].elevation_tan);
+  st.layer_elevation_spread_deg = percentile_spread_deg(elevations);
+  if (st.layer_elevation_spread_deg > kMaxLayerElevationSpreadDeg) {  // several lasers in one "ring"
+    st.mixed_lasers = true;
+    return Result::mixed_lasers;
+  }
 
   // 4. Mean horizontal range per azimuth bin.
   std::fill(sum_.begin(), sum_.end(), 0.0);
   std::fill(count_.begin(), count_.end(), 0u);
-  const std::size_t a = ring_start[static_cast<std::size_t>(st.layer)], b = ring_start[static_cast<std::size_t>(st.layer) + 1];
   for (std::size_t k = a; k < b; ++k) {
     const std::size_t bin = laser_bin(kept[k].azimuth_deg);
     sum_[bin] += kept[k].range;

@@ -4,10 +4,12 @@
 // to a folder holding KITTI's 0000000000.bin, also the figures on that real scan.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include "data/data_test_support.hpp"
@@ -131,6 +133,82 @@ TEST_CASE("data/laser: sweeps that overshoot the seam do not make extra rings") 
     REQUIRE(v.stats.rings.size() == s.elevations_deg.size());
     for (const RingInfo& r : v.stats.rings) CHECK(std::abs(int(r.points) - int(s.per_ring)) <= 1);
     CHECK(v.stats.layer == 4);
+  }
+}
+
+TEST_CASE("data/laser: cropped scans (no ring turns a full circle) give their rings, flagged") {
+  // A camera-field-of-view crop (KITTI's object benchmark keeps about +-40 deg ahead): each laser
+  // sweeps the crop and the next starts again at its first azimuth. Ahead (+-45), behind across the
+  // seam (135 .. 225), narrow (+-10), both sweep directions, with points missing.
+  struct Crop { double start, sweep; };
+  for (const Crop c : {Crop{-45.0, 90.0}, Crop{135.0, 90.0}, Crop{-10.0, 20.0}, Crop{-100.0, 250.0}})
+    for (int direction : {1, -1})
+      for (double missing : {0.0, 0.3}) {
+        CAPTURE(c.start);
+        CAPTURE(direction);
+        CAPTURE(missing);
+        ScanSpec s;
+        s.direction = direction;
+        s.start_deg = direction > 0 ? c.start : c.start + c.sweep;
+        s.sweep_deg = c.sweep;
+        s.per_ring = std::size_t(c.sweep * 10);
+        s.missing = missing;
+        std::vector<int> ring_of;
+        const std::vector<float> pts = synthetic_scan(s, &ring_of);
+        const LaserVector v = preprocess_scan(pts);
+        CHECK(v.stats.cropped);
+        CHECK_FALSE(v.stats.mixed_lasers);
+        CHECK(v.stats.coverage_deg == doctest::Approx(c.sweep).epsilon(0.02));
+        REQUIRE(v.stats.rings.size() == s.elevations_deg.size());
+        for (std::size_t r = 0; r < s.elevations_deg.size(); ++r)
+          CHECK(v.stats.rings[r].median_elevation_deg == doctest::Approx(s.elevations_deg[r]).epsilon(1e-6));
+        CHECK(v.stats.layer == 4);
+        CHECK(v.stats.layer_elevation_spread_deg < 1e-6);
+        check_bins_equal(v.ranges, naive_bins(pts, ring_of, 4));
+        // bins filled ~ a full scan's share of the covered azimuth (same point density)
+        ScanSpec full_turn = s;
+        full_turn.start_deg = direction > 0 ? -180.0 : 180.0;
+        full_turn.sweep_deg = 360.0;
+        full_turn.per_ring = 3600;
+        const double full_bins = double(preprocess_scan(synthetic_scan(full_turn)).stats.bins_filled);
+        CHECK(double(v.stats.bins_filled) == doctest::Approx(full_bins * c.sweep / 360.0).epsilon(missing > 0 ? 0.1 : 0.03));
+      }
+  // A full scan is not cropped, and reports a full turn.
+  const LaserVector full = preprocess_scan(synthetic_scan(ScanSpec{}));
+  CHECK_FALSE(full.stats.cropped);
+  CHECK(full.stats.coverage_deg > 355.0);
+}
+
+TEST_CASE("data/laser: a scan whose rings cannot be recovered is refused, not binned as one layer") {
+  // Lasers over 26 deg of elevation like an HDL-64E's. Points not stored laser by laser (shuffled):
+  // "rings" holding every laser.
+  ScanSpec wide;
+  wide.elevations_deg = {-24, -18, -12, -6, 0, 2};
+  wide.per_ring = 3000;
+  std::vector<float> pts = synthetic_scan(wide);
+  std::vector<std::size_t> order(pts.size() / 4);
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::mt19937 rng(3);
+  std::shuffle(order.begin(), order.end(), rng);
+  std::vector<float> shuffled;
+  for (std::size_t i : order) shuffled.insert(shuffled.end(), pts.begin() + 4 * i, pts.begin() + 4 * i + 4);
+  // Lasers interleaved point by point (every laser's k-th point, then the k+1-th: a wrong reader).
+  const std::vector<float>& by_laser = pts;
+  std::vector<float> interleaved;
+  for (std::size_t k = 0; k < wide.per_ring; ++k)
+    for (std::size_t r = 0; r < wide.elevations_deg.size(); ++r) {
+      const std::size_t i = r * wide.per_ring + k;
+      interleaved.insert(interleaved.end(), by_laser.begin() + 4 * i, by_laser.begin() + 4 * i + 4);
+    }
+  for (const auto* scan : {&shuffled, &interleaved}) {
+    const LaserVector v = preprocess_scan(*scan);
+    CHECK(v.stats.mixed_lasers);
+    CHECK(v.stats.layer_elevation_spread_deg > kMaxLayerElevationSpreadDeg);
+    CHECK(v.stats.bins_filled == 0);
+    for (float r : v.ranges) REQUIRE(r == 0.0f);
+    LaserPreprocessor pre(scan->size() / 4 + 1, scan->size() / 4 + 1);
+    std::vector<float> out(kLaserBins, 1.0f);
+    CHECK(pre.run(*scan, out) == LaserPreprocessor::Result::mixed_lasers);
   }
 }
 

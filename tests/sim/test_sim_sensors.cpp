@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "fusion/sensors/laser_scan.hpp"
 #include "fusion/sim/sensors.hpp"
 #include "fusion/sim/trajectory.hpp"
 #include "fusion/sim/world.hpp"
@@ -207,4 +208,49 @@ TEST_CASE("sim: the firing azimuths drift from turn to turn (a real HDL-64E), or
   CHECK(std::abs(a1 - a0) < 1.01 * step);  // ... within one column step
   laser.firing_jitter = false;
   CHECK(std::abs(first_azimuth(1) - first_azimuth(0)) < 1e-6);
+}
+
+TEST_CASE("sim: a scan cropped to +-45 deg (a camera field of view) gives each laser's ring, flagged cropped") {
+  // The simulator's 64 lasers in a world with a wall all around, then only the points within ±45°
+  // of the front (KITTI's object benchmark crops its scans like this). The cropped layer must be the
+  // full scan's layer restricted to the crop: same bins, nothing from other lasers.
+  World w = World::flat(60.0, -kCameraHeight);
+  w.add_cylinder(0, 0, 30.0, -5.0, 60.0, w.add_style(Style{}));
+  w.build_index();
+  const Trajectory traj = standing_still();
+  const Calibration calib = Calibration::kitti_like();
+  const LaserModel laser = LaserModel::hdl64e_like(64, 2000);
+  const std::vector<LaserPoint> pts = simulate_scan(w, traj, 0, calib, laser, 3);
+  std::vector<float> all, cropped;
+  for (const LaserPoint& p : pts) {
+    const float v[4] = {p.x, p.y, p.z, p.reflectance};
+    all.insert(all.end(), v, v + 4);
+    if (std::abs(std::atan2(double(p.y), double(p.x))) <= 45.0 * 3.14159265358979 / 180) cropped.insert(cropped.end(), v, v + 4);
+  }
+  const fusion::LaserVector full = fusion::preprocess_scan(all), crop = fusion::preprocess_scan(cropped);
+  CHECK_FALSE(full.stats.cropped);
+  CHECK(crop.stats.cropped);
+  CHECK_FALSE(crop.stats.mixed_lasers);
+  CHECK(crop.stats.coverage_deg == doctest::Approx(90.0).epsilon(0.02));
+  CHECK(crop.stats.rings.size() == full.stats.rings.size());
+  CHECK(crop.stats.layer == full.stats.layer);
+  CHECK(std::abs(crop.stats.layer_median_elevation_deg - full.stats.layer_median_elevation_deg) < 0.05);  // fewer points
+  std::size_t in_crop = 0, mismatches = 0;
+  for (std::size_t b = 0; b < fusion::kLaserBins; ++b) {
+    if (b == 450 || b == 3150) continue;  // the bins across ±45°: partly cropped
+    const double az = b * fusion::kLaserBinWidthDeg;
+    const bool inside = az < 45.0 || az > 315.0;
+    if (inside) {
+      in_crop += full.ranges[b] > 0;
+      mismatches += crop.ranges[b] != full.ranges[b];
+    } else {
+      mismatches += crop.ranges[b] != 0.0f;
+    }
+  }
+  CHECK(mismatches == 0);
+  CHECK(crop.stats.bins_filled >= in_crop);  // a full scan's share of the covered azimuth (+ the edge bins)
+  CHECK(crop.stats.bins_filled <= in_crop + 2);
+  CHECK(in_crop > 450);  // 2000 shots a turn: 500 in 90°
+  // What the reader did before rings were split in cropped scans: every laser in one "ring".
+  CHECK(crop.stats.rings.size() > 60);
 }

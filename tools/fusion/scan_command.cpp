@@ -50,13 +50,17 @@ void run_scan(const ScanOptions& o) {
     }
     j["bins"] = kLaserBins;
     j["bins_filled"] = s.bins_filled;
+    j["azimuth_coverage_deg"] = s.coverage_deg;
+    j["cropped"] = s.cropped;
+    j["mixed_lasers"] = s.mixed_lasers;
+    if (s.layer >= 0) j["layer_elevation_spread_deg"] = s.layer_elevation_spread_deg;
     if (!o.out.empty()) j["out"] = o.out;
     if (o.rings) {
       nlohmann::json rings = nlohmann::json::array();
       for (const RingInfo& r : s.rings)
         rings.push_back({{"first_point", r.first_point}, {"points", r.points},
                          {"median_elevation_deg", r.median_elevation_deg},
-                         {"azimuth_deg", {r.min_azimuth_deg, r.max_azimuth_deg}}});
+                         {"azimuth_deg", {r.min_azimuth_deg, r.max_azimuth_deg}}, {"sweep_deg", r.sweep_deg}});
       j["rings"] = rings;
     }
     std::cout << j.dump(2) << "\n";
@@ -74,13 +78,19 @@ void run_scan(const ScanOptions& o) {
   } else {
     std::printf("  layer used: none (no usable point): the vector is all zeros\n");
   }
+  if (s.mixed_lasers)
+    std::printf("  REFUSED: the layer's elevations spread over %.1f deg (one laser: < %.0f): points of several lasers, "
+                "rings not recoverable; the vector is all zeros\n", s.layer_elevation_spread_deg, kMaxLayerElevationSpreadDeg);
   std::printf("  bins filled: %zu of %zu\n", s.bins_filled, kLaserBins);
+  std::printf("  azimuth coverage: %.1f deg (the largest ring sweep)%s\n", s.coverage_deg,
+              s.cropped ? "; CROPPED: no ring turns a full circle, rings split where the azimuth steps back (the "
+                          "models learnt 360-degree layers)" : "");
   if (o.rings) {
-    std::printf("  ring  first point  points  median elevation (deg)  azimuth range (deg)\n");
+    std::printf("  ring  first point  points  median elevation (deg)  azimuth range (deg)  sweep (deg)\n");
     for (std::size_t r = 0; r < s.rings.size(); ++r) {
       const RingInfo& ri = s.rings[r];
-      std::printf("  %4zu  %11zu  %6zu  %22.3f  %8.2f .. %7.2f\n", r, ri.first_point, ri.points, ri.median_elevation_deg,
-                  ri.min_azimuth_deg, ri.max_azimuth_deg);
+      std::printf("  %4zu  %11zu  %6zu  %22.3f  %8.2f .. %7.2f  %11.1f\n", r, ri.first_point, ri.points, ri.median_elevation_deg,
+                  ri.min_azimuth_deg, ri.max_azimuth_deg, ri.sweep_deg);
     }
   }
   if (!o.out.empty()) std::printf("  wrote %s (%zu float32, little-endian)\n", o.out.c_str(), v.ranges.size());

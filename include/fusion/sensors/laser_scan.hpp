@@ -7,13 +7,21 @@
 //        sweeping azimuth once): with a = atan2(y, x) in (-180°, 180°], the sweep direction is the
 //        sign of most small steps between consecutive points (+1 in KITTI: a increases), and a new
 //        ring starts where a jumps by more than kRingWrapDeg against it (KITTI: from ~+180° to ~-180°)
-//        once the current ring has turned at least kMinRingSweepDeg
+//        once the current ring has turned at least kMinRingSweepDeg;
+//        a cropped scan (no ring turned kFullTurnSweepDeg: a camera-field-of-view crop, as in KITTI's
+//        object benchmark) is split again where the azimuth steps back by more than
+//        kCroppedRingBackDeg (modulo 360°, so a crop across the seam stays one ring per laser)
 //     3. the layer: the ring whose median elevation atan2(z, hypot(x, y)) is closest to 0° (default),
 //        or a ring index given by the caller
+//        whose elevations spread (10th to 90th percentile) over more than kMaxLayerElevationSpreadDeg
+//        is points of several lasers (rings not recoverable): refused (mixed_lasers, zeros)
 //     4. bins [3601]: azimuth in [0°, 360°), bin = round(azimuth / 0.1°) in 0..3600; value = mean
 //        horizontal range hypot(x, y) of the layer's points in the bin, 0 where empty
 //
-// Any input gives a result: an empty scan or a missing layer gives a vector of zeros (layer = -1).
+// Any input gives a result: an empty scan or a missing layer gives a vector of zeros (layer = -1);
+// so does a layer of mixed lasers (stats say why). A cropped scan gives its layer's bins, flagged
+// `cropped` with its azimuth coverage: the models were trained on full turns, so the Odometer
+// refuses it (fault laser_cropped) and `fusion prep` warns.
 #pragma once
 
 #include <cstddef>
@@ -33,6 +41,15 @@ inline constexpr double kRingWrapDeg = 90.0;
 // sweep overshoots the ±180° seam by a point or two (seen in simulated scans) jitters across it,
 // and each crossing would otherwise start a ring of one or two points.
 inline constexpr double kMinRingSweepDeg = 10.0;
+// A scan none of whose rings turned this far is cropped (KITTI's full rings turn ~359°; the object
+// benchmark's camera-field-of-view crop leaves ~80-90°; a ring with a gap still turns across it).
+inline constexpr double kFullTurnSweepDeg = 300.0;
+// In a cropped scan a step back by more than this (modulo 360°) starts a ring: each laser starts
+// again at the crop's first azimuth. Steps inside a KITTI ring go back by at most 0.005-0.02°.
+inline constexpr double kCroppedRingBackDeg = 5.0;
+// One laser's points lie within a few degrees of elevation (KITTI's real scan: 10th-90th percentile
+// spread at most 4.4°, close returns off the beam's nominal angle); 64 lasers mixed: ~20°.
+inline constexpr double kMaxLayerElevationSpreadDeg = 8.0;
 
 struct LaserOptions {
   int layer = -1;  // ring index in point order (0 = first ring stored); -1: median elevation closest to 0°
@@ -43,6 +60,7 @@ struct RingInfo {
   std::size_t points = 0;           // kept points in the ring
   double median_elevation_deg = 0;  // mean of the two middle values for an even count
   double min_azimuth_deg = 0, max_azimuth_deg = 0;  // atan2(y, x), (-180, 180]
+  double sweep_deg = 0;             // how far the ring turned (steps modulo 360°, in the sweep direction)
 };
 
 struct LaserStats {
@@ -55,7 +73,11 @@ struct LaserStats {
   bool layer_auto = true;          // chosen by median elevation
   double layer_median_elevation_deg = 0.0;
   std::size_t layer_points = 0;
+  double layer_elevation_spread_deg = 0.0;  // 10th to 90th percentile of the layer's elevations
   std::size_t bins_filled = 0;
+  bool cropped = false;            // no ring turned kFullTurnSweepDeg: rings split at back-steps
+  double coverage_deg = 0.0;       // the largest ring sweep: the azimuth the scan covers
+  bool mixed_lasers = false;       // the layer's elevations spread beyond kMaxLayerElevationSpreadDeg: refused
 };
 
 struct LaserVector {
@@ -72,7 +94,7 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
 // ranges all zero, layer -1, and the Result says why. Memory: ~40 bytes per point of capacity.
 class LaserPreprocessor {
  public:
-  enum class Result { ok, too_many_points, too_many_rings, wrong_output_size };
+  enum class Result { ok, too_many_points, too_many_rings, wrong_output_size, mixed_lasers };
   explicit LaserPreprocessor(std::size_t max_points = 262144, std::size_t max_rings = 256);
 
   // points [N][4] -> ranges [kLaserBins] (any other size: wrong_output_size).
@@ -80,6 +102,7 @@ class LaserPreprocessor {
   // Of the last run; `rings` holds at most max_rings + 1 entries.
   const LaserStats& stats() const { return stats_; }
   std::size_t max_points() const { return max_points_; }
+  std::size_t max_rings() const { return max_rings_; }
 
   struct KeptPoint {
     std::size_t index;     // in the scan
@@ -89,10 +112,13 @@ class LaserPreprocessor {
   };
 
  private:
+  Result split_rings(bool cropped) noexcept;
+
   std::size_t max_points_, max_rings_;
   std::vector<KeptPoint> kept_;
   std::vector<double> elevations_;
   std::vector<std::size_t> ring_start_;
+  std::vector<double> ring_sweep_;
   std::vector<double> sum_;
   std::vector<std::uint32_t> count_;
   LaserStats stats_;
