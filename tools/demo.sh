@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # The project's main command (README): installs what it needs, builds, generates a short synthetic
-# KITTI-format sequence (`fusion sim`, a procedural drive in a world none of the training sequences
-# saw), checks the shipped fusion model against PyTorch on its golden frames, runs it over the
+# KITTI-format sequence (`fusion sim` along tools/demo_drive.py's scripted drive: turns both ways, a
+# 3 s stop, speed changes; in a world none of the training sequences saw), checks the shipped fusion model against PyTorch on its golden frames, runs it over the
 # sequence through the embedding API (`fusion run`: pre-processing, inference, pose integration,
 # latency; the shipped laser and camera models as fallbacks) in fp32 and, where the CPU has
-# AVX512_BF16, in bf16, runs the ICP scan-matching baseline beside it, scores both (`fusion eval`)
-# and writes the trajectory and per-frame plots (tools/plot.py).
+# AVX512_BF16, in bf16, runs the shipped laser and camera models alone and the ICP scan-matching
+# baseline beside it, scores them (`fusion eval`) and writes the trajectory and per-frame plots
+# (tools/plot.py), where each model and ICP can be seen deviating through the turns and the stop.
 # Everything is written under out/demo/.
 #   FUSION_DEMO_FRAMES  frames to generate (default 300)
 set -euo pipefail
@@ -21,9 +22,10 @@ frames=${FUSION_DEMO_FRAMES:-300}
 mkdir -p "$out"
 
 echo
-echo "=== a synthetic KITTI-format sequence: $frames frames, 16 laser rings ==="
+echo "=== a synthetic KITTI-format sequence: $frames frames, 16 laser rings, turns, a stop, speed changes ==="
 rm -rf "$out/kitti"
-"$fusion" sim --out "$out/kitti" --sequence 0 --seed 7 --frames "$frames" --rings 16 --noise 0
+python3 tools/demo_drive.py "$out/demo_drive.txt" "$frames"
+"$fusion" sim --out "$out/kitti" --sequence 0 --seed 7 --poses "$out/demo_drive.txt" --rings 16 --noise 0
 seq="$out/kitti/sequences/00"
 
 echo
@@ -45,6 +47,12 @@ if "$fusion" info "$weights/fusion-v1-fusion.fwt" | grep -q "bf16 precision (AVX
 fi
 
 echo
+echo "=== the shipped single-sensor models alone (what fusion is compared with) ==="
+"$fusion" run "$weights/fusion-v1-laser.fwt" "$seq" --out "$out/run_laser"
+"$fusion" run "$weights/fusion-v1-camera.fwt" "$seq" --out "$out/run_camera"
+runs+=(laser="$out/run_laser" camera="$out/run_camera")
+
+echo
 echo "=== the classical baseline: point-to-line ICP on the same laser layer ==="
 "$fusion" run icp "$seq" --out "$out/run_icp"
 runs+=(icp="$out/run_icp")
@@ -53,6 +61,10 @@ echo
 echo "=== fusion eval: the shipped fusion model, then ICP; the oracle column is the floor of any planar estimator ==="
 "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_f32/poses.txt"
 "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_icp/poses.txt"
+for kind in laser camera; do
+  echo "--- the shipped $kind model alone ---"
+  "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_$kind/poses.txt"
+done
 
 echo
 echo "=== plots ==="
