@@ -11,6 +11,7 @@ add_library(fusion_engine
   kernels/conv2d.cpp
   kernels/linear.cpp
   kernels/avg_pool.cpp
+  kernels/worker_pool.cpp
   weights/crc32.cpp
   weights/half.cpp
   weights/weight_file.cpp
@@ -30,7 +31,8 @@ set_target_properties(fusion_engine PROPERTIES EXPORT_NAME engine)
 target_include_directories(fusion_engine
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(fusion_engine PUBLIC OpenMP::OpenMP_CXX)
+find_package(Threads REQUIRED)
+target_link_libraries(fusion_engine PUBLIC OpenMP::OpenMP_CXX Threads::Threads)
 # xsimd is header-only; its CMake target drags in an xtl link flag that Debian does not ship as a library.
 target_include_directories(fusion_engine SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
 

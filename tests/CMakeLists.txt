@@ -6,6 +6,7 @@ add_executable(fusion_tests
   test_main.cpp
   test_cpu_features.cpp
   test_conv2d.cpp
+  test_worker_pool.cpp
   test_linear_pool_sigmoid.cpp
   test_ordinal.cpp
   test_weight_file.cpp
@@ -15,7 +16,7 @@ target_include_directories(fusion_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(fusion_tests PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest)
 
-add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*)
+add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*,worker pool*)
 add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
 add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16*)
 # The shipped models (weights/): the engine against PyTorch on their golden frames (two frame pairs

@@ -6,7 +6,8 @@
 //   for output pixel (ho, wo) and kernel row kh the K-slice is KW * Cin contiguous floats at
 //   input.pixel(ho * sh + kh - ph, wo * sw - pw), so the input view needs ph rows and pw columns of
 //   zero border around it. Bias and activation are fused into the store.
-//   Work is split over threads as (N tile, M tile) pairs, N-major, statically.
+//   Work is split over threads as (N tile, M tile) pairs, N-major, in chunks claimed dynamically
+//   (parallel_blocks.hpp).
 #pragma once
 
 #include <cstddef>

@@ -1,29 +1,29 @@
-// Splitting [0, total) into one contiguous block per thread, the way every operator threads.
+// Splitting [0, total) over the calling thread's WorkerPool, the way every operator threads.
 //
-// One thread: a plain call, no OpenMP region (a serialised region allocates its team each time).
-// Several: always the full team, block t = [total·t/n, total·(t+1)/n); a constant team size lets
-// libgomp reuse its team, so a frame loop allocates nothing, and which thread computes an item
-// never changes its arithmetic.
+// One thread: a plain call. Several: [0, total) is cut into up to kChunksPerThread chunks per thread
+// (contiguous, in order), claimed dynamically by whichever thread of the pool is running
+// (worker_pool.hpp): a worker that another process keeps off its core leaves its share to the
+// others instead of stalling the layer. Items are independent, so which thread computes an item
+// never changes its arithmetic (1 and 2 threads are bit-identical, ctest golden / odometer).
 #pragma once
-
-#include <omp.h>
 
 #include <cstddef>
 
+#include "fusion/kernels/worker_pool.hpp"
+
 namespace fusion {
+
+inline constexpr std::size_t kChunksPerThread = 8;
 
 template <class Fn>  // Fn: void(std::size_t begin, std::size_t end)
 void parallel_blocks(int threads, std::size_t total, const Fn& fn) {
-  if (threads <= 1) {
+  if (threads <= 1 || total <= 1) {
     fn(std::size_t{0}, total);
     return;
   }
-#pragma omp parallel num_threads(threads)
-  {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t n = static_cast<std::size_t>(omp_get_num_threads());
-    fn(total * t / n, total * (t + 1) / n);
-  }
+  auto body = [](void* ctx, std::size_t begin, std::size_t end) { (*static_cast<const Fn*>(ctx))(begin, end); };
+  WorkerPool::for_this_thread(threads).run(total, std::size_t(threads) * kChunksPerThread, body,
+                                           const_cast<Fn*>(&fn));
 }
 
 }  // namespace fusion

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The frame beside a busy neighbour: fusion_bench's whole-frame tier (frame/<isa>/threads:T, paper
+# size, fp32) quiet and with a CPU-bound process started by this script on the same cores, at nice 0
+# and at nice 19, for 1 and 2 threads; one or more engine builds side by side (e.g. before and after
+# a threading change), alternated in every round. Prints the raw rounds and, per case, the median
+# over rounds (robust to one noisy round) of each round's mean ms per frame.
+#   bench/contention.sh [NAME=FUSION_BENCH ...]   (default: engine=build/bench/fusion_bench)
+#   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
+#   FUSION_CONTENTION_SECONDS (1.0: google-benchmark min time per measurement)
+# The neighbour is a shell busy loop, one process (the ECU case: a logger or a planner waking up);
+# it is stopped after each measurement. Benchmarks measure; nothing here passes or fails.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+engines=("$@")
+[ ${#engines[@]} -eq 0 ] && engines=(engine=build/bench/fusion_bench)
+rounds=${FUSION_CONTENTION_ROUNDS:-3}
+seconds=${FUSION_CONTENTION_SECONDS:-1.0}
+isa=${FUSION_CONTENTION_ISA:-$(grep -qw avx512f /proc/cpuinfo && echo avx512 || echo avx2)}
+for e in "${engines[@]}"; do
+  [ -x "${e#*=}" ] || { echo "$0: ${e#*=}: expected a fusion_bench binary (NAME=PATH), found none" >&2; exit 2; }
+done
+out=$(mktemp)
+trap 'rm -f "$out"; [ -n "${busy:-}" ] && kill "$busy" 2>/dev/null || true' EXIT
+
+measure() {  # NAME BINARY THREADS -> mean ms per frame
+  "$2" --benchmark_filter="^frame/$isa/threads:$3/" --benchmark_min_time="$seconds" --benchmark_format=json 2>/dev/null |
+    /usr/bin/python3 -c 'import json,sys; print("%.2f" % json.load(sys.stdin)["benchmarks"][0]["real_time"])'
+}
+
+echo "round condition threads engine ms" > "$out"
+for round in $(seq 1 "$rounds"); do
+  for condition in quiet nice0 nice19; do
+    busy=
+    case $condition in
+      nice0) bash -c 'while :; do :; done' & busy=$! ;;
+      nice19) nice -n 19 bash -c 'while :; do :; done' & busy=$! ;;
+    esac
+    for threads in 1 2; do
+      for e in "${engines[@]}"; do
+        ms=$(measure "${e%%=*}" "${e#*=}" "$threads")
+        echo "$round $condition $threads ${e%%=*} $ms" | tee -a "$out"
+      done
+    done
+    [ -n "$busy" ] && { kill "$busy"; wait "$busy" 2>/dev/null || true; }
+    busy=
+  done
+done
+/usr/bin/python3 - "$out" "$isa" <<'PY'
+import collections, statistics, sys
+rows = [l.split() for l in open(sys.argv[1]).read().splitlines()[1:]]
+cases = collections.OrderedDict()
+for rnd, cond, threads, name, ms in rows:
+    cases.setdefault((cond, threads), collections.OrderedDict()).setdefault(name, []).append(float(ms))
+names = list(next(iter(cases.values())).keys())
+print(f"\nframe/{sys.argv[2]}, paper size fp32, mean ms per frame, median of {len(next(iter(next(iter(cases.values())).values())))} rounds")
+print(f"{'neighbour':10s} {'threads':>7s} " + " ".join(f"{n:>14s}" for n in names))
+for (cond, threads), per in cases.items():
+    print(f"{cond:10s} {threads:>7s} " + " ".join(f"{statistics.median(per[n]):14.2f}" for n in names))
+PY

@@ -1,0 +1,135 @@
+// WorkerPool (see worker_pool.hpp): one atomic ticket to claim chunks, spin-then-block waits.
+#include "fusion/kernels/worker_pool.hpp"
+
+#include <linux/futex.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <climits>
+#include <memory>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
+namespace fusion {
+
+namespace {
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#endif
+}
+
+// A 4-byte std::atomic is its value (static_assert below), so its address is a futex word.
+static_assert(sizeof(std::atomic<std::uint32_t>) == 4);
+void futex_wait(const std::atomic<std::uint32_t>& word, std::uint32_t old) {
+  syscall(SYS_futex, reinterpret_cast<const std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, old, nullptr, nullptr, 0);
+}
+void futex_wake_all(const std::atomic<std::uint32_t>& word) {
+  syscall(SYS_futex, reinterpret_cast<const std::uint32_t*>(&word), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
+}
+
+// Spins while `word` equals `old` for up to kSpinMicroseconds, then blocks until it changes.
+// `waiters` counts the threads that may be blocked, so that a store with no one blocked skips the
+// wake-up syscall (both sides seq_cst: the waiter's increment is ordered before its re-check, the
+// storer's store before its read of the count).
+void spin_then_wait(const std::atomic<std::uint32_t>& word, std::uint32_t old, std::atomic<int>& waiters) {
+  using clock = std::chrono::steady_clock;
+  const auto deadline = clock::now() + std::chrono::microseconds(WorkerPool::kSpinMicroseconds);
+  for (unsigned i = 1;; ++i) {
+    if (word.load(std::memory_order_acquire) != old) return;
+    cpu_relax();
+    if ((i & 63) == 0 && clock::now() >= deadline) break;
+  }
+  waiters.fetch_add(1, std::memory_order_seq_cst);
+  while (word.load(std::memory_order_seq_cst) == old) futex_wait(word, old);  // returns on a wake, a change or EINTR
+  waiters.fetch_sub(1, std::memory_order_relaxed);
+}
+
+void wake_waiters(const std::atomic<std::uint32_t>& word, const std::atomic<int>& waiters) {
+  if (waiters.load(std::memory_order_seq_cst) > 0) futex_wake_all(word);
+}
+
+}  // namespace
+
+WorkerPool::WorkerPool(int threads) : threads_(threads < 1 ? 1 : threads) {
+  workers_.reserve(std::size_t(threads_ - 1));
+  // Workers start from generation 0, whenever their thread actually starts: a job (or the stop)
+  // published before that is then seen at once, not waited past.
+  for (int i = 1; i < threads_; ++i) workers_.emplace_back([this] { worker_loop(); });
+}
+
+WorkerPool::~WorkerPool() {
+  stop_.store(true, std::memory_order_seq_cst);
+  generation_.fetch_add(1, std::memory_order_seq_cst);
+  wake_waiters(generation_, generation_waiters_);
+  for (std::thread& t : workers_) t.join();
+}
+
+WorkerPool& WorkerPool::for_this_thread(int threads) {
+  thread_local std::unique_ptr<WorkerPool> pool;
+  if (!pool || pool->threads() != threads) {
+    pool.reset();
+    pool = std::make_unique<WorkerPool>(threads);
+  }
+  return *pool;
+}
+
+bool WorkerPool::run_chunks(std::uint32_t generation) noexcept {
+  bool ran = false;
+  for (;;) {
+    std::uint64_t t = ticket_.load(std::memory_order_acquire);
+    for (;;) {
+      if (std::uint32_t(t >> 32) != generation) return ran;  // another job now: not ours to claim
+      if ((t & 0xffffffffu) >= chunks_) return ran;           // every chunk is claimed
+      if (ticket_.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel, std::memory_order_acquire)) break;
+    }
+    const std::size_t c = std::size_t(t & 0xffffffffu);
+    const std::size_t total = total_, chunks = chunks_;
+    body_(ctx_, total * c / chunks, total * (c + 1) / chunks);
+    ran = true;
+    if (chunks_done_.fetch_add(1, std::memory_order_seq_cst) + 1 == std::uint32_t(chunks)) wake_waiters(chunks_done_, done_waiters_);
+  }
+}
+
+void WorkerPool::worker_loop() {
+  std::uint32_t seen = 0;
+  for (;;) {
+    spin_then_wait(generation_, seen, generation_waiters_);
+    if (stop_.load(std::memory_order_acquire)) return;
+    seen = generation_.load(std::memory_order_acquire);
+    run_chunks(seen);
+  }
+}
+
+void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx) noexcept {
+  if (total == 0) return;
+  if (chunks > total) chunks = total;
+  if (chunks < 1) chunks = 1;
+  if (chunks > 0xffffffffu) chunks = 0xffffffffu;  // the ticket's chunk field
+  if (threads_ <= 1 || chunks == 1) {
+    body(ctx, 0, total);
+    return;
+  }
+  const std::uint32_t generation = generation_.load(std::memory_order_relaxed) + 1;
+  body_ = body;
+  ctx_ = ctx;
+  total_ = total;
+  chunks_ = chunks;
+  chunks_done_.store(0, std::memory_order_relaxed);
+  ticket_.store(std::uint64_t(generation) << 32, std::memory_order_release);
+  generation_.store(generation, std::memory_order_seq_cst);
+  wake_waiters(generation_, generation_waiters_);
+  run_chunks(generation);
+  // The chunks claimed by workers: wait for the last one (spin, then block).
+  for (;;) {
+    const std::uint32_t done = chunks_done_.load(std::memory_order_acquire);
+    if (done == std::uint32_t(chunks)) return;
+    spin_then_wait(chunks_done_, done, done_waiters_);
+  }
+}
+
+}  // namespace fusion

@@ -1,0 +1,101 @@
+// WorkerPool and parallel_blocks (worker_pool.hpp): every item runs exactly once for any total,
+// chunk count and team size; thousands of back-to-back jobs (the generation protocol); a chunk whose
+// thread stalls leaves every other chunk to the rest of the team (dynamic claiming: with a fixed
+// half per thread this test would wait out its 10 s guard and fail); one pool per calling thread.
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include "fusion/kernels/parallel_blocks.hpp"
+#include "fusion/kernels/worker_pool.hpp"
+
+using namespace fusion;
+
+TEST_CASE("worker pool: every item exactly once, any total, chunk count and team size") {
+  for (int threads : {1, 2, 3, 4}) {
+    WorkerPool pool(threads);
+    for (std::size_t total : {1u, 2u, 7u, 64u, 1000u})
+      for (std::size_t chunks : {1u, 2u, 5u, 16u, 5000u}) {
+        CAPTURE(threads);
+        CAPTURE(total);
+        CAPTURE(chunks);
+        std::vector<std::atomic<int>> hits(total);
+        auto body = [](void* ctx, std::size_t b, std::size_t e) {
+          auto& h = *static_cast<std::vector<std::atomic<int>>*>(ctx);
+          for (std::size_t i = b; i < e; ++i) h[i].fetch_add(1);
+        };
+        pool.run(total, chunks, body, &hits);
+        std::size_t wrong = 0;
+        for (auto& h : hits) wrong += h.load() != 1;
+        CHECK(wrong == 0);
+      }
+  }
+}
+
+TEST_CASE("worker pool: 20000 back-to-back jobs, each complete when run returns") {
+  WorkerPool pool(2);
+  std::atomic<std::size_t> sum{0};
+  auto body = [](void* ctx, std::size_t b, std::size_t e) { static_cast<std::atomic<std::size_t>*>(ctx)->fetch_add(e - b); };
+  for (std::size_t job = 0; job < 20000; ++job) {
+    sum.store(0);
+    pool.run(3 + job % 5, 4, body, &sum);
+    REQUIRE(sum.load() == 3 + job % 5);
+  }
+}
+
+TEST_CASE("worker pool: a stalled thread's unclaimed chunks are taken by the others") {
+  for (int threads : {2, 3}) {
+    CAPTURE(threads);
+    WorkerPool pool(threads);
+    struct Ctx {
+      std::atomic<int> done{0};
+      std::atomic<bool> timed_out{false};
+    } ctx;
+    constexpr std::size_t kChunks = 16;
+    auto body = [](void* p, std::size_t b, std::size_t) {
+      Ctx& c = *static_cast<Ctx*>(p);
+      if (b == 0) {  // chunk 0 stalls its thread until every other chunk is done (10 s guard)
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+        while (c.done.load() < int(kChunks) - 1)
+          if (std::chrono::steady_clock::now() > deadline) {
+            c.timed_out = true;
+            break;
+          }
+      } else {
+        c.done.fetch_add(1);
+      }
+    };
+    pool.run(kChunks, kChunks, body, &ctx);
+    CHECK_FALSE(ctx.timed_out.load());
+    CHECK(ctx.done.load() == int(kChunks) - 1);
+  }
+}
+
+TEST_CASE("worker pool: parallel_blocks covers the range; one pool per calling thread") {
+  for (int threads : {1, 2, 4}) {
+    std::vector<int> hits(777, 0);
+    parallel_blocks(threads, hits.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) ++hits[i];  // chunks are disjoint: no race
+    });
+    std::size_t wrong = 0;
+    for (int h : hits) wrong += h != 1;
+    CHECK(wrong == 0);
+  }
+  WorkerPool* a = nullptr;
+  WorkerPool* b = nullptr;
+  std::atomic<int> ready{0};  // both threads keep their pool until both have one
+  auto get = [&](WorkerPool*& out) {
+    out = &WorkerPool::for_this_thread(2);
+    ready.fetch_add(1);
+    while (ready.load() < 2) std::this_thread::yield();
+  };
+  std::thread t1([&] { get(a); });
+  std::thread t2([&] { get(b); });
+  t1.join();
+  t2.join();
+  CHECK(a != b);
+  CHECK(&WorkerPool::for_this_thread(2) == &WorkerPool::for_this_thread(2));
+}
