@@ -2,9 +2,11 @@
 # The frame beside a busy neighbour: fusion_bench's whole-frame tier (frame/<isa>/threads:T, paper
 # size, fp32) quiet and with a CPU-bound process started by this script on the same cores, at nice 0
 # and at nice 19, for 1 and 2 threads; one or more engine builds side by side (e.g. before and after
-# a threading change), alternated in every round. Prints the raw rounds and, per case, the median
-# over rounds (robust to one noisy round) of each round's mean ms per frame.
-#   bench/contention.sh [NAME=FUSION_BENCH ...]   (default: engine=build/bench/fusion_bench)
+# a threading change) and ONNX Runtime on an ONNX model of the same network (NAME=MODEL.onnx:
+# bench/onnxruntime_peer.js, onnxruntime-node on NODE_PATH as bench/compare_peers.sh installs it),
+# alternated in every round. Prints the raw rounds and, per case, the median over rounds (robust
+# to one noisy round) of each round's mean ms per frame.
+#   bench/contention.sh [NAME=FUSION_BENCH|NAME=MODEL.onnx ...]   (default: engine=build/bench/fusion_bench)
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
 #   FUSION_CONTENTION_SECONDS (1.0: google-benchmark min time per measurement)
 # The neighbour is a shell busy loop, one process (the ECU case: a logger or a planner waking up);
@@ -17,12 +19,17 @@ rounds=${FUSION_CONTENTION_ROUNDS:-3}
 seconds=${FUSION_CONTENTION_SECONDS:-1.0}
 isa=${FUSION_CONTENTION_ISA:-$(grep -qw avx512f /proc/cpuinfo && echo avx512 || echo avx2)}
 for e in "${engines[@]}"; do
-  [ -x "${e#*=}" ] || { echo "$0: ${e#*=}: expected a fusion_bench binary (NAME=PATH), found none" >&2; exit 2; }
+  [ -x "${e#*=}" ] || [[ "${e#*=}" == *.onnx && -f "${e#*=}" ]] ||
+    { echo "$0: ${e#*=}: expected a fusion_bench binary or an .onnx model (NAME=PATH), found none" >&2; exit 2; }
 done
 out=$(mktemp)
 trap 'rm -f "$out"; [ -n "${busy:-}" ] && kill "$busy" 2>/dev/null || true' EXIT
 
-measure() {  # NAME BINARY THREADS -> mean ms per frame
+measure() {  # NAME BINARY|MODEL.onnx THREADS -> mean ms per frame
+  if [[ "$2" == *.onnx ]]; then
+    node bench/onnxruntime_peer.js "$2" "$3" 40 | /usr/bin/python3 -c 'import json,sys; print("%.2f" % json.load(sys.stdin)["mean_ms"])'
+    return
+  fi
   "$2" --benchmark_filter="^frame/$isa/threads:$3/" --benchmark_min_time="$seconds" --benchmark_format=json 2>/dev/null |
     /usr/bin/python3 -c 'import json,sys; print("%.2f" % json.load(sys.stdin)["benchmarks"][0]["real_time"])'
 }

@@ -41,7 +41,7 @@ def time_frames(fn, frames, warmup=10):
         ms.append((time.perf_counter() - t0) * 1e3)
     ms.sort()
     return {"p50_ms": ms[len(ms) // 2], "p99_ms": ms[min(len(ms) - 1, len(ms) * 99 // 100)], "max_ms": ms[-1],
-            "frames": frames}
+            "mean_ms": sum(ms) / len(ms), "frames": frames}
 
 
 def main():
