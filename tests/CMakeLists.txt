@@ -27,6 +27,9 @@ if(TARGET fusion)
              COMMAND fusion golden ${PROJECT_SOURCE_DIR}/weights/fusion-v1-${kind}.fwt
                      ${PROJECT_SOURCE_DIR}/weights/fusion-v1-${kind}_golden.bin)
   endforeach()
+  add_test(NAME golden_isa_env
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/golden_isa_env.sh $<TARGET_FILE:fusion>
+                   ${PROJECT_SOURCE_DIR}/weights/fusion-v1-laser.fwt ${PROJECT_SOURCE_DIR}/weights/fusion-v1-laser_golden.bin)
 endif()
 add_test(NAME ordinal COMMAND fusion_tests --test-case=*classes and decoding*)
 add_test(NAME all_tests_listed COMMAND fusion_tests)

@@ -34,7 +34,9 @@ void run_golden(const GoldenOptions& o) {
   double worst = 0.0;
   const Precision precision = parse_precision(o.precision);
   j["precision"] = o.precision;
+  const Isa top = selected_isa();  // FUSION_ISA lowers it (and a bogus value is an error), as everywhere
   for (Isa isa : runnable_isas()) {
+    if (static_cast<int>(isa) > static_cast<int>(top)) continue;
     if (precision == Precision::bf16 && isa != Isa::avx512) continue;  // bf16 runs on the AVX-512 path only
     Network net(wf, NetworkOptions{o.threads, true, isa, precision});
     const auto results = compare_golden(net, golden);
