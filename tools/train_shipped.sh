@@ -2,7 +2,10 @@
 # How the shipped models (weights/) were trained, on the caches of tools/make_kitti_split.sh:
 #   stage 1: CNN-Laser on the laser-only caches (the whole of 00 02 03 05 08 09 in two worlds each,
 #            and six procedural drives) and CNN-Cam on the camera caches, at the same time (one
-#            torch thread each: on 2 cores that beats taking turns at 2 threads);
+#            torch thread each: on 2 cores that beats taking turns at 2 threads); the laser run is
+#            36 epochs, then resumed to FUSION_LASER_EXTEND_TO (60) epochs: a warm restart (the cosine
+#            schedule reshaped to span 60, so the rate comes back to 0.35x its peak and decays again),
+#            which is how the shipped laser model got its extra 192k pairs in a later session;
 #   stage 2: the fusion network initialised from both branches, its heads from the laser model's
 #            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model; that
 #            initial model is a best.pt candidate too); the heads trained on the camera caches (they
@@ -20,7 +23,8 @@
 # Config quarter-camera: the paper's network with a quarter of the camera channels, so that the
 # camera trains within a 2-core CPU budget (README "Results").
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
-#   FUSION_LASER_EPOCHS (36) FUSION_CAMERA_EPOCHS (10) FUSION_FUSION_EPOCHS (4) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_LASER_EPOCHS (36) FUSION_LASER_EXTEND_TO (60; 0: no extension) FUSION_CAMERA_EPOCHS (10)
+#   FUSION_FUSION_EPOCHS (4) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -58,7 +62,14 @@ stage() {  # kind epochs threads extra...
 }
 
 start=$(date +%s)
-stage laser "${FUSION_LASER_EPOCHS:-36}" 1 --train $laser_train &
+extend_to=${FUSION_LASER_EXTEND_TO:-60}
+(
+  stage laser "${FUSION_LASER_EPOCHS:-36}" 1 --train $laser_train
+  if [[ $extend_to != 0 ]]; then
+    [[ -f "$runs/laser-first.log" ]] || cp "$runs/laser.log" "$runs/laser-first.log"
+    stage laser "$extend_to" 1 --train $laser_train
+  fi
+) &
 laser_pid=$!
 camera_stop=()
 [[ ${FUSION_CAMERA_STOP_AFTER:-0} != 0 ]] && camera_stop=(--stop-after-epoch "$FUSION_CAMERA_STOP_AFTER")
