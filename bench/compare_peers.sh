@@ -49,7 +49,7 @@ for round in $(seq 1 "$rounds"); do
 import json, sys
 for b in json.load(open(sys.argv[1]))["benchmarks"]:
     kind, isa = b["run_name"].split("/")[:2]
-    print(f"engine_{isa}_{\"bf16\" if kind == \"frame_bf16\" else \"fp32\"} {b[\"real_time\"]:.2f}")' "$work/engine.json")
+    print("engine_%s_%s %.2f" % (isa, "bf16" if kind == "frame_bf16" else "fp32", b["real_time"]))' "$work/engine.json")
   done
 done
 
