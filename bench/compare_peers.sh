@@ -39,7 +39,7 @@ for round in $(seq 1 "$rounds"); do
   for threads in 1 2; do
     r=$(node bench/onnxruntime_peer.js "$work/model.onnx" "$threads" "$frames")
     record "$round onnxruntime $threads $(echo "$r" | /usr/bin/python3 -c 'import json,sys; d=json.load(sys.stdin); print("%.2f %.2f" % (d["mean_ms"], d["p99_ms"]))')"
-    /usr/bin/python3 bench/torch_baseline.py "$ckpt" --threads "$threads" --frames "$frames" --json > "$work/torch.json"
+    PYTHONPATH=tools /usr/bin/python3 bench/torch_baseline.py "$ckpt" --threads "$threads" --frames "$frames" --json > "$work/torch.json"
     record "$round torch_frozen $threads $(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["frozen"]; print("%.2f %.2f" % (d["mean_ms"], d["p99_ms"]))' "$work/torch.json")"
     filter="^frame/.*threads:$threads/"
     [ "$bf16" = 1 ] && filter="^frame(_bf16)?/.*threads:$threads/"

@@ -15,7 +15,7 @@ if [ -z "$ckpt" ]; then
 fi
 /usr/bin/python3 tools/export_weights.py "$ckpt" "$work/model.fwt" > /dev/null
 for round in 1 2; do
-  /usr/bin/python3 bench/torch_baseline.py "$ckpt" --threads 2 --frames 200 --json > "$work/torch_$round.json"
+  PYTHONPATH=tools /usr/bin/python3 bench/torch_baseline.py "$ckpt" --threads 2 --frames 200 --json > "$work/torch_$round.json"
   FUSION_BENCH_WEIGHTS=$work/model.fwt build/bench/fusion_bench --benchmark_filter='^frame(_bf16)?/.*threads:2' \
       --benchmark_repetitions=3 --benchmark_format=json 2>/dev/null > "$work/engine_$round.json"
 done

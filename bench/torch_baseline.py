@@ -17,8 +17,10 @@ import time
 
 import torch
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
-from model import load_checkpoint  # noqa: E402
+try:
+    from fusionpy.model import load_checkpoint
+except ImportError:
+    sys.exit("torch_baseline: cannot import fusionpy (expected PYTHONPATH=tools, as bench/compare_peers.sh sets)")
 
 
 def fold_batchnorm(model):

@@ -1,6 +1,8 @@
 # fusion_tests (doctest), run by ctest in suites; the AVX2 path is also run under
 # `qemu-x86_64 -cpu Haswell` when qemu-user is installed, so no AVX-512 instruction can leak into it.
 find_package(doctest REQUIRED)
+find_package(nlohmann_json REQUIRED)   # support/tiny_config.hpp reads tools/fusionpy/test_configs.json
+set(FUSION_TEST_CONFIGS "${PROJECT_SOURCE_DIR}/tools/fusionpy/test_configs.json")
 
 add_executable(fusion_tests
   test_main.cpp
@@ -13,8 +15,9 @@ add_executable(fusion_tests
   test_golden.cpp
 )
 target_include_directories(fusion_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(fusion_tests PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest)
+target_compile_definitions(fusion_tests PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                           FUSION_TEST_CONFIGS="${FUSION_TEST_CONFIGS}")
+target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest nlohmann_json::nlohmann_json)
 
 add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*,worker pool*)
 add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
@@ -56,9 +59,10 @@ endif()
 # AddressSanitizer owns, so not in a sanitizer build).
 if(NOT FUSION_SANITIZE)
   add_executable(fusion_no_allocation_test test_no_allocation.cpp)
-  target_compile_definitions(fusion_no_allocation_test PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(fusion_no_allocation_test PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                             FUSION_TEST_CONFIGS="${FUSION_TEST_CONFIGS}")
   target_include_directories(fusion_no_allocation_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(fusion_no_allocation_test PRIVATE fusion_engine)
+  target_link_libraries(fusion_no_allocation_test PRIVATE fusion_engine nlohmann_json::nlohmann_json)
   add_test(NAME no_allocation_per_frame COMMAND fusion_no_allocation_test)
 endif()
 

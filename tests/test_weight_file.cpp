@@ -138,7 +138,7 @@ TEST_CASE("each corruption names its field") {
   SUBCASE("missing tensor") {
     auto t = tensors;
     t[1].name = "laser.conv1.bias_renamed";
-    CHECK(contains(error_of(write_weight_file(c, t)), "tensor 'laser.conv1.bias': expected present with shape [4], found missing"));
+    CHECK(contains(error_of(write_weight_file(c, t)), "tensor 'laser.conv1.bias': expected present with shape [8], found missing"));
   }
   SUBCASE("wrong shape") {
     auto t = tensors;
@@ -147,7 +147,7 @@ TEST_CASE("each corruption names its field") {
         x.shape[1] += 1;
         x.values.resize(x.shape[0] * x.shape[1]);
       }
-    CHECK(contains(error_of(write_weight_file(c, t)), "tensor 'camera.fc.weight' shape: expected [8, 16], found [8, 17]"));
+    CHECK(contains(error_of(write_weight_file(c, t)), "tensor 'camera.fc.weight' shape: expected [32, 120], found [32, 121]"));
   }
   SUBCASE("non-finite weight") {
     auto t = tensors;

@@ -7,7 +7,7 @@
 #   1. one process and 2 processes (torchrun --standalone --nproc_per_node 2), 2 epochs each: the
 #      final weights agree within 1e-5 of each tensor's scale, the logged train and val losses,
 #      sigmas, pair counts and learning rates agree, rank 0 alone printed, the checkpoints hold the
-#      plain model's state_dict (tools/model.py's keys and loader) and every rank's RNG state;
+#      plain model's state_dict (tools/fusionpy/model.py's keys and loader) and every rank's RNG state;
 #   2. a 2-process run of 1 epoch resumed under torchrun to epoch 2 ends where the uninterrupted
 #      2-process run does;
 #   3. the gradients of train.train_epoch itself, recorded per global batch by a non-stepping
@@ -58,15 +58,14 @@ cp "$work/res/last.pt" "$work/res_epoch1.pt"
 two --epochs 2 --out "$work/res" --resume > /dev/null 2>&1
 
 
-"$py" - "$work" "$tools" <<'EOF'
+PYTHONPATH="$tools" "$py" - "$work" "$tools" <<'EOF'
 import json, sys
 import torch
 work, tools = sys.argv[1], sys.argv[2]
-sys.path.insert(0, tools)
-from model import FusionV1, load_checkpoint
+from fusionpy.model import FusionV1, load_checkpoint
 TOL = 1e-5
 
-import safe_checkpoint
+from fusionpy import safe_checkpoint
 def ck(p): return safe_checkpoint.load(p)
 def log(d): return [json.loads(l) for l in open(f"{work}/{d}/train_log.jsonl")]
 
@@ -121,10 +120,9 @@ import numpy as np
 import torch
 import torch.distributed as dist
 work, tools = sys.argv[1], sys.argv[2]
-sys.path.insert(0, tools)
 import train
-import training_data as td
-from model import FusionV1
+from fusionpy import training_data as td
+from fusionpy.model import FusionV1
 
 class Recorder:
     """An optimizer that records the gradients and never steps: every batch sees the same weights."""
@@ -175,7 +173,7 @@ if world.main:
     print("gradients and losses: the 2-process step is the 1-process step of the global batch")
 dist.destroy_process_group()
 EOF
-"$py" -m torch.distributed.run "${launch[@]}" "$work/grad_check.py" "$work" "$tools" \
+PYTHONPATH="$tools" "$py" -m torch.distributed.run "${launch[@]}" "$work/grad_check.py" "$work" "$tools" \
   > "$work/grad.out" 2>&1 || { cat "$work/grad.out"; echo "FAIL: the gradient check failed"; exit 1; }
 grep "^batch\|^gradients" "$work/grad.out"
 end=$(date +%s%N)

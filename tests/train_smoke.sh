@@ -45,15 +45,20 @@ train --kind fusion --epochs 1 --out "$work/fusion_init" --init-from "$work/lase
 echo "== fusion with the laser model's heads (--heads-from laser): the initial model is the laser model"
 train --kind fusion --epochs 1 --out "$work/fusion_heads" --init-from "$work/laser/last.pt" \
       "$work/camera/last.pt" --heads-from laser --freeze-branches 2>/dev/null
-"$py" - "$work" "$tools" <<'EOF3'
+echo "== camera warm-started from the 1-epoch camera run (--warm-start): its weights are epoch 0"
+train --kind camera --epochs 1 --out "$work/camera_warm" --warm-start "$work/camera/last.pt" 2>/dev/null
+if train --kind laser --epochs 1 --out "$work/warm_bad" --warm-start "$work/camera/last.pt" 2>"$work/warm_bad.err"; then
+  echo "FAIL: --warm-start with a camera checkpoint for --kind laser was accepted"; exit 1
+fi
+grep -q "field kind: expected 'laser'" "$work/warm_bad.err" || { cat "$work/warm_bad.err"; exit 1; }
+PYTHONPATH="$tools" "$py" - "$work" "$tools" <<'EOF3'
 import sys
 import numpy as np, torch
 work, tools = sys.argv[1], sys.argv[2]
-sys.path.insert(0, tools)
-from model import FusionV1, ModelConfig, load_checkpoint
+from fusionpy.model import FusionV1, ModelConfig, load_checkpoint
 import train
 laser = load_checkpoint(f"{work}/laser/last.pt").eval()
-import safe_checkpoint
+from fusionpy import safe_checkpoint
 ckpt = safe_checkpoint.load(f"{work}/fusion_heads/best.pt")
 fusion = FusionV1(ModelConfig.from_dict(ckpt["config"]), "fusion")
 train.init_from(fusion, [f"{work}/laser/last.pt", f"{work}/camera/last.pt"], "laser")
@@ -66,14 +71,22 @@ with torch.no_grad():
 assert torch.allclose(lr, fr, atol=1e-5) and torch.allclose(lt, ft, atol=1e-5), (lr - fr).abs().max()
 assert ckpt["epoch"] in (0, 1), ckpt["epoch"]     # best.pt: the initial model is a candidate (epoch 0)
 print("heads from the laser model: the fusion model starts with the laser model's logits")
+warm = safe_checkpoint.load(f"{work}/camera_warm/last.pt")
+start = safe_checkpoint.load(f"{work}/camera/last.pt")
+best = safe_checkpoint.load(f"{work}/camera_warm/best.pt")
+if best["epoch"] == 0:   # the warm start itself won on validation: best.pt holds its weights
+    for k, v in start["state_dict"].items():
+        assert torch.equal(best["state_dict"][k], v), k
+assert warm["epoch"] == 1 and any(not torch.equal(warm["state_dict"][k], v)
+                                  for k, v in start["state_dict"].items())
+print(f"warm start: epoch 0 is the starting weights (best.pt epoch {best['epoch']}), then it trains")
 EOF3
 echo "== augmentation: strides from the poses, mirroring"
-"$py" - "$work" "$tools" <<'EOF2'
+PYTHONPATH="$tools" "$py" - "$work" "$tools" <<'EOF2'
 import math, sys
 import numpy as np
 work, tools = sys.argv[1], sys.argv[2]
-sys.path.insert(0, tools)
-import training_data as td
+from fusionpy import training_data as td
 from train import CONFIGS
 cfg = CONFIGS["tiny-channels"]()
 c = td.open_cache(f"{work}/c00", True, True, cfg)
@@ -110,12 +123,11 @@ echo "== export"
 "$py" "$tools/export_weights.py" "$work/fusion_init/best.pt" "$work/fusion_init.fwt" \
       --golden "$work/fusion_init_golden.bin" --golden-cases 1
 
-"$py" - "$work" "$tools" <<'EOF'
+PYTHONPATH="$tools" "$py" - "$work" "$tools" <<'EOF'
 import json, os, sys
 import torch
 work = sys.argv[1]
-sys.path.insert(0, sys.argv[2])
-import safe_checkpoint
+from fusionpy import safe_checkpoint
 def sd(p): return safe_checkpoint.load(p)["state_dict"]
 a, b = sd(f"{work}/laser/last.pt"), sd(f"{work}/laser2/last.pt")
 bad = [k for k in a if not torch.equal(a[k], b[k])]

@@ -2,7 +2,7 @@
 
     /usr/bin/python3 tools/check_weight_file.py FILE.fwt [--golden GOLDEN.bin] [--quiet]
 
-An independent reader (numpy only; it shares no code with tools/model.py or export_weights.py), for
+An independent reader (numpy only; it shares no code with tools/fusionpy/model.py or export_weights.py), for
 cross-checking the C++ reader: every rule of the format is checked (magic, version, CRC-32, sizes,
 alignment, reserved bytes, fields that must be zero for the model kind, tensor names, shapes, dtypes,
 overlap, finiteness) and each failure names the file, the field, what was expected and what was

@@ -15,6 +15,8 @@ Usage: tools/demo_drive.py OUT.txt [FRAMES]   (default 300; the script stretches
 import math
 import sys
 
+from fusionpy import errors
+
 # (frames at 300, speed at the end of the segment in m/s, heading change over the segment in deg)
 SEGMENTS = [
     (20, 8.0, 0.0),      # pull away from rest
@@ -63,7 +65,7 @@ def main() -> None:
         sys.exit(__doc__.strip().splitlines()[-1])
     frames = int(sys.argv[2]) if len(sys.argv) == 3 else 300
     if frames < 50:
-        sys.exit(f"demo_drive: FRAMES: expected >= 50, found {frames}")
+        errors.fail("demo_drive", f"FRAMES: expected >= 50, found {frames}")
     with open(sys.argv[1], "w") as f:
         for x, z, th in poses(frames):
             c, s = math.cos(th), math.sin(th)

@@ -23,9 +23,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from export_weights import engine_tensors  # noqa: E402
-from model import CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, FusionV1, load_checkpoint  # noqa: E402
+from export_weights import engine_tensors
+from fusionpy.model import CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, FusionV1, load_checkpoint
 
 
 class FoldedNetwork(nn.Module):

@@ -3,7 +3,7 @@
     /usr/bin/python3 tools/export_weights.py CHECKPOINT OUT.fwt [--dtype f32|f16]
         [--golden GOLDEN.bin [--golden-cases N] [--seed S]]
 
-Steps: load the checkpoint (tools/model.py format), eval mode; fold every camera BatchNorm (and the
+Steps: load the checkpoint (tools/fusionpy/model.py format), eval mode; fold every camera BatchNorm (and the
 laser BatchNorms of a `laser_batchnorm` model, after folding a `laser_difference_gain` input
 reparametrisation into laser.conv1) into its
 conv in float64 (w' = w * g / sqrt(var + eps), b' = beta - mean * g / sqrt(var + eps)); permute the
@@ -33,9 +33,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE,  # noqa: E402
-                   MODEL_KIND_CODES, FusionV1, ModelConfig, load_checkpoint)
+from fusionpy import errors, training_data as td
+from fusionpy.model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, MODEL_KIND_CODES, FusionV1,
+                            ModelConfig, load_checkpoint)
 
 MAGIC = b"FUSIONWT"
 FORMAT_VERSION = 1
@@ -54,7 +54,7 @@ def align_up(n: int, a: int = ALIGN) -> int:
 
 
 def fail(msg: str) -> None:
-    sys.exit(f"export_weights: {msg}")
+    errors.fail("export_weights", msg)
 
 
 def check_finite(where: str, name: str, t: np.ndarray) -> None:
@@ -205,8 +205,6 @@ def golden_inputs(cfg: ModelConfig, kind: str, cases: int, seed: int):
 def golden_inputs_from_cache(cfg: ModelConfig, kind: str, cases: int, cache_dir: str):
     """The same layout from real pre-processed frames: `cases` pairs evenly spaced over a `fusion
     prep` cache (the frames the engine sees on a sequence)."""
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import training_data as td
     need_s, need_i = kind in ("fusion", "laser"), kind in ("fusion", "camera")
     try:
         cache = td.open_cache(cache_dir, need_s, need_i, cfg)

@@ -9,7 +9,11 @@
 #              FUSION_DRIVE_FRAMES frames (seeds 3000 + d: stops, crawls, sharp turns, highway);
 #   camera     training with images (--camera network: 416x128, what prep makes of a full frame):
 #              FUSION_CAMERA_SEGMENTS segments of FUSION_SEGMENT_FRAMES frames spread along each of
-#              00 02 03 05 08 09 (one world each, seeds 4000 + NN), plus two procedural drives;
+#              00 02 03 05 08 09 (one world each, seeds 4000 + NN), plus two procedural drives of
+#              FUSION_SEGMENT_FRAMES, and FUSION_CAMERA_LONG_DRIVES windows of FUSION_CAMERA_LONG_FRAMES
+#              frames (seeds 4600 + d) cut from 2500-frame procedural drives where they have the most
+#              frames above 1.85 m/frame (tools/drive_window.py): the highway stretches (30-90 s)
+#              that the trajectories lack, 71 % of 01's frames, in a world built around the window;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive;
 #   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN) that no
@@ -20,7 +24,8 @@
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches
-#   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, val-NN, val-drive, test-NN-wW
+#   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D, val-NN, val-drive,
+#          test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /work/data)" >&2
@@ -36,6 +41,8 @@ drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}
 segments=${FUSION_CAMERA_SEGMENTS:-2}
 segment_frames=${FUSION_SEGMENT_FRAMES:-250}
+camera_long_drives=${FUSION_CAMERA_LONG_DRIVES:-6}
+camera_long_frames=${FUSION_CAMERA_LONG_FRAMES:-750}
 test_worlds=${FUSION_TEST_WORLDS:-2}
 threads=${FUSION_SIM_THREADS:-2}
 train_seqs=(00 02 03 05 08 09)
@@ -85,6 +92,19 @@ for part in $parts; do
             done
             for d in 0 1; do
                 one "camera-drive-$d" 60 "$((4500 + d))" "--frames=$segment_frames" network 1
+            done
+            for ((d = 0; d < camera_long_drives; d++)); do   # the window of a 2500-frame drive
+                seg="$root/poses_in/camera-long-$d.txt"        # with the most frames > 1.85 m
+                if [[ ! -f "$seg" ]]; then
+                    rm -rf "$root/sim/drive-$d-poses"
+                    "$fusion" sim --out "$root/sim/drive-$d-poses" --sequence 61 --seed "$((4600 + d))" \
+                        --frames 2500 --count 1 --camera none --rings 1 --quiet > /dev/null
+                    /usr/bin/python3 tools/drive_window.py "$root/sim/drive-$d-poses/poses/61.txt" \
+                        "$camera_long_frames" > "$seg.tmp"
+                    mv "$seg.tmp" "$seg"
+                    rm -rf "$root/sim/drive-$d-poses"
+                fi
+                one "camera-long-$d" 61 "$((4600 + d))" "$seg" network 1
             done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done

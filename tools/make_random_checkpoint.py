@@ -13,7 +13,7 @@ parity tests something to see. Every camera BatchNorm gets NON-TRIVIAL statistic
 tools/train.py trains it (BatchNorm1d after each conv, with such statistics too, and the difference
 input reparametrisation, gain 16), so that both foldings into the laser convs are exercised.
 Deterministic for a given seed.
-The output is the checkpoint format of tools/model.py: {"config", "kind", "state_dict"}.
+The output is the checkpoint format of tools/fusionpy/model.py: {"config", "kind", "state_dict"}.
 """
 
 import argparse
@@ -24,9 +24,7 @@ import sys
 
 import torch
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, MODEL_KINDS,  # noqa: E402
-                   FusionV1, ModelConfig, save_checkpoint)
+from fusionpy.model import CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, MODEL_KINDS, FusionV1, ModelConfig, save_checkpoint
 
 
 def randomize(model: FusionV1, seed: int) -> None:

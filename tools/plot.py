@@ -18,10 +18,11 @@ import sys
 
 import numpy as np
 
+from fusionpy import errors
+
 
 def fail(msg: str) -> None:
-    print(f"plot.py: {msg}", file=sys.stderr)
-    sys.exit(2)
+    errors.fail("plot.py", msg, status=2)
 
 
 def read_poses(path: str) -> np.ndarray:

@@ -17,12 +17,14 @@ import sys
 
 import matplotlib
 
+from fusionpy import errors
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
 def fail(msg: str) -> None:
-    sys.exit(f"plot_learning_curves.py: {msg}")
+    errors.fail("plot_learning_curves.py", msg)
 
 
 def read_log(run_dir: str) -> list:
@@ -48,7 +50,7 @@ def read_log(run_dir: str) -> list:
 
 def data_volume(run_dir: str, rows: list) -> int:
     """Distinct training pairs of the run: its --max-pairs when set, else pairs per pass."""
-    import safe_checkpoint  # only for --volume (imports torch)
+    from fusionpy import safe_checkpoint  # only for --volume (imports torch)
     try:
         ckpt = safe_checkpoint.load(os.path.join(run_dir, "last.pt"))
     except safe_checkpoint.CheckpointError as e:

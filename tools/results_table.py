@@ -13,6 +13,8 @@ import json
 import os
 import sys
 
+from fusionpy import errors
+
 LABELS = {"fusion": "CNN-Fusion (shipped)", "fusion_bf16": "CNN-Fusion, bf16", "laser": "CNN-Laser (shipped)",
           "camera": "CNN-Cam (shipped)", "icp": "ICP baseline (point-to-line)"}
 # spec §9: t_rel %, r_rel deg/100 m (CNN-Fusion); sigma_r deg / sigma_t m per model.
@@ -23,8 +25,7 @@ PAPER_SIGMA = {"01": {"camera": (0.09, 0.30), "laser": (0.30, 0.33), "fusion": (
 
 
 def fail(msg: str) -> None:
-    print(f"results_table.py: {msg}", file=sys.stderr)
-    sys.exit(2)
+    errors.fail("results_table.py", msg, status=2)
 
 
 def load(path: str) -> dict:

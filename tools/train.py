@@ -1,4 +1,4 @@
-"""Train fusion-v1 (tools/model.py) on `fusion prep` caches: CNN-Laser, CNN-Cam, or the fusion model.
+"""Train fusion-v1 (tools/fusionpy/model.py) on `fusion prep` caches: CNN-Laser, CNN-Cam, or the fusion model.
 
     /usr/bin/python3 tools/train.py --kind fusion|laser|camera --config paper|quarter-camera|tiny-channels \
         --train DIR [DIR ...] --val DIR [DIR ...] --out OUT [--epochs E] [--epoch-pairs P]
@@ -6,6 +6,7 @@
         [--weight-decay 1e-4] [--laser-batchnorm on|off] [--laser-difference-gain 16] [--dropout 0.1] [--beta 10]
         [--augment [--strides 1 2]] [--max-pairs N] [--max-val-pairs N] [--seed S] [--threads 2] [--device auto]
         [--init-from LASER.pt CAMERA.pt [--heads-from laser|camera] [--freeze-branches]] [--resume [CKPT]]
+        [--warm-start CKPT]
     /usr/bin/python3 tools/train.py --benchmark STEPS --kind K --config C [--batch-size B]
 
 Loss L = BCE_t + beta * BCE_r over the ordinal targets of spec §6 (model.fusion_loss). The recipe
@@ -13,12 +14,12 @@ Loss L = BCE_t + beta * BCE_r over the ordinal targets of spec §6 (model.fusion
 (folded at export) and a difference input folded into conv1, beta 10, head dropout 0.1, AdamW at batch 32
 with a linear warm-up and a cosine decay over the run, frame
 strides 1 and 2 and mirroring, no stride-0 copies. The split is by sequence: each --train / --val
-DIR is one cache folder (tools/training_data.py). The paper's two stages: train a laser and a camera
+DIR is one cache folder (tools/fusionpy/training_data.py). The paper's two stages: train a laser and a camera
 model, then `--kind fusion --init-from LASER.pt CAMERA.pt` copies their branches into the fusion
 model (the heads stay random unless --heads-from).
 
 Every epoch (one pass, or --epoch-pairs pairs) writes OUT/last.pt and, when the validation loss
-improves, OUT/best.pt: the checkpoint format of tools/model.py ({config, kind, state_dict}, so
+improves, OUT/best.pt: the checkpoint format of tools/fusionpy/model.py ({config, kind, state_dict}, so
 tools/export_weights.py reads them) plus optimizer, epoch, RNG state, history and the run's options,
 so `--resume` continues exactly (the shuffle and the learning rate depend only on seed, epoch and
 pairs seen; dropout's RNG state is restored). One JSON line per epoch goes to OUT/train_log.jsonl:
@@ -74,11 +75,8 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import torch  # noqa: E402
 import torch.distributed as dist  # noqa: E402
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from model import (FusionV1, ModelConfig, decode, fusion_loss, load_checkpoint,  # noqa: E402
-                   ordinal_bce)
-import safe_checkpoint  # noqa: E402
-import training_data as td  # noqa: E402
+from fusionpy import errors, safe_checkpoint, training_data as td  # noqa: E402
+from fusionpy.model import FusionV1, ModelConfig, decode, fusion_loss, load_checkpoint, ordinal_bce  # noqa: E402
 
 CHECKPOINT_TRAIN_VERSION = 1
 
@@ -119,7 +117,7 @@ RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, 
 
 
 def fail(msg: str) -> None:
-    sys.exit(f"train: {msg}")
+    errors.fail("train", msg)
 
 
 def uses(kind: str):
@@ -389,7 +387,7 @@ def restore_rng(ckpt: dict, device, world: World, seed: int) -> None:
 
 def save_training_checkpoint(path: str, model, opt, epoch: int, best: float, history: list,
                              run: dict, device, rng_ranks=None) -> None:
-    """model: the plain module (never the DDP wrapper), so state_dict keys are tools/model.py's.
+    """model: the plain module (never the DDP wrapper), so state_dict keys are tools/fusionpy/model.py's.
     rng_ranks: under torchrun, gather_rng's list (saved as "rng_ranks"; "rng" stays rank 0's)."""
     state = {k: v.detach().cpu() for k, v in model.state_dict().items()}
     blob = {"config": dataclasses.asdict(model.cfg), "kind": model.kind, "state_dict": state,
@@ -405,6 +403,23 @@ def save_training_checkpoint(path: str, model, opt, epoch: int, best: float, his
 def branch_fields(cfg: ModelConfig, branch: str) -> dict:
     d = dataclasses.asdict(cfg)
     return {k: v for k, v in d.items() if k.startswith(branch + "_")}
+
+
+def warm_start(model: FusionV1, path: str) -> None:
+    """Copy every weight of a checkpoint of the same kind and config into a new run's model."""
+    try:
+        m = load_checkpoint(path)
+    except (OSError, RuntimeError, ValueError, KeyError) as e:
+        fail(f"--warm-start {path}: cannot load the checkpoint: {e}")
+    if m.kind != model.kind:
+        fail(f"--warm-start {path}: field kind: expected {model.kind!r} (--kind), found {m.kind!r}")
+    want, found = dataclasses.asdict(model.cfg), dataclasses.asdict(m.cfg)
+    diff = [k for k in want if k != "dropout" and want[k] != found.get(k)]
+    if diff:
+        k = diff[0]
+        fail(f"--warm-start {path}: config field {k}: expected {want[k]} (this run's --config and "
+             f"options), found {found.get(k)}")
+    model.load_state_dict(m.state_dict(), strict=True)
 
 
 def init_from(model: FusionV1, paths, heads_from: str = "none") -> None:
@@ -496,7 +511,7 @@ def parse_args(argv=None):
     ap.add_argument("--beta", type=float, default=None, help="L = BCE_t + beta * BCE_r (default 10; the paper's Eq. 4 leaves beta open)")
     ap.add_argument("--augment", action="store_true", default=None,
                     help="training pairs at frame strides --strides (motion from the cache's poses) and "
-                         "mirrored with probability 1/2 (training_data.py)")
+                         "mirrored with probability 1/2 (fusionpy/training_data.py)")
     ap.add_argument("--strides", type=int, nargs="+", default=None, metavar="K",
                     help="frame strides of --augment, each >= 1 (default 1 2)")
     ap.add_argument("--max-pairs", type=int, default=None,
@@ -508,6 +523,9 @@ def parse_args(argv=None):
     ap.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda, cuda:N")
     ap.add_argument("--init-from", nargs=2, metavar=("LASER.pt", "CAMERA.pt"),
                     help="fusion only: initialise the branches from single-sensor checkpoints")
+    ap.add_argument("--warm-start", metavar="CKPT", default=None,
+                    help="start from the weights of CKPT (same kind and config: a model trained on less "
+                         "data) with a new optimiser and schedule; it is validated first, as epoch 0")
     ap.add_argument("--freeze-branches", action="store_true", default=None,
                     help="with --init-from: train the heads only (branches and their BatchNorm fixed)")
     ap.add_argument("--resume", nargs="?", const="", default=None, metavar="CKPT",
@@ -654,9 +672,9 @@ def train_main(argv=None) -> None:
             if key not in ckpt:
                 fail(f"--resume: {rpath}: checkpoint lacks the key {key!r} (expected a tools/train.py "
                      f"checkpoint with optimizer/epoch/rng/run/history; found {sorted(ckpt)})")
-        if args.init_from and world.main:
-            print("train: --resume: ignoring --init-from (the weights come from the checkpoint)",
-                  file=sys.stderr)
+        if (args.init_from or args.warm_start) and world.main:
+            print("train: --resume: ignoring --init-from / --warm-start (the weights come from the "
+                  "checkpoint)", file=sys.stderr)
     elif os.path.exists(last_path):
         fail(f"--out {args.out}: {last_path} exists (expected a new folder; pass --resume to continue)")
     run = resolve_run(args, ckpt["run"] if ckpt else None)
@@ -674,6 +692,8 @@ def train_main(argv=None) -> None:
         fail(f"--heads-from {run['heads_from']}: expected together with --init-from")
     if not run["train"] or not run["val"]:
         fail("--train and --val: expected one or more cache folders each")
+    if args.warm_start and args.init_from:
+        fail("--warm-start: expected without --init-from (it sets all the weights)")
     if args.init_from and run["kind"] != "fusion":
         fail(f"--init-from: expected --kind fusion, found --kind {run['kind']}")
     if run["freeze_branches"] and not (args.init_from or ckpt):
@@ -722,6 +742,9 @@ def train_main(argv=None) -> None:
         model.load_state_dict(ckpt["state_dict"], strict=True)
     elif args.init_from:
         init_from(model, args.init_from, run["heads_from"])
+    elif args.warm_start:
+        warm_start(model, args.warm_start)
+    warm = bool(args.warm_start) and not ckpt
     model.to(device)
     if run["freeze_branches"]:
         for name in ("laser", "camera"):
@@ -763,15 +786,16 @@ def train_main(argv=None) -> None:
         print(f"nothing to do: the checkpoint is at epoch {start}, --epochs is {args.epochs}")
         return
 
-    if start == 0 and run["heads_from"] != "none":
-        # The initial model is the single-sensor model (--heads-from): it is a candidate too, so
-        # that best.pt is never worse on validation than where the fusion stage started.
+    if start == 0 and (run["heads_from"] != "none" or warm):
+        # The initial model is the single-sensor model (--heads-from) or the warm start: it is a
+        # candidate too, so that best.pt is never worse on validation than where the run started.
         va = evaluate(model, val_set, args, 0, device, world)
         best = va["val_loss"]
         rng_ranks = gather_rng(device, world)
         if world.main:
             save_training_checkpoint(best_path, model, opt, 0, best, history, run, device, rng_ranks)
-        print(f"epoch 0 (initial: the {run['heads_from']} model's heads)  val {va['val_loss']:.4f}  "
+        what = "the warm start" if warm else f"the {run['heads_from']} model's heads"
+        print(f"epoch 0 (initial: {what})  val {va['val_loss']:.4f}  "
               f"sigma_r {va['sigma_r_soft_deg']:.4f}/{va['sigma_r_hard_deg']:.4f} deg  "
               f"sigma_t {va['sigma_t_soft_m']:.4f}/{va['sigma_t_hard_m']:.4f} m (soft/hard)  *best", flush=True)
 

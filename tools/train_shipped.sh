@@ -6,7 +6,11 @@
 #            36 epochs, then resumed to FUSION_LASER_EXTEND_TO (60) epochs: a warm restart (the cosine
 #            schedule reshaped to span 60, so the rate comes back to 0.35x its peak and decays again),
 #            which is how the shipped laser model got its extra 192k pairs in a later session;
-#   stage 2: the fusion network initialised from both branches, its heads from the laser model's
+#   stage 1b: CNN-Cam warm-started from stage 1's best (--warm-start) on every camera cache, the
+#            long procedural drives included (their highway frames are the camera's only ones above
+#            1.85 m/frame), FUSION_CAMERA_WARM_EPOCHS (6) epochs at FUSION_CAMERA_WARM_LR (5e-4), two
+#            torch threads; stage 1 saw the first 14 camera caches only (the long drives came later);
+#   stage 2: the fusion network initialised from the laser model and stage 1b's camera model, its heads from the laser model's
 #            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model; that
 #            initial model is a best.pt candidate too); the heads trained on the camera caches (they
 #            hold scans too) with both branches frozen (--freeze-branches): the camera caches are
@@ -44,6 +48,7 @@ caches() {  # PATTERN -> the cache folders matching it
     echo "${found[@]}"
 }
 laser_train=$(caches 'laser-*')
+camera_first=$(caches 'camera-[0-9]*') $(caches 'camera-drive-*')   # stage 1's 14 caches
 camera_train=$(caches 'camera-*')
 val=$(caches 'val-*')
 epoch_pairs=${FUSION_EPOCH_PAIRS:-8000}
@@ -51,14 +56,14 @@ common=(--config "${FUSION_TRAIN_CONFIG:-quarter-camera}" --val $val --device "$
         --seed 0 --augment --epoch-pairs "$epoch_pairs")
 mkdir -p "$runs"
 
-stage() {  # kind epochs threads extra...
-    local kind=$1 epochs=$2 threads=$3
+stage() {  # name epochs threads extra...   (the kind is the name up to a "_": camera_warm is a camera run)
+    local name=$1 epochs=$2 threads=$3
     shift 3
-    local out="$runs/$kind"
+    local out="$runs/$name"
     local resume=()
     [[ -f "$out/last.pt" ]] && resume=(--resume)
-    $py tools/train.py --kind "$kind" --epochs "$epochs" --threads "$threads" --out "$out" "${resume[@]}" \
-        "${common[@]}" "$@" > "$runs/$kind.log" 2>&1
+    $py tools/train.py --kind "${name%%_*}" --epochs "$epochs" --threads "$threads" --out "$out" "${resume[@]}" \
+        "${common[@]}" "$@" > "$runs/$name.log" 2>&1
 }
 
 start=$(date +%s)
@@ -73,16 +78,23 @@ extend_to=${FUSION_LASER_EXTEND_TO:-60}
 laser_pid=$!
 camera_stop=()
 [[ ${FUSION_CAMERA_STOP_AFTER:-0} != 0 ]] && camera_stop=(--stop-after-epoch "$FUSION_CAMERA_STOP_AFTER")
-stage camera "${FUSION_CAMERA_EPOCHS:-10}" 1 --train $camera_train "${camera_stop[@]}" &
+stage camera "${FUSION_CAMERA_EPOCHS:-10}" 1 --train $camera_first "${camera_stop[@]}" &
 camera_pid=$!
 wait $laser_pid
 wait $camera_pid
 echo "stage 1 (laser, camera): $(( $(date +%s) - start )) s"
+warm=()
+[[ -f "$runs/camera_warm/last.pt" ]] || warm=(--warm-start "$runs/camera/best.pt")
+stage camera_warm "${FUSION_CAMERA_WARM_EPOCHS:-6}" 2 --train $camera_train \
+    --lr "${FUSION_CAMERA_WARM_LR:-5e-4}" "${warm[@]}"
+echo "stage 1b (camera, warm start): $(( $(date +%s) - start )) s"
 stage fusion "${FUSION_FUSION_EPOCHS:-4}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
-    --init-from "$runs/laser/best.pt" "$runs/camera/best.pt" --heads-from laser --freeze-branches
+    --init-from "$runs/laser/best.pt" "$runs/camera_warm/best.pt" --heads-from laser --freeze-branches
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
 for kind in fusion laser camera; do
-    $py tools/export_weights.py "$runs/$kind/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 \
+    run_dir=$kind
+    [[ $kind == camera ]] && run_dir=camera_warm
+    $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 \
         --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
 done

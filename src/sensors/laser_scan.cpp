@@ -161,7 +161,8 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
   if (split != Result::ok) return split;
   double coverage = 0.0;
   for (double s : ring_sweep_) coverage = std::max(coverage, s);
-  if (coverage < kFullTurnSweepDeg) {  // no full turn: a cropped scan, split at the back-steps
+  const double full_turn = ring_sweep_.size() == 1 ? kSingleRingFullTurnSweepDeg : kFullTurnSweepDeg;
+  if (coverage < full_turn) {  // no full turn: a cropped scan, split at the back-steps
     st.cropped = true;
     split = split_rings(true);
     if (split != Result::ok) return split;

@@ -179,6 +179,40 @@ TEST_CASE("data/laser: cropped scans (no ring turns a full circle) give their ri
   CHECK(full.stats.coverage_deg > 355.0);
 }
 
+TEST_CASE("data/laser: one ring with no returns behind is not a crop; one ring cropped ahead is") {
+  // The horizontal laser alone on an open highway: nothing within range behind the car, so the
+  // ring runs from -142.5 to +142.5 deg (285 deg, as the simulator's 1-ring scans at 2 m/frame).
+  for (int direction : {1, -1}) {
+    CAPTURE(direction);
+    ScanSpec s;
+    s.elevations_deg = {0.0};
+    s.direction = direction;
+    s.sweep_deg = 285.0;
+    s.start_deg = direction > 0 ? -142.5 : 142.5;
+    s.per_ring = 2850;
+    std::vector<int> ring_of;
+    const std::vector<float> open_road = synthetic_scan(s, &ring_of);
+    const LaserVector v = preprocess_scan(open_road);
+    CHECK_FALSE(v.stats.cropped);
+    CHECK(v.stats.coverage_deg == doctest::Approx(285.0).epsilon(0.01));
+    REQUIRE(v.stats.rings.size() == 1);
+    check_bins_equal(v.ranges, naive_bins(open_road, ring_of, 0));
+    // The same laser cropped to a camera's field of view (+-45 deg) is still a crop.
+    s.sweep_deg = 90.0;
+    s.start_deg = direction > 0 ? -45.0 : 45.0;
+    s.per_ring = 900;
+    const LaserVector crop = preprocess_scan(synthetic_scan(s));
+    CHECK(crop.stats.cropped);
+    CHECK(crop.stats.coverage_deg == doctest::Approx(90.0).epsilon(0.02));
+    // With a second laser (the ground all round), a ring of 285 deg at most is a crop.
+    s.elevations_deg = {-8.0, 0.0};
+    s.sweep_deg = 285.0;
+    s.start_deg = direction > 0 ? -142.5 : 142.5;
+    s.per_ring = 2850;
+    CHECK(preprocess_scan(synthetic_scan(s)).stats.cropped);
+  }
+}
+
 TEST_CASE("data/laser: a scan whose rings cannot be recovered is refused, not binned as one layer") {
   // Lasers over 26 deg of elevation like an HDL-64E's. Points not stored laser by laser (shuffled):
   // "rings" holding every laser.

@@ -14,9 +14,8 @@ import pytest
 import torch
 
 TOOLS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools")
-sys.path.insert(0, TOOLS)
-from export_onnx import FoldedNetwork, example_inputs  # noqa: E402
-from model import FusionV1, ModelConfig, save_checkpoint  # noqa: E402
+from export_onnx import FoldedNetwork, example_inputs
+from fusionpy.model import FusionV1, ModelConfig, save_checkpoint
 
 
 def recipe_model(kind):

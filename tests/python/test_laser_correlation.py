@@ -1,4 +1,4 @@
-"""fusion-v2's correlation trunk (tools/model.py, docs/fusion-v2-proposal.md), PyTorch side only:
+"""fusion-v2's correlation trunk (tools/fusionpy/model.py, docs/fusion-v2-proposal.md), PyTorch side only:
 `correlation1d` against a naive loop (circular shifts, both signs, the 1/C normalisation), the trunk's
 shapes and config checks, and the exporter refusing it (the engine has no correlation kernel).
 Run: /usr/bin/python3 -m pytest tests/python
@@ -13,8 +13,7 @@ import pytest
 import torch
 
 TOOLS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools")
-sys.path.insert(0, TOOLS)
-from model import FusionV1, LaserCNN, ModelConfig, correlation1d, save_checkpoint  # noqa: E402
+from fusionpy.model import FusionV1, LaserCNN, ModelConfig, correlation1d, save_checkpoint
 
 
 def naive_correlation(a, b, radius):

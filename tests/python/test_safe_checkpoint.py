@@ -1,4 +1,4 @@
-"""Checkpoints are read without running what a pickle carries (tools/safe_checkpoint.py).
+"""Checkpoints are read without running what a pickle carries (tools/fusionpy/safe_checkpoint.py).
 
 A malicious checkpoint (a pickle whose __reduce__ calls os.system) is written in every shape torch
 can read: zip format with a float before the payload (the path torch 1.13's weights_only cannot take),
@@ -17,9 +17,8 @@ import pytest
 import torch
 
 TOOLS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools")
-sys.path.insert(0, TOOLS)
-import safe_checkpoint  # noqa: E402
-from model import FusionV1, ModelConfig, load_checkpoint, save_checkpoint  # noqa: E402
+from fusionpy import safe_checkpoint
+from fusionpy.model import FusionV1, ModelConfig, load_checkpoint, save_checkpoint
 
 
 class Payload:

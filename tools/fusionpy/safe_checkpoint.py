@@ -2,7 +2,7 @@
 
 A PyTorch checkpoint is a pickle: a plain `torch.load(path)` calls whatever function the file names,
 so a checkpoint from someone else can run any command on this machine. Every checkpoint this project
-reads (tools/model.py's load_checkpoint, train.py --resume and --init-from, export_weights.py,
+reads (tools/fusionpy/model.py's load_checkpoint, train.py --resume and --init-from, export_weights.py,
 plot_learning_curves.py, the tests) goes through `load()`, which accepts tensors and plain containers
 only: dict, list, tuple, OrderedDict, str, int, float, bool, None, torch dtypes and sizes.
 

@@ -36,7 +36,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-import safe_checkpoint
+from . import ordinal, safe_checkpoint, test_configs
 
 MODEL_KINDS = ("fusion", "laser", "camera")
 # Header field model_kind (weight-format.md): 1 fusion, 2 laser, 3 camera.
@@ -104,22 +104,10 @@ class ModelConfig:
 
     @classmethod
     def tiny(cls) -> "ModelConfig":
-        """Same topology (6 laser convs with 3 pools, 9 camera convs, two heads), small sizes.
-
-        Laser lengths: 301 -> 301 -> 151 -> pool 75 -> 75 -> 38 -> pool 19 -> 19 -> 10 -> pool 5,
-        flatten 16 x 5 = 80. Camera (H x W): 40x72 -> 20x36 -> 10x18 -> 5x9 -> 5x9 -> 3x5 -> 3x5
-        -> 2x3 -> 2x3 -> 2x3 (conv6 stride 1 so the last map stays 2 x 3, H != W, and the
-        flatten permutation is exercised), flatten 2 x 3 x 20 = 120. Odd sizes reach every stride-2
-        conv and pool, so edge handling is exercised too. Distinct channel counts catch in/out mix-ups.
-        """
-        return cls(
-            laser_channels=2, laser_length=301,
-            laser_convs=((8, 3, 1, 1, 0), (8, 3, 2, 1, 2), (12, 3, 1, 1, 0),
-                         (12, 3, 2, 1, 2), (16, 3, 1, 1, 0), (16, 3, 2, 1, 2)),
-            camera_channels=6, camera_height=40, camera_width=72,
-            camera_convs=((8, 7, 2, 3), (8, 5, 2, 2), (12, 5, 2, 2), (12, 3, 1, 1), (16, 3, 2, 1),
-                          (16, 3, 1, 1), (16, 3, 2, 1), (16, 3, 1, 1), (20, 3, 1, 1)),
-            laser_features=32, camera_features=32, head_hidden=16)
+        """Same topology (6 laser convs with 3 pools, 9 camera convs, two heads), small sizes: laser
+        2 x 301, camera 6 x 40 x 72, 32 features, 16 hidden. The sizes live in test_configs.json,
+        which the C++ tests read too (tests/support/tiny_config.hpp)."""
+        return cls(**test_configs.sizes("tiny"))
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelConfig":
@@ -445,9 +433,10 @@ def bins(cfg: ModelConfig, head: str) -> Tuple[float, float, int]:
 
 
 def classes_from_values(values: torch.Tensor, lo: float, width: float, k: int) -> torch.Tensor:
-    """y = clamp(floor((v - lo) / width), 0, K - 1), computed in float64. [B] -> [B] int64."""
-    v = torch.as_tensor(values, dtype=torch.float64)
-    return torch.clamp(torch.floor((v - lo) / width), 0, k - 1).to(torch.int64)
+    """y = clamp(floor((v - lo) / width), 0, K - 1) (fusionpy.ordinal). [B] -> [B] int64 tensor."""
+    if isinstance(values, torch.Tensor):
+        values = values.detach().cpu().to(torch.float64).numpy()
+    return torch.from_numpy(ordinal.classes_from_values(values, lo, width, k))
 
 
 def ordinal_targets(classes: torch.Tensor, k: int) -> torch.Tensor:

@@ -1,4 +1,4 @@
-"""Reading `fusion prep` training caches (docs/data.md §5) for tools/train.py.
+"""Reading `fusion prep` training caches (docs/data.md §5) for tools/train.py (fusionpy.training_data).
 
 A cache folder holds raw little-endian arrays described by its meta.json: scans.f32 [N][3601],
 images.u8 [N][128][416][3] RGB, pairs.bin [N-1] records (delta_d <f8, delta_theta <f8,
@@ -36,6 +36,8 @@ from dataclasses import dataclass
 from typing import List, Optional, Sequence
 
 import numpy as np
+
+from .ordinal import classes_from_values
 
 CACHE_FORMAT = "fusion-v1 training cache"
 CACHE_VERSION = 1
@@ -208,11 +210,6 @@ def planar_motions(poses: np.ndarray, first: np.ndarray, stride: int):
     return np.hypot(rel_t[:, 0], rel_t[:, 2]), np.arctan2(rel_r[:, 0, 2], rel_r[:, 2, 2])
 
 
-def ordinal_class(value: np.ndarray, classes: int, lo: float, width: float) -> np.ndarray:
-    """Spec §6: clamp(floor((v - lo) / width), 0, K - 1)."""
-    return np.clip(np.floor((value - lo) / width), 0, classes - 1).astype(np.int64)
-
-
 def open_caches(paths: Sequence[str], need_scans: bool, need_images: bool, cfg=None) -> List[Cache]:
     return [open_cache(p, need_scans, need_images, cfg) for p in paths]
 
@@ -235,7 +232,7 @@ class PairSet:
         self.rotation_class = np.concatenate([c.pairs["rotation_class"] for c in caches]).astype(np.int64) if n else np.zeros(0, np.int64)
         self.rows = np.arange(n, dtype=np.int64)   # the (sub)set in use
         self.mirror = False
-        self.rotation_bins = None                  # (classes, lo, width), set by augment()
+        self.rotation_bins = None                  # (lo, width, classes), set by augment()
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -264,10 +261,10 @@ class PairSet:
                 dt.append(th)
         self.cache_index, self.pair_index, self.stride = np.concatenate(ci), np.concatenate(pi), np.concatenate(st)
         self.delta_d, self.delta_theta = np.concatenate(dd), np.concatenate(dt)
-        self.translation_class = ordinal_class(self.delta_d, cfg.translation_classes, cfg.translation_lo,
-                                               cfg.translation_width)
-        self.rotation_bins = (cfg.rotation_classes, cfg.rotation_lo, cfg.rotation_width)
-        self.rotation_class = ordinal_class(self.delta_theta, *self.rotation_bins)
+        self.translation_class = classes_from_values(self.delta_d, cfg.translation_lo, cfg.translation_width,
+                                                     cfg.translation_classes)
+        self.rotation_bins = (cfg.rotation_lo, cfg.rotation_width, cfg.rotation_classes)
+        self.rotation_class = classes_from_values(self.delta_theta, *self.rotation_bins)
         self.rows = np.arange(len(self.cache_index), dtype=np.int64)
         self.mirror = mirror
 
@@ -326,7 +323,7 @@ class PairSet:
             dtheta[mirror] = -dtheta[mirror]
             if self.rotation_bins is None:
                 raise CacheError("mirror: expected augment() to have set the rotation bins")
-            rclass[mirror] = ordinal_class(dtheta[mirror], *self.rotation_bins)
+            rclass[mirror] = classes_from_values(dtheta[mirror], *self.rotation_bins)
         return {"scans": scans, "images": images,
                 "translation_class": self.translation_class[rows].copy(), "rotation_class": rclass,
                 "delta_d": self.delta_d[rows].copy(), "delta_theta": dtheta}
