@@ -326,10 +326,17 @@ TEST_CASE("odometer/cropped scan: a scan that does not turn a full circle is fla
     odo.push(good_frame(0).view(0.0));
     const Estimate before = odo.push(good_frame(1).view(0.1));
     Frame f = good_frame(2);
-    std::vector<float> crop;  // ring_scan's points within ±45° ahead: 900 bins, plenty for min_laser_bins
+    // ring_scan's points within ±45° ahead (900 bins, plenty for min_laser_bins), and a second laser
+    // 12° down over the same crop: a one-laser scan is never judged cropped (laser_scan.hpp), a
+    // recording with the ground lasers is.
+    std::vector<float> crop, ground;
     for (std::size_t i = 0; i < f.scan.size(); i += 4)
-      if (std::abs(std::atan2(f.scan[i + 1], f.scan[i])) <= 3.14159265358979 / 4)
+      if (std::abs(std::atan2(f.scan[i + 1], f.scan[i])) <= 3.14159265358979 / 4) {
         crop.insert(crop.end(), f.scan.begin() + std::ptrdiff_t(i), f.scan.begin() + std::ptrdiff_t(i) + 4);
+        const float down = -std::hypot(f.scan[i], f.scan[i + 1]) * std::tan(12.0f * 3.14159265f / 180.0f);
+        ground.insert(ground.end(), {f.scan[i], f.scan[i + 1], down, f.scan[i + 3]});
+      }
+    crop.insert(crop.end(), ground.begin(), ground.end());
     f.scan = crop;
     const Estimate e = odo.push(f.view(0.2));
     check_finite(e);

@@ -106,8 +106,7 @@ void process_frame(const KittiSequence& seq, std::size_t i, const CacheOptions& 
       std::snprintf(found, sizeof found, "a cropped scan: %zu rings, azimuth coverage %.1f deg", st.rings.size(), st.coverage_deg);
       throw DataError(seq.scan_path(i), "laser azimuth coverage",
                       "full 360-degree rings (a ring turning >= " + std::to_string(int(kFullTurnSweepDeg)) +
-                          " deg, or " + std::to_string(int(kSingleRingFullTurnSweepDeg)) +
-                          " deg in a 1-ring scan; the models learn full layers)",
+                          " deg; the models learn full layers)",
                       found);
     }
   }

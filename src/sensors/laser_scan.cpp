@@ -90,6 +90,26 @@ LaserPreprocessor::Result LaserPreprocessor::split_rings(bool cropped) noexcept 
   return Result::ok;
 }
 
+// Every kept point within kMaxLayerElevationSpreadDeg (10th to 90th percentile): a one-laser scan.
+bool LaserPreprocessor::single_laser() noexcept {
+  elevations_.clear();
+  for (const KeptPoint& p : kept_) elevations_.push_back(p.elevation_tan);
+  return percentile_spread_deg(elevations_) <= kMaxLayerElevationSpreadDeg;
+}
+
+// 360° less the widest circular run of 0.1° azimuth cells without a kept point.
+double LaserPreprocessor::occupied_azimuth_deg() noexcept {
+  const std::size_t cells = occupied_.size();
+  std::fill(occupied_.begin(), occupied_.end(), std::uint8_t{0});
+  for (const KeptPoint& p : kept_) occupied_[laser_bin(p.azimuth_deg) % cells] = 1;
+  std::size_t widest = 0, run = 0;
+  for (std::size_t k = 0; k < 2 * cells; ++k) {  // twice round: a run across cell 0 counts whole
+    run = occupied_[k % cells] ? 0 : std::min(run + 1, cells);
+    widest = std::max(widest, run);
+  }
+  return double(cells - widest) * kLaserBinWidthDeg;
+}
+
 std::size_t laser_bin(double azimuth_deg) {
   double a = std::fmod(azimuth_deg, 360.0);
   if (a < 0.0) a += 360.0;
@@ -99,7 +119,8 @@ std::size_t laser_bin(double azimuth_deg) {
 }
 
 LaserPreprocessor::LaserPreprocessor(std::size_t max_points, std::size_t max_rings)
-    : max_points_(max_points), max_rings_(max_rings), sum_(kLaserBins, 0.0), count_(kLaserBins, 0) {
+    : max_points_(max_points), max_rings_(max_rings), sum_(kLaserBins, 0.0), count_(kLaserBins, 0),
+      occupied_(kLaserBins - 1, 0) {
   kept_.reserve(max_points);
   elevations_.reserve(max_points);
   ring_start_.reserve(max_rings + 2);
@@ -161,8 +182,16 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
   if (split != Result::ok) return split;
   double coverage = 0.0;
   for (double s : ring_sweep_) coverage = std::max(coverage, s);
-  const double full_turn = ring_sweep_.size() == 1 ? kSingleRingFullTurnSweepDeg : kFullTurnSweepDeg;
-  if (coverage < full_turn) {  // no full turn: a cropped scan, split at the back-steps
+  if (coverage < kFullTurnSweepDeg && single_laser()) {
+    // One laser: one ring of every point (a seam or a wide gap is no ring boundary), covering the
+    // azimuth cells it hit; never judged cropped (laser_scan.hpp).
+    coverage = occupied_azimuth_deg();
+    ring_start_.clear();
+    ring_start_.push_back(0);
+    ring_start_.push_back(kept.size());
+    ring_sweep_.clear();
+    ring_sweep_.push_back(coverage);
+  } else if (coverage < kFullTurnSweepDeg) {  // no full turn: a cropped scan, split at the back-steps
     st.cropped = true;
     split = split_rings(true);
     if (split != Result::ok) return split;

@@ -179,7 +179,7 @@ TEST_CASE("data/laser: cropped scans (no ring turns a full circle) give their ri
   CHECK(full.stats.coverage_deg > 355.0);
 }
 
-TEST_CASE("data/laser: one ring with no returns behind is not a crop; one ring cropped ahead is") {
+TEST_CASE("data/laser: a one-laser scan is one ring, never judged cropped; two lasers are") {
   // The horizontal laser alone on an open highway: nothing within range behind the car, so the
   // ring runs from -142.5 to +142.5 deg (285 deg, as the simulator's 1-ring scans at 2 m/frame).
   for (int direction : {1, -1}) {
@@ -197,15 +197,31 @@ TEST_CASE("data/laser: one ring with no returns behind is not a crop; one ring c
     CHECK(v.stats.coverage_deg == doctest::Approx(285.0).epsilon(0.01));
     REQUIRE(v.stats.rings.size() == 1);
     check_bins_equal(v.ranges, naive_bins(open_road, ring_of, 0));
-    // The same laser cropped to a camera's field of view (+-45 deg) is still a crop.
+    // The same laser's points within +-45 deg: one laser cannot tell a crop from open space, so it
+    // is not flagged, and the coverage says 90 deg.
     s.sweep_deg = 90.0;
     s.start_deg = direction > 0 ? -45.0 : 45.0;
     s.per_ring = 900;
     const LaserVector crop = preprocess_scan(synthetic_scan(s));
-    CHECK(crop.stats.cropped);
+    CHECK_FALSE(crop.stats.cropped);
     CHECK(crop.stats.coverage_deg == doctest::Approx(90.0).epsilon(0.02));
+    CHECK(crop.stats.rings.size() == 1);
+    // A few returns with gaps wider than 180 deg between them (one car ahead-left, a sign behind-right):
+    // still one laser's ring, judged by the cells it hit, not split at the gaps.
+    std::vector<float> sparse;
+    for (double az : {30.0, 31.0, 32.0, 250.0, 251.0})
+      for (int j = 0; j < 5; ++j) {
+        const double a = (az + 0.1 * j) * 3.14159265358979323846 / 180.0;
+        sparse.insert(sparse.end(), {float(20 * std::cos(a)), float(20 * std::sin(a)), 0.0f, 0.0f});
+      }
+    const LaserVector few = preprocess_scan(sparse);
+    REQUIRE(few.stats.rings.size() == 1);
+    CHECK(few.stats.rings[0].points == 25);
+    CHECK_FALSE(few.stats.cropped);
+    CHECK(few.stats.coverage_deg == doctest::Approx(142.4).epsilon(0.01));  // 217.6 deg empty: 32.4 .. 250
+    CHECK(few.stats.bins_filled == 25);
     // With a second laser (the ground all round), a ring of 285 deg at most is a crop.
-    s.elevations_deg = {-8.0, 0.0};
+    s.elevations_deg = {-12.0, 0.0};
     s.sweep_deg = 285.0;
     s.start_deg = direction > 0 ? -142.5 : 142.5;
     s.per_ring = 2850;

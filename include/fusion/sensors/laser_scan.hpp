@@ -44,11 +44,11 @@ inline constexpr double kMinRingSweepDeg = 10.0;
 // A scan none of whose rings turned this far is cropped (KITTI's full rings turn ~359°; the object
 // benchmark's camera-field-of-view crop leaves ~80-90°; a ring with a gap still turns across it).
 inline constexpr double kFullTurnSweepDeg = 300.0;
-// A scan of ONE ring is cropped only below this: one laser cannot tell a crop from a sector with no
-// returns at the seam (the horizontal laser on an open highway, nothing behind within range: the
-// simulator's 1-ring scans at 2 m/frame turn 285°), while a crop to a camera's field of view leaves
-// ~80-90°. With more rings the low lasers hit the ground all round, and kFullTurnSweepDeg applies.
-inline constexpr double kSingleRingFullTurnSweepDeg = 180.0;
+// A scan of ONE laser (all its points within kMaxLayerElevationSpreadDeg of elevation) is one ring
+// whatever its azimuth steps, covering 360° less its widest empty sector, and is never judged
+// cropped: one laser cannot tell a crop from sectors with no returns (the horizontal laser on an
+// open highway: the simulator's 1-ring scans at 2 m/frame show 75° empty behind, or 293 returns
+// over 172°). With more lasers the low ones hit the ground all round, so a crop shows.
 // In a cropped scan a step back by more than this (modulo 360°) starts a ring: each laser starts
 // again at the crop's first azimuth. Steps inside a KITTI ring go back by at most 0.005-0.02°.
 inline constexpr double kCroppedRingBackDeg = 5.0;
@@ -80,7 +80,7 @@ struct LaserStats {
   std::size_t layer_points = 0;
   double layer_elevation_spread_deg = 0.0;  // 10th to 90th percentile of the layer's elevations
   std::size_t bins_filled = 0;
-  bool cropped = false;            // no ring turned kFullTurnSweepDeg (one ring: kSingleRingFullTurnSweepDeg)
+  bool cropped = false;            // no ring turned kFullTurnSweepDeg (never for a one-laser scan)
   double coverage_deg = 0.0;       // the largest ring sweep: the azimuth the scan covers
   bool mixed_lasers = false;       // the layer's elevations spread beyond kMaxLayerElevationSpreadDeg: refused
 };
@@ -118,6 +118,8 @@ class LaserPreprocessor {
 
  private:
   Result split_rings(bool cropped) noexcept;
+  bool single_laser() noexcept;
+  double occupied_azimuth_deg() noexcept;
 
   std::size_t max_points_, max_rings_;
   std::vector<KeptPoint> kept_;
@@ -126,6 +128,7 @@ class LaserPreprocessor {
   std::vector<double> ring_sweep_;
   std::vector<double> sum_;
   std::vector<std::uint32_t> count_;
+  std::vector<std::uint8_t> occupied_;  // [3600] 0.1° azimuth cells with a point (single-laser scans)
   LaserStats stats_;
 };
 
