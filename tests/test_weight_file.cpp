@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include "fusion/weights/crc32.hpp"
@@ -193,4 +195,33 @@ TEST_CASE("each corruption names its field") {
   SUBCASE("unreadable file") {
     CHECK_THROWS_WITH_AS(WeightFile::load("/nonexistent/w.fwt"), doctest::Contains("/nonexistent/w.fwt: file"), WeightFileError);
   }
+}
+
+TEST_CASE("valid file: the C++ writer and tools/export_weights.py write the same bytes for the same tensors") {
+  // The fixtures of tests/golden were written by the Python exporter (make_fixtures.sh); reading one
+  // and writing its configuration and tensors (file order, file dtype) again from C++ must give the
+  // file byte for byte: both follow weight_layout.def, padding and checksum included.
+  for (const char* name : {"tiny_fusion.fwt", "tiny_laser.fwt", "tiny_camera.fwt", "tiny_fusion_f16.fwt"}) {
+    CAPTURE(name);
+    const std::string path = std::string(FUSION_TEST_DATA_DIR) + "/golden/" + name;
+    std::ifstream in(path, std::ios::binary);
+    REQUIRE(in);
+    const std::vector<std::uint8_t> python((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const WeightFile wf = WeightFile::parse(python, path);
+    std::vector<WeightTensor> tensors;
+    for (const TensorInfo& t : wf.tensors()) tensors.push_back({t.name, t.shape, wf.values(t.name)});
+    const TensorDtype dtype = wf.dtype_summary() == "f16" ? TensorDtype::f16 : TensorDtype::f32;
+    const std::vector<std::uint8_t> cpp = write_weight_file(wf.config(), tensors, dtype);
+    CHECK(cpp.size() == python.size());
+    CHECK(cpp == python);
+  }
+  // Every header byte is a field of weight_layout.def or reserved, and the reserved ones are zero.
+  const auto bytes = tiny_file();
+  std::size_t reserved = 0;
+  for (std::size_t off = 0; off < weight_layout::header_bytes; ++off)
+    if (weight_layout::is_reserved(off)) {
+      ++reserved;
+      CHECK(bytes[off] == 0);
+    }
+  CHECK(reserved == 4 + 88);  // [140, 144) and [424, 512)
 }

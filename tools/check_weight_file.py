@@ -2,7 +2,8 @@
 
     /usr/bin/python3 tools/check_weight_file.py FILE.fwt [--golden GOLDEN.bin] [--quiet]
 
-An independent reader (numpy only; it shares no code with tools/fusionpy/model.py or export_weights.py), for
+An independent reader (numpy only; it shares no code with tools/fusionpy/model.py or export_weights.py
+but the layout itself, include/fusion/weights/weight_layout.def through fusionpy.weight_layout), for
 cross-checking the C++ reader: every rule of the format is checked (magic, version, CRC-32, sizes,
 alignment, reserved bytes, fields that must be zero for the model kind, tensor names, shapes, dtypes,
 overlap, finiteness) and each failure names the file, the field, what was expected and what was
@@ -18,6 +19,12 @@ import zlib
 
 import numpy as np
 
+from fusionpy import weight_layout
+from fusionpy.weight_layout import CONSTANTS, ENTRY, HEADER
+
+HEADER_BYTES, ENTRY_BYTES, ALIGNMENT = (CONSTANTS[k] for k in ("header_bytes", "entry_bytes", "alignment"))
+LASER_COUNTS = ("laser_channels", "laser_length", "laser_conv_count", "laser_features")
+CAMERA_COUNTS = ("camera_channels", "camera_height", "camera_width", "camera_conv_count", "camera_features")
 KINDS = {1: "fusion", 2: "laser", 3: "camera"}
 DTYPES = {1: ("f32", np.dtype("<f4")), 2: ("f16", np.dtype("<f2"))}
 CAMERA_NAMES = ("conv1", "conv2", "conv3", "conv3_1", "conv4", "conv4_1", "conv5", "conv5_1", "conv6")
@@ -45,6 +52,11 @@ class Checker:
         raise FormatError()
 
 
+def at(name: str) -> str:
+    """How errors name a header field: "NAME (offset N)"."""
+    return f"{name} (offset {HEADER[name].offset})"
+
+
 def conv_out(n, k, s, p):
     return (n + 2 * p - k) // s + 1
 
@@ -52,101 +64,80 @@ def conv_out(n, k, s, p):
 # ---- header -------------------------------------------------------------------------------------
 
 def parse_header(ck: Checker, data: bytes) -> dict:
-    if len(data) < 512:
-        ck.fatal("file size", ">= 512 bytes (the header)", f"{len(data)} bytes")
-    u32 = lambda off: struct.unpack_from("<I", data, off)[0]   # noqa: E731
-    u64 = lambda off: struct.unpack_from("<Q", data, off)[0]   # noqa: E731
-    f32 = lambda off: struct.unpack_from("<f", data, off)[0]   # noqa: E731
-    f64 = lambda off: struct.unpack_from("<d", data, off)[0]   # noqa: E731
-    h = {
-        "magic": data[0:8], "format_version": u32(8), "checksum": u32(12), "file_size": u64(16),
-        "model_kind": u32(24), "tensor_count": u32(28), "table_offset": u64(32),
-        "data_offset": u64(40), "laser_channels": u32(48), "laser_length": u32(52),
-        "laser_conv_count": u32(56), "camera_channels": u32(60), "camera_height": u32(64),
-        "camera_width": u32(68), "camera_conv_count": u32(72), "laser_features": u32(76),
-        "camera_features": u32(80), "head_hidden": u32(84), "laser_scale": f32(88),
-        "camera_mean": struct.unpack_from("<3f", data, 92),
-        "camera_std": struct.unpack_from("<3f", data, 104),
-        "rotation_classes": u32(116), "rotation_lo": f64(120), "rotation_width": f64(128),
-        "translation_classes": u32(136), "translation_lo": f64(144), "translation_width": f64(152),
-        "laser_convs": [struct.unpack_from("<5I", data, 160 + 20 * i) for i in range(6)],
-        "camera_convs": [struct.unpack_from("<4I", data, 280 + 16 * i) for i in range(9)],
-    }
+    if len(data) < HEADER_BYTES:
+        ck.fatal("file size", f">= {HEADER_BYTES} bytes (the header)", f"{len(data)} bytes")
+    h = {name: weight_layout.unpack(data, f) for name, f in HEADER.items()}
+    h["laser_convs"] = [h["laser_convs"][5 * i:5 * i + 5] for i in range(6)]
+    h["camera_convs"] = [h["camera_convs"][4 * i:4 * i + 4] for i in range(9)]
     if h["magic"] != b"FUSIONWT":
-        ck.fatal("magic (offset 0)", "b'FUSIONWT'", h["magic"])
-    if h["format_version"] != 1:
-        ck.fatal("format_version (offset 8)", 1, h["format_version"])
+        ck.fatal(at("magic"), "b'FUSIONWT'", h["magic"])
+    if h["format_version"] != CONSTANTS["format_version"]:
+        ck.fatal(at("format_version"), CONSTANTS["format_version"], h["format_version"])
     if h["file_size"] != len(data):
-        ck.fatal("file_size (offset 16)", f"the actual size {len(data)}", h["file_size"])
-    crc = zlib.crc32(data[16:]) & 0xFFFFFFFF
-    ck.expect(h["checksum"] == crc, "checksum (offset 12)", f"CRC-32 of [16, {len(data)}) = {crc:08x}",
+        ck.fatal(at("file_size"), f"the actual size {len(data)}", h["file_size"])
+    crc_from = HEADER["checksum"].end                 # the CRC covers everything after itself
+    crc = zlib.crc32(data[crc_from:]) & 0xFFFFFFFF
+    ck.expect(h["checksum"] == crc, at("checksum"), f"CRC-32 of [{crc_from}, {len(data)}) = {crc:08x}",
               f"{h['checksum']:08x}")
     if h["model_kind"] not in KINDS:
-        ck.fatal("model_kind (offset 24)", "1 (fusion), 2 (laser) or 3 (camera)", h["model_kind"])
+        ck.fatal(at("model_kind"), "1 (fusion), 2 (laser) or 3 (camera)", h["model_kind"])
     kind = KINDS[h["model_kind"]]
     h["kind"] = kind
     n = h["tensor_count"]
-    ck.expect(h["table_offset"] == 512, "table_offset (offset 32)", 512, h["table_offset"])
-    table_end = 512 + 96 * n
-    ck.expect(h["data_offset"] % 64 == 0, "data_offset (offset 40)", "a multiple of 64",
+    ck.expect(h["table_offset"] == HEADER_BYTES, at("table_offset"), HEADER_BYTES, h["table_offset"])
+    table_end = HEADER_BYTES + ENTRY_BYTES * n
+    ck.expect(h["data_offset"] % ALIGNMENT == 0, at("data_offset"), f"a multiple of {ALIGNMENT}",
               h["data_offset"])
-    if not ck.expect(table_end <= h["data_offset"] <= len(data), "data_offset (offset 40)",
-                     f"in [512 + 96 * {n} = {table_end}, file_size {len(data)}]", h["data_offset"]):
+    if not ck.expect(table_end <= h["data_offset"] <= len(data), at("data_offset"),
+                     f"in [{HEADER_BYTES} + {ENTRY_BYTES} * {n} = {table_end}, file_size {len(data)}]",
+                     h["data_offset"]):
         raise FormatError()
-    for lo, hi in ((140, 144), (424, 512)):
+    for lo, hi in weight_layout.reserved_ranges():
         if any(data[lo:hi]):
             ck.error(f"reserved bytes [{lo}, {hi})", "all zero", data[lo:hi].hex())
     if any(data[table_end:h["data_offset"]]):
         ck.error(f"padding [{table_end}, {h['data_offset']})", "all zero", "non-zero bytes")
 
     laser, camera = kind in ("fusion", "laser"), kind in ("fusion", "camera")
-    laser_fields = {"laser_channels": 48, "laser_length": 52, "laser_conv_count": 56,
-                    "laser_features": 76}
-    camera_fields = {"camera_channels": 60, "camera_height": 64, "camera_width": 68,
-                     "camera_conv_count": 72, "camera_features": 80}
-    for fields, present, sensor in ((laser_fields, laser, "laser"), (camera_fields, camera, "camera")):
-        for name, off in fields.items():
+    for names, present in ((LASER_COUNTS, laser), (CAMERA_COUNTS, camera)):
+        for name in names:
             if present:
-                ck.expect(h[name] > 0, f"{name} (offset {off})", "> 0", h[name])
+                ck.expect(h[name] > 0, at(name), "> 0", h[name])
             else:
-                ck.expect(h[name] == 0, f"{name} (offset {off})", f"0 in a {kind} model", h[name])
+                ck.expect(h[name] == 0, at(name), f"0 in a {kind} model", h[name])
+    lc, cc = HEADER["laser_convs"], HEADER["camera_convs"]
     if laser:
-        ck.expect(h["laser_conv_count"] == 6, "laser_conv_count (offset 56)", 6, h["laser_conv_count"])
-        ck.expect(np.isfinite(h["laser_scale"]) and h["laser_scale"] > 0, "laser_scale (offset 88)",
+        ck.expect(h["laser_conv_count"] == 6, at("laser_conv_count"), 6, h["laser_conv_count"])
+        ck.expect(np.isfinite(h["laser_scale"]) and h["laser_scale"] > 0, at("laser_scale"),
                   "finite and > 0", h["laser_scale"])
         for i, row in enumerate(h["laser_convs"]):
-            ck.expect(min(row[:3]) > 0, f"laser conv table row {i + 1} (offset {160 + 20 * i})",
+            ck.expect(min(row[:3]) > 0, f"laser conv table row {i + 1} (offset {lc.offset + 20 * i})",
                       "out_channels, kernel, stride > 0", row)
     else:
-        ck.expect(h["laser_scale"] == 0 and data[88:92] == bytes(4), "laser_scale (offset 88)",
+        ls = HEADER["laser_scale"]
+        ck.expect(h["laser_scale"] == 0 and not any(data[ls.offset:ls.end]), at("laser_scale"),
                   f"0 in a {kind} model", h["laser_scale"])
-        ck.expect(not any(data[160:280]), "laser conv table (offset 160)", f"zero in a {kind} model",
-                  "non-zero")
+        ck.expect(not any(data[lc.offset:lc.end]), at("laser_convs"), f"zero in a {kind} model", "non-zero")
     if camera:
-        ck.expect(h["camera_conv_count"] == 9, "camera_conv_count (offset 72)", 9,
-                  h["camera_conv_count"])
-        ck.expect(h["camera_channels"] % 3 == 0, "camera_channels (offset 60)",
+        ck.expect(h["camera_conv_count"] == 9, at("camera_conv_count"), 9, h["camera_conv_count"])
+        ck.expect(h["camera_channels"] % 3 == 0, at("camera_channels"),
                   "a multiple of 3 (RGB images)", h["camera_channels"])
-        ck.expect(all(np.isfinite(h["camera_mean"])), "camera_mean (offset 92)", "finite",
-                  h["camera_mean"])
-        ck.expect(all(np.isfinite(v) and v > 0 for v in h["camera_std"]), "camera_std (offset 104)",
+        ck.expect(all(np.isfinite(h["camera_mean"])), at("camera_mean"), "finite", h["camera_mean"])
+        ck.expect(all(np.isfinite(v) and v > 0 for v in h["camera_std"]), at("camera_std"),
                   "finite and > 0", h["camera_std"])
         for i, row in enumerate(h["camera_convs"]):
             ck.expect(min(row[:3]) > 0, f"camera conv table row {CAMERA_NAMES[i]} "
-                      f"(offset {280 + 16 * i})", "out_channels, kernel, stride > 0", row)
+                      f"(offset {cc.offset + 16 * i})", "out_channels, kernel, stride > 0", row)
     else:
-        ck.expect(not any(data[92:116]), "camera_mean/camera_std (offsets 92-115)",
-                  f"zero in a {kind} model", "non-zero")
-        ck.expect(not any(data[280:424]), "camera conv table (offset 280)",
-                  f"zero in a {kind} model", "non-zero")
-    ck.expect(h["head_hidden"] > 0, "head_hidden (offset 84)", "> 0", h["head_hidden"])
-    for name, off_k, off_lo, off_w in (("rotation", 116, 120, 128), ("translation", 136, 144, 152)):
-        ck.expect(h[f"{name}_classes"] >= 2, f"{name}_classes (offset {off_k})", ">= 2",
-                  h[f"{name}_classes"])
-        ck.expect(np.isfinite(h[f"{name}_lo"]), f"{name}_lo (offset {off_lo})", "finite",
-                  h[f"{name}_lo"])
+        for name in ("camera_mean", "camera_std", "camera_convs"):
+            f = HEADER[name]
+            ck.expect(not any(data[f.offset:f.end]), at(name), f"zero in a {kind} model", "non-zero")
+    ck.expect(h["head_hidden"] > 0, at("head_hidden"), "> 0", h["head_hidden"])
+    for name in ("rotation", "translation"):
+        ck.expect(h[f"{name}_classes"] >= 2, at(f"{name}_classes"), ">= 2", h[f"{name}_classes"])
+        ck.expect(np.isfinite(h[f"{name}_lo"]), at(f"{name}_lo"), "finite", h[f"{name}_lo"])
         w = h[f"{name}_width"]
-        ck.expect(np.isfinite(w) and w > 0, f"{name}_width (offset {off_w})", "finite and > 0", w)
+        ck.expect(np.isfinite(w) and w > 0, at(f"{name}_width"), "finite and > 0", w)
     if ck.errors:
         raise FormatError()
     return h
@@ -199,10 +190,10 @@ def parse_table(ck: Checker, data: bytes, h: dict) -> dict:
     shapes = expected_shapes(ck, h)
     entries, tensors = [], {}
     for i in range(h["tensor_count"]):
-        off = 512 + 96 * i
-        raw, dtype, ndim = data[off:off + 56], *struct.unpack_from("<II", data, off + 56)
-        dims = struct.unpack_from("<4I", data, off + 64)
-        t_off, nbytes = struct.unpack_from("<QQ", data, off + 80)
+        off = HEADER_BYTES + ENTRY_BYTES * i
+        raw, dtype, ndim = (weight_layout.unpack(data, ENTRY[k], off) for k in ("name", "dtype", "ndim"))
+        dims = weight_layout.unpack(data, ENTRY["dims"], off)
+        t_off, nbytes = (weight_layout.unpack(data, ENTRY[k], off) for k in ("offset", "nbytes"))
         where = f"tensor table entry {i} (offset {off})"
         nul = raw.find(b"\0")
         if nul < 1 or any(raw[nul:]) or not all(0x20 <= b < 0x7F for b in raw[:nul]):
@@ -226,7 +217,7 @@ def parse_table(ck: Checker, data: bytes, h: dict) -> dict:
         size = DTYPES[dtype][1].itemsize
         ck.expect(nbytes == int(np.prod(shape)) * size, f"{where} nbytes",
                   f"product(dims) * {size} = {int(np.prod(shape)) * size}", nbytes)
-        ck.expect(t_off % 64 == 0, f"{where} offset", "a multiple of 64", t_off)
+        ck.expect(t_off % ALIGNMENT == 0, f"{where} offset", f"a multiple of {ALIGNMENT}", t_off)
         if not ck.expect(h["data_offset"] <= t_off and t_off + nbytes <= len(data), f"{where} offset",
                          f"[offset, offset + nbytes) inside [data_offset {h['data_offset']}, "
                          f"file_size {len(data)})", f"[{t_off}, {t_off + nbytes})"):

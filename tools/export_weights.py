@@ -33,15 +33,16 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fusionpy import errors, training_data as td
+from fusionpy import errors, training_data as td, weight_layout
+from fusionpy.weight_layout import ENTRY, HEADER
 from fusionpy.model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, MODEL_KIND_CODES, FusionV1,
                             ModelConfig, load_checkpoint)
 
 MAGIC = b"FUSIONWT"
-FORMAT_VERSION = 1
-HEADER_SIZE = 512
-ENTRY_SIZE = 96
-ALIGN = 64
+FORMAT_VERSION = weight_layout.CONSTANTS["format_version"]   # the layout: include/fusion/weights/weight_layout.def
+HEADER_SIZE = weight_layout.CONSTANTS["header_bytes"]
+ENTRY_SIZE = weight_layout.CONSTANTS["entry_bytes"]
+ALIGN = weight_layout.CONSTANTS["alignment"]
 DTYPES = {"f32": (1, np.dtype("<f4")), "f16": (2, np.dtype("<f2"))}
 
 GOLDEN_MAGIC = b"FUSIONGD"
@@ -129,31 +130,31 @@ def engine_tensors(model: FusionV1, where: str) -> list:
 # ---- the weight file ------------------------------------------------------------------------------
 
 def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int) -> bytearray:
-    """512-byte header; checksum and file_size are filled in later."""
+    """The header (weight_layout.def's fields); checksum and file_size are filled in later."""
     h = bytearray(HEADER_SIZE)
     laser = kind in ("fusion", "laser")
     camera = kind in ("fusion", "camera")
-    struct.pack_into("<8sI", h, 0, MAGIC, FORMAT_VERSION)
-    struct.pack_into("<II", h, 24, MODEL_KIND_CODES[kind], tensor_count)
-    struct.pack_into("<QQ", h, 32, HEADER_SIZE, data_offset)
+    put = lambda name, v: weight_layout.pack(h, HEADER[name], v)  # noqa: E731
+    put("magic", MAGIC)
+    put("format_version", FORMAT_VERSION)
+    put("model_kind", MODEL_KIND_CODES[kind])
+    put("tensor_count", tensor_count)
+    put("table_offset", HEADER_SIZE)
+    put("data_offset", data_offset)
     if laser:
-        struct.pack_into("<III", h, 48, cfg.laser_channels, cfg.laser_length, len(cfg.laser_convs))
-        struct.pack_into("<I", h, 76, cfg.laser_features)
-        struct.pack_into("<f", h, 88, cfg.laser_scale)
-        for i, row in enumerate(cfg.laser_convs):
-            struct.pack_into("<5I", h, 160 + 20 * i, *row)
+        for name in ("laser_channels", "laser_length", "laser_features", "laser_scale"):
+            put(name, getattr(cfg, name))
+        put("laser_conv_count", len(cfg.laser_convs))
+        put("laser_convs", [v for row in cfg.laser_convs for v in row])
     if camera:
-        struct.pack_into("<IIII", h, 60, cfg.camera_channels, cfg.camera_height, cfg.camera_width,
-                         len(cfg.camera_convs))
-        struct.pack_into("<I", h, 80, cfg.camera_features)
-        struct.pack_into("<3f", h, 92, *cfg.camera_mean)
-        struct.pack_into("<3f", h, 104, *cfg.camera_std)
-        for i, row in enumerate(cfg.camera_convs):
-            struct.pack_into("<4I", h, 280 + 16 * i, *row)
-    struct.pack_into("<I", h, 84, cfg.head_hidden)
-    struct.pack_into("<Idd", h, 116, cfg.rotation_classes, cfg.rotation_lo, cfg.rotation_width)
-    struct.pack_into("<I", h, 136, cfg.translation_classes)
-    struct.pack_into("<dd", h, 144, cfg.translation_lo, cfg.translation_width)
+        for name in ("camera_channels", "camera_height", "camera_width", "camera_features",
+                     "camera_mean", "camera_std"):
+            put(name, getattr(cfg, name))
+        put("camera_conv_count", len(cfg.camera_convs))
+        put("camera_convs", [v for row in cfg.camera_convs for v in row])
+    for name in ("head_hidden", "rotation_classes", "rotation_lo", "rotation_width",
+                 "translation_classes", "translation_lo", "translation_width"):
+        put(name, getattr(cfg, name))
     return h
 
 
@@ -161,19 +162,21 @@ def build_file(cfg: ModelConfig, kind: str, tensors: list) -> bytes:
     """tensors: [(name, array of the file dtype)] -> the complete file."""
     n = len(tensors)
     data_offset = align_up(HEADER_SIZE + ENTRY_SIZE * n)
-    table = bytearray()
+    table = bytearray(ENTRY_SIZE * n)
     blobs = []
     offset = data_offset
-    for name, t in tensors:
+    for i, (name, t) in enumerate(tensors):
         raw = name.encode("ascii")
-        if len(raw) > 55 or not all(0x20 <= b < 0x7f for b in raw):
-            fail(f"tensor name {name!r}: expected at most 55 printable ASCII characters")
+        if len(raw) >= ENTRY["name"].count or not all(0x20 <= b < 0x7f for b in raw):
+            fail(f"tensor name {name!r}: expected at most {ENTRY['name'].count - 1} printable ASCII characters")
         code = {np.dtype("<f4"): 1, np.dtype("<f2"): 2}[t.dtype]
-        if not 1 <= t.ndim <= 4:
-            fail(f"tensor {name}: expected 1-4 dims, found {t.ndim}")
-        dims = list(t.shape) + [0] * (4 - t.ndim)
+        if not 1 <= t.ndim <= ENTRY["dims"].count:
+            fail(f"tensor {name}: expected 1-{ENTRY['dims'].count} dims, found {t.ndim}")
         blob = np.ascontiguousarray(t).tobytes()
-        table += struct.pack("<56sII4IQQ", raw, code, t.ndim, *dims, offset, len(blob))
+        for field, v in (("name", raw), ("dtype", code), ("ndim", t.ndim),
+                         ("dims", list(t.shape) + [0] * (ENTRY["dims"].count - t.ndim)),
+                         ("offset", offset), ("nbytes", len(blob))):
+            weight_layout.pack(table, ENTRY[field], v, ENTRY_SIZE * i)
         blobs.append((offset, blob))
         offset = align_up(offset + len(blob))
     file_size = blobs[-1][0] + len(blobs[-1][1])          # no padding after the last tensor
@@ -182,8 +185,9 @@ def build_file(cfg: ModelConfig, kind: str, tensors: list) -> bytes:
     buf[HEADER_SIZE:HEADER_SIZE + len(table)] = table
     for off, blob in blobs:
         buf[off:off + len(blob)] = blob
-    struct.pack_into("<Q", buf, 16, file_size)
-    struct.pack_into("<I", buf, 12, zlib.crc32(bytes(buf[16:])) & 0xFFFFFFFF)
+    weight_layout.pack(buf, HEADER["file_size"], file_size)
+    crc_from = HEADER["checksum"].end                     # the CRC covers everything after itself
+    weight_layout.pack(buf, HEADER["checksum"], zlib.crc32(bytes(buf[crc_from:])) & 0xFFFFFFFF)
     return bytes(buf)
 
 

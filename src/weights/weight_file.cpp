@@ -15,30 +15,22 @@
 
 #include "fusion/weights/crc32.hpp"
 #include "fusion/weights/half.hpp"
+#include "fusion/weights/weight_layout.hpp"
 
 namespace fusion {
 namespace {
 
-// Little-endian field readers over a bounds-checked byte span (the header is checked to be 512
-// bytes before any field is read; table entries before their fields are read).
-std::uint32_t u32_at(std::span<const std::uint8_t> b, std::size_t off) {
-  return std::uint32_t(b[off]) | std::uint32_t(b[off + 1]) << 8 | std::uint32_t(b[off + 2]) << 16 |
-         std::uint32_t(b[off + 3]) << 24;
-}
-std::uint64_t u64_at(std::span<const std::uint8_t> b, std::size_t off) {
-  return std::uint64_t(u32_at(b, off)) | std::uint64_t(u32_at(b, off + 4)) << 32;
-}
-float f32_at(std::span<const std::uint8_t> b, std::size_t off) {
-  const std::uint32_t v = u32_at(b, off);
-  float f;
-  std::memcpy(&f, &v, 4);
-  return f;
-}
-double f64_at(std::span<const std::uint8_t> b, std::size_t off) {
-  const std::uint64_t v = u64_at(b, off);
-  double d;
-  std::memcpy(&d, &v, 8);
-  return d;
+namespace wl = weight_layout;
+namespace hdr = weight_layout::header;
+namespace ent = weight_layout::entry;
+using wl::get_f32;
+using wl::get_f64;
+using wl::get_u32;
+using wl::get_u64;
+
+// "NAME (byte OFFSET)": how errors name a header field.
+std::string at_byte(const char* name, const wl::Field& f, std::size_t base = 0) {
+  return std::string(name) + " (byte " + std::to_string(base + f.offset) + ")";
 }
 
 std::string hex32(std::uint32_t v) {
@@ -68,32 +60,33 @@ std::string printable(std::span<const std::uint8_t> bytes) {
 
 ModelConfig read_config(std::span<const std::uint8_t> b) {
   ModelConfig c;
-  c.kind = static_cast<ModelKind>(u32_at(b, 24));
-  c.laser_channels = u32_at(b, 48);
-  c.laser_length = u32_at(b, 52);
-  c.camera_channels = u32_at(b, 60);
-  c.camera_height = u32_at(b, 64);
-  c.camera_width = u32_at(b, 68);
-  c.laser_features = u32_at(b, 76);
-  c.camera_features = u32_at(b, 80);
-  c.head_hidden = u32_at(b, 84);
-  c.laser_scale = f32_at(b, 88);
+  c.kind = static_cast<ModelKind>(get_u32(b, hdr::model_kind));
+  c.laser_channels = get_u32(b, hdr::laser_channels);
+  c.laser_length = get_u32(b, hdr::laser_length);
+  c.camera_channels = get_u32(b, hdr::camera_channels);
+  c.camera_height = get_u32(b, hdr::camera_height);
+  c.camera_width = get_u32(b, hdr::camera_width);
+  c.laser_features = get_u32(b, hdr::laser_features);
+  c.camera_features = get_u32(b, hdr::camera_features);
+  c.head_hidden = get_u32(b, hdr::head_hidden);
+  c.laser_scale = get_f32(b, hdr::laser_scale);
   for (std::size_t j = 0; j < 3; ++j) {
-    c.camera_mean[j] = f32_at(b, 92 + 4 * j);
-    c.camera_std[j] = f32_at(b, 104 + 4 * j);
+    c.camera_mean[j] = get_f32(b, hdr::camera_mean, j);
+    c.camera_std[j] = get_f32(b, hdr::camera_std, j);
   }
-  c.rotation = {u32_at(b, 116), f64_at(b, 120), f64_at(b, 128)};
-  c.translation = {u32_at(b, 136), f64_at(b, 144), f64_at(b, 152)};
+  c.rotation = {get_u32(b, hdr::rotation_classes), get_f64(b, hdr::rotation_lo), get_f64(b, hdr::rotation_width)};
+  c.translation = {get_u32(b, hdr::translation_classes), get_f64(b, hdr::translation_lo), get_f64(b, hdr::translation_width)};
   for (std::size_t i = 0; i < kLaserConvCount; ++i) {
-    const std::size_t o = 160 + 20 * i;
-    c.laser_convs[i] = {u32_at(b, o), u32_at(b, o + 4), u32_at(b, o + 8), u32_at(b, o + 12), u32_at(b, o + 16)};
+    auto v = [&](std::size_t k) { return get_u32(b, hdr::laser_convs, 5 * i + k); };
+    c.laser_convs[i] = {v(0), v(1), v(2), v(3), v(4)};
   }
   for (std::size_t i = 0; i < kCameraConvCount; ++i) {
-    const std::size_t o = 280 + 16 * i;
-    c.camera_convs[i] = {u32_at(b, o), u32_at(b, o + 4), u32_at(b, o + 8), u32_at(b, o + 12)};
+    auto v = [&](std::size_t k) { return get_u32(b, hdr::camera_convs, 4 * i + k); };
+    c.camera_convs[i] = {v(0), v(1), v(2), v(3)};
   }
   return c;
 }
+static_assert(hdr::laser_convs.count == 5 * kLaserConvCount && hdr::camera_convs.count == 4 * kCameraConvCount);
 
 }  // namespace
 
@@ -146,25 +139,28 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
     throw WeightFileError(source, field, expected, found);
   };
   const std::uint64_t actual = b.size();
-  if (actual < 16) fail("header", "at least 512 bytes", std::to_string(actual) + " bytes (truncated)");
-  if (std::memcmp(b.data(), kWeightMagic, 8) != 0)
-    fail("magic (byte 0)", "\"FUSIONWT\"", printable(b.subspan(0, 8)));
-  const std::uint32_t version = u32_at(b, 8);
+  const std::string header_size = "at least " + std::to_string(kWeightHeaderBytes) + " bytes";
+  if (actual < hdr::file_size.offset) fail("header", header_size, std::to_string(actual) + " bytes (truncated)");
+  if (std::memcmp(b.data() + hdr::magic.offset, kWeightMagic, hdr::magic.count) != 0)
+    fail(at_byte("magic", hdr::magic), "\"FUSIONWT\"", printable(b.subspan(hdr::magic.offset, hdr::magic.count)));
+  const std::uint32_t version = get_u32(b, hdr::format_version);
   if (version != kWeightFormatVersion)
-    fail("format_version (byte 8)", std::to_string(kWeightFormatVersion), std::to_string(version));
-  if (actual < kWeightHeaderBytes) fail("header", "at least 512 bytes", std::to_string(actual) + " bytes (truncated)");
-  const std::uint64_t file_size = u64_at(b, 16);
+    fail(at_byte("format_version", hdr::format_version), std::to_string(kWeightFormatVersion), std::to_string(version));
+  if (actual < kWeightHeaderBytes) fail("header", header_size, std::to_string(actual) + " bytes (truncated)");
+  const std::uint64_t file_size = get_u64(b, hdr::file_size);
   if (file_size != actual)
-    fail("file_size (byte 16)", std::to_string(file_size) + " bytes as the header says",
+    fail(at_byte("file_size", hdr::file_size), std::to_string(file_size) + " bytes as the header says",
          std::to_string(actual) + " bytes" + (actual < file_size ? " (truncated)" : " (trailing bytes)"));
-  const std::uint32_t stored_crc = u32_at(b, 12);
+  const std::uint32_t stored_crc = get_u32(b, hdr::checksum);
   if (options.verify_checksum) {
-    const std::uint32_t crc = crc32(b.data() + 16, b.size() - 16);
-    if (crc != stored_crc) fail("checksum (byte 12)", hex32(stored_crc) + " as stored", hex32(crc) + " computed over bytes 16..end");
+    const std::size_t from = hdr::checksum.end();  // the CRC covers everything after itself
+    const std::uint32_t crc = crc32(b.data() + from, b.size() - from);
+    if (crc != stored_crc)
+      fail(at_byte("checksum", hdr::checksum), hex32(stored_crc) + " as stored",
+           hex32(crc) + " computed over bytes " + std::to_string(from) + "..end");
   }
-  if (u32_at(b, 140) != 0) fail("reserved (byte 140)", "0", std::to_string(u32_at(b, 140)));
-  for (std::size_t off = 424; off < kWeightHeaderBytes; ++off)
-    if (b[off] != 0) fail("reserved (byte " + std::to_string(off) + ")", "0", std::to_string(b[off]));
+  for (std::size_t off = 0; off < kWeightHeaderBytes; ++off)
+    if (wl::is_reserved(off) && b[off] != 0) fail("reserved (byte " + std::to_string(off) + ")", "0", std::to_string(b[off]));
 
   WeightFile wf;
   wf.source_ = source;
@@ -172,31 +168,33 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   wf.checksum_ = stored_crc;
   wf.file_size_ = file_size;
   wf.config_ = read_config(b);
-  const std::uint32_t laser_conv_count = u32_at(b, 56), camera_conv_count = u32_at(b, 72);
+  const std::uint32_t laser_conv_count = get_u32(b, hdr::laser_conv_count);
+  const std::uint32_t camera_conv_count = get_u32(b, hdr::camera_conv_count);
   const ModelConfig& c = wf.config_;
+  const std::string laser_count_field = at_byte("laser_conv_count", hdr::laser_conv_count);
+  const std::string camera_count_field = at_byte("camera_conv_count", hdr::camera_conv_count);
   if (c.has_laser() && laser_conv_count != kLaserConvCount)
-    fail("laser_conv_count (byte 56)", std::to_string(kLaserConvCount), std::to_string(laser_conv_count));
-  if (!c.has_laser() && laser_conv_count != 0)
-    fail("laser_conv_count (byte 56)", "0 (camera model)", std::to_string(laser_conv_count));
+    fail(laser_count_field, std::to_string(kLaserConvCount), std::to_string(laser_conv_count));
+  if (!c.has_laser() && laser_conv_count != 0) fail(laser_count_field, "0 (camera model)", std::to_string(laser_conv_count));
   if (c.has_camera() && camera_conv_count != kCameraConvCount)
-    fail("camera_conv_count (byte 72)", std::to_string(kCameraConvCount), std::to_string(camera_conv_count));
-  if (!c.has_camera() && camera_conv_count != 0)
-    fail("camera_conv_count (byte 72)", "0 (laser model)", std::to_string(camera_conv_count));
+    fail(camera_count_field, std::to_string(kCameraConvCount), std::to_string(camera_conv_count));
+  if (!c.has_camera() && camera_conv_count != 0) fail(camera_count_field, "0 (laser model)", std::to_string(camera_conv_count));
   if (const auto problems = validate(c); !problems.empty())
     fail(problems[0].field, problems[0].expected, problems[0].found);
 
   // Tensor table.
-  const std::uint32_t count = u32_at(b, 28);
-  const std::uint64_t table_offset = u64_at(b, 32);
-  const std::uint64_t data_offset = u64_at(b, 40);
-  if (table_offset != kWeightHeaderBytes) fail("table_offset (byte 32)", "512", std::to_string(table_offset));
+  const std::uint32_t count = get_u32(b, hdr::tensor_count);
+  const std::uint64_t table_offset = get_u64(b, hdr::table_offset);
+  const std::uint64_t data_offset = get_u64(b, hdr::data_offset);
+  if (table_offset != kWeightHeaderBytes)
+    fail(at_byte("table_offset", hdr::table_offset), std::to_string(kWeightHeaderBytes), std::to_string(table_offset));
   const std::vector<TensorSpec> expected = expected_tensors(c);
   if (count != expected.size())
-    fail("tensor_count (byte 28)", std::to_string(expected.size()) + " for a " + std::string(model_kind_name(c.kind)) + " model",
+    fail(at_byte("tensor_count", hdr::tensor_count), std::to_string(expected.size()) + " for a " + std::string(model_kind_name(c.kind)) + " model",
          std::to_string(count));
   const std::uint64_t table_end = table_offset + std::uint64_t(count) * kTensorEntryBytes;
-  if (data_offset % 64 != 0 || data_offset < table_end || data_offset > file_size)
-    fail("data_offset (byte 40)", "a multiple of 64 in [" + std::to_string(table_end) + ", " + std::to_string(file_size) + "]",
+  if (data_offset % wl::alignment != 0 || data_offset < table_end || data_offset > file_size)
+    fail(at_byte("data_offset", hdr::data_offset), "a multiple of " + std::to_string(wl::alignment) + " in [" + std::to_string(table_end) + ", " + std::to_string(file_size) + "]",
          std::to_string(data_offset));
   for (std::uint64_t off = table_end; off < data_offset; ++off)
     if (b[off] != 0) fail("padding (byte " + std::to_string(off) + ")", "0", std::to_string(b[off]));
@@ -204,7 +202,7 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   for (std::uint32_t i = 0; i < count; ++i) {
     const std::size_t e = table_offset + std::size_t(i) * kTensorEntryBytes;
     const std::string where = "tensor table entry " + std::to_string(i) + " (byte " + std::to_string(e) + ")";
-    const auto name_bytes = b.subspan(e, kTensorNameBytes);
+    const auto name_bytes = b.subspan(e + ent::name.offset, ent::name.count);
     const auto nul = std::find(name_bytes.begin(), name_bytes.end(), std::uint8_t{0});
     if (nul == name_bytes.begin() || nul == name_bytes.end())
       fail(where + " name", "1 to 55 characters, NUL-padded", printable(name_bytes));
@@ -215,14 +213,14 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
     TensorInfo t;
     t.name.assign(name_bytes.begin(), nul);
     const std::string tf = "tensor '" + t.name + "'";
-    const std::uint32_t dtype = u32_at(b, e + 56);
+    const std::uint32_t dtype = get_u32(b, ent::dtype, 0, e);
     if (dtype != 1 && dtype != 2) fail(tf + " dtype", "1 (f32) or 2 (f16)", std::to_string(dtype));
     t.dtype = static_cast<TensorDtype>(dtype);
-    const std::uint32_t ndim = u32_at(b, e + 60);
-    if (ndim < 1 || ndim > 4) fail(tf + " ndim", "1..4", std::to_string(ndim));
+    const std::uint32_t ndim = get_u32(b, ent::ndim, 0, e);
+    if (ndim < 1 || ndim > ent::dims.count) fail(tf + " ndim", "1.." + std::to_string(ent::dims.count), std::to_string(ndim));
     std::uint64_t elements = 1;
-    for (std::uint32_t d = 0; d < 4; ++d) {
-      const std::uint32_t dim = u32_at(b, e + 64 + 4 * d);
+    for (std::uint32_t d = 0; d < ent::dims.count; ++d) {
+      const std::uint32_t dim = get_u32(b, ent::dims, d, e);
       if (d < ndim) {
         if (dim == 0) fail(tf + " dims[" + std::to_string(d) + "]", "> 0", "0");
         elements *= dim;
@@ -232,14 +230,14 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
         fail(tf + " dims[" + std::to_string(d) + "]", "0 (past ndim)", std::to_string(dim));
       }
     }
-    t.offset = u64_at(b, e + 80);
-    t.nbytes = u64_at(b, e + 88);
+    t.offset = get_u64(b, ent::offset, 0, e);
+    t.nbytes = get_u64(b, ent::nbytes, 0, e);
     const std::uint64_t want_bytes = elements * (dtype == 1 ? 4 : 2);
     if (t.nbytes != want_bytes)
       fail(tf + " nbytes", std::to_string(want_bytes) + " (" + shape_string(t.shape) + " of " + (dtype == 1 ? "f32" : "f16") + ")",
            std::to_string(t.nbytes));
-    if (t.offset % 64 != 0 || t.offset < data_offset || t.offset > file_size || t.nbytes > file_size - t.offset)
-      fail(tf + " offset", "a multiple of 64 with the tensor inside bytes [" + std::to_string(data_offset) + ", " +
+    if (t.offset % wl::alignment != 0 || t.offset < data_offset || t.offset > file_size || t.nbytes > file_size - t.offset)
+      fail(tf + " offset", "a multiple of " + std::to_string(wl::alignment) + " with the tensor inside bytes [" + std::to_string(data_offset) + ", " +
                                std::to_string(file_size) + ")",
            std::to_string(t.offset) + " (" + std::to_string(t.nbytes) + " bytes)");
     for (const TensorInfo& other : wf.tensors_)

@@ -13,23 +13,7 @@
 namespace fusion {
 namespace {
 
-void put_u32(std::vector<std::uint8_t>& b, std::size_t off, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) b[off + i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-void put_u64(std::vector<std::uint8_t>& b, std::size_t off, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) b[off + i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-void put_f32(std::vector<std::uint8_t>& b, std::size_t off, float f) {
-  std::uint32_t v;
-  std::memcpy(&v, &f, 4);
-  put_u32(b, off, v);
-}
-void put_f64(std::vector<std::uint8_t>& b, std::size_t off, double d) {
-  std::uint64_t v;
-  std::memcpy(&v, &d, 8);
-  put_u64(b, off, v);
-}
-std::size_t align64(std::size_t x) { return (x + 63) / 64 * 64; }
+std::size_t align_up(std::size_t x) { return (x + weight_layout::alignment - 1) / weight_layout::alignment * weight_layout::alignment; }
 
 }  // namespace
 
@@ -80,76 +64,85 @@ std::vector<WeightTensor> random_weights(const ModelConfig& config, std::uint32_
 }
 
 std::vector<std::uint8_t> write_weight_file(const ModelConfig& c, const std::vector<WeightTensor>& tensors, TensorDtype dtype) {
+  namespace hdr = weight_layout::header;
+  namespace ent = weight_layout::entry;
+  using weight_layout::put_f32;
+  using weight_layout::put_f64;
+  using weight_layout::put_uint;
   const std::size_t elem = dtype == TensorDtype::f32 ? 4 : 2;
-  const std::size_t data_offset = align64(kWeightHeaderBytes + kTensorEntryBytes * tensors.size());
-  std::size_t size = data_offset;
+  const std::size_t data_offset = align_up(kWeightHeaderBytes + kTensorEntryBytes * tensors.size());
+  std::size_t size = data_offset;  // no padding after the last tensor (as tools/export_weights.py)
   std::vector<std::size_t> offsets;
   for (const WeightTensor& t : tensors) {
+    size = align_up(size);
     offsets.push_back(size);
-    size = align64(size + t.values.size() * elem);
+    size += t.values.size() * elem;
   }
-  std::vector<std::uint8_t> b(size, 0);
-  std::memcpy(b.data(), kWeightMagic, 8);
-  put_u32(b, 8, kWeightFormatVersion);
-  put_u64(b, 16, size);
-  put_u32(b, 24, static_cast<std::uint32_t>(c.kind));
-  put_u32(b, 28, static_cast<std::uint32_t>(tensors.size()));
-  put_u64(b, 32, kWeightHeaderBytes);
-  put_u64(b, 40, data_offset);
-  put_u32(b, 48, c.laser_channels);
-  put_u32(b, 52, c.laser_length);
-  put_u32(b, 56, c.has_laser() ? kLaserConvCount : 0);
-  put_u32(b, 60, c.camera_channels);
-  put_u32(b, 64, c.camera_height);
-  put_u32(b, 68, c.camera_width);
-  put_u32(b, 72, c.has_camera() ? kCameraConvCount : 0);
-  put_u32(b, 76, c.laser_features);
-  put_u32(b, 80, c.camera_features);
-  put_u32(b, 84, c.head_hidden);
-  put_f32(b, 88, c.laser_scale);
+  std::vector<std::uint8_t> bytes(size, 0);
+  const std::span<std::uint8_t> b(bytes);
+  std::memcpy(b.data() + hdr::magic.offset, kWeightMagic, hdr::magic.count);
+  put_uint(b, hdr::format_version, kWeightFormatVersion);
+  put_uint(b, hdr::file_size, size);
+  put_uint(b, hdr::model_kind, static_cast<std::uint32_t>(c.kind));
+  put_uint(b, hdr::tensor_count, tensors.size());
+  put_uint(b, hdr::table_offset, kWeightHeaderBytes);
+  put_uint(b, hdr::data_offset, data_offset);
+  put_uint(b, hdr::laser_channels, c.laser_channels);
+  put_uint(b, hdr::laser_length, c.laser_length);
+  put_uint(b, hdr::laser_conv_count, c.has_laser() ? kLaserConvCount : 0);
+  put_uint(b, hdr::camera_channels, c.camera_channels);
+  put_uint(b, hdr::camera_height, c.camera_height);
+  put_uint(b, hdr::camera_width, c.camera_width);
+  put_uint(b, hdr::camera_conv_count, c.has_camera() ? kCameraConvCount : 0);
+  put_uint(b, hdr::laser_features, c.laser_features);
+  put_uint(b, hdr::camera_features, c.camera_features);
+  put_uint(b, hdr::head_hidden, c.head_hidden);
+  put_f32(b, hdr::laser_scale, c.laser_scale);
   for (std::size_t j = 0; j < 3; ++j) {
-    put_f32(b, 92 + 4 * j, c.camera_mean[j]);
-    put_f32(b, 104 + 4 * j, c.camera_std[j]);
+    put_f32(b, hdr::camera_mean, c.camera_mean[j], j);
+    put_f32(b, hdr::camera_std, c.camera_std[j], j);
   }
-  put_u32(b, 116, c.rotation.classes);
-  put_f64(b, 120, c.rotation.lo);
-  put_f64(b, 128, c.rotation.width);
-  put_u32(b, 136, c.translation.classes);
-  put_f64(b, 144, c.translation.lo);
-  put_f64(b, 152, c.translation.width);
+  put_uint(b, hdr::rotation_classes, c.rotation.classes);
+  put_f64(b, hdr::rotation_lo, c.rotation.lo);
+  put_f64(b, hdr::rotation_width, c.rotation.width);
+  put_uint(b, hdr::translation_classes, c.translation.classes);
+  put_f64(b, hdr::translation_lo, c.translation.lo);
+  put_f64(b, hdr::translation_width, c.translation.width);
   for (std::size_t i = 0; i < kLaserConvCount; ++i) {
     const LaserConvSpec& s = c.laser_convs[i];
     const std::uint32_t v[5] = {s.out_channels, s.kernel, s.stride, s.padding, s.pool};
-    for (std::size_t k = 0; k < 5; ++k) put_u32(b, 160 + 20 * i + 4 * k, v[k]);
+    for (std::size_t k = 0; k < 5; ++k) put_uint(b, hdr::laser_convs, v[k], 5 * i + k);
   }
   for (std::size_t i = 0; i < kCameraConvCount; ++i) {
     const CameraConvSpec& s = c.camera_convs[i];
     const std::uint32_t v[4] = {s.out_channels, s.kernel, s.stride, s.padding};
-    for (std::size_t k = 0; k < 4; ++k) put_u32(b, 280 + 16 * i + 4 * k, v[k]);
+    for (std::size_t k = 0; k < 4; ++k) put_uint(b, hdr::camera_convs, v[k], 4 * i + k);
   }
   for (std::size_t i = 0; i < tensors.size(); ++i) {
     const WeightTensor& t = tensors[i];
     const std::size_t e = kWeightHeaderBytes + kTensorEntryBytes * i;
-    if (t.name.size() >= kTensorNameBytes) throw std::invalid_argument("tensor name too long: " + t.name);
-    if (t.shape.empty() || t.shape.size() > 4) throw std::invalid_argument("tensor " + t.name + ": 1..4 dims");
-    std::memcpy(b.data() + e, t.name.data(), t.name.size());
-    put_u32(b, e + 56, static_cast<std::uint32_t>(dtype));
-    put_u32(b, e + 60, static_cast<std::uint32_t>(t.shape.size()));
-    for (std::size_t d = 0; d < t.shape.size(); ++d) put_u32(b, e + 64 + 4 * d, static_cast<std::uint32_t>(t.shape[d]));
-    put_u64(b, e + 80, offsets[i]);
-    put_u64(b, e + 88, t.values.size() * elem);
+    if (t.name.size() >= ent::name.count) throw std::invalid_argument("tensor name too long: " + t.name);
+    if (t.shape.empty() || t.shape.size() > ent::dims.count) throw std::invalid_argument("tensor " + t.name + ": 1..4 dims");
+    std::memcpy(b.data() + e + ent::name.offset, t.name.data(), t.name.size());
+    put_uint(b, ent::dtype, static_cast<std::uint32_t>(dtype), 0, e);
+    put_uint(b, ent::ndim, t.shape.size(), 0, e);
+    for (std::size_t d = 0; d < t.shape.size(); ++d) put_uint(b, ent::dims, t.shape[d], d, e);
+    put_uint(b, ent::offset, offsets[i], 0, e);
+    put_uint(b, ent::nbytes, t.values.size() * elem, 0, e);
+    std::uint8_t* out = b.data() + offsets[i];
     for (std::size_t k = 0; k < t.values.size(); ++k) {
       if (dtype == TensorDtype::f32) {
-        put_f32(b, offsets[i] + 4 * k, t.values[k]);
+        std::memcpy(out + 4 * k, &t.values[k], 4);  // x86-64 is little-endian, as the file
       } else {
         const std::uint16_t h = float_to_half(t.values[k]);
-        b[offsets[i] + 2 * k] = static_cast<std::uint8_t>(h);
-        b[offsets[i] + 2 * k + 1] = static_cast<std::uint8_t>(h >> 8);
+        out[2 * k] = static_cast<std::uint8_t>(h);
+        out[2 * k + 1] = static_cast<std::uint8_t>(h >> 8);
       }
     }
   }
-  put_u32(b, 12, crc32(b.data() + 16, b.size() - 16));
-  return b;
+  const std::size_t from = hdr::checksum.end();  // the CRC covers everything after itself
+  put_uint(b, hdr::checksum, crc32(b.data() + from, b.size() - from));
+  return bytes;
 }
 
 void save_weight_file(const std::string& path, const std::vector<std::uint8_t>& bytes) {

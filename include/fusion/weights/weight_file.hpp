@@ -17,14 +17,17 @@
 #include <vector>
 
 #include "fusion/network/model_config.hpp"
+#include "fusion/weights/weight_layout.hpp"
 
 namespace fusion {
 
+// The layout itself (offsets, sizes, version) is weight_layout.def, shared with the Python tools.
 inline constexpr char kWeightMagic[8] = {'F', 'U', 'S', 'I', 'O', 'N', 'W', 'T'};
-inline constexpr std::uint32_t kWeightFormatVersion = 1;
-inline constexpr std::size_t kWeightHeaderBytes = 512;
-inline constexpr std::size_t kTensorEntryBytes = 96;
-inline constexpr std::size_t kTensorNameBytes = 56;
+inline constexpr std::uint32_t kWeightFormatVersion = weight_layout::format_version;
+inline constexpr std::size_t kWeightHeaderBytes = weight_layout::header_bytes;
+inline constexpr std::size_t kTensorEntryBytes = weight_layout::entry_bytes;
+inline constexpr std::size_t kTensorNameBytes = weight_layout::entry::name.count;
+static_assert(sizeof kWeightMagic == weight_layout::header::magic.count);
 
 class WeightFileError : public std::runtime_error {
  public:

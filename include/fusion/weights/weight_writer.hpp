@@ -1,6 +1,7 @@
 // Writing a weight file from C++ (docs/weight-format.md): used by the tests (to build valid and
 // deliberately broken files), the benchmark and `fusion random-weights`. The exporter of trained
-// models is tools/export_weights.py; both write the same bytes for the same tensors.
+// models is tools/export_weights.py; both follow weight_layout.def and write the same bytes for the
+// same tensors (tests/test_weight_file.cpp checks it on the Python-written fixtures).
 #pragma once
 
 #include <cstdint>
