@@ -81,43 +81,7 @@ assert warm["epoch"] == 1 and any(not torch.equal(warm["state_dict"][k], v)
                                   for k, v in start["state_dict"].items())
 print(f"warm start: epoch 0 is the starting weights (best.pt epoch {best['epoch']}), then it trains")
 EOF3
-echo "== augmentation: strides from the poses, mirroring"
-PYTHONPATH="$tools" "$py" - "$work" "$tools" <<'EOF2'
-import math, sys
-import numpy as np
-work, tools = sys.argv[1], sys.argv[2]
-from fusionpy import training_data as td
-from train import CONFIGS
-cfg = CONFIGS["tiny-channels"]()
-c = td.open_cache(f"{work}/c00", True, True, cfg)
-s = td.PairSet([c], True, True)
-try:
-    s.augment((0, 1), True, cfg)
-    raise AssertionError("stride 0 (a frame paired with itself) was accepted")
-except td.CacheError as e:
-    assert "stride 0" in str(e), e
-s.augment((1, 2), True, cfg)
-assert len(s) == 16 + 15, len(s)
-one = s.stride == 1
-assert np.allclose(s.delta_d[one], c.pairs["delta_d"], atol=1e-9), "stride-1 delta_d differs from pairs.bin"
-assert np.allclose(s.delta_theta[one], c.pairs["delta_theta"], atol=1e-9), "stride-1 delta_theta differs"
-assert (s.translation_class[one] == c.pairs["translation_class"]).all()
-assert (s.rotation_class[one] == c.pairs["rotation_class"]).all()
-two = np.flatnonzero(s.stride == 2)[3]
-i = int(s.pair_index[two])                      # stride 2 = two steps of the spec §7 integration
-dd, dt = c.pairs["delta_d"][i:i + 2], c.pairs["delta_theta"][i:i + 2]
-x = dd[0] * math.sin(dt[0] / 2) + dd[1] * math.sin(dt[0] + dt[1] / 2)
-z = dd[0] * math.cos(dt[0] / 2) + dd[1] * math.cos(dt[0] + dt[1] / 2)
-assert abs(s.delta_d[two] - math.hypot(x, z)) < 1e-9 and abs(s.delta_theta[two] - dt.sum()) < 1e-9
-pos = np.array([np.flatnonzero(one)[4]])
-plain, mirrored = s.batch(pos), s.batch(pos, np.array([True]))
-assert np.array_equal(mirrored["scans"][0], plain["scans"][0][:, ::-1])
-assert np.array_equal(mirrored["images"][0], plain["images"][0][:, :, ::-1])
-assert mirrored["delta_theta"][0] == -plain["delta_theta"][0] and mirrored["delta_d"][0] == plain["delta_d"][0]
-want = min(max(math.floor((-plain["delta_theta"][0] - cfg.rotation_lo) / cfg.rotation_width), 0), cfg.rotation_classes - 1)
-assert mirrored["rotation_class"][0] == want
-print("augmentation: strides match the integrated poses, mirroring flips scans, images and delta_theta")
-EOF2
+# (strides against the integrated poses and mirroring: tests/python/test_training_data.py)
 train --kind laser --epochs 1 --out "$work/laser_aug" --augment --strides 1 2 2>/dev/null
 echo "== export"
 "$py" "$tools/export_weights.py" "$work/fusion_init/best.pt" "$work/fusion_init.fwt" \

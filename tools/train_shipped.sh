@@ -8,7 +8,7 @@
 #            which is how the shipped laser model got its extra 192k pairs in a later session;
 #   stage 1b: CNN-Cam warm-started from stage 1's best (--warm-start) on every camera cache, the
 #            long procedural drives included (their highway frames are the camera's only ones above
-#            1.85 m/frame), FUSION_CAMERA_WARM_EPOCHS (6) epochs at FUSION_CAMERA_WARM_LR (5e-4), two
+#            1.85 m/frame), FUSION_CAMERA_WARM_EPOCHS (8) epochs at FUSION_CAMERA_WARM_LR (5e-4), two
 #            torch threads; stage 1 saw the first 14 camera caches only (the long drives came later);
 #   stage 2: the fusion network initialised from the laser model and stage 1b's camera model, its heads from the laser model's
 #            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model; that
@@ -28,7 +28,7 @@
 # camera trains within a 2-core CPU budget (README "Results").
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
 #   FUSION_LASER_EPOCHS (36) FUSION_LASER_EXTEND_TO (60; 0: no extension) FUSION_CAMERA_EPOCHS (10)
-#   FUSION_FUSION_EPOCHS (4) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_CAMERA_WARM_EPOCHS (8) FUSION_CAMERA_WARM_LR (5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -48,7 +48,7 @@ caches() {  # PATTERN -> the cache folders matching it
     echo "${found[@]}"
 }
 laser_train=$(caches 'laser-*')
-camera_first=$(caches 'camera-[0-9]*') $(caches 'camera-drive-*')   # stage 1's 14 caches
+camera_first="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*')"   # stage 1's 14 caches
 camera_train=$(caches 'camera-*')
 val=$(caches 'val-*')
 epoch_pairs=${FUSION_EPOCH_PAIRS:-8000}
@@ -85,10 +85,10 @@ wait $camera_pid
 echo "stage 1 (laser, camera): $(( $(date +%s) - start )) s"
 warm=()
 [[ -f "$runs/camera_warm/last.pt" ]] || warm=(--warm-start "$runs/camera/best.pt")
-stage camera_warm "${FUSION_CAMERA_WARM_EPOCHS:-6}" 2 --train $camera_train \
+stage camera_warm "${FUSION_CAMERA_WARM_EPOCHS:-8}" 2 --train $camera_train \
     --lr "${FUSION_CAMERA_WARM_LR:-5e-4}" "${warm[@]}"
 echo "stage 1b (camera, warm start): $(( $(date +%s) - start )) s"
-stage fusion "${FUSION_FUSION_EPOCHS:-4}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
+stage fusion "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
     --init-from "$runs/laser/best.pt" "$runs/camera_warm/best.pt" --heads-from laser --freeze-branches
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 

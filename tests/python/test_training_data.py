@@ -1,0 +1,67 @@
+"""The training cache reader and augmentation (fusionpy.training_data) on synthetic caches
+(tests/train_caches.py): strides against the integrated poses, mirroring, and a bad cache refused.
+Run: /usr/bin/python3 -m pytest tests/python
+"""
+import json
+import math
+
+import numpy as np
+import pytest
+
+import train_caches
+from fusionpy import training_data as td
+from train import CONFIGS
+
+
+@pytest.fixture
+def cache(tmp_path):
+    train_caches.write_cache(str(tmp_path / "c00"), "00", 17, 1)
+    return str(tmp_path / "c00")
+
+
+def test_strides_follow_the_integrated_poses(cache):
+    cfg = CONFIGS["tiny-channels"]()
+    c = td.open_cache(cache, True, True, cfg)
+    s = td.PairSet([c], True, True)
+    with pytest.raises(td.CacheError, match="stride 0"):
+        s.augment((0, 1), True, cfg)
+    s.augment((1, 2), True, cfg)
+    assert len(s) == 16 + 15
+    one = s.stride == 1
+    assert np.allclose(s.delta_d[one], c.pairs["delta_d"], atol=1e-9)
+    assert np.allclose(s.delta_theta[one], c.pairs["delta_theta"], atol=1e-9)
+    assert (s.translation_class[one] == c.pairs["translation_class"]).all()
+    assert (s.rotation_class[one] == c.pairs["rotation_class"]).all()
+    for two in np.flatnonzero(s.stride == 2):       # two steps of the spec §7 integration
+        i = int(s.pair_index[two])
+        dd, dt = c.pairs["delta_d"][i:i + 2], c.pairs["delta_theta"][i:i + 2]
+        x = dd[0] * math.sin(dt[0] / 2) + dd[1] * math.sin(dt[0] + dt[1] / 2)
+        z = dd[0] * math.cos(dt[0] / 2) + dd[1] * math.cos(dt[0] + dt[1] / 2)
+        assert abs(s.delta_d[two] - math.hypot(x, z)) < 1e-9
+        assert abs(s.delta_theta[two] - dt.sum()) < 1e-9
+
+
+def test_mirroring_flips_scans_images_and_heading(cache):
+    cfg = CONFIGS["tiny-channels"]()
+    c = td.open_cache(cache, True, True, cfg)
+    s = td.PairSet([c], True, True)
+    s.augment((1,), True, cfg)
+    pos = np.array([4])
+    plain, mirrored = s.batch(pos), s.batch(pos, np.array([True]))
+    assert np.array_equal(mirrored["scans"][0], plain["scans"][0][:, ::-1])
+    assert np.array_equal(mirrored["images"][0], plain["images"][0][:, :, ::-1])
+    assert mirrored["delta_theta"][0] == -plain["delta_theta"][0]
+    assert mirrored["delta_d"][0] == plain["delta_d"][0]
+    want = min(max(math.floor((-plain["delta_theta"][0] - cfg.rotation_lo) / cfg.rotation_width), 0),
+               cfg.rotation_classes - 1)
+    assert mirrored["rotation_class"][0] == want
+
+
+def test_a_cache_whose_bins_differ_from_the_model_is_refused(cache):
+    with open(f"{cache}/meta.json") as fh:
+        meta = json.load(fh)
+    meta["classes"]["translation"]["width"] = 0.02
+    with open(f"{cache}/meta.json", "w") as fh:
+        json.dump(meta, fh)
+    with pytest.raises(td.CacheError, match="meta.json"):
+        td.open_cache(cache, True, False, CONFIGS["tiny-channels"]())
