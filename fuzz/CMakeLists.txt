@@ -23,9 +23,7 @@ endif()
 find_package(CLI11 QUIET)
 find_package(nlohmann_json QUIET)
 if(TARGET fusion_data AND TARGET fusion_sim AND CLI11_FOUND AND nlohmann_json_FOUND)
-  file(GLOB FUSION_COMMAND_SOURCES ${PROJECT_SOURCE_DIR}/tools/fusion/*_command.cpp)
-  fusion_fuzz_target(fuzz_cli fusion_data fusion_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
-  target_sources(fuzz_cli PRIVATE ${FUSION_COMMAND_SOURCES} ${PROJECT_SOURCE_DIR}/tools/fusion/app.cpp
-                 ${PROJECT_SOURCE_DIR}/tools/fusion/data_commands.cpp)
-  target_include_directories(fuzz_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/fusion)
+  include(${PROJECT_SOURCE_DIR}/cmake/FusionCliSources.cmake)
+  fusion_fuzz_target(fuzz_cli)
+  fusion_add_cli_commands(fuzz_cli)   # the same command list as the tool
 endif()

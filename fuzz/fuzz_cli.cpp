@@ -35,8 +35,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (auto& a : args) argv.push_back(a.data());
 
   CLI::App app{"fusion-v1 odometry engine"};
-  fusion::cli::add_commands(app);
-  fusion::cli::parse_only() = true;
+  fusion::cli::add_commands(app, fusion::cli::CliContext{true});
   try {
     app.parse(int(argv.size()), argv.data());
   } catch (const CLI::ParseError&) {

@@ -69,7 +69,7 @@ void run_prep(const PrepOptions& o) {
 
 }  // namespace
 
-void add_prep_command(CLI::App& app) {
+void add_prep_command(CLI::App& app, const CliContext& context) {
   auto opts = std::make_shared<PrepOptions>();
   CLI::App* cmd = app.add_subcommand("prep", "Pre-process a KITTI sequence into the training cache (scans.f32, images.u8, pairs.bin, meta.json)");
   cmd->add_option("sequence", opts->sequence, "sequence folder (sequences/NN, or a raw drive folder)")->required();
@@ -79,8 +79,8 @@ void add_prep_command(CLI::App& app) {
   cmd->add_option("--threads", opts->threads, "threads for the per-frame work")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--poses", opts->poses, "pose file (default: <sequence>/../../poses/NN.txt when it exists)");
   cmd->add_option("--weights", opts->weights, "take the class bins from this weight file (default: the paper's)");
-  cmd->callback([opts] {
-    if (!parse_only()) run_prep(*opts);
+  cmd->callback([opts, context] {
+    if (!context.parse_only) run_prep(*opts);
   });
 }
 

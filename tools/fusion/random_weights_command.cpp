@@ -25,15 +25,15 @@ void run_random(const RandomOptions& o) {
 
 }  // namespace
 
-void add_random_weights_command(CLI::App& app) {
+void add_random_weights_command(CLI::App& app, const CliContext& context) {
   auto opts = std::make_shared<RandomOptions>();
   CLI::App* cmd = app.add_subcommand("random-weights", "Write a paper-size weight file with random weights");
   cmd->add_option("out", opts->out, "output weight file")->required();
   cmd->add_option("--kind", opts->kind, "model kind")->check(CLI::IsMember({"fusion", "laser", "camera"}))->capture_default_str();
   cmd->add_option("--dtype", opts->dtype, "storage dtype")->check(CLI::IsMember({"f32", "f16"}))->capture_default_str();
   cmd->add_option("--seed", opts->seed, "random seed")->capture_default_str();
-  cmd->callback([opts] {
-    if (!parse_only()) run_random(*opts);
+  cmd->callback([opts, context] {
+    if (!context.parse_only) run_random(*opts);
   });
 }
 

@@ -81,7 +81,7 @@ void run_sim(SimCliOptions& c) {
 
 }  // namespace
 
-void add_sim_commands(CLI::App& app) {
+void add_sim_command(CLI::App& app, const CliContext& context) {
   auto opts = std::make_shared<SimCliOptions>();
   sim::SimOptions& o = opts->sim;
   CLI::App* cmd = app.add_subcommand("sim", "Write a synthetic sequence in the KITTI odometry layout (velodyne, image_2, poses)");
@@ -115,8 +115,8 @@ void add_sim_commands(CLI::App& app) {
   cmd->add_flag("--no-firing-jitter", opts->no_firing_jitter,
                 "fire the laser at the same azimuths every turn (default: a random phase per turn, as a real HDL-64E drifts)");
   cmd->add_flag("--quiet", opts->quiet, "no progress bar or world summary");
-  cmd->callback([opts] {
-    if (!parse_only()) run_sim(*opts);
+  cmd->callback([opts, context] {
+    if (!context.parse_only) run_sim(*opts);
   });
 }
 

@@ -1,0 +1,57 @@
+// Where `fusion run` gets each frame pair's motion: one interface, two implementations.
+//
+//   NetworkMotionSource  a weight file through the embedding API (fusion::Odometer: pre-processing,
+//                        the engine, the fallbacks, the spec §7 integration)
+//   IcpMotionSource      the classical baseline (odometry/icp_2d.hpp: point-to-line ICP on the same
+//                        laser layer), integrated the same way
+//
+// run_command.cpp opens the sequence with what the source needs(), calls start() on frame 0, step(i)
+// for each pair (i - 1, i), and writes the rows, poses and summary; a source adds its own fields to
+// the summary (describe) and its header line.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "fusion/data/kitti_sequence.hpp"
+#include "fusion/odometry/pose.hpp"
+
+namespace fusion::cli {
+
+struct RunOptions {
+  std::string weights, sequence, out, precision = "f32", decode = "soft", poses, laser_fallback, camera_fallback;
+  int threads = 2;
+  int layer = -1;
+  bool json = false;
+};
+
+// One frame pair's result, as frames.csv has it.
+struct PairResult {
+  double d_hard = 0, d_soft = 0, theta_hard = 0, theta_soft = 0;
+  double spread_t = 0, spread_r = 0, confidence = 1;
+  std::string status = "icp", faults = "none";
+  double push_ms = 0;  // pre-processing + inference (network) or matching (ICP)
+  Pose pose;           // the integrated pose of frame i
+};
+
+class MotionSource {
+ public:
+  virtual ~MotionSource() = default;
+  // The sensors the sequence must have (and its poses file), before it is opened.
+  virtual SequenceOptions needs() const = 0;
+  virtual void start(const KittiSequence& seq) = 0;  // frame 0
+  virtual PairResult step(std::size_t i) = 0;        // frames (i - 1, i)
+  // model_kind, kernel_path, frames_by_status, unreadable_files.
+  virtual void describe(nlohmann::json& summary) const = 0;
+  // The first line of the printed report, and any line after the latency.
+  virtual std::string header(const KittiSequence& seq) const = 0;
+  virtual std::string footer() const { return {}; }
+};
+
+std::unique_ptr<MotionSource> make_network_source(const RunOptions& o);
+std::unique_ptr<MotionSource> make_icp_source(const RunOptions& o);
+
+}  // namespace fusion::cli

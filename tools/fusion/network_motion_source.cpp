@@ -1,0 +1,150 @@
+// `fusion run WEIGHTS`: a weight file as a MotionSource (motion_source.hpp), through the embedding API
+// (fusion::Odometer: the same pre-processing as `fusion prep`, the engine, the fallbacks, the spec §7
+// integration). A frame whose file cannot be read goes in without that sensor and the Odometer
+// decides, unless the model has no other sensor and no fallback (then the read error stops the run).
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <vector>
+
+#include "fusion/data/data_error.hpp"
+#include "fusion/network/network.hpp"
+#include "fusion/odometer.hpp"
+#include "fusion/sensors/camera_image.hpp"
+#include "fusion/sensors/laser_scan.hpp"
+#include "motion_source.hpp"
+
+namespace fusion::cli {
+namespace {
+
+class NetworkMotionSource final : public MotionSource {
+ public:
+  explicit NetworkMotionSource(const RunOptions& o) : sequence_(o.sequence), poses_path_(o.poses), precision_(o.precision),
+                                                      decode_(o.decode), threads_(o.threads) {
+    oc_.model_path = o.weights;
+    oc_.laser_fallback_path = o.laser_fallback;
+    oc_.camera_fallback_path = o.camera_fallback;
+    oc_.network = NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision)};
+    oc_.decoding = o.decode == "soft" ? Decoding::soft : Decoding::hard;
+    oc_.laser.layer = o.layer;
+    fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
+    // Only the model's needs are read here; the Odometer is built once the image size is known.
+    const Network probe = Network::load(o.weights, oc_.network);
+    config_ = probe.config();
+    isa_ = std::string(isa_name(probe.kernels().isa));
+    if (config_.has_laser() && config_.laser_length != kLaserBins)
+      throw std::invalid_argument(o.weights + ": laser_length: expected " + std::to_string(kLaserBins) +
+                                  " (the pre-processing's bins) to run on a sequence, found " +
+                                  std::to_string(config_.laser_length));
+    need_scans_ = config_.has_laser() || !o.laser_fallback.empty();
+    need_images_ = config_.has_camera() || !o.camera_fallback.empty();
+  }
+
+  SequenceOptions needs() const override {
+    SequenceOptions so;
+    so.require_scans = need_scans_;
+    so.require_images = need_images_;
+    so.poses_path = poses_path_;
+    return so;
+  }
+  void start(const KittiSequence& seq) override {
+    seq_ = &seq;
+    const bool has_scan = need_scans_ && read_scan(0);
+    const bool has_image = need_images_ && read_image(0);
+    if (need_images_) {
+      oc_.camera_width = has_image ? image_.width : 1241;
+      oc_.camera_height = has_image ? image_.height : 376;
+    }
+    odometer_ = std::make_unique<Odometer>(oc_);
+    odometer_->push(frame(0, has_scan, has_image));
+  }
+  PairResult step(std::size_t i) override {
+    const bool has_scan = need_scans_ && read_scan(i);
+    const bool has_image = need_images_ && read_image(i);
+    const Estimate e = odometer_->push(frame(i, has_scan, has_image));
+    PairResult r;
+    r.d_hard = e.delta_d_hard;
+    r.theta_hard = e.delta_theta_hard;
+    r.d_soft = e.delta_d_soft;
+    r.theta_soft = e.delta_theta_soft;
+    r.spread_t = e.translation_spread_m;
+    r.spread_r = e.rotation_spread_rad;
+    r.confidence = e.confidence;
+    r.status = std::string(frame_status_name(e.status));
+    char text[256];
+    describe_faults(e.faults, text);
+    r.faults = text;
+    r.push_ms = e.inference_ms;
+    r.pose = e.pose;
+    ++status_count_[int(e.status)];
+    return r;
+  }
+  void describe(nlohmann::json& j) const override {
+    j["model_kind"] = std::string(model_kind_name(config_.kind));
+    j["kernel_path"] = isa_;
+    j["frames_by_status"] = {{"fusion", status_count_[0]}, {"laser_only", status_count_[1]},
+                             {"camera_only", status_count_[2]}, {"held", status_count_[3]}};
+    j["unreadable_files"] = {{"scans", unreadable_scans_}, {"images", unreadable_images_}, {"first_error", first_error_}};
+  }
+  std::string header(const KittiSequence& seq) const override {
+    return sequence_ + ": " + std::to_string(seq.size()) + " frames, " + std::string(model_kind_name(config_.kind)) +
+           " model on " + isa_ + " (" + precision_ + ", " + std::to_string(threads_) + " threads), " + decode_ + " decoding";
+  }
+  std::string footer() const override {
+    return "frames by status: fusion " + std::to_string(status_count_[0]) + ", laser_only " + std::to_string(status_count_[1]) +
+           ", camera_only " + std::to_string(status_count_[2]) + ", held " + std::to_string(status_count_[3]) +
+           (unreadable_scans_ + unreadable_images_ > 0 ? " (unreadable files: see summary.json)" : "");
+  }
+
+ private:
+  // A file that cannot be read leaves that sensor absent (counted), unless nothing else could run.
+  bool read_scan(std::size_t i) {
+    try {
+      points_ = seq_->read_scan(i).xyzr;
+      return true;
+    } catch (const DataError& e) {
+      if (!fallbacks_ && config_.kind == ModelKind::laser) throw;
+      ++unreadable_scans_;
+      if (first_error_.empty()) first_error_ = e.what();
+      return false;
+    }
+  }
+  bool read_image(std::size_t i) {
+    try {
+      image_ = seq_->read_image(i);
+      return true;
+    } catch (const DataError& e) {
+      if (!fallbacks_ && config_.kind == ModelKind::camera) throw;
+      ++unreadable_images_;
+      if (first_error_.empty()) first_error_ = e.what();
+      return false;
+    }
+  }
+  SensorFrame frame(std::size_t i, bool has_scan, bool has_image) const {
+    SensorFrame f;
+    f.timestamp_s = seq_->has_times() ? seq_->times()[i] : 0.1 * double(i);
+    if (has_scan) f.laser = LaserScanView::points(points_);
+    if (has_image) f.camera = CameraImageView{image_.pixels.data(), image_.width, image_.height, 0};
+    return f;
+  }
+
+  std::string sequence_, poses_path_, precision_, decode_;
+  int threads_;
+  OdometerConfig oc_;
+  ModelConfig config_;
+  std::string isa_;
+  bool fallbacks_ = false, need_scans_ = false, need_images_ = false;
+  const KittiSequence* seq_ = nullptr;
+  std::unique_ptr<Odometer> odometer_;
+  std::vector<float> points_;
+  RgbImage image_;
+  std::size_t status_count_[4] = {};
+  std::size_t unreadable_scans_ = 0, unreadable_images_ = 0;
+  std::string first_error_;
+};
+
+}  // namespace
+
+std::unique_ptr<MotionSource> make_network_source(const RunOptions& o) { return std::make_unique<NetworkMotionSource>(o); }
+
+}  // namespace fusion::cli
