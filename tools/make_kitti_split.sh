@@ -4,7 +4,7 @@
 # Every world (the streets, buildings, cars around a trajectory) comes from its seed; no world is
 # shared between two parts:
 #   laser      training, laser only (--camera none, 1 ring: the laser nearest 0°, the one the
-#              pre-processor keeps): the WHOLE of 00 02 03 05 08 09 in FUSION_LASER_WORLDS worlds
+#              pre-processor keeps): the WHOLE of 00 02 03 05 08 09 in FUSION_LASER_WORLDS (4) worlds
 #              each (seeds 2000 + 100 w + NN), plus FUSION_DRIVES procedural drives of
 #              FUSION_DRIVE_FRAMES frames (seeds 3000 + d: stops, crawls, sharp turns, highway);
 #   camera     training with images (--camera network: 416x128, what prep makes of a full frame):
@@ -36,7 +36,7 @@ root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 parts=${FUSION_DATA_PARTS:-laser camera val test}
-laser_worlds=${FUSION_LASER_WORLDS:-2}
+laser_worlds=${FUSION_LASER_WORLDS:-4}
 drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}
 segments=${FUSION_CAMERA_SEGMENTS:-2}

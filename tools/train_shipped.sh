@@ -10,7 +10,10 @@
 #            long procedural drives included (their highway frames are the camera's only ones above
 #            1.85 m/frame), FUSION_CAMERA_WARM_EPOCHS (8) epochs at FUSION_CAMERA_WARM_LR (5e-4), two
 #            torch threads; stage 1 saw the first 14 camera caches only (the long drives came later);
-#   stage 2: the fusion network initialised from the laser model and stage 1b's camera model, its heads from the laser model's
+#   stage 1c: CNN-Laser warm-started from stage 1's best on every laser cache, FUSION_LASER_WORLDS=4's
+#            worlds w2 and w3 included (stage 1 saw w0 and w1), FUSION_LASER_WARM_EPOCHS (20) epochs at
+#            FUSION_LASER_WARM_LR (5e-4), two torch threads;
+#   stage 2: the fusion network initialised from stage 1c's laser model and stage 1b's camera model, its heads from the laser model's
 #            (--heads-from laser: camera inputs weighted 0, so it starts as the laser model; that
 #            initial model is a best.pt candidate too); the heads trained on the camera caches (they
 #            hold scans too) with both branches frozen (--freeze-branches): the camera caches are
@@ -28,7 +31,8 @@
 # camera trains within a 2-core CPU budget (README "Results").
 # Usage: tools/train_shipped.sh DATA_ROOT RUNS_DIR
 #   FUSION_LASER_EPOCHS (36) FUSION_LASER_EXTEND_TO (60; 0: no extension) FUSION_CAMERA_EPOCHS (10)
-#   FUSION_CAMERA_WARM_EPOCHS (8) FUSION_CAMERA_WARM_LR (5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_CAMERA_WARM_EPOCHS (8) FUSION_CAMERA_WARM_LR (5e-4) FUSION_LASER_WARM_EPOCHS (20)
+#   FUSION_LASER_WARM_LR (5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -47,6 +51,7 @@ caches() {  # PATTERN -> the cache folders matching it
     [[ -f "${found[0]}/meta.json" ]] || { echo "$0: $data/cache/$1: expected caches of tools/make_kitti_split.sh, found none" >&2; exit 1; }
     echo "${found[@]}"
 }
+laser_first="$(caches 'laser-[0-9][0-9]-w[01]') $(caches 'laser-drive-*')"   # stage 1's 18 caches
 laser_train=$(caches 'laser-*')
 camera_first="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*')"   # stage 1's 14 caches
 camera_train=$(caches 'camera-*')
@@ -69,10 +74,10 @@ stage() {  # name epochs threads extra...   (the kind is the name up to a "_": c
 start=$(date +%s)
 extend_to=${FUSION_LASER_EXTEND_TO:-60}
 (
-  stage laser "${FUSION_LASER_EPOCHS:-36}" 1 --train $laser_train
+  stage laser "${FUSION_LASER_EPOCHS:-36}" 1 --train $laser_first
   if [[ $extend_to != 0 ]]; then
     [[ -f "$runs/laser-first.log" ]] || cp "$runs/laser.log" "$runs/laser-first.log"
-    stage laser "$extend_to" 1 --train $laser_train
+    stage laser "$extend_to" 1 --train $laser_first
   fi
 ) &
 laser_pid=$!
@@ -88,13 +93,19 @@ warm=()
 stage camera_warm "${FUSION_CAMERA_WARM_EPOCHS:-8}" 2 --train $camera_train \
     --lr "${FUSION_CAMERA_WARM_LR:-5e-4}" "${warm[@]}"
 echo "stage 1b (camera, warm start): $(( $(date +%s) - start )) s"
+warm=()
+[[ -f "$runs/laser_warm/last.pt" ]] || warm=(--warm-start "$runs/laser/best.pt")
+stage laser_warm "${FUSION_LASER_WARM_EPOCHS:-20}" 2 --train $laser_train \
+    --lr "${FUSION_LASER_WARM_LR:-5e-4}" "${warm[@]}"
+echo "stage 1c (laser, warm start): $(( $(date +%s) - start )) s"
 stage fusion "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
-    --init-from "$runs/laser/best.pt" "$runs/camera_warm/best.pt" --heads-from laser --freeze-branches
+    --init-from "$runs/laser_warm/best.pt" "$runs/camera_warm/best.pt" --heads-from laser --freeze-branches
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
 for kind in fusion laser camera; do
     run_dir=$kind
     [[ $kind == camera ]] && run_dir=camera_warm
+    [[ $kind == laser ]] && run_dir=laser_warm
     $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 \
         --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
 done
