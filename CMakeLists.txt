@@ -45,11 +45,11 @@ if(FUSION_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# Installation: headers, the engine (and data) libraries, and a package config, so that another
+# Installation: headers, the engine (its three layers and the interface) and data libraries, and a package config, so that another
 # CMake project does `find_package(fusion_odometry)` and links `fusion::engine` (or `fusion::data`).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-set(FUSION_INSTALL_TARGETS fusion_engine)
+set(FUSION_INSTALL_TARGETS fusion_kernels fusion_model fusion_odometer fusion_engine)
 if(TARGET fusion_data)
   list(APPEND FUSION_INSTALL_TARGETS fusion_data fusion_opencv_imgcodecs)
 endif()

@@ -26,9 +26,9 @@
 #include "fusion/kernels/conv2d.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
-#include "fusion/network/network.hpp"
-#include "fusion/weights/weight_file.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/model/network.hpp"
+#include "fusion/model/weight_file.hpp"
+#include "fusion/model/weight_writer.hpp"
 
 using namespace fusion;
 

@@ -12,10 +12,10 @@
 #include <random>
 #include <vector>
 
-#include "fusion/network/network.hpp"
-#include "fusion/sensors/camera_image.hpp"
-#include "fusion/sensors/laser_scan.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/network.hpp"
+#include "fusion/data/camera_image.hpp"
+#include "fusion/odometer/laser_scan.hpp"
+#include "fusion/model/weight_file.hpp"
 
 namespace fusion::bench {
 

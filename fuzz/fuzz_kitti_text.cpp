@@ -6,7 +6,7 @@
 
 #include "fusion/data/data_error.hpp"
 #include "fusion/data/kitti_files.hpp"
-#include "fusion/odometry/pose_file.hpp"
+#include "fusion/data/pose_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

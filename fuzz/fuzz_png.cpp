@@ -6,7 +6,7 @@
 #include <cstdlib>
 
 #include "fusion/data/data_error.hpp"
-#include "fusion/sensors/camera_image.hpp"
+#include "fusion/data/camera_image.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {

@@ -8,7 +8,7 @@
 
 #include "fusion/data/data_error.hpp"
 #include "fusion/data/kitti_files.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {

@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "fusion/network/network.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/network.hpp"
+#include "fusion/model/weight_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {

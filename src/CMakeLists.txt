@@ -1,6 +1,19 @@
-# The engine library `fusion_engine`. Per-ISA kernel files are compiled with their own flags; each
-# exports one kernel table and keeps everything else in an anonymous namespace (engine notes, ODR).
-add_library(fusion_engine
+# The libraries, one per folder, in one chain (README "Layout"; tools/check_layers.py fails the tests
+# when a file includes a header of a layer above its own):
+#
+#   fusion_kernels   kernels/    SIMD kernels per ISA, CPU detection, the worker pool
+#   fusion_model     model/      model configuration, ordinal decoding, the weight file, the network
+#   fusion_odometer  odometer/   laser pre-processing, area resize, poses, planar motion, fusion::Odometer
+#   fusion_engine    (interface) the three above: what an embedding application links
+#   fusion_data      data/       errors, KITTI readers, PNG, training caches, pose files, metrics, ICP
+#   fusion_sim       sim/        the synthetic KITTI-format sequence generator
+#
+# Per-ISA kernel files are compiled with their own flags; each exports one kernel table and keeps
+# everything else in an anonymous namespace (engine notes, ODR).
+find_package(Threads REQUIRED)
+set(FUSION_PUBLIC_INCLUDE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+
+add_library(fusion_kernels
   kernels/cpu_features.cpp
   kernels/kernel_table.cpp
   kernels/kernels_sse2.cpp
@@ -12,41 +25,49 @@ add_library(fusion_engine
   kernels/linear.cpp
   kernels/avg_pool.cpp
   kernels/worker_pool.cpp
-  weights/crc32.cpp
-  weights/half.cpp
-  weights/weight_file.cpp
-  weights/weight_writer.cpp
-  weights/golden_file.cpp
-  network/model_config.cpp
-  network/ordinal.cpp
-  network/network.cpp
-  sensors/laser_scan.cpp
-  sensors/area_resize.cpp
-  odometry/pose.cpp
-  odometry/planar_motion.cpp
-  odometer/odometer.cpp
 )
-add_library(fusion::engine ALIAS fusion_engine)
-set_target_properties(fusion_engine PROPERTIES EXPORT_NAME engine)
-target_include_directories(fusion_engine
-  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-find_package(Threads REQUIRED)
-target_link_libraries(fusion_engine PUBLIC OpenMP::OpenMP_CXX Threads::Threads)
+target_include_directories(fusion_kernels PUBLIC ${FUSION_PUBLIC_INCLUDE} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fusion_kernels PUBLIC OpenMP::OpenMP_CXX Threads::Threads)
 # xsimd is header-only; its CMake target drags in an xtl link flag that Debian does not ship as a library.
-target_include_directories(fusion_engine SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
-
+target_include_directories(fusion_kernels SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
 set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
 set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
 set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
 
-# Sensor pre-processing, KITTI readers, odometry and the simulator (their own library, which needs
-# OpenCV imgcodecs; the engine library does not).
-if(FUSION_BUILD_DATA)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/data_library.cmake OPTIONAL)
-endif()
+add_library(fusion_model
+  model/model_config.cpp
+  model/ordinal.cpp
+  model/crc32.cpp
+  model/half.cpp
+  model/weight_file.cpp
+  model/weight_writer.cpp
+  model/golden_file.cpp
+  model/network.cpp
+)
+target_include_directories(fusion_model PUBLIC ${FUSION_PUBLIC_INCLUDE})
+target_link_libraries(fusion_model PUBLIC fusion_kernels)
 
-# The synthetic sequence generator (fusion sim).
-include(${CMAKE_CURRENT_SOURCE_DIR}/sim_library.cmake OPTIONAL)
+add_library(fusion_odometer
+  odometer/laser_scan.cpp
+  odometer/area_resize.cpp
+  odometer/pose.cpp
+  odometer/planar_motion.cpp
+  odometer/odometer.cpp
+)
+target_include_directories(fusion_odometer PUBLIC ${FUSION_PUBLIC_INCLUDE})
+target_link_libraries(fusion_odometer PUBLIC fusion_model)
+
+add_library(fusion_engine INTERFACE)
+target_link_libraries(fusion_engine INTERFACE fusion_odometer fusion_model fusion_kernels)
+foreach(lib kernels model odometer engine)
+  add_library(fusion::${lib} ALIAS fusion_${lib})
+  set_target_properties(fusion_${lib} PROPERTIES EXPORT_NAME ${lib})
+endforeach()
+
+# The data and simulator libraries need OpenCV imgcodecs (PNG) and Eigen; the engine does not.
+if(FUSION_BUILD_DATA)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/data_library.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/sim_library.cmake)
+endif()

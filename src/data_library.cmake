@@ -1,7 +1,6 @@
-# The data library `fusion_data`: sensor pre-processing (laser layer extraction and binning, PNG
-# decoding and area resizing), the KITTI odometry and raw readers, the training cache written by
-# `fusion prep`, and odometry (poses, ground-truth planar motion, integration, KITTI pose files,
-# the KITTI metrics).
+# The data library `fusion_data` (src/data, include/fusion/data): errors, PNG decoding, the KITTI
+# odometry and raw readers, the training cache written by `fusion prep`, KITTI pose files, the KITTI
+# metrics and the ICP baseline. Above the engine in the chain (src/CMakeLists.txt).
 # It links the engine only for the ordinal classes (fusion::ordinal_class, fusion::paper_config);
 # the engine never depends on it. OpenCV is used for PNG decoding only (imgcodecs + core, no
 # imgproc); Debian's libopencv-imgcodecs-dev ships no CMake config, hence find_path/find_library.
@@ -20,10 +19,10 @@ add_library(fusion_data
   data/kitti_files.cpp
   data/kitti_sequence.cpp
   data/training_cache.cpp
-  sensors/camera_image.cpp
-  odometry/pose_file.cpp
-  odometry/kitti_metrics.cpp
-  odometry/icp_2d.cpp
+  data/camera_image.cpp
+  data/pose_file.cpp
+  data/kitti_metrics.cpp
+  data/icp_2d.cpp
 )
 add_library(fusion::data ALIAS fusion_data)
 set_target_properties(fusion_data PROPERTIES EXPORT_NAME data)

@@ -2,10 +2,7 @@
 # It needs Eigen3 and OpenCV imgcodecs for PNG; Debian's libopencv-imgcodecs-dev has no CMake
 # config, so the headers and the two libraries are found by hand. The engine does not depend on it;
 # it uses the engine's AreaResizer for network-size camera output.
-# Built with the data library (FUSION_BUILD_DATA, which also needs OpenCV).
-if(DEFINED FUSION_BUILD_DATA AND NOT FUSION_BUILD_DATA)
-  return()
-endif()
+# Built with the data library (FUSION_BUILD_DATA, which also needs OpenCV; src/CMakeLists.txt).
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_path(FUSION_OPENCV_INCLUDE_DIR opencv2/imgcodecs.hpp PATHS /usr/include/opencv4 PATH_SUFFIXES opencv4 REQUIRED)
 find_library(FUSION_OPENCV_IMGCODECS opencv_imgcodecs REQUIRED)

@@ -43,9 +43,10 @@ if(QEMU_X86_64)
            --test-case-exclude=*flip*,*truncation*)
 endif()
 
-# Tests of the data library (readers, pre-processing, odometry, simulator).
+# Tests of the data library (readers, pre-processing, odometry) and of the simulator.
 if(FUSION_BUILD_DATA)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/data_tests.cmake OPTIONAL)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/data_tests.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake)
 endif()
 
 # PyTorch -> exporter -> engine parity on fresh random checkpoints (skipped without torch).
@@ -66,8 +67,9 @@ if(NOT FUSION_SANITIZE)
   add_test(NAME no_allocation_per_frame COMMAND fusion_no_allocation_test)
 endif()
 
-# Tests of the simulator (fusion sim) when its library is present.
-include(${CMAKE_CURRENT_SOURCE_DIR}/sim_tests.cmake OPTIONAL)
+# The include chain (src/CMakeLists.txt): no file includes a header of a layer above its own, and
+# the check does catch a deliberate wrong-way include in a copy of the tree.
+add_test(NAME include_layers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/include_layers.sh ${PROJECT_SOURCE_DIR})
 
 # tools/train.py end to end on tiny synthetic caches: each kind, resume, two-stage init, export
 # (skipped without torch).

@@ -1,9 +1,6 @@
 # Tests of the simulator (tests/sim/): geometry of the world and the sensors, the KITTI layout,
 # determinism across thread counts, poses, the label coverage of procedural drives, and argument
 # errors. Small: seconds of CPU in all.
-if(NOT TARGET fusion_sim)
-  return()
-endif()
 target_sources(fusion_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/sim/test_sim_geometry.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sim/test_sim_sensors.cpp

@@ -7,9 +7,9 @@
 #include <filesystem>
 
 #include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/network/network.hpp"
-#include "fusion/weights/golden_file.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/network.hpp"
+#include "fusion/model/golden_file.hpp"
+#include "fusion/model/weight_file.hpp"
 #include "support/test_support.hpp"
 
 using namespace fusion;

@@ -14,12 +14,12 @@
 
 #include <cmath>
 
-#include "fusion/network/network.hpp"
+#include "fusion/model/network.hpp"
 #include "fusion/odometer.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/model/weight_writer.hpp"
 #include "support/tiny_config.hpp"
-#include "fusion/weights/golden_file.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/golden_file.hpp"
+#include "fusion/model/weight_file.hpp"
 
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* __libc_calloc(std::size_t, std::size_t);

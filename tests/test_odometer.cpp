@@ -18,8 +18,8 @@
 #include "data/data_test_support.hpp"
 #include "fusion/data/data_error.hpp"
 #include "fusion/odometer.hpp"
-#include "fusion/sensors/camera_image.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/data/camera_image.hpp"
+#include "fusion/model/weight_writer.hpp"
 #include "support/tiny_config.hpp"
 
 namespace {

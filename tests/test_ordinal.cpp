@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "fusion/network/ordinal.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/model/ordinal.hpp"
+#include "fusion/model/weight_writer.hpp"
 
 using namespace fusion;
 

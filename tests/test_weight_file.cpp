@@ -10,10 +10,10 @@
 #include <iterator>
 #include <random>
 
-#include "fusion/weights/crc32.hpp"
-#include "fusion/weights/half.hpp"
-#include "fusion/weights/weight_file.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/model/crc32.hpp"
+#include "fusion/model/half.hpp"
+#include "fusion/model/weight_file.hpp"
+#include "fusion/model/weight_writer.hpp"
 #include "support/tiny_config.hpp"
 
 using namespace fusion;

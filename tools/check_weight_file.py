@@ -3,7 +3,7 @@
     /usr/bin/python3 tools/check_weight_file.py FILE.fwt [--golden GOLDEN.bin] [--quiet]
 
 An independent reader (numpy only; it shares no code with tools/fusionpy/model.py or export_weights.py
-but the layout itself, include/fusion/weights/weight_layout.def through fusionpy.weight_layout), for
+but the layout itself, include/fusion/model/weight_layout.def through fusionpy.weight_layout), for
 cross-checking the C++ reader: every rule of the format is checked (magic, version, CRC-32, sizes,
 alignment, reserved bytes, fields that must be zero for the model kind, tensor names, shapes, dtypes,
 overlap, finiteness) and each failure names the file, the field, what was expected and what was

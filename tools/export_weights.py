@@ -39,7 +39,7 @@ from fusionpy.model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, 
                             ModelConfig, load_checkpoint)
 
 MAGIC = b"FUSIONWT"
-FORMAT_VERSION = weight_layout.CONSTANTS["format_version"]   # the layout: include/fusion/weights/weight_layout.def
+FORMAT_VERSION = weight_layout.CONSTANTS["format_version"]   # the layout: include/fusion/model/weight_layout.def
 HEADER_SIZE = weight_layout.CONSTANTS["header_bytes"]
 ENTRY_SIZE = weight_layout.CONSTANTS["entry_bytes"]
 ALIGN = weight_layout.CONSTANTS["alignment"]

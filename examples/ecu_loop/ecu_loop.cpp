@@ -28,7 +28,7 @@
 #include "fusion/data/data_error.hpp"
 #include "fusion/data/kitti_sequence.hpp"
 #include "fusion/odometer.hpp"
-#include "fusion/sensors/camera_image.hpp"
+#include "fusion/data/camera_image.hpp"
 
 namespace {
 

@@ -24,11 +24,11 @@
 #include <string>
 #include <vector>
 
-#include "fusion/network/network.hpp"
-#include "fusion/odometry/planar_motion.hpp"
-#include "fusion/odometry/pose.hpp"
-#include "fusion/sensors/area_resize.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/model/network.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+#include "fusion/odometer/pose.hpp"
+#include "fusion/odometer/area_resize.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 
 namespace fusion {
 

@@ -7,7 +7,7 @@
 #include <system_error>
 
 #include "fusion/data/data_error.hpp"
-#include "fusion/odometry/pose_file.hpp"
+#include "fusion/data/pose_file.hpp"
 
 namespace fusion {
 

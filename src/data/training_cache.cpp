@@ -18,9 +18,9 @@
 #include <system_error>
 
 #include "fusion/data/data_error.hpp"
-#include "fusion/odometry/planar_motion.hpp"
-#include "fusion/sensors/camera_image.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+#include "fusion/data/camera_image.hpp"
+#include "fusion/model/weight_writer.hpp"
 
 namespace fusion {
 

@@ -11,8 +11,8 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "fusion/network/ordinal.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/ordinal.hpp"
+#include "fusion/model/weight_file.hpp"
 
 namespace fusion {
 

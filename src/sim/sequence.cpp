@@ -18,7 +18,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "fusion/sensors/area_resize.hpp"
+#include "fusion/odometer/area_resize.hpp"
 #include "fusion/sim/png.hpp"
 #include "fusion/sim/sensors.hpp"
 #include "fusion/sim/trajectory.hpp"

@@ -16,8 +16,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "fusion/odometry/pose.hpp"
-#include "fusion/odometry/pose_file.hpp"
+#include "fusion/odometer/pose.hpp"
+#include "fusion/data/pose_file.hpp"
 
 namespace fusion::test {
 

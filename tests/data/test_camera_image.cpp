@@ -11,7 +11,7 @@
 
 #include "data/data_test_support.hpp"
 #include "fusion/data/data_error.hpp"
-#include "fusion/sensors/camera_image.hpp"
+#include "fusion/data/camera_image.hpp"
 
 using namespace fusion;
 using fusion::test::TempDir;

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <vector>
 
-#include "fusion/odometry/icp_2d.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/data/icp_2d.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 
 using namespace fusion;
 

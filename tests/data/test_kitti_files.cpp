@@ -9,7 +9,7 @@
 #include "data/data_test_support.hpp"
 #include "fusion/data/data_error.hpp"
 #include "fusion/data/kitti_files.hpp"
-#include "fusion/odometry/pose_file.hpp"
+#include "fusion/data/pose_file.hpp"
 
 using namespace fusion;
 using fusion::test::TempDir;

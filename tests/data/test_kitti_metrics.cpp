@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "fusion/odometry/kitti_metrics.hpp"
-#include "fusion/odometry/planar_motion.hpp"
+#include "fusion/data/kitti_metrics.hpp"
+#include "fusion/odometer/planar_motion.hpp"
 
 using namespace fusion;
 

@@ -14,7 +14,7 @@
 
 #include "data/data_test_support.hpp"
 #include "fusion/data/kitti_files.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 
 using namespace fusion;
 using fusion::test::ScanSpec;

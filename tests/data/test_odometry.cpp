@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "data/data_test_support.hpp"
-#include "fusion/odometry/planar_motion.hpp"
-#include "fusion/odometry/pose.hpp"
-#include "fusion/odometry/pose_file.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+#include "fusion/odometer/pose.hpp"
+#include "fusion/data/pose_file.hpp"
+#include "fusion/model/weight_writer.hpp"
 
 using namespace fusion;
 

@@ -10,8 +10,8 @@
 #include "data/data_test_support.hpp"
 #include "fusion/data/data_error.hpp"
 #include "fusion/data/training_cache.hpp"
-#include "fusion/odometry/planar_motion.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+#include "fusion/model/weight_writer.hpp"
 
 using namespace fusion;
 using fusion::test::read_bytes;

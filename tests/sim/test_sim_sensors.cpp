@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 #include "fusion/sim/sensors.hpp"
 #include "fusion/sim/trajectory.hpp"
 #include "fusion/sim/world.hpp"

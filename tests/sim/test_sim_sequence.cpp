@@ -9,8 +9,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "fusion/sensors/area_resize.hpp"
-#include "fusion/sensors/camera_image.hpp"
+#include "fusion/odometer/area_resize.hpp"
+#include "fusion/data/camera_image.hpp"
 #include "fusion/sim/png.hpp"
 #include "fusion/sim/sequence.hpp"
 #include "fusion/sim/trajectory.hpp"

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "fusion/network/model_config.hpp"
+#include "fusion/model/model_config.hpp"
 
 #ifndef FUSION_TEST_CONFIGS
 #error "FUSION_TEST_CONFIGS: expected the path of tools/fusionpy/test_configs.json (tests/CMakeLists.txt)"

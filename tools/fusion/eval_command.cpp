@@ -7,8 +7,8 @@
 #include <stdexcept>
 
 #include "commands.hpp"
-#include "fusion/odometry/kitti_metrics.hpp"
-#include "fusion/odometry/pose_file.hpp"
+#include "fusion/data/kitti_metrics.hpp"
+#include "fusion/data/pose_file.hpp"
 
 namespace fusion::cli {
 namespace {

@@ -8,9 +8,9 @@
 #include <stdexcept>
 
 #include "commands.hpp"
-#include "fusion/network/network.hpp"
-#include "fusion/weights/golden_file.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/network.hpp"
+#include "fusion/model/golden_file.hpp"
+#include "fusion/model/weight_file.hpp"
 
 namespace fusion::cli {
 namespace {

@@ -5,9 +5,9 @@
 #include <utility>
 #include <vector>
 
-#include "fusion/odometry/icp_2d.hpp"
-#include "fusion/odometry/planar_motion.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/data/icp_2d.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 #include "motion_source.hpp"
 
 namespace fusion::cli {

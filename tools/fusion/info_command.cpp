@@ -10,8 +10,8 @@
 #include "fusion/kernels/conv2d_bf16.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/kernel_table.hpp"
-#include "fusion/network/network.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/network.hpp"
+#include "fusion/model/weight_file.hpp"
 
 namespace fusion::cli {
 namespace {

@@ -17,7 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fusion/data/kitti_sequence.hpp"
-#include "fusion/odometry/pose.hpp"
+#include "fusion/odometer/pose.hpp"
 
 namespace fusion::cli {
 

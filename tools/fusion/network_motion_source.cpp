@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "fusion/data/data_error.hpp"
-#include "fusion/network/network.hpp"
+#include "fusion/model/network.hpp"
 #include "fusion/odometer.hpp"
-#include "fusion/sensors/camera_image.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/data/camera_image.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 #include "motion_source.hpp"
 
 namespace fusion::cli {

@@ -12,7 +12,7 @@
 #include "progress_bar.hpp"
 #include "fusion/data/kitti_sequence.hpp"
 #include "fusion/data/training_cache.hpp"
-#include "fusion/weights/weight_file.hpp"
+#include "fusion/model/weight_file.hpp"
 
 namespace fusion::cli {
 namespace {

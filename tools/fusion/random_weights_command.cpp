@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "fusion/weights/weight_writer.hpp"
+#include "fusion/model/weight_writer.hpp"
 
 namespace fusion::cli {
 namespace {

@@ -21,9 +21,9 @@
 
 #include "commands.hpp"
 #include "fusion/data/kitti_sequence.hpp"
-#include "fusion/odometry/kitti_metrics.hpp"
-#include "fusion/odometry/planar_motion.hpp"
-#include "fusion/odometry/pose_file.hpp"
+#include "fusion/data/kitti_metrics.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+#include "fusion/data/pose_file.hpp"
 #include "motion_source.hpp"
 #include "progress_bar.hpp"
 

@@ -10,7 +10,7 @@
 #include "commands.hpp"
 #include "fusion/data/data_error.hpp"
 #include "fusion/data/kitti_files.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 
 namespace fusion::cli {
 namespace {

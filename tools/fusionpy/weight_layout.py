@@ -1,4 +1,4 @@
-"""The weight file's byte layout, parsed from include/fusion/weights/weight_layout.def: the one
+"""The weight file's byte layout, parsed from include/fusion/model/weight_layout.def: the one
 description the C++ reader and writer include as X-macros. Used by tools/export_weights.py (writing)
 and tools/check_weight_file.py (reading). Standard library only.
 
@@ -16,7 +16,7 @@ import struct
 from typing import NamedTuple
 
 DEF_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "include", "fusion",
-                        "weights", "weight_layout.def")
+                        "model", "weight_layout.def")
 _CODES = {"char": "s", "u32": "I", "u64": "Q", "f32": "f", "f64": "d"}
 _SIZES = {"char": 1, "u32": 4, "u64": 8, "f32": 4, "f64": 8}
 

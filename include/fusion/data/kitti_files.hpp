@@ -5,7 +5,7 @@
 //   timestamps.txt    "YYYY-MM-DD HH:MM:SS.fffffffff" per line (raw), returned as seconds since line 1
 //   NNNNNN.bin        N x 4 float32 little-endian (x, y, z, reflectance), velodyne frame
 //
-// Poses are read by fusion/odometry/pose_file.hpp. Every problem is a DataError naming the file, the
+// Poses are read by fusion/data/pose_file.hpp. Every problem is a DataError naming the file, the
 // line, field or byte offset, what was expected and what was found.
 #pragma once
 
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "fusion/odometry/pose.hpp"
+#include "fusion/odometer/pose.hpp"
 
 namespace fusion {
 

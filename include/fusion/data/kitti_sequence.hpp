@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "fusion/data/kitti_files.hpp"
-#include "fusion/odometry/pose.hpp"
-#include "fusion/sensors/camera_image.hpp"
+#include "fusion/odometer/pose.hpp"
+#include "fusion/data/camera_image.hpp"
 
 namespace fusion {
 

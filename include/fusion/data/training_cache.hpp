@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "fusion/data/kitti_sequence.hpp"
-#include "fusion/network/model_config.hpp"
-#include "fusion/sensors/laser_scan.hpp"
+#include "fusion/model/model_config.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 
 namespace fusion {
 

@@ -1,0 +1,149 @@
+// The fusion-v1 graph (spec §5) built from a weight file: packed layers and preallocated buffers.
+//
+//   laser:  scans [L] x 2 -> (L, 2) * laser_scale -> 6 x [conv1d + ReLU (+ avg pool)] -> flatten
+//           (position, channel) -> laser.fc + ReLU -> [laser_features]
+//   camera: images [H][W][3] x 2 -> (H, W, 6) normalised -> 9 x [conv2d + bias + LeakyReLU 0.1]
+//           -> flatten (h, w, c) -> camera.fc + ReLU -> [camera_features]
+//   heads:  features = [camera | laser] -> fc1 + ReLU -> fc2 -> logits [K - 1] -> sigmoid ->
+//           hard and soft decoding (ordinal.hpp)
+// Every buffer is allocated at construction; `run` allocates nothing. One Network per thread.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fusion/kernels/aligned_buffer.hpp"
+#include "fusion/kernels/avg_pool.hpp"
+#include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/image_view.hpp"
+#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/linear.hpp"
+#include "fusion/model/model_config.hpp"
+
+namespace fusion {
+
+class WeightFile;
+
+// f32: every layer in fp32 (the reference). bf16: the camera convolutions with bf16 activations
+// and weights and fp32 accumulation (AVX512_BF16 only; twice the multiply rate; the accuracy cost
+// is measured in the README), everything else fp32.
+enum class Precision { f32 = 0, bf16 = 1 };
+std::string_view precision_name(Precision precision);
+Precision parse_precision(std::string_view name);  // "f32" | "bf16"; throws std::invalid_argument
+
+struct NetworkOptions {
+  int threads = 2;
+  bool force_isa = false;  // use `isa` instead of selected_isa()
+  Isa isa = Isa::sse2;
+  Precision precision = Precision::f32;
+};
+
+// One frame's inputs; the sensors the model does not use may be left empty.
+struct FrameInput {
+  std::span<const float> scan_prev, scan_curr;            // [laser_length] mean ranges in m
+  std::span<const std::uint8_t> image_prev, image_curr;  // [camera_height][camera_width][3] RGB
+};
+
+struct HeadOutput {
+  std::span<const float> logits;         // [K - 1]
+  std::span<const float> probabilities;  // [K - 1], sigmoid of the logits
+  std::size_t rank = 0;                  // #{logit > 0}
+  double hard = 0.0;                     // bin centre of the rank
+  double soft = 0.0;                     // from the expected rank
+  double spread = 0.0;                   // ordinal_spread, in bins (ordinal.hpp)
+};
+
+struct FrameOutput {
+  HeadOutput rotation;     // delta_theta, rad
+  HeadOutput translation;  // delta_d, m
+};
+
+// One layer of the graph as the benchmark and `fusion info` see it.
+struct LayerInfo {
+  std::string name;
+  std::size_t flops = 0;  // per frame
+};
+
+class Network {
+ public:
+  explicit Network(const WeightFile& weights, const NetworkOptions& options = {});
+  static Network load(const std::string& path, const NetworkOptions& options = {});
+
+  Network(Network&&) = default;
+  Network& operator=(Network&&) = default;
+
+  const ModelConfig& config() const { return config_; }
+  const KernelTable& kernels() const { return *kernels_; }
+  int threads() const { return threads_; }
+  Precision precision() const { return precision_; }
+  void set_threads(int threads);
+
+  // Runs one frame. Throws std::invalid_argument if a needed input is missing, has the wrong size
+  // or holds a non-finite range. The spans of the result stay valid until the next run.
+  const FrameOutput& run(const FrameInput& input);
+
+  std::vector<LayerInfo> layers() const;
+
+  // Per-layer wall time of the last run, when enabled (off by default; two clock reads per layer).
+  // Names: "camera.input", each conv stage, "camera.fc", "laser.input", ..., "heads".
+  void set_profiling(bool enabled) { profiling_ = enabled; }
+  struct LayerTiming {
+    std::string name;
+    double ms = 0.0;
+  };
+  std::vector<LayerTiming> last_timings() const;
+  std::size_t flops_per_frame() const;
+
+ private:
+  struct ConvStage {
+    std::string name;
+    Conv2d conv;
+    ImageView input, output;  // output: conv result (pool source when pooled)
+    bool bf16 = false;        // Precision::bf16 camera stage: the views below instead
+    Conv2dBf16 conv_bf16;
+    Bf16ImageView input_bf16, output_bf16;  // output_bf16 unused by the last stage (fp32 output)
+    bool pooled = false;
+    AvgPoolShape pool;
+    ImageView pooled_output;
+  };
+  struct Head {
+    Linear fc1, fc2;
+    AlignedFloats hidden, logits, probabilities;
+  };
+
+  void build_laser(const WeightFile& weights);
+  void build_camera(const WeightFile& weights);
+  void run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since);
+  void run_head(Head& head, const OrdinalBins& bins, HeadOutput& out);
+
+  ModelConfig config_;
+  const KernelTable* kernels_ = nullptr;
+  int threads_ = 2;
+  Precision precision_ = Precision::f32;
+
+  std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
+  std::vector<ConvStage> laser_stages_, camera_stages_;
+  Linear laser_fc_, camera_fc_;
+  ImageView laser_flat_, camera_flat_;
+  AlignedFloats features_;  // [camera_features | laser_features]
+  Head rotation_, translation_;
+  float camera_lut_[3][256] = {};  // normalised value of each 8-bit level, per RGB channel
+  std::uint16_t camera_lut_bf16_[3][256] = {};
+  FrameOutput output_;
+
+  static constexpr std::size_t kMaxTimings = 32;
+  bool profiling_ = false;
+  std::size_t timing_count_ = 0;
+  std::array<const char*, kMaxTimings> timing_names_{};
+  std::array<double, kMaxTimings> timing_ms_{};
+  void mark(const char* name, std::chrono::steady_clock::time_point& since);
+};
+
+}  // namespace fusion

@@ -1,0 +1,30 @@
+// Ordinal decoding of one head (spec §6): K - 1 logits -> a value.
+//   hard (paper): rank = #{k : logit_k > 0}, value = lo + (rank + 0.5) * width (bin centre)
+//   soft:         E[y] = sum_k sigmoid(logit_k), value = lo + (E[y] + 0.5) * width
+// and the class of a value: clamp(floor((v - lo) / width), 0, K - 1).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "fusion/model/model_config.hpp"
+
+namespace fusion {
+
+std::size_t hard_rank(std::span<const float> logits);
+double decode_hard(const OrdinalBins& bins, std::span<const float> logits);
+// `probabilities` are the sigmoids of the logits.
+double decode_soft(const OrdinalBins& bins, std::span<const float> probabilities);
+// The spread of the rank distribution a head's outputs imply, in bins (the per-frame confidence of
+// the embedding API, docs/embedding.md). Read as P(y > k) = p_k: E[y] = sum p_k and
+// E[y^2] = sum (2k + 1) p_k, so the standard deviation is sqrt(max(0, E[y^2] - E[y]^2)); to it is
+// added sum_k max(0, p_{k+1} - p_k), how far the outputs break the ordinal order (0 for a head
+// whose sigmoids decrease). 0: every output certain and consistent.
+double ordinal_spread(std::span<const float> probabilities);
+// One number per frame from both heads' spreads: 1 / (1 + (rotation + translation) / 2), in (0, 1];
+// 1 = both heads certain; 0.5 = a spread of one bin on average.
+double ordinal_confidence(double rotation_spread_bins, double translation_spread_bins);
+std::uint32_t ordinal_class(const OrdinalBins& bins, double value);
+
+}  // namespace fusion

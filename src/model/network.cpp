@@ -1,0 +1,308 @@
+// Building and running the fusion-v1 graph (see network.hpp).
+#include "fusion/model/network.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "fusion/model/ordinal.hpp"
+#include "fusion/model/weight_file.hpp"
+
+namespace fusion {
+namespace {
+
+// A zeroed buffer for an H x W x C activation with a border of pad_h rows and pad_w columns.
+ImageView padded_view(std::vector<AlignedFloats>& buffers, std::size_t h, std::size_t w, std::size_t c,
+                      std::size_t pad_h, std::size_t pad_w) {
+  const std::size_t row_stride = (w + 2 * pad_w) * c;
+  buffers.emplace_back((h + 2 * pad_h) * row_stride);
+  float* base = buffers.back().data();
+  return ImageView{base + pad_h * row_stride + pad_w * c, h, w, c, row_stride};
+}
+
+void check_scan(std::span<const float> scan, std::size_t length, const char* name) {
+  if (scan.size() != length)
+    throw std::invalid_argument(std::string(name) + ": expected " + std::to_string(length) + " ranges, found " +
+                                std::to_string(scan.size()));
+  for (std::size_t i = 0; i < length; ++i)
+    if (!std::isfinite(scan[i]))
+      throw std::invalid_argument(std::string(name) + "[" + std::to_string(i) + "]: expected a finite range, found " +
+                                  (std::isnan(scan[i]) ? "NaN" : "infinity"));
+}
+
+void check_image(std::span<const std::uint8_t> image, std::size_t h, std::size_t w, const char* name) {
+  if (image.size() != h * w * 3)
+    throw std::invalid_argument(std::string(name) + ": expected " + std::to_string(h) + " x " + std::to_string(w) +
+                                " x 3 = " + std::to_string(h * w * 3) + " bytes (RGB), found " + std::to_string(image.size()));
+}
+
+Bf16ImageView padded_view_bf16(std::vector<AlignedFloats>& buffers, std::size_t h, std::size_t w, std::size_t c,
+                               std::size_t pad_h, std::size_t pad_w) {
+  const std::size_t row_stride = (w + 2 * pad_w) * c;
+  buffers.emplace_back(((h + 2 * pad_h) * row_stride + 1) / 2);
+  auto* base = reinterpret_cast<std::uint16_t*>(buffers.back().data());
+  return Bf16ImageView{base + pad_h * row_stride + pad_w * c, h, w, c, row_stride};
+}
+
+}  // namespace
+
+std::string_view precision_name(Precision precision) { return precision == Precision::bf16 ? "bf16" : "f32"; }
+
+Precision parse_precision(std::string_view name) {
+  if (name == "f32") return Precision::f32;
+  if (name == "bf16") return Precision::bf16;
+  throw std::invalid_argument("precision: expected f32 or bf16, found \"" + std::string(name) + "\"");
+}
+
+Network Network::load(const std::string& path, const NetworkOptions& options) {
+  return Network(WeightFile::load(path), options);
+}
+
+Network::Network(const WeightFile& weights, const NetworkOptions& options) : config_(weights.config()) {
+  kernels_ = &kernel_table(options.force_isa ? options.isa : selected_isa());
+  set_threads(options.threads);
+  precision_ = options.precision;
+  if (precision_ == Precision::bf16 && (kernels_->isa != Isa::avx512 || bf16_kernels() == nullptr))
+    throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
+                                (cpu_has_avx512_bf16() ? "the " + std::string(isa_name(kernels_->isa)) + " path" : "no AVX512_BF16"));
+  features_ = AlignedFloats(config_.head_input());
+  if (config_.has_laser()) build_laser(weights);
+  if (config_.has_camera()) build_camera(weights);
+  for (Head* head : {&rotation_, &translation_}) {
+    const bool rot = head == &rotation_;
+    const std::string n = rot ? "head_rotation" : "head_translation";
+    const std::size_t outputs = (rot ? config_.rotation : config_.translation).classes - 1;
+    head->fc1 = Linear(*kernels_, config_.head_hidden, config_.head_input(), weights.values(n + ".fc1.weight").data(),
+                       weights.values(n + ".fc1.bias").data(), Activation::relu);
+    head->fc2 = Linear(*kernels_, outputs, config_.head_hidden, weights.values(n + ".fc2.weight").data(),
+                       weights.values(n + ".fc2.bias").data(), Activation::none);
+    head->hidden = AlignedFloats(config_.head_hidden);
+    head->logits = AlignedFloats(outputs);
+    head->probabilities = AlignedFloats(outputs);
+  }
+  if (config_.has_camera()) {
+    for (std::size_t c = 0; c < 3; ++c)
+      for (int v = 0; v < 256; ++v) {
+        camera_lut_[c][v] = static_cast<float>((v / 255.0 - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
+        camera_lut_bf16_[c][v] = float_to_bf16(camera_lut_[c][v]);
+      }
+  }
+}
+
+void Network::set_threads(int threads) {
+  if (threads < 1 || threads > 256)
+    throw std::invalid_argument("threads: expected 1..256, found " + std::to_string(threads));
+  threads_ = threads;
+}
+
+void Network::build_laser(const WeightFile& weights) {
+  const std::vector<LayerSize> sizes = laser_layer_sizes(config_);
+  std::size_t length = config_.laser_length, channels = config_.laser_channels;
+  ImageView input = padded_view(buffers_, 1, length, channels, 0, config_.laser_convs[0].padding);
+  for (std::size_t i = 0; i < kLaserConvCount; ++i) {
+    const LaserConvSpec& s = config_.laser_convs[i];
+    ConvStage st;
+    st.name = "laser.conv" + std::to_string(i + 1);
+    const Conv2dShape shape{channels, s.out_channels, 1, s.kernel, 1, s.stride, 0, s.padding};
+    st.conv = Conv2d(*kernels_, shape, weights.values(st.name + ".weight").data(), weights.values(st.name + ".bias").data(),
+                     Activation::relu);
+    st.input = input;
+    const std::size_t conv_length = conv_output_size(length, s.kernel, s.stride, s.padding);
+    const bool last = i + 1 == kLaserConvCount;
+    const std::size_t next_pad = last ? 0 : config_.laser_convs[i + 1].padding;
+    st.pooled = s.pool > 0;
+    if (st.pooled) {
+      st.output = padded_view(buffers_, 1, conv_length, s.out_channels, 0, 0);
+      st.pool = AvgPoolShape{1, s.pool, 1, s.pool};
+      st.pooled_output = padded_view(buffers_, 1, sizes[i].width, s.out_channels, 0, next_pad);
+      input = st.pooled_output;
+    } else {
+      st.output = padded_view(buffers_, 1, conv_length, s.out_channels, 0, next_pad);
+      input = st.output;
+    }
+    length = sizes[i].width;
+    channels = s.out_channels;
+    laser_stages_.push_back(std::move(st));
+  }
+  laser_flat_ = input;
+  laser_fc_ = Linear(*kernels_, config_.laser_features, length * channels, weights.values("laser.fc.weight").data(),
+                     weights.values("laser.fc.bias").data(), Activation::relu);
+}
+
+void Network::build_camera(const WeightFile& weights) {
+  const bool bf16 = precision_ == Precision::bf16;
+  std::size_t h = config_.camera_height, w = config_.camera_width, channels = config_.camera_channels;
+  if (bf16) {
+    std::size_t cin = channels;
+    for (std::size_t i = 0; i < kCameraConvCount; ++i) {
+      if (cin % 2 != 0)
+        throw std::invalid_argument("precision bf16: camera." + std::string(kCameraConvNames[i]) +
+                                    " has " + std::to_string(cin) + " input channels; expected an even count");
+      cin = config_.camera_convs[i].out_channels;
+    }
+  }
+  const std::size_t pad0 = config_.camera_convs[0].padding;
+  ImageView input = bf16 ? ImageView{} : padded_view(buffers_, h, w, channels, pad0, pad0);
+  Bf16ImageView input_bf16 = bf16 ? padded_view_bf16(buffers_, h, w, channels, pad0, pad0) : Bf16ImageView{};
+  for (std::size_t i = 0; i < kCameraConvCount; ++i) {
+    const CameraConvSpec& s = config_.camera_convs[i];
+    ConvStage st;
+    st.name = "camera." + std::string(kCameraConvNames[i]);
+    const Conv2dShape shape{channels, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding};
+    const float* weight = weights.values(st.name + ".weight").data();
+    const float* bias = weights.values(st.name + ".bias").data();
+    const bool last = i + 1 == kCameraConvCount;
+    h = conv_output_size(h, s.kernel, s.stride, s.padding);
+    w = conv_output_size(w, s.kernel, s.stride, s.padding);
+    const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
+    if (bf16) {
+      st.bf16 = true;
+      st.conv_bf16 = Conv2dBf16(*bf16_kernels(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.input_bf16 = input_bf16;
+      if (last) st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
+      else st.output_bf16 = input_bf16 = padded_view_bf16(buffers_, h, w, s.out_channels, next_pad, next_pad);
+      st.output.height = h;
+      st.output.width = w;
+      input = st.output;
+    } else {
+      st.conv = Conv2d(*kernels_, shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.input = input;
+      st.output = padded_view(buffers_, h, w, s.out_channels, next_pad, next_pad);
+      input = st.output;
+    }
+    channels = s.out_channels;
+    camera_stages_.push_back(std::move(st));
+  }
+  camera_flat_ = input;
+  camera_fc_ = Linear(*kernels_, config_.camera_features, h * w * channels, weights.values("camera.fc.weight").data(),
+                      weights.values("camera.fc.bias").data(), Activation::relu);
+}
+
+void Network::mark(const char* name, std::chrono::steady_clock::time_point& since) {
+  if (!profiling_ || timing_count_ >= kMaxTimings) return;
+  const auto now = std::chrono::steady_clock::now();
+  timing_names_[timing_count_] = name;
+  timing_ms_[timing_count_++] = std::chrono::duration<double, std::milli>(now - since).count();
+  since = now;
+}
+
+std::vector<Network::LayerTiming> Network::last_timings() const {
+  std::vector<LayerTiming> out;
+  for (std::size_t i = 0; i < timing_count_; ++i) out.push_back({timing_names_[i], timing_ms_[i]});
+  return out;
+}
+
+void Network::run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since) {
+  for (ConvStage& st : stages) {
+    if (st.bf16) {
+      if (st.output_bf16.data) st.conv_bf16.run(st.input_bf16, st.output_bf16, threads_);
+      else st.conv_bf16.run(st.input_bf16, st.output, threads_);
+      mark(st.name.c_str(), since);
+      continue;
+    }
+    st.conv.run(st.input, st.output, threads_);
+    if (st.pooled) avg_pool(*kernels_, st.pool, st.output, st.pooled_output);
+    mark(st.name.c_str(), since);
+  }
+}
+
+void Network::run_head(Head& head, const OrdinalBins& bins, HeadOutput& out) {
+  head.fc1.run(features_.data(), head.hidden.data(), threads_);
+  head.fc2.run(head.hidden.data(), head.logits.data(), threads_);
+  const std::size_t n = head.logits.size();
+  kernels_->sigmoid(head.logits.data(), head.probabilities.data(), n);
+  out.logits = std::span<const float>(head.logits.data(), n);
+  out.probabilities = std::span<const float>(head.probabilities.data(), n);
+  out.rank = hard_rank(out.logits);
+  out.hard = decode_hard(bins, out.logits);
+  out.soft = decode_soft(bins, out.probabilities);
+  out.spread = ordinal_spread(out.probabilities);
+}
+
+const FrameOutput& Network::run(const FrameInput& in) {
+  std::size_t feature_offset = 0;
+  timing_count_ = 0;
+  auto since = std::chrono::steady_clock::now();
+  if (config_.has_camera()) {
+    const std::size_t h = config_.camera_height, w = config_.camera_width;
+    check_image(in.image_prev, h, w, "image_prev");
+    check_image(in.image_curr, h, w, "image_curr");
+    if (precision_ == Precision::bf16) {
+      const Bf16ImageView& x = camera_stages_.front().input_bf16;
+      for (std::size_t r = 0; r < h; ++r) {
+        std::uint16_t* row = x.data + r * x.row_stride;
+        const std::uint8_t* p = in.image_prev.data() + r * w * 3;
+        const std::uint8_t* q = in.image_curr.data() + r * w * 3;
+        for (std::size_t c = 0; c < w; ++c) {
+          std::uint16_t* px = row + c * 6;
+          for (std::size_t j = 0; j < 3; ++j) {
+            px[j] = camera_lut_bf16_[j][p[3 * c + j]];
+            px[3 + j] = camera_lut_bf16_[j][q[3 * c + j]];
+          }
+        }
+      }
+    }
+    const ImageView& x = camera_stages_.front().input;
+    for (std::size_t r = 0; r < h && precision_ == Precision::f32; ++r) {
+      float* row = x.data + r * x.row_stride;
+      const std::uint8_t* p = in.image_prev.data() + r * w * 3;
+      const std::uint8_t* q = in.image_curr.data() + r * w * 3;
+      for (std::size_t c = 0; c < w; ++c) {
+        float* px = row + c * 6;
+        px[0] = camera_lut_[0][p[3 * c]];
+        px[1] = camera_lut_[1][p[3 * c + 1]];
+        px[2] = camera_lut_[2][p[3 * c + 2]];
+        px[3] = camera_lut_[0][q[3 * c]];
+        px[4] = camera_lut_[1][q[3 * c + 1]];
+        px[5] = camera_lut_[2][q[3 * c + 2]];
+      }
+    }
+    mark("camera.input", since);
+    run_stages(camera_stages_, since);
+    camera_fc_.run(camera_flat_.data, features_.data(), threads_);
+    mark("camera.fc", since);
+    feature_offset = config_.camera_features;
+  }
+  if (config_.has_laser()) {
+    const std::size_t length = config_.laser_length;
+    check_scan(in.scan_prev, length, "scan_prev");
+    check_scan(in.scan_curr, length, "scan_curr");
+    const ImageView& x = laser_stages_.front().input;
+    const float scale = config_.laser_scale;
+    for (std::size_t i = 0; i < length; ++i) {
+      x.data[2 * i] = in.scan_prev[i] * scale;
+      x.data[2 * i + 1] = in.scan_curr[i] * scale;
+    }
+    mark("laser.input", since);
+    run_stages(laser_stages_, since);
+    laser_fc_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
+    mark("laser.fc", since);
+  }
+  run_head(rotation_, config_.rotation, output_.rotation);
+  run_head(translation_, config_.translation, output_.translation);
+  mark("heads", since);
+  return output_;
+}
+
+std::vector<LayerInfo> Network::layers() const {
+  std::vector<LayerInfo> out;
+  for (const auto* stages : {&camera_stages_, &laser_stages_})
+    for (const ConvStage& st : *stages) {
+      const Conv2dShape& sh = st.bf16 ? st.conv_bf16.shape() : st.conv.shape();
+      out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels});
+    }
+  if (config_.has_camera()) out.push_back({"camera.fc", 2 * camera_fc_.in_features() * camera_fc_.out_features()});
+  if (config_.has_laser()) out.push_back({"laser.fc", 2 * laser_fc_.in_features() * laser_fc_.out_features()});
+  for (const auto& [name, head] : {std::pair{"head_rotation", &rotation_}, std::pair{"head_translation", &translation_}}) {
+    out.push_back({std::string(name) + ".fc1", 2 * head->fc1.in_features() * head->fc1.out_features()});
+    out.push_back({std::string(name) + ".fc2", 2 * head->fc2.in_features() * head->fc2.out_features()});
+  }
+  return out;
+}
+
+std::size_t Network::flops_per_frame() const {
+  std::size_t total = 0;
+  for (const LayerInfo& l : layers()) total += l.flops;
+  return total;
+}
+
+}  // namespace fusion

@@ -1,0 +1,49 @@
+// Ordinal decoding (see ordinal.hpp).
+#include "fusion/model/ordinal.hpp"
+
+#include <cmath>
+
+namespace fusion {
+
+std::size_t hard_rank(std::span<const float> logits) {
+  std::size_t rank = 0;
+  for (float l : logits) rank += l > 0.0f ? 1 : 0;
+  return rank;
+}
+
+double decode_hard(const OrdinalBins& bins, std::span<const float> logits) {
+  return bins.lo + (static_cast<double>(hard_rank(logits)) + 0.5) * bins.width;
+}
+
+double decode_soft(const OrdinalBins& bins, std::span<const float> probabilities) {
+  double expected = 0.0;
+  for (float p : probabilities) expected += p;
+  return bins.lo + (expected + 0.5) * bins.width;
+}
+
+double ordinal_spread(std::span<const float> probabilities) {
+  double mean = 0.0, second = 0.0, disorder = 0.0;
+  for (std::size_t k = 0; k < probabilities.size(); ++k) {
+    const double p = probabilities[k];
+    mean += p;
+    second += double(2 * k + 1) * p;
+    if (k + 1 < probabilities.size() && probabilities[k + 1] > probabilities[k])
+      disorder += double(probabilities[k + 1]) - p;
+  }
+  const double variance = second - mean * mean;
+  return std::sqrt(variance > 0.0 ? variance : 0.0) + disorder;
+}
+
+double ordinal_confidence(double rotation_spread_bins, double translation_spread_bins) {
+  const double s = 0.5 * (rotation_spread_bins + translation_spread_bins);
+  return s >= 0.0 ? 1.0 / (1.0 + s) : 0.0;  // NaN or a negative spread: no confidence
+}
+
+std::uint32_t ordinal_class(const OrdinalBins& bins, double value) {
+  const double y = std::floor((value - bins.lo) / bins.width);
+  if (!(y > 0.0)) return 0;  // also NaN
+  const double top = static_cast<double>(bins.classes - 1);
+  return static_cast<std::uint32_t>(y < top ? y : top);
+}
+
+}  // namespace fusion
