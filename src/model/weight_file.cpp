@@ -134,10 +134,18 @@ WeightFile WeightFile::load(const std::string& path, const ParseOptions& options
   return parse({static_cast<const std::uint8_t*>(map), size}, path, options);
 }
 
-WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string& source, const ParseOptions& options) {
-  auto fail = [&](const std::string& field, const std::string& expected, const std::string& found) {
+namespace {
+
+// Throws the WeightFileError naming the source, the field, what was expected and what was found.
+struct Fail {
+  const std::string& source;
+  [[noreturn]] void operator()(const std::string& field, const std::string& expected, const std::string& found) const {
     throw WeightFileError(source, field, expected, found);
-  };
+  }
+};
+
+// Header size, magic, version, file size, checksum, reserved bytes.
+void check_frame(std::span<const std::uint8_t> b, const Fail& fail, const ParseOptions& options) {
   const std::uint64_t actual = b.size();
   const std::string header_size = "at least " + std::to_string(kWeightHeaderBytes) + " bytes";
   if (actual < hdr::file_size.offset) fail("header", header_size, std::to_string(actual) + " bytes (truncated)");
@@ -162,15 +170,14 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   for (std::size_t off = 0; off < kWeightHeaderBytes; ++off)
     if (wl::is_reserved(off) && b[off] != 0) fail("reserved (byte " + std::to_string(off) + ")", "0", std::to_string(b[off]));
 
-  WeightFile wf;
-  wf.source_ = source;
-  wf.format_version_ = version;
-  wf.checksum_ = stored_crc;
-  wf.file_size_ = file_size;
-  wf.config_ = read_config(b);
+}
+
+// The model kind and every size field; they must chain (validate()).
+ModelConfig read_checked_config(std::span<const std::uint8_t> b, const Fail& fail) {
+  const ModelConfig config = read_config(b);
   const std::uint32_t laser_conv_count = get_u32(b, hdr::laser_conv_count);
   const std::uint32_t camera_conv_count = get_u32(b, hdr::camera_conv_count);
-  const ModelConfig& c = wf.config_;
+  const ModelConfig& c = config;
   const std::string laser_count_field = at_byte("laser_conv_count", hdr::laser_conv_count);
   const std::string camera_count_field = at_byte("camera_conv_count", hdr::camera_conv_count);
   if (c.has_laser() && laser_conv_count != kLaserConvCount)
@@ -182,6 +189,11 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   if (const auto problems = validate(c); !problems.empty())
     fail(problems[0].field, problems[0].expected, problems[0].found);
 
+  return config;
+}
+
+// The tensor table: names, dtypes, shapes, offsets, alignment, no overlaps. [tensor_count] entries.
+std::vector<TensorInfo> read_table(std::span<const std::uint8_t> b, const Fail& fail, const ModelConfig& c) {
   // Tensor table.
   const std::uint32_t count = get_u32(b, hdr::tensor_count);
   const std::uint64_t table_offset = get_u64(b, hdr::table_offset);
@@ -189,6 +201,7 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   if (table_offset != kWeightHeaderBytes)
     fail(at_byte("table_offset", hdr::table_offset), std::to_string(kWeightHeaderBytes), std::to_string(table_offset));
   const std::vector<TensorSpec> expected = expected_tensors(c);
+  const std::uint64_t file_size = get_u64(b, hdr::file_size);
   if (count != expected.size())
     fail(at_byte("tensor_count", hdr::tensor_count), std::to_string(expected.size()) + " for a " + std::string(model_kind_name(c.kind)) + " model",
          std::to_string(count));
@@ -199,6 +212,7 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   for (std::uint64_t off = table_end; off < data_offset; ++off)
     if (b[off] != 0) fail("padding (byte " + std::to_string(off) + ")", "0", std::to_string(b[off]));
 
+  std::vector<TensorInfo> tensors;
   for (std::uint32_t i = 0; i < count; ++i) {
     const std::size_t e = table_offset + std::size_t(i) * kTensorEntryBytes;
     const std::string where = "tensor table entry " + std::to_string(i) + " (byte " + std::to_string(e) + ")";
@@ -240,32 +254,44 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
       fail(tf + " offset", "a multiple of " + std::to_string(wl::alignment) + " with the tensor inside bytes [" + std::to_string(data_offset) + ", " +
                                std::to_string(file_size) + ")",
            std::to_string(t.offset) + " (" + std::to_string(t.nbytes) + " bytes)");
-    for (const TensorInfo& other : wf.tensors_)
+    for (const TensorInfo& other : tensors)
       if (other.name == t.name) fail(tf, "a unique name", "a second tensor of that name (entry " + std::to_string(i) + ")");
-    wf.tensors_.push_back(std::move(t));
+    tensors.push_back(std::move(t));
   }
   // No two tensors overlap.
   std::vector<const TensorInfo*> by_offset;
-  for (const TensorInfo& t : wf.tensors_) by_offset.push_back(&t);
+  for (const TensorInfo& t : tensors) by_offset.push_back(&t);
   std::sort(by_offset.begin(), by_offset.end(), [](auto* x, auto* y) { return x->offset < y->offset; });
   for (std::size_t i = 1; i < by_offset.size(); ++i)
     if (by_offset[i - 1]->offset + by_offset[i - 1]->nbytes > by_offset[i]->offset)
       fail("tensor '" + by_offset[i]->name + "' offset", "no overlap with tensor '" + by_offset[i - 1]->name + "' (ends at byte " +
                                                              std::to_string(by_offset[i - 1]->offset + by_offset[i - 1]->nbytes) + ")",
            std::to_string(by_offset[i]->offset));
+  return tensors;
+}
+
+// Exactly the tensors this model kind needs, with their shapes.
+void check_tensor_set(const std::vector<TensorInfo>& tensors, const Fail& fail, const ModelConfig& c) {
   // The tensor set of this model kind, with exact shapes.
+  const std::vector<TensorSpec> expected = expected_tensors(c);
   for (const TensorSpec& spec : expected) {
-    auto it = std::find_if(wf.tensors_.begin(), wf.tensors_.end(), [&](const TensorInfo& t) { return t.name == spec.name; });
-    if (it == wf.tensors_.end()) fail("tensor '" + spec.name + "'", "present with shape " + shape_string(spec.shape), "missing");
+    auto it = std::find_if(tensors.begin(), tensors.end(), [&](const TensorInfo& t) { return t.name == spec.name; });
+    if (it == tensors.end()) fail("tensor '" + spec.name + "'", "present with shape " + shape_string(spec.shape), "missing");
     if (it->shape != spec.shape)
       fail("tensor '" + spec.name + "' shape", shape_string(spec.shape), shape_string(it->shape));
   }
-  for (const TensorInfo& t : wf.tensors_) {
+  for (const TensorInfo& t : tensors) {
     const bool known = std::any_of(expected.begin(), expected.end(), [&](const TensorSpec& s) { return s.name == t.name; });
     if (!known) fail("tensor '" + t.name + "'", "only the tensors of a " + std::string(model_kind_name(c.kind)) + " model", "an unexpected tensor");
   }
+}
+
+// Every value converted to f32; a non-finite one is refused.
+std::map<std::string, std::vector<float>> read_values(std::span<const std::uint8_t> b, const Fail& fail,
+                                                      const std::vector<TensorInfo>& tensors) {
+  std::map<std::string, std::vector<float>> out;
   // Values: convert to f32 and refuse non-finite ones.
-  for (const TensorInfo& t : wf.tensors_) {
+  for (const TensorInfo& t : tensors) {
     std::vector<float> v;
     const std::uint8_t* p = b.data() + t.offset;
     if (t.dtype == TensorDtype::f32) {
@@ -278,8 +304,25 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
     for (std::size_t i = 0; i < v.size(); ++i)
       if (!std::isfinite(v[i]))
         fail("tensor '" + t.name + "' element " + std::to_string(i), "a finite value", std::isnan(v[i]) ? "NaN" : "infinity");
-    wf.values_.emplace(t.name, std::move(v));
+    out.emplace(t.name, std::move(v));
   }
+  return out;
+}
+
+}  // namespace
+
+WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string& source, const ParseOptions& options) {
+  const Fail fail{source};
+  check_frame(b, fail, options);
+  WeightFile wf;
+  wf.source_ = source;
+  wf.format_version_ = get_u32(b, hdr::format_version);
+  wf.checksum_ = get_u32(b, hdr::checksum);
+  wf.file_size_ = get_u64(b, hdr::file_size);
+  wf.config_ = read_checked_config(b, fail);
+  wf.tensors_ = read_table(b, fail, wf.config_);
+  check_tensor_set(wf.tensors_, fail, wf.config_);
+  wf.values_ = read_values(b, fail, wf.tensors_);
   return wf;
 }
 
