@@ -125,8 +125,10 @@ CacheOptions::CacheOptions() {
   rotation = c.rotation;
 }
 
-CacheSummary write_training_cache(const KittiSequence& seq, const std::string& out_dir, const CacheOptions& o,
-                                  const CacheProgress& progress) {
+namespace {
+
+// The output folder, created; an old meta.json (what marks a complete cache) and the old arrays removed.
+fs::path prepare_folder(const std::string& out_dir) {
   const fs::path dir(out_dir);
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -135,19 +137,19 @@ CacheSummary write_training_cache(const KittiSequence& seq, const std::string& o
   fs::remove(meta_path, ec);  // an interrupted run must not leave a valid-looking cache behind
   if (fs::exists(meta_path, ec)) throw DataError(meta_path.string(), "file", "a removable old meta.json", "cannot remove it");
 
-  const std::size_t n = seq.size();
-  const std::size_t chunk = std::max<std::size_t>(1, o.chunk_frames);
-  const int threads = std::max(1, o.threads);
-  CacheSummary sum;
-  sum.frames = n;
-  sum.scans = seq.has_scans();
-  sum.images = seq.has_images();
-  sum.times = seq.has_times();
-  sum.poses = seq.has_poses();
   for (const fs::path& stale : {dir / "scans.f32", dir / "images.u8", dir / "frames.bin", dir / "times.f64",
                                  dir / "poses.f64", dir / "pairs.bin"})
     fs::remove(stale, ec);
+  return dir;
+}
 
+// scans.f32, frames.bin and images.u8: frames pre-processed in parallel, a chunk at a time, written in
+// order; the first frame that fails stops the cache with its error.
+void write_frame_arrays(const KittiSequence& seq, const fs::path& dir, const CacheOptions& o,
+                        const CacheProgress& progress, CacheSummary& sum) {
+  const std::size_t n = seq.size();
+  const std::size_t chunk = std::max<std::size_t>(1, o.chunk_frames);
+  const int threads = std::max(1, o.threads);
   std::optional<OutFile> scans, images, frames;
   if (sum.scans) {
     scans.emplace(dir / "scans.f32");
@@ -201,6 +203,11 @@ CacheSummary write_training_cache(const KittiSequence& seq, const std::string& o
     images->close();
     sum.files.push_back("images.u8");
   }
+}
+
+// times.f64, poses.f64 and pairs.bin (ground-truth motions and their classes), when the sequence has them.
+void write_sequence_arrays(const KittiSequence& seq, const fs::path& dir, const CacheOptions& o, CacheSummary& sum) {
+  const std::size_t n = seq.size();
   if (sum.times) {
     OutFile f(dir / "times.f64");
     f.write(seq.times().data(), n * sizeof(double));
@@ -226,7 +233,11 @@ CacheSummary write_training_cache(const KittiSequence& seq, const std::string& o
     sum.files.push_back("pairs.bin");
   }
 
-  // meta.json, by hand (the library does not depend on a JSON library); fixed key order.
+}
+
+// meta.json, by hand (the library does not depend on a JSON library); fixed key order.
+std::string meta_json(const KittiSequence& seq, const CacheOptions& o, const CacheSummary& sum) {
+  const std::size_t n = seq.size();
   std::ostringstream j;
   const std::string N = std::to_string(n);
   j << "{\n";
@@ -288,15 +299,37 @@ CacheSummary write_training_cache(const KittiSequence& seq, const std::string& o
     << ", \"width\": " << json_number(o.rotation.width) << ", \"unit\": \"rad\", \"lo_deg\": "
     << json_number(o.rotation.lo * kRadToDeg) << ", \"width_deg\": " << json_number(o.rotation.width * kRadToDeg) << "}}\n";
   j << "}\n";
+  return j.str();
+}
+
+// meta.json written last, through a rename, so that a folder with it is a complete cache.
+void write_meta(const fs::path& dir, const std::string& text) {
+  const fs::path meta_path = dir / "meta.json";
+  std::error_code ec;
   const fs::path tmp = dir / "meta.json.tmp";
   {
     OutFile f(tmp);
-    const std::string text = j.str();
     f.write(text.data(), text.size());
     f.close();
   }
   fs::rename(tmp, meta_path, ec);
   if (ec) throw DataError(meta_path.string(), "file", "a rename from meta.json.tmp", ec.message());
+}
+
+}  // namespace
+
+CacheSummary write_training_cache(const KittiSequence& seq, const std::string& out_dir, const CacheOptions& o,
+                                  const CacheProgress& progress) {
+  const fs::path dir = prepare_folder(out_dir);
+  CacheSummary sum;
+  sum.frames = seq.size();
+  sum.scans = seq.has_scans();
+  sum.images = seq.has_images();
+  sum.times = seq.has_times();
+  sum.poses = seq.has_poses();
+  write_frame_arrays(seq, dir, o, progress, sum);
+  write_sequence_arrays(seq, dir, o, sum);
+  write_meta(dir, meta_json(seq, o, sum));
   sum.files.push_back("meta.json");
   return sum;
 }
