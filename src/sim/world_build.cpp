@@ -596,16 +596,34 @@ struct WorldBuilder {
     }
   }
 
+  // Everything beside the roads, in a fixed order (each part draws from its own seeded stream, the
+  // roadside parts of one side from one stream in this order, so a world is the same for a seed).
   void place_objects() {
+    make_object_styles();
+    place_curbs();
+    for (int side : {1, -1}) {
+      Rng r(hash_of(seed, 0x0B1Eull, std::uint64_t(side + 5)));
+      place_buildings(side, r);
+      place_lamps_and_signs(side, r);
+      place_trees(side, r);
+      place_tree_lines(side, r);
+    }
+    place_side_street_buildings();
+    place_parked_cars();
+    place_highway_furniture();
+  }
+
+  void make_object_styles() {
     curb_style = w.add_style(make_style(Surface::curb, 0, 7, 0.36, 0.35, 0.33, 0.35));
     pole_style = w.add_style(make_style(Surface::pole, 0, 11, 0.22, 0.23, 0.24, 0.4));
     lamp_style = w.add_style(make_style(Surface::lamp, 0, 13, 0.12, 0.12, 0.13, 0.3));
     rail_style = w.add_style(make_style(Surface::guard_rail, 0, 17, 0.42, 0.43, 0.44, 0.55));
     white_post_style = w.add_style(make_style(Surface::pole, 1, 19, 0.65, 0.65, 0.62, 0.8));
     gantry_style = w.add_style(make_style(Surface::pole, 0, 23, 0.30, 0.31, 0.32, 0.45));
-    const std::size_t n = path.size();
+  }
 
-    // Curbs along every road segment that has them, both sides (side streets included).
+  // Curbs along every road segment that has them, both sides (side streets included).
+  void place_curbs() {
     for (const RoadSegment& g : w.roads_) {
       const RoadProfile& pr = road_profile(g.profile);
       if (!pr.curbs) continue;
@@ -625,86 +643,96 @@ struct WorldBuilder {
       }
     }
 
-    for (int side : {1, -1}) {
-      Rng r(hash_of(seed, 0x0B1Eull, std::uint64_t(side + 5)));
-      place_buildings(side, r);
-      // Street lamps and signs.
-      for (double s = r.uniform(0, 30); s < double(n);) {
-        const std::size_t i = std::size_t(s);
-        const SceneType sc = path[i].scene;
-        const RoadProfile& pr = road_profile(profile_for(sc));
-        if (sc == SceneType::urban || sc == SceneType::suburban) {
-          add_lamp(i, side, asphalt_edge(pr, side) + 0.55, r);
-          s += sc == SceneType::urban ? r.uniform(25, 38) : r.uniform(35, 50);
-        } else {
-          s += 30;
-        }
-      }
-      for (double s = r.uniform(20, 150); s < double(n); s += r.uniform(60, 200)) {
-        const std::size_t i = std::size_t(s);
-        const SceneType sc = path[i].scene;
-        if (sc == SceneType::highway) continue;
-        add_sign(i, side, asphalt_edge(road_profile(profile_for(sc)), side) + 0.7, r);
-      }
-      // Trees.
-      for (double s = r.uniform(0, 20); s < double(n);) {
-        const std::size_t i = std::size_t(s);
-        const SceneType sc = path[i].scene;
-        const RoadProfile& pr = road_profile(profile_for(sc));
-        const double chunk_end = s + r.uniform(60, 160);
-        const bool lined = r.chance(sc == SceneType::urban ? 0.4 : sc == SceneType::rural ? 0.35 : 0.2);
-        while (s < chunk_end && s < double(n)) {
-          const std::size_t k = std::size_t(s);
-          double x, y, yaw;
-          if (sc == SceneType::urban) {
-            if (!lined) { s += 10; continue; }
-            frame_at(k, 0.0, side * (asphalt_edge(pr, side) + 1.4), x, y, yaw);
-            if (!w.in_road_zone(x, y, World::Zone::asphalt, 0.6) && !occupied.count(cell_key(long(std::floor(x)), long(std::floor(y)))))
-              add_tree(x, y, r.uniform(0.12, 0.2), r.uniform(2.5, 3.5), r.uniform(1.6, 2.6), r.uniform(1.8, 3.0), r);
-            s += r.uniform(8, 14);
-          } else if (sc == SceneType::suburban) {
-            frame_at(k, 0.0, side * (keep_edge(pr, side) + r.uniform(0.5, 16)), x, y, yaw);
-            if (footprint_free(x, y, 0.0, 0.6, 0.6, World::Zone::keep, 0.3))
-              add_tree(x, y, r.uniform(0.15, 0.3), r.uniform(1.8, 3.2), r.uniform(2.0, 4.0), r.uniform(2.0, 4.0), r);
-            s += r.uniform(6, 18);
-          } else if (sc == SceneType::rural) {
-            const double l = lined ? verge_edge(pr, side) + r.uniform(0.5, 1.5) : keep_edge(pr, side) + r.uniform(4, 70);
-            frame_at(k, 0.0, side * l, x, y, yaw);
-            if (footprint_free(x, y, 0.0, 0.6, 0.6, World::Zone::keep, 0.3))
-              add_tree(x, y, r.uniform(0.18, 0.35), r.uniform(2.0, 3.5), r.uniform(2.5, 4.5), r.uniform(2.5, 4.5), r);
-            s += lined ? r.uniform(9, 16) : r.uniform(12, 50);
-          } else {  // highway: scattered trees and bushes well off the road
-            frame_at(k, 0.0, side * (keep_edge(pr, side) + r.uniform(8, 90)), x, y, yaw);
-            if (footprint_free(x, y, 0.0, 0.6, 0.6, World::Zone::keep, 1.0)) {
-              if (r.chance(0.4)) add_tree(x, y, 0.0, 0.0, r.uniform(1.0, 2.5), r.uniform(0.9, 1.8), r);
-              else add_tree(x, y, r.uniform(0.2, 0.35), r.uniform(2.0, 3.5), r.uniform(2.5, 4.5), r.uniform(2.5, 4.5), r);
-            }
-            s += r.uniform(20, 60);
-          }
-        }
-      }
-      // Distant tree lines (camera background; mostly beyond the laser's reach).
-      for (double s = r.uniform(0, 100); s < double(n);) {
-        const std::size_t i = std::size_t(s);
-        const SceneType sc = path[i].scene;
-        const double len = r.uniform(40, 160);
-        if (sc != SceneType::urban && r.chance(0.6)) {
-          const RoadProfile& pr = road_profile(profile_for(sc));
-          const double l0 = keep_edge(pr, side) + r.uniform(sc == SceneType::highway ? 60 : 35, 150);
-          const std::uint32_t st = w.add_style(make_style(Surface::forest, 0, std::uint32_t(r.next()), 0.04, 0.08, 0.03, 0.35));
-          for (double a = 0; a < len; a += r.uniform(5, 8)) {
-            double x, y, yaw;
-            frame_at(std::min(n - 1, std::size_t(s + a)), 0.0, side * (l0 + r.uniform(-4, 4)), x, y, yaw);
-            const double rad = r.uniform(4, 7), hh = r.uniform(6, 10);
-            if (w.in_road_zone(x, y, World::Zone::keep, rad + 1.0)) continue;
-            w.add_ellipsoid(x, y, w.ground_height(x, y) + hh * 0.8, rad, hh, st);
-          }
-        }
-        s += len + r.uniform(30, 200);
+  }
+
+  // Street lamps (urban, suburban) and signs (not on highways).
+  void place_lamps_and_signs(int side, Rng& r) {
+    const std::size_t n = path.size();
+    for (double s = r.uniform(0, 30); s < double(n);) {
+      const std::size_t i = std::size_t(s);
+      const SceneType sc = path[i].scene;
+      const RoadProfile& pr = road_profile(profile_for(sc));
+      if (sc == SceneType::urban || sc == SceneType::suburban) {
+        add_lamp(i, side, asphalt_edge(pr, side) + 0.55, r);
+        s += sc == SceneType::urban ? r.uniform(25, 38) : r.uniform(35, 50);
+      } else {
+        s += 30;
       }
     }
+    for (double s = r.uniform(20, 150); s < double(n); s += r.uniform(60, 200)) {
+      const std::size_t i = std::size_t(s);
+      const SceneType sc = path[i].scene;
+      if (sc == SceneType::highway) continue;
+      add_sign(i, side, asphalt_edge(road_profile(profile_for(sc)), side) + 0.7, r);
+    }
+  }
 
-    // Buildings along side streets and junction arms.
+  // Trees: lined or scattered by scene type.
+  void place_trees(int side, Rng& r) {
+    const std::size_t n = path.size();
+    for (double s = r.uniform(0, 20); s < double(n);) {
+      const std::size_t i = std::size_t(s);
+      const SceneType sc = path[i].scene;
+      const RoadProfile& pr = road_profile(profile_for(sc));
+      const double chunk_end = s + r.uniform(60, 160);
+      const bool lined = r.chance(sc == SceneType::urban ? 0.4 : sc == SceneType::rural ? 0.35 : 0.2);
+      while (s < chunk_end && s < double(n)) {
+        const std::size_t k = std::size_t(s);
+        double x, y, yaw;
+        if (sc == SceneType::urban) {
+          if (!lined) { s += 10; continue; }
+          frame_at(k, 0.0, side * (asphalt_edge(pr, side) + 1.4), x, y, yaw);
+          if (!w.in_road_zone(x, y, World::Zone::asphalt, 0.6) && !occupied.count(cell_key(long(std::floor(x)), long(std::floor(y)))))
+            add_tree(x, y, r.uniform(0.12, 0.2), r.uniform(2.5, 3.5), r.uniform(1.6, 2.6), r.uniform(1.8, 3.0), r);
+          s += r.uniform(8, 14);
+        } else if (sc == SceneType::suburban) {
+          frame_at(k, 0.0, side * (keep_edge(pr, side) + r.uniform(0.5, 16)), x, y, yaw);
+          if (footprint_free(x, y, 0.0, 0.6, 0.6, World::Zone::keep, 0.3))
+            add_tree(x, y, r.uniform(0.15, 0.3), r.uniform(1.8, 3.2), r.uniform(2.0, 4.0), r.uniform(2.0, 4.0), r);
+          s += r.uniform(6, 18);
+        } else if (sc == SceneType::rural) {
+          const double l = lined ? verge_edge(pr, side) + r.uniform(0.5, 1.5) : keep_edge(pr, side) + r.uniform(4, 70);
+          frame_at(k, 0.0, side * l, x, y, yaw);
+          if (footprint_free(x, y, 0.0, 0.6, 0.6, World::Zone::keep, 0.3))
+            add_tree(x, y, r.uniform(0.18, 0.35), r.uniform(2.0, 3.5), r.uniform(2.5, 4.5), r.uniform(2.5, 4.5), r);
+          s += lined ? r.uniform(9, 16) : r.uniform(12, 50);
+        } else {  // highway: scattered trees and bushes well off the road
+          frame_at(k, 0.0, side * (keep_edge(pr, side) + r.uniform(8, 90)), x, y, yaw);
+          if (footprint_free(x, y, 0.0, 0.6, 0.6, World::Zone::keep, 1.0)) {
+            if (r.chance(0.4)) add_tree(x, y, 0.0, 0.0, r.uniform(1.0, 2.5), r.uniform(0.9, 1.8), r);
+            else add_tree(x, y, r.uniform(0.2, 0.35), r.uniform(2.0, 3.5), r.uniform(2.5, 4.5), r.uniform(2.5, 4.5), r);
+          }
+          s += r.uniform(20, 60);
+        }
+      }
+    }
+  }
+
+  // Distant tree lines (camera background; mostly beyond the laser's reach).
+  void place_tree_lines(int side, Rng& r) {
+    const std::size_t n = path.size();
+    for (double s = r.uniform(0, 100); s < double(n);) {
+      const std::size_t i = std::size_t(s);
+      const SceneType sc = path[i].scene;
+      const double len = r.uniform(40, 160);
+      if (sc != SceneType::urban && r.chance(0.6)) {
+        const RoadProfile& pr = road_profile(profile_for(sc));
+        const double l0 = keep_edge(pr, side) + r.uniform(sc == SceneType::highway ? 60 : 35, 150);
+        const std::uint32_t st = w.add_style(make_style(Surface::forest, 0, std::uint32_t(r.next()), 0.04, 0.08, 0.03, 0.35));
+        for (double a = 0; a < len; a += r.uniform(5, 8)) {
+          double x, y, yaw;
+          frame_at(std::min(n - 1, std::size_t(s + a)), 0.0, side * (l0 + r.uniform(-4, 4)), x, y, yaw);
+          const double rad = r.uniform(4, 7), hh = r.uniform(6, 10);
+          if (w.in_road_zone(x, y, World::Zone::keep, rad + 1.0)) continue;
+          w.add_ellipsoid(x, y, w.ground_height(x, y) + hh * 0.8, rad, hh, st);
+        }
+      }
+      s += len + r.uniform(30, 200);
+    }
+  }
+
+  // Buildings along side streets and junction arms.
+  void place_side_street_buildings() {
     for (std::size_t k = 0; k < side_lines.size(); ++k) {
       line = &side_lines[k];
       line_profile = kSideStreetProfile;
@@ -716,7 +744,11 @@ struct WorldBuilder {
     line = &path;
     line_profile = 255;
 
-    // Parked cars in urban parking lanes.
+  }
+
+  // Parked cars in urban parking lanes.
+  void place_parked_cars() {
+    const std::size_t n = path.size();
     for (int side : {1, -1}) {
       Rng r(hash_of(seed, 0xCA25ull, std::uint64_t(side + 5)));
       for (double s = r.uniform(0, 6); s < double(n); s += r.uniform(5.6, 7.2)) {
@@ -732,7 +764,11 @@ struct WorldBuilder {
       }
     }
 
-    // Highway: guard rails with posts, gantries; rural: white delineator posts.
+  }
+
+  // Highway: guard rails with posts, gantries; rural: white delineator posts.
+  void place_highway_furniture() {
+    const std::size_t n = path.size();
     {
       Rng r(hash_of(seed, 0x6A11ull));
       double next_gantry = r.uniform(200, 800), next_post = 0.0;
