@@ -1,0 +1,97 @@
+// What every element type of the convolution shares (conv2d.cpp: f32, conv2d_bf16.cpp: bf16; an
+// int8 variant would be a third user): the weight packing and the threaded loop over tiles.
+//
+// Packing. A panel of NR output channels is [NR f32 bias][K / G][NR][G] values of the element
+// type, G = 4 bytes / sizeof(element) (f32: 1, bf16: 2 — the pairs `vdpbf16ps` multiplies, int8: 4),
+// K = KH * KW * Cin ordered (kh, kw, ci). Value (k, j) sits at ((k / G) * NR + j) * G + k % G. Past
+// Cout the panel is zero.
+//
+// Tiles. M = Ho * Wo output pixels in tiles of MR, N = Cout in tiles of NR, N-major, claimed in
+// chunks by the worker pool (parallel_blocks.hpp). For each tile the loop gives the MR input row
+// pointers (the receptive field's top-left, rows past M repeat the last valid pixel) and the output
+// pixels, and the caller's micro-kernel call does the rest.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/parallel_blocks.hpp"
+
+namespace fusion::conv_tiles {
+
+// Bytes of one packed panel: the f32 bias row, then K values in groups of G.
+template <class Elem>
+constexpr std::size_t panel_bytes(std::size_t nr, std::size_t k_total) {
+  return nr * sizeof(float) + k_total * nr * sizeof(Elem);
+}
+
+// weight: PyTorch [Cout][Cin][KH][KW]; bias [Cout] or nullptr; convert: float -> Elem.
+template <class Elem, class Convert>
+void pack_panels(const Conv2dShape& shape, std::size_t nr, const float* weight, const float* bias, unsigned char* base,
+                 Convert convert) {
+  constexpr std::size_t group = sizeof(float) / sizeof(Elem);
+  const std::size_t cin = shape.in_channels, cout = shape.out_channels;
+  const std::size_t kh = shape.kernel_h, kw = shape.kernel_w;
+  const std::size_t k_total = kh * kw * cin;
+  const std::size_t bytes = panel_bytes<Elem>(nr, k_total);
+  const std::size_t panels = (cout + nr - 1) / nr;
+  for (std::size_t p = 0; p < panels; ++p) {
+    float* bias_row = reinterpret_cast<float*>(base + p * bytes);
+    Elem* values = reinterpret_cast<Elem*>(bias_row + nr);
+    for (std::size_t j = 0; j < nr; ++j) {
+      const std::size_t n = p * nr + j;
+      if (n >= cout) continue;
+      bias_row[j] = bias ? bias[n] : 0.0f;
+      for (std::size_t r = 0; r < kh; ++r)
+        for (std::size_t s = 0; s < kw; ++s)
+          for (std::size_t ci = 0; ci < cin; ++ci) {
+            const std::size_t k = (r * kw + s) * cin + ci;
+            values[((k / group) * nr + j) * group + k % group] = convert(weight[((n * cin + ci) * kh + r) * kw + s]);
+          }
+    }
+  }
+}
+
+// One tile as the loop hands it over: a_rows[MR], and the output pixel (oh, ow) of each row.
+template <class AElem>
+struct Tile {
+  const AElem* const* a_rows;
+  const std::size_t* out_row;  // [MR] oh
+  const std::size_t* out_col;  // [MR] ow
+  std::size_t panel;           // N tile index
+  std::size_t n0, m_valid, n_valid;
+};
+
+// input_origin: the input pixel (0, 0) of the padded view (pad rows and columns before the data).
+template <class AElem, class TileFn>
+void for_each_tile(const Conv2dShape& shape, std::size_t out_h, std::size_t out_w, std::size_t mr, std::size_t nr,
+                   const AElem* input_origin, std::size_t input_row_stride, int threads, TileFn&& tile_fn) {
+  const std::size_t m_total = out_h * out_w;
+  const std::size_t m_tiles = (m_total + mr - 1) / mr;
+  const std::size_t n_tiles = (shape.out_channels + nr - 1) / nr;
+  const std::size_t cin = shape.in_channels;
+  const std::size_t sh = shape.stride_h, sw = shape.stride_w;
+  auto run_tiles = [&](std::size_t begin, std::size_t end) {
+    const AElem* a_rows[kMaxMr];
+    std::size_t out_row[kMaxMr], out_col[kMaxMr];
+    for (std::size_t t = begin; t < end; ++t) {
+      const std::size_t nt = t / m_tiles, mt = t % m_tiles;
+      const std::size_t m0 = mt * mr;
+      const std::size_t m_valid = m_total - m0 < mr ? m_total - m0 : mr;
+      const std::size_t n0 = nt * nr;
+      const std::size_t n_valid = shape.out_channels - n0 < nr ? shape.out_channels - n0 : nr;
+      for (std::size_t i = 0; i < mr; ++i) {
+        const std::size_t m = m0 + (i < m_valid ? i : m_valid - 1);
+        out_row[i] = m / out_w;
+        out_col[i] = m % out_w;
+        a_rows[i] = input_origin + out_row[i] * sh * input_row_stride + out_col[i] * sw * cin;
+      }
+      tile_fn(Tile<AElem>{a_rows, out_row, out_col, nt, n0, m_valid, n_valid});
+    }
+  };
+  parallel_blocks(threads, m_tiles * n_tiles, run_tiles);
+}
+
+}  // namespace fusion::conv_tiles
