@@ -10,6 +10,25 @@
 namespace fusion {
 namespace {
 
+// The camera input: two RGB images [H][W][3] u8 -> [H][W][6] normalised values (prev RGB, curr RGB)
+// through the per-channel lookup table of the element type (float, or bf16 bits).
+template <class Elem>
+void normalise_images(const std::uint8_t* prev, const std::uint8_t* curr, std::size_t h, std::size_t w,
+                      const Elem (&lut)[3][256], Elem* out, std::size_t row_stride) {
+  for (std::size_t r = 0; r < h; ++r) {
+    Elem* row = out + r * row_stride;
+    const std::uint8_t* p = prev + r * w * 3;
+    const std::uint8_t* q = curr + r * w * 3;
+    for (std::size_t c = 0; c < w; ++c) {
+      Elem* px = row + c * 6;
+      for (std::size_t j = 0; j < 3; ++j) {
+        px[j] = lut[j][p[3 * c + j]];
+        px[3 + j] = lut[j][q[3 * c + j]];
+      }
+    }
+  }
+}
+
 // A zeroed buffer for an H x W x C activation with a border of pad_h rows and pad_w columns.
 ImageView padded_view(std::vector<AlignedFloats>& buffers, std::size_t h, std::size_t w, std::size_t c,
                       std::size_t pad_h, std::size_t pad_w) {
@@ -228,33 +247,10 @@ const FrameOutput& Network::run(const FrameInput& in) {
     check_image(in.image_curr, h, w, "image_curr");
     if (precision_ == Precision::bf16) {
       const Bf16ImageView& x = camera_stages_.front().input_bf16;
-      for (std::size_t r = 0; r < h; ++r) {
-        std::uint16_t* row = x.data + r * x.row_stride;
-        const std::uint8_t* p = in.image_prev.data() + r * w * 3;
-        const std::uint8_t* q = in.image_curr.data() + r * w * 3;
-        for (std::size_t c = 0; c < w; ++c) {
-          std::uint16_t* px = row + c * 6;
-          for (std::size_t j = 0; j < 3; ++j) {
-            px[j] = camera_lut_bf16_[j][p[3 * c + j]];
-            px[3 + j] = camera_lut_bf16_[j][q[3 * c + j]];
-          }
-        }
-      }
-    }
-    const ImageView& x = camera_stages_.front().input;
-    for (std::size_t r = 0; r < h && precision_ == Precision::f32; ++r) {
-      float* row = x.data + r * x.row_stride;
-      const std::uint8_t* p = in.image_prev.data() + r * w * 3;
-      const std::uint8_t* q = in.image_curr.data() + r * w * 3;
-      for (std::size_t c = 0; c < w; ++c) {
-        float* px = row + c * 6;
-        px[0] = camera_lut_[0][p[3 * c]];
-        px[1] = camera_lut_[1][p[3 * c + 1]];
-        px[2] = camera_lut_[2][p[3 * c + 2]];
-        px[3] = camera_lut_[0][q[3 * c]];
-        px[4] = camera_lut_[1][q[3 * c + 1]];
-        px[5] = camera_lut_[2][q[3 * c + 2]];
-      }
+      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_bf16_, x.data, x.row_stride);
+    } else {
+      const ImageView& x = camera_stages_.front().input;
+      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_, x.data, x.row_stride);
     }
     mark("camera.input", since);
     run_stages(camera_stages_, since);
