@@ -4,11 +4,12 @@
 # and at nice 19, for 1 and 2 threads; one or more engine builds side by side (e.g. before and after
 # a threading change) and ONNX Runtime on an ONNX model of the same network (NAME=MODEL.onnx:
 # bench/onnxruntime_peer.js, onnxruntime-node on NODE_PATH as bench/compare_peers.sh installs it),
-# alternated in every round. Prints the raw rounds and, per case, the median over rounds (robust
-# to one noisy round) of each round's mean ms per frame.
+# alternated in every round. Each measurement times FUSION_CONTENTION_FRAMES frames one by one
+# (fusion_bench's frame_tail tier; the ONNX peer the same way) and gives their mean, p50 and p99.
+# Prints the raw rounds and, per case, the median over rounds (robust to one noisy round) of each.
 #   bench/contention.sh [NAME=FUSION_BENCH|NAME=MODEL.onnx ...]   (default: engine=build/bench/fusion_bench)
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
-#   FUSION_CONTENTION_SECONDS (1.0: google-benchmark min time per measurement)
+#   FUSION_CONTENTION_FRAMES (150 frames per measurement)
 # The neighbour is a shell busy loop, one process (the ECU case: a logger or a planner waking up);
 # it is stopped after each measurement. Benchmarks measure; nothing here passes or fails.
 set -euo pipefail
@@ -16,7 +17,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 engines=("$@")
 [ ${#engines[@]} -eq 0 ] && engines=(engine=build/bench/fusion_bench)
 rounds=${FUSION_CONTENTION_ROUNDS:-3}
-seconds=${FUSION_CONTENTION_SECONDS:-1.0}
+frames=${FUSION_CONTENTION_FRAMES:-150}
 isa=${FUSION_CONTENTION_ISA:-$(grep -qw avx512f /proc/cpuinfo && echo avx512 || echo avx2)}
 for e in "${engines[@]}"; do
   [ -x "${e#*=}" ] || [[ "${e#*=}" == *.onnx && -f "${e#*=}" ]] ||
@@ -25,16 +26,17 @@ done
 out=$(mktemp)
 trap 'rm -f "$out"; [ -n "${busy:-}" ] && kill "$busy" 2>/dev/null || true' EXIT
 
-measure() {  # NAME BINARY|MODEL.onnx THREADS -> mean ms per frame
+measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
   if [[ "$2" == *.onnx ]]; then
-    node bench/onnxruntime_peer.js "$2" "$3" 40 | /usr/bin/python3 -c 'import json,sys; print("%.2f" % json.load(sys.stdin)["mean_ms"])'
+    node bench/onnxruntime_peer.js "$2" "$3" "$frames" |
+      /usr/bin/python3 -c 'import json,sys; j = json.load(sys.stdin); print("%.2f %.2f %.2f" % (j["mean_ms"], j["p50_ms"], j["p99_ms"]))'
     return
   fi
-  "$2" --benchmark_filter="^frame/$isa/threads:$3/" --benchmark_min_time="$seconds" --benchmark_format=json 2>/dev/null |
-    /usr/bin/python3 -c 'import json,sys; print("%.2f" % json.load(sys.stdin)["benchmarks"][0]["real_time"])'
+  FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^frame_tail/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
+    /usr/bin/python3 -c 'import json,sys; b = json.load(sys.stdin)["benchmarks"][0]; print("%.2f %.2f %.2f" % (b["mean_ms"], b["p50_ms"], b["p99_ms"]))'
 }
 
-echo "round condition threads engine ms" > "$out"
+echo "round condition threads engine mean_ms p50_ms p99_ms" > "$out"
 for round in $(seq 1 "$rounds"); do
   for condition in quiet nice0 nice19; do
     busy=
@@ -56,11 +58,14 @@ done
 import collections, statistics, sys
 rows = [l.split() for l in open(sys.argv[1]).read().splitlines()[1:]]
 cases = collections.OrderedDict()
-for rnd, cond, threads, name, ms in rows:
-    cases.setdefault((cond, threads), collections.OrderedDict()).setdefault(name, []).append(float(ms))
+for rnd, cond, threads, name, mean, p50, p99 in rows:
+    cases.setdefault((cond, threads), collections.OrderedDict()).setdefault(name, []).append(
+        (float(mean), float(p50), float(p99)))
 names = list(next(iter(cases.values())).keys())
-print(f"\nframe/{sys.argv[2]}, paper size fp32, mean ms per frame, median of {len(next(iter(next(iter(cases.values())).values())))} rounds")
-print(f"{'neighbour':10s} {'threads':>7s} " + " ".join(f"{n:>14s}" for n in names))
+n_rounds = len(next(iter(next(iter(cases.values())).values())))
+print(f"\nframe/{sys.argv[2]}, paper size fp32, ms per frame (mean / p50 / p99), median of {n_rounds} rounds")
+print(f"{'neighbour':10s} {'threads':>7s} " + " ".join(f"{n:>22s}" for n in names))
 for (cond, threads), per in cases.items():
-    print(f"{cond:10s} {threads:>7s} " + " ".join(f"{statistics.median(per[n]):14.2f}" for n in names))
+    cell = lambda v: "%6.2f / %6.2f / %6.2f" % tuple(statistics.median(x[i] for x in v) for i in range(3))  # noqa: E731
+    print(f"{cond:10s} {threads:>7s} " + " ".join(f"{cell(per[n]):>22s}" for n in names))
 PY

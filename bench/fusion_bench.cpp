@@ -141,16 +141,22 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads) {
   Network net(bench_weights(), NetworkOptions{threads, true, isa});
   const FrameData frame = random_frame(net.config(), 7);
   for (int i = 0; i < 10; ++i) net.run(frame.input());
+  // FUSION_BENCH_TAIL_FRAMES: how many (default 1000; bench/contention.sh takes fewer per condition).
+  const char* env = std::getenv("FUSION_BENCH_TAIL_FRAMES");
+  const int frames = env && std::atoi(env) > 0 ? std::atoi(env) : 1000;
   std::vector<double> ms;
   for (auto _ : state) {
     ms.clear();
-    ms.reserve(1000);
-    for (int i = 0; i < 1000; ++i) {
+    ms.reserve(std::size_t(frames));
+    for (int i = 0; i < frames; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
   }
+  double sum = 0;
+  for (double x : ms) sum += x;
+  state.counters["mean_ms"] = sum / double(ms.size());
   std::sort(ms.begin(), ms.end());
   state.counters["p50_ms"] = ms[ms.size() / 2];
   state.counters["p99_ms"] = ms[ms.size() * 99 / 100];
@@ -222,8 +228,9 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_profile_bf16/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
                                    Precision::bf16)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-    benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:2").c_str(), bm_frame_tail, isa, 2)
-        ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+    for (int t : {1, 2})
+      benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail, isa, t)
+          ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
     if (c.has_camera()) {
       std::size_t h = c.camera_height, w = c.camera_width, cin = c.camera_channels;
       for (std::size_t i = 0; i < kCameraConvCount; ++i) {
