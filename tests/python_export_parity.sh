@@ -7,15 +7,9 @@
 set -euo pipefail
 fusion_bin=$1
 mode=${2:-tiny}
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-tools="$here/../tools"
-py=/usr/bin/python3
-if ! "$py" -c "import torch" 2>/dev/null; then
-  echo "SKIP: /usr/bin/python3 cannot import torch (apt-get install python3-torch)"
-  exit 77
-fi
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "${BASH_SOURCE[0]}")/torch_test_env.sh"
+skip_unless_python "import torch" "import torch (apt-get install python3-torch)"
+make_work python_export_parity
 export OMP_NUM_THREADS=2
 if [ "$mode" = "--paper" ]; then
   "$py" "$tools/make_random_checkpoint.py" --kind fusion --config paper --seed 21 "$work/paper.pt"

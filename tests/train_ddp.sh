@@ -15,20 +15,10 @@
 #      checks the loss scaling directly), and PairSet.batches' slices partition every batch.
 # Usage: tests/train_ddp.sh [TMPDIR]   Exit 77 (skip) when /usr/bin/python3 has no torch.distributed.
 set -euo pipefail
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-tools="$here/../tools"
-py=/usr/bin/python3
-if ! "$py" -c "import torch.distributed as d; assert d.is_available() and d.is_gloo_available()" 2>/dev/null; then
-  echo "SKIP: /usr/bin/python3 cannot import torch with torch.distributed (gloo)"
-  exit 77
-fi
-if [ $# -ge 1 ]; then
-  mkdir -p "$1"
-  work=$(mktemp -d "$1/train_ddp.XXXXXX")
-else
-  work=$(mktemp -d)
-fi
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "${BASH_SOURCE[0]}")/torch_test_env.sh"
+skip_unless_python "import torch.distributed as d; assert d.is_available() and d.is_gloo_available()" \
+  "import torch with torch.distributed (gloo)"
+make_work train_ddp "${1:-}"
 export OMP_NUM_THREADS=1
 start=$(date +%s%N)
 

@@ -9,20 +9,9 @@
 # refused with a clear message.
 # Usage: tests/train_smoke.sh [TMPDIR]   Exit 77 (skip) when /usr/bin/python3 has no torch.
 set -euo pipefail
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-tools="$here/../tools"
-py=/usr/bin/python3
-if ! "$py" -c "import torch" 2>/dev/null; then
-  echo "SKIP: /usr/bin/python3 cannot import torch (apt-get install python3-torch)"
-  exit 77
-fi
-if [ $# -ge 1 ]; then
-  mkdir -p "$1"
-  work=$(mktemp -d "$1/train_smoke.XXXXXX")
-else
-  work=$(mktemp -d)
-fi
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "${BASH_SOURCE[0]}")/torch_test_env.sh"
+skip_unless_python "import torch" "import torch (apt-get install python3-torch)"
+make_work train_smoke "${1:-}"
 export OMP_NUM_THREADS=2
 start=$(date +%s%N)
 
