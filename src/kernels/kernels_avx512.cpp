@@ -28,6 +28,7 @@ const KernelTable table = {
     &sigmoid<Arch>,
     &fma_peak<Arch>,
     12 * 2 * xsimd::batch<float, Arch>::size,
+    &bf16_kernels,
 };
 
 }  // namespace

@@ -80,7 +80,7 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
   kernels_ = &kernel_table(options.force_isa ? options.isa : selected_isa());
   set_threads(options.threads);
   precision_ = options.precision;
-  if (precision_ == Precision::bf16 && (kernels_->isa != Isa::avx512 || bf16_kernels() == nullptr))
+  if (precision_ == Precision::bf16 && (kernels_->bf16 == nullptr || kernels_->bf16() == nullptr))
     throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
                                 (cpu_has_avx512_bf16() ? "the " + std::string(isa_name(kernels_->isa)) + " path" : "no AVX512_BF16"));
   features_ = AlignedFloats(config_.head_input());
@@ -175,7 +175,7 @@ void Network::build_camera(const WeightFile& weights) {
     const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
     if (bf16) {
       st.bf16 = true;
-      st.conv_bf16 = Conv2dBf16(*bf16_kernels(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.conv_bf16 = Conv2dBf16(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
       st.input_bf16 = input_bf16;
       if (last) st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
       else st.output_bf16 = input_bf16 = padded_view_bf16(buffers_, h, w, s.out_channels, next_pad, next_pad);

@@ -24,35 +24,8 @@ struct Bf16ImageView {
   std::size_t height = 0, width = 0, channels = 0, row_stride = 0;  // row_stride in elements
 };
 
-struct Bf16ConvTileArgs {
-  const std::uint16_t* const* a_rows;  // [MR], 4-byte aligned
-  std::size_t kernel_rows;
-  std::size_t row_run;                 // bf16 elements per kernel row, even
-  std::size_t input_row_stride;        // elements
-  const void* panel;                   // 64-byte aligned
-  void* const* c_rows;                 // [MR]: std::uint16_t* (bf16 output) or float*
-  bool output_bf16;
-  std::size_t m_valid, n_valid;
-  Activation activation;
-  float slope;
-};
-using Bf16ConvTileFn = void (*)(const Bf16ConvTileArgs&);
-
-struct Bf16KernelTable {
-  std::size_t nr;  // 32
-  struct Variant {
-    const char* name;
-    std::size_t mr;
-    Bf16ConvTileFn tile;
-  } conv[kMaxConvVariants];
-  std::size_t conv_count;  // largest MR first
-};
-
 // CPUID leaf 7 subleaf 1, EAX bit 5, on top of the AVX-512 path.
 bool cpu_has_avx512_bf16();
-// The bf16 kernels, or nullptr when this CPU lacks AVX512_BF16.
-const Bf16KernelTable* bf16_kernels();
-const Bf16KernelTable& bf16_kernel_table_avx512();  // exported by kernels_avx512_bf16.cpp
 
 // Round-to-nearest-even float -> bf16 bits (finite inputs), and back.
 std::uint16_t float_to_bf16(float f);

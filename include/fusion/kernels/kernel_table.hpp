@@ -79,6 +79,36 @@ struct ConvVariant {
 inline constexpr std::size_t kMaxConvVariants = 4;
 inline constexpr std::size_t kMaxMr = 16;
 
+// The bf16 variant of the conv micro-kernel (conv2d_bf16.hpp): bf16 activations and weights read
+// in pairs, fp32 accumulation, an fp32 or bf16 store.
+struct Bf16ConvTileArgs {
+  const std::uint16_t* const* a_rows;  // [MR], 4-byte aligned
+  std::size_t kernel_rows;
+  std::size_t row_run;                 // bf16 elements per kernel row, even
+  std::size_t input_row_stride;        // elements
+  const void* panel;                   // 64-byte aligned
+  void* const* c_rows;                 // [MR]: std::uint16_t* (bf16 output) or float*
+  bool output_bf16;
+  std::size_t m_valid, n_valid;
+  Activation activation;
+  float slope;
+};
+using Bf16ConvTileFn = void (*)(const Bf16ConvTileArgs&);
+
+struct Bf16KernelTable {  // the element-type variant of one path's conv kernels
+  std::size_t nr;  // 32
+  struct Variant {
+    const char* name;
+    std::size_t mr;
+    Bf16ConvTileFn tile;
+  } conv[kMaxConvVariants];
+  std::size_t conv_count;  // largest MR first
+};
+
+const Bf16KernelTable& bf16_kernel_table_avx512();  // exported by kernels_avx512_bf16.cpp
+// The bf16 kernels, or nullptr when this CPU lacks AVX512_BF16 (KernelTable::bf16 of the AVX-512 path).
+const Bf16KernelTable* bf16_kernels();
+
 struct KernelTable {
   Isa isa;
   std::size_t nr;                          // conv tile columns, common to all variants
@@ -92,6 +122,10 @@ struct KernelTable {
   SigmoidFn sigmoid;
   FmaPeakFn fma_peak;
   std::size_t fma_peak_flops_per_iteration;  // 12 accumulators x lanes x 2
+  // The path's bf16 conv kernels, or nullptr for none: a function, since whether the CPU can run
+  // them (AVX512_BF16) is known at run time; it returns nullptr on a CPU without. Only the AVX-512
+  // path has them; FUSION_ISA=avx2 or sse2 with --precision bf16 is refused naming the path.
+  const Bf16KernelTable* (*bf16)() = nullptr;
 };
 
 // Of `count` variants (each with an `mr`, largest first), the one that wastes the fewest rows on M
