@@ -2,7 +2,9 @@
 //   fma_peak/<isa>/threads:T       register-only FMA loop: the ceiling the other figures are read against
 //   layer/<name>/<isa>             each conv and linear layer of the paper network, 2 threads, GFLOP/s
 //                                  and share of the measured 2-thread peak
+//   layer_winograd/<name>/<isa>    the 3x3 stride-1 conv layers by Winograd F(4x4, 3x3) (direct FLOPs)
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
+//   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
 //   frame_profile/<isa>/threads:2  per-layer ms inside the real frame (Network::set_profiling)
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
@@ -26,6 +28,7 @@
 #include "fusion/kernels/conv2d.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
+#include "fusion/kernels/winograd_conv.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/weight_file.hpp"
 #include "fusion/model/weight_writer.hpp"
@@ -102,8 +105,8 @@ void set_frame_counters(benchmark::State& state, const Network& net) {
       benchmark::Counter(double(net.flops_per_frame()) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
 }
 
-void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision});
+void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv});
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
@@ -164,14 +167,16 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads) {
   state.counters["frames"] = double(ms.size());
 }
 
-// One conv layer of the paper network with its real shape, random weights, 2 threads.
-void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::size_t h, std::size_t w, int threads) {
+// One conv layer of the paper network with its real shape, random weights, 2 threads; direct, or
+// Winograd F(4x4, 3x3) (layer_winograd/, the 3x3 stride-1 layers; GFLOP/s counts the direct FLOPs).
+void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::size_t h, std::size_t w, int threads,
+                   ConvAlgorithm algorithm) {
   const KernelTable& kt = kernel_table(isa);
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> dist(-0.1f, 0.1f);
   std::vector<float> weight(shape.out_channels * shape.in_channels * shape.kernel_h * shape.kernel_w), bias(shape.out_channels);
   for (float& x : weight) x = dist(rng);
-  const Conv2d conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f);
+  const Conv2d conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, ConvPlan{algorithm, h, w});
   const std::size_t ho = conv_output_size(h, shape.kernel_h, shape.stride_h, shape.pad_h);
   const std::size_t wo = conv_output_size(w, shape.kernel_w, shape.stride_w, shape.pad_w);
   const std::size_t in_stride = (w + 2 * shape.pad_w) * shape.in_channels;
@@ -190,7 +195,7 @@ void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::siz
   state.counters["peak_GFLOP/s"] = measured_peak_gflops(isa, threads);
   state.counters["share_of_peak"] =
       benchmark::Counter(flops * double(state.iterations()) * 1e-9 / measured_peak_gflops(isa, threads), benchmark::Counter::kIsRate);
-  state.SetLabel(conv_variant_for(kt, ho * wo).name);
+  state.SetLabel(algorithm == ConvAlgorithm::winograd ? kt.winograd.input_name : conv_variant_for(kt, ho * wo).name);
 }
 
 void bm_linear_layer(benchmark::State& state, Isa isa, std::size_t out, std::size_t in, int threads) {
@@ -213,11 +218,16 @@ void register_all() {
     for (int t : {1, 2}) {
       benchmark::RegisterBenchmark(("fma_peak/" + n + "/threads:" + std::to_string(t)).c_str(), bm_fma_peak, isa, t)
           ->Unit(benchmark::kMillisecond)->UseRealTime();
-      benchmark::RegisterBenchmark(("frame/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t, Precision::f32)
+      benchmark::RegisterBenchmark(("frame/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t, Precision::f32,
+                                   ConvSelection::automatic)
+          ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+      // The same frame without Winograd (--conv direct): the before/after of winograd_conv.hpp.
+      benchmark::RegisterBenchmark(("frame_direct/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
+                                   Precision::f32, ConvSelection::direct)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
       if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
         benchmark::RegisterBenchmark(("frame_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
-                                     Precision::bf16)
+                                     Precision::bf16, ConvSelection::automatic)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
       benchmark::RegisterBenchmark(("frame_cold/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_cold, isa, t)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -237,8 +247,12 @@ void register_all() {
         const CameraConvSpec& s = c.camera_convs[i];
         const Conv2dShape shape{cin, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding};
         benchmark::RegisterBenchmark(("layer/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(), bm_conv_layer,
-                                     isa, shape, h, w, 2)
+                                     isa, shape, h, w, 2, ConvAlgorithm::direct)
             ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (WinogradConv::applies(shape))
+          benchmark::RegisterBenchmark(("layer_winograd/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(),
+                                       bm_conv_layer, isa, shape, h, w, 2, ConvAlgorithm::winograd)
+              ->Unit(benchmark::kMicrosecond)->UseRealTime();
         h = conv_output_size(h, s.kernel, s.stride, s.padding);
         w = conv_output_size(w, s.kernel, s.stride, s.padding);
         cin = s.out_channels;
@@ -254,7 +268,7 @@ void register_all() {
         const LaserConvSpec& s = c.laser_convs[i];
         const Conv2dShape shape{cin, s.out_channels, 1, s.kernel, 1, s.stride, 0, s.padding};
         benchmark::RegisterBenchmark(("layer/laser.conv" + std::to_string(i + 1) + "/" + n).c_str(), bm_conv_layer, isa,
-                                     shape, std::size_t(1), length, 2)
+                                     shape, std::size_t(1), length, 2, ConvAlgorithm::direct)
             ->Unit(benchmark::kMicrosecond)->UseRealTime();
         length = sizes[i].width;
         cin = s.out_channels;

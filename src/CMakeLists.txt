@@ -22,6 +22,7 @@ add_library(fusion_kernels
   kernels/kernels_avx512_bf16.cpp
   kernels/conv2d_bf16.cpp
   kernels/conv2d.cpp
+  kernels/winograd_conv.cpp
   kernels/linear.cpp
   kernels/avg_pool.cpp
   kernels/worker_pool.cpp

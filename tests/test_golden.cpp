@@ -43,6 +43,33 @@ TEST_CASE("golden parity with PyTorch on every kernel path") {
   }
 }
 
+TEST_CASE("golden parity with PyTorch with Winograd on every 3x3 stride-1 layer, and with none") {
+  const std::string dir = test_data_dir() + "/golden/";
+  for (const char* name : {"tiny_fusion", "tiny_camera"}) {
+    const WeightFile wf = WeightFile::load(dir + name + ".fwt");
+    const GoldenFile golden = load_golden_file(dir + name + "_golden.bin");
+    for (Isa isa : runnable_isas())
+      for (ConvSelection conv : {ConvSelection::winograd, ConvSelection::direct}) {
+        NetworkOptions options;
+        options.force_isa = true;
+        options.isa = isa;
+        options.conv = conv;
+        Network net(wf, options);
+        std::size_t winograd_layers = 0, three_by_three = 0;
+        for (const LayerInfo& l : net.layers()) winograd_layers += l.algorithm == "winograd_f4x4";
+        for (const CameraConvSpec& s : wf.config().camera_convs) three_by_three += s.kernel == 3 && s.stride == 1 && s.padding == 1;
+        REQUIRE(three_by_three >= 3);  // at least conv3_1, conv4_1, conv5_1
+        CHECK(winograd_layers == (conv == ConvSelection::winograd ? three_by_three : 0u));
+        const auto results = compare_golden(net, golden);
+        for (std::size_t i = 0; i < results.size(); ++i) {
+          INFO(name, " on ", isa_name(isa), " conv ", conv_selection_name(conv), " case ", i, ": rotation ",
+               results[i].rotation_error, ", translation ", results[i].translation_error);
+          CHECK(results[i].worst() <= kParityTolerance);
+        }
+      }
+  }
+}
+
 TEST_CASE("network output is bit-identical for 1 and 2 threads") {
   const std::string dir = test_data_dir() + "/golden/";
   const WeightFile wf = WeightFile::load(dir + "tiny_fusion.fwt");

@@ -118,11 +118,14 @@ int main() {
     const fusion::GoldenFile golden = fusion::load_golden_file(dir + name + "_golden.bin");
     for (fusion::Isa isa : fusion::runnable_isas())
       for (int threads : {1, 2})
-      for (fusion::Precision precision : {fusion::Precision::f32, fusion::Precision::bf16}) {
+      for (fusion::Precision precision : {fusion::Precision::f32, fusion::Precision::bf16})
+      for (fusion::ConvSelection conv : {fusion::ConvSelection::automatic, fusion::ConvSelection::winograd}) {
         if (precision == fusion::Precision::bf16 && (isa != fusion::Isa::avx512 || !fusion::bf16_kernels() ||
                                                      !wf.config().has_camera()))
           continue;
-        fusion::Network net(wf, fusion::NetworkOptions{threads, true, isa, precision});
+        if (conv == fusion::ConvSelection::winograd && (precision != fusion::Precision::f32 || !wf.config().has_camera()))
+          continue;  // Winograd: fp32 camera layers only
+        fusion::Network net(wf, fusion::NetworkOptions{threads, true, isa, precision, conv});
         const auto& gc = golden.cases[0];
         const fusion::FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
         for (int i = 0; i < 3; ++i) net.run(in);  // warm-up: OpenMP creates its team here
@@ -132,9 +135,9 @@ int main() {
         for (int i = 0; i < 100; ++i) sink += net.run(in).translation.soft;
         g_counting = false;
         const long n = g_allocations.load();
-        std::printf("%-12s %-7s %-4s threads %d: %ld heap allocations in 100 frames (sink %.3f)\n", name,
+        std::printf("%-12s %-7s %-4s conv %-8s threads %d: %ld heap allocations in 100 frames (sink %.3f)\n", name,
                     std::string(fusion::isa_name(isa)).c_str(), std::string(fusion::precision_name(precision)).c_str(),
-                    threads, n, sink);
+                    std::string(fusion::conv_selection_name(conv)).c_str(), threads, n, sink);
         failures += n != 0;
       }
   }

@@ -2,6 +2,7 @@
 #include "fusion/kernels/conv2d.hpp"
 
 #include "conv_tiles.hpp"
+#include "fusion/kernels/winograd_conv.hpp"
 
 #include <stdexcept>
 
@@ -11,9 +12,18 @@ std::size_t conv_output_size(std::size_t in, std::size_t kernel, std::size_t str
   return (in + 2 * pad - kernel) / stride + 1;
 }
 
+Conv2d::Conv2d() = default;
+Conv2d::Conv2d(Conv2d&&) noexcept = default;
+Conv2d& Conv2d::operator=(Conv2d&&) noexcept = default;
+Conv2d::~Conv2d() = default;
+
 Conv2d::Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
-               Activation activation, float slope)
+               Activation activation, float slope, const ConvPlan& plan)
     : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope) {
+  if (plan.algorithm == ConvAlgorithm::winograd) {
+    winograd_ = std::make_unique<WinogradConv>(kernels, shape, weight, bias, activation, slope, plan.height, plan.width);
+    return;
+  }
   for (std::size_t i = 0; i < kernels.conv_count; ++i)
     if (kernels.conv[i].mr > kMaxMr) throw std::logic_error("Conv2d: tile MR larger than kMaxMr");
   const std::size_t nr = kernels.nr;
@@ -26,6 +36,10 @@ Conv2d::Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float
 }
 
 void Conv2d::run(const ImageView& input, const ImageView& output, int threads) const {
+  if (winograd_) {
+    winograd_->run(input, output, threads);
+    return;
+  }
   const KernelTable& kt = *kernels_;
   const ConvVariant& variant = conv_variant_for(kt, output.height * output.width);
   const std::size_t cin = shape_.in_channels;

@@ -4,6 +4,7 @@
 #include <xsimd/xsimd.hpp>
 
 #include "kernels/kernels_impl.hpp"
+#include "kernels/winograd_kernels_impl.hpp"
 
 namespace fusion {
 namespace {
@@ -28,6 +29,7 @@ const KernelTable table = {
     &sigmoid<Arch>,
     &fma_peak<Arch>,
     12 * 2 * xsimd::batch<float, Arch>::size,
+    {"f32_winograd_f4x4_input__avx512f", &winograd_input<Arch>, "f32_winograd_f4x4_output_bias_act__avx512f", &winograd_output<Arch>},
     &bf16_kernels,
 };
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "fusion/kernels/winograd_conv.hpp"
 #include "fusion/model/ordinal.hpp"
 #include "fusion/model/weight_file.hpp"
 
@@ -72,6 +73,22 @@ Precision parse_precision(std::string_view name) {
   throw std::invalid_argument("precision: expected f32 or bf16, found \"" + std::string(name) + "\"");
 }
 
+std::string_view conv_selection_name(ConvSelection selection) {
+  switch (selection) {
+    case ConvSelection::direct: return "direct";
+    case ConvSelection::winograd: return "winograd";
+    case ConvSelection::automatic: break;
+  }
+  return "auto";
+}
+
+ConvSelection parse_conv_selection(std::string_view name) {
+  if (name == "auto") return ConvSelection::automatic;
+  if (name == "direct") return ConvSelection::direct;
+  if (name == "winograd") return ConvSelection::winograd;
+  throw std::invalid_argument("conv: expected auto, direct or winograd, found \"" + std::string(name) + "\"");
+}
+
 Network Network::load(const std::string& path, const NetworkOptions& options) {
   return Network(WeightFile::load(path), options);
 }
@@ -85,7 +102,7 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
                                 (cpu_has_avx512_bf16() ? "the " + std::string(isa_name(kernels_->isa)) + " path" : "no AVX512_BF16"));
   features_ = AlignedFloats(config_.head_input());
   if (config_.has_laser()) build_laser(weights);
-  if (config_.has_camera()) build_camera(weights);
+  if (config_.has_camera()) build_camera(weights, options.conv);
   for (Head* head : {&rotation_, &translation_}) {
     const bool rot = head == &rotation_;
     const std::string n = rot ? "head_rotation" : "head_translation";
@@ -147,7 +164,7 @@ void Network::build_laser(const WeightFile& weights) {
                      weights.values("laser.fc.bias").data(), Activation::relu);
 }
 
-void Network::build_camera(const WeightFile& weights) {
+void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
   const bool bf16 = precision_ == Precision::bf16;
   std::size_t h = config_.camera_height, w = config_.camera_width, channels = config_.camera_channels;
   if (bf16) {
@@ -170,6 +187,10 @@ void Network::build_camera(const WeightFile& weights) {
     const float* weight = weights.values(st.name + ".weight").data();
     const float* bias = weights.values(st.name + ".bias").data();
     const bool last = i + 1 == kCameraConvCount;
+    const bool winograd = WinogradConv::applies(shape) && !bf16 &&
+                          (selection == ConvSelection::winograd ||
+                           (selection == ConvSelection::automatic && WinogradConv::tile_count(h, w) >= kWinogradMinTiles));
+    const ConvPlan plan{winograd ? ConvAlgorithm::winograd : ConvAlgorithm::direct, h, w};
     h = conv_output_size(h, s.kernel, s.stride, s.padding);
     w = conv_output_size(w, s.kernel, s.stride, s.padding);
     const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
@@ -183,7 +204,7 @@ void Network::build_camera(const WeightFile& weights) {
       st.output.width = w;
       input = st.output;
     } else {
-      st.conv = Conv2d(*kernels_, shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.conv = Conv2d(*kernels_, shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope, plan);
       st.input = input;
       st.output = padded_view(buffers_, h, w, s.out_channels, next_pad, next_pad);
       input = st.output;
@@ -284,7 +305,9 @@ std::vector<LayerInfo> Network::layers() const {
   for (const auto* stages : {&camera_stages_, &laser_stages_})
     for (const ConvStage& st : *stages) {
       const Conv2dShape& sh = st.bf16 ? st.conv_bf16.shape() : st.conv.shape();
-      out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels});
+      const char* algorithm = st.bf16 ? "bf16" : st.conv.algorithm() == ConvAlgorithm::winograd ? "winograd_f4x4" : "direct";
+      out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels,
+                     algorithm});
     }
   if (config_.has_camera()) out.push_back({"camera.fc", 2 * camera_fc_.in_features() * camera_fc_.out_features()});
   if (config_.has_laser()) out.push_back({"laser.fc", 2 * laser_fc_.in_features() * laser_fc_.out_features()});

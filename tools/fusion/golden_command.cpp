@@ -20,6 +20,7 @@ struct GoldenOptions {
   double tolerance = 1e-4;
   int threads = 2;
   std::string precision = "f32";
+  std::string conv = "auto";
   bool json = false;
 };
 
@@ -34,11 +35,13 @@ void run_golden(const GoldenOptions& o) {
   double worst = 0.0;
   const Precision precision = parse_precision(o.precision);
   j["precision"] = o.precision;
+  const ConvSelection conv = parse_conv_selection(o.conv);
+  j["conv"] = o.conv;
   const Isa top = selected_isa();  // FUSION_ISA lowers it (and a bogus value is an error), as everywhere
   for (Isa isa : runnable_isas()) {
     if (static_cast<int>(isa) > static_cast<int>(top)) continue;
     if (precision == Precision::bf16 && isa != Isa::avx512) continue;  // bf16 runs on the AVX-512 path only
-    Network net(wf, NetworkOptions{o.threads, true, isa, precision});
+    Network net(wf, NetworkOptions{o.threads, true, isa, precision, conv});
     const auto results = compare_golden(net, golden);
     double path_worst = 0.0;
     nlohmann::json cases = nlohmann::json::array();
@@ -70,6 +73,8 @@ void add_golden_command(CLI::App& app) {
   cmd->add_option("--threads", opts->threads, "engine threads")->capture_default_str()->check(CLI::Range(1, 256));
   cmd->add_option("--precision", opts->precision, "f32, or bf16 (AVX512_BF16 CPUs)")
       ->check(CLI::IsMember({"f32", "bf16"}))->capture_default_str();
+  cmd->add_option("--conv", opts->conv, "fp32 3x3 stride-1 layers: auto (Winograd where it pays), direct, winograd")
+      ->check(CLI::IsMember({"auto", "direct", "winograd"}))->capture_default_str();
   cmd->add_flag("--json", opts->json, "print JSON");
   cmd->callback([opts] { run_golden(*opts); });
 }

@@ -91,6 +91,10 @@ void run_info(const InfoOptions& o) {
   j["gflop_per_frame"] = double(net.flops_per_frame()) * 1e-9;
   j["startup"] = {{"load_ms", load_ms}, {"pack_ms", pack_ms}, {"peak_rss_mib", rss_mib}};
   j["bf16_available"] = bf16_kernels() != nullptr;
+  std::string winograd_layers;  // fp32, --conv auto
+  for (const LayerInfo& l : net.layers())
+    if (l.algorithm == "winograd_f4x4") winograd_layers += (winograd_layers.empty() ? "" : ", ") + l.name;
+  j["winograd_layers"] = winograd_layers;
   j["kernel_path"] = {{"isa", std::string(isa_name(isa))},
                       {"detected", std::string(isa_name(detect_isa()))},
                       {"conv", conv_names(kt)},
@@ -138,6 +142,8 @@ void run_info(const InfoOptions& o) {
   std::printf("  bf16 precision (AVX512_BF16): %s\n", bf16_kernels() ? "available" : "not on this CPU");
   std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),
               std::string(isa_name(detect_isa())).c_str(), conv_names(kt).c_str(), kt.linear_name);
+  std::printf("  Winograd F(4x4, 3x3) in fp32 (--conv auto): %s (%s)\n", winograd_layers.empty() ? "none" : winograd_layers.c_str(),
+              kt.winograd.input_name);
 }
 
 }  // namespace

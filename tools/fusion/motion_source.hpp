@@ -22,7 +22,7 @@
 namespace fusion::cli {
 
 struct RunOptions {
-  std::string weights, sequence, out, precision = "f32", decode = "soft", poses, laser_fallback, camera_fallback;
+  std::string weights, sequence, out, precision = "f32", conv = "auto", decode = "soft", poses, laser_fallback, camera_fallback;
   int threads = 2;
   int layer = -1;
   bool json = false;

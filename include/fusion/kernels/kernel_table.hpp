@@ -70,6 +70,39 @@ using SigmoidFn = void (*)(const float* x, float* y, std::size_t n);
 // so the loop cannot be optimised away.
 using FmaPeakFn = float (*)(std::size_t iterations);
 
+// Winograd F(4x4, 3x3) transforms of one tile, over all channels (winograd_conv.hpp holds the
+// algorithm; the GEMMs between the transforms are conv tiles with a 1x1 kernel). xi = 6 * row + col
+// indexes the 36 positions of the 6x6 transformed tile.
+//   input:  V[xi][c] = (B^T d B)[xi] of the 6x6 input patch d, channel by channel.
+//   output: Y = A^T M A, a 4x4 tile per channel, then + bias[c] and the activation.
+struct WinogradInputArgs {
+  const float* const* patch;  // [36] the patch's pixels, row-major, each [channels] floats; pixels
+                              // outside the image point at zeros
+  std::size_t channels;
+  float* v;                   // V[xi][c] at v + xi * v_stride + c
+  std::size_t v_stride;
+};
+using WinogradInputFn = void (*)(const WinogradInputArgs&);
+
+struct WinogradOutputArgs {
+  const float* m;             // M[xi][c] at m + xi * m_stride + c
+  std::size_t m_stride;
+  const float* bias;          // [channels]
+  float* const* out;          // [16] the 4x4 tile's output pixels, row-major; nullptr: outside the
+                              // output, not stored
+  std::size_t channels;
+  Activation activation;
+  float slope;
+};
+using WinogradOutputFn = void (*)(const WinogradOutputArgs&);
+
+struct WinogradKernels {
+  const char* input_name;
+  WinogradInputFn input;
+  const char* output_name;
+  WinogradOutputFn output;
+};
+
 // One conv micro-kernel: MR rows x the table's NR columns.
 struct ConvVariant {
   const char* name;  // e.g. "f32_conv_gemm_bias_act_13x32__avx512f"
@@ -122,6 +155,7 @@ struct KernelTable {
   SigmoidFn sigmoid;
   FmaPeakFn fma_peak;
   std::size_t fma_peak_flops_per_iteration;  // 12 accumulators x lanes x 2
+  WinogradKernels winograd;
   // The path's bf16 conv kernels, or nullptr for none: a function, since whether the CPU can run
   // them (AVX512_BF16) is known at run time; it returns nullptr on a CPU without. Only the AVX-512
   // path has them; FUSION_ISA=avx2 or sse2 with --precision bf16 is refused naming the path.

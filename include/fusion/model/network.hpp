@@ -38,11 +38,22 @@ enum class Precision { f32 = 0, bf16 = 1 };
 std::string_view precision_name(Precision precision);
 Precision parse_precision(std::string_view name);  // "f32" | "bf16"; throws std::invalid_argument
 
+// Which fp32 camera layers run Winograd F(4x4, 3x3) (winograd_conv.hpp) instead of the direct GEMM.
+// automatic: the 3x3 stride-1 layers with at least kWinogradMinTiles 4x4 output tiles (fusion_bench
+// layer_winograd/: 1.7-1.8x faster on the paper's conv3_1 and conv4_1 with 52 and 14 tiles, 1.5x
+// slower on conv5_1 with 4, where the 4x larger weights are read for too few tiles).
+// direct: none (the reference arithmetic). winograd: every 3x3 stride-1 layer.
+enum class ConvSelection { automatic = 0, direct = 1, winograd = 2 };
+inline constexpr std::size_t kWinogradMinTiles = 12;
+std::string_view conv_selection_name(ConvSelection selection);
+ConvSelection parse_conv_selection(std::string_view name);  // "auto" | "direct" | "winograd"; throws std::invalid_argument
+
 struct NetworkOptions {
   int threads = 2;
   bool force_isa = false;  // use `isa` instead of selected_isa()
   Isa isa = Isa::sse2;
   Precision precision = Precision::f32;
+  ConvSelection conv = ConvSelection::automatic;
 };
 
 // One frame's inputs; the sensors the model does not use may be left empty.
@@ -68,7 +79,8 @@ struct FrameOutput {
 // One layer of the graph as the benchmark and `fusion info` see it.
 struct LayerInfo {
   std::string name;
-  std::size_t flops = 0;  // per frame
+  std::size_t flops = 0;  // per frame (of the direct convolution, whichever algorithm runs)
+  std::string algorithm = "direct";  // "direct", "winograd_f4x4" or "bf16"
 };
 
 class Network {
@@ -119,7 +131,7 @@ class Network {
   };
 
   void build_laser(const WeightFile& weights);
-  void build_camera(const WeightFile& weights);
+  void build_camera(const WeightFile& weights, ConvSelection selection);
   void run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since);
   void run_head(Head& head, const OrdinalBins& bins, HeadOutput& out);
 

@@ -1,0 +1,161 @@
+// WinogradConv: the weight transform and packing at construction, and the three threaded phases
+// of a run (see winograd_conv.hpp).
+#include "fusion/kernels/winograd_conv.hpp"
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "conv_tiles.hpp"
+#include "fusion/kernels/parallel_blocks.hpp"
+
+namespace fusion {
+namespace {
+
+constexpr std::size_t kPositions = 36;  // 6 x 6 transformed values per tile
+
+// G (6 x 3) for F(4x4, 3x3) with the points 0, ±1, ±2, ∞: U = G g G^T.
+constexpr double kG[6][3] = {
+    {1.0 / 4, 0.0, 0.0},
+    {-1.0 / 6, -1.0 / 6, -1.0 / 6},
+    {-1.0 / 6, 1.0 / 6, -1.0 / 6},
+    {1.0 / 24, 1.0 / 12, 1.0 / 6},
+    {1.0 / 24, -1.0 / 12, 1.0 / 6},
+    {0.0, 0.0, 1.0},
+};
+
+// U[xi] of one 3x3 kernel g (row-major), in double, rounded once.
+void transform_kernel(const float* g, float (&u)[kPositions]) {
+  for (std::size_t a = 0; a < 6; ++a)
+    for (std::size_t b = 0; b < 6; ++b) {
+      double s = 0.0;
+      for (std::size_t r = 0; r < 3; ++r)
+        for (std::size_t c = 0; c < 3; ++c) s += kG[a][r] * double(g[r * 3 + c]) * kG[b][c];
+      u[a * 6 + b] = static_cast<float>(s);
+    }
+}
+
+}  // namespace
+
+bool WinogradConv::applies(const Conv2dShape& s) {
+  return s.kernel_h == 3 && s.kernel_w == 3 && s.stride_h == 1 && s.stride_w == 1 && s.pad_h == 1 && s.pad_w == 1;
+}
+
+std::size_t WinogradConv::tile_count(std::size_t height, std::size_t width) {
+  return ((height + kTile - 1) / kTile) * ((width + kTile - 1) / kTile);
+}
+
+WinogradConv::WinogradConv(const KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
+                           Activation activation, float slope, std::size_t height, std::size_t width)
+    : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope), height_(height), width_(width) {
+  if (!applies(shape))
+    throw std::invalid_argument("WinogradConv: needs a 3x3 kernel, stride 1 and padding 1; got " +
+                                std::to_string(shape.kernel_h) + "x" + std::to_string(shape.kernel_w) + ", stride " +
+                                std::to_string(shape.stride_h) + "x" + std::to_string(shape.stride_w) + ", padding " +
+                                std::to_string(shape.pad_h) + "x" + std::to_string(shape.pad_w));
+  if (height == 0 || width == 0 || shape.in_channels == 0 || shape.out_channels == 0)
+    throw std::invalid_argument("WinogradConv: empty input or channels");
+  const std::size_t cin = shape.in_channels, cout = shape.out_channels, nr = kernels.nr;
+  tiles_w_ = (width + kTile - 1) / kTile;
+  tiles_ = tile_count(height, width);
+  panels_ = (cout + nr - 1) / nr;
+  panel_floats_ = conv_tiles::panel_bytes<float>(nr, cin) / sizeof(float);  // NR + Cin * NR
+  packed_ = AlignedFloats(kPositions * panels_ * panel_floats_);
+  bias_ = AlignedFloats(cout);
+  for (std::size_t n = 0; n < cout; ++n) bias_[n] = bias ? bias[n] : 0.0f;
+  zeros_ = AlignedFloats(cin);
+  v_ = AlignedFloats(kPositions * tiles_ * cin);
+  m_ = AlignedFloats(kPositions * tiles_ * cout);
+
+  // U[xi] as the [Cout][Cin] weight of a 1x1 convolution, packed by the Conv2d routine (zero bias:
+  // the bias is added after the output transform).
+  std::vector<float> u_all(kPositions * cout * cin);  // [36][Cout][Cin], construction only
+  for (std::size_t n = 0; n < cout; ++n)
+    for (std::size_t ci = 0; ci < cin; ++ci) {
+      float u[kPositions];
+      transform_kernel(weight + (n * cin + ci) * 9, u);
+      for (std::size_t xi = 0; xi < kPositions; ++xi) u_all[(xi * cout + n) * cin + ci] = u[xi];
+    }
+  const Conv2dShape one_by_one{cin, cout, 1, 1, 1, 1, 0, 0};
+  for (std::size_t xi = 0; xi < kPositions; ++xi)
+    conv_tiles::pack_panels<float>(one_by_one, nr, u_all.data() + xi * cout * cin, nullptr,
+                                   reinterpret_cast<unsigned char*>(packed_.data() + xi * panels_ * panel_floats_),
+                                   [](float v) { return v; });
+}
+
+void WinogradConv::run(const ImageView& input, const ImageView& output, int threads) const {
+  if (input.height != height_ || input.width != width_ || output.height != height_ || output.width != width_ ||
+      input.channels != shape_.in_channels || output.channels != shape_.out_channels)
+    throw std::invalid_argument("WinogradConv: run on " + std::to_string(input.height) + "x" + std::to_string(input.width) +
+                                "x" + std::to_string(input.channels) + " -> " + std::to_string(output.height) + "x" +
+                                std::to_string(output.width) + "x" + std::to_string(output.channels) +
+                                "; planned for " + std::to_string(height_) + "x" + std::to_string(width_) + "x" +
+                                std::to_string(shape_.in_channels) + " -> " + std::to_string(shape_.out_channels));
+  transform_input(input, threads);
+  multiply(threads);
+  transform_output(output, threads);
+}
+
+void WinogradConv::transform_input(const ImageView& input, int threads) const {
+  const std::size_t cin = shape_.in_channels;
+  float* v = v_.data();  // mutable scratch
+  parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
+    const float* patch[kPositions];
+    for (std::size_t t = begin; t < end; ++t) {
+      const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
+      for (std::size_t r = 0; r < 6; ++r)
+        for (std::size_t c = 0; c < 6; ++c) {
+          // Input row y0 + r - 1, column x0 + c - 1 (unsigned: -1 wraps and fails the test).
+          const std::size_t y = y0 + r - 1, x = x0 + c - 1;
+          patch[r * 6 + c] = (y < height_ && x < width_) ? input.pixel(y, x) : zeros_.data();
+        }
+      kernels_->winograd.input(WinogradInputArgs{patch, cin, v + t * cin, tiles_ * cin});
+    }
+  });
+}
+
+void WinogradConv::multiply(int threads) const {
+  const KernelTable& kt = *kernels_;
+  const ConvVariant& variant = conv_variant_for(kt, tiles_);
+  const std::size_t cin = shape_.in_channels, cout = shape_.out_channels, mr = variant.mr, nr = kt.nr;
+  const std::size_t m_tiles = (tiles_ + mr - 1) / mr;
+  const std::size_t per_position = panels_ * m_tiles;
+  const float* v = v_.data();
+  float* m = m_.data();  // mutable scratch
+  // Blocks ordered (xi, panel, M tile): consecutive blocks share one panel of U.
+  parallel_blocks(threads, kPositions * per_position, [&](std::size_t begin, std::size_t end) {
+    const float* a_rows[kMaxMr];
+    float* c_rows[kMaxMr];
+    for (std::size_t b = begin; b < end; ++b) {
+      const std::size_t xi = b / per_position, nt = (b % per_position) / m_tiles, mt = b % m_tiles;
+      const std::size_t t0 = mt * mr, n0 = nt * nr;
+      const std::size_t m_valid = tiles_ - t0 < mr ? tiles_ - t0 : mr;
+      const std::size_t n_valid = cout - n0 < nr ? cout - n0 : nr;
+      for (std::size_t i = 0; i < mr; ++i) {
+        const std::size_t t = t0 + (i < m_valid ? i : m_valid - 1);
+        a_rows[i] = v + (xi * tiles_ + t) * cin;
+        c_rows[i] = m + (xi * tiles_ + t) * cout + n0;
+      }
+      variant.tile(ConvTileArgs{a_rows, 1, cin, 0, packed_.data() + (xi * panels_ + nt) * panel_floats_, c_rows,
+                                m_valid, n_valid, Activation::none, 0.0f});
+    }
+  });
+}
+
+void WinogradConv::transform_output(const ImageView& output, int threads) const {
+  const std::size_t cout = shape_.out_channels;
+  const float* m = m_.data();
+  parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
+    float* out[kTile * kTile];
+    for (std::size_t t = begin; t < end; ++t) {
+      const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
+      for (std::size_t r = 0; r < kTile; ++r)
+        for (std::size_t c = 0; c < kTile; ++c)
+          out[r * kTile + c] = (y0 + r < height_ && x0 + c < width_) ? output.pixel(y0 + r, x0 + c) : nullptr;
+      kernels_->winograd.output(
+          WinogradOutputArgs{m + t * cout, tiles_ * cout, bias_.data(), out, cout, activation_, slope_});
+    }
+  });
+}
+
+}  // namespace fusion
