@@ -2,7 +2,7 @@
 //   fma_peak/<isa>/threads:T       register-only FMA loop: the ceiling the other figures are read against
 //   layer/<name>/<isa>             each conv and linear layer of the paper network, 2 threads, GFLOP/s
 //                                  and share of the measured 2-thread peak
-//   layer_winograd/<name>/<isa>    the 3x3 stride-1 conv layers by Winograd F(4x4, 3x3) (direct FLOPs)
+//   layer_winograd/<name>/<isa>    the conv layers Winograd F(4x4, 3x3) applies to (direct FLOPs)
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
@@ -168,7 +168,7 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads) {
 }
 
 // One conv layer of the paper network with its real shape, random weights, 2 threads; direct, or
-// Winograd F(4x4, 3x3) (layer_winograd/, the 3x3 stride-1 layers; GFLOP/s counts the direct FLOPs).
+// Winograd F(4x4, 3x3) (layer_winograd/: 3x3 stride 1 and 5x5 stride 2; GFLOP/s counts the direct FLOPs).
 void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::size_t h, std::size_t w, int threads,
                    ConvAlgorithm algorithm) {
   const KernelTable& kt = kernel_table(isa);
@@ -249,7 +249,7 @@ void register_all() {
         benchmark::RegisterBenchmark(("layer/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(), bm_conv_layer,
                                      isa, shape, h, w, 2, ConvAlgorithm::direct)
             ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (WinogradConv::applies(shape))
+        if (WinogradConv::applies(shape, h, w))
           benchmark::RegisterBenchmark(("layer_winograd/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(),
                                        bm_conv_layer, isa, shape, h, w, 2, ConvAlgorithm::winograd)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();

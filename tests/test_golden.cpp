@@ -43,7 +43,7 @@ TEST_CASE("golden parity with PyTorch on every kernel path") {
   }
 }
 
-TEST_CASE("golden parity with PyTorch with Winograd on every 3x3 stride-1 layer, and with none") {
+TEST_CASE("golden parity with PyTorch with Winograd on every layer it applies to, and with none") {
   const std::string dir = test_data_dir() + "/golden/";
   for (const char* name : {"tiny_fusion", "tiny_camera"}) {
     const WeightFile wf = WeightFile::load(dir + name + ".fwt");
@@ -55,10 +55,16 @@ TEST_CASE("golden parity with PyTorch with Winograd on every 3x3 stride-1 layer,
         options.isa = isa;
         options.conv = conv;
         Network net(wf, options);
-        std::size_t winograd_layers = 0, three_by_three = 0;
+        std::size_t winograd_layers = 0, three_by_three = 0;  // layers Winograd applies to
         for (const LayerInfo& l : net.layers()) winograd_layers += l.algorithm == "winograd_f4x4";
-        for (const CameraConvSpec& s : wf.config().camera_convs) three_by_three += s.kernel == 3 && s.stride == 1 && s.padding == 1;
-        REQUIRE(three_by_three >= 3);  // at least conv3_1, conv4_1, conv5_1
+        std::size_t h = wf.config().camera_height, w = wf.config().camera_width;
+        for (const CameraConvSpec& s : wf.config().camera_convs) {
+          const std::size_t st = s.stride, k = s.kernel, p = s.padding;
+          three_by_three += (k == 3 && st == 1 && p == 1) || (k == 5 && st == 2 && p == 2 && h % 2 == 0 && w % 2 == 0);
+          h = conv_output_size(h, k, st, p);
+          w = conv_output_size(w, k, st, p);
+        }
+        REQUIRE(three_by_three >= 5);  // conv2, conv3, conv3_1, conv4_1, conv5_1
         CHECK(winograd_layers == (conv == ConvSelection::winograd ? three_by_three : 0u));
         const auto results = compare_golden(net, golden);
         for (std::size_t i = 0; i < results.size(); ++i) {

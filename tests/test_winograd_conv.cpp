@@ -1,6 +1,7 @@
 // Winograd F(4x4, 3x3) against the naive double reference on every kernel path this machine can
 // run: the two tile transforms alone against B^T d B and A^T M A written out as matrix products,
-// and the whole operator on sizes that cut tiles at every edge (H, W = 1 .. 9, not multiples of 4),
+// and the whole operator, 3x3 stride 1 and 5x5 stride 2 (polyphase), on sizes that cut tiles at
+// every edge (outputs 1 .. 9 high and wide, not multiples of 4),
 // channel counts that leave vector tails, Cout over several NR panels and tile counts that leave
 // every m <= MR, with thread-count independence and nothing written outside the output.
 #include <doctest/doctest.h>
@@ -25,22 +26,24 @@ constexpr double kAT[4][6] = {{1, 1, 1, 1, 1, 0}, {0, 1, -1, 2, -2, 0}, {0, 1, 1
 struct WinoCase {
   std::size_t cin, cout, h, w;
   Activation act;
+  std::size_t kernel = 3, stride = 1;  // or 5, 2 (polyphase)
 };
 
 void check_winograd(const KernelTable& kt, const WinoCase& c, std::uint32_t seed) {
   const auto input = random_floats(c.h * c.w * c.cin, seed);
-  const auto weight = random_floats(c.cout * c.cin * 9, seed + 1);
+  const std::size_t k = c.kernel, s = c.stride, p = k / 2;
+  const auto weight = random_floats(c.cout * c.cin * k * k, seed + 1);
   const auto bias = random_floats(c.cout, seed + 2);
   std::size_t ho = 0, wo = 0;
   std::vector<double> magnitude;
-  const auto ref = conv2d_reference(input, c.h, c.w, c.cin, weight, bias, c.cout, 3, 3, 1, 1, 1, 1, c.act, 0.1, ho, wo,
+  const auto ref = conv2d_reference(input, c.h, c.w, c.cin, weight, bias, c.cout, k, k, s, s, p, p, c.act, 0.1, ho, wo,
                                     &magnitude);
-  REQUIRE(ho == c.h);
-  REQUIRE(wo == c.w);
+  REQUIRE(ho == c.h / s);
+  REQUIRE(wo == c.w / s);
   // Winograd reads no border, so the input gets none: a read outside the image would be caught
   // by the sanitizers' build of this test.
   PaddedImage in(c.h, c.w, c.cin, 0, 0, &input);
-  const Conv2d conv(kt, {c.cin, c.cout, 3, 3, 1, 1, 1, 1}, weight.data(), bias.data(), c.act, 0.1f,
+  const Conv2d conv(kt, {c.cin, c.cout, k, k, s, s, p, p}, weight.data(), bias.data(), c.act, 0.1f,
                     ConvPlan{ConvAlgorithm::winograd, c.h, c.w});
   REQUIRE(conv.algorithm() == ConvAlgorithm::winograd);
   PaddedImage one(ho, wo, c.cout, 1, 1), two(ho, wo, c.cout, 1, 1);
@@ -59,8 +62,8 @@ void check_winograd(const KernelTable& kt, const WinoCase& c, std::uint32_t seed
       }
   std::size_t touched = 0;
   for (std::size_t i = 0; i < one.storage.size(); ++i) touched += one.storage[i] != 12345.0f;
-  INFO(isa_name(kt.isa), " cin=", c.cin, " cout=", c.cout, " h=", c.h, " w=", c.w, " tiles=",
-       WinogradConv::tile_count(c.h, c.w), " worst error / magnitude=", worst);
+  INFO(isa_name(kt.isa), " k=", k, " s=", s, " cin=", c.cin, " cout=", c.cout, " h=", c.h, " w=", c.w, " tiles=",
+       WinogradConv::tile_count(ho, wo), " worst error / magnitude=", worst);
   CHECK(bad == 0);
   CHECK(touched == ho * wo * c.cout);
   CHECK(std::memcmp(one.storage.data(), two.storage.data(), one.storage.size() * sizeof(float)) == 0);
@@ -128,14 +131,28 @@ TEST_CASE("winograd conv matches the naive reference at every tile edge, every p
       for (std::size_t tiles = 1; tiles <= 2 * kMaxMr + 1; ++tiles)
         check_winograd(kt, {8, 12, 4, 4 * tiles - 1, Activation::relu}, seed++);
       check_winograd(kt, {64, 64, 16, 52, Activation::none}, seed++);  // conv3_1's spatial size
+      // 5x5 stride 2 through the polyphase view: even sizes 2 .. 18 (output 1 .. 9), channel tails.
+      for (std::size_t h : {2, 4, 6, 10, 18})
+        for (std::size_t w : {2, 8, 14, 26})
+          check_winograd(kt, {5, 7, h, w, Activation::leaky_relu, 5, 2}, seed++);
+      for (std::size_t cin : {1, 3, 16, 17})
+        for (std::size_t cout : {std::size_t{1}, std::size_t{17}, 2 * kt.nr + 3})
+          check_winograd(kt, {cin, cout, 14, 20, Activation::leaky_relu, 5, 2}, seed++);
+      check_winograd(kt, {32, 64, 32, 104, Activation::none, 5, 2}, seed++);  // conv3's input size
     }
   }
 }
 
 TEST_CASE("winograd conv refuses shapes and sizes it was not planned for") {
   const KernelTable& kt = kernel_table(Isa::sse2);
-  const auto weight = random_floats(4 * 4 * 25, 1);
+  const auto weight = random_floats(4 * 4 * 49, 1);
   CHECK_THROWS_AS(Conv2d(kt, {4, 4, 5, 5, 1, 1, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f,
+                         ConvPlan{ConvAlgorithm::winograd, 8, 8}),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(Conv2d(kt, {4, 4, 5, 5, 2, 2, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f,
+                         ConvPlan{ConvAlgorithm::winograd, 8, 9}),  // odd width: no polyphase view
+                  std::invalid_argument);
+  CHECK_THROWS_AS(Conv2d(kt, {4, 4, 7, 7, 2, 2, 3, 3}, weight.data(), nullptr, Activation::none, 0.0f,
                          ConvPlan{ConvAlgorithm::winograd, 8, 8}),
                   std::invalid_argument);
   CHECK_THROWS_AS(Conv2d(kt, {4, 4, 3, 3, 2, 2, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f,

@@ -1,5 +1,5 @@
-// WinogradConv: the weight transform and packing at construction, and the three threaded phases
-// of a run (see winograd_conv.hpp).
+// WinogradConv: the weight transform (and polyphase remapping) and packing at construction, and the
+// three threaded phases of a run (see winograd_conv.hpp).
 #include "fusion/kernels/winograd_conv.hpp"
 
 #include <stdexcept>
@@ -37,79 +37,102 @@ void transform_kernel(const float* g, float (&u)[kPositions]) {
 
 }  // namespace
 
-bool WinogradConv::applies(const Conv2dShape& s) {
-  return s.kernel_h == 3 && s.kernel_w == 3 && s.stride_h == 1 && s.stride_w == 1 && s.pad_h == 1 && s.pad_w == 1;
+bool WinogradConv::applies(const Conv2dShape& s, std::size_t height, std::size_t width) {
+  const bool square = s.kernel_h == s.kernel_w && s.stride_h == s.stride_w && s.pad_h == s.pad_w;
+  if (!square || height == 0 || width == 0) return false;
+  if (s.kernel_h == 3 && s.stride_h == 1 && s.pad_h == 1) return true;
+  return s.kernel_h == 5 && s.stride_h == 2 && s.pad_h == 2 && height % 2 == 0 && width % 2 == 0;
 }
 
-std::size_t WinogradConv::tile_count(std::size_t height, std::size_t width) {
-  return ((height + kTile - 1) / kTile) * ((width + kTile - 1) / kTile);
+std::size_t WinogradConv::tile_count(std::size_t out_height, std::size_t out_width) {
+  return ((out_height + kTile - 1) / kTile) * ((out_width + kTile - 1) / kTile);
 }
 
 WinogradConv::WinogradConv(const KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
                            Activation activation, float slope, std::size_t height, std::size_t width)
     : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope), height_(height), width_(width) {
-  if (!applies(shape))
-    throw std::invalid_argument("WinogradConv: needs a 3x3 kernel, stride 1 and padding 1; got " +
-                                std::to_string(shape.kernel_h) + "x" + std::to_string(shape.kernel_w) + ", stride " +
-                                std::to_string(shape.stride_h) + "x" + std::to_string(shape.stride_w) + ", padding " +
-                                std::to_string(shape.pad_h) + "x" + std::to_string(shape.pad_w));
-  if (height == 0 || width == 0 || shape.in_channels == 0 || shape.out_channels == 0)
-    throw std::invalid_argument("WinogradConv: empty input or channels");
+  if (!applies(shape, height, width))
+    throw std::invalid_argument("WinogradConv: needs a 3x3 kernel with stride 1 and padding 1, or 5x5 with stride 2 and "
+                                "padding 2 on an even-sized input; got " + std::to_string(shape.kernel_h) + "x" +
+                                std::to_string(shape.kernel_w) + ", stride " + std::to_string(shape.stride_h) + "x" +
+                                std::to_string(shape.stride_w) + ", padding " + std::to_string(shape.pad_h) + "x" +
+                                std::to_string(shape.pad_w) + " on " + std::to_string(height) + "x" + std::to_string(width));
+  if (shape.in_channels == 0 || shape.out_channels == 0) throw std::invalid_argument("WinogradConv: no channels");
   const std::size_t cin = shape.in_channels, cout = shape.out_channels, nr = kernels.nr;
-  tiles_w_ = (width + kTile - 1) / kTile;
-  tiles_ = tile_count(height, width);
+  const std::size_t k = shape.kernel_h;
+  phases_ = shape.stride_h;
+  out_h_ = height / phases_;
+  out_w_ = width / phases_;
+  channels_ = phases_ * phases_ * cin;
+  tiles_w_ = (out_w_ + kTile - 1) / kTile;
+  tiles_ = tile_count(out_h_, out_w_);
   panels_ = (cout + nr - 1) / nr;
-  panel_floats_ = conv_tiles::panel_bytes<float>(nr, cin) / sizeof(float);  // NR + Cin * NR
+  panel_floats_ = conv_tiles::panel_bytes<float>(nr, channels_) / sizeof(float);  // NR + C * NR
   packed_ = AlignedFloats(kPositions * panels_ * panel_floats_);
   bias_ = AlignedFloats(cout);
   for (std::size_t n = 0; n < cout; ++n) bias_[n] = bias ? bias[n] : 0.0f;
-  zeros_ = AlignedFloats(cin);
-  v_ = AlignedFloats(kPositions * tiles_ * cin);
+  zeros_ = AlignedFloats(phases_ * cin);
+  v_ = AlignedFloats(kPositions * tiles_ * channels_);
   m_ = AlignedFloats(kPositions * tiles_ * cout);
 
-  // U[xi] as the [Cout][Cin] weight of a 1x1 convolution, packed by the Conv2d routine (zero bias:
-  // the bias is added after the output transform).
-  std::vector<float> u_all(kPositions * cout * cin);  // [36][Cout][Cin], construction only
+  // U[xi] as the [Cout][C] weight of a 1x1 convolution, packed by the Conv2d routine (zero bias:
+  // the bias is added after the output transform). Virtual channel (dy, dx, ci), tap (a, b) holds
+  // w[2a + dy][2b + dx] (phases 2), or w[a][b] (phases 1).
+  std::vector<float> u_all(kPositions * cout * channels_);  // [36][Cout][C], construction only
   for (std::size_t n = 0; n < cout; ++n)
-    for (std::size_t ci = 0; ci < cin; ++ci) {
-      float u[kPositions];
-      transform_kernel(weight + (n * cin + ci) * 9, u);
-      for (std::size_t xi = 0; xi < kPositions; ++xi) u_all[(xi * cout + n) * cin + ci] = u[xi];
-    }
-  const Conv2dShape one_by_one{cin, cout, 1, 1, 1, 1, 0, 0};
+    for (std::size_t dy = 0; dy < phases_; ++dy)
+      for (std::size_t dx = 0; dx < phases_; ++dx)
+        for (std::size_t ci = 0; ci < cin; ++ci) {
+          float g[9];
+          for (std::size_t a = 0; a < 3; ++a)
+            for (std::size_t b = 0; b < 3; ++b) {
+              const std::size_t r = phases_ * a + dy, c = phases_ * b + dx;
+              g[a * 3 + b] = (r < k && c < k) ? weight[((n * cin + ci) * k + r) * k + c] : 0.0f;
+            }
+          float u[kPositions];
+          transform_kernel(g, u);
+          const std::size_t cv = (dy * phases_ + dx) * cin + ci;
+          for (std::size_t xi = 0; xi < kPositions; ++xi) u_all[(xi * cout + n) * channels_ + cv] = u[xi];
+        }
+  const Conv2dShape one_by_one{channels_, cout, 1, 1, 1, 1, 0, 0};
   for (std::size_t xi = 0; xi < kPositions; ++xi)
-    conv_tiles::pack_panels<float>(one_by_one, nr, u_all.data() + xi * cout * cin, nullptr,
+    conv_tiles::pack_panels<float>(one_by_one, nr, u_all.data() + xi * cout * channels_, nullptr,
                                    reinterpret_cast<unsigned char*>(packed_.data() + xi * panels_ * panel_floats_),
                                    [](float v) { return v; });
 }
 
 void WinogradConv::run(const ImageView& input, const ImageView& output, int threads) const {
-  if (input.height != height_ || input.width != width_ || output.height != height_ || output.width != width_ ||
+  if (input.height != height_ || input.width != width_ || output.height != out_h_ || output.width != out_w_ ||
       input.channels != shape_.in_channels || output.channels != shape_.out_channels)
     throw std::invalid_argument("WinogradConv: run on " + std::to_string(input.height) + "x" + std::to_string(input.width) +
                                 "x" + std::to_string(input.channels) + " -> " + std::to_string(output.height) + "x" +
                                 std::to_string(output.width) + "x" + std::to_string(output.channels) +
                                 "; planned for " + std::to_string(height_) + "x" + std::to_string(width_) + "x" +
-                                std::to_string(shape_.in_channels) + " -> " + std::to_string(shape_.out_channels));
+                                std::to_string(shape_.in_channels) + " -> " + std::to_string(out_h_) + "x" +
+                                std::to_string(out_w_) + "x" + std::to_string(shape_.out_channels));
   transform_input(input, threads);
   multiply(threads);
   transform_output(output, threads);
 }
 
 void WinogradConv::transform_input(const ImageView& input, int threads) const {
-  const std::size_t cin = shape_.in_channels;
+  // One call per polyphase row dy: the virtual pixel's channels (dy, 0..1, ci) are the 2 Cin (or
+  // Cin) contiguous floats from input pixel (phases * y + dy, phases * x).
+  const std::size_t run = phases_ * shape_.in_channels;
   float* v = v_.data();  // mutable scratch
   parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
     const float* patch[kPositions];
     for (std::size_t t = begin; t < end; ++t) {
       const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
-      for (std::size_t r = 0; r < 6; ++r)
-        for (std::size_t c = 0; c < 6; ++c) {
-          // Input row y0 + r - 1, column x0 + c - 1 (unsigned: -1 wraps and fails the test).
-          const std::size_t y = y0 + r - 1, x = x0 + c - 1;
-          patch[r * 6 + c] = (y < height_ && x < width_) ? input.pixel(y, x) : zeros_.data();
-        }
-      kernels_->winograd.input(WinogradInputArgs{patch, cin, v + t * cin, tiles_ * cin});
+      for (std::size_t dy = 0; dy < phases_; ++dy) {
+        for (std::size_t r = 0; r < 6; ++r)
+          for (std::size_t c = 0; c < 6; ++c) {
+            // Virtual row y0 + r - 1, column x0 + c - 1 (unsigned: -1 wraps and fails the test).
+            const std::size_t y = y0 + r - 1, x = x0 + c - 1;
+            patch[r * 6 + c] = (y < out_h_ && x < out_w_) ? input.pixel(phases_ * y + dy, phases_ * x) : zeros_.data();
+          }
+        kernels_->winograd.input(WinogradInputArgs{patch, run, v + t * channels_ + dy * run, tiles_ * channels_});
+      }
     }
   });
 }
@@ -117,7 +140,7 @@ void WinogradConv::transform_input(const ImageView& input, int threads) const {
 void WinogradConv::multiply(int threads) const {
   const KernelTable& kt = *kernels_;
   const ConvVariant& variant = conv_variant_for(kt, tiles_);
-  const std::size_t cin = shape_.in_channels, cout = shape_.out_channels, mr = variant.mr, nr = kt.nr;
+  const std::size_t cin = channels_, cout = shape_.out_channels, mr = variant.mr, nr = kt.nr;
   const std::size_t m_tiles = (tiles_ + mr - 1) / mr;
   const std::size_t per_position = panels_ * m_tiles;
   const float* v = v_.data();
@@ -151,7 +174,7 @@ void WinogradConv::transform_output(const ImageView& output, int threads) const 
       const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
       for (std::size_t r = 0; r < kTile; ++r)
         for (std::size_t c = 0; c < kTile; ++c)
-          out[r * kTile + c] = (y0 + r < height_ && x0 + c < width_) ? output.pixel(y0 + r, x0 + c) : nullptr;
+          out[r * kTile + c] = (y0 + r < out_h_ && x0 + c < out_w_) ? output.pixel(y0 + r, x0 + c) : nullptr;
       kernels_->winograd.output(
           WinogradOutputArgs{m + t * cout, tiles_ * cout, bias_.data(), out, cout, activation_, slope_});
     }

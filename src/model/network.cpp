@@ -187,12 +187,13 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
     const float* weight = weights.values(st.name + ".weight").data();
     const float* bias = weights.values(st.name + ".bias").data();
     const bool last = i + 1 == kCameraConvCount;
-    const bool winograd = WinogradConv::applies(shape) && !bf16 &&
-                          (selection == ConvSelection::winograd ||
-                           (selection == ConvSelection::automatic && WinogradConv::tile_count(h, w) >= kWinogradMinTiles));
-    const ConvPlan plan{winograd ? ConvAlgorithm::winograd : ConvAlgorithm::direct, h, w};
+    const std::size_t in_h = h, in_w = w;
     h = conv_output_size(h, s.kernel, s.stride, s.padding);
     w = conv_output_size(w, s.kernel, s.stride, s.padding);
+    const bool winograd = WinogradConv::applies(shape, in_h, in_w) && !bf16 &&
+                          (selection == ConvSelection::winograd ||
+                           (selection == ConvSelection::automatic && WinogradConv::tile_count(h, w) >= kWinogradMinTiles));
+    const ConvPlan plan{winograd ? ConvAlgorithm::winograd : ConvAlgorithm::direct, in_h, in_w};
     const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
     if (bf16) {
       st.bf16 = true;

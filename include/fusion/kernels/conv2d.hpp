@@ -8,7 +8,7 @@
 //   zero border around it. Bias and activation are fused into the store.
 //   Work is split over threads as (N tile, M tile) pairs, N-major, in chunks claimed dynamically
 //   (parallel_blocks.hpp).
-// A 3x3 stride-1 pad-1 layer may instead be computed by Winograd F(4x4, 3x3) (winograd_conv.hpp),
+// A 3x3 stride-1 or 5x5 stride-2 layer may instead be computed by Winograd F(4x4, 3x3) (winograd_conv.hpp),
 // chosen at construction with a ConvPlan; `run` is the same call either way.
 #pragma once
 
@@ -33,7 +33,7 @@ std::size_t conv_output_size(std::size_t in, std::size_t kernel, std::size_t str
 
 class WinogradConv;
 
-// How a Conv2d computes. winograd: only where WinogradConv::applies(shape), for an input of
+// How a Conv2d computes. winograd: only where WinogradConv::applies(shape, height, width), for an input of
 // height x width (its buffers are sized at construction).
 enum class ConvAlgorithm { direct = 0, winograd = 1 };
 struct ConvPlan {

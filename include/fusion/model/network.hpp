@@ -38,11 +38,13 @@ enum class Precision { f32 = 0, bf16 = 1 };
 std::string_view precision_name(Precision precision);
 Precision parse_precision(std::string_view name);  // "f32" | "bf16"; throws std::invalid_argument
 
-// Which fp32 camera layers run Winograd F(4x4, 3x3) (winograd_conv.hpp) instead of the direct GEMM.
-// automatic: the 3x3 stride-1 layers with at least kWinogradMinTiles 4x4 output tiles (fusion_bench
-// layer_winograd/: 1.7-1.8x faster on the paper's conv3_1 and conv4_1 with 52 and 14 tiles, 1.5x
-// slower on conv5_1 with 4, where the 4x larger weights are read for too few tiles).
-// direct: none (the reference arithmetic). winograd: every 3x3 stride-1 layer.
+// Which fp32 camera layers run Winograd F(4x4, 3x3) (winograd_conv.hpp: the 3x3 stride-1 layers,
+// and the 5x5 stride-2 ones through their polyphase view) instead of the direct GEMM.
+// automatic: those with at least kWinogradMinTiles 4x4 output tiles. On the paper network
+// (fusion_bench layer_winograd/ against layer/, 2 threads): conv2 (208 tiles) 1.2x faster, conv3
+// (52) 1.6x, conv3_1 (52) 2.1x, conv4_1 (14) 2.0x; conv5_1 (4 tiles) 1.1x slower: its 4x larger
+// weights are read for too few tiles.
+// direct: none (the reference arithmetic). winograd: every layer it applies to.
 enum class ConvSelection { automatic = 0, direct = 1, winograd = 2 };
 inline constexpr std::size_t kWinogradMinTiles = 12;
 std::string_view conv_selection_name(ConvSelection selection);
