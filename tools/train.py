@@ -110,7 +110,7 @@ CONFIGS = {"paper": ModelConfig.paper, "quarter-camera": quarter_camera_config,
 # Options that define a run; on --resume they default to the checkpoint's and must not differ.
 RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, "beta": 10.0,
                "lr": 1e-3, "batch_size": 32, "max_pairs": 0, "max_val_pairs": 0, "seed": 0,
-               "freeze_branches": False, "augment": False, "strides": [1, 2],
+               "freeze_branches": False, "augment": False, "strides": [1, 2], "mirror": True,
                "weight_decay": 1e-4, "lr_schedule": "cosine", "warmup_pairs": 2000, "epoch_pairs": 0,
                "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1,
                "laser_correlation": 0}
@@ -512,6 +512,10 @@ def parse_args(argv=None):
     ap.add_argument("--augment", action="store_true", default=None,
                     help="training pairs at frame strides --strides (motion from the cache's poses) and "
                          "mirrored with probability 1/2 (fusionpy/training_data.py)")
+    ap.add_argument("--mirror", choices=("on", "off"), default=None,
+                    help="with --augment: mirror pairs left-right with probability 1/2 (default on). A mirrored "
+                         "scan sweeps the other way round, which the clockwise sensor never does, and a "
+                         "mirrored world drives on the other side of the road")
     ap.add_argument("--strides", type=int, nargs="+", default=None, metavar="K",
                     help="frame strides of --augment, each >= 1 (default 1 2)")
     ap.add_argument("--max-pairs", type=int, default=None,
@@ -543,7 +547,7 @@ def resolve_run(args, ckpt_run) -> dict:
     run = {}
     for key, default in RUN_OPTIONS.items():
         given = getattr(args, key)
-        if key == "laser_batchnorm" and given is not None:
+        if key in ("laser_batchnorm", "mirror") and given is not None:
             given = given == "on"
         if key in ("train", "val") and given is not None:
             given = [os.path.abspath(p) for p in given]       # resumable from another folder
@@ -725,7 +729,7 @@ def train_main(argv=None) -> None:
     val_set = td.PairSet(val_caches, need_s, need_i)
     if run["augment"]:
         try:
-            train_set.augment(tuple(run["strides"]), True, cfg)
+            train_set.augment(tuple(run["strides"]), run["mirror"], cfg)
         except td.CacheError as e:
             fail(str(e))
     train_set.subsample_random(run["max_pairs"], run["seed"])

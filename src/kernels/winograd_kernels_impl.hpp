@@ -44,37 +44,33 @@ inline void winograd_output_1d(const T (&m)[6], T (&y)[4]) {
   y[3] = d12 + eight * d34 + m[5];
 }
 
-// The 36 values of channel block c of the patch -> V, for one T (batch or float).
-template <class T, class Load, class Store>
-inline void winograd_input_block(Load load, Store store) {
-  T t[6][6];  // t = B^T d
+// A separable 2D transform of one 6x6 tile, for one T (batch or float): the 1D transform `one_d`
+// (six values -> Out) on each column, then on each row of the result: Out x Out values.
+//   input:  Out = 6, one_d = B^T (V = B^T d B);  output: Out = 4, one_d = A^T (Y = A^T M A).
+template <std::size_t Out, class T, class Load, class Store, class OneD>
+inline void winograd_2d(Load load, Store store, OneD one_d) {
+  T t[Out][6];
   for (std::size_t j = 0; j < 6; ++j) {
-    T col[6], out[6];
+    T col[6], out[Out];
     for (std::size_t i = 0; i < 6; ++i) col[i] = load(i * 6 + j);
-    winograd_input_1d(col, out);
-    for (std::size_t i = 0; i < 6; ++i) t[i][j] = out[i];
+    one_d(col, out);
+    for (std::size_t i = 0; i < Out; ++i) t[i][j] = out[i];
   }
-  for (std::size_t i = 0; i < 6; ++i) {  // V = t B
-    T out[6];
-    winograd_input_1d(t[i], out);
-    for (std::size_t j = 0; j < 6; ++j) store(i * 6 + j, out[j]);
+  for (std::size_t i = 0; i < Out; ++i) {
+    T out[Out];
+    one_d(t[i], out);
+    for (std::size_t j = 0; j < Out; ++j) store(i * Out + j, out[j]);
   }
 }
 
 template <class T, class Load, class Store>
+inline void winograd_input_block(Load load, Store store) {
+  winograd_2d<6, T>(load, store, [](const T (&d)[6], T (&r)[6]) { winograd_input_1d(d, r); });
+}
+
+template <class T, class Load, class Store>
 inline void winograd_output_block(Load load, Store store) {
-  T t[4][6];  // t = A^T M
-  for (std::size_t j = 0; j < 6; ++j) {
-    T col[6], out[4];
-    for (std::size_t i = 0; i < 6; ++i) col[i] = load(i * 6 + j);
-    winograd_output_1d(col, out);
-    for (std::size_t i = 0; i < 4; ++i) t[i][j] = out[i];
-  }
-  for (std::size_t i = 0; i < 4; ++i) {  // Y = t A
-    T out[4];
-    winograd_output_1d(t[i], out);
-    for (std::size_t j = 0; j < 4; ++j) store(i * 4 + j, out[j]);
-  }
+  winograd_2d<4, T>(load, store, [](const T (&m)[6], T (&y)[4]) { winograd_output_1d(m, y); });
 }
 
 template <class Arch>
