@@ -97,28 +97,25 @@ class NetworkMotionSource final : public MotionSource {
   }
 
  private:
-  // A file that cannot be read leaves that sensor absent (counted), unless nothing else could run.
-  bool read_scan(std::size_t i) {
+  // A file that cannot be read leaves that sensor absent (counted), unless nothing else could run:
+  // a model of only that sensor (`sole`) and no fallbacks.
+  template <class Read>
+  bool read_or_count(Read read, ModelKind sole, std::size_t& unreadable) {
     try {
-      points_ = seq_->read_scan(i).xyzr;
+      read();
       return true;
     } catch (const DataError& e) {
-      if (!fallbacks_ && config_.kind == ModelKind::laser) throw;
-      ++unreadable_scans_;
+      if (!fallbacks_ && config_.kind == sole) throw;
+      ++unreadable;
       if (first_error_.empty()) first_error_ = e.what();
       return false;
     }
   }
+  bool read_scan(std::size_t i) {
+    return read_or_count([&] { points_ = seq_->read_scan(i).xyzr; }, ModelKind::laser, unreadable_scans_);
+  }
   bool read_image(std::size_t i) {
-    try {
-      image_ = seq_->read_image(i);
-      return true;
-    } catch (const DataError& e) {
-      if (!fallbacks_ && config_.kind == ModelKind::camera) throw;
-      ++unreadable_images_;
-      if (first_error_.empty()) first_error_ = e.what();
-      return false;
-    }
+    return read_or_count([&] { image_ = seq_->read_image(i); }, ModelKind::camera, unreadable_images_);
   }
   SensorFrame frame(std::size_t i, bool has_scan, bool has_image) const {
     SensorFrame f;
