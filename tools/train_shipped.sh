@@ -33,6 +33,7 @@
 #   FUSION_LASER_EPOCHS (36) FUSION_LASER_EXTEND_TO (60; 0: no extension) FUSION_CAMERA_EPOCHS (10)
 #   FUSION_CAMERA_WARM_EPOCHS (8) FUSION_CAMERA_WARM_LR (5e-4) FUSION_LASER_WARM_EPOCHS (20)
 #   FUSION_LASER_WARM_LR (5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_WARM_MIRROR (on; off: stages 1b, 1c and 2 train without mirrored pairs — train.py --mirror)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -59,6 +60,7 @@ val=$(caches 'val-*')
 epoch_pairs=${FUSION_EPOCH_PAIRS:-8000}
 common=(--config "${FUSION_TRAIN_CONFIG:-quarter-camera}" --val $val --device "${FUSION_TRAIN_DEVICE:-auto}"
         --seed 0 --augment --epoch-pairs "$epoch_pairs")
+warm_mirror=(--mirror "${FUSION_WARM_MIRROR:-on}")
 mkdir -p "$runs"
 
 stage() {  # name epochs threads extra...   (the kind is the name up to a "_": camera_warm is a camera run)
@@ -91,15 +93,16 @@ echo "stage 1 (laser, camera): $(( $(date +%s) - start )) s"
 warm=()
 [[ -f "$runs/camera_warm/last.pt" ]] || warm=(--warm-start "$runs/camera/best.pt")
 stage camera_warm "${FUSION_CAMERA_WARM_EPOCHS:-8}" 2 --train $camera_train \
-    --lr "${FUSION_CAMERA_WARM_LR:-5e-4}" "${warm[@]}"
+    --lr "${FUSION_CAMERA_WARM_LR:-5e-4}" "${warm[@]}" "${warm_mirror[@]}"
 echo "stage 1b (camera, warm start): $(( $(date +%s) - start )) s"
 warm=()
 [[ -f "$runs/laser_warm/last.pt" ]] || warm=(--warm-start "$runs/laser/best.pt")
 stage laser_warm "${FUSION_LASER_WARM_EPOCHS:-20}" 2 --train $laser_train \
-    --lr "${FUSION_LASER_WARM_LR:-5e-4}" "${warm[@]}"
+    --lr "${FUSION_LASER_WARM_LR:-5e-4}" "${warm[@]}" "${warm_mirror[@]}"
 echo "stage 1c (laser, warm start): $(( $(date +%s) - start )) s"
 stage fusion "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
-    --init-from "$runs/laser_warm/best.pt" "$runs/camera_warm/best.pt" --heads-from laser --freeze-branches
+    --init-from "$runs/laser_warm/best.pt" "$runs/camera_warm/best.pt" --heads-from laser --freeze-branches \
+    "${warm_mirror[@]}"
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
 for kind in fusion laser camera; do
