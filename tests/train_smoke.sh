@@ -40,6 +40,13 @@ if train --kind laser --epochs 1 --out "$work/warm_bad" --warm-start "$work/came
   echo "FAIL: --warm-start with a camera checkpoint for --kind laser was accepted"; exit 1
 fi
 grep -q "field kind: expected 'laser'" "$work/warm_bad.err" || { cat "$work/warm_bad.err"; exit 1; }
+echo "== --augment --mirror off is a run option: kept in the checkpoint, a resume that changes it is refused"
+train --kind laser --epochs 2 --stop-after-epoch 1 --augment --mirror off --out "$work/no_mirror" 2>/dev/null
+if train --epochs 2 --out "$work/no_mirror" --resume --mirror on 2>"$work/no_mirror.err"; then
+  echo "FAIL: a resume with --mirror on of a --mirror off run was accepted"; exit 1
+fi
+grep -q "option --mirror: expected the checkpoint's False" "$work/no_mirror.err" || { cat "$work/no_mirror.err"; exit 1; }
+grep -q '"bias_r_straight_deg"' "$work/no_mirror/train_log.jsonl" || { echo "FAIL: no bias in the log"; exit 1; }
 PYTHONPATH="$tools" "$py" - "$work" "$tools" <<'EOF3'
 import sys
 import numpy as np, torch

@@ -311,6 +311,9 @@ def evaluate(model, data: td.PairSet, args, epoch: int, device, world: World = N
     prog = Progress(f"epoch {epoch} val  ", data.num_batches(args.batch_size), world.main)
     tot = tot_t = tot_r = 0.0
     err = {"sigma_r_soft_deg": 0.0, "sigma_r_hard_deg": 0.0, "sigma_t_soft_m": 0.0, "sigma_t_hard_m": 0.0}
+    # Signed mean errors of the soft decoding: the per-frame bias that integration turns into drift
+    # (all pairs, and the heading on straight moving pairs: |delta_theta| < 0.002 rad, delta_d > 0.3 m).
+    bias = {"bias_r_soft_deg": 0.0, "bias_t_soft_m": 0.0, "bias_r_straight_deg": 0.0, "straight_pairs": 0.0}
     n = 0
     for b, batch in enumerate(data.batches(args.batch_size, False, args.seed, epoch, 0,
                                            world.rank, world.size), 1):
@@ -331,15 +334,26 @@ def evaluate(model, data: td.PairSet, args, epoch: int, device, world: World = N
             tag = "soft" if soft else "hard"
             err[f"sigma_r_{tag}_deg"] += math.degrees((th - dtheta).abs().sum().item())
             err[f"sigma_t_{tag}_m"] += (d - dd).abs().sum().item()
+            if soft:
+                straight = (dtheta.abs() < 0.002) & (dd > 0.3)
+                bias["bias_r_soft_deg"] += math.degrees((th - dtheta).sum().item())
+                bias["bias_t_soft_m"] += (d - dd).sum().item()
+                bias["bias_r_straight_deg"] += math.degrees((th - dtheta)[straight].sum().item())
+                bias["straight_pairs"] += float(straight.sum().item())
         n += k
         prog.update(b, n, tot / n)
     if world.distributed:
-        names = list(err)
-        sums = all_reduce_sum([tot, tot_t, tot_r, n] + [err[k] for k in names], device)
+        names, bias_names = list(err), list(bias)
+        sums = all_reduce_sum([tot, tot_t, tot_r, n] + [err[k] for k in names] + [bias[k] for k in bias_names], device)
         tot, tot_t, tot_r, n = sums[0], sums[1], sums[2], int(round(sums[3]))
-        err = dict(zip(names, sums[4:]))
+        err = dict(zip(names, sums[4:4 + len(names)]))
+        bias = dict(zip(bias_names, sums[4 + len(names):]))
     out = {"val_loss": tot / n, "val_bce_t": tot_t / n, "val_bce_r": tot_r / n, "val_pairs": n}
     out.update({k: v / n for k, v in err.items()})
+    out["bias_r_soft_deg"] = bias["bias_r_soft_deg"] / n
+    out["bias_t_soft_m"] = bias["bias_t_soft_m"] / n
+    out["straight_pairs"] = int(round(bias["straight_pairs"]))
+    out["bias_r_straight_deg"] = bias["bias_r_straight_deg"] / max(bias["straight_pairs"], 1.0)
     return out
 
 
@@ -801,7 +815,9 @@ def train_main(argv=None) -> None:
         what = "the warm start" if warm else f"the {run['heads_from']} model's heads"
         print(f"epoch 0 (initial: {what})  val {va['val_loss']:.4f}  "
               f"sigma_r {va['sigma_r_soft_deg']:.4f}/{va['sigma_r_hard_deg']:.4f} deg  "
-              f"sigma_t {va['sigma_t_soft_m']:.4f}/{va['sigma_t_hard_m']:.4f} m (soft/hard)  *best", flush=True)
+              f"sigma_t {va['sigma_t_soft_m']:.4f}/{va['sigma_t_hard_m']:.4f} m (soft/hard)  "
+              f"bias {va['bias_r_soft_deg']:+.4f} deg {va['bias_t_soft_m']:+.4f} m, straight {va['bias_r_straight_deg']:+.4f} deg  *best",
+              flush=True)
 
     for epoch in range(start + 1, args.epochs + 1):
         if args.stop_after_epoch and epoch > args.stop_after_epoch:
@@ -830,6 +846,7 @@ def train_main(argv=None) -> None:
         print(f"epoch {epoch}/{args.epochs}  train {tr['train_loss']:.4f}  val {va['val_loss']:.4f}  "
               f"sigma_r {va['sigma_r_soft_deg']:.4f}/{va['sigma_r_hard_deg']:.4f} deg  "
               f"sigma_t {va['sigma_t_soft_m']:.4f}/{va['sigma_t_hard_m']:.4f} m (soft/hard)  "
+              f"bias {va['bias_r_soft_deg']:+.4f} deg {va['bias_t_soft_m']:+.4f} m, straight {va['bias_r_straight_deg']:+.4f} deg  "
               f"{t1 - t0:.1f}+{t2 - t1:.1f} s" + ("  *best" if improved else ""), flush=True)
 
 
