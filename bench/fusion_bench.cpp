@@ -13,6 +13,7 @@
 //   preprocess/..., end_to_end/... pre-processing and PNG-to-estimate frames (preprocessing_bench.cpp)
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
+// FUSION_BENCH_PIN_THREADS=1: frame/ and frame_tail/ pin their threads to distinct CPUs.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -100,13 +101,19 @@ void bm_fma_peak(benchmark::State& state, Isa isa, int threads) {
                                                  benchmark::Counter::kIsRate);
 }
 
+// FUSION_BENCH_PIN_THREADS=1: the frame tiers pin their threads (NetworkOptions::pin_threads).
+bool bench_pin_threads() {
+  const char* env = std::getenv("FUSION_BENCH_PIN_THREADS");
+  return env && std::string(env) == "1";
+}
+
 void set_frame_counters(benchmark::State& state, const Network& net) {
   state.counters["GFLOP/s"] =
       benchmark::Counter(double(net.flops_per_frame()) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
 }
 
 void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_pin_threads()});
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
@@ -141,7 +148,8 @@ void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
 }
 
 void bm_frame_tail(benchmark::State& state, Isa isa, int threads) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, Precision::f32, ConvSelection::automatic,
+                                              bench_pin_threads()});
   const FrameData frame = random_frame(net.config(), 7);
   for (int i = 0; i < 10; ++i) net.run(frame.input());
   // FUSION_BENCH_TAIL_FRAMES: how many (default 1000; bench/contention.sh takes fewer per condition).

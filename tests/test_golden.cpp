@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/golden_file.hpp"
 #include "fusion/model/weight_file.hpp"
@@ -76,7 +77,7 @@ TEST_CASE("golden parity with PyTorch with Winograd on every layer it applies to
   }
 }
 
-TEST_CASE("network output is bit-identical for 1 and 2 threads") {
+TEST_CASE("network output is bit-identical for 1 and 2 threads, pinned or not") {
   const std::string dir = test_data_dir() + "/golden/";
   const WeightFile wf = WeightFile::load(dir + "tiny_fusion.fwt");
   const GoldenFile golden = load_golden_file(dir + "tiny_fusion_golden.bin");
@@ -85,13 +86,18 @@ TEST_CASE("network output is bit-identical for 1 and 2 threads") {
     Network one(wf, options);
     options.threads = 2;
     Network two(wf, options);
+    options.pin_threads = true;
+    Network pinned(wf, options);
     for (const GoldenCase& gc : golden.cases) {
       const FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
       const std::vector<float> a(one.run(in).translation.logits.begin(), one.run(in).translation.logits.end());
-      const FrameOutput& b = two.run(in);
-      CHECK(std::memcmp(a.data(), b.translation.logits.data(), a.size() * 4) == 0);
+      const std::vector<float> b(two.run(in).translation.logits.begin(), two.run(in).translation.logits.end());
+      const FrameOutput& c = pinned.run(in);
+      CHECK(std::memcmp(a.data(), b.data(), a.size() * 4) == 0);
+      CHECK(std::memcmp(a.data(), c.translation.logits.data(), a.size() * 4) == 0);
     }
   }
+  WorkerPool::for_this_thread(2, ThreadPinning::none);  // unpin this test thread again
 }
 
 TEST_CASE("bf16 precision: close to PyTorch where AVX512_BF16 exists, a clear refusal elsewhere") {

@@ -4,6 +4,9 @@
 // half per thread this test would wait out its 10 s guard and fail); one pool per calling thread.
 #include <doctest/doctest.h>
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -98,4 +101,40 @@ TEST_CASE("worker pool: parallel_blocks covers the range; one pool per calling t
   t2.join();
   CHECK(a != b);
   CHECK(&WorkerPool::for_this_thread(2) == &WorkerPool::for_this_thread(2));
+}
+
+TEST_CASE("worker pool: pinning puts the caller and each worker on distinct CPUs, and restores the caller") {
+  cpu_set_t before;
+  CPU_ZERO(&before);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof before, &before) == 0);
+  const int allowed = CPU_COUNT(&before);
+  {
+    WorkerPool pool(2, ThreadPinning::distinct_cpus);
+    if (allowed < 2) {
+      CHECK_FALSE(pool.pinned());  // one CPU: nothing to pin to
+    } else {
+      REQUIRE(pool.pinned());
+      cpu_set_t now;
+      REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof now, &now) == 0);
+      CHECK(CPU_COUNT(&now) == 1);  // the caller, on its CPU
+      // Every worker reports the CPU it runs on: none is the caller's.
+      std::vector<std::atomic<int>> cpu_of_item(64);
+      auto body = [](void* ctx, std::size_t b, std::size_t e) {
+        auto& cpus = *static_cast<std::vector<std::atomic<int>>*>(ctx);
+        for (std::size_t i = b; i < e; ++i) cpus[i].store(sched_getcpu());
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));  // so the worker claims chunks too
+      };
+      pool.run(64, 64, body, &cpu_of_item);
+      int caller_cpu = -1;
+      for (int c = 0; c < CPU_SETSIZE; ++c)
+        if (CPU_ISSET(c, &now)) caller_cpu = c;
+      std::size_t elsewhere = 0;
+      for (auto& c : cpu_of_item) elsewhere += c.load() != caller_cpu;
+      CHECK(elsewhere > 0);
+    }
+  }
+  cpu_set_t after;
+  CPU_ZERO(&after);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof after, &after) == 0);
+  CHECK(CPU_EQUAL(&before, &after));
 }

@@ -2,11 +2,14 @@
 #include "fusion/kernels/worker_pool.hpp"
 
 #include <linux/futex.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <climits>
+#include <cstring>
 #include <memory>
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -55,11 +58,39 @@ void wake_waiters(const std::atomic<std::uint32_t>& word, const std::atomic<int>
 
 }  // namespace
 
-WorkerPool::WorkerPool(int threads) : threads_(threads < 1 ? 1 : threads) {
+WorkerPool::WorkerPool(int threads, ThreadPinning pinning) : threads_(threads < 1 ? 1 : threads), pinning_(pinning) {
   workers_.reserve(std::size_t(threads_ - 1));
   // Workers start from generation 0, whenever their thread actually starts: a job (or the stop)
   // published before that is then seen at once, not waited past.
   for (int i = 1; i < threads_; ++i) workers_.emplace_back([this] { worker_loop(); });
+  if (pinning_ == ThreadPinning::distinct_cpus && threads_ > 1) pin_threads();
+}
+
+// The caller on its current CPU, worker i on the i-th allowed CPU after it (in the order of the
+// caller's allowed set, wrapping); nothing when fewer CPUs are allowed than there are threads.
+void WorkerPool::pin_threads() {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (pthread_getaffinity_np(pthread_self(), sizeof allowed, &allowed) != 0) return;
+  std::vector<int> cpus;
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  if (cpus.size() < std::size_t(threads_)) return;
+  const int current = sched_getcpu();
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < cpus.size(); ++i)
+    if (cpus[i] == current) first = i;
+  auto pin = [&](pthread_t thread, std::size_t k) {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(cpus[(first + k) % cpus.size()], &one);
+    return pthread_setaffinity_np(thread, sizeof one, &one) == 0;
+  };
+  caller_affinity_.resize(sizeof allowed);
+  std::memcpy(caller_affinity_.data(), &allowed, sizeof allowed);
+  bool ok = pin(pthread_self(), 0);
+  for (std::size_t i = 0; i < workers_.size(); ++i) ok = pin(workers_[i].native_handle(), i + 1) && ok;
+  pinned_ = ok;
 }
 
 WorkerPool::~WorkerPool() {
@@ -67,13 +98,27 @@ WorkerPool::~WorkerPool() {
   generation_.fetch_add(1, std::memory_order_seq_cst);
   wake_waiters(generation_, generation_waiters_);
   for (std::thread& t : workers_) t.join();
+  if (!caller_affinity_.empty()) {  // destroyed on the thread that created it (for_this_thread)
+    cpu_set_t before;
+    std::memcpy(&before, caller_affinity_.data(), sizeof before);
+    pthread_setaffinity_np(pthread_self(), sizeof before, &before);
+  }
+}
+
+namespace {
+thread_local std::unique_ptr<WorkerPool> this_thread_pool;
 }
 
 WorkerPool& WorkerPool::for_this_thread(int threads) {
-  thread_local std::unique_ptr<WorkerPool> pool;
-  if (!pool || pool->threads() != threads) {
-    pool.reset();
-    pool = std::make_unique<WorkerPool>(threads);
+  const ThreadPinning pinning = this_thread_pool ? this_thread_pool->pinning() : ThreadPinning::none;
+  return for_this_thread(threads, pinning);
+}
+
+WorkerPool& WorkerPool::for_this_thread(int threads, ThreadPinning pinning) {
+  std::unique_ptr<WorkerPool>& pool = this_thread_pool;
+  if (!pool || pool->threads() != threads || pool->pinning() != pinning) {
+    pool.reset();  // restores the caller's affinity first, so the new pool starts from it
+    pool = std::make_unique<WorkerPool>(threads, pinning);
   }
   return *pool;
 }

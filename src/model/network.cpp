@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "fusion/kernels/winograd_conv.hpp"
+#include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/ordinal.hpp"
 #include "fusion/model/weight_file.hpp"
 
@@ -96,6 +97,7 @@ Network Network::load(const std::string& path, const NetworkOptions& options) {
 Network::Network(const WeightFile& weights, const NetworkOptions& options) : config_(weights.config()) {
   kernels_ = &kernel_table(options.force_isa ? options.isa : selected_isa());
   set_threads(options.threads);
+  pin_threads_ = options.pin_threads;
   precision_ = options.precision;
   if (precision_ == Precision::bf16 && (kernels_->bf16 == nullptr || kernels_->bf16() == nullptr))
     throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
@@ -260,6 +262,8 @@ void Network::run_head(Head& head, const OrdinalBins& bins, HeadOutput& out) {
 }
 
 const FrameOutput& Network::run(const FrameInput& in) {
+  // The calling thread's pool with this network's pinning (every operator below takes it).
+  if (threads_ > 1) WorkerPool::for_this_thread(threads_, pin_threads_ ? ThreadPinning::distinct_cpus : ThreadPinning::none);
   std::size_t feature_offset = 0;
   timing_count_ = 0;
   auto since = std::chrono::steady_clock::now();

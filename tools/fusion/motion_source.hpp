@@ -25,6 +25,7 @@ struct RunOptions {
   std::string weights, sequence, out, precision = "f32", conv = "auto", decode = "soft", poses, laser_fallback, camera_fallback;
   int threads = 2;
   int layer = -1;
+  bool pin_threads = false;
   bool json = false;
 };
 

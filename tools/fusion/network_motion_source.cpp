@@ -24,7 +24,8 @@ class NetworkMotionSource final : public MotionSource {
     oc_.model_path = o.weights;
     oc_.laser_fallback_path = o.laser_fallback;
     oc_.camera_fallback_path = o.camera_fallback;
-    oc_.network = NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision), parse_conv_selection(o.conv)};
+    oc_.network = NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision), parse_conv_selection(o.conv),
+                                  o.pin_threads};
     oc_.decoding = o.decode == "soft" ? Decoding::soft : Decoding::hard;
     oc_.laser.layer = o.layer;
     fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();

@@ -72,6 +72,7 @@ nlohmann::json summary(const RunOptions& o, const MotionSource& source, const Ki
   j["camera_fallback"] = o.camera_fallback;
   j["precision"] = o.precision;
   j["conv"] = o.conv;
+  j["pin_threads"] = o.pin_threads;
   j["threads"] = o.threads;
   j["decode"] = o.decode;
   j["frames"] = seq.size();
@@ -159,6 +160,7 @@ void add_run_command(CLI::App& app, const CliContext& context) {
   cmd->add_option("--precision", opts->precision, "f32 or bf16")->check(CLI::IsMember({"f32", "bf16"}))->capture_default_str();
   cmd->add_option("--conv", opts->conv, "fp32 3x3 stride-1 layers: auto (Winograd where it pays), direct, winograd")
       ->check(CLI::IsMember({"auto", "direct", "winograd"}))->capture_default_str();
+  cmd->add_flag("--pin-threads", opts->pin_threads, "pin the engine's threads to distinct CPUs (NetworkOptions::pin_threads)");
   cmd->add_option("--decode", opts->decode, "ordinal decoding integrated into the poses")
       ->check(CLI::IsMember({"soft", "hard"}))->capture_default_str();
   cmd->add_option("--layer", opts->layer, "laser ring to use (-1: median elevation closest to 0)")->capture_default_str();

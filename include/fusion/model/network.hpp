@@ -56,6 +56,10 @@ struct NetworkOptions {
   Isa isa = Isa::sse2;
   Precision precision = Precision::f32;
   ConvSelection conv = ConvSelection::automatic;
+  // threads > 1: pin the calling thread and the workers to distinct CPUs (worker_pool.hpp), which
+  // keeps the frame multi-threaded beside a busy neighbour; changes the calling thread's affinity
+  // until its pool is destroyed (thread exit, or another thread count or pinning).
+  bool pin_threads = false;
 };
 
 // One frame's inputs; the sensors the model does not use may be left empty.
@@ -140,6 +144,7 @@ class Network {
   ModelConfig config_;
   const KernelTable* kernels_ = nullptr;
   int threads_ = 2;
+  bool pin_threads_ = false;
   Precision precision_ = Precision::f32;
 
   std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
