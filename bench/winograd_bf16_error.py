@@ -4,6 +4,8 @@
 # (inputs and weights rounded to bf16), on one 4x4 output tile, post-ReLU inputs and Kaiming weights,
 # as the largest error over the largest output; median of 20 draws per channel count.
 #   /usr/bin/python3 bench/winograd_bf16_error.py    (numpy only; prints one line per Cin)
+import numpy as np
+
 BT=np.array([[4,0,-5,0,1,0],[0,-4,-4,1,1,0],[0,4,-4,-1,1,0],[0,-2,-1,2,1,0],[0,2,-1,-2,1,0],[0,4,0,-5,0,1]],dtype=np.float64)
 G=np.array([[1/4,0,0],[-1/6,-1/6,-1/6],[-1/6,1/6,-1/6],[1/24,1/12,1/6],[1/24,-1/12,1/6],[0,0,1]])
 AT=np.array([[1,1,1,1,1,0],[0,1,-1,2,-2,0],[0,1,1,4,4,0],[0,1,-1,8,-8,1]],dtype=np.float64)
