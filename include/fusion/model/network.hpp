@@ -58,7 +58,8 @@ struct NetworkOptions {
   ConvSelection conv = ConvSelection::automatic;
   // threads > 1: pin the calling thread and the workers to distinct CPUs (worker_pool.hpp), which
   // keeps the frame multi-threaded beside a busy neighbour; changes the calling thread's affinity
-  // until its pool is destroyed (thread exit, or another thread count or pinning).
+  // until its pool is destroyed (thread exit, or another thread count or pinning). Networks run
+  // from one thread should agree on it: alternating them would rebuild the team every frame.
   bool pin_threads = false;
 };
 
