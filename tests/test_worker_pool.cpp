@@ -8,6 +8,8 @@
 #include <sched.h>
 
 #include <atomic>
+#include <cstdio>
+#include <cstdlib>
 #include <chrono>
 #include <thread>
 #include <vector>
@@ -47,6 +49,34 @@ TEST_CASE("worker pool: 20000 back-to-back jobs, each complete when run returns"
     pool.run(3 + job % 5, 4, body, &sum);
     REQUIRE(sum.load() == 3 + job % 5);
   }
+}
+
+// A worker that read the finished job's ticket must not claim a chunk against the next job's chunk
+// count while the caller is writing it (the race that once left the count past the total and the
+// caller waiting forever). Alternating chunk counts make the next job's count larger than the
+// finished one's; a watchdog turns a hang into a failure.
+TEST_CASE("worker pool: 300000 back-to-back jobs with alternating chunk counts never over-count") {
+  WorkerPool pool(2);
+  std::atomic<bool> finished{false};
+  std::thread watchdog([&] {
+    for (int i = 0; i < 600 && !finished.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (!finished.load()) {
+      std::fprintf(stderr, "worker pool: 300000 jobs did not finish in 60 s (a lost or over-counted chunk)\n");
+      std::abort();
+    }
+  });
+  std::atomic<std::size_t> sum{0};
+  auto body = [](void* ctx, std::size_t b, std::size_t e) { static_cast<std::atomic<std::size_t>*>(ctx)->fetch_add(e - b); };
+  std::size_t bad = 0;
+  for (std::size_t job = 0; job < 300000; ++job) {
+    const std::size_t chunks = job % 2 ? 16 : 2, total = 2 + job % 29;
+    sum.store(0);
+    pool.run(total, chunks, body, &sum);
+    bad += sum.load() != total;
+  }
+  finished.store(true);
+  watchdog.join();
+  CHECK(bad == 0);
 }
 
 TEST_CASE("worker pool: a stalled thread's unclaimed chunks are taken by the others") {

@@ -129,11 +129,12 @@ bool WorkerPool::run_chunks(std::uint32_t generation) noexcept {
     std::uint64_t t = ticket_.load(std::memory_order_acquire);
     for (;;) {
       if (std::uint32_t(t >> 32) != generation) return ran;  // another job now: not ours to claim
-      if ((t & 0xffffffffu) >= chunks_) return ran;           // every chunk is claimed
+      if ((t & 0xffffffffu) >= chunks_.load(std::memory_order_relaxed)) return ran;  // all claimed, or closed
       if (ticket_.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel, std::memory_order_acquire)) break;
     }
     const std::size_t c = std::size_t(t & 0xffffffffu);
-    const std::size_t total = total_, chunks = chunks_;
+    // Claimed: the job cannot change before this chunk is counted, so these are its values.
+    const std::size_t total = total_.load(std::memory_order_relaxed), chunks = chunks_.load(std::memory_order_relaxed);
     body_(ctx_, total * c / chunks, total * (c + 1) / chunks);
     ran = true;
     if (chunks_done_.fetch_add(1, std::memory_order_seq_cst) + 1 == std::uint32_t(chunks)) wake_waiters(chunks_done_, done_waiters_);
@@ -154,16 +155,20 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   if (total == 0) return;
   if (chunks > total) chunks = total;
   if (chunks < 1) chunks = 1;
-  if (chunks > 0xffffffffu) chunks = 0xffffffffu;  // the ticket's chunk field
+  if (chunks >= kClosed) chunks = kClosed - 1;  // the ticket's chunk field, below the closed mark
   if (threads_ <= 1 || chunks == 1) {
     body(ctx, 0, total);
     return;
   }
   const std::uint32_t generation = generation_.load(std::memory_order_relaxed) + 1;
+  // Close the previous job first: a worker that read its ticket (say, "all 2 chunks claimed") and
+  // then sees the new chunks_ (16) would otherwise claim a phantom chunk of the previous job with a
+  // compare-exchange against the unchanged ticket, and count it in this job.
+  ticket_.store((std::uint64_t(generation - 1) << 32) | kClosed, std::memory_order_seq_cst);
   body_ = body;
   ctx_ = ctx;
-  total_ = total;
-  chunks_ = chunks;
+  total_.store(total, std::memory_order_relaxed);
+  chunks_.store(chunks, std::memory_order_relaxed);
   chunks_done_.store(0, std::memory_order_relaxed);
   ticket_.store(std::uint64_t(generation) << 32, std::memory_order_release);
   generation_.store(generation, std::memory_order_seq_cst);

@@ -68,9 +68,14 @@ class WorkerPool {
   // The job. Written by the caller before it publishes `ticket_` (release); read by a worker only
   // after it claimed a chunk of that generation from `ticket_` (acquire), and never rewritten before
   // every chunk of it is done.
+  // Before it rewrites them, the caller closes the finished job's ticket (index kClosed), so that
+  // a worker holding that job's ticket can no longer claim a chunk against the new fields (its
+  // compare-exchange fails). total_ and chunks_ are atomic because a worker reads chunks_ to
+  // decide whether to try a claim.
+  static constexpr std::uint32_t kClosed = 0xffffffffu;  // above any chunk count (run clamps to kClosed - 1)
   Body body_ = nullptr;
   void* ctx_ = nullptr;
-  std::size_t total_ = 0, chunks_ = 0;
+  std::atomic<std::size_t> total_{0}, chunks_{0};
   std::atomic<std::uint64_t> ticket_{0};        // generation << 32 | next chunk to claim
   std::atomic<std::uint32_t> generation_{0};    // what idle workers wait on (a futex word)
   std::atomic<std::uint32_t> chunks_done_{0};   // what the caller waits on (a futex word)
