@@ -12,7 +12,7 @@ import argparse
 import math
 import sys
 
-from fusionpy import errors
+from fusionpy import errors, kitti_poses
 
 
 def fail(msg: str) -> None:
@@ -21,24 +21,8 @@ def fail(msg: str) -> None:
 
 def read_positions(path: str):
     """The lines of a KITTI poses file and their positions (x, y, z) = entries 3, 7, 11."""
-    try:
-        with open(path) as fh:
-            lines = [ln for ln in fh.read().splitlines() if ln.strip()]
-    except OSError as e:
-        fail(f"{path}: cannot read: {e.strerror}")
-    positions = []
-    for i, ln in enumerate(lines, 1):
-        fields = ln.split()
-        if len(fields) != 12:
-            fail(f"{path}: line {i}: expected 12 numbers (a 3x4 pose), found {len(fields)} fields")
-        try:
-            v = [float(f) for f in fields]
-        except ValueError:
-            fail(f"{path}: line {i}: expected 12 numbers, found {ln.strip()[:60]!r}")
-        if not all(math.isfinite(x) for x in v):
-            fail(f"{path}: line {i}: expected finite numbers, found {ln.strip()[:60]!r}")
-        positions.append((v[3], v[7], v[11]))
-    return lines, positions
+    lines, poses = kitti_poses.read_poses("drive_window", path)
+    return lines, [(v[3], v[7], v[11]) for v in poses]
 
 
 def best_window(positions, frames: int, fast: float) -> int:

@@ -14,17 +14,25 @@
 #              frames (seeds 4600 + d) cut from 2500-frame procedural drives where they have the most
 #              frames above 1.85 m/frame (tools/drive_window.py): the highway stretches (30-90 s)
 #              that the trajectories lack, 71 % of 01's frames, in a world built around the window;
+#   mirrored   the turn-balanced complement of laser and camera (tools/mirror_trajectory.py: each
+#              trajectory's left-right mirror image, driven in a right-hand-traffic world of its own,
+#              the laser sweeping clockwise as before): mirrored-laser-NN-wW, the whole of each
+#              mirrored training trajectory in FUSION_LASER_WORLDS worlds (seeds 6000 + 100 w + NN),
+#              and mirrored-camera-NN-sK / mirrored-camera-long-D, the mirror images of the camera
+#              segments and long windows above (seeds 6500 + 10 k + NN, 6600 + D; the camera part's
+#              poses files first). What train_shipped.sh's stage 3 trains on, with --mirror off;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive;
 #   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN) that no
 #              training or tuning touches: full-size images, 16 rings, as a user's recording.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
-#   FUSION_DATA_PARTS   which parts (default "laser camera val test"; "test" alone reproduces the
+#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored val test"; "test" alone reproduces the
 #                       README's table with the shipped weights)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches
-#   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D, val-NN, val-drive,
+#   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D,
+#          mirrored-laser-NN-wW, mirrored-camera-NN-sK, mirrored-camera-long-D, val-NN, val-drive,
 #          test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -35,7 +43,7 @@ trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before 
 root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
-parts=${FUSION_DATA_PARTS:-laser camera val test}
+parts=${FUSION_DATA_PARTS:-laser camera mirrored val test}
 laser_worlds=${FUSION_LASER_WORLDS:-4}
 drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}
@@ -106,6 +114,30 @@ for part in $parts; do
                 fi
                 one "camera-long-$d" 61 "$((4600 + d))" "$seg" network 1
             done ;;
+        mirrored)
+            for s in "${train_seqs[@]}"; do
+                src="$root/poses_in/mirrored-$s.txt"
+                [[ -f "$src" ]] || { /usr/bin/python3 tools/mirror_trajectory.py "$(trajectory "$s")" > "$src.tmp"; mv "$src.tmp" "$src"; }
+                for ((w = 0; w < laser_worlds; w++)); do
+                    one "mirrored-laser-$s-w$w" "$s" "$((6000 + 100 * w + 10#$s))" "$src" none 1
+                done
+            done
+            for s in "${train_seqs[@]}"; do
+                for ((k = 0; k < segments; k++)); do
+                    seg="$root/poses_in/camera-$s-s$k.txt"
+                    [[ -f "$seg" ]] || { echo "$0: $seg: expected the camera part's segment (run the camera part first), found nothing" >&2; exit 1; }
+                    mirrored="$root/poses_in/mirrored-camera-$s-s$k.txt"
+                    [[ -f "$mirrored" ]] || { /usr/bin/python3 tools/mirror_trajectory.py "$seg" > "$mirrored.tmp"; mv "$mirrored.tmp" "$mirrored"; }
+                    one "mirrored-camera-$s-s$k" "$s" "$((6500 + 10 * k + 10#$s))" "$mirrored" network 1
+                done
+            done
+            for ((d = 0; d < camera_long_drives; d++)); do
+                seg="$root/poses_in/camera-long-$d.txt"
+                [[ -f "$seg" ]] || { echo "$0: $seg: expected the camera part's window (run the camera part first), found nothing" >&2; exit 1; }
+                mirrored="$root/poses_in/mirrored-camera-long-$d.txt"
+                [[ -f "$mirrored" ]] || { /usr/bin/python3 tools/mirror_trajectory.py "$seg" > "$mirrored.tmp"; mv "$mirrored.tmp" "$mirrored"; }
+                one "mirrored-camera-long-$d" 61 "$((6600 + d))" "$mirrored" network 1
+            done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done
             one "val-drive" 70 5100 "--frames=1000" network 1 ;;
@@ -115,7 +147,7 @@ for part in $parts; do
                     one "test-$s-w$w" "$s" "$((7000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
                 done
             done ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, val or test, found '$part'" >&2; exit 2 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, val or test, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"

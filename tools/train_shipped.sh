@@ -20,6 +20,16 @@
 #            few worlds, and the laser branch must not forget the laser caches' many; epochs of
 #            3000 pairs, validated on 800 evenly spaced validation pairs (the camera forward pass
 #            sets the cost: ~20 pairs/s here);
+#   stage 3: turn balance from mirrored trajectories instead of mirrored pairs (train.py --mirror off):
+#            CNN-Laser and CNN-Cam warm-started from stages 1c and 1b on their caches plus the
+#            mirrored-* caches of tools/make_kitti_split.sh (each training trajectory's mirror image,
+#            driven on the right in a world of its own), FUSION_BALANCED_LASER_EPOCHS (20) and
+#            FUSION_BALANCED_CAMERA_EPOCHS (6) epochs at FUSION_BALANCED_LR (5e-4), at the same time
+#            on one torch thread each; then the fusion heads as in stage 2, on both camera sets,
+#            from the two balanced models. A mirrored pair drives on the left and sweeps its laser
+#            the other way, which no recording does; a mirrored trajectory does neither
+#            (tools/mirror_trajectory.py says why). FUSION_BALANCED=off skips the stage and exports
+#            stages 1b, 1c and 2 as before;
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
 #            the first world along 07 (inputs only: the golden test checks the engine against PyTorch).
 # Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
@@ -34,6 +44,8 @@
 #   FUSION_CAMERA_WARM_EPOCHS (8) FUSION_CAMERA_WARM_LR (5e-4) FUSION_LASER_WARM_EPOCHS (20)
 #   FUSION_LASER_WARM_LR (5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_WARM_MIRROR (on; off: stages 1b, 1c and 2 train without mirrored pairs — train.py --mirror)
+#   FUSION_BALANCED (on) FUSION_BALANCED_LASER_EPOCHS (20) FUSION_BALANCED_CAMERA_EPOCHS (6)
+#   FUSION_BALANCED_LR (5e-4)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -105,10 +117,31 @@ stage fusion "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --ep
     "${warm_mirror[@]}"
 echo "stage 2 (fusion): $(( $(date +%s) - start )) s in all"
 
+declare -A shipped=([fusion]=fusion [laser]=laser_warm [camera]=camera_warm)
+if [[ ${FUSION_BALANCED:-on} == on ]]; then
+    laser_balanced="$laser_train $(caches 'mirrored-laser-*')"
+    camera_balanced="$camera_train $(caches 'mirrored-camera-*')"
+    balanced=(--lr "${FUSION_BALANCED_LR:-5e-4}" --mirror off)
+    warm=()
+    [[ -f "$runs/laser_balanced/last.pt" ]] || warm=(--warm-start "$runs/laser_warm/best.pt")
+    stage laser_balanced "${FUSION_BALANCED_LASER_EPOCHS:-20}" 1 --train $laser_balanced "${balanced[@]}" "${warm[@]}" &
+    laser_pid=$!
+    warm=()
+    [[ -f "$runs/camera_balanced/last.pt" ]] || warm=(--warm-start "$runs/camera_warm/best.pt")
+    stage camera_balanced "${FUSION_BALANCED_CAMERA_EPOCHS:-6}" 1 --train $camera_balanced "${balanced[@]}" "${warm[@]}" &
+    camera_pid=$!
+    wait $laser_pid
+    wait $camera_pid
+    echo "stage 3 (laser, camera, turn-balanced): $(( $(date +%s) - start )) s"
+    stage fusion_balanced "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_balanced --lr 3e-4 --epoch-pairs 3000 \
+        --max-val-pairs 800 --init-from "$runs/laser_balanced/best.pt" "$runs/camera_balanced/best.pt" \
+        --heads-from laser --freeze-branches --mirror off
+    echo "stage 3 (fusion, turn-balanced): $(( $(date +%s) - start )) s in all"
+    shipped=([fusion]=fusion_balanced [laser]=laser_balanced [camera]=camera_balanced)
+fi
+
 for kind in fusion laser camera; do
-    run_dir=$kind
-    [[ $kind == camera ]] && run_dir=camera_warm
-    [[ $kind == laser ]] && run_dir=laser_warm
+    run_dir=${shipped[$kind]}
     $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 \
         --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
 done
