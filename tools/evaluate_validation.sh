@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Model selection by drift: the models of a weights folder on the validation worlds of
+# tools/make_kitti_split.sh (val-04, val-06, val-drive: trajectories and worlds that are neither
+# training nor test), scored by `fusion eval` like the test table, with the signed heading and
+# distance biases that integration turns into drift (tools/validation_table.py). The test sequences
+# are never read here: this is what decides between two candidate weight sets before the test runs.
+#   OUT/<model>/<name>/   `fusion run` outputs      OUT/eval_<model>.json   `fusion eval --json`
+# Usage: tools/evaluate_validation.sh WEIGHTS_DIR DATA_ROOT OUT
+#   WEIGHTS_DIR holds fusion-v1-{fusion,laser,camera}.fwt (train_shipped.sh writes them to RUNS_DIR)
+set -euo pipefail
+if [[ $# -ne 3 ]]; then
+    echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. /work/runs/ship3 /work/data /work/val_eval)" >&2
+    exit 2
+fi
+w=$(realpath -m -- "$1")       # paths are the caller's, resolved before the cd below
+data=$(realpath -m -- "$2")
+out=$(realpath -m -- "$3")
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+fusion=${FUSION_BIN:-build/tools/fusion}
+models=(${FUSION_VAL_MODELS:-fusion laser camera icp})
+names=(val-04 val-06 val-drive)
+mkdir -p "$out"
+for m in "${models[@]}"; do
+    pairs=()
+    for name in "${names[@]}"; do
+        seq=$(echo "$data/sim/$name/sequences/"*)
+        [[ -d "$seq" ]] || { echo "$0: $data/sim/$name/sequences: expected a validation sequence of tools/make_kitti_split.sh, found nothing" >&2; exit 1; }
+        run="$out/$m/$name"
+        mkdir -p "$out/$m"
+        case $m in
+            fusion)       "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" \
+                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+            laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
+            icp)          "$fusion" run icp "$seq" --out "$run" ;;
+            *) echo "$0: FUSION_VAL_MODELS: expected fusion, laser, camera or icp, found '$m'" >&2; exit 2 ;;
+        esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
+        pairs+=("$data/sim/$name/poses/$(basename "$seq").txt" "$run/poses.txt")
+    done
+    "$fusion" eval "${pairs[@]}" --json > "$out/eval_$m.json"
+done
+/usr/bin/python3 tools/validation_table.py "$out" "${models[@]}" | tee "$out/validation.md"

@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""The validation table of tools/evaluate_validation.sh (markdown): per model and validation
+sequence, the KITTI drift (official t_rel, r_rel), the per-frame σ_r and σ_t, and the signed biases
+that integration turns into drift, from each run's frames.csv:
+  heading bias        mean (estimated - true) Δθ over all frames, millidegrees a frame;
+  straight bias       the same over straight moving frames (|true Δθ| < 0.11°, true Δd > 0.3 m);
+  rotation scale      least-squares slope of estimated against true Δθ (1: no shrinkage);
+  distance scale      Σ estimated Δd / Σ true Δd.
+
+    validation_table.py OUT MODEL [MODEL ...]   reads OUT/eval_<MODEL>.json, OUT/<MODEL>/<name>/frames.csv
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+from fusionpy import errors
+
+STRAIGHT_DEG, MOVING_M = 0.11, 0.3
+
+
+def fail(msg: str) -> None:
+    errors.fail("validation_table.py", msg, status=2)
+
+
+def load_json(path: str) -> dict:
+    if not os.path.isfile(path):
+        fail(f"{path}: expected a JSON file of tools/evaluate_validation.sh, found nothing")
+    with open(path) as fh:
+        try:
+            return json.load(fh)
+        except json.JSONDecodeError as e:
+            fail(f"{path}: expected JSON, found a parse error at line {e.lineno}: {e.msg}")
+
+
+def biases(path: str) -> dict:
+    """Signed biases of one run's frames.csv (soft decoding, the one the trajectory integrates)."""
+    if not os.path.isfile(path):
+        fail(f"{path}: expected the frames.csv of `fusion run`, found nothing")
+    need = ("delta_theta_soft", "delta_theta_gt", "delta_d_soft", "delta_d_gt")
+    with open(path) as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in need if c not in (reader.fieldnames or [])]
+        if missing:
+            fail(f"{path}: expected the columns {', '.join(need)}, found no {', '.join(missing)}")
+        rows = [[float(r[c]) for c in need] for r in reader]
+    if not rows:
+        fail(f"{path}: expected at least one frame, found none")
+    est, gt = [math.degrees(r[0]) for r in rows], [math.degrees(r[1]) for r in rows]
+    err = [e - g for e, g in zip(est, gt)]
+    straight = [x for x, g, r in zip(err, gt, rows) if abs(g) < STRAIGHT_DEG and r[3] > MOVING_M]
+    mg, me = sum(gt) / len(gt), sum(est) / len(est)
+    var = sum((g - mg) ** 2 for g in gt)
+    slope = sum((g - mg) * (e - me) for g, e in zip(gt, est)) / var if var > 0 else float("nan")
+    dist = sum(r[3] for r in rows)
+    return {"heading": 1000 * sum(err) / len(err),
+            "straight": 1000 * sum(straight) / len(straight) if straight else float("nan"),
+            "slope": slope, "scale": sum(r[2] for r in rows) / dist if dist > 0 else float("nan")}
+
+
+def main() -> None:
+    if len(sys.argv) < 3:
+        fail("usage: validation_table.py OUT MODEL [MODEL ...]")
+    out, models = sys.argv[1], sys.argv[2:]
+    print("| model | sequence | t_rel % | r_rel °/100 m | σ_r ° | σ_t m | heading bias m° | straight bias m° | rotation scale | distance scale |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for m in models:
+        ev = load_json(os.path.join(out, f"eval_{m}.json"))
+        for seq in ev["sequences"]:
+            name = os.path.basename(os.path.dirname(seq["estimate"]))
+            b = biases(os.path.join(out, m, name, "frames.csv"))
+            o = seq["official"]
+            print(f"| {m} | {name} | {o['t_rel_percent']:.2f} | {o['r_rel_deg_per_100m']:.2f} | {seq['sigma_r_deg']:.4f} | "
+                  f"{seq['sigma_t_m']:.4f} | {b['heading']:+.1f} | {b['straight']:+.1f} | {b['slope']:.4f} | {b['scale']:.4f} |")
+        p = ev["pooled"]
+        print(f"| {m} | pooled | {p['official']['t_rel_percent']:.2f} | {p['official']['r_rel_deg_per_100m']:.2f} | "
+              f"{p['sigma_r_deg']:.4f} | {p['sigma_t_m']:.4f} | | | | |")
+
+
+if __name__ == "__main__":
+    main()
