@@ -4,7 +4,11 @@ against training time, one line per run; with --volume, the last epoch's σ of e
 many pairs as the first one (equal compute) against the number of distinct training pairs it could
 draw from (its --max-pairs, else its whole set).
 
-    /usr/bin/python3 tools/plot_learning_curves.py --out FIG.png [--volume] [--title T] LABEL=RUN_DIR ...
+    /usr/bin/python3 tools/plot_learning_curves.py --out FIG.png [--volume] [--title T] LABEL=RUN_DIR[,RUN_DIR...] ...
+
+Several RUN_DIRs after one LABEL are a chain of warm starts (train.py --warm-start, each from the one
+before): one line, each run's pairs and minutes counted after all those of the runs before it (the
+compute spent, every epoch included).
 
 RUN_DIR holds train_log.jsonl (one JSON object per epoch: pairs_seen, elapsed_seconds, sigma_t_soft_m,
 sigma_r_soft_deg, ...) and last.pt (whose "run" gives the data volume). Prints each run's last and
@@ -72,8 +76,14 @@ def main() -> None:
     for spec in args.runs:
         if "=" not in spec:
             fail(f"{spec}: expected LABEL=RUN_DIR")
-        label, d = spec.split("=", 1)
-        runs.append((label, d, read_log(d)))
+        label, dirs = spec.split("=", 1)
+        rows, pairs, seconds = [], 0, 0.0
+        for d in dirs.split(","):
+            part = read_log(d)
+            rows += [dict(r, pairs_seen=r["pairs_seen"] + pairs, elapsed_seconds=r["elapsed_seconds"] + seconds)
+                     for r in part]
+            pairs, seconds = rows[-1]["pairs_seen"], rows[-1]["elapsed_seconds"]
+        runs.append((label, dirs.split(",")[-1], rows))
 
     cols = 3 if args.volume else 2
     fig, axes = plt.subplots(2, cols, figsize=(5 * cols, 7), squeeze=False)
