@@ -18,6 +18,8 @@
 #              trajectory's left-right mirror image, driven in a right-hand-traffic world of its own,
 #              the laser sweeping clockwise as before): mirrored-laser-NN-wW, the whole of each
 #              mirrored training trajectory in FUSION_LASER_WORLDS worlds (seeds 6000 + 100 w + NN),
+#              mirrored-laser-drive-D, the laser part's procedural drives mirrored (seeds 6700 + D:
+#              the six drives turn 618° more to the left than to the right in all),
 #              and mirrored-camera-NN-sK / mirrored-camera-long-D, the mirror images of the camera
 #              segments and long windows above (seeds 6500 + 10 k + NN, 6600 + D; the camera part's
 #              poses files first). What train_shipped.sh's stage 3 trains on, with --mirror off;
@@ -32,7 +34,7 @@
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches
 #   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D,
-#          mirrored-laser-NN-wW, mirrored-camera-NN-sK, mirrored-camera-long-D, val-NN, val-drive,
+#          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D, val-NN, val-drive,
 #          test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -121,6 +123,13 @@ for part in $parts; do
                 for ((w = 0; w < laser_worlds; w++)); do
                     one "mirrored-laser-$s-w$w" "$s" "$((6000 + 100 * w + 10#$s))" "$src" none 1
                 done
+            done
+            for ((d = 0; d < drives; d++)); do   # the procedural drives turn more one way than the other
+                src="$root/sim/laser-drive-$d/poses/50.txt"
+                [[ -f "$src" ]] || { echo "$0: $src: expected the laser part's drive (run the laser part first), found nothing" >&2; exit 1; }
+                mirrored="$root/poses_in/mirrored-laser-drive-$d.txt"
+                [[ -f "$mirrored" ]] || { /usr/bin/python3 tools/mirror_trajectory.py "$src" > "$mirrored.tmp"; mv "$mirrored.tmp" "$mirrored"; }
+                one "mirrored-laser-drive-$d" 50 "$((6700 + d))" "$mirrored" none 1
             done
             for s in "${train_seqs[@]}"; do
                 for ((k = 0; k < segments; k++)); do
