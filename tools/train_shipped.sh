@@ -23,10 +23,12 @@
 #   stage 3: turn balance from mirrored trajectories instead of mirrored pairs (train.py --mirror off):
 #            CNN-Laser and CNN-Cam warm-started from stages 1c and 1b on their caches plus the
 #            mirrored-* caches of tools/make_kitti_split.sh (each training trajectory's mirror image,
-#            driven on the right in a world of its own), FUSION_BALANCED_LASER_EPOCHS (20) and
+#            driven on the right in a world of its own), FUSION_BALANCED_LASER_EPOCHS (30) and
 #            FUSION_BALANCED_CAMERA_EPOCHS (6) epochs at FUSION_BALANCED_LR (5e-4), at the same time
 #            on one torch thread each; then the fusion heads as in stage 2, on both camera sets,
-#            from the two balanced models. A mirrored pair drives on the left and sweeps its laser
+#            from the two balanced models (fusion_balanced) and from the balanced laser with stage
+#            1b's camera (fusion_balanced_laser). Which of them ship was chosen on validation (the
+#            comment at the export below). A mirrored pair drives on the left and sweeps its laser
 #            the other way, which no recording does; a mirrored trajectory does neither
 #            (tools/mirror_trajectory.py says why). FUSION_BALANCED=off skips the stage and exports
 #            stages 1b, 1c and 2 as before;
@@ -44,7 +46,7 @@
 #   FUSION_CAMERA_WARM_EPOCHS (8) FUSION_CAMERA_WARM_LR (5e-4) FUSION_LASER_WARM_EPOCHS (20)
 #   FUSION_LASER_WARM_LR (5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_WARM_MIRROR (on; off: stages 1b, 1c and 2 train without mirrored pairs — train.py --mirror)
-#   FUSION_BALANCED (on) FUSION_BALANCED_LASER_EPOCHS (20) FUSION_BALANCED_CAMERA_EPOCHS (6)
+#   FUSION_BALANCED (on) FUSION_BALANCED_LASER_EPOCHS (30) FUSION_BALANCED_CAMERA_EPOCHS (6)
 #   FUSION_BALANCED_LR (5e-4)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
@@ -82,7 +84,7 @@ stage() {  # name epochs threads extra...   (the kind is the name up to a "_": c
     local resume=()
     [[ -f "$out/last.pt" ]] && resume=(--resume)
     $py tools/train.py --kind "${name%%_*}" --epochs "$epochs" --threads "$threads" --out "$out" "${resume[@]}" \
-        "${common[@]}" "$@" > "$runs/$name.log" 2>&1
+        "${common[@]}" "$@" >> "$runs/$name.log" 2>&1   # appended: a resumed stage keeps the log of the runs before
 }
 
 start=$(date +%s)
@@ -124,7 +126,7 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
     balanced=(--lr "${FUSION_BALANCED_LR:-5e-4}" --mirror off)
     warm=()
     [[ -f "$runs/laser_balanced/last.pt" ]] || warm=(--warm-start "$runs/laser_warm/best.pt")
-    stage laser_balanced "${FUSION_BALANCED_LASER_EPOCHS:-20}" 1 --train $laser_balanced "${balanced[@]}" "${warm[@]}" &
+    stage laser_balanced "${FUSION_BALANCED_LASER_EPOCHS:-30}" 1 --train $laser_balanced "${balanced[@]}" "${warm[@]}" &
     laser_pid=$!
     warm=()
     [[ -f "$runs/camera_balanced/last.pt" ]] || warm=(--warm-start "$runs/camera_warm/best.pt")
@@ -136,8 +138,15 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
     stage fusion_balanced "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_balanced --lr 3e-4 --epoch-pairs 3000 \
         --max-val-pairs 800 --init-from "$runs/laser_balanced/best.pt" "$runs/camera_balanced/best.pt" \
         --heads-from laser --freeze-branches --mirror off
+    stage fusion_balanced_laser "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_balanced --lr 3e-4 --epoch-pairs 3000 \
+        --max-val-pairs 800 --init-from "$runs/laser_balanced/best.pt" "$runs/camera_warm/best.pt" \
+        --heads-from laser --freeze-branches --mirror off
     echo "stage 3 (fusion, turn-balanced): $(( $(date +%s) - start )) s in all"
-    shipped=([fusion]=fusion_balanced [laser]=laser_balanced [camera]=camera_balanced)
+    # Chosen on the validation worlds (tools/evaluate_validation.sh, pooled t_rel over val-04, val-06,
+    # val-drive; README "Results"): the balanced laser (4.95 % against stage 1c's 5.29); stage 2's
+    # fusion (5.07 % against 6.98 for fusion_balanced and 6.05 for fusion_balanced_laser, though both
+    # are better per frame); stage 1b's camera (13.94 % against 21.91).
+    shipped=([fusion]=fusion [laser]=laser_balanced [camera]=camera_warm)
 fi
 
 for kind in fusion laser camera; do
