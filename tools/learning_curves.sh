@@ -2,7 +2,8 @@
 # The README's learning curves (docs/images/learning_curves_laser.png): CNN-Laser's validation σ_t and
 # σ_r against training pairs seen, against training time, and against data volume.
 #   volume: the recipe (tools/train.py defaults) on random subsets of FUSION_CURVE_SUBSETS distinct
-#           training pairs of the laser caches, each for the same compute (FUSION_CURVE_EPOCHS epochs
+#           training pairs of stage 1's laser caches (worlds 0 and 1 and the drives, as in
+#           tools/train_shipped.sh), each for the same compute (FUSION_CURVE_EPOCHS epochs
 #           of 8000 pairs), beside the same run on all of them;
 #   time:   the shipped laser run of tools/train_shipped.sh (RUNS_DIR/laser), when it exists, and the
 #           chain of its warm starts (stage 1c: laser_warm, stage 3: laser_balanced) as one line.
@@ -28,8 +29,9 @@ run() {  # NAME MAX_PAIRS (0 = all)
     local out="$runs/curves/$1" resume=()
     [[ -f "$out/last.pt" ]] && resume=(--resume)
     /usr/bin/python3 tools/train.py --kind laser --config quarter-camera --epochs "$epochs" --threads 1 \
-        --out "$out" "${resume[@]}" --train "$data"/cache/laser-* --val "$data"/cache/val-* --seed 0 \
-        --augment --epoch-pairs 8000 --max-pairs "$2" > "$runs/curves/$1.log" 2>&1
+        --out "$out" "${resume[@]}" --train "$data"/cache/laser-[0-9][0-9]-w[01] "$data"/cache/laser-drive-* --val "$data"/cache/val-* --seed 0 \
+        --augment --epoch-pairs 8000 --max-pairs "$2" >> "$runs/curves/$1.log" 2>&1 ||
+        { echo "$0: the run $1 failed; the end of $runs/curves/$1.log:" >&2; tail -n 3 "$runs/curves/$1.log" >&2; return 1; }
 }
 
 pids=()
