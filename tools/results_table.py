@@ -9,11 +9,10 @@ Rows per test sequence (01, 07, 10, then pooled over the three): each model, the
 ground truth, and the paper's figures (spec §9; real KITTI, for scale only). Every figure is the mean
 over the test worlds with its spread (min-max) when there are several: "2.41 (2.10-2.72)". Columns:
 official t_rel / r_rel, planar t_rel, σ_r, σ_t, and the median push latency of `fusion run`."""
-import json
 import os
 import sys
 
-from fusionpy import errors
+from fusionpy import errors, json_file
 
 LABELS = {"fusion": "CNN-Fusion (shipped)", "fusion_bf16": "CNN-Fusion, bf16", "laser": "CNN-Laser (shipped)",
           "camera": "CNN-Cam (shipped)", "icp": "ICP baseline (point-to-line)"}
@@ -29,13 +28,7 @@ def fail(msg: str) -> None:
 
 
 def load(path: str) -> dict:
-    if not os.path.isfile(path):
-        fail(f"{path}: expected a JSON file of tools/evaluate_shipped.sh, found nothing")
-    with open(path) as fh:
-        try:
-            return json.load(fh)
-        except json.JSONDecodeError as e:
-            fail(f"{path}: expected JSON, found a parse error at line {e.lineno}: {e.msg}")
+    return json_file.load("results_table.py", path, "tools/evaluate_shipped.sh", status=2)
 
 
 def seq_name(entry: dict) -> str:

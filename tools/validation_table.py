@@ -10,12 +10,11 @@ that integration turns into drift, from each run's frames.csv:
     validation_table.py OUT MODEL [MODEL ...]   reads OUT/eval_<MODEL>.json, OUT/<MODEL>/<name>/frames.csv
 """
 import csv
-import json
 import math
 import os
 import sys
 
-from fusionpy import errors
+from fusionpy import errors, json_file
 
 STRAIGHT_DEG, MOVING_M = 0.11, 0.3
 
@@ -25,13 +24,7 @@ def fail(msg: str) -> None:
 
 
 def load_json(path: str) -> dict:
-    if not os.path.isfile(path):
-        fail(f"{path}: expected a JSON file of tools/evaluate_validation.sh, found nothing")
-    with open(path) as fh:
-        try:
-            return json.load(fh)
-        except json.JSONDecodeError as e:
-            fail(f"{path}: expected JSON, found a parse error at line {e.lineno}: {e.msg}")
+    return json_file.load("validation_table.py", path, "tools/evaluate_validation.sh", status=2)
 
 
 def biases(path: str) -> dict:

@@ -1,0 +1,19 @@
+"""Reading the JSON files one tool writes for another (`fusion eval --json`, `fusion run`'s
+summary.json): a missing file or a parse error stops the reading tool with a message that names
+the file and the tool expected to have written it, never a traceback.
+"""
+import json
+import os
+
+from fusionpy import errors
+
+
+def load(tool: str, path: str, writer: str, status: int = 1) -> dict:
+    """The JSON object in `path`, which `writer` should have written; else `tool` stops (status)."""
+    if not os.path.isfile(path):
+        errors.fail(tool, f"{path}: expected a JSON file of {writer}, found nothing", status)
+    with open(path) as fh:
+        try:
+            return json.load(fh)
+        except json.JSONDecodeError as e:
+            errors.fail(tool, f"{path}: expected JSON, found a parse error at line {e.lineno}: {e.msg}", status)
