@@ -23,18 +23,26 @@
 #              and mirrored-camera-NN-sK / mirrored-camera-long-D, the mirror images of the camera
 #              segments and long windows above (seeds 6500 + 10 k + NN, 6600 + D; the camera part's
 #              poses files first). What train_shipped.sh's stage 3 trains on, with --mirror off;
+#   turns      sharp turns, the rare end of the rotation labels (every model read turns over 1°/frame
+#              4-5 % short): procedural drives of fusion sim's `turns` style (short city blocks that
+#              nearly all end in a turn, a U-turn or a tight corner: 28 % of the frames over 1°/frame,
+#              11 % over 3°, against 7 % and 2.4 % for the laser part's drives). turns-laser-D:
+#              FUSION_TURN_DRIVES (12) drives of FUSION_DRIVE_FRAMES, laser only (seeds 3100 + D);
+#              turns-camera-D: FUSION_TURN_CAMERA_DRIVES (6) drives of FUSION_TURN_CAMERA_FRAMES (500),
+#              images at network size (seeds 4700 + D). What train_shipped.sh's stage 4 adds;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive;
 #   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN) that no
 #              training or tuning touches: full-size images, 16 rings, as a user's recording.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
-#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored val test"; "test" alone reproduces the
+#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns val test"; "test" alone reproduces the
 #                       README's table with the shipped weights)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches
 #   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D,
-#          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D, val-NN, val-drive,
+#          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D,
+#          turns-laser-D, turns-camera-D, val-NN, val-drive,
 #          test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -45,7 +53,7 @@ trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before 
 root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
-parts=${FUSION_DATA_PARTS:-laser camera mirrored val test}
+parts=${FUSION_DATA_PARTS:-laser camera mirrored turns val test}
 laser_worlds=${FUSION_LASER_WORLDS:-4}
 drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}
@@ -53,18 +61,26 @@ segments=${FUSION_CAMERA_SEGMENTS:-2}
 segment_frames=${FUSION_SEGMENT_FRAMES:-250}
 camera_long_drives=${FUSION_CAMERA_LONG_DRIVES:-6}
 camera_long_frames=${FUSION_CAMERA_LONG_FRAMES:-750}
+turn_drives=${FUSION_TURN_DRIVES:-12}
+turn_camera_drives=${FUSION_TURN_CAMERA_DRIVES:-6}
+turn_camera_frames=${FUSION_TURN_CAMERA_FRAMES:-500}
 test_worlds=${FUSION_TEST_WORLDS:-2}
 threads=${FUSION_SIM_THREADS:-2}
 train_seqs=(00 02 03 05 08 09)
 mkdir -p "$root/poses_in" "$root/sim" "$root/cache"
 
-# one NAME SEQ SEED POSES_FILE|--frames=N CAMERA RINGS: simulate and prep, unless its cache exists.
+# one NAME SEQ SEED POSES_FILE|--frames=N|--turns=N CAMERA RINGS: simulate and prep, unless its cache
+# exists (--frames: a procedural drive of N frames, --turns: one of the turns style).
 one() {
     local name=$1 seq=$2 seed=$3 drive=$4 camera=$5 rings=$6
     [[ -f "$root/cache/$name/meta.json" ]] && return 0
     local start traj=()
     start=$(date +%s)
-    if [[ $drive == --frames=* ]]; then traj=(--frames "${drive#--frames=}"); else traj=(--poses "$drive"); fi
+    case $drive in
+        --frames=*) traj=(--frames "${drive#--frames=}") ;;
+        --turns=*)  traj=(--frames "${drive#--turns=}" --drive turns) ;;
+        *)          traj=(--poses "$drive") ;;
+    esac
     rm -rf "$root/sim/$name"
     "$fusion" sim --out "$root/sim/$name" --sequence "$((10#$seq))" --seed "$seed" "${traj[@]}" \
         --rings "$rings" --camera "$camera" --noise 0 --threads "$threads" --quiet > /dev/null
@@ -147,6 +163,13 @@ for part in $parts; do
                 [[ -f "$mirrored" ]] || { /usr/bin/python3 tools/mirror_trajectory.py "$seg" > "$mirrored.tmp"; mv "$mirrored.tmp" "$mirrored"; }
                 one "mirrored-camera-long-$d" 61 "$((6600 + d))" "$mirrored" network 1
             done ;;
+        turns)
+            for ((d = 0; d < turn_drives; d++)); do
+                one "turns-laser-$d" 52 "$((3100 + d))" "--turns=$drive_frames" none 1
+            done
+            for ((d = 0; d < turn_camera_drives; d++)); do
+                one "turns-camera-$d" 62 "$((4700 + d))" "--turns=$turn_camera_frames" network 1
+            done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done
             one "val-drive" 70 5100 "--frames=1000" network 1 ;;
@@ -156,7 +179,7 @@ for part in $parts; do
                     one "test-$s-w$w" "$s" "$((7000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
                 done
             done ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, val or test, found '$part'" >&2; exit 2 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, val or test, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"

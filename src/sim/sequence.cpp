@@ -115,6 +115,8 @@ void validate_options(const SimOptions& o) {
   if (o.sequence < 0 || o.sequence > 99) bad("--sequence: expected 0..99, got " + std::to_string(o.sequence));
   if (o.poses_file.empty() && o.frames == 0) bad("give --frames N (procedural trajectory) or --poses FILE");
   if (!o.poses_file.empty() && o.frames != 0) bad("--frames and --poses are exclusive: the poses file sets the frame count");
+  if (!o.poses_file.empty() && o.drive != DriveStyle::mixed)
+    bad("--drive " + std::string(drive_style_name(o.drive)) + ": applies to a procedural trajectory (--frames), not to --poses");
   if (o.frames > 100000) bad("--frames: at most 100000, got " + std::to_string(o.frames));
   if (o.rings < 1 || o.rings > 64) bad("--rings: expected 1..64, got " + std::to_string(o.rings));
   if (o.threads < 1 || o.threads > 256) bad("--threads: expected 1..256, got " + std::to_string(o.threads));
@@ -129,7 +131,7 @@ SimReport generate_sequence(const SimOptions& o, const std::function<void(const 
   SimReport rep;
   rep.threads = o.threads;
   const auto t0 = Clock::now();
-  const Trajectory traj = o.poses_file.empty() ? procedural_trajectory(o.frames, o.seed) : load_kitti_poses(o.poses_file);
+  const Trajectory traj = o.poses_file.empty() ? procedural_trajectory(o.frames, o.seed, o.drive) : load_kitti_poses(o.poses_file);
   rep.frames_total = traj.size();
   rep.rebased = traj.rebased;
   if (o.first >= traj.size())

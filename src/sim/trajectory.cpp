@@ -14,6 +14,11 @@
 //    often), speed changes every 300-900 m, curvature radius >= 800 m. World::around lays highway
 //    road above kHighwaySceneSpeed (16 m/s), which the city never reaches and the highway never
 //    drops under while cruising.
+// The `turns` style (DriveStyle) keeps to the city, with blocks of 10-40 m at 5-10 m/s that end in
+// a turn 10 times out of 11 (its deck per side: two ordinary turns, two tight corners, a U-turn),
+// with fewer holds:
+// 28 % of its frames turn faster than 1°/frame and 11 % faster than 3°, against 7 % and 2.4 % for
+// `mixed` (3 seeds of 2000 frames; the six 2500-frame mixed drives of tools/make_kitti_split.sh).
 // Acceleration is limited to +2 / -3.5 m/s² with a jerk limit, curvature ramps in and out like a
 // clothoid, the road height is smooth noise over the map (grades up to about 3 %; by place, so a
 // road driven twice is at the same height), and the body pitches with acceleration and rolls with
@@ -192,8 +197,18 @@ struct Driver {
   Deck<std::pair<double, double>> highway_speeds{{{kHighwaySpeedMin, 22.0}, {22.0, 24.5}, {24.5, kHighwaySpeedMax},
                                                   {24.5, kHighwaySpeedMax}}};
 
-  explicit Driver(std::uint64_t seed) : rng(hash_of(seed, 0x7A11ull)), noise_seed(std::uint32_t(hash_of(seed, 0xBEEFull))) {
-    regime = rng.chance(0.2) ? Regime::highway : Regime::city;
+  DriveStyle style = DriveStyle::mixed;
+
+  Driver(std::uint64_t seed, DriveStyle drive_style)
+      : rng(hash_of(seed, 0x7A11ull)), noise_seed(std::uint32_t(hash_of(seed, 0xBEEFull))), style(drive_style) {
+    if (style == DriveStyle::turns) {
+      manoeuvres.cards = {Manoeuvre::straight, Manoeuvre::left,        Manoeuvre::right,       Manoeuvre::tight_left,
+                          Manoeuvre::tight_right, Manoeuvre::u_turn_left, Manoeuvre::u_turn_right, Manoeuvre::left,
+                          Manoeuvre::right,    Manoeuvre::tight_left,  Manoeuvre::tight_right};
+      holds.cards = {Hold::none, Hold::none, Hold::none, Hold::none, Hold::none, Hold::none, Hold::none, Hold::none,
+                     Hold::stop, Hold::crawl};
+    }
+    regime = style == DriveStyle::mixed && rng.chance(0.2) ? Regime::highway : Regime::city;
     regime_end = regime == Regime::city ? rng.uniform(90, 300) : rng.uniform(30, 90);
     cruise_v = regime == Regime::city ? rng.uniform(kCitySpeedMin, kCitySpeedMax)
                                       : highway_cruise_speed();
@@ -214,7 +229,7 @@ struct Driver {
     ramping_out = false;
     crawl_ahead = false;
     curvature_slope = kCurvatureSlope;
-    if (t >= regime_end) {
+    if (t >= regime_end && style == DriveStyle::mixed) {
       regime = regime == Regime::city ? Regime::highway : Regime::city;
       regime_end = t + (regime == Regime::city ? rng.uniform(90, 300) : rng.uniform(30, 90));
     }
@@ -225,8 +240,9 @@ struct Driver {
       stop_first = false;
       return;
     }
-    cruise_v = rng.uniform(kCitySpeedMin, kCitySpeedMax);
-    double length = rng.uniform(60, 250);
+    const bool turns = style == DriveStyle::turns;
+    cruise_v = turns ? rng.uniform(5.0, 10.0) : rng.uniform(kCitySpeedMin, kCitySpeedMax);
+    double length = turns ? rng.uniform(10, 40) : rng.uniform(60, 250);
     const Manoeuvre m = manoeuvres.deal(rng);
     const Hold hold = holds.deal(rng);
     const bool tight = m == Manoeuvre::tight_left || m == Manoeuvre::tight_right || m == Manoeuvre::u_turn_left ||
@@ -416,9 +432,19 @@ Eigen::Isometry3d Trajectory::world_pose_at(double frame) const {
   return A * pose_at(frame);
 }
 
-Trajectory procedural_trajectory(std::size_t frames, std::uint64_t seed) {
+const char* drive_style_name(DriveStyle style) {
+  return style == DriveStyle::turns ? "turns" : "mixed";
+}
+
+DriveStyle parse_drive_style(const std::string& name) {
+  for (DriveStyle s : {DriveStyle::mixed, DriveStyle::turns})
+    if (name == drive_style_name(s)) return s;
+  throw std::invalid_argument("--drive: expected mixed or turns, found '" + name + "'");
+}
+
+Trajectory procedural_trajectory(std::size_t frames, std::uint64_t seed, DriveStyle style) {
   if (frames == 0) throw std::invalid_argument("procedural trajectory: frames must be at least 1");
-  Driver d(seed);
+  Driver d(seed, style);
   std::vector<Eigen::Isometry3d> world;
   world.reserve(frames);
   const int substeps = 10;

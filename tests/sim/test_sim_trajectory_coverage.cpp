@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 #include "fusion/sim/trajectory.hpp"
 #include "fusion/sim/world.hpp"
@@ -91,4 +93,42 @@ TEST_CASE("sim: procedural drives cover the label range of the odometry network"
   CHECK(all.standstill_frames > 0);
   CHECK(all.shortest_standstill_run >= 15);  // stops are real waits (2-20 s), not a passing zero
   CHECK(fast_frames_checked > 100);
+}
+
+TEST_CASE("sim: the turns drive style is mostly sharp turns of both signs, in town, inside the label range") {
+  int frames = 0, turning = 0, sharp_positive = 0, sharp_negative = 0, town_checked = 0;
+  double max_abs_delta_theta = 0.0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const Trajectory drive = procedural_trajectory(2000, seed, DriveStyle::turns);
+    CHECK(format_kitti_poses(drive) == format_kitti_poses(procedural_trajectory(2000, seed, DriveStyle::turns)));
+    CHECK(format_kitti_poses(drive) != format_kitti_poses(procedural_trajectory(2000, seed)));
+    const World world = World::around(drive, seed);
+    for (std::size_t i = 1; i < drive.size(); ++i) {
+      const FrameMotion m = frame_motion(drive.poses[i - 1], drive.poses[i]);
+      ++frames;
+      turning += std::abs(m.delta_theta) > 1.0 * kDegree;
+      sharp_positive += m.delta_theta > 3.0 * kDegree;
+      sharp_negative += m.delta_theta < -3.0 * kDegree;
+      max_abs_delta_theta = std::max(max_abs_delta_theta, std::abs(m.delta_theta));
+      CHECK(m.delta_d < kHighwaySceneSpeed * kFramePeriod);  // no highway stretch
+      if (i % 50 == 0) {
+        ++town_checked;
+        const Eigen::Vector3d c = drive.world_pose_at(double(i)).translation();
+        if (world.scene_at(c.x(), c.y()) == SceneType::highway) FAIL_CHECK("seed " << seed << ", frame " << i << ": on highway road");
+      }
+    }
+  }
+  INFO("turning " << turning << " of " << frames << " frames, sharp +" << sharp_positive << " / -" << sharp_negative
+                  << ", max |delta_theta| " << max_abs_delta_theta / kDegree << "°");
+  CHECK(turning > frames / 4);          // against 7 % for the mixed style
+  CHECK(sharp_positive > frames / 20);  // |delta_theta| > 3°: 2.4 % of the mixed style's frames
+  CHECK(sharp_negative > frames / 20);
+  CHECK(max_abs_delta_theta < 5.6 * kDegree);
+  CHECK(town_checked > 100);
+}
+
+TEST_CASE("sim: drive style names") {
+  CHECK(parse_drive_style("turns") == DriveStyle::turns);
+  CHECK(std::string(drive_style_name(parse_drive_style("mixed"))) == "mixed");
+  CHECK_THROWS_WITH_AS(parse_drive_style("loops"), "--drive: expected mixed or turns, found 'loops'", std::invalid_argument);
 }

@@ -1,5 +1,5 @@
 // fusion sim --out DIR --sequence NN --seed S (--frames N | --poses FILE) [--rings N] [--threads N]
-//            [--first F --count C] [--png-level L] [--noise SIGMA] [--camera full|network|none]
+//            [--drive mixed|turns] [--first F --count C] [--png-level L] [--noise SIGMA] [--camera full|network|none]
 //            [--no-firing-jitter] [--quiet]
 // Writes a synthetic sequence in the KITTI odometry layout (include/fusion/sim/sequence.hpp),
 // with a progress bar on stderr, then what it wrote: frames per second, bytes per frame, the disk
@@ -19,6 +19,7 @@ struct SimCliOptions {
   sim::SimOptions sim;
   std::string sequence;  // "07": parsed in base 10 here (CLI11 would read a leading 0 as octal)
   std::string camera = "full";
+  std::string drive = "mixed";
   bool no_firing_jitter = false;
   bool quiet = false;
 };
@@ -44,12 +45,13 @@ void run_sim(SimCliOptions& c) {
   c.sim.sequence = std::stoi(c.sequence, nullptr, 10);
   c.sim.camera = sim::parse_camera_output(c.camera);
   c.sim.firing_jitter = !c.no_firing_jitter;
+  c.sim.drive = sim::parse_drive_style(c.drive);
   const sim::SimOptions& o = c.sim;
   sim::validate_options(o);
   if (!c.quiet)
     std::fprintf(stderr, "fusion sim: sequence %s, seed %llu, %s, %zu rings, %d threads\n", sim::sequence_name(o.sequence).c_str(),
                  static_cast<unsigned long long>(o.seed),
-                 o.poses_file.empty() ? ("procedural trajectory of " + std::to_string(o.frames) + " frames").c_str()
+                 o.poses_file.empty() ? ("procedural trajectory (" + std::string(sim::drive_style_name(o.drive)) + ") of " + std::to_string(o.frames) + " frames").c_str()
                                       : ("poses " + o.poses_file).c_str(),
                  o.rings, o.threads);
   if (!c.quiet && o.camera != sim::CameraOutput::full)
@@ -99,6 +101,11 @@ void add_sim_command(CLI::App& app, const CliContext& context) {
   CLI::Option* poses = cmd->add_option("--poses", o.poses_file, "KITTI poses file to drive along (full 6-DoF ground truth)")
                            ->check(CLI::ExistingFile);
   frames->excludes(poses);
+  cmd->add_option("--drive", opts->drive,
+                  "with --frames: mixed (city and highway, every manoeuvre) or turns (short city blocks, mostly "
+                  "turns: training data for sharp turns)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"mixed", "turns"}));
   cmd->add_option("--rings", o.rings, "lasers kept, 1..64 (always the one nearest 0 deg)")->capture_default_str()->check(CLI::Range(1, 64));
   cmd->add_option("--threads", o.threads, "OpenMP threads (frames in parallel)")->capture_default_str()->check(CLI::Range(1, 256));
   cmd->add_option("--first", o.first, "first frame to render")->capture_default_str();

@@ -17,6 +17,7 @@
 #include <functional>
 #include <string>
 
+#include "fusion/sim/trajectory.hpp"
 #include "fusion/sim/world.hpp"
 
 namespace fusion::sim {
@@ -32,6 +33,7 @@ struct SimOptions {
   int sequence = 0;          // 0..99, written as two digits
   std::uint64_t seed = 1;
   std::size_t frames = 0;    // procedural trajectory of this many frames (when poses_file is empty)
+  DriveStyle drive = DriveStyle::mixed;  // what the procedural trajectory is made of
   std::string poses_file;    // or a KITTI poses file, used as the full 6-DoF ground truth
   std::size_t rings = 64;    // lasers kept (1..64), always including the one nearest 0°
   int threads = 2;

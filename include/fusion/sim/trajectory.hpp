@@ -38,8 +38,16 @@ struct Trajectory {
   Eigen::Isometry3d world_pose_at(double frame) const;
 };
 
-// A procedural drive of `frames` frames, deterministic in `seed`.
-Trajectory procedural_trajectory(std::size_t frames, std::uint64_t seed);
+// What a procedural drive is made of. `mixed`: city stretches with every manoeuvre and highway
+// stretches (the whole label range, most frames straight). `turns`: city only, short blocks that
+// nearly all end in a turn, tight corners and U-turns dealt as often as ordinary turns, so that over a
+// quarter of the frames turn faster than 1°/frame: the rare end of the rotation labels, for training.
+enum class DriveStyle { mixed, turns };
+const char* drive_style_name(DriveStyle style);
+DriveStyle parse_drive_style(const std::string& name);  // throws std::invalid_argument naming the value
+
+// A procedural drive of `frames` frames, deterministic in `seed` and `style`.
+Trajectory procedural_trajectory(std::size_t frames, std::uint64_t seed, DriveStyle style = DriveStyle::mixed);
 
 // Reads a KITTI poses file (12 numbers a line, 3x4 row-major). Errors name the file and line.
 Trajectory load_kitti_poses(const std::string& path);
