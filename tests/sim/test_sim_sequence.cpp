@@ -218,6 +218,8 @@ TEST_CASE("sim: bad arguments are rejected with clear errors") {
   CHECK(with([](SimOptions& x) { x.first = 4, x.count = 3; }).find("past the last frame") != std::string::npos);
   const std::string missing = (dir.path / "nope.txt").string();
   CHECK(with([&](SimOptions& x) { x.frames = 0, x.poses_file = missing; }).find(missing) != std::string::npos);
+  CHECK(with([&](SimOptions& x) { x.frames = 0, x.poses_file = missing, x.drive = DriveStyle::turns; }) ==
+        "--drive turns: applies to a procedural trajectory (--frames), not to --poses");
   fs::create_directories(dir.path);
   {
     std::ofstream(dir.path / "short.txt") << "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1\n";
