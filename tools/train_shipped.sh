@@ -35,7 +35,7 @@
 #   stage 4: sharp turns (every model read turns over 1°/frame 4-5 % short, on validation and on its
 #            own training drives): CNN-Laser warm-started from stage 3's on its caches plus the
 #            turns-laser-* drives of tools/make_kitti_split.sh (fusion sim --drive turns),
-#            FUSION_TURNS_LASER_EPOCHS (24) epochs at FUSION_TURNS_LR (2.5e-4: a continuation, not a
+#            FUSION_TURNS_LASER_EPOCHS (40) epochs at FUSION_TURNS_LR (2.5e-4: a continuation, not a
 #            restart), two torch threads; then the fusion heads as in stage 2 from it and stage 1b's
 #            camera, on stage 3's camera caches plus the turns-camera-* drives (fusion_turns).
 #            FUSION_TURNS=off skips it;
@@ -54,7 +54,7 @@
 #   FUSION_LASER_WARM_LR (5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_WARM_MIRROR (on; off: stages 1b, 1c and 2 train without mirrored pairs — train.py --mirror)
 #   FUSION_BALANCED (on) FUSION_BALANCED_LASER_EPOCHS (30) FUSION_BALANCED_CAMERA_EPOCHS (6)
-#   FUSION_BALANCED_LR (5e-4) FUSION_TURNS (on) FUSION_TURNS_LASER_EPOCHS (24) FUSION_TURNS_LR (2.5e-4)
+#   FUSION_BALANCED_LR (5e-4) FUSION_TURNS (on) FUSION_TURNS_LASER_EPOCHS (40) FUSION_TURNS_LR (2.5e-4)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -157,7 +157,7 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
     if [[ ${FUSION_TURNS:-on} == on ]]; then
         warm=()
         [[ -f "$runs/laser_turns/last.pt" ]] || warm=(--warm-start "$runs/laser_balanced/best.pt")
-        stage laser_turns "${FUSION_TURNS_LASER_EPOCHS:-24}" 2 --train $laser_balanced $(caches 'turns-laser-*') \
+        stage laser_turns "${FUSION_TURNS_LASER_EPOCHS:-40}" 2 --train $laser_balanced $(caches 'turns-laser-*') \
             --lr "${FUSION_TURNS_LR:-2.5e-4}" --mirror off "${warm[@]}"
         echo "stage 4 (laser, sharp turns): $(( $(date +%s) - start )) s"
         stage fusion_turns "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_balanced $(caches 'turns-camera-*') --lr 3e-4 \

@@ -5,6 +5,8 @@ that integration turns into drift, from each run's frames.csv:
   heading bias        mean (estimated - true) Δθ over all frames, millidegrees a frame;
   straight bias       the same over straight moving frames (|true Δθ| < 0.11°, true Δd > 0.3 m);
   rotation scale      least-squares slope of estimated against true Δθ (1: no shrinkage);
+  turn scale          Σ sign(true) · estimated Δθ / Σ |true Δθ| over the turning frames (|true Δθ| > 1°):
+                      0.95 reads the turns 5 % short, which integration turns into heading drift;
   distance scale      Σ estimated Δd / Σ true Δd.
 
     validation_table.py OUT MODEL [MODEL ...]   reads OUT/eval_<MODEL>.json, OUT/<MODEL>/<name>/frames.csv
@@ -16,7 +18,7 @@ import sys
 
 from fusionpy import errors, json_file
 
-STRAIGHT_DEG, MOVING_M = 0.11, 0.3
+STRAIGHT_DEG, MOVING_M, TURNING_DEG = 0.11, 0.3, 1.0
 
 
 def fail(msg: str) -> None:
@@ -47,17 +49,20 @@ def biases(path: str) -> dict:
     var = sum((g - mg) ** 2 for g in gt)
     slope = sum((g - mg) * (e - me) for g, e in zip(gt, est)) / var if var > 0 else float("nan")
     dist = sum(r[3] for r in rows)
+    turning = [(e, g) for e, g in zip(est, gt) if abs(g) > TURNING_DEG]
+    turned = sum(abs(g) for _, g in turning)
     return {"heading": 1000 * sum(err) / len(err),
             "straight": 1000 * sum(straight) / len(straight) if straight else float("nan"),
-            "slope": slope, "scale": sum(r[2] for r in rows) / dist if dist > 0 else float("nan")}
+            "slope": slope, "scale": sum(r[2] for r in rows) / dist if dist > 0 else float("nan"),
+            "turn": sum(e if g > 0 else -e for e, g in turning) / turned if turning else float("nan")}
 
 
 def main() -> None:
     if len(sys.argv) < 3:
         fail("usage: validation_table.py OUT MODEL [MODEL ...]")
     out, models = sys.argv[1], sys.argv[2:]
-    print("| model | sequence | t_rel % | r_rel °/100 m | σ_r ° | σ_t m | heading bias m° | straight bias m° | rotation scale | distance scale |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| model | sequence | t_rel % | r_rel °/100 m | σ_r ° | σ_t m | heading bias m° | straight bias m° | rotation scale | turn scale | distance scale |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for m in models:
         ev = load_json(os.path.join(out, f"eval_{m}.json"))
         for seq in ev["sequences"]:
@@ -65,10 +70,10 @@ def main() -> None:
             b = biases(os.path.join(out, m, name, "frames.csv"))
             o = seq["official"]
             print(f"| {m} | {name} | {o['t_rel_percent']:.2f} | {o['r_rel_deg_per_100m']:.2f} | {seq['sigma_r_deg']:.4f} | "
-                  f"{seq['sigma_t_m']:.4f} | {b['heading']:+.1f} | {b['straight']:+.1f} | {b['slope']:.4f} | {b['scale']:.4f} |")
+                  f"{seq['sigma_t_m']:.4f} | {b['heading']:+.1f} | {b['straight']:+.1f} | {b['slope']:.4f} | {b['turn']:.4f} | {b['scale']:.4f} |")
         p = ev["pooled"]
         print(f"| {m} | pooled | {p['official']['t_rel_percent']:.2f} | {p['official']['r_rel_deg_per_100m']:.2f} | "
-              f"{p['sigma_r_deg']:.4f} | {p['sigma_t_m']:.4f} | | | | |")
+              f"{p['sigma_r_deg']:.4f} | {p['sigma_t_m']:.4f} | | | | | |")
 
 
 if __name__ == "__main__":
