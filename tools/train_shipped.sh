@@ -164,6 +164,10 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
             --epoch-pairs 3000 --max-val-pairs 800 --init-from "$runs/laser_turns/best.pt" "$runs/camera_warm/best.pt" \
             --heads-from laser --freeze-branches --mirror off
         echo "stage 4 (fusion, sharp turns): $(( $(date +%s) - start )) s in all"
+        # Chosen on the validation worlds by the rule written down before the stage ran (README
+        # "Results"): pooled validation t_rel 3.85 % for laser_turns against laser_balanced's 4.95, and
+        # 3.81 % for fusion_turns against stage 2's 5.07, both with lower σ_r and σ_t.
+        shipped=([fusion]=fusion_turns [laser]=laser_turns [camera]=camera_warm)
     fi
 fi
 
