@@ -38,7 +38,9 @@
 #            FUSION_TURNS_LASER_EPOCHS (40) epochs at FUSION_TURNS_LR (2.5e-4: a continuation, not a
 #            restart), two torch threads; then the fusion heads as in stage 2 from it and stage 1b's
 #            camera, on stage 3's camera caches plus the turns-camera-* drives (fusion_turns).
-#            FUSION_TURNS=off skips it;
+#            Stage 4b: laser_turns_bn, laser_turns with its BatchNorm statistics re-estimated over
+#            its training caches (tools/recalibrate_batchnorm.py), and fusion_turns_bn, the fusion
+#            heads retrained on it. FUSION_TURNS=off skips stages 4 and 4b;
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
 #            the first world along 07 (inputs only: the golden test checks the engine against PyTorch).
 # Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
@@ -168,6 +170,20 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
         # "Results"): pooled validation t_rel 3.85 % for laser_turns against laser_balanced's 4.95, and
         # 3.81 % for fusion_turns against stage 2's 5.07, both with lower σ_r and σ_t.
         shipped=([fusion]=fusion_turns [laser]=laser_turns [camera]=camera_warm)
+        # Stage 4b: laser_turns with its BatchNorm statistics re-estimated over its training caches
+        # (tools/recalibrate_batchnorm.py: the running averages left by training read moving
+        # frames ~0.03 m long), and the fusion heads retrained on it as above (fusion_turns_bn).
+        [[ -f "$runs/laser_turns_bn/best.pt" ]] || { mkdir -p "$runs/laser_turns_bn";
+            $py tools/recalibrate_batchnorm.py "$runs/laser_turns/best.pt" "$runs/laser_turns_bn/best.pt" \
+                --train $laser_balanced $(caches 'turns-laser-*') >> "$runs/laser_turns_bn.log" 2>&1; }
+        stage fusion_turns_bn "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_balanced $(caches 'turns-camera-*') --lr 3e-4 \
+            --epoch-pairs 3000 --max-val-pairs 800 --init-from "$runs/laser_turns_bn/best.pt" "$runs/camera_warm/best.pt" \
+            --heads-from laser --freeze-branches --mirror off
+        echo "stage 4b (BatchNorm re-estimated, fusion heads on it): $(( $(date +%s) - start )) s in all"
+        # Chosen on validation by the rule written down before stage 4b ran: laser_turns_bn's pooled
+        # t_rel 3.79 % beats laser_turns' 3.85 (σ within 1 %), so it is the shipped CNN-Laser (and the
+        # fusion model's laser fallback); fusion_turns_bn's 3.87 % does not beat fusion_turns' 3.81.
+        shipped=([fusion]=fusion_turns [laser]=laser_turns_bn [camera]=camera_warm)
     fi
 fi
 
