@@ -7,12 +7,12 @@ weights, and write the result as a new checkpoint (the weights themselves unchan
 
 Why (README "Training"): the running statistics that training leaves behind are a moving average
 over the last batches, taken while the weights were still changing. The engine folds them into the
-convolutions, so any error in them is a fixed offset of every frame. The shipped CNN-Laser read
-the moving frames of its own training sequences 0.03 m long (median, stride-1 pairs). With the
-statistics re-estimated over 150 training batches of strides 1 and 2, the offset went to 0.001 m.
+convolutions, so any error in them is a fixed offset of every frame. Stage 4's CNN-Laser read
+the moving frames of one of its own training sequences 0.03 m long (median, stride-1 pairs). With
+the statistics re-estimated over 150 training batches of strides 1 and 2, the offset went to 0.001 m.
 Here every BatchNorm layer of the branches the model has (laser, camera) is reset and then
-averaged over `--batches` batches: momentum None, the cumulative mean. The batches are drawn as
-train.py draws them (strides 1 and 2, no mirroring, seeded). Nothing else in the model runs in
+averaged over `--batches` batches: momentum None, the cumulative mean. Each batch is drawn at
+random (seeded) from the pairs train.py trains on: frame strides 1 and 2, no mirroring. Nothing else in the model runs in
 training mode (the dropout stays off), and no gradient is taken.
 
 OUT holds config, kind and state_dict, which export_weights.py and train.py --init-from read, plus
@@ -20,12 +20,13 @@ OUT holds config, kind and state_dict, which export_weights.py and train.py --in
 file and what was expected.
 """
 import argparse
+import dataclasses
 import os
 import sys
 
 import numpy as np
 
-from fusionpy import errors, safe_checkpoint
+from fusionpy import errors
 from fusionpy import training_data as td
 from fusionpy.model import load_checkpoint
 
@@ -103,7 +104,7 @@ def main(argv=None) -> None:
     if len(pairs) < 2:
         fail(f"--train: expected at least 2 training pairs, found {len(pairs)}")
     layers = recalibrate(model, pairs, args.batches, args.batch_size, args.seed)
-    blob = {"config": safe_checkpoint.load(args.checkpoint)["config"], "kind": model.kind,
+    blob = {"config": dataclasses.asdict(model.cfg), "kind": model.kind,     # as train.py writes it
             "state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
             "batchnorm_recalibration": {"from": os.path.abspath(args.checkpoint), "caches": len(args.train),
                                         "pairs": len(pairs), "batches": args.batches,

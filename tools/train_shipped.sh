@@ -35,8 +35,8 @@
 #   stage 4: sharp turns (every model read turns over 1°/frame 4-5 % short, on validation and on its
 #            own training drives): CNN-Laser warm-started from stage 3's on its caches plus the
 #            turns-laser-* drives of tools/make_kitti_split.sh (fusion sim --drive turns),
-#            FUSION_TURNS_LASER_EPOCHS (40) epochs at FUSION_TURNS_LR (2.5e-4: a continuation, not a
-#            restart), two torch threads; then the fusion heads as in stage 2 from it and stage 1b's
+#            FUSION_TURNS_LASER_EPOCHS (40) epochs at FUSION_TURNS_LR (2.5e-4: half stage 3's rate, so
+#            the restart costs less), two torch threads; then the fusion heads as in stage 2 from it and stage 1b's
 #            camera, on stage 3's camera caches plus the turns-camera-* drives (fusion_turns).
 #            Stage 4b: laser_turns_bn, laser_turns with its BatchNorm statistics re-estimated over
 #            its training caches (tools/recalibrate_batchnorm.py), and fusion_turns_bn, the fusion

@@ -16,8 +16,7 @@
 //    drops under while cruising.
 // The `turns` style (DriveStyle) keeps to the city, with blocks of 10-40 m at 5-10 m/s that end in
 // a turn 10 times out of 11 (its deck per side: two ordinary turns, two tight corners, a U-turn),
-// with fewer holds:
-// 28 % of its frames turn faster than 1°/frame and 11 % faster than 3°, against 7 % and 2.4 % for
+// with fewer holds. 28 % of its frames turn faster than 1°/frame and 11 % faster than 3°, against 7 % and 2.4 % for
 // `mixed` (3 seeds of 2000 frames; the six 2500-frame mixed drives of tools/make_kitti_split.sh).
 // Acceleration is limited to +2 / -3.5 m/s² with a jerk limit, curvature ramps in and out like a
 // clothoid, the road height is smooth noise over the map (grades up to about 3 %; by place, so a
