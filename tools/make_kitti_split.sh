@@ -30,19 +30,26 @@
 #              FUSION_TURN_DRIVES (12) drives of FUSION_DRIVE_FRAMES, laser only (seeds 3100 + D);
 #              turns-camera-D: FUSION_TURN_CAMERA_DRIVES (6) drives of FUSION_TURN_CAMERA_FRAMES (500),
 #              images at network size (seeds 4700 + D). What train_shipped.sh's stage 4 adds;
+#   worlds     more places (the stage-4 laser read new worlds along its own training trajectories
+#              3 % long, and slow frames 0.07-0.09 m long, against +0.001 m on its training worlds):
+#              worlds-laser-NN-wW, the whole of 00 02 03 05 08 09 in FUSION_EXTRA_WORLDS (12) more
+#              worlds each (seeds 10000 + 100 w + NN), worlds-drive-D, FUSION_EXTRA_DRIVES (12) mixed
+#              drives (seeds 11500 + D), and worlds-turns-D, as many turns drives (seeds 11600 + D),
+#              of FUSION_DRIVE_FRAMES each; laser only, 1 ring. What train_shipped.sh's stage 5 adds;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive;
 #   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN) that no
 #              training or tuning touches: full-size images, 16 rings, as a user's recording.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
-#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns val test"; "test" alone reproduces the
+#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds val test"; "test" alone reproduces the
 #                       README's table with the shipped weights)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches
 #   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D,
 #          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D,
-#          turns-laser-D, turns-camera-D, val-NN, val-drive,
+#          turns-laser-D, turns-camera-D, worlds-laser-NN-wW, worlds-drive-D, worlds-turns-D,
+#          val-NN, val-drive,
 #          test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -53,7 +60,7 @@ trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before 
 root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
-parts=${FUSION_DATA_PARTS:-laser camera mirrored turns val test}
+parts=${FUSION_DATA_PARTS:-laser camera mirrored turns worlds val test}
 laser_worlds=${FUSION_LASER_WORLDS:-4}
 drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}
@@ -64,6 +71,8 @@ camera_long_frames=${FUSION_CAMERA_LONG_FRAMES:-750}
 turn_drives=${FUSION_TURN_DRIVES:-12}
 turn_camera_drives=${FUSION_TURN_CAMERA_DRIVES:-6}
 turn_camera_frames=${FUSION_TURN_CAMERA_FRAMES:-500}
+extra_worlds=${FUSION_EXTRA_WORLDS:-12}
+extra_drives=${FUSION_EXTRA_DRIVES:-12}
 test_worlds=${FUSION_TEST_WORLDS:-2}
 threads=${FUSION_SIM_THREADS:-2}
 train_seqs=(00 02 03 05 08 09)
@@ -170,6 +179,16 @@ for part in $parts; do
             for ((d = 0; d < turn_camera_drives; d++)); do
                 one "turns-camera-$d" 62 "$((4700 + d))" "--turns=$turn_camera_frames" network 1
             done ;;
+        worlds)
+            for s in "${train_seqs[@]}"; do
+                for ((w = 0; w < extra_worlds; w++)); do
+                    one "worlds-laser-$s-w$w" "$s" "$((10000 + 100 * w + 10#$s))" "$(trajectory "$s")" none 1
+                done
+            done
+            for ((d = 0; d < extra_drives; d++)); do
+                one "worlds-drive-$d" 53 "$((11500 + d))" "--frames=$drive_frames" none 1
+                one "worlds-turns-$d" 54 "$((11600 + d))" "--turns=$drive_frames" none 1
+            done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done
             one "val-drive" 70 5100 "--frames=1000" network 1 ;;
@@ -179,7 +198,7 @@ for part in $parts; do
                     one "test-$s-w$w" "$s" "$((7000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
                 done
             done ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, val or test, found '$part'" >&2; exit 2 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, worlds, val or test, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"

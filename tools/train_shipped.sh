@@ -40,7 +40,13 @@
 #            camera, on stage 3's camera caches plus the turns-camera-* drives (fusion_turns).
 #            Stage 4b: laser_turns_bn, laser_turns with its BatchNorm statistics re-estimated over
 #            its training caches (tools/recalibrate_batchnorm.py), and fusion_turns_bn, the fusion
-#            heads retrained on it. FUSION_TURNS=off skips stages 4 and 4b;
+#            heads retrained on it. FUSION_TURNS=off skips stages 4, 4b and 5;
+#   stage 5: more places (the stage-4 laser read new worlds along its own training trajectories 3 %
+#            long; README "Results"): CNN-Laser warm-started from laser_turns_bn on stage 4's caches
+#            plus the worlds-* part of tools/make_kitti_split.sh (12 more worlds of each training
+#            trajectory, 24 more drives), FUSION_WORLDS_LASER_EPOCHS (45) epochs at FUSION_TURNS_LR,
+#            two torch threads; its BatchNorm statistics re-estimated (laser_worlds_bn); the fusion
+#            heads on it (fusion_worlds). FUSION_WORLDS=off skips it;
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
 #            the first world along 07 (inputs only: the golden test checks the engine against PyTorch).
 # Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
@@ -57,6 +63,7 @@
 #   FUSION_WARM_MIRROR (on; off: stages 1b, 1c and 2 train without mirrored pairs — train.py --mirror)
 #   FUSION_BALANCED (on) FUSION_BALANCED_LASER_EPOCHS (30) FUSION_BALANCED_CAMERA_EPOCHS (6)
 #   FUSION_BALANCED_LR (5e-4) FUSION_TURNS (on) FUSION_TURNS_LASER_EPOCHS (40) FUSION_TURNS_LR (2.5e-4)
+#   FUSION_WORLDS (on) FUSION_WORLDS_LASER_EPOCHS (45)
 #   FUSION_CAMERA_STOP_AFTER (0: none; the shipped camera model stopped after epoch 5 of its 10 for the
 #   session's time, see README "Results")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -184,6 +191,23 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
         # t_rel 3.79 % beats laser_turns' 3.85 (σ within 1 %), so it is the shipped CNN-Laser (and the
         # fusion model's laser fallback); fusion_turns_bn's 3.87 % does not beat fusion_turns' 3.81.
         shipped=([fusion]=fusion_turns [laser]=laser_turns_bn [camera]=camera_warm)
+        if [[ ${FUSION_WORLDS:-on} == on ]]; then
+            # Stage 5: more places. laser_worlds, warm-started from laser_turns_bn, on stage 4's
+            # caches plus the worlds-* caches; laser_worlds_bn, its BatchNorm statistics re-estimated
+            # as in 4b; fusion_worlds, the fusion heads on it as in stage 2.
+            laser_worlds_train="$laser_balanced $(caches 'turns-laser-*') $(caches 'worlds-*')"
+            warm=()
+            [[ -f "$runs/laser_worlds/last.pt" ]] || warm=(--warm-start "$runs/laser_turns_bn/best.pt")
+            stage laser_worlds "${FUSION_WORLDS_LASER_EPOCHS:-45}" 2 --train $laser_worlds_train \
+                --lr "${FUSION_TURNS_LR:-2.5e-4}" --mirror off "${warm[@]}"
+            [[ -f "$runs/laser_worlds_bn/best.pt" ]] || { mkdir -p "$runs/laser_worlds_bn";
+                $py tools/recalibrate_batchnorm.py "$runs/laser_worlds/best.pt" "$runs/laser_worlds_bn/best.pt" \
+                    --train $laser_worlds_train >> "$runs/laser_worlds_bn.log" 2>&1; }
+            stage fusion_worlds "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_balanced $(caches 'turns-camera-*') --lr 3e-4 \
+                --epoch-pairs 3000 --max-val-pairs 800 --init-from "$runs/laser_worlds_bn/best.pt" "$runs/camera_warm/best.pt" \
+                --heads-from laser --freeze-branches --mirror off
+            echo "stage 5 (more worlds): $(( $(date +%s) - start )) s in all"
+        fi
     fi
 fi
 
