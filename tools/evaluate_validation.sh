@@ -7,6 +7,9 @@
 #   OUT/<model>/<name>/   `fusion run` outputs      OUT/eval_<model>.json   `fusion eval --json`
 # Usage: tools/evaluate_validation.sh WEIGHTS_DIR DATA_ROOT OUT
 #   WEIGHTS_DIR holds fusion-v1-{fusion,laser,camera}.fwt (train_shipped.sh writes them to RUNS_DIR)
+#   FUSION_VAL_MODELS (fusion laser camera icp)  FUSION_VAL_NAMES (val-04 val-06 val-drive: the
+#   sequences, any names of make_kitti_split.sh; e.g. "laser-05-w0 gap-05 gap-00" measures a laser
+#   model's world-generalisation gap, a training world against new worlds of training trajectories)
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
     echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. /work/runs/ship3 /work/data /work/val_eval)" >&2
@@ -18,13 +21,13 @@ out=$(realpath -m -- "$3")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 models=(${FUSION_VAL_MODELS:-fusion laser camera icp})
-names=(val-04 val-06 val-drive)
+names=(${FUSION_VAL_NAMES:-val-04 val-06 val-drive})
 mkdir -p "$out"
 for m in "${models[@]}"; do
     pairs=()
     for name in "${names[@]}"; do
         seq=$(echo "$data/sim/$name/sequences/"*)
-        [[ -d "$seq" ]] || { echo "$0: $data/sim/$name/sequences: expected a validation sequence of tools/make_kitti_split.sh, found nothing" >&2; exit 1; }
+        [[ -d "$seq" ]] || { echo "$0: $data/sim/$name/sequences: expected a sequence of tools/make_kitti_split.sh, found nothing" >&2; exit 1; }
         run="$out/$m/$name"
         mkdir -p "$out/$m"
         case $m in

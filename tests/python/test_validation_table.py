@@ -1,6 +1,7 @@
 """tools/validation_table.py: the biases it reports from a `fusion run` frames.csv are the ones
 integration turns into drift. On made-up frames with a known error: a constant heading offset shows
-as the heading and straight biases, turns read 5 % short show as a turn scale of 0.95, and a frames
+as the heading and straight biases, turns read 5 % short show as a turn scale of 0.95, slow frames
+read long show as the slow bias and nowhere else, and a frames
 file without the columns it needs stops it with an error naming the file and the columns.
 Run: /usr/bin/python3 -m pytest tests/python
 """
@@ -42,6 +43,17 @@ def test_a_heading_offset_is_a_bias_not_a_turn_scale(tmp_path):
     assert b["straight"] == pytest.approx(20.0)
     assert b["turn"] == pytest.approx(1.0)
     assert b["scale"] == pytest.approx(1.0)
+
+
+def test_slow_frames_read_long_give_the_slow_bias(tmp_path):
+    # Frames of 0.1 and 0.4 m read 60 mm long, a stop (0.01 m) and a fast frame (1.2 m) exactly:
+    # the slow bias is +60 mm; the stop and the fast frame, outside 0.05-0.5 m, do not enter it.
+    rows = [(0.16, 0.0, 0.1, 0.0), (0.46, 0.0, 0.4, 0.0), (0.01, 0.0, 0.01, 0.0), (1.2, 0.0, 1.2, 0.0)]
+    b = validation_table.biases(write_frames(tmp_path / "frames.csv", rows))
+    assert b["slow"] == pytest.approx(60.0)
+    assert b["scale"] == pytest.approx((0.16 + 0.46 + 0.01 + 1.2) / (0.1 + 0.4 + 0.01 + 1.2))
+    fast = validation_table.biases(write_frames(tmp_path / "fast.csv", [(1.3, 0.0, 1.2, 0.0)]))
+    assert math.isnan(fast["slow"])
 
 
 def test_no_turning_frame_gives_nan_not_a_division_error(tmp_path):
