@@ -21,6 +21,8 @@ add_library(fusion_kernels
   kernels/kernels_avx512.cpp
   kernels/kernels_avx512_bf16.cpp
   kernels/conv2d_bf16.cpp
+  kernels/kernels_avx512_vnni.cpp
+  kernels/conv2d_int8.cpp
   kernels/conv2d.cpp
   kernels/winograd_conv.cpp
   kernels/linear.cpp
@@ -34,6 +36,8 @@ target_include_directories(fusion_kernels SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
 set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
 set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
+set_source_files_properties(kernels/kernels_avx512_vnni.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vnni;-mfma")
 set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
 

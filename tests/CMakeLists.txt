@@ -8,6 +8,7 @@ add_executable(fusion_tests
   test_main.cpp
   test_cpu_features.cpp
   test_conv2d.cpp
+  test_conv2d_int8.cpp
   test_winograd_conv.cpp
   test_worker_pool.cpp
   test_linear_pool_sigmoid.cpp

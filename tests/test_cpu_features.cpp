@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdlib>
+#include <string>
 
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/kernel_table.hpp"
@@ -53,4 +54,15 @@ TEST_CASE("kernel tables name their paths") {
     CHECK(kt.nr % 4 == 0);
   }
   CHECK(runnable_isas().back() == Isa::sse2);
+  // The int8 table (AVX512-VNNI), where this CPU has it: named after its instruction set.
+  if (const Int8KernelTable* i8 = int8_kernels()) {
+    CHECK(std::string(i8->isa_name) == "avx512vnni");
+    CHECK(i8->nr == 32);
+    REQUIRE(i8->conv_count >= 1);
+    for (std::size_t i = 0; i < i8->conv_count; ++i) {
+      CHECK(std::string(i8->conv[i].name).find("int8_conv_") == 0);
+      CHECK(std::string(i8->conv[i].name).find("__avx512vnni") != std::string::npos);
+      if (i > 0) CHECK(i8->conv[i].mr < i8->conv[i - 1].mr);
+    }
+  }
 }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
 #include "fusion/kernels/cpu_features.hpp"
 
@@ -141,6 +142,43 @@ struct Bf16KernelTable {  // the element-type variant of one path's conv kernels
 const Bf16KernelTable& bf16_kernel_table_avx512();  // exported by kernels_avx512_bf16.cpp
 // The bf16 kernels, or nullptr when this CPU lacks AVX512_BF16 (KernelTable::bf16 of the AVX-512 path).
 const Bf16KernelTable* bf16_kernels();
+
+// The int8 variant of the conv micro-kernel (conv2d_int8.hpp): u8 activations (asymmetric, a
+// zero point) and s8 weights (symmetric, per output channel) read in quads, exact s32 accumulation
+// (`vpdpbusd`), then in fp32: y = multiplier[n] * acc + offset[n] (the panel's f32 row), the
+// activation, and a u8 store requantized as clamp(round(y * output_inv_scale) + output_zero_point,
+// 0, 255) or an fp32 store.
+struct Int8ConvTileArgs {
+  const std::uint8_t* const* a_rows;  // [MR]
+  std::size_t kernel_rows;
+  std::size_t row_run;                // bytes per kernel row, a multiple of 4
+  std::size_t input_row_stride;       // bytes
+  const void* panel;                  // [NR f32 offset][K / 4][NR][4] s8, 64-byte aligned
+  const float* multiplier;            // [NR], this panel's
+  void* const* c_rows;                // [MR]: std::uint8_t* (u8 output) or float*
+  bool output_u8;
+  float output_inv_scale;
+  float output_zero_point;
+  std::size_t m_valid, n_valid;
+  Activation activation;
+  float slope;
+};
+using Int8ConvTileFn = void (*)(const Int8ConvTileArgs&);
+
+struct Int8KernelTable {  // the int8 conv kernels of one instruction set
+  const char* isa_name;   // "avx512vnni"
+  std::size_t nr;         // 32
+  struct Variant {
+    const char* name;
+    std::size_t mr;
+    Int8ConvTileFn tile;
+  } conv[kMaxConvVariants];
+  std::size_t conv_count;  // largest MR first
+};
+
+const Int8KernelTable& int8_kernel_table_avx512vnni();  // exported by kernels_avx512_vnni.cpp
+// The int8 kernels this CPU can run (AVX512-VNNI on top of the AVX-512 path), or nullptr.
+const Int8KernelTable* int8_kernels();
 
 struct KernelTable {
   Isa isa;

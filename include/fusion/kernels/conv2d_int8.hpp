@@ -1,0 +1,83 @@
+// The int8 convolution: u8 activations, s8 weights, exact s32 accumulation through AVX512-VNNI
+// (`vpdpbusd`: four multiply-adds per 32-bit lane per instruction, four times the fp32 rate).
+//
+// Quantisation (the scheme of most int8 runtimes):
+//   activations  x = scale * (q - zero_point), q in [0, 255], one (scale, zero_point) per tensor,
+//                calibrated on real inputs (QuantParams::from_range). An asymmetric u8 keeps the
+//                resolution of LeakyReLU outputs, whose negative side is 0.1x the positive one.
+//   weights      w = s_w[n] * qw, qw in [-127, 127], s_w[n] = max_k |w[n][k]| / 127 per output channel.
+// Then conv(x)[n] = s_in * s_w[n] * (sum_k q_k qw[n][k] - z_in sum_k qw[n][k]) + bias[n]: the
+// micro-kernel sums q * qw in s32 and the epilogue applies multiplier[n] = s_in * s_w[n] and
+// offset[n] = bias[n] - multiplier[n] * z_in * sum_k qw[n][k] in fp32. The zero border the padded
+// view keeps must hold z_in (the quantised 0), which the sum over all K taps assumes.
+// Same implicit GEMM and tiles as conv2d.hpp; Cin must be a multiple of 4 (each kernel row's run of
+// KW * Cin bytes is read as whole quads).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "fusion/kernels/aligned_buffer.hpp"
+#include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/kernel_table.hpp"
+
+namespace fusion {
+
+// A channels-innermost activation of u8 values, as ImageView (row_stride in bytes).
+struct U8ImageView {
+  std::uint8_t* data = nullptr;
+  std::size_t height = 0, width = 0, channels = 0, row_stride = 0;
+
+  std::uint8_t* pixel(std::size_t h, std::size_t w) const { return data + h * row_stride + w * channels; }
+};
+
+// x = scale * (q - zero_point).
+struct QuantParams {
+  float scale = 1.0f;
+  std::int32_t zero_point = 0;  // 0..255
+
+  // The u8 grid over [min(lo, 0), max(hi, 0)] with 0 exactly on it (zero padding stays exact).
+  // Refuses non-finite bounds; an all-zero range gets scale 1.
+  static QuantParams from_range(float lo, float hi);
+  std::uint8_t quantize(float x) const;  // round to nearest, clamped to 0..255
+  float dequantize(std::uint8_t q) const { return scale * (static_cast<float>(q) - static_cast<float>(zero_point)); }
+};
+
+// CPUID leaf 7 subleaf 0, ECX bit 11, on top of the AVX-512 path.
+bool cpu_has_avx512_vnni();
+
+// Per output channel symmetric weight quantisation: qw [Cout][K] with K = Cin * KH * KW in
+// PyTorch's order, scales [Cout] (max |w| / 127; 1 for an all-zero channel).
+void quantize_weights_per_channel(const float* weight, std::size_t cout, std::size_t k, std::int8_t* qw, float* scales);
+
+class Conv2dInt8 {
+ public:
+  Conv2dInt8() = default;
+  // weight [Cout][Cin][KH][KW] (Cin a multiple of 4), bias [Cout] or nullptr, input: the
+  // calibrated quantisation of the input tensor.
+  Conv2dInt8(const Int8KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
+             Activation activation, float slope, QuantParams input);
+
+  // input: u8 with a border of pad rows/columns holding input().zero_point.
+  // output: u8 requantised with `output` params, or fp32.
+  void run(const U8ImageView& input, const U8ImageView& output, QuantParams output_params, int threads) const;
+  void run(const U8ImageView& input, const ImageView& output, int threads) const;
+
+  const Conv2dShape& shape() const { return shape_; }
+  QuantParams input() const { return input_; }
+
+ private:
+  void run_any(const U8ImageView& input, void* out, std::size_t out_h, std::size_t out_w, std::size_t out_c,
+               std::size_t out_stride, bool output_u8, QuantParams output_params, int threads) const;
+
+  const Int8KernelTable* kernels_ = nullptr;
+  Conv2dShape shape_;
+  Activation activation_ = Activation::none;
+  float slope_ = 0.0f;
+  QuantParams input_;
+  std::size_t panel_bytes_ = 0;
+  AlignedFloats packed_;      // raw storage of the panels
+  AlignedFloats multiplier_;  // [panels * NR]
+};
+
+}  // namespace fusion

@@ -1,0 +1,135 @@
+// Conv2dInt8: weight quantisation and packing, the epilogue constants, the threaded tile loop (see
+// conv2d_int8.hpp). Portable code: only the micro-kernels need AVX512-VNNI.
+#include "fusion/kernels/conv2d_int8.hpp"
+
+#include <cpuid.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "conv_tiles.hpp"
+
+namespace fusion {
+
+bool cpu_has_avx512_vnni() {
+  if (detect_isa() != Isa::avx512) return false;
+  unsigned eax, ebx, ecx, edx;
+  if (__get_cpuid_max(0, nullptr) < 7) return false;
+  __cpuid_count(7, 0, eax, ebx, ecx, edx);
+  return (ecx >> 11) & 1u;
+}
+
+const Int8KernelTable* int8_kernels() {
+  static const bool supported = cpu_has_avx512_vnni();
+  return supported ? &int8_kernel_table_avx512vnni() : nullptr;
+}
+
+QuantParams QuantParams::from_range(float lo, float hi) {
+  if (!std::isfinite(lo) || !std::isfinite(hi))
+    throw std::invalid_argument("int8 quantisation: expected a finite activation range, found [" + std::to_string(lo) +
+                                ", " + std::to_string(hi) + "]");
+  lo = std::min(lo, 0.0f);
+  hi = std::max(hi, 0.0f);
+  QuantParams q;
+  if (hi - lo <= 0.0f) return q;  // all zero: any grid with 0 on it
+  q.scale = (hi - lo) / 255.0f;
+  q.zero_point = static_cast<std::int32_t>(std::clamp(std::nearbyint(-lo / q.scale), 0.0f, 255.0f));
+  return q;
+}
+
+std::uint8_t QuantParams::quantize(float x) const {
+  const float q = std::nearbyint(x / scale) + static_cast<float>(zero_point);
+  return static_cast<std::uint8_t>(std::clamp(q, 0.0f, 255.0f));
+}
+
+void quantize_weights_per_channel(const float* weight, std::size_t cout, std::size_t k, std::int8_t* qw, float* scales) {
+  for (std::size_t n = 0; n < cout; ++n) {
+    const float* w = weight + n * k;
+    float max_abs = 0.0f;
+    for (std::size_t i = 0; i < k; ++i) max_abs = std::max(max_abs, std::fabs(w[i]));
+    scales[n] = max_abs > 0.0f ? max_abs / 127.0f : 1.0f;
+    for (std::size_t i = 0; i < k; ++i)
+      qw[n * k + i] = static_cast<std::int8_t>(std::clamp(std::nearbyint(w[i] / scales[n]), -127.0f, 127.0f));
+  }
+}
+
+Conv2dInt8::Conv2dInt8(const Int8KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
+                       Activation activation, float slope, QuantParams input)
+    : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope), input_(input) {
+  const std::size_t cin = shape.in_channels, cout = shape.out_channels;
+  if (cin % 4 != 0)
+    throw std::invalid_argument("int8 convolution: expected a multiple of 4 input channels, found " + std::to_string(cin));
+  if (!(input.scale > 0.0f) || !std::isfinite(input.scale) || input.zero_point < 0 || input.zero_point > 255)
+    throw std::invalid_argument("int8 convolution: expected an input scale > 0 and a zero point in 0..255, found " +
+                                std::to_string(input.scale) + " and " + std::to_string(input.zero_point));
+  const std::size_t nr = kernels.nr;
+  const std::size_t k_total = shape.kernel_h * shape.kernel_w * cin;
+  const std::size_t panels = (cout + nr - 1) / nr;
+  std::vector<std::int8_t> qw(cout * k_total);
+  std::vector<float> w_scale(cout), qw_float(cout * k_total), offset(cout);
+  quantize_weights_per_channel(weight, cout, k_total, qw.data(), w_scale.data());
+  multiplier_ = AlignedFloats(panels * nr);
+  for (std::size_t n = 0; n < cout; ++n) {
+    long sum = 0;
+    for (std::size_t i = 0; i < k_total; ++i) {
+      sum += qw[n * k_total + i];
+      qw_float[n * k_total + i] = qw[n * k_total + i];
+    }
+    multiplier_.data()[n] = input.scale * w_scale[n];
+    offset[n] = (bias ? bias[n] : 0.0f) - multiplier_.data()[n] * static_cast<float>(input.zero_point * sum);
+  }
+  panel_bytes_ = conv_tiles::panel_bytes<std::int8_t>(nr, k_total);  // a multiple of 64 for nr = 32, K % 4 == 0
+  packed_ = AlignedFloats(panels * panel_bytes_ / sizeof(float));
+  conv_tiles::pack_panels<std::int8_t>(shape, nr, qw_float.data(), offset.data(),
+                                       reinterpret_cast<unsigned char*>(packed_.data()),
+                                       [](float v) { return static_cast<std::int8_t>(v); });
+}
+
+void Conv2dInt8::run(const U8ImageView& input, const U8ImageView& output, QuantParams output_params, int threads) const {
+  run_any(input, output.data, output.height, output.width, output.channels, output.row_stride, true, output_params,
+          threads);
+}
+
+void Conv2dInt8::run(const U8ImageView& input, const ImageView& output, int threads) const {
+  run_any(input, output.data, output.height, output.width, output.channels, output.row_stride, false, QuantParams{},
+          threads);
+}
+
+void Conv2dInt8::run_any(const U8ImageView& input, void* out, std::size_t ho, std::size_t wo, std::size_t out_c,
+                         std::size_t out_stride, bool output_u8, QuantParams output_params, int threads) const {
+  const Int8KernelTable& kt = *kernels_;
+  const Int8KernelTable::Variant& variant = least_waste_variant(kt.conv, kt.conv_count, ho * wo);
+  const std::size_t cin = shape_.in_channels;
+  const std::uint8_t* origin = input.data - shape_.pad_h * input.row_stride - shape_.pad_w * cin;
+  const std::size_t elem = output_u8 ? sizeof(std::uint8_t) : sizeof(float);
+  auto* out_bytes = static_cast<unsigned char*>(out);
+  const auto* panels = reinterpret_cast<const unsigned char*>(packed_.data());
+  const float inv_scale = 1.0f / output_params.scale;
+  const float zero_point = static_cast<float>(output_params.zero_point);
+  conv_tiles::for_each_tile(shape_, ho, wo, variant.mr, kt.nr, origin, input.row_stride, threads,
+                            [&](const conv_tiles::Tile<std::uint8_t>& t) {
+                              void* c_rows[kMaxMr];
+                              for (std::size_t i = 0; i < variant.mr; ++i)
+                                c_rows[i] = out_bytes + (t.out_row[i] * out_stride + t.out_col[i] * out_c + t.n0) * elem;
+                              const Int8ConvTileArgs args{t.a_rows,
+                                                          shape_.kernel_h,
+                                                          shape_.kernel_w * cin,
+                                                          input.row_stride,
+                                                          panels + t.panel * panel_bytes_,
+                                                          multiplier_.data() + t.panel * kt.nr,
+                                                          c_rows,
+                                                          output_u8,
+                                                          inv_scale,
+                                                          zero_point,
+                                                          t.m_valid,
+                                                          t.n_valid,
+                                                          activation_,
+                                                          slope_};
+                              variant.tile(args);
+                            });
+}
+
+}  // namespace fusion
