@@ -3,6 +3,9 @@
 //   layer/<name>/<isa>             each conv and linear layer of the paper network, 2 threads, GFLOP/s
 //                                  and share of the measured 2-thread peak
 //   layer_winograd/<name>/<isa>    the conv layers Winograd F(4x4, 3x3) applies to (direct FLOPs)
+//   layer_bf16/<name>/avx512bf16   the camera conv layers in bf16 (conv2d_bf16.hpp), 2 threads
+//   layer_int8/<name>/avx512vnni   the camera conv layers with Cin % 4 == 0 in int8 (conv2d_int8.hpp),
+//                                  u8 in and out, 2 threads; GFLOP/s counts the same FLOPs as fp32
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
@@ -27,6 +30,8 @@
 #include <vector>
 
 #include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
 #include "fusion/kernels/winograd_conv.hpp"
@@ -206,6 +211,48 @@ void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::siz
   state.SetLabel(algorithm == ConvAlgorithm::winograd ? kt.winograd.input_name : conv_variant_for(kt, ho * wo).name);
 }
 
+// One camera conv layer in a reduced precision, real shape, random weights and inputs.
+enum class LowPrecision { bf16, int8 };
+void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Conv2dShape shape, std::size_t h,
+                            std::size_t w, int threads) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> dist(-0.1f, 0.1f);
+  std::vector<float> weight(shape.out_channels * shape.in_channels * shape.kernel_h * shape.kernel_w), bias(shape.out_channels);
+  for (float& x : weight) x = dist(rng);
+  const std::size_t ho = conv_output_size(h, shape.kernel_h, shape.stride_h, shape.pad_h);
+  const std::size_t wo = conv_output_size(w, shape.kernel_w, shape.stride_w, shape.pad_w);
+  const std::size_t in_stride = (w + 2 * shape.pad_w) * shape.in_channels;
+  const std::size_t in_size = (h + 2 * shape.pad_h) * in_stride, out_size = ho * wo * shape.out_channels;
+  const std::size_t offset = shape.pad_h * in_stride + shape.pad_w * shape.in_channels;
+  if (precision == LowPrecision::bf16) {
+    const Conv2dBf16 conv(*bf16_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f);
+    std::vector<std::uint16_t> in(in_size), out(out_size);
+    for (auto& x : in) x = float_to_bf16(dist(rng));
+    const Bf16ImageView iv{in.data() + offset, h, w, shape.in_channels, in_stride};
+    const Bf16ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
+    for (auto _ : state) {
+      conv.run(iv, ov, threads);
+      benchmark::ClobberMemory();
+    }
+    state.SetLabel(least_waste_variant(bf16_kernels()->conv, bf16_kernels()->conv_count, ho * wo).name);
+  } else {
+    const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
+    const Conv2dInt8 conv(*int8_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
+    std::vector<std::uint8_t> in(in_size, static_cast<std::uint8_t>(q.zero_point)), out(out_size);
+    std::uniform_int_distribution<int> bytes(0, 255);
+    for (std::size_t i = 0; i < in_size; ++i) in[i] = static_cast<std::uint8_t>(bytes(rng));
+    const U8ImageView iv{in.data() + offset, h, w, shape.in_channels, in_stride};
+    const U8ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
+    for (auto _ : state) {
+      conv.run(iv, ov, q, threads);
+      benchmark::ClobberMemory();
+    }
+    state.SetLabel(least_waste_variant(int8_kernels()->conv, int8_kernels()->conv_count, ho * wo).name);
+  }
+  const double flops = 2.0 * double(ho * wo * shape.out_channels) * double(shape.in_channels * shape.kernel_h * shape.kernel_w);
+  state.counters["GFLOP/s"] = benchmark::Counter(flops * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
+}
+
 void bm_linear_layer(benchmark::State& state, Isa isa, std::size_t out, std::size_t in, int threads) {
   const KernelTable& kt = kernel_table(isa);
   std::vector<float> weight(out * in, 0.01f), bias(out, 0.0f), x(in, 1.0f), y(out);
@@ -257,6 +304,14 @@ void register_all() {
         benchmark::RegisterBenchmark(("layer/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(), bm_conv_layer,
                                      isa, shape, h, w, 2, ConvAlgorithm::direct)
             ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (isa == Isa::avx512 && bf16_kernels() && cin % 2 == 0)
+          benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
+                                       bm_low_precision_layer, LowPrecision::bf16, shape, h, w, 2)
+              ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (isa == Isa::avx512 && int8_kernels() && cin % 4 == 0)
+          benchmark::RegisterBenchmark(("layer_int8/camera." + std::string(kCameraConvNames[i]) + "/avx512vnni").c_str(),
+                                       bm_low_precision_layer, LowPrecision::int8, shape, h, w, 2)
+              ->Unit(benchmark::kMicrosecond)->UseRealTime();
         if (WinogradConv::applies(shape, h, w))
           benchmark::RegisterBenchmark(("layer_winograd/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(),
                                        bm_conv_layer, isa, shape, h, w, 2, ConvAlgorithm::winograd)
