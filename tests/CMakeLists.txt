@@ -23,7 +23,7 @@ target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest nlohma
 
 add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*,worker pool*)
 add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
-add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16*)
+add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16*,*int8 precision*)
 # The shipped models (weights/): the engine against PyTorch on their golden frames (two frame pairs
 # of the sequence along 07, exported with them by tools/train_shipped.sh), every kernel path.
 if(TARGET fusion)

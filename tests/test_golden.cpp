@@ -3,14 +3,18 @@
 // largest logit; and bit-identical outputs for 1 and 2 threads.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 
 #include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/golden_file.hpp"
 #include "fusion/model/weight_file.hpp"
+#include "fusion/model/weight_writer.hpp"
+#include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 
 using namespace fusion;
@@ -123,4 +127,90 @@ TEST_CASE("bf16 conversion rounds to nearest even") {
   CHECK(bf16_to_float(float_to_bf16(1.0f + 1.0f / 256)) == 1.0f);            // tie, even stays
   CHECK(bf16_to_float(float_to_bf16(1.0f + 3.0f / 256)) == 1.0f + 4.0f / 256);  // tie, odd rounds up
   CHECK(bf16_to_float(float_to_bf16(-2.5f)) == -2.5f);
+}
+
+namespace {
+
+// The int8 ranges of a camera model measured the way tools/export_weights.py --calibrate does
+// (conv1 .. conv5_1 outputs of the double reference forward), here on the golden cases' images and
+// as plain [min, max]: the calibration under test is the engine's use of them.
+ModelConfig calibrated_on_goldens(const WeightFile& wf, const GoldenFile& golden) {
+  ModelConfig c = wf.config();
+  std::vector<float> lo(kCameraConvCount - 1, 0.0f), hi(kCameraConvCount - 1, 0.0f);
+  for (const GoldenCase& gc : golden.cases) {
+    std::size_t h = c.camera_height, w = c.camera_width, cin = c.camera_channels;
+    std::vector<float> x(h * w * cin);
+    for (std::size_t p = 0; p < h * w; ++p)
+      for (std::size_t j = 0; j < 3; ++j) {
+        x[p * 6 + j] = (gc.image_prev[p * 3 + j] / 255.0f - c.camera_mean[j]) / c.camera_std[j];
+        x[p * 6 + 3 + j] = (gc.image_curr[p * 3 + j] / 255.0f - c.camera_mean[j]) / c.camera_std[j];
+      }
+    for (std::size_t i = 0; i + 1 < kCameraConvCount; ++i) {
+      const CameraConvSpec& s = c.camera_convs[i];
+      const std::string n = "camera." + std::string(kCameraConvNames[i]);
+      std::size_t ho = 0, wo = 0;
+      const auto y = conv2d_reference(x, h, w, cin, wf.values(n + ".weight"), wf.values(n + ".bias"), s.out_channels,
+                                      s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding, Activation::leaky_relu,
+                                      0.1, ho, wo);
+      x.assign(y.begin(), y.end());
+      for (float v : x) {
+        lo[i] = std::min(lo[i], v);
+        hi[i] = std::max(hi[i], v);
+      }
+      h = ho, w = wo, cin = s.out_channels;
+    }
+  }
+  for (std::size_t i = 0; i + 1 < kCameraConvCount; ++i) {
+    c.camera_activation_ranges[2 * i] = lo[i];
+    c.camera_activation_ranges[2 * i + 1] = hi[i];
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("int8 precision: close to PyTorch where AVX512-VNNI exists, clear refusals elsewhere") {
+  const std::string dir = test_data_dir() + "/golden/";
+  for (const char* name : {"tiny_fusion", "tiny_camera"}) {
+    CAPTURE(name);
+    const WeightFile plain = WeightFile::load(dir + name + ".fwt");
+    const GoldenFile golden = load_golden_file(dir + name + "_golden.bin");
+    std::vector<WeightTensor> tensors;
+    for (const TensorInfo& t : plain.tensors()) tensors.push_back({t.name, t.shape, plain.values(t.name)});
+    const WeightFile calibrated =
+        WeightFile::parse(write_weight_file(calibrated_on_goldens(plain, golden), tensors), "calibrated.fwt");
+    if (int8_kernels() == nullptr) {
+      CHECK_THROWS_WITH_AS(Network(calibrated, NetworkOptions{2, true, detect_isa(), Precision::int8}),
+                           doctest::Contains("precision int8: expected a CPU with AVX512-VNNI"), std::invalid_argument);
+      continue;
+    }
+    CHECK_THROWS_WITH_AS(Network(calibrated, NetworkOptions{2, true, Isa::avx2, Precision::int8}),
+                         doctest::Contains("precision int8: expected a CPU with AVX512-VNNI on the avx512 path, found the avx2 path"),
+                         std::invalid_argument);
+    CHECK_THROWS_WITH_AS(Network(plain, NetworkOptions{2, true, Isa::avx512, Precision::int8}),
+                         doctest::Contains("camera_activation_ranges: expected the calibrated ranges"), std::invalid_argument);
+    Network net(calibrated, NetworkOptions{2, true, Isa::avx512, Precision::int8});
+    std::size_t int8_layers = 0;
+    for (const LayerInfo& l : net.layers()) int8_layers += l.algorithm == "int8";
+    CHECK(int8_layers == kCameraConvCount);
+    for (const auto& r : compare_golden(net, golden)) {
+      INFO("int8 parity: rotation ", r.rotation_error, ", translation ", r.translation_error);
+      CHECK(r.worst() <= 0.2);  // measured 0.02-0.12 of the largest logit: 8-bit activations and weights
+                                // through nine layers of 8-20 channels (random tiny weights, random images)
+      CHECK(r.worst() > 0.0);    // and it really ran in reduced precision
+    }
+    // 1 and 2 threads: the same bytes.
+    Network one(calibrated, NetworkOptions{1, true, Isa::avx512, Precision::int8});
+    const GoldenCase& gc = golden.cases.front();
+    const FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
+    const std::vector<float> a(one.run(in).translation.logits.begin(), one.run(in).translation.logits.end());
+    CHECK(std::memcmp(a.data(), net.run(in).translation.logits.data(), a.size() * 4) == 0);
+  }
+  // A laser model has no camera: int8 changes nothing and needs no calibration.
+  if (int8_kernels() != nullptr) {
+    const WeightFile laser = WeightFile::load(dir + "tiny_laser.fwt");
+    Network net(laser, NetworkOptions{2, true, Isa::avx512, Precision::int8});
+    const GoldenFile golden = load_golden_file(dir + "tiny_laser_golden.bin");
+    for (const auto& r : compare_golden(net, golden)) CHECK(r.worst() <= kParityTolerance);
+  }
 }

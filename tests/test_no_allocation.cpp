@@ -114,13 +114,24 @@ int main() {
   const std::string dir = FUSION_TEST_DATA_DIR "/golden/";
   int failures = 0;
   for (const char* name : {"tiny_fusion", "tiny_laser", "tiny_camera"}) {
-    const fusion::WeightFile wf = fusion::WeightFile::load(dir + name + ".fwt");
+    const fusion::WeightFile plain = fusion::WeightFile::load(dir + name + ".fwt");
+    // A copy with int8 ranges (any valid ones: what is counted here is allocations, not accuracy).
+    fusion::ModelConfig calibrated = plain.config();
+    if (calibrated.has_camera())
+      for (std::size_t j = 0; j < calibrated.camera_activation_ranges.size(); ++j)
+        calibrated.camera_activation_ranges[j] = j % 2 ? 4.0f : -0.5f;
+    std::vector<fusion::WeightTensor> tensors;
+    for (const fusion::TensorInfo& t : plain.tensors()) tensors.push_back({t.name, t.shape, plain.values(t.name)});
+    const fusion::WeightFile wf = fusion::WeightFile::parse(fusion::write_weight_file(calibrated, tensors), name);
     const fusion::GoldenFile golden = fusion::load_golden_file(dir + name + "_golden.bin");
     for (fusion::Isa isa : fusion::runnable_isas())
       for (int threads : {1, 2})
-      for (fusion::Precision precision : {fusion::Precision::f32, fusion::Precision::bf16})
+      for (fusion::Precision precision : {fusion::Precision::f32, fusion::Precision::bf16, fusion::Precision::int8})
       for (fusion::ConvSelection conv : {fusion::ConvSelection::automatic, fusion::ConvSelection::winograd}) {
         if (precision == fusion::Precision::bf16 && (isa != fusion::Isa::avx512 || !fusion::bf16_kernels() ||
+                                                     !wf.config().has_camera()))
+          continue;
+        if (precision == fusion::Precision::int8 && (isa != fusion::Isa::avx512 || !fusion::int8_kernels() ||
                                                      !wf.config().has_camera()))
           continue;
         if (conv == fusion::ConvSelection::winograd && (precision != fusion::Precision::f32 || !wf.config().has_camera()))

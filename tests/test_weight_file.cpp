@@ -124,8 +124,10 @@ TEST_CASE("each corruption names its field") {
   }
   SUBCASE("version") {
     auto b = good;
-    b[8] = 2;
-    CHECK(contains(error_of(b), "format_version (byte 8): expected 1, found 2"));
+    b[8] = 3;
+    CHECK(contains(error_of(b), "format_version (byte 8): expected 1..2, found 3"));
+    b[8] = 0;
+    CHECK(contains(error_of(b), "format_version (byte 8): expected 1..2, found 0"));
   }
   SUBCASE("checksum") {
     auto b = good;
@@ -223,5 +225,62 @@ TEST_CASE("valid file: the C++ writer and tools/export_weights.py write the same
       ++reserved;
       CHECK(bytes[off] == 0);
     }
-  CHECK(reserved == 4 + 88);  // [140, 144) and [424, 512)
+  CHECK(reserved == 4 + 24);  // [140, 144) and [488, 512)
+}
+
+TEST_CASE("valid file: format version 1 reads as not calibrated; version 2 keeps the int8 ranges") {
+  const ModelConfig c = tiny_config(ModelKind::fusion);
+  const auto tensors = random_weights(c, 5);
+  auto v1 = write_weight_file(c, tensors);
+  CHECK(v1[8] == 2);
+  v1[8] = 1;
+  refresh_checksum(v1);
+  const WeightFile old = WeightFile::parse(v1, "v1.fwt");
+  CHECK(old.format_version() == 1);
+  CHECK_FALSE(old.config().int8_calibrated());
+  // Bytes 424..487 were reserved in version 1: a value there is refused, naming the version.
+  v1[430] = 7;
+  refresh_checksum(v1);
+  CHECK(contains(error_of(v1), "reserved (byte 430, format_version 1 has no camera_activation_ranges): expected 0, found 7"));
+
+  ModelConfig calibrated = c;
+  for (std::size_t i = 0; i + 1 < kCameraConvCount; ++i) {
+    calibrated.camera_activation_ranges[2 * i] = -0.25f * float(i + 1);
+    calibrated.camera_activation_ranges[2 * i + 1] = 1.5f + float(i);
+  }
+  const WeightFile v2 = WeightFile::parse(write_weight_file(calibrated, tensors), "v2.fwt");
+  CHECK(v2.format_version() == 2);
+  CHECK(v2.config().int8_calibrated());
+  CHECK(v2.config().camera_activation_ranges == calibrated.camera_activation_ranges);
+}
+
+TEST_CASE("corruption of the int8 ranges names the layer") {
+  ModelConfig c = tiny_config(ModelKind::fusion);
+  const auto tensors = random_weights(c, 5);
+  for (std::size_t i = 0; i + 1 < kCameraConvCount; ++i) {
+    c.camera_activation_ranges[2 * i] = -0.5f;
+    c.camera_activation_ranges[2 * i + 1] = 2.0f;
+  }
+  SUBCASE("hi <= 0") {
+    ModelConfig bad = c;
+    bad.camera_activation_ranges[5] = 0.0f;  // conv3's hi
+    CHECK(contains(error_of(write_weight_file(bad, tensors)),
+                   "camera_activation_ranges[4..5] (conv3 output): expected finite lo <= 0 < hi"));
+  }
+  SUBCASE("lo > 0") {
+    ModelConfig bad = c;
+    bad.camera_activation_ranges[0] = 0.1f;
+    CHECK(contains(error_of(write_weight_file(bad, tensors)), "camera_activation_ranges[0..1] (conv1 output)"));
+  }
+  SUBCASE("NaN") {
+    ModelConfig bad = c;
+    bad.camera_activation_ranges[15] = std::numeric_limits<float>::quiet_NaN();
+    CHECK(contains(error_of(write_weight_file(bad, tensors)), "camera_activation_ranges[14..15] (conv5_1 output)"));
+  }
+  SUBCASE("a laser model has none") {
+    ModelConfig laser = tiny_config(ModelKind::laser);
+    laser.camera_activation_ranges[3] = 1.0f;
+    CHECK(contains(error_of(write_weight_file(laser, random_weights(laser, 5))),
+                   "camera_activation_ranges[3]: expected 0 (laser model)"));
+  }
 }

@@ -71,8 +71,9 @@ def parse_header(ck: Checker, data: bytes) -> dict:
     h["camera_convs"] = [h["camera_convs"][4 * i:4 * i + 4] for i in range(9)]
     if h["magic"] != b"FUSIONWT":
         ck.fatal(at("magic"), "b'FUSIONWT'", h["magic"])
-    if h["format_version"] != CONSTANTS["format_version"]:
-        ck.fatal(at("format_version"), CONSTANTS["format_version"], h["format_version"])
+    oldest, newest = CONSTANTS["oldest_format_version"], CONSTANTS["format_version"]
+    if not oldest <= h["format_version"] <= newest:
+        ck.fatal(at("format_version"), f"{oldest}..{newest}", h["format_version"])
     if h["file_size"] != len(data):
         ck.fatal(at("file_size"), f"the actual size {len(data)}", h["file_size"])
     crc_from = HEADER["checksum"].end                 # the CRC covers everything after itself
@@ -95,6 +96,10 @@ def parse_header(ck: Checker, data: bytes) -> dict:
     for lo, hi in weight_layout.reserved_ranges():
         if any(data[lo:hi]):
             ck.error(f"reserved bytes [{lo}, {hi})", "all zero", data[lo:hi].hex())
+    ar = HEADER["camera_activation_ranges"]
+    if h["format_version"] < 2 and any(data[ar.offset:ar.end]):  # reserved in version 1
+        ck.error(f"reserved bytes [{ar.offset}, {ar.end}) (format_version 1 has no camera_activation_ranges)",
+                 "all zero", data[ar.offset:ar.end].hex())
     if any(data[table_end:h["data_offset"]]):
         ck.error(f"padding [{table_end}, {h['data_offset']})", "all zero", "non-zero bytes")
 
@@ -128,8 +133,15 @@ def parse_header(ck: Checker, data: bytes) -> dict:
         for i, row in enumerate(h["camera_convs"]):
             ck.expect(min(row[:3]) > 0, f"camera conv table row {CAMERA_NAMES[i]} "
                       f"(offset {cc.offset + 16 * i})", "out_channels, kernel, stride > 0", row)
+        ranges = h["camera_activation_ranges"]
+        if any(v != 0 for v in ranges):                 # calibrated for int8 (format version 2)
+            for i in range(len(ranges) // 2):
+                lo, hi = ranges[2 * i], ranges[2 * i + 1]
+                ck.expect(np.isfinite(lo) and np.isfinite(hi) and lo <= 0 < hi,
+                          f"camera_activation_ranges[{2 * i}..{2 * i + 1}] ({CAMERA_NAMES[i]} output)",
+                          "finite lo <= 0 < hi, or all 16 values 0 (not calibrated)", (lo, hi))
     else:
-        for name in ("camera_mean", "camera_std", "camera_convs"):
+        for name in ("camera_mean", "camera_std", "camera_convs", "camera_activation_ranges"):
             f = HEADER[name]
             ck.expect(not any(data[f.offset:f.end]), at(name), f"zero in a {kind} model", "non-zero")
     ck.expect(h["head_hidden"] > 0, at("head_hidden"), "> 0", h["head_hidden"])

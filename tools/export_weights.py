@@ -1,7 +1,7 @@
 """Export a fusion-v1 checkpoint to the engine's weight file (docs/weight-format.md), and goldens.
 
     /usr/bin/python3 tools/export_weights.py CHECKPOINT OUT.fwt [--dtype f32|f16]
-        [--golden GOLDEN.bin [--golden-cases N] [--seed S]]
+        [--golden GOLDEN.bin [--golden-cases N] [--seed S]] [--calibrate CACHE ... [--calibrate-pairs N]]
 
 Steps: load the checkpoint (tools/fusionpy/model.py format), eval mode; fold every camera BatchNorm (and the
 laser BatchNorms of a `laser_batchnorm` model, after folding a `laser_difference_gain` input
@@ -13,6 +13,10 @@ channel-innermost order (laser: l*C + c; camera: (h*W + w)*C + c); cast to the f
     [header 512 B][tensor table, 96 B per tensor][zero pad][tensor data, each 64-aligned]
 
 with the CRC-32 (zlib) of bytes [16, file_size) at offset 12. Non-finite weights are refused.
+
+--calibrate measures, for --precision int8, the range of each camera conv output that feeds another
+conv (camera_activation_ranges, docs/weight-format.md) on real frames of training caches, through the
+same float64 forward as the golden reference; without it those 16 header floats stay 0.
 
 --golden writes fixed random inputs (seeded numpy PCG64: scans uniform in [0, 80) m with ~10 % of
 bins zeroed, images uniform random uint8 HWC RGB) and the reference logits, stored as f32. The
@@ -129,8 +133,9 @@ def engine_tensors(model: FusionV1, where: str) -> list:
 
 # ---- the weight file ------------------------------------------------------------------------------
 
-def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int) -> bytearray:
-    """The header (weight_layout.def's fields); checksum and file_size are filled in later."""
+def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int, ranges=None) -> bytearray:
+    """The header (weight_layout.def's fields); checksum and file_size are filled in later.
+    ranges: the 16 camera_activation_ranges of --calibrate, or None (not calibrated: zeros)."""
     h = bytearray(HEADER_SIZE)
     laser = kind in ("fusion", "laser")
     camera = kind in ("fusion", "camera")
@@ -152,14 +157,16 @@ def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int
             put(name, getattr(cfg, name))
         put("camera_conv_count", len(cfg.camera_convs))
         put("camera_convs", [v for row in cfg.camera_convs for v in row])
+        if ranges is not None:
+            put("camera_activation_ranges", ranges)
     for name in ("head_hidden", "rotation_classes", "rotation_lo", "rotation_width",
                  "translation_classes", "translation_lo", "translation_width"):
         put(name, getattr(cfg, name))
     return h
 
 
-def build_file(cfg: ModelConfig, kind: str, tensors: list) -> bytes:
-    """tensors: [(name, array of the file dtype)] -> the complete file."""
+def build_file(cfg: ModelConfig, kind: str, tensors: list, ranges=None) -> bytes:
+    """tensors: [(name, array of the file dtype)] -> the complete file; ranges as pack_header."""
     n = len(tensors)
     data_offset = align_up(HEADER_SIZE + ENTRY_SIZE * n)
     table = bytearray(ENTRY_SIZE * n)
@@ -181,7 +188,7 @@ def build_file(cfg: ModelConfig, kind: str, tensors: list) -> bytes:
         offset = align_up(offset + len(blob))
     file_size = blobs[-1][0] + len(blobs[-1][1])          # no padding after the last tensor
     buf = bytearray(file_size)
-    buf[0:HEADER_SIZE] = pack_header(cfg, kind, n, data_offset)
+    buf[0:HEADER_SIZE] = pack_header(cfg, kind, n, data_offset, ranges)
     buf[HEADER_SIZE:HEADER_SIZE + len(table)] = table
     for off, blob in blobs:
         buf[off:off + len(blob)] = blob
@@ -272,6 +279,58 @@ def reference_forward(cfg: ModelConfig, kind: str, t: dict, scans, images):
     return outs[0], outs[1]
 
 
+CALIBRATION_QUANTILE = 1e-4   # each range: the 0.01 % and 99.99 % quantiles of a layer's outputs
+
+
+def calibration_images(cfg: ModelConfig, caches: list, pairs: int):
+    """`pairs` image pairs evenly spaced over the pairs of the given `fusion prep` caches, in the
+    golden layout [N, 2, H, W, 3] u8."""
+    opened = []
+    for d in caches:
+        try:
+            opened.append(td.open_cache(d, False, True, cfg))
+        except td.CacheError as e:
+            fail(f"--calibrate: {e}")
+    sizes = [len(c.pairs) for c in opened]
+    total = sum(sizes)
+    if total == 0:
+        fail(f"--calibrate {' '.join(caches)}: expected frame pairs with images, found none")
+    rows = np.linspace(0, total - 1, min(pairs, total)).round().astype(np.int64)
+    out, starts = [], np.cumsum([0] + sizes)
+    for r in rows:
+        k = int(np.searchsorted(starts, r, side="right") - 1)
+        i = int(r - starts[k])
+        out.append(opened[k].images[i:i + 2])
+    return np.stack(out).astype(np.uint8)
+
+
+def camera_activation_ranges(cfg: ModelConfig, t: dict, images) -> list:
+    """The 16 camera_activation_ranges (weight_layout.def): [lo, hi] of the outputs of conv1 ..
+    conv5_1, from the float64 reference forward of the file's tensors on `images` (golden layout),
+    one pair at a time: per pair the CALIBRATION_QUANTILE quantiles, over the pairs the widest."""
+    groups = cfg.camera_channels // 3
+    mean = torch.tensor([f32(v) for v in cfg.camera_mean] * groups, dtype=torch.float64).view(1, -1, 1, 1)
+    std = torch.tensor([f32(v) for v in cfg.camera_std] * groups, dtype=torch.float64).view(1, -1, 1, 1)
+    count = len(cfg.camera_convs) - 1
+    lo, hi = [0.0] * count, [0.0] * count
+    for pair in images:
+        _, im = model_inputs(None, pair[None])
+        x = (im / 255.0 - mean) / std
+        for i, (name, (_, _, s, p)) in enumerate(zip(CAMERA_LAYER_NAMES[:count], cfg.camera_convs)):
+            x = F.leaky_relu(F.conv2d(x, t[f"camera.{name}.weight"], t[f"camera.{name}.bias"], stride=s, padding=p),
+                             LEAKY_SLOPE)
+            v = x.numpy().ravel()
+            q_lo, q_hi = np.quantile(v, [CALIBRATION_QUANTILE, 1.0 - CALIBRATION_QUANTILE])
+            lo[i], hi[i] = min(lo[i], float(q_lo)), max(hi[i], float(q_hi))
+    ranges = []
+    for i in range(count):
+        if not hi[i] > 0:
+            fail(f"--calibrate: camera.{CAMERA_LAYER_NAMES[i]}: expected some positive outputs on the calibration "
+                 f"frames, found none (a dead layer?)")
+        ranges += [f32(lo[i]), f32(hi[i])]
+    return ranges
+
+
 def write_golden(path: str, cfg: ModelConfig, kind: str, scans, images, rot, trans) -> int:
     n = rot.shape[0]
     L = cfg.laser_length if scans is not None else 0
@@ -305,6 +364,11 @@ def main() -> None:
     ap.add_argument("--golden-cache", metavar="DIR",
                     help="take the golden inputs from this `fusion prep` cache (evenly spaced pairs) "
                          "instead of random ones")
+    ap.add_argument("--calibrate", nargs="+", metavar="CACHE",
+                    help="measure the camera activation ranges of --precision int8 on these `fusion prep` "
+                         "caches (training frames with images) and store them in the file")
+    ap.add_argument("--calibrate-pairs", type=int, default=64,
+                    help="image pairs, evenly spaced over the caches (default 64)")
     args = ap.parse_args()
     torch.set_num_threads(1)
 
@@ -325,7 +389,20 @@ def main() -> None:
             fail(f"{args.checkpoint}: tensor {name} does not fit {args.dtype}: {int(bad.sum())} "
                  f"value(s) overflow (largest magnitude {np.abs(t).max():.6g})")
         tensors.append((name, c))
-    blob = build_file(cfg, kind, tensors)
+    ranges = None
+    if args.calibrate:
+        if kind == "laser":
+            fail("--calibrate: a laser model has no camera convolutions to calibrate")
+        if args.calibrate_pairs <= 0:
+            fail(f"--calibrate-pairs: expected > 0, found {args.calibrate_pairs}")
+        images = calibration_images(cfg, args.calibrate, args.calibrate_pairs)
+        t64 = {name: torch.from_numpy(c.astype(np.float64)) for name, c in tensors}
+        with torch.no_grad():
+            ranges = camera_activation_ranges(cfg, t64, images)
+        print("  int8 calibration on " + str(len(images)) + " pairs: " +
+              ", ".join(f"{n} [{ranges[2 * i]:.3g}, {ranges[2 * i + 1]:.3g}]"
+                        for i, n in enumerate(CAMERA_LAYER_NAMES[:len(ranges) // 2])))
+    blob = build_file(cfg, kind, tensors, ranges)
     with open(args.out, "wb") as fh:
         fh.write(blob)
     n_values = sum(t.size for _, t in tensors)

@@ -133,6 +133,15 @@ std::vector<ConfigProblem> validate(const ModelConfig& c) {
       ck.range(f + "padding", s.padding, 0, s.kernel ? s.kernel - 1 : 0);
     }
     if (ck.ok()) check_sizes(ck, "camera_conv", camera_layer_sizes(c));
+    if (c.int8_calibrated())
+      for (std::size_t i = 0; i + 1 < kCameraConvCount; ++i) {
+        const float lo = c.camera_activation_ranges[2 * i], hi = c.camera_activation_ranges[2 * i + 1];
+        const std::string f = "camera_activation_ranges[" + std::to_string(2 * i) + ".." + std::to_string(2 * i + 1) +
+                              "] (" + std::string(kCameraConvNames[i]) + " output)";
+        if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo <= 0.0f) || !(hi > 0.0f))
+          ck.fail(f, "finite lo <= 0 < hi (a calibrated LeakyReLU output), or all 16 values 0 (not calibrated)",
+                  "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      }
   } else {
     ck.zero("camera_channels", c.camera_channels, "laser model");
     ck.zero("camera_height", c.camera_height, "laser model");
@@ -147,6 +156,8 @@ std::vector<ConfigProblem> validate(const ModelConfig& c) {
       ck.zero("camera_conv[" + std::to_string(i) + "]", double(s.out_channels) + s.kernel + s.stride + s.padding,
               "laser model");
     }
+    for (std::size_t j = 0; j < c.camera_activation_ranges.size(); ++j)
+      ck.zero("camera_activation_ranges[" + std::to_string(j) + "]", c.camera_activation_ranges[j], "laser model");
   }
   ck.range("head_hidden", c.head_hidden, 1, 1u << 16);
   check_bins(ck, "rotation", c.rotation);

@@ -1,6 +1,7 @@
 // Building and running the fusion-v1 graph (see network.hpp).
 #include "fusion/model/network.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -14,15 +15,16 @@ namespace {
 
 // The camera input: two RGB images [H][W][3] u8 -> [H][W][6] normalised values (prev RGB, curr RGB)
 // through the per-channel lookup table of the element type (float, or bf16 bits).
+// `pixel_stride` elements a pixel: 6, or 8 for the int8 conv1 (channels 6 and 7 keep the zero point).
 template <class Elem>
 void normalise_images(const std::uint8_t* prev, const std::uint8_t* curr, std::size_t h, std::size_t w,
-                      const Elem (&lut)[3][256], Elem* out, std::size_t row_stride) {
+                      const Elem (&lut)[3][256], Elem* out, std::size_t row_stride, std::size_t pixel_stride = 6) {
   for (std::size_t r = 0; r < h; ++r) {
     Elem* row = out + r * row_stride;
     const std::uint8_t* p = prev + r * w * 3;
     const std::uint8_t* q = curr + r * w * 3;
     for (std::size_t c = 0; c < w; ++c) {
-      Elem* px = row + c * 6;
+      Elem* px = row + c * pixel_stride;
       for (std::size_t j = 0; j < 3; ++j) {
         px[j] = lut[j][p[3 * c + j]];
         px[3 + j] = lut[j][q[3 * c + j]];
@@ -64,14 +66,34 @@ Bf16ImageView padded_view_bf16(std::vector<AlignedFloats>& buffers, std::size_t 
   return Bf16ImageView{base + pad_h * row_stride + pad_w * c, h, w, c, row_stride};
 }
 
+// A u8 buffer for an H x W x C activation with a border, every byte the zero point of its grid
+// (the quantised 0 that the int8 convolution's padding must read).
+U8ImageView padded_view_u8(std::vector<AlignedFloats>& buffers, std::size_t h, std::size_t w, std::size_t c,
+                           std::size_t pad_h, std::size_t pad_w, std::uint8_t zero_point) {
+  const std::size_t row_stride = (w + 2 * pad_w) * c;
+  const std::size_t bytes = (h + 2 * pad_h) * row_stride;
+  buffers.emplace_back((bytes + 3) / 4);
+  auto* base = reinterpret_cast<std::uint8_t*>(buffers.back().data());
+  std::fill(base, base + bytes, zero_point);
+  return U8ImageView{base + pad_h * row_stride + pad_w * c, h, w, c, row_stride};
+}
+
 }  // namespace
 
-std::string_view precision_name(Precision precision) { return precision == Precision::bf16 ? "bf16" : "f32"; }
+std::string_view precision_name(Precision precision) {
+  switch (precision) {
+    case Precision::bf16: return "bf16";
+    case Precision::int8: return "int8";
+    case Precision::f32: break;
+  }
+  return "f32";
+}
 
 Precision parse_precision(std::string_view name) {
   if (name == "f32") return Precision::f32;
   if (name == "bf16") return Precision::bf16;
-  throw std::invalid_argument("precision: expected f32 or bf16, found \"" + std::string(name) + "\"");
+  if (name == "int8") return Precision::int8;
+  throw std::invalid_argument("precision: expected f32, bf16 or int8, found \"" + std::string(name) + "\"");
 }
 
 std::string_view conv_selection_name(ConvSelection selection) {
@@ -102,6 +124,16 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
   if (precision_ == Precision::bf16 && (kernels_->bf16 == nullptr || kernels_->bf16() == nullptr))
     throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
                                 (cpu_has_avx512_bf16() ? "the " + std::string(isa_name(kernels_->isa)) + " path" : "no AVX512_BF16"));
+  if (precision_ == Precision::int8 && config_.has_camera()) {
+    if (kernels_->isa != Isa::avx512 || int8_kernels() == nullptr)
+      throw std::invalid_argument(std::string("precision int8: expected a CPU with AVX512-VNNI on the avx512 path, found ") +
+                                  (cpu_has_avx512_vnni() ? "the " + std::string(isa_name(kernels_->isa)) + " path"
+                                                         : "no AVX512-VNNI"));
+    if (!config_.int8_calibrated())
+      throw std::invalid_argument(weights.source() +
+                                  ": camera_activation_ranges: expected the calibrated ranges that precision int8 "
+                                  "needs (tools/export_weights.py --calibrate CACHE), found none (all zero)");
+  }
   features_ = AlignedFloats(config_.head_input());
   if (config_.has_laser()) build_laser(weights);
   if (config_.has_camera()) build_camera(weights, options.conv);
@@ -122,6 +154,8 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
       for (int v = 0; v < 256; ++v) {
         camera_lut_[c][v] = static_cast<float>((v / 255.0 - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
         camera_lut_bf16_[c][v] = float_to_bf16(camera_lut_[c][v]);
+        if (precision_ == Precision::int8)
+          camera_lut_u8_[c][v] = camera_stages_.front().conv_int8.input().quantize(camera_lut_[c][v]);
       }
   }
 }
@@ -178,9 +212,26 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
       cin = config_.camera_convs[i].out_channels;
     }
   }
+  const bool int8 = precision_ == Precision::int8;
   const std::size_t pad0 = config_.camera_convs[0].padding;
-  ImageView input = bf16 ? ImageView{} : padded_view(buffers_, h, w, channels, pad0, pad0);
+  ImageView input = bf16 || int8 ? ImageView{} : padded_view(buffers_, h, w, channels, pad0, pad0);
   Bf16ImageView input_bf16 = bf16 ? padded_view_bf16(buffers_, h, w, channels, pad0, pad0) : Bf16ImageView{};
+  // int8: conv1's input grid spans the normalised value of every 8-bit level of every channel,
+  // and its 6 channels are padded to 8 (zero weights) so that each kernel row is whole quads.
+  QuantParams input_q;
+  U8ImageView input_u8;
+  if (int8) {
+    float lo = 0.0f, hi = 0.0f;
+    for (std::size_t c = 0; c < 3; ++c)
+      for (double v : {0.0, 1.0}) {
+        const float x = static_cast<float>((v - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+    input_q = QuantParams::from_range(lo, hi);
+    input_u8 = padded_view_u8(buffers_, h, w, 8, pad0, pad0, static_cast<std::uint8_t>(input_q.zero_point));
+  }
+  std::vector<float> padded_weight;
   for (std::size_t i = 0; i < kCameraConvCount; ++i) {
     const CameraConvSpec& s = config_.camera_convs[i];
     ConvStage st;
@@ -197,7 +248,33 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
                            (selection == ConvSelection::automatic && WinogradConv::tile_count(h, w) >= kWinogradMinTiles));
     const ConvPlan plan{winograd ? ConvAlgorithm::winograd : ConvAlgorithm::direct, in_h, in_w};
     const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
-    if (bf16) {
+    if (int8) {
+      st.int8 = true;
+      const float* w8 = weight;
+      Conv2dShape shape8 = shape;
+      if (channels % 4 != 0) {  // conv1: [Cout][6][KH][KW] -> [Cout][8][KH][KW], zero weights for 6 and 7
+        const std::size_t cin8 = (channels + 3) / 4 * 4, taps = shape.kernel_h * shape.kernel_w;
+        padded_weight.assign(shape.out_channels * cin8 * taps, 0.0f);
+        for (std::size_t n = 0; n < shape.out_channels; ++n)
+          for (std::size_t ci = 0; ci < channels; ++ci)
+            std::copy_n(weight + (n * channels + ci) * taps, taps, padded_weight.data() + (n * cin8 + ci) * taps);
+        shape8.in_channels = cin8;
+        w8 = padded_weight.data();
+      }
+      st.conv_int8 = Conv2dInt8(*int8_kernels(), shape8, w8, bias, Activation::leaky_relu, kCameraLeakySlope, input_q);
+      st.input_u8 = input_u8;
+      if (last) {
+        st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
+      } else {
+        st.output_q = QuantParams::from_range(config_.camera_activation_ranges[2 * i], config_.camera_activation_ranges[2 * i + 1]);
+        st.output_u8 = input_u8 = padded_view_u8(buffers_, h, w, s.out_channels, next_pad, next_pad,
+                                                 static_cast<std::uint8_t>(st.output_q.zero_point));
+        input_q = st.output_q;
+      }
+      st.output.height = h;
+      st.output.width = w;
+      input = st.output;
+    } else if (bf16) {
       st.bf16 = true;
       st.conv_bf16 = Conv2dBf16(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
       st.input_bf16 = input_bf16;
@@ -236,6 +313,12 @@ std::vector<Network::LayerTiming> Network::last_timings() const {
 
 void Network::run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since) {
   for (ConvStage& st : stages) {
+    if (st.int8) {
+      if (st.output_u8.data) st.conv_int8.run(st.input_u8, st.output_u8, st.output_q, threads_);
+      else st.conv_int8.run(st.input_u8, st.output, threads_);
+      mark(st.name.c_str(), since);
+      continue;
+    }
     if (st.bf16) {
       if (st.output_bf16.data) st.conv_bf16.run(st.input_bf16, st.output_bf16, threads_);
       else st.conv_bf16.run(st.input_bf16, st.output, threads_);
@@ -271,7 +354,10 @@ const FrameOutput& Network::run(const FrameInput& in) {
     const std::size_t h = config_.camera_height, w = config_.camera_width;
     check_image(in.image_prev, h, w, "image_prev");
     check_image(in.image_curr, h, w, "image_curr");
-    if (precision_ == Precision::bf16) {
+    if (precision_ == Precision::int8) {
+      const U8ImageView& x = camera_stages_.front().input_u8;
+      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_u8_, x.data, x.row_stride, x.channels);
+    } else if (precision_ == Precision::bf16) {
       const Bf16ImageView& x = camera_stages_.front().input_bf16;
       normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_bf16_, x.data, x.row_stride);
     } else {
@@ -309,8 +395,11 @@ std::vector<LayerInfo> Network::layers() const {
   std::vector<LayerInfo> out;
   for (const auto* stages : {&camera_stages_, &laser_stages_})
     for (const ConvStage& st : *stages) {
-      const Conv2dShape& sh = st.bf16 ? st.conv_bf16.shape() : st.conv.shape();
-      const char* algorithm = st.bf16 ? "bf16" : st.conv.algorithm() == ConvAlgorithm::winograd ? "winograd_f4x4" : "direct";
+      Conv2dShape sh = st.int8 ? st.conv_int8.shape() : st.bf16 ? st.conv_bf16.shape() : st.conv.shape();
+      if (st.int8 && &st == &camera_stages_.front()) sh.in_channels = config_.camera_channels;  // the padding adds no FLOPs
+      const char* algorithm = st.int8 ? "int8"
+                              : st.bf16 ? "bf16"
+                              : st.conv.algorithm() == ConvAlgorithm::winograd ? "winograd_f4x4" : "direct";
       out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels,
                      algorithm});
     }

@@ -84,9 +84,12 @@ ModelConfig read_config(std::span<const std::uint8_t> b) {
     auto v = [&](std::size_t k) { return get_u32(b, hdr::camera_convs, 4 * i + k); };
     c.camera_convs[i] = {v(0), v(1), v(2), v(3)};
   }
+  for (std::size_t j = 0; j < c.camera_activation_ranges.size(); ++j)
+    c.camera_activation_ranges[j] = get_f32(b, hdr::camera_activation_ranges, j);
   return c;
 }
 static_assert(hdr::laser_convs.count == 5 * kLaserConvCount && hdr::camera_convs.count == 4 * kCameraConvCount);
+static_assert(hdr::camera_activation_ranges.count == ModelConfig{}.camera_activation_ranges.size());
 
 }  // namespace
 
@@ -152,8 +155,9 @@ void check_frame(std::span<const std::uint8_t> b, const Fail& fail, const ParseO
   if (std::memcmp(b.data() + hdr::magic.offset, kWeightMagic, hdr::magic.count) != 0)
     fail(at_byte("magic", hdr::magic), "\"FUSIONWT\"", printable(b.subspan(hdr::magic.offset, hdr::magic.count)));
   const std::uint32_t version = get_u32(b, hdr::format_version);
-  if (version != kWeightFormatVersion)
-    fail(at_byte("format_version", hdr::format_version), std::to_string(kWeightFormatVersion), std::to_string(version));
+  if (version < wl::oldest_format_version || version > kWeightFormatVersion)
+    fail(at_byte("format_version", hdr::format_version),
+         std::to_string(wl::oldest_format_version) + ".." + std::to_string(kWeightFormatVersion), std::to_string(version));
   if (actual < kWeightHeaderBytes) fail("header", header_size, std::to_string(actual) + " bytes (truncated)");
   const std::uint64_t file_size = get_u64(b, hdr::file_size);
   if (file_size != actual)
@@ -169,6 +173,11 @@ void check_frame(std::span<const std::uint8_t> b, const Fail& fail, const ParseO
   }
   for (std::size_t off = 0; off < kWeightHeaderBytes; ++off)
     if (wl::is_reserved(off) && b[off] != 0) fail("reserved (byte " + std::to_string(off) + ")", "0", std::to_string(b[off]));
+  if (version < 2)  // bytes that version 1 reserved
+    for (std::size_t off = hdr::camera_activation_ranges.offset; off < hdr::camera_activation_ranges.end(); ++off)
+      if (b[off] != 0)
+        fail("reserved (byte " + std::to_string(off) + ", format_version 1 has no camera_activation_ranges)", "0",
+             std::to_string(b[off]));
 
 }
 

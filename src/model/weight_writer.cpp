@@ -118,6 +118,8 @@ std::vector<std::uint8_t> write_weight_file(const ModelConfig& c, const std::vec
     const std::uint32_t v[4] = {s.out_channels, s.kernel, s.stride, s.padding};
     for (std::size_t k = 0; k < 4; ++k) put_uint(b, hdr::camera_convs, v[k], 4 * i + k);
   }
+  for (std::size_t j = 0; j < c.camera_activation_ranges.size(); ++j)
+    put_f32(b, hdr::camera_activation_ranges, c.camera_activation_ranges[j], j);
   for (std::size_t i = 0; i < tensors.size(); ++i) {
     const WeightTensor& t = tensors[i];
     const std::size_t e = kWeightHeaderBytes + kTensorEntryBytes * i;

@@ -40,7 +40,7 @@ void run_golden(const GoldenOptions& o) {
   const Isa top = selected_isa();  // FUSION_ISA lowers it (and a bogus value is an error), as everywhere
   for (Isa isa : runnable_isas()) {
     if (static_cast<int>(isa) > static_cast<int>(top)) continue;
-    if (precision == Precision::bf16 && isa != Isa::avx512) continue;  // bf16 runs on the AVX-512 path only
+    if (precision != Precision::f32 && isa != Isa::avx512) continue;  // bf16 and int8 run on the AVX-512 path only
     Network net(wf, NetworkOptions{o.threads, true, isa, precision, conv});
     const auto results = compare_golden(net, golden);
     double path_worst = 0.0;
@@ -71,8 +71,8 @@ void add_golden_command(CLI::App& app) {
   cmd->add_option("golden", opts->golden, "golden file from export_weights.py --golden")->required();
   cmd->add_option("--tolerance", opts->tolerance, "largest accepted parity error")->capture_default_str();
   cmd->add_option("--threads", opts->threads, "engine threads")->capture_default_str()->check(CLI::Range(1, 256));
-  cmd->add_option("--precision", opts->precision, "f32, or bf16 (AVX512_BF16 CPUs)")
-      ->check(CLI::IsMember({"f32", "bf16"}))->capture_default_str();
+  cmd->add_option("--precision", opts->precision, "f32, bf16 (AVX512_BF16 CPUs) or int8 (AVX512-VNNI, a calibrated file)")
+      ->check(CLI::IsMember({"f32", "bf16", "int8"}))->capture_default_str();
   cmd->add_option("--conv", opts->conv, "fp32 3x3 stride-1 layers: auto (Winograd where it pays), direct, winograd")
       ->check(CLI::IsMember({"auto", "direct", "winograd"}))->capture_default_str();
   cmd->add_flag("--json", opts->json, "print JSON");

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 #include "fusion/model/network.hpp"
@@ -91,6 +92,8 @@ void run_info(const InfoOptions& o) {
   j["gflop_per_frame"] = double(net.flops_per_frame()) * 1e-9;
   j["startup"] = {{"load_ms", load_ms}, {"pack_ms", pack_ms}, {"peak_rss_mib", rss_mib}};
   j["bf16_available"] = bf16_kernels() != nullptr;
+  j["int8_available"] = int8_kernels() != nullptr;
+  j["int8_calibrated"] = c.int8_calibrated();
   std::string winograd_layers;  // fp32, --conv auto
   for (const LayerInfo& l : net.layers())
     if (l.algorithm == "winograd_f4x4") winograd_layers += (winograd_layers.empty() ? "" : ", ") + l.name;
@@ -140,6 +143,9 @@ void run_info(const InfoOptions& o) {
   std::printf("  start-up: load + checks %.1f ms, packing %.1f ms; peak RSS of this process %.1f MiB\n", load_ms, pack_ms,
               rss_mib);
   std::printf("  bf16 precision (AVX512_BF16): %s\n", bf16_kernels() ? "available" : "not on this CPU");
+  std::printf("  int8 precision (AVX512-VNNI): %s; this file %s\n", int8_kernels() ? "available" : "not on this CPU",
+              c.has_camera() ? (c.int8_calibrated() ? "is calibrated" : "is not calibrated (export_weights.py --calibrate)")
+                             : "has no camera (int8 changes nothing)");
   std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),
               std::string(isa_name(detect_isa())).c_str(), conv_names(kt).c_str(), kt.linear_name);
   std::printf("  Winograd F(4x4, 3x3) in fp32 (--conv auto): %s (%s)\n", winograd_layers.empty() ? "none" : winograd_layers.c_str(),

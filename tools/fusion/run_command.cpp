@@ -1,4 +1,4 @@
-// fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16] [--decode soft|hard]
+// fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode soft|hard]
 //            [--layer N] [--laser-fallback W] [--camera-fallback W] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
@@ -157,7 +157,8 @@ void add_run_command(CLI::App& app, const CliContext& context) {
   cmd->add_option("sequence", opts->sequence, "sequence folder (odometry sequences/NN or a raw drive)")->required();
   cmd->add_option("--out", opts->out, "output folder (created)")->required();
   cmd->add_option("--threads", opts->threads, "engine threads")->capture_default_str()->check(CLI::Range(1, 256));
-  cmd->add_option("--precision", opts->precision, "f32 or bf16")->check(CLI::IsMember({"f32", "bf16"}))->capture_default_str();
+  cmd->add_option("--precision", opts->precision, "f32, bf16 (AVX512_BF16) or int8 (AVX512-VNNI, a calibrated weight file)")
+      ->check(CLI::IsMember({"f32", "bf16", "int8"}))->capture_default_str();
   cmd->add_option("--conv", opts->conv, "fp32 3x3 stride-1 layers: auto (Winograd where it pays), direct, winograd")
       ->check(CLI::IsMember({"auto", "direct", "winograd"}))->capture_default_str();
   cmd->add_flag("--pin-threads", opts->pin_threads, "pin the engine's threads to distinct CPUs (NetworkOptions::pin_threads)");

@@ -8,7 +8,7 @@ and tools/check_weight_file.py (reading). Standard library only.
 
     pack(buf, HEADER["camera_mean"], (0.485, 0.456, 0.406))    values at the field, little-endian
     unpack(buf, HEADER["laser_convs"]) -> 30 ints;  unpack(buf, ENTRY["offset"], base=512) -> int
-    reserved_ranges() -> [(140, 144), (424, 512)]   header bytes no field covers (must be zero)
+    reserved_ranges() -> [(140, 144), (488, 512)]   header bytes no field covers (must be zero)
 """
 import os
 import re

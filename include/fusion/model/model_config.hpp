@@ -48,7 +48,16 @@ struct ModelConfig {
   float laser_scale = 0.0f;
   std::array<float, 3> camera_mean{}, camera_std{};
   OrdinalBins rotation, translation;
+  // [lo, hi] of the output of camera conv i (after LeakyReLU) for i = 0..7, conv1 .. conv5_1: the
+  // inputs of conv2 .. conv6, measured on training frames (tools/export_weights.py --calibrate) for
+  // Precision::int8. All zero: not calibrated (weight format version 2; version 1 has none).
+  std::array<float, 2 * (kCameraConvCount - 1)> camera_activation_ranges{};
 
+  bool int8_calibrated() const {
+    for (float v : camera_activation_ranges)
+      if (v != 0.0f) return true;
+    return false;
+  }
   bool has_laser() const { return kind != ModelKind::camera; }
   bool has_camera() const { return kind != ModelKind::laser; }
   std::size_t head_input() const {

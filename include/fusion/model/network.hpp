@@ -21,6 +21,7 @@
 #include "fusion/kernels/avg_pool.hpp"
 #include "fusion/kernels/conv2d.hpp"
 #include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/image_view.hpp"
 #include "fusion/kernels/kernel_table.hpp"
@@ -33,10 +34,14 @@ class WeightFile;
 
 // f32: every layer in fp32 (the reference). bf16: the camera convolutions with bf16 activations
 // and weights and fp32 accumulation (AVX512_BF16 only; twice the multiply rate; the accuracy cost
-// is measured in the README), everything else fp32.
-enum class Precision { f32 = 0, bf16 = 1 };
+// is measured in the README), everything else fp32. int8: the camera convolutions with u8
+// activations and s8 per-channel weights (conv2d_int8.hpp; AVX512-VNNI only, a weight file
+// calibrated by tools/export_weights.py --calibrate): conv1's input quantised from the exact range
+// of the normalised pixels (its 6 channels padded to 8), every other conv's input from the file's
+// camera_activation_ranges; conv6 writes fp32 for camera.fc. Everything else fp32.
+enum class Precision { f32 = 0, bf16 = 1, int8 = 2 };
 std::string_view precision_name(Precision precision);
-Precision parse_precision(std::string_view name);  // "f32" | "bf16"; throws std::invalid_argument
+Precision parse_precision(std::string_view name);  // "f32" | "bf16" | "int8"; throws std::invalid_argument
 
 // Which fp32 camera layers run Winograd F(4x4, 3x3) (winograd_conv.hpp: the 3x3 stride-1 layers,
 // and the 5x5 stride-2 ones through their polyphase view) instead of the direct GEMM.
@@ -87,7 +92,7 @@ struct FrameOutput {
 struct LayerInfo {
   std::string name;
   std::size_t flops = 0;  // per frame (of the direct convolution, whichever algorithm runs)
-  std::string algorithm = "direct";  // "direct", "winograd_f4x4" or "bf16"
+  std::string algorithm = "direct";  // "direct", "winograd_f4x4", "bf16" or "int8"
 };
 
 class Network {
@@ -128,6 +133,10 @@ class Network {
     bool bf16 = false;        // Precision::bf16 camera stage: the views below instead
     Conv2dBf16 conv_bf16;
     Bf16ImageView input_bf16, output_bf16;  // output_bf16 unused by the last stage (fp32 output)
+    bool int8 = false;                      // Precision::int8 camera stage: the views below instead
+    Conv2dInt8 conv_int8;
+    U8ImageView input_u8, output_u8;  // output_u8 unused by the last stage (fp32 output)
+    QuantParams output_q;             // output_u8's grid (the next stage's input)
     bool pooled = false;
     AvgPoolShape pool;
     ImageView pooled_output;
@@ -156,6 +165,7 @@ class Network {
   Head rotation_, translation_;
   float camera_lut_[3][256] = {};  // normalised value of each 8-bit level, per RGB channel
   std::uint16_t camera_lut_bf16_[3][256] = {};
+  std::uint8_t camera_lut_u8_[3][256] = {};  // Precision::int8: on conv1's input grid
   FrameOutput output_;
 
   static constexpr std::size_t kMaxTimings = 32;
