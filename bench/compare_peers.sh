@@ -2,12 +2,15 @@
 # The engine against the runtimes a user would pick instead, on the same weights, in one run:
 # PyTorch 1.13 (bench/torch_baseline.py: eager, folded, frozen), ONNX Runtime 1.30 CPU
 # (bench/onnxruntime_peer.js on tools/export_onnx.py's model) and the engine (fusion_bench's frame
-# tier: fp32 on every kernel path of this CPU, bf16 where it has AVX512_BF16), for 1 and 2 threads,
+# tier: fp32 on every kernel path of this CPU, bf16 where it has AVX512_BF16, int8 where it has
+# AVX512-VNNI and FUSION_PEER_CALIBRATE names caches to calibrate on), for 1 and 2 threads,
 # alternated in FUSION_PEER_ROUNDS short rounds (this machine is shared and noisy). Prints every raw
 # round, then per peer the median over rounds and the ratio ONNX Runtime / peer (> 1: faster than
 # ONNX Runtime) at the same thread count.
 #   bench/compare_peers.sh [CHECKPOINT.pt]   (default: a random paper-size fusion-v1 with the laser
-#   recipe's BatchNorm, seed 1).  FUSION_PEER_ROUNDS (5), FUSION_PEER_FRAMES (60 per round).
+#   recipe's BatchNorm, seed 1).  FUSION_PEER_ROUNDS (5), FUSION_PEER_FRAMES (60 per round),
+#   FUSION_PEER_CALIBRATE ("CACHE ..." with images, e.g. /work/data/cache/camera-00-s0: the int8
+#   ranges, export_weights.py --calibrate; without it there is no int8 row).
 # Needs build/ (Release), /usr/bin/python3 with torch, node and the npm registry (ONNX Runtime is
 # installed with `npm install --ignore-scripts onnxruntime-node@1.30.0` into build/ort-peer, once).
 # Figures are the mean ms per frame of each round (google-benchmark's real_time for the engine,
@@ -29,9 +32,14 @@ if [ -z "$ckpt" ]; then
   ckpt=$work/random_fusion.pt
   /usr/bin/python3 tools/make_random_checkpoint.py --kind fusion --config paper --seed 1 --laser-recipe "$ckpt" > /dev/null
 fi
-/usr/bin/python3 tools/export_weights.py "$ckpt" "$work/model.fwt" > /dev/null
+calibrate=()
+[ -n "${FUSION_PEER_CALIBRATE:-}" ] && calibrate=(--calibrate $FUSION_PEER_CALIBRATE --calibrate-pairs 16)
+/usr/bin/python3 tools/export_weights.py "$ckpt" "$work/model.fwt" "${calibrate[@]}" > /dev/null
 /usr/bin/python3 tools/export_onnx.py "$ckpt" "$work/model.onnx"
-bf16=$(build/tools/fusion info "$work/model.fwt" | grep -q "bf16 precision (AVX512_BF16): available" && echo 1 || echo 0)
+info=$(build/tools/fusion info "$work/model.fwt")
+bf16=$(echo "$info" | grep -q "bf16 precision (AVX512_BF16): available" && echo 1 || echo 0)
+int8=$(echo "$info" | grep -q "int8 precision (AVX512-VNNI): available; this file is calibrated" && echo 1 || echo 0)
+[ "$int8" = 1 ] || echo "no int8 row: $(echo "$info" | grep "int8 precision" | sed 's/^ *//')" >&2
 
 echo "round peer threads mean_ms p99_ms" > "$work/rounds.txt"
 record() { echo "$*" | tee -a "$work/rounds.txt"; }
@@ -41,15 +49,19 @@ for round in $(seq 1 "$rounds"); do
     record "$round onnxruntime $threads $(echo "$r" | /usr/bin/python3 -c 'import json,sys; d=json.load(sys.stdin); print("%.2f %.2f" % (d["mean_ms"], d["p99_ms"]))')"
     PYTHONPATH=tools /usr/bin/python3 bench/torch_baseline.py "$ckpt" --threads "$threads" --frames "$frames" --json > "$work/torch.json"
     record "$round torch_frozen $threads $(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["frozen"]; print("%.2f %.2f" % (d["mean_ms"], d["p99_ms"]))' "$work/torch.json")"
+    kinds=""
+    [ "$bf16" = 1 ] && kinds="_bf16"
+    [ "$int8" = 1 ] && kinds="$kinds${kinds:+|}_int8"
     filter="^frame/.*threads:$threads/"
-    [ "$bf16" = 1 ] && filter="^frame(_bf16)?/.*threads:$threads/"
+    [ -n "$kinds" ] && filter="^frame($kinds)?/.*threads:$threads/"
     FUSION_BENCH_WEIGHTS=$work/model.fwt build/bench/fusion_bench --benchmark_filter="$filter" --benchmark_min_time=1 \
         --benchmark_format=json 2>/dev/null > "$work/engine.json"
     while read -r name ms; do record "$round $name $threads $ms nan"; done < <(/usr/bin/python3 -c '
 import json, sys
 for b in json.load(open(sys.argv[1]))["benchmarks"]:
     kind, isa = b["run_name"].split("/")[:2]
-    print("engine_%s_%s %.2f" % (isa, "bf16" if kind == "frame_bf16" else "fp32", b["real_time"]))' "$work/engine.json")
+    precision = {"frame_bf16": "bf16", "frame_int8": "int8"}.get(kind, "fp32")
+    print("engine_%s_%s %.2f" % (isa, precision, b["real_time"]))' "$work/engine.json")
   done
 done
 

@@ -9,6 +9,8 @@
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
+//   frame_int8/avx512/threads:T    the same in int8 (AVX512-VNNI CPUs; random weights get timing-only
+//                                  ranges, FUSION_BENCH_WEIGHTS must be a calibrated file)
 //   frame_profile/<isa>/threads:2  per-layer ms inside the real frame (Network::set_profiling)
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
@@ -46,11 +48,15 @@ namespace {
 const WeightFile& bench_weights() {
   static const WeightFile wf = [] {
     if (const char* path = std::getenv("FUSION_BENCH_WEIGHTS")) return WeightFile::load(path);
-    const ModelConfig c = paper_config(ModelKind::fusion);
+    ModelConfig c = paper_config(ModelKind::fusion);
+    // int8 ranges for timing only (the arithmetic does not depend on them): [-1, 8] for every layer.
+    for (std::size_t j = 0; j < c.camera_activation_ranges.size(); ++j) c.camera_activation_ranges[j] = j % 2 ? 8.0f : -1.0f;
     return WeightFile::parse(write_weight_file(c, random_weights(c, 1)), "paper-size random weights");
   }();
   return wf;
 }
+
+bool int8_frames() { return int8_kernels() && bench_weights().config().has_camera() && bench_weights().config().int8_calibrated(); }
 
 struct FrameData {
   std::vector<float> scan_prev, scan_curr;
@@ -284,6 +290,10 @@ void register_all() {
         benchmark::RegisterBenchmark(("frame_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                      Precision::bf16, ConvSelection::automatic)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+      if (isa == Isa::avx512 && int8_frames())
+        benchmark::RegisterBenchmark(("frame_int8/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
+                                     Precision::int8, ConvSelection::automatic)
+            ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
       benchmark::RegisterBenchmark(("frame_cold/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_cold, isa, t)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     }
@@ -292,6 +302,10 @@ void register_all() {
     if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
       benchmark::RegisterBenchmark(("frame_profile_bf16/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
                                    Precision::bf16)
+          ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+    if (isa == Isa::avx512 && int8_frames())
+      benchmark::RegisterBenchmark(("frame_profile_int8/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
+                                   Precision::int8)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     for (int t : {1, 2})
       benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail, isa, t)
