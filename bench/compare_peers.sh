@@ -38,7 +38,7 @@ calibrate=()
 /usr/bin/python3 tools/export_onnx.py "$ckpt" "$work/model.onnx"
 info=$(build/tools/fusion info "$work/model.fwt")
 bf16=$(echo "$info" | grep -q "bf16 precision (AVX512_BF16): available" && echo 1 || echo 0)
-int8=$(echo "$info" | grep -q "int8 precision (AVX512-VNNI): available; this file is calibrated" && echo 1 || echo 0)
+int8=$(echo "$info" | grep -q "int8 precision: avx512vnni kernels; this file is calibrated" && echo 1 || echo 0)
 [ "$int8" = 1 ] || echo "no int8 row: $(echo "$info" | grep "int8 precision" | sed 's/^ *//')" >&2
 
 echo "round peer threads mean_ms p99_ms" > "$work/rounds.txt"

@@ -56,7 +56,7 @@ const WeightFile& bench_weights() {
   return wf;
 }
 
-bool int8_frames() { return int8_kernels() && bench_weights().config().has_camera() && bench_weights().config().int8_calibrated(); }
+bool int8_frames() { return int8_kernels(Isa::avx512) == &int8_kernel_table_avx512vnni() && bench_weights().config().has_camera() && bench_weights().config().int8_calibrated(); }
 
 struct FrameData {
   std::vector<float> scan_prev, scan_curr;
@@ -243,7 +243,8 @@ void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Con
     state.SetLabel(least_waste_variant(bf16_kernels()->conv, bf16_kernels()->conv_count, ho * wo).name);
   } else {
     const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
-    const Conv2dInt8 conv(*int8_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
+    const Int8KernelTable& kt = int8_kernel_table_avx512vnni();
+    const Conv2dInt8 conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
     std::vector<std::uint8_t> in(in_size, static_cast<std::uint8_t>(q.zero_point)), out(out_size);
     std::uniform_int_distribution<int> bytes(0, 255);
     for (std::size_t i = 0; i < in_size; ++i) in[i] = static_cast<std::uint8_t>(bytes(rng));
@@ -253,7 +254,7 @@ void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Con
       conv.run(iv, ov, q, threads);
       benchmark::ClobberMemory();
     }
-    state.SetLabel(least_waste_variant(int8_kernels()->conv, int8_kernels()->conv_count, ho * wo).name);
+    state.SetLabel(least_waste_variant(kt.conv, kt.conv_count, ho * wo).name);
   }
   const double flops = 2.0 * double(ho * wo * shape.out_channels) * double(shape.in_channels * shape.kernel_h * shape.kernel_w);
   state.counters["GFLOP/s"] = benchmark::Counter(flops * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
@@ -322,7 +323,7 @@ void register_all() {
           benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
                                        bm_low_precision_layer, LowPrecision::bf16, shape, h, w, 2)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (isa == Isa::avx512 && int8_kernels() && cin % 4 == 0)
+        if (isa == Isa::avx512 && int8_kernels(isa) == &int8_kernel_table_avx512vnni() && cin % 4 == 0)
           benchmark::RegisterBenchmark(("layer_int8/camera." + std::string(kCameraConvNames[i]) + "/avx512vnni").c_str(),
                                        bm_low_precision_layer, LowPrecision::int8, shape, h, w, 2)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();

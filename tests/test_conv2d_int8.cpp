@@ -3,8 +3,9 @@
 // output to one step (a rounding tie). Shapes of every camera layer (kernels 3, 5, 7, strides 1
 // and 2, padding), tails in M for each MR and in N past each NR panel, 1 and 2 threads, every
 // activation, nothing written outside the output; then the approximation the scheme buys against
-// the unquantised convolution, the quantisation helpers and the refusals.
-// Skipped, with a message, on a CPU without AVX512-VNNI (the qemu Haswell run).
+// the unquantised convolution, the quantisation helpers and the refusals. On every int8 table this
+// machine can run (AVX512-VNNI, AVX2: the qemu Haswell run tests the latter), which must also agree
+// with each other bit for bit.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -142,14 +143,21 @@ void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, 
   CHECK(border_touched == 0);
 }
 
+// The distinct int8 tables of the kernel paths this machine can run.
+std::vector<const Int8KernelTable*> int8_tables() {
+  std::vector<const Int8KernelTable*> out;
+  for (Isa isa : runnable_isas())
+    if (const Int8KernelTable* t = int8_kernels(isa); t && std::find(out.begin(), out.end(), t) == out.end())
+      out.push_back(t);
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("int8 conv: every camera-layer shape and tail against the dequantised double reference") {
-  const Int8KernelTable* kt = int8_kernels();
-  if (kt == nullptr) {
-    MESSAGE("skipped: this CPU has no AVX512-VNNI (the int8 kernels need it)");
-    return;
-  }
+  REQUIRE_FALSE(int8_tables().empty());
+  for (const Int8KernelTable* kt : int8_tables()) {
+  CAPTURE(kt->isa_name);
   const Int8Case cases[] = {
       {8, 16, 9, 11, 7, 7, 2, 2, 3, 3, Activation::leaky_relu},   // conv1-like (Cin padded to 8)
       {16, 32, 10, 13, 5, 5, 2, 2, 2, 2, Activation::leaky_relu},  // conv2, conv3
@@ -169,11 +177,39 @@ TEST_CASE("int8 conv: every camera-layer shape and tail against the dequantised 
     INFO("M tail ", wdt);
     check_int8_conv(*kt, {8, 40, 1, wdt, 3, 3, 1, 1, 1, 1, Activation::leaky_relu}, 2, seed += 3);
   }
+  }
+}
+
+TEST_CASE("int8 conv: every table gives the same bytes (integer sums, the same fp32 epilogue)") {
+  const auto tables = int8_tables();
+  const auto input = random_floats(9 * 11 * 16, 21, 0.0f, 1.0f);
+  const auto weight = random_floats(37 * 16 * 25, 22);
+  const auto bias = random_floats(37, 23);
+  const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
+  PaddedU8 in(9, 11, 16, 2, 2, static_cast<std::uint8_t>(q.zero_point));
+  for (std::size_t i = 0; i < 9 * 11; ++i)
+    for (std::size_t ch = 0; ch < 16; ++ch) in.view.pixel(i / 11, i % 11)[ch] = q.quantize(input[i * 16 + ch]);
+  const QuantParams out_q = QuantParams::from_range(-3.0f, 12.0f);
+  std::vector<std::vector<std::uint8_t>> u8;
+  std::vector<std::vector<float>> f32;
+  for (const Int8KernelTable* kt : tables) {
+    const Conv2dInt8 conv(*kt, {16, 37, 5, 5, 2, 2, 2, 2}, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
+    PaddedU8 o(5, 6, 37, 0, 0, 0);
+    conv.run(in.view, o.view, out_q, 2);
+    u8.push_back(o.storage);
+    PaddedImage of(5, 6, 37, 0, 0);
+    conv.run(in.view, of.view, 2);
+    f32.emplace_back(of.storage.data(), of.storage.data() + of.storage.size());
+  }
+  for (std::size_t t = 1; t < tables.size(); ++t) {
+    CAPTURE(tables[t]->isa_name);
+    CHECK(u8[t] == u8[0]);
+    CHECK(f32[t] == f32[0]);
+  }
 }
 
 TEST_CASE("int8 conv: 1 and 2 threads give the same bytes") {
-  const Int8KernelTable* kt = int8_kernels();
-  if (kt == nullptr) return;
+  for (const Int8KernelTable* kt : int8_tables()) {
   const auto input = random_floats(12 * 14 * 32, 7, 0.0f, 1.0f);
   const auto weight = random_floats(48 * 32 * 9, 8);
   const QuantParams q = QuantParams::from_range(0.0f, 1.0f);
@@ -186,6 +222,7 @@ TEST_CASE("int8 conv: 1 and 2 threads give the same bytes") {
   conv.run(in.view, a.view, out_q, 1);
   conv.run(in.view, b.view, out_q, 2);
   CHECK(a.storage == b.storage);
+  }
 }
 
 TEST_CASE("int8 conv quantisation: the grid holds 0 exactly, rounds to nearest and clamps") {
@@ -218,8 +255,7 @@ TEST_CASE("int8 conv quantisation: the grid holds 0 exactly, rounds to nearest a
 }
 
 TEST_CASE("int8 conv refusals name what was expected") {
-  const Int8KernelTable* kt = int8_kernels();
-  if (kt == nullptr) return;
+  const Int8KernelTable* kt = int8_tables().front();
   const std::vector<float> w(4 * 6 * 9, 0.1f);
   CHECK_THROWS_WITH_AS(Conv2dInt8(*kt, {6, 4, 3, 3, 1, 1, 1, 1}, w.data(), nullptr, Activation::none, 0.0f, QuantParams{}),
                        doctest::Contains("expected a multiple of 4 input channels, found 6"), std::invalid_argument);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 
 using namespace fusion;
@@ -54,14 +55,21 @@ TEST_CASE("kernel tables name their paths") {
     CHECK(kt.nr % 4 == 0);
   }
   CHECK(runnable_isas().back() == Isa::sse2);
-  // The int8 table (AVX512-VNNI), where this CPU has it: named after its instruction set.
-  if (const Int8KernelTable* i8 = int8_kernels()) {
-    CHECK(std::string(i8->isa_name) == "avx512vnni");
-    CHECK(i8->nr == 32);
+  // The int8 tables: AVX512-VNNI where the avx512 path has it, AVX2 on the others, none on sse2;
+  // each named after its instruction set.
+  CHECK(int8_kernels(Isa::sse2) == nullptr);
+  for (Isa isa : runnable_isas()) {
+    const Int8KernelTable* i8 = int8_kernels(isa);
+    if (isa == Isa::sse2) continue;
+    REQUIRE(i8 != nullptr);
+    const std::string want = isa == Isa::avx512 && cpu_has_avx512_vnni() ? "avx512vnni" : "avx2";
+    CHECK(std::string(i8->isa_name) == want);
+    CHECK(i8->nr == (want == "avx2" ? 8u : 32u));
     REQUIRE(i8->conv_count >= 1);
     for (std::size_t i = 0; i < i8->conv_count; ++i) {
       CHECK(std::string(i8->conv[i].name).find("int8_conv_") == 0);
-      CHECK(std::string(i8->conv[i].name).find("__avx512vnni") != std::string::npos);
+      CHECK(std::string(i8->conv[i].name).find("__" + want) != std::string::npos);
+      CHECK(i8->conv[i].mr <= kMaxMr);
       if (i > 0) CHECK(i8->conv[i].mr < i8->conv[i - 1].mr);
     }
   }

@@ -169,7 +169,7 @@ ModelConfig calibrated_on_goldens(const WeightFile& wf, const GoldenFile& golden
 
 }  // namespace
 
-TEST_CASE("int8 precision: close to PyTorch where AVX512-VNNI exists, clear refusals elsewhere") {
+TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear refusals") {
   const std::string dir = test_data_dir() + "/golden/";
   for (const char* name : {"tiny_fusion", "tiny_camera"}) {
     CAPTURE(name);
@@ -179,38 +179,36 @@ TEST_CASE("int8 precision: close to PyTorch where AVX512-VNNI exists, clear refu
     for (const TensorInfo& t : plain.tensors()) tensors.push_back({t.name, t.shape, plain.values(t.name)});
     const WeightFile calibrated =
         WeightFile::parse(write_weight_file(calibrated_on_goldens(plain, golden), tensors), "calibrated.fwt");
-    if (int8_kernels() == nullptr) {
-      CHECK_THROWS_WITH_AS(Network(calibrated, NetworkOptions{2, true, detect_isa(), Precision::int8}),
-                           doctest::Contains("precision int8: expected a CPU with AVX512-VNNI"), std::invalid_argument);
-      continue;
-    }
-    CHECK_THROWS_WITH_AS(Network(calibrated, NetworkOptions{2, true, Isa::avx2, Precision::int8}),
-                         doctest::Contains("precision int8: expected a CPU with AVX512-VNNI on the avx512 path, found the avx2 path"),
+    CHECK_THROWS_WITH_AS(Network(calibrated, NetworkOptions{2, true, Isa::sse2, Precision::int8}),
+                         doctest::Contains("precision int8: expected the avx512 or avx2 kernel path, found the sse2 path"),
                          std::invalid_argument);
-    CHECK_THROWS_WITH_AS(Network(plain, NetworkOptions{2, true, Isa::avx512, Precision::int8}),
-                         doctest::Contains("camera_activation_ranges: expected the calibrated ranges"), std::invalid_argument);
-    Network net(calibrated, NetworkOptions{2, true, Isa::avx512, Precision::int8});
-    std::size_t int8_layers = 0;
-    for (const LayerInfo& l : net.layers()) int8_layers += l.algorithm == "int8";
-    CHECK(int8_layers == kCameraConvCount);
-    for (const auto& r : compare_golden(net, golden)) {
-      INFO("int8 parity: rotation ", r.rotation_error, ", translation ", r.translation_error);
-      CHECK(r.worst() <= 0.2);  // measured 0.02-0.12 of the largest logit: 8-bit activations and weights
-                                // through nine layers of 8-20 channels (random tiny weights, random images)
-      CHECK(r.worst() > 0.0);    // and it really ran in reduced precision
+    for (Isa isa : runnable_isas()) {
+      if (isa == Isa::sse2) continue;
+      CAPTURE(isa_name(isa));
+      CHECK_THROWS_WITH_AS(Network(plain, NetworkOptions{2, true, isa, Precision::int8}),
+                           doctest::Contains("camera_activation_ranges: expected the calibrated ranges"),
+                           std::invalid_argument);
+      Network net(calibrated, NetworkOptions{2, true, isa, Precision::int8});
+      std::size_t int8_layers = 0;
+      for (const LayerInfo& l : net.layers()) int8_layers += l.algorithm == "int8";
+      CHECK(int8_layers == kCameraConvCount);
+      for (const auto& r : compare_golden(net, golden)) {
+        INFO("int8 parity: rotation ", r.rotation_error, ", translation ", r.translation_error);
+        CHECK(r.worst() <= 0.2);  // measured 0.02-0.12 of the largest logit: 8-bit activations and weights
+                                  // through nine layers of 8-20 channels (random tiny weights, random images)
+        CHECK(r.worst() > 0.0);   // and it really ran in reduced precision
+      }
+      // 1 and 2 threads: the same bytes.
+      Network one(calibrated, NetworkOptions{1, true, isa, Precision::int8});
+      const GoldenCase& gc = golden.cases.front();
+      const FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
+      const std::vector<float> a(one.run(in).translation.logits.begin(), one.run(in).translation.logits.end());
+      CHECK(std::memcmp(a.data(), net.run(in).translation.logits.data(), a.size() * 4) == 0);
     }
-    // 1 and 2 threads: the same bytes.
-    Network one(calibrated, NetworkOptions{1, true, Isa::avx512, Precision::int8});
-    const GoldenCase& gc = golden.cases.front();
-    const FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
-    const std::vector<float> a(one.run(in).translation.logits.begin(), one.run(in).translation.logits.end());
-    CHECK(std::memcmp(a.data(), net.run(in).translation.logits.data(), a.size() * 4) == 0);
   }
   // A laser model has no camera: int8 changes nothing and needs no calibration.
-  if (int8_kernels() != nullptr) {
-    const WeightFile laser = WeightFile::load(dir + "tiny_laser.fwt");
-    Network net(laser, NetworkOptions{2, true, Isa::avx512, Precision::int8});
-    const GoldenFile golden = load_golden_file(dir + "tiny_laser_golden.bin");
-    for (const auto& r : compare_golden(net, golden)) CHECK(r.worst() <= kParityTolerance);
-  }
+  const WeightFile laser = WeightFile::load(dir + "tiny_laser.fwt");
+  Network net(laser, NetworkOptions{2, true, selected_isa(), Precision::int8});
+  const GoldenFile golden = load_golden_file(dir + "tiny_laser_golden.bin");
+  for (const auto& r : compare_golden(net, golden)) CHECK(r.worst() <= kParityTolerance);
 }

@@ -131,8 +131,7 @@ int main() {
         if (precision == fusion::Precision::bf16 && (isa != fusion::Isa::avx512 || !fusion::bf16_kernels() ||
                                                      !wf.config().has_camera()))
           continue;
-        if (precision == fusion::Precision::int8 && (isa != fusion::Isa::avx512 || !fusion::int8_kernels() ||
-                                                     !wf.config().has_camera()))
+        if (precision == fusion::Precision::int8 && (!fusion::int8_kernels(isa) || !wf.config().has_camera()))
           continue;
         if (conv == fusion::ConvSelection::winograd && (precision != fusion::Precision::f32 || !wf.config().has_camera()))
           continue;  // Winograd: fp32 camera layers only

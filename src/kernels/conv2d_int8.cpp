@@ -22,10 +22,14 @@ bool cpu_has_avx512_vnni() {
   return (ecx >> 11) & 1u;
 }
 
-const Int8KernelTable* int8_kernels() {
-  static const bool supported = cpu_has_avx512_vnni();
-  return supported ? &int8_kernel_table_avx512vnni() : nullptr;
+const Int8KernelTable* int8_kernels(Isa isa) {
+  static const bool vnni = cpu_has_avx512_vnni();
+  if (isa == Isa::avx512 && vnni) return &int8_kernel_table_avx512vnni();
+  if (isa == Isa::avx512 || isa == Isa::avx2) return &int8_kernel_table_avx2();
+  return nullptr;
 }
+
+const Int8KernelTable* int8_kernels() { return int8_kernels(selected_isa()); }
 
 QuantParams QuantParams::from_range(float lo, float hi) {
   if (!std::isfinite(lo) || !std::isfinite(hi))

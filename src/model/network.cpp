@@ -125,10 +125,9 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
     throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
                                 (cpu_has_avx512_bf16() ? "the " + std::string(isa_name(kernels_->isa)) + " path" : "no AVX512_BF16"));
   if (precision_ == Precision::int8 && config_.has_camera()) {
-    if (kernels_->isa != Isa::avx512 || int8_kernels() == nullptr)
-      throw std::invalid_argument(std::string("precision int8: expected a CPU with AVX512-VNNI on the avx512 path, found ") +
-                                  (cpu_has_avx512_vnni() ? "the " + std::string(isa_name(kernels_->isa)) + " path"
-                                                         : "no AVX512-VNNI"));
+    if (int8_kernels(kernels_->isa) == nullptr)
+      throw std::invalid_argument("precision int8: expected the avx512 or avx2 kernel path, found the " +
+                                  std::string(isa_name(kernels_->isa)) + " path");
     if (!config_.int8_calibrated())
       throw std::invalid_argument(weights.source() +
                                   ": camera_activation_ranges: expected the calibrated ranges that precision int8 "
@@ -261,7 +260,7 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
         shape8.in_channels = cin8;
         w8 = padded_weight.data();
       }
-      st.conv_int8 = Conv2dInt8(*int8_kernels(), shape8, w8, bias, Activation::leaky_relu, kCameraLeakySlope, input_q);
+      st.conv_int8 = Conv2dInt8(*int8_kernels(kernels_->isa), shape8, w8, bias, Activation::leaky_relu, kCameraLeakySlope, input_q);
       st.input_u8 = input_u8;
       if (last) {
         st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);

@@ -92,7 +92,7 @@ void run_info(const InfoOptions& o) {
   j["gflop_per_frame"] = double(net.flops_per_frame()) * 1e-9;
   j["startup"] = {{"load_ms", load_ms}, {"pack_ms", pack_ms}, {"peak_rss_mib", rss_mib}};
   j["bf16_available"] = bf16_kernels() != nullptr;
-  j["int8_available"] = int8_kernels() != nullptr;
+  j["int8_kernels"] = int8_kernels(isa) ? int8_kernels(isa)->isa_name : "none";
   j["int8_calibrated"] = c.int8_calibrated();
   std::string winograd_layers;  // fp32, --conv auto
   for (const LayerInfo& l : net.layers())
@@ -143,7 +143,7 @@ void run_info(const InfoOptions& o) {
   std::printf("  start-up: load + checks %.1f ms, packing %.1f ms; peak RSS of this process %.1f MiB\n", load_ms, pack_ms,
               rss_mib);
   std::printf("  bf16 precision (AVX512_BF16): %s\n", bf16_kernels() ? "available" : "not on this CPU");
-  std::printf("  int8 precision (AVX512-VNNI): %s; this file %s\n", int8_kernels() ? "available" : "not on this CPU",
+  std::printf("  int8 precision: %s kernels; this file %s\n", int8_kernels(isa) ? int8_kernels(isa)->isa_name : "no",
               c.has_camera() ? (c.int8_calibrated() ? "is calibrated" : "is not calibrated (export_weights.py --calibrate)")
                              : "has no camera (int8 changes nothing)");
   std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),

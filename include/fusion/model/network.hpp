@@ -35,8 +35,8 @@ class WeightFile;
 // f32: every layer in fp32 (the reference). bf16: the camera convolutions with bf16 activations
 // and weights and fp32 accumulation (AVX512_BF16 only; twice the multiply rate; the accuracy cost
 // is measured in the README), everything else fp32. int8: the camera convolutions with u8
-// activations and s8 per-channel weights (conv2d_int8.hpp; AVX512-VNNI only, a weight file
-// calibrated by tools/export_weights.py --calibrate): conv1's input quantised from the exact range
+// activations and s8 per-channel weights (conv2d_int8.hpp: AVX512-VNNI, or AVX2 at fp32 speed with
+// the same results; a weight file calibrated by tools/export_weights.py --calibrate): conv1's input quantised from the exact range
 // of the normalised pixels (its 6 channels padded to 8), every other conv's input from the file's
 // camera_activation_ranges; conv6 writes fp32 for camera.fc. Everything else fp32.
 enum class Precision { f32 = 0, bf16 = 1, int8 = 2 };
