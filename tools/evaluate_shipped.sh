@@ -7,8 +7,11 @@
 #   OUT/results.md            the table (tools/results_table.py: mean and spread over the worlds)
 #   OUT/plots/                the figures (tools/plot.py) of world 0
 # Models: fusion (with the laser and camera models as fallbacks: on 01 the laser layer sees too
-# little on some frames), the same in bf16 (where the CPU has AVX512_BF16), laser, camera, icp.
+# little on some frames), the same in bf16 (where the CPU has AVX512_BF16) and in int8 (where the
+# weight files are calibrated: export_weights.py --calibrate), laser, camera, icp.
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
+#   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
+#   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
     echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights /work/data out/results)" >&2
@@ -22,9 +25,11 @@ fusion=${FUSION_BIN:-build/tools/fusion}
 worlds=${FUSION_TEST_WORLDS:-2}
 mkdir -p "$out"
 models=(fusion laser camera icp)
-if "$fusion" info "$w/fusion-v1-fusion.fwt" | grep -q "bf16 precision (AVX512_BF16): available"; then
-    models+=(fusion_bf16)
-fi
+info=$("$fusion" info "$w/fusion-v1-fusion.fwt")
+grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion_bf16)
+grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
+table=("${models[@]}")
+[[ -n ${FUSION_EVAL_MODELS:-} ]] && models=($FUSION_EVAL_MODELS)
 sequence() { echo "$data/sim/test-$1-w$2/sequences/$1"; }   # SEQ WORLD
 poses() { echo "$data/sim/test-$1-w$2/poses/$1.txt"; }
 for ((k = 0; k < worlds; k++)); do
@@ -44,6 +49,9 @@ for m in "${models[@]}"; do
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 fusion_bf16) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --precision bf16 \
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+                fusion_int8) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --precision int8 \
+                                 --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, laser, camera, icp, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
                 laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
                 icp)         "$fusion" run icp "$seq" --out "$run" ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
@@ -53,7 +61,9 @@ for m in "${models[@]}"; do
         "$fusion" eval "${pairs[@]}" --json > "$out/eval_${m}_w$k.json"
     done
 done
-/usr/bin/python3 tools/results_table.py "$out" "$worlds" "${models[@]}" | tee "$out/results.md"
+rows=()
+for m in "${table[@]}"; do [[ -f "$out/eval_${m}_w0.json" ]] && rows+=("$m"); done
+/usr/bin/python3 tools/results_table.py "$out" "$worlds" "${rows[@]}" | tee "$out/results.md"
 
 # Kernel paths: the fusion model on 07 (world 0) again on the AVX2 path, against the default path.
 FUSION_ISA=avx2 "$fusion" run "$w/fusion-v1-fusion.fwt" "$(sequence 07 0)" --out "$out/fusion_avx2/07-w0" \
