@@ -23,6 +23,7 @@ add_library(fusion_kernels
   kernels/conv2d_bf16.cpp
   kernels/kernels_avx512_vnni.cpp
   kernels/kernels_avx2_int8.cpp
+  kernels/kernels_avxvnni_int8.cpp
   kernels/conv2d_int8.cpp
   kernels/conv2d.cpp
   kernels/winograd_conv.cpp
@@ -36,6 +37,7 @@ target_link_libraries(fusion_kernels PUBLIC OpenMP::OpenMP_CXX Threads::Threads)
 target_include_directories(fusion_kernels SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
 set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
 set_source_files_properties(kernels/kernels_avx2_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+set_source_files_properties(kernels/kernels_avxvnni_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavxvnni")
 set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
 set_source_files_properties(kernels/kernels_avx512_vnni.cpp PROPERTIES

@@ -4,8 +4,8 @@
 // and 2, padding), tails in M for each MR and in N past each NR panel, 1 and 2 threads, every
 // activation, nothing written outside the output; then the approximation the scheme buys against
 // the unquantised convolution, the quantisation helpers and the refusals. On every int8 table this
-// machine can run (AVX512-VNNI, AVX2: the qemu Haswell run tests the latter), which must also agree
-// with each other bit for bit.
+// CPU can run (AVX512-VNNI, AVX-VNNI, AVX2; the qemu Haswell run has only the last), which must
+// also agree with each other bit for bit.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -143,12 +143,12 @@ void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, 
   CHECK(border_touched == 0);
 }
 
-// The distinct int8 tables of the kernel paths this machine can run.
+// Every int8 table this CPU can run, whichever the kernel paths would pick.
 std::vector<const Int8KernelTable*> int8_tables() {
   std::vector<const Int8KernelTable*> out;
-  for (Isa isa : runnable_isas())
-    if (const Int8KernelTable* t = int8_kernels(isa); t && std::find(out.begin(), out.end(), t) == out.end())
-      out.push_back(t);
+  if (cpu_has_avx512_vnni()) out.push_back(&int8_kernel_table_avx512vnni());
+  if (cpu_has_avx_vnni()) out.push_back(&int8_kernel_table_avxvnni());
+  if (detect_isa() != Isa::sse2) out.push_back(&int8_kernel_table_avx2());
   return out;
 }
 

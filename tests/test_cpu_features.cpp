@@ -55,16 +55,18 @@ TEST_CASE("kernel tables name their paths") {
     CHECK(kt.nr % 4 == 0);
   }
   CHECK(runnable_isas().back() == Isa::sse2);
-  // The int8 tables: AVX512-VNNI where the avx512 path has it, AVX2 on the others, none on sse2;
-  // each named after its instruction set.
+  // The int8 tables: AVX512-VNNI where the avx512 path has it, else AVX-VNNI where the CPU has it,
+  // else AVX2; none on sse2; each named after its instruction set.
   CHECK(int8_kernels(Isa::sse2) == nullptr);
   for (Isa isa : runnable_isas()) {
     const Int8KernelTable* i8 = int8_kernels(isa);
     if (isa == Isa::sse2) continue;
     REQUIRE(i8 != nullptr);
-    const std::string want = isa == Isa::avx512 && cpu_has_avx512_vnni() ? "avx512vnni" : "avx2";
+    const std::string want = isa == Isa::avx512 && cpu_has_avx512_vnni() ? "avx512vnni"
+                             : cpu_has_avx_vnni()                         ? "avxvnni"
+                                                                          : "avx2";
     CHECK(std::string(i8->isa_name) == want);
-    CHECK(i8->nr == (want == "avx2" ? 8u : 32u));
+    CHECK(i8->nr == (want == "avx512vnni" ? 32u : 8u));
     REQUIRE(i8->conv_count >= 1);
     for (std::size_t i = 0; i < i8->conv_count; ++i) {
       CHECK(std::string(i8->conv[i].name).find("int8_conv_") == 0);

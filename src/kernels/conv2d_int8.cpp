@@ -22,10 +22,18 @@ bool cpu_has_avx512_vnni() {
   return (ecx >> 11) & 1u;
 }
 
+bool cpu_has_avx_vnni() {
+  if (detect_isa() == Isa::sse2) return false;
+  unsigned eax, ebx, ecx, edx;
+  if (__get_cpuid_max(0, nullptr) < 7) return false;
+  __cpuid_count(7, 1, eax, ebx, ecx, edx);
+  return (eax >> 4) & 1u;
+}
+
 const Int8KernelTable* int8_kernels(Isa isa) {
-  static const bool vnni = cpu_has_avx512_vnni();
-  if (isa == Isa::avx512 && vnni) return &int8_kernel_table_avx512vnni();
-  if (isa == Isa::avx512 || isa == Isa::avx2) return &int8_kernel_table_avx2();
+  static const bool avx512_vnni = cpu_has_avx512_vnni(), avx_vnni = cpu_has_avx_vnni();
+  if (isa == Isa::avx512 && avx512_vnni) return &int8_kernel_table_avx512vnni();
+  if (isa == Isa::avx512 || isa == Isa::avx2) return avx_vnni ? &int8_kernel_table_avxvnni() : &int8_kernel_table_avx2();
   return nullptr;
 }
 

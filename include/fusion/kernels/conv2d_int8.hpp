@@ -45,6 +45,8 @@ struct QuantParams {
 
 // CPUID leaf 7 subleaf 0, ECX bit 11, on top of the AVX-512 path.
 bool cpu_has_avx512_vnni();
+// CPUID leaf 7 subleaf 1, EAX bit 4 (the VEX-encoded vpdpbusd), on top of AVX2.
+bool cpu_has_avx_vnni();
 
 // Per output channel symmetric weight quantisation: qw [Cout][K] with K = Cin * KH * KW in
 // PyTorch's order, scales [Cout] (max |w| / 127; 1 for an all-zero channel).

@@ -166,8 +166,8 @@ struct Int8ConvTileArgs {
 using Int8ConvTileFn = void (*)(const Int8ConvTileArgs&);
 
 struct Int8KernelTable {  // the int8 conv kernels of one instruction set
-  const char* isa_name;   // "avx512vnni" or "avx2"
-  std::size_t nr;         // 32 (avx512vnni) or 8 (avx2)
+  const char* isa_name;   // "avx512vnni", "avxvnni" or "avx2"
+  std::size_t nr;         // 32 (avx512vnni) or 8 (avxvnni, avx2: the same panels)
   struct Variant {
     const char* name;
     std::size_t mr;
@@ -177,9 +177,11 @@ struct Int8KernelTable {  // the int8 conv kernels of one instruction set
 };
 
 const Int8KernelTable& int8_kernel_table_avx512vnni();  // exported by kernels_avx512_vnni.cpp
+const Int8KernelTable& int8_kernel_table_avxvnni();     // exported by kernels_avxvnni_int8.cpp
 const Int8KernelTable& int8_kernel_table_avx2();        // exported by kernels_avx2_int8.cpp
-// The int8 kernels of a kernel path: AVX512-VNNI on the avx512 path of a CPU that has it, the AVX2
-// ones on the other avx512 CPUs and on the avx2 path (the same results, bit for bit), nullptr on sse2.
+// The int8 kernels of a kernel path: AVX512-VNNI on the avx512 path of a CPU that has it; else
+// AVX-VNNI where the CPU has it, else the AVX2 ones, on the avx512 and avx2 paths (the same results,
+// bit for bit); nullptr on sse2.
 const Int8KernelTable* int8_kernels(Isa isa);
 const Int8KernelTable* int8_kernels();  // of selected_isa()
 
