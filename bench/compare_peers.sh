@@ -2,8 +2,8 @@
 # The engine against the runtimes a user would pick instead, on the same weights, in one run:
 # PyTorch 1.13 (bench/torch_baseline.py: eager, folded, frozen), ONNX Runtime 1.30 CPU
 # (bench/onnxruntime_peer.js on tools/export_onnx.py's model) and the engine (fusion_bench's frame
-# tier: fp32 on every kernel path of this CPU, bf16 where it has AVX512_BF16, int8 where it has
-# AVX512-VNNI and FUSION_PEER_CALIBRATE names caches to calibrate on), for 1 and 2 threads,
+# tier: fp32 on every kernel path of this CPU, bf16 where it has AVX512_BF16, int8 on every path
+# when FUSION_PEER_CALIBRATE names caches to calibrate on), for 1 and 2 threads,
 # alternated in FUSION_PEER_ROUNDS short rounds (this machine is shared and noisy). Prints every raw
 # round, then per peer the median over rounds and the ratio ONNX Runtime / peer (> 1: faster than
 # ONNX Runtime) at the same thread count.
@@ -38,7 +38,7 @@ calibrate=()
 /usr/bin/python3 tools/export_onnx.py "$ckpt" "$work/model.onnx"
 info=$(build/tools/fusion info "$work/model.fwt")
 bf16=$(echo "$info" | grep -q "bf16 precision (AVX512_BF16): available" && echo 1 || echo 0)
-int8=$(echo "$info" | grep -q "int8 precision: avx512vnni kernels; this file is calibrated" && echo 1 || echo 0)
+int8=$(echo "$info" | grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" && echo 1 || echo 0)
 [ "$int8" = 1 ] || echo "no int8 row: $(echo "$info" | grep "int8 precision" | sed 's/^ *//')" >&2
 
 echo "round peer threads mean_ms p99_ms" > "$work/rounds.txt"

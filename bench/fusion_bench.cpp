@@ -9,8 +9,9 @@
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
-//   frame_int8/avx512/threads:T    the same in int8 (AVX512-VNNI CPUs; random weights get timing-only
-//                                  ranges, FUSION_BENCH_WEIGHTS must be a calibrated file)
+//   frame_int8/<isa>/threads:T     the same in int8 (avx512: AVX512-VNNI where the CPU has it; avx2:
+//                                  AVX-VNNI, else AVX2; random weights get timing-only ranges,
+//                                  FUSION_BENCH_WEIGHTS must be a calibrated file)
 //   frame_profile/<isa>/threads:2  per-layer ms inside the real frame (Network::set_profiling)
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
@@ -56,7 +57,7 @@ const WeightFile& bench_weights() {
   return wf;
 }
 
-bool int8_frames() { return int8_kernels(Isa::avx512) == &int8_kernel_table_avx512vnni() && bench_weights().config().has_camera() && bench_weights().config().int8_calibrated(); }
+bool int8_frames(Isa isa) { return int8_kernels(isa) && bench_weights().config().has_camera() && bench_weights().config().int8_calibrated(); }
 
 struct FrameData {
   std::vector<float> scan_prev, scan_curr;
@@ -291,7 +292,7 @@ void register_all() {
         benchmark::RegisterBenchmark(("frame_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                      Precision::bf16, ConvSelection::automatic)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-      if (isa == Isa::avx512 && int8_frames())
+      if (int8_frames(isa))
         benchmark::RegisterBenchmark(("frame_int8/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                      Precision::int8, ConvSelection::automatic)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -304,7 +305,7 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_profile_bf16/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
                                    Precision::bf16)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-    if (isa == Isa::avx512 && int8_frames())
+    if (int8_frames(isa))
       benchmark::RegisterBenchmark(("frame_profile_int8/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
                                    Precision::int8)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
