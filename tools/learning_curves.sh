@@ -6,7 +6,8 @@
 #           tools/train_shipped.sh), each for the same compute (FUSION_CURVE_EPOCHS epochs
 #           of 8000 pairs), beside the same run on all of them;
 #   time:   the shipped laser run of tools/train_shipped.sh (RUNS_DIR/laser), when it exists, and the
-#           chain of its warm starts (stage 1c: laser_warm, stage 3: laser_balanced, stage 4: laser_turns)
+#           chain of its warm starts (stage 1c: laser_warm, stage 3: laser_balanced, stage 4: laser_turns,
+#           stage 5: laser_worlds)
 #           as one line.
 # Validation is the val-* caches (model selection worlds); nothing here reads a test sequence.
 # Usage: tools/learning_curves.sh DATA_ROOT RUNS_DIR OUT.png
@@ -49,9 +50,9 @@ for n in $subsets; do curves+=("$n pairs=$runs/curves/pairs-$n"); done
 curves+=("all pairs=$runs/curves/all")
 [[ -f "$runs/laser/train_log.jsonl" ]] && curves+=("shipped laser run=$runs/laser")
 chain="$runs/laser"
-for stage in laser_warm laser_balanced laser_turns; do
+for stage in laser_warm laser_balanced laser_turns laser_worlds; do
     [[ -f "$runs/$stage/train_log.jsonl" ]] && chain+=",$runs/$stage"
 done
-[[ $chain == *,* ]] && curves+=("then its warm starts (stages 1c, 3, 4)=$chain")
+[[ $chain == *,* ]] && curves+=("then its warm starts (stages 1c, 3, 4, 5)=$chain")
 /usr/bin/python3 tools/plot_learning_curves.py --out "$png" --volume \
     --title "CNN-Laser, validation worlds (04, 06, a drive)" "${curves[@]}"

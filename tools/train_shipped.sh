@@ -48,7 +48,8 @@
 #            two torch threads; its BatchNorm statistics re-estimated (laser_worlds_bn); the fusion
 #            heads on it (fusion_worlds). FUSION_WORLDS=off skips it;
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
-#            the first world along 07 (inputs only: the golden test checks the engine against PyTorch).
+#            the first world along 07 (inputs only: the golden test checks the engine against PyTorch);
+#            the fusion and camera files calibrated for --precision int8 on training frames.
 # Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
 # 01 07 10 are the test sequences and are never read here. The recipe (tools/train.py defaults):
 # Kaiming initialisation, BatchNorm on the laser convs (folded at export), AdamW lr 1e-3 (fusion
@@ -207,12 +208,21 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
                 --epoch-pairs 3000 --max-val-pairs 800 --init-from "$runs/laser_worlds_bn/best.pt" "$runs/camera_warm/best.pt" \
                 --heads-from laser --freeze-branches --mirror off
             echo "stage 5 (more worlds): $(( $(date +%s) - start )) s in all"
+            # Chosen on validation by the rule written down before stage 5 ran (the same as stage
+            # 4's, README "Results"): pooled t_rel 3.56 % for laser_worlds_bn against laser_turns_bn's
+            # 3.79, and 3.57 % for fusion_worlds against fusion_turns' 3.81, both with lower σ_r and σ_t.
+            shipped=([fusion]=fusion_worlds [laser]=laser_worlds_bn [camera]=camera_warm)
         fi
     fi
 fi
 
+# The camera models are calibrated for --precision int8 (export_weights.py --calibrate: the ranges
+# of their activations on 64 pairs spread over five training caches: town, a drive, highway, turns).
+calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
 for kind in fusion laser camera; do
     run_dir=${shipped[$kind]}
-    $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 \
+    calibrate=()
+    [[ $kind != laser ]] && calibrate=(--calibrate $calibration)
+    $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
         --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
 done
