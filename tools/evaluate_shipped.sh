@@ -51,9 +51,9 @@ for m in "${models[@]}"; do
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 fusion_int8) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --precision int8 \
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
-                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, laser, camera, icp, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
                 laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
                 icp)         "$fusion" run icp "$seq" --out "$run" ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, laser, camera, icp, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
             echo "$m $s-w$k: $(tail -n 4 "$run.log" | head -n 1)"
             pairs+=("$(poses $s $k)" "$run/poses.txt")
