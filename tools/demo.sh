@@ -4,7 +4,7 @@
 # 3 s stop, speed changes; in a world none of the training sequences saw), checks the shipped fusion model against PyTorch on its golden frames, runs it over the
 # sequence through the embedding API (`fusion run`: pre-processing, inference, pose integration,
 # latency; the shipped laser and camera models as fallbacks) in fp32 and, where the CPU has
-# AVX512_BF16, in bf16, runs the shipped laser and camera models alone and the ICP scan-matching
+# AVX512_BF16, in bf16, and where it has AVX512-VNNI, in int8, runs the shipped laser and camera models alone and the ICP scan-matching
 # baseline beside it, scores them (`fusion eval`) and writes the trajectory and per-frame plots
 # (tools/plot.py), where each model and ICP can be seen deviating through the turns and the stop.
 # Everything is written under out/demo/.
@@ -44,6 +44,11 @@ if "$fusion" info "$weights/fusion-v1-fusion.fwt" | grep -q "bf16 precision (AVX
   echo
   echo "=== the same in bf16 (AVX512_BF16) ==="
   "$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_bf16" --precision bf16
+fi
+if "$fusion" info "$weights/fusion-v1-fusion.fwt" | grep -q "int8 precision: avx512vnni kernels; this file is calibrated"; then
+  echo
+  echo "=== the same in int8 (AVX512-VNNI; the file's calibrated ranges) ==="
+  "$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_int8" --precision int8
 fi
 
 echo
