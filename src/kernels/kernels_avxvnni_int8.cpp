@@ -13,18 +13,10 @@
 #include <cstring>
 
 #include "fusion/kernels/conv2d_int8.hpp"
+#include "int8_epilogue_avx2.hpp"
 
 namespace fusion {
 namespace {
-
-inline __m256 activate(__m256 x, Activation act, float slope) {
-  if (act == Activation::relu) return _mm256_max_ps(x, _mm256_setzero_ps());
-  if (act == Activation::leaky_relu) {
-    const __m256 negative = _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_LT_OQ);
-    return _mm256_blendv_ps(x, _mm256_mul_ps(x, _mm256_set1_ps(slope)), negative);
-  }
-  return x;
-}
 
 template <std::size_t MR>
 [[gnu::noinline]] void int8_conv_tile(const Int8ConvTileArgs& a) {
@@ -52,21 +44,7 @@ template <std::size_t MR>
   const __m256 mult = _mm256_loadu_ps(a.multiplier), off = _mm256_loadu_ps(offset);
   for (std::size_t i = 0; i < MR; ++i) {
     if (i >= a.m_valid) break;
-    const __m256i sums = acc[i];
-    const __m256 y = activate(_mm256_fmadd_ps(_mm256_cvtepi32_ps(sums), mult, off), a.activation, a.slope);
-    if (a.output_u8) {
-      const __m256 scaled = _mm256_fmadd_ps(y, _mm256_set1_ps(a.output_inv_scale), _mm256_set1_ps(a.output_zero_point));
-      const __m256i q = _mm256_min_epi32(_mm256_max_epi32(_mm256_cvtps_epi32(scaled), _mm256_setzero_si256()),
-                                         _mm256_set1_epi32(255));
-      alignas(32) std::int32_t v[8];
-      _mm256_store_si256(reinterpret_cast<__m256i*>(v), q);
-      auto* c = static_cast<std::uint8_t*>(a.c_rows[i]);
-      for (std::size_t n = 0; n < a.n_valid; ++n) c[n] = static_cast<std::uint8_t>(v[n]);
-    } else {
-      const __m256i mask = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(a.n_valid)),
-                                              _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-      _mm256_maskstore_ps(static_cast<float*>(a.c_rows[i]), mask, y);
-    }
+    store_int8_row(a, i, acc[i], mult, off);
   }
 }
 
