@@ -4,8 +4,9 @@
 //                                  and share of the measured 2-thread peak
 //   layer_winograd/<name>/<isa>    the conv layers Winograd F(4x4, 3x3) applies to (direct FLOPs)
 //   layer_bf16/<name>/avx512bf16   the camera conv layers in bf16 (conv2d_bf16.hpp), 2 threads
-//   layer_int8/<name>/avx512vnni   the camera conv layers with Cin % 4 == 0 in int8 (conv2d_int8.hpp),
-//                                  u8 in and out, 2 threads; GFLOP/s counts the same FLOPs as fp32
+//   layer_int8/<name>/<table>      the camera conv layers with Cin % 4 == 0 in int8 (conv2d_int8.hpp),
+//                                  u8 in and out, 2 threads, on every int8 table this CPU can run
+//                                  (avx512vnni, avxvnni, avx2); GFLOP/s counts the same FLOPs as fp32
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
@@ -221,7 +222,7 @@ void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::siz
 // One camera conv layer in a reduced precision, real shape, random weights and inputs.
 enum class LowPrecision { bf16, int8 };
 void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Conv2dShape shape, std::size_t h,
-                            std::size_t w, int threads) {
+                            std::size_t w, int threads, const Int8KernelTable* int8_table) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> dist(-0.1f, 0.1f);
   std::vector<float> weight(shape.out_channels * shape.in_channels * shape.kernel_h * shape.kernel_w), bias(shape.out_channels);
@@ -244,7 +245,7 @@ void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Con
     state.SetLabel(least_waste_variant(bf16_kernels()->conv, bf16_kernels()->conv_count, ho * wo).name);
   } else {
     const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
-    const Int8KernelTable& kt = int8_kernel_table_avx512vnni();
+    const Int8KernelTable& kt = *int8_table;
     const Conv2dInt8 conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
     std::vector<std::uint8_t> in(in_size, static_cast<std::uint8_t>(q.zero_point)), out(out_size);
     std::uniform_int_distribution<int> bytes(0, 255);
@@ -322,12 +323,18 @@ void register_all() {
             ->Unit(benchmark::kMicrosecond)->UseRealTime();
         if (isa == Isa::avx512 && bf16_kernels() && cin % 2 == 0)
           benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
-                                       bm_low_precision_layer, LowPrecision::bf16, shape, h, w, 2)
+                                       bm_low_precision_layer, LowPrecision::bf16, shape, h, w, 2, nullptr)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (isa == Isa::avx512 && int8_kernels(isa) == &int8_kernel_table_avx512vnni() && cin % 4 == 0)
-          benchmark::RegisterBenchmark(("layer_int8/camera." + std::string(kCameraConvNames[i]) + "/avx512vnni").c_str(),
-                                       bm_low_precision_layer, LowPrecision::int8, shape, h, w, 2)
-              ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        // Every int8 table this CPU can run, whichever a path would pick (the AVX2 one is the
+        // fallback of CPUs without VNNI; here it can only be timed this way).
+        if (isa == Isa::avx512 && cin % 4 == 0)
+          for (const Int8KernelTable* t : {cpu_has_avx512_vnni() ? &int8_kernel_table_avx512vnni() : nullptr,
+                                           cpu_has_avx_vnni() ? &int8_kernel_table_avxvnni() : nullptr,
+                                           &int8_kernel_table_avx2()})
+            if (t)
+              benchmark::RegisterBenchmark(("layer_int8/camera." + std::string(kCameraConvNames[i]) + "/" + t->isa_name).c_str(),
+                                           bm_low_precision_layer, LowPrecision::int8, shape, h, w, 2, t)
+                  ->Unit(benchmark::kMicrosecond)->UseRealTime();
         if (WinogradConv::applies(shape, h, w))
           benchmark::RegisterBenchmark(("layer_winograd/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(),
                                        bm_conv_layer, isa, shape, h, w, 2, ConvAlgorithm::winograd)
