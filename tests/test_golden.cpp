@@ -16,6 +16,7 @@
 #include "fusion/model/weight_writer.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
+#include "support/tiny_config.hpp"
 
 using namespace fusion;
 using namespace fusion::test;
@@ -206,6 +207,14 @@ TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear 
       CHECK(std::memcmp(a.data(), net.run(in).translation.logits.data(), a.size() * 4) == 0);
     }
   }
+  // A camera conv past conv1 whose input is not whole quads is refused, naming the layer.
+  ModelConfig odd = tiny_config(ModelKind::camera);
+  odd.camera_convs[2].out_channels = 10;  // conv3 -> conv3_1's input
+  for (std::size_t j = 0; j < odd.camera_activation_ranges.size(); ++j) odd.camera_activation_ranges[j] = j % 2 ? 4.0f : -0.5f;
+  const WeightFile odd_file = WeightFile::parse(write_weight_file(odd, random_weights(odd, 3)), "odd.fwt");
+  CHECK_THROWS_WITH_AS(Network(odd_file, NetworkOptions{2, true, selected_isa(), Precision::int8}),
+                       doctest::Contains("precision int8: camera.conv3_1 has 10 input channels; expected a multiple of 4"),
+                       std::invalid_argument);
   // A laser model has no camera: int8 changes nothing and needs no calibration.
   const WeightFile laser = WeightFile::load(dir + "tiny_laser.fwt");
   Network net(laser, NetworkOptions{2, true, selected_isa(), Precision::int8});

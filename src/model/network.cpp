@@ -212,6 +212,12 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
     }
   }
   const bool int8 = precision_ == Precision::int8;
+  if (int8)  // conv1's input is padded to 8 channels below; every other conv reads whole quads of its input
+    for (std::size_t i = 1; i < kCameraConvCount; ++i)
+      if (config_.camera_convs[i - 1].out_channels % 4 != 0)
+        throw std::invalid_argument("precision int8: camera." + std::string(kCameraConvNames[i]) + " has " +
+                                    std::to_string(config_.camera_convs[i - 1].out_channels) +
+                                    " input channels; expected a multiple of 4");
   const std::size_t pad0 = config_.camera_convs[0].padding;
   ImageView input = bf16 || int8 ? ImageView{} : padded_view(buffers_, h, w, channels, pad0, pad0);
   Bf16ImageView input_bf16 = bf16 ? padded_view_bf16(buffers_, h, w, channels, pad0, pad0) : Bf16ImageView{};
@@ -228,7 +234,7 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
         hi = std::max(hi, x);
       }
     input_q = QuantParams::from_range(lo, hi);
-    input_u8 = padded_view_u8(buffers_, h, w, 8, pad0, pad0, static_cast<std::uint8_t>(input_q.zero_point));
+    input_u8 = padded_view_u8(buffers_, h, w, (channels + 3) / 4 * 4, pad0, pad0, static_cast<std::uint8_t>(input_q.zero_point));
   }
   std::vector<float> padded_weight;
   for (std::size_t i = 0; i < kCameraConvCount; ++i) {
@@ -251,7 +257,7 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
       st.int8 = true;
       const float* w8 = weight;
       Conv2dShape shape8 = shape;
-      if (channels % 4 != 0) {  // conv1: [Cout][6][KH][KW] -> [Cout][8][KH][KW], zero weights for 6 and 7
+      if (i == 0 && channels % 4 != 0) {  // conv1: [Cout][6][KH][KW] -> [Cout][8][KH][KW], zero weights for 6, 7
         const std::size_t cin8 = (channels + 3) / 4 * 4, taps = shape.kernel_h * shape.kernel_w;
         padded_weight.assign(shape.out_channels * cin8 * taps, 0.0f);
         for (std::size_t n = 0; n < shape.out_channels; ++n)
