@@ -2,7 +2,6 @@
 // conv2d_bf16.hpp). Portable code: only the micro-kernels need AVX512_BF16.
 #include "fusion/kernels/conv2d_bf16.hpp"
 
-#include <cpuid.h>
 #include "conv_tiles.hpp"
 
 #include <cstring>
@@ -10,13 +9,7 @@
 
 namespace fusion {
 
-bool cpu_has_avx512_bf16() {
-  if (detect_isa() != Isa::avx512) return false;
-  unsigned eax, ebx, ecx, edx;
-  if (__get_cpuid_max(0, nullptr) < 7) return false;
-  __cpuid_count(7, 1, eax, ebx, ecx, edx);
-  return (eax >> 5) & 1u;
-}
+bool cpu_has_avx512_bf16() { return detect_isa() == Isa::avx512 && cpuid_leaf7_bit(1, 0, 5); }
 
 const Bf16KernelTable* bf16_kernels() {
   static const bool supported = cpu_has_avx512_bf16();

@@ -2,8 +2,6 @@
 // conv2d_int8.hpp). Portable code: only the micro-kernels need AVX512-VNNI.
 #include "fusion/kernels/conv2d_int8.hpp"
 
-#include <cpuid.h>
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -14,21 +12,9 @@
 
 namespace fusion {
 
-bool cpu_has_avx512_vnni() {
-  if (detect_isa() != Isa::avx512) return false;
-  unsigned eax, ebx, ecx, edx;
-  if (__get_cpuid_max(0, nullptr) < 7) return false;
-  __cpuid_count(7, 0, eax, ebx, ecx, edx);
-  return (ecx >> 11) & 1u;
-}
+bool cpu_has_avx512_vnni() { return detect_isa() == Isa::avx512 && cpuid_leaf7_bit(0, 2, 11); }
 
-bool cpu_has_avx_vnni() {
-  if (detect_isa() == Isa::sse2) return false;
-  unsigned eax, ebx, ecx, edx;
-  if (__get_cpuid_max(0, nullptr) < 7) return false;
-  __cpuid_count(7, 1, eax, ebx, ecx, edx);
-  return (eax >> 4) & 1u;
-}
+bool cpu_has_avx_vnni() { return detect_isa() != Isa::sse2 && cpuid_leaf7_bit(1, 0, 4); }
 
 const Int8KernelTable* int8_kernels(Isa isa) {
   static const bool avx512_vnni = cpu_has_avx512_vnni(), avx_vnni = cpu_has_avx_vnni();

@@ -73,6 +73,13 @@ Isa selected_isa() {
   return wanted;
 }
 
+bool cpuid_leaf7_bit(unsigned subleaf, unsigned reg, unsigned bit) {
+  if (__get_cpuid_max(0, nullptr) < 7) return false;
+  unsigned r[4];
+  __cpuid_count(7, subleaf, r[0], r[1], r[2], r[3]);
+  return (r[reg & 3] >> bit) & 1u;
+}
+
 std::vector<Isa> runnable_isas() {
   std::vector<Isa> out;
   for (int i = static_cast<int>(detect_isa()); i >= 0; --i) out.push_back(static_cast<Isa>(i));

@@ -136,11 +136,12 @@ std::vector<ConfigProblem> validate(const ModelConfig& c) {
     if (c.int8_calibrated())
       for (std::size_t i = 0; i + 1 < kCameraConvCount; ++i) {
         const float lo = c.camera_activation_ranges[2 * i], hi = c.camera_activation_ranges[2 * i + 1];
-        const std::string f = "camera_activation_ranges[" + std::to_string(2 * i) + ".." + std::to_string(2 * i + 1) +
-                              "] (" + std::string(kCameraConvNames[i]) + " output)";
-        if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo <= 0.0f) || !(hi > 0.0f))
-          ck.fail(f, "finite lo <= 0 < hi (a calibrated LeakyReLU output), or all 16 values 0 (not calibrated)",
-                  "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+        if (std::isfinite(lo) && std::isfinite(hi) && lo <= 0.0f && hi > 0.0f) continue;
+        std::string field("camera_activation_ranges[");
+        field += std::to_string(2 * i) + ".." + std::to_string(2 * i + 1) + "] (" + kCameraConvNames[i] + " output)";
+        std::string found("[");
+        found += std::to_string(lo) + ", " + std::to_string(hi) + "]";
+        ck.fail(field, "finite lo <= 0 < hi (a calibrated LeakyReLU output), or all 16 values 0 (not calibrated)", found);
       }
   } else {
     ck.zero("camera_channels", c.camera_channels, "laser model");

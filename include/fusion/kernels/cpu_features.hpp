@@ -27,6 +27,11 @@ Isa selected_isa();
 // Parses "avx512", "avx2" or "sse2"; throws std::runtime_error naming the value otherwise.
 Isa parse_isa(std::string_view name);
 
+// CPUID leaf 7 (structured extended features), the given subleaf: bit `bit` of register `reg`
+// (0 EAX, 1 EBX, 2 ECX, 3 EDX); false where the CPU has no leaf 7. The checks of the instruction-set
+// extensions on top of a path (AVX512_BF16, AVX512-VNNI, AVX-VNNI) read it.
+bool cpuid_leaf7_bit(unsigned subleaf, unsigned reg, unsigned bit);
+
 // Every path this machine can run, best first.
 std::vector<Isa> runnable_isas();
 
