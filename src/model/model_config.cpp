@@ -138,7 +138,7 @@ std::vector<ConfigProblem> validate(const ModelConfig& c) {
         const float lo = c.camera_activation_ranges[2 * i], hi = c.camera_activation_ranges[2 * i + 1];
         if (std::isfinite(lo) && std::isfinite(hi) && lo <= 0.0f && hi > 0.0f) continue;
         std::string field("camera_activation_ranges[");
-        field += std::to_string(2 * i) + ".." + std::to_string(2 * i + 1) + "] (" + kCameraConvNames[i] + " output)";
+        field += std::to_string(2 * i) + ".." + std::to_string(2 * i + 1) + "] (" + std::string(kCameraConvNames[i]) + " output)";
         std::string found("[");
         found += std::to_string(lo) + ", " + std::to_string(hi) + "]";
         ck.fail(field, "finite lo <= 0 < hi (a calibrated LeakyReLU output), or all 16 values 0 (not calibrated)", found);
