@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
@@ -220,4 +221,36 @@ TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear 
   Network net(laser, NetworkOptions{2, true, selected_isa(), Precision::int8});
   const GoldenFile golden = load_golden_file(dir + "tiny_laser_golden.bin");
   for (const auto& r : compare_golden(net, golden)) CHECK(r.worst() <= kParityTolerance);
+}
+
+TEST_CASE("flat-prior decoding on the Python-written prior of tiny_laser.fwt: the naive reference on its outputs") {
+  const std::string dir = test_data_dir() + "/golden/";
+  const WeightFile wf = WeightFile::load(dir + "tiny_laser.fwt");
+  REQUIRE(wf.config().translation_prior);
+  const std::vector<float>& log_prior = wf.values("head_translation.log_prior");
+  REQUIRE(log_prior.size() == wf.config().translation.classes);
+  const GoldenFile golden = load_golden_file(dir + "tiny_laser_golden.bin");
+  Network net(wf);
+  for (const GoldenCase& g : golden.cases) {
+    const FrameOutput& out = net.run(FrameInput{g.scan_prev, g.scan_curr, {}, {}});
+    // The class distribution from the sigmoids, over exp(log prior), its mean: in double.
+    const std::span<const float> p = out.translation.probabilities;
+    const std::size_t k = p.size() + 1;
+    double weight = 0.0, moment = 0.0;
+    for (std::size_t c = 0; c < k; ++c) {
+      const double mass = (c == 0 ? 1.0 : double(p[c - 1])) - (c + 1 < k ? double(p[c]) : 0.0);
+      const double w = std::max(mass, 0.0) / std::exp(double(log_prior[c]));
+      weight += w;
+      moment += double(c) * w;
+    }
+    const OrdinalBins& b = wf.config().translation;
+    CHECK(out.translation.flat_prior == doctest::Approx(b.lo + (moment / weight + 0.5) * b.width).epsilon(1e-9));
+    CHECK(out.rotation.flat_prior == out.rotation.soft);
+  }
+  // A file without a prior: flat_prior is the soft value.
+  Network plain(WeightFile::load(dir + "tiny_fusion.fwt"));
+  const GoldenFile fusion_golden = load_golden_file(dir + "tiny_fusion_golden.bin");
+  const GoldenCase& g = fusion_golden.cases.front();
+  const FrameOutput& out = plain.run(FrameInput{g.scan_prev, g.scan_curr, g.image_prev, g.image_curr});
+  CHECK(out.translation.flat_prior == out.translation.soft);
 }

@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <optional>
 #include <cstring>
 #include <random>
 #include <string>
@@ -126,6 +127,45 @@ TEST_CASE("odometer/nominal: first frame held, then fusion estimates integrated 
   }
   odo.reset();
   CHECK(odo.push(good_frame(9).view(9.0)).faults == fault::first_frame);
+}
+
+TEST_CASE("odometer/decoding: flat-prior by default when the file holds a translation prior, soft or hard on request") {
+  // A laser model with a prior that puts most of its mass on the lowest classes (a training set of
+  // slow frames): dividing it out must read longer than soft decoding on the same outputs.
+  ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
+  c.translation_prior = true;
+  std::vector<WeightTensor> tensors = random_weights(c, 2);
+  std::vector<double> prior(c.translation.classes);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < prior.size(); ++k) sum += prior[k] = std::exp(-0.05 * double(k));
+  for (std::size_t k = 0; k < prior.size(); ++k) tensors.back().values[k] = float(std::log(prior[k] / sum));
+  const std::vector<std::uint8_t> with_prior = write_weight_file(c, tensors);
+  const std::vector<std::uint8_t> without = models().laser;
+  auto run = [](std::span<const std::uint8_t> bytes, std::optional<Decoding> decoding) {
+    OdometerConfig oc;
+    oc.model_bytes = bytes;
+    if (decoding) oc.decoding = *decoding;
+    Odometer odo(oc);
+    Frame f0 = good_frame(0), f1 = good_frame(1);
+    f0.has_image = f1.has_image = false;
+    odo.push(f0.view(0.0));
+    return odo.push(f1.view(0.1));
+  };
+  const Estimate flat = run(with_prior, std::nullopt);
+  REQUIRE(flat.status == FrameStatus::fusion);
+  CHECK(flat.delta_d == flat.delta_d_flat_prior);
+  CHECK(flat.delta_d_flat_prior > flat.delta_d_soft);
+  CHECK(flat.delta_theta == flat.delta_theta_soft);  // the rotation head has no prior
+  const Estimate soft = run(with_prior, Decoding::soft);
+  CHECK(soft.delta_d == soft.delta_d_soft);
+  CHECK(soft.delta_d_soft == flat.delta_d_soft);
+  const Estimate hard = run(with_prior, Decoding::hard);
+  CHECK(hard.delta_d == hard.delta_d_hard);
+  CHECK(hard.delta_theta == hard.delta_theta_hard);
+  // A file without a prior decodes soft under the default.
+  const Estimate plain = run(without, std::nullopt);
+  CHECK(plain.delta_d == plain.delta_d_soft);
+  CHECK(plain.delta_d_flat_prior == plain.delta_d_soft);
 }
 
 TEST_CASE("odometer/inputs: raw points and raw images give the pre-processed inputs' bits") {

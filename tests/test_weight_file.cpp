@@ -124,10 +124,10 @@ TEST_CASE("each corruption names its field") {
   }
   SUBCASE("version") {
     auto b = good;
-    b[8] = 3;
-    CHECK(contains(error_of(b), "format_version (byte 8): expected 1..2, found 3"));
+    b[8] = 4;
+    CHECK(contains(error_of(b), "format_version (byte 8): expected 1..3, found 4"));
     b[8] = 0;
-    CHECK(contains(error_of(b), "format_version (byte 8): expected 1..2, found 0"));
+    CHECK(contains(error_of(b), "format_version (byte 8): expected 1..3, found 0"));
   }
   SUBCASE("checksum") {
     auto b = good;
@@ -225,14 +225,14 @@ TEST_CASE("valid file: the C++ writer and tools/export_weights.py write the same
       ++reserved;
       CHECK(bytes[off] == 0);
     }
-  CHECK(reserved == 4 + 24);  // [140, 144) and [488, 512)
+  CHECK(reserved == 4 + 20);  // [140, 144) and [492, 512)
 }
 
 TEST_CASE("valid file: format version 1 reads as not calibrated; version 2 keeps the int8 ranges") {
   const ModelConfig c = tiny_config(ModelKind::fusion);
   const auto tensors = random_weights(c, 5);
   auto v1 = write_weight_file(c, tensors);
-  CHECK(v1[8] == 2);
+  CHECK(v1[8] == 3);
   v1[8] = 1;
   refresh_checksum(v1);
   const WeightFile old = WeightFile::parse(v1, "v1.fwt");
@@ -248,10 +248,65 @@ TEST_CASE("valid file: format version 1 reads as not calibrated; version 2 keeps
     calibrated.camera_activation_ranges[2 * i] = -0.25f * float(i + 1);
     calibrated.camera_activation_ranges[2 * i + 1] = 1.5f + float(i);
   }
-  const WeightFile v2 = WeightFile::parse(write_weight_file(calibrated, tensors), "v2.fwt");
+  auto v2_bytes = write_weight_file(calibrated, tensors);
+  v2_bytes[8] = 2;  // a version-2 file is a version-3 file without a translation prior
+  refresh_checksum(v2_bytes);
+  const WeightFile v2 = WeightFile::parse(v2_bytes, "v2.fwt");
   CHECK(v2.format_version() == 2);
   CHECK(v2.config().int8_calibrated());
   CHECK(v2.config().camera_activation_ranges == calibrated.camera_activation_ranges);
+  CHECK_FALSE(v2.config().translation_prior);
+}
+
+TEST_CASE("format version 3: the translation prior (head_translation.log_prior) and its refusals") {
+  ModelConfig c = tiny_config(ModelKind::laser);
+  c.translation_prior = true;
+  const auto tensors = random_weights(c, 5);
+  REQUIRE(tensors.back().name == "head_translation.log_prior");
+  const auto good = write_weight_file(c, tensors);
+  const WeightFile wf = WeightFile::parse(good, "p.fwt");
+  CHECK(wf.config().translation_prior);
+  CHECK(wf.values("head_translation.log_prior") == tensors.back().values);
+  CHECK(good[488] == 1);
+  // Without the flag the same tensors are one too many; with it and without the tensor, one missing.
+  ModelConfig without = c;
+  without.translation_prior = false;
+  CHECK(contains(error_of(write_weight_file(without, tensors)), "tensor_count (byte 28): expected 22 for a laser model, found 23"));
+  auto no_tensor = tensors;
+  no_tensor.pop_back();
+  CHECK(contains(error_of(write_weight_file(c, no_tensor)), "tensor_count (byte 28): expected 23 for a laser model, found 22"));
+
+  SUBCASE("the flag is 0 or 1") {
+    auto b = good;
+    b[488] = 2;
+    refresh_checksum(b);
+    CHECK(contains(error_of(b), "translation_prior (byte 488): expected 0 (soft decoding) or 1 (the file holds "
+                                "head_translation.log_prior), found 2"));
+  }
+  SUBCASE("versions 1 and 2 reserved its bytes") {
+    auto b = good;
+    b[8] = 2;
+    refresh_checksum(b);
+    CHECK(contains(error_of(b), "reserved (byte 488, format_version 2 has no translation_prior): expected 0, found 1"));
+  }
+  SUBCASE("a log probability is <= 0") {
+    auto bad = tensors;
+    bad.back().values[7] = 0.25f;
+    CHECK(contains(error_of(write_weight_file(c, bad)),
+                   "tensor 'head_translation.log_prior' element 7: expected a log probability (<= 0), found 0.25"));
+  }
+  SUBCASE("the probabilities sum to 1") {
+    auto bad = tensors;
+    for (float& v : bad.back().values) v -= 0.1f;  // sums to exp(-0.1) = 0.905
+    CHECK(contains(error_of(write_weight_file(c, bad)),
+                   "tensor 'head_translation.log_prior': expected exponentials summing to 1 (within 0.020000), found a sum of 0.90"));
+  }
+  SUBCASE("f16 keeps it within the tolerance") {
+    const WeightFile f16 = WeightFile::parse(write_weight_file(c, tensors, TensorDtype::f16), "p16.fwt");
+    double sum = 0.0;
+    for (float v : f16.values("head_translation.log_prior")) sum += std::exp(double(v));
+    CHECK(std::fabs(sum - 1.0) < 1e-3);
+  }
 }
 
 TEST_CASE("corruption of the int8 ranges names the layer") {

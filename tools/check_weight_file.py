@@ -28,6 +28,7 @@ CAMERA_COUNTS = ("camera_channels", "camera_height", "camera_width", "camera_con
 KINDS = {1: "fusion", 2: "laser", 3: "camera"}
 DTYPES = {1: ("f32", np.dtype("<f4")), 2: ("f16", np.dtype("<f2"))}
 CAMERA_NAMES = ("conv1", "conv2", "conv3", "conv3_1", "conv4", "conv4_1", "conv5", "conv5_1", "conv6")
+LOG_PRIOR_SUM_TOLERANCE = 0.02   # as kLogPriorSumTolerance (include/fusion/model/weight_file.hpp)
 
 
 class FormatError(Exception):
@@ -100,6 +101,12 @@ def parse_header(ck: Checker, data: bytes) -> dict:
     if h["format_version"] < 2 and any(data[ar.offset:ar.end]):  # reserved in version 1
         ck.error(f"reserved bytes [{ar.offset}, {ar.end}) (format_version 1 has no camera_activation_ranges)",
                  "all zero", data[ar.offset:ar.end].hex())
+    tp = HEADER["translation_prior"]
+    if h["format_version"] < 3 and any(data[tp.offset:tp.end]):  # reserved in versions 1 and 2
+        ck.error(f"reserved bytes [{tp.offset}, {tp.end}) (format_version {h['format_version']} has no translation_prior)",
+                 "all zero", data[tp.offset:tp.end].hex())
+    ck.expect(h["translation_prior"] in (0, 1), at("translation_prior"),
+              "0 (soft decoding) or 1 (the file holds head_translation.log_prior)", h["translation_prior"])
     if any(data[table_end:h["data_offset"]]):
         ck.error(f"padding [{table_end}, {h['data_offset']})", "all zero", "non-zero bytes")
 
@@ -193,6 +200,8 @@ def expected_shapes(ck: Checker, h: dict) -> dict:
         shapes[f"{head}.fc1.bias"] = (h["head_hidden"],)
         shapes[f"{head}.fc2.weight"] = (k - 1, h["head_hidden"])
         shapes[f"{head}.fc2.bias"] = (k - 1,)
+    if h["translation_prior"] == 1:
+        shapes["head_translation.log_prior"] = (h["translation_classes"],)
     return shapes
 
 
@@ -247,6 +256,13 @@ def parse_table(ck: Checker, data: bytes, h: dict) -> dict:
     missing = [n for n in shapes if n not in {e[0] for e in entries}]
     ck.expect(not missing, "tensor table", f"every tensor a {h['kind']} model needs",
               f"missing {missing}")
+    lp = tensors.get("head_translation.log_prior")
+    if lp is not None:  # the log of a distribution (the engine's tolerance: weight_file.hpp)
+        ck.expect(bool((lp <= 0).all()), "tensor 'head_translation.log_prior' values", "log probabilities (<= 0)",
+                  f"{int((lp > 0).sum())} positive")
+        total = float(np.exp(lp).sum())
+        ck.expect(abs(total - 1.0) <= LOG_PRIOR_SUM_TOLERANCE, "tensor 'head_translation.log_prior'",
+                  f"exponentials summing to 1 (within {LOG_PRIOR_SUM_TOLERANCE})", f"a sum of {total:.6f}")
     h["entries"] = entries
     if ck.errors:
         raise FormatError()

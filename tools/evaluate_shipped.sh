@@ -71,7 +71,7 @@ FUSION_ISA=avx2 "$fusion" run "$w/fusion-v1-fusion.fwt" "$(sequence 07 0)" --out
 /usr/bin/python3 - "$out/fusion/07-w0/frames.csv" "$out/fusion_avx2/07-w0/frames.csv" <<'PY' | tee "$out/isa_difference.txt"
 import csv, math, sys
 a, b = ([r for r in csv.DictReader(open(p))] for p in sys.argv[1:3])
-for col, unit, scale in (("delta_d_soft", "m", 1.0), ("delta_theta_soft", "deg", 180 / math.pi),
+for col, unit, scale in (("delta_d", "m", 1.0), ("delta_theta", "deg", 180 / math.pi),
                          ("delta_d_hard", "m", 1.0), ("delta_theta_hard", "deg", 180 / math.pi)):
     d = [abs(float(x[col]) - float(y[col])) * scale for x, y in zip(a, b)]
     print(f"{col}: max |default path - avx2| = {max(d):.3g} {unit}, frames differing: {sum(v > 0 for v in d)} of {len(d)}")

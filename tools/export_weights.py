@@ -2,6 +2,7 @@
 
     /usr/bin/python3 tools/export_weights.py CHECKPOINT OUT.fwt [--dtype f32|f16]
         [--golden GOLDEN.bin [--golden-cases N] [--seed S]] [--calibrate CACHE ... [--calibrate-pairs N]]
+        [--translation-prior [CACHE ...] [--prior-strides K ...] [--prior-uniform-mix 0.02]]
 
 Steps: load the checkpoint (tools/fusionpy/model.py format), eval mode; fold every camera BatchNorm (and the
 laser BatchNorms of a `laser_batchnorm` model, after folding a `laser_difference_gain` input
@@ -17,6 +18,12 @@ with the CRC-32 (zlib) of bytes [16, file_size) at offset 12. Non-finite weights
 --calibrate measures, for --precision int8, the range of each camera conv output that feeds another
 conv (camera_activation_ranges, docs/weight-format.md) on real frames of training caches, through the
 same float64 forward as the golden reference; without it those 16 header floats stay 0.
+
+--translation-prior stores the translation-label prior of the model's training pairs (fusionpy/
+label_prior.py) as head_translation.log_prior, with the header's translation_prior = 1, for the
+engine's flat-prior decoding; without it the file decodes soft. With no CACHE, the caches and strides
+the checkpoint records it trained on (train.py's run record; through a BatchNorm re-estimation to
+the checkpoint it came from); --prior-strides overrides the strides.
 
 --golden writes fixed random inputs (seeded numpy PCG64: scans uniform in [0, 80) m with ~10 % of
 bins zeroed, images uniform random uint8 HWC RGB) and the reference logits, stored as f32. The
@@ -37,7 +44,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fusionpy import errors, training_data as td, weight_layout
+from fusionpy import errors, label_prior, training_data as td, weight_layout
 from fusionpy.weight_layout import ENTRY, HEADER
 from fusionpy.model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, MODEL_KIND_CODES, FusionV1,
                             ModelConfig, load_checkpoint)
@@ -48,6 +55,8 @@ HEADER_SIZE = weight_layout.CONSTANTS["header_bytes"]
 ENTRY_SIZE = weight_layout.CONSTANTS["entry_bytes"]
 ALIGN = weight_layout.CONSTANTS["alignment"]
 DTYPES = {"f32": (1, np.dtype("<f4")), "f16": (2, np.dtype("<f2"))}
+
+LOG_PRIOR = "head_translation.log_prior"   # weight format 3 (--translation-prior)
 
 GOLDEN_MAGIC = b"FUSIONGD"
 GOLDEN_VERSION = 1
@@ -133,9 +142,11 @@ def engine_tensors(model: FusionV1, where: str) -> list:
 
 # ---- the weight file ------------------------------------------------------------------------------
 
-def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int, ranges=None) -> bytearray:
+def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int, ranges=None,
+                translation_prior: bool = False) -> bytearray:
     """The header (weight_layout.def's fields); checksum and file_size are filled in later.
-    ranges: the 16 camera_activation_ranges of --calibrate, or None (not calibrated: zeros)."""
+    ranges: the 16 camera_activation_ranges of --calibrate, or None (not calibrated: zeros);
+    translation_prior: the tensors include head_translation.log_prior."""
     h = bytearray(HEADER_SIZE)
     laser = kind in ("fusion", "laser")
     camera = kind in ("fusion", "camera")
@@ -162,6 +173,7 @@ def pack_header(cfg: ModelConfig, kind: str, tensor_count: int, data_offset: int
     for name in ("head_hidden", "rotation_classes", "rotation_lo", "rotation_width",
                  "translation_classes", "translation_lo", "translation_width"):
         put(name, getattr(cfg, name))
+    put("translation_prior", 1 if translation_prior else 0)
     return h
 
 
@@ -188,7 +200,8 @@ def build_file(cfg: ModelConfig, kind: str, tensors: list, ranges=None) -> bytes
         offset = align_up(offset + len(blob))
     file_size = blobs[-1][0] + len(blobs[-1][1])          # no padding after the last tensor
     buf = bytearray(file_size)
-    buf[0:HEADER_SIZE] = pack_header(cfg, kind, n, data_offset, ranges)
+    buf[0:HEADER_SIZE] = pack_header(cfg, kind, n, data_offset, ranges,
+                                     any(name == LOG_PRIOR for name, _ in tensors))
     buf[HEADER_SIZE:HEADER_SIZE + len(table)] = table
     for off, blob in blobs:
         buf[off:off + len(blob)] = blob
@@ -369,6 +382,15 @@ def main() -> None:
                          "caches (training frames with images) and store them in the file")
     ap.add_argument("--calibrate-pairs", type=int, default=64,
                     help="image pairs, evenly spaced over the caches (default 64)")
+    ap.add_argument("--translation-prior", nargs="*", metavar="CACHE",
+                    help="store the translation-label prior of the model's training pairs for flat-prior "
+                         "decoding: of these `fusion prep` caches, or (none given) of the caches the "
+                         "checkpoint records it trained on")
+    ap.add_argument("--prior-strides", type=int, nargs="+", default=None, metavar="K",
+                    help="the frame strides the model trained at (default: the checkpoint's record, "
+                         "or 1 2 with caches named)")
+    ap.add_argument("--prior-uniform-mix", type=float, default=label_prior.UNIFORM_MIX,
+                    help=f"weight of the uniform distribution mixed into the prior (default {label_prior.UNIFORM_MIX})")
     args = ap.parse_args()
     torch.set_num_threads(1)
 
@@ -402,6 +424,21 @@ def main() -> None:
         print("  int8 calibration on " + str(len(images)) + " pairs: " +
               ", ".join(f"{n} [{ranges[2 * i]:.3g}, {ranges[2 * i + 1]:.3g}]"
                         for i, n in enumerate(CAMERA_LAYER_NAMES[:len(ranges) // 2])))
+    if args.translation_prior is not None:
+        try:
+            paths, strides = ((args.translation_prior, [1, 2]) if args.translation_prior
+                              else label_prior.training_record(args.checkpoint))
+            strides = args.prior_strides or strides
+            caches = td.open_caches(paths, False, False, cfg)
+            counts = label_prior.label_histogram(caches, strides, cfg.translation_lo, cfg.translation_width,
+                                                 cfg.translation_classes, "translation")
+            log_p = label_prior.log_prior(counts, args.prior_uniform_mix)
+        except ValueError as e:          # training_data.CacheError, or a bad stride or mix
+            fail(f"--translation-prior: {e}")
+        tensors.append((LOG_PRIOR, log_p.astype(np_dtype)))
+        mean = float(np.exp(log_p) @ (cfg.translation_lo + (np.arange(len(log_p)) + 0.5) * cfg.translation_width))
+        print(f"  translation prior: {int(counts.sum())} pairs of {len(caches)} caches at strides "
+              f"{' '.join(map(str, strides))}, mean {mean:.3f} m, uniform mix {args.prior_uniform_mix}")
     blob = build_file(cfg, kind, tensors, ranges)
     with open(args.out, "wb") as fh:
         fh.write(blob)

@@ -54,7 +54,7 @@ def read_frames(path: str) -> dict:
         rows = list(csv.DictReader(fh))
     if not rows:
         fail(f"{path}: expected one row per frame pair, found none")
-    need = ("frame", "delta_d_soft", "delta_theta_soft", "delta_d_gt", "delta_theta_gt")
+    need = ("frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt")
     for k in need:
         if k not in rows[0]:
             fail(f"{path}: column {k!r}: expected, found columns {list(rows[0])}")
@@ -83,8 +83,8 @@ def confidence_table(label: str, name: str, f: dict) -> None:
     if est.sum() < 8:
         return
     conf = f["confidence"][est]
-    er = np.degrees(np.abs(f["delta_theta_soft"][est] - f["delta_theta_gt"][est]))
-    et = np.abs(f["delta_d_soft"][est] - f["delta_d_gt"][est])
+    er = np.degrees(np.abs(f["delta_theta"][est] - f["delta_theta_gt"][est]))
+    et = np.abs(f["delta_d"][est] - f["delta_d_gt"][est])
     order = np.argsort(-conf)  # most confident first
     groups = np.array_split(order, 4)
     print(f"{label} ({name}): per-frame error by confidence quartile (most confident first), {est.sum()} estimated frames")
@@ -139,8 +139,8 @@ def main(argv=None) -> None:
     a1.plot(f0["frame"], np.degrees(f0["delta_theta_gt"]), "k-", lw=1.5, label="ground truth")
     a2.plot(f0["frame"], f0["delta_d_gt"], "k-", lw=1.5, label="ground truth")
     for label, _, f in runs:
-        a1.plot(f["frame"], np.degrees(f["delta_theta_soft"]), lw=0.8, label=label)
-        a2.plot(f["frame"], f["delta_d_soft"], lw=0.8, label=label)
+        a1.plot(f["frame"], np.degrees(f["delta_theta"]), lw=0.8, label=label)
+        a2.plot(f["frame"], f["delta_d"], lw=0.8, label=label)
     a1.set_ylabel("Δθ (deg)")
     a2.set_ylabel("Δd (m)")
     a2.set_xlabel("frame")

@@ -216,6 +216,8 @@ if [[ ${FUSION_BALANCED:-on} == on ]]; then
     fi
 fi
 
+# Every file holds its translation prior (export_weights.py --translation-prior: the Δd-class histogram
+# of the pairs the checkpoint trained on, at its strides) for flat-prior decoding (README "Results").
 # The camera models are calibrated for --precision int8 (export_weights.py --calibrate: the ranges
 # of their activations on 64 pairs spread over five training caches: town, a drive, highway, turns).
 calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
@@ -224,5 +226,6 @@ for kind in fusion laser camera; do
     calibrate=()
     [[ $kind != laser ]] && calibrate=(--calibrate $calibration)
     $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
+        --translation-prior \
         --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
 done

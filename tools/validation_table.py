@@ -33,10 +33,10 @@ def load_json(path: str) -> dict:
 
 
 def biases(path: str) -> dict:
-    """Signed biases of one run's frames.csv (soft decoding, the one the trajectory integrates)."""
+    """Signed biases of one run's frames.csv (delta_d, delta_theta: the motion the trajectory integrates)."""
     if not os.path.isfile(path):
         fail(f"{path}: expected the frames.csv of `fusion run`, found nothing")
-    need = ("delta_theta_soft", "delta_theta_gt", "delta_d_soft", "delta_d_gt")
+    need = ("delta_theta", "delta_theta_gt", "delta_d", "delta_d_gt")
     with open(path) as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in need if c not in (reader.fieldnames or [])]

@@ -99,6 +99,7 @@ struct Estimate {
   double delta_theta = 0.0;  // rad, positive turns right
   double delta_d_hard = 0.0, delta_theta_hard = 0.0;  // the paper's decoding (bin centre of the rank)
   double delta_d_soft = 0.0, delta_theta_soft = 0.0;  // the expected rank (spec §6)
+  double delta_d_flat_prior = 0.0;  // the training label prior divided out (= soft without one in the file)
   double translation_spread_m = 0.0;    // ordinal_spread of each head, in its unit
   double rotation_spread_rad = 0.0;
   double confidence = 0.0;   // ordinal_confidence, (0, 1]; 0 when held
@@ -108,7 +109,9 @@ struct Estimate {
   bool estimated() const { return status != FrameStatus::held; }
 };
 
-enum class Decoding : std::uint8_t { soft = 0, hard = 1 };
+// soft: spec §6; hard: the paper's; flat_prior: Δd with the training label prior divided out when
+// the model's file holds one (weight format 3, head_translation.log_prior), Δθ soft (ordinal.hpp).
+enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
 
 struct OdometerConfig {
   // The main model (any kind), from a file or from a caller's buffer (read at construction, not kept).
@@ -119,7 +122,7 @@ struct OdometerConfig {
   std::span<const std::uint8_t> laser_fallback_bytes, camera_fallback_bytes;
 
   NetworkOptions network;            // threads, kernel path, precision (shared by every model)
-  Decoding decoding = Decoding::soft;
+  Decoding decoding = Decoding::flat_prior;  // = soft for a file without a prior
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
   std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
   LaserOptions laser;                                   // the layer (default: nearest 0°)

@@ -203,6 +203,7 @@ std::vector<TensorSpec> expected_tensors(const ModelConfig& c) {
     t.push_back({n + ".fc2.weight", {b.classes - 1, c.head_hidden}});
     t.push_back({n + ".fc2.bias", {b.classes - 1}});
   }
+  if (c.translation_prior) t.push_back({"head_translation.log_prior", {c.translation.classes}});
   return t;
 }
 

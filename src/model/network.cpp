@@ -147,6 +147,9 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
     head->hidden = AlignedFloats(config_.head_hidden);
     head->logits = AlignedFloats(outputs);
     head->probabilities = AlignedFloats(outputs);
+    if (!rot && config_.translation_prior)
+      for (float log_prior : weights.values("head_translation.log_prior"))
+        head->inverse_prior.push_back(std::exp(-double(log_prior)));
   }
   if (config_.has_camera()) {
     for (std::size_t c = 0; c < 3; ++c)
@@ -346,6 +349,7 @@ void Network::run_head(Head& head, const OrdinalBins& bins, HeadOutput& out) {
   out.rank = hard_rank(out.logits);
   out.hard = decode_hard(bins, out.logits);
   out.soft = decode_soft(bins, out.probabilities);
+  out.flat_prior = head.inverse_prior.empty() ? out.soft : decode_flat_prior(bins, out.probabilities, head.inverse_prior);
   out.spread = ordinal_spread(out.probabilities);
 }
 

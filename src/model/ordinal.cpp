@@ -2,6 +2,7 @@
 #include "fusion/model/ordinal.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace fusion {
 
@@ -19,6 +20,22 @@ double decode_soft(const OrdinalBins& bins, std::span<const float> probabilities
   double expected = 0.0;
   for (float p : probabilities) expected += p;
   return bins.lo + (expected + 0.5) * bins.width;
+}
+
+double decode_flat_prior(const OrdinalBins& bins, std::span<const float> probabilities,
+                         std::span<const double> inverse_prior) {
+  const std::size_t k = probabilities.size() + 1;  // classes
+  if (inverse_prior.size() != k) return std::numeric_limits<double>::quiet_NaN();
+  double weight = 0.0, moment = 0.0;
+  for (std::size_t c = 0; c < k; ++c) {
+    const double above = c == 0 ? 1.0 : double(probabilities[c - 1]);  // P(y > c - 1)
+    const double beyond = c + 1 < k ? double(probabilities[c]) : 0.0;  // P(y > c)
+    const double p = above - beyond;
+    const double w = (p > 0.0 ? p : (p == p ? 0.0 : p)) * inverse_prior[c];  // NaN stays NaN
+    weight += w;
+    moment += double(c) * w;
+  }
+  return bins.lo + (moment / weight + 0.5) * bins.width;
 }
 
 double ordinal_spread(std::span<const float> probabilities) {

@@ -86,6 +86,7 @@ ModelConfig read_config(std::span<const std::uint8_t> b) {
   }
   for (std::size_t j = 0; j < c.camera_activation_ranges.size(); ++j)
     c.camera_activation_ranges[j] = get_f32(b, hdr::camera_activation_ranges, j);
+  c.translation_prior = get_u32(b, hdr::translation_prior) != 0;  // 0 or 1: read_checked_config
   return c;
 }
 static_assert(hdr::laser_convs.count == 5 * kLaserConvCount && hdr::camera_convs.count == 4 * kCameraConvCount);
@@ -178,7 +179,12 @@ void check_frame(std::span<const std::uint8_t> b, const Fail& fail, const ParseO
       if (b[off] != 0)
         fail("reserved (byte " + std::to_string(off) + ", format_version 1 has no camera_activation_ranges)", "0",
              std::to_string(b[off]));
-
+  if (version < 3)  // bytes that versions 1 and 2 reserved
+    for (std::size_t off = hdr::translation_prior.offset; off < hdr::translation_prior.end(); ++off)
+      if (b[off] != 0)
+        fail("reserved (byte " + std::to_string(off) + ", format_version " + std::to_string(version) +
+                 " has no translation_prior)",
+             "0", std::to_string(b[off]));
 }
 
 // The model kind and every size field; they must chain (validate()).
@@ -195,6 +201,9 @@ ModelConfig read_checked_config(std::span<const std::uint8_t> b, const Fail& fai
   if (c.has_camera() && camera_conv_count != kCameraConvCount)
     fail(camera_count_field, std::to_string(kCameraConvCount), std::to_string(camera_conv_count));
   if (!c.has_camera() && camera_conv_count != 0) fail(camera_count_field, "0 (laser model)", std::to_string(camera_conv_count));
+  if (const std::uint32_t prior = get_u32(b, hdr::translation_prior); prior > 1)
+    fail(at_byte("translation_prior", hdr::translation_prior),
+         "0 (soft decoding) or 1 (the file holds head_translation.log_prior)", std::to_string(prior));
   if (const auto problems = validate(c); !problems.empty())
     fail(problems[0].field, problems[0].expected, problems[0].found);
 
@@ -318,6 +327,23 @@ std::map<std::string, std::vector<float>> read_values(std::span<const std::uint8
   return out;
 }
 
+// head_translation.log_prior, when present: the log of a distribution (every value <= 0, and the
+// exponentials sum to 1 within the rounding of an f16 file).
+void check_log_prior(const std::map<std::string, std::vector<float>>& values, const Fail& fail) {
+  const auto it = values.find("head_translation.log_prior");
+  if (it == values.end()) return;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < it->second.size(); ++i) {
+    const float v = it->second[i];
+    if (v > 0.0f)
+      fail("tensor 'head_translation.log_prior' element " + std::to_string(i), "a log probability (<= 0)", std::to_string(v));
+    sum += std::exp(double(v));
+  }
+  if (!(std::fabs(sum - 1.0) <= kLogPriorSumTolerance))
+    fail("tensor 'head_translation.log_prior'", "exponentials summing to 1 (within " + std::to_string(kLogPriorSumTolerance) + ")",
+         "a sum of " + std::to_string(sum));
+}
+
 }  // namespace
 
 WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string& source, const ParseOptions& options) {
@@ -332,6 +358,7 @@ WeightFile WeightFile::parse(std::span<const std::uint8_t> b, const std::string&
   wf.tensors_ = read_table(b, fail, wf.config_);
   check_tensor_set(wf.tensors_, fail, wf.config_);
   wf.values_ = read_values(b, fail, wf.tensors_);
+  check_log_prior(wf.values_, fail);
   return wf;
 }
 

@@ -58,6 +58,11 @@ std::vector<WeightTensor> random_weights(const ModelConfig& config, std::uint32_
     std::uniform_real_distribution<float> dist(-bound, bound);
     t.values.resize(n);
     for (float& v : t.values) v = dist(rng);
+    if (spec.name == "head_translation.log_prior") {  // a distribution: log(w / sum w), w = 1 + v in (0.9, 1.1)
+      double sum = 0.0;
+      for (float v : t.values) sum += double(v) + 1.0;
+      for (float& v : t.values) v = float(std::log((double(v) + 1.0) / sum));
+    }
     out.push_back(std::move(t));
   }
   return out;
@@ -120,6 +125,7 @@ std::vector<std::uint8_t> write_weight_file(const ModelConfig& c, const std::vec
   }
   for (std::size_t j = 0; j < c.camera_activation_ranges.size(); ++j)
     put_f32(b, hdr::camera_activation_ranges, c.camera_activation_ranges[j], j);
+  put_uint(b, hdr::translation_prior, c.translation_prior ? 1u : 0u);
   for (std::size_t i = 0; i < tensors.size(); ++i) {
     const WeightTensor& t = tensors[i];
     const std::size_t e = kWeightHeaderBytes + kTensorEntryBytes * i;

@@ -346,9 +346,10 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
       if (net->config().has_laser()) in.scan_prev = s.scans[prev], in.scan_curr = s.scans[cur];
       if (net->config().has_camera()) in.image_prev = s.images[prev], in.image_curr = s.images[cur];
       const FrameOutput& r = net->run(in);
-      const bool soft = s.config.decoding == Decoding::soft;
-      const double d = soft ? r.translation.soft : r.translation.hard;
-      const double th = soft ? r.rotation.soft : r.rotation.hard;
+      const Decoding how = s.config.decoding;
+      const double d = how == Decoding::hard ? r.translation.hard
+                       : how == Decoding::soft ? r.translation.soft : r.translation.flat_prior;
+      const double th = how == Decoding::hard ? r.rotation.hard : r.rotation.soft;
       if (!std::isfinite(d) || !std::isfinite(th) || !std::isfinite(r.translation.spread) ||
           !std::isfinite(r.rotation.spread) || !all_finite(r.translation.probabilities) ||
           !all_finite(r.rotation.probabilities)) {
@@ -361,6 +362,7 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         e.delta_theta_hard = r.rotation.hard;
         e.delta_d_soft = r.translation.soft;
         e.delta_theta_soft = r.rotation.soft;
+        e.delta_d_flat_prior = r.translation.flat_prior;
         e.translation_spread_m = r.translation.spread * net->config().translation.width;
         e.rotation_spread_rad = r.rotation.spread * net->config().rotation.width;
         e.confidence = ordinal_confidence(r.rotation.spread, r.translation.spread);

@@ -78,9 +78,10 @@ def test_a_corrupted_file_is_refused_naming_the_field(exported, field, change):
 
 def test_the_layout_is_the_documented_one():
     h, e, c = weight_layout.HEADER, weight_layout.ENTRY, weight_layout.CONSTANTS
-    assert (c["header_bytes"], c["entry_bytes"], c["alignment"], c["format_version"]) == (512, 96, 64, 2)
+    assert (c["header_bytes"], c["entry_bytes"], c["alignment"], c["format_version"]) == (512, 96, 64, 3)
     assert c["oldest_format_version"] == 1
-    assert weight_layout.reserved_ranges() == [(140, 144), (488, 512)]
+    assert weight_layout.reserved_ranges() == [(140, 144), (492, 512)]
+    assert (h["translation_prior"].offset, h["translation_prior"].end) == (488, 492)
     assert (h["camera_activation_ranges"].offset, h["camera_activation_ranges"].end) == (424, 488)
     assert (h["laser_convs"].offset, h["laser_convs"].end) == (160, 280)
     assert (h["camera_convs"].offset, h["camera_convs"].end) == (280, 424)
@@ -136,3 +137,55 @@ def test_calibrate_stores_the_ranges_the_unfolded_model_measures(tmp_path):
     assert r.returncode != 0 and "a laser model has no camera convolutions" in r.stderr
     r = run("export_weights.py", tmp_path / "m.pt", tmp_path / "x.fwt", "--calibrate", tmp_path / "nothing")
     assert r.returncode != 0 and "--calibrate" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_translation_prior_stores_the_training_label_histogram(tmp_path):
+    """--translation-prior (format 3): head_translation.log_prior is the log of the Δd-class
+    histogram of the caches' pairs at the given strides (counted here independently from the
+    poses), add-one smoothed and mixed with the uniform distribution; the header flag is 1 and the
+    checker accepts the file and refuses a corrupted prior."""
+    import math
+    import numpy as np
+    import train_caches
+    cfg = ModelConfig.tiny()
+    train_caches.write_cache(str(tmp_path / "cache"), "00", 30, 4)      # 29 pairs at stride 1, 28 at 2
+    model = FusionV1(cfg, "laser")
+    randomize(model, 5)
+    save_checkpoint(model, str(tmp_path / "m.pt"))
+    r = run("export_weights.py", tmp_path / "m.pt", tmp_path / "m.fwt", "--translation-prior", tmp_path / "cache",
+            "--prior-strides", 1, 2, "--prior-uniform-mix", 0.1)
+    assert r.returncode == 0, r.stderr
+    assert "translation prior: 57 pairs of 1 caches at strides 1 2" in r.stdout
+    data = bytearray((tmp_path / "m.fwt").read_bytes())
+    assert weight_layout.unpack(data, weight_layout.HEADER["translation_prior"]) == 1
+    assert run("check_weight_file.py", "--quiet", tmp_path / "m.fwt").returncode == 0
+
+    poses = np.fromfile(tmp_path / "cache" / "poses.f64", "<f8").reshape(30, 3, 4)
+    counts = np.zeros(cfg.translation_classes)
+    for s in (1, 2):
+        for i in range(30 - s):
+            a, b = poses[i], poses[i + s]
+            rel = a[:, :3].T @ (b[:, 3] - a[:, 3])
+            d = math.hypot(rel[0], rel[2])
+            counts[min(int(math.floor((d - cfg.translation_lo) / cfg.translation_width)), cfg.translation_classes - 1)] += 1
+    expected = np.log(0.9 * (counts + 1) / (counts + 1).sum() + 0.1 / cfg.translation_classes)
+    n = weight_layout.unpack(data, weight_layout.HEADER["tensor_count"])
+    entries = {}
+    for i in range(n):
+        base = weight_layout.CONSTANTS["header_bytes"] + weight_layout.CONSTANTS["entry_bytes"] * i
+        name = weight_layout.unpack(data, weight_layout.ENTRY["name"], base).rstrip(b"\0").decode()
+        entries[name] = (weight_layout.unpack(data, weight_layout.ENTRY["offset"], base),
+                         weight_layout.unpack(data, weight_layout.ENTRY["nbytes"], base))
+    off, nbytes = entries["head_translation.log_prior"]
+    stored = np.frombuffer(bytes(data[off:off + nbytes]), "<f4")
+    assert np.allclose(stored, expected, rtol=1e-6, atol=1e-6)
+
+    # A positive log probability is refused by the checker, naming the tensor.
+    data[off:off + 4] = np.float32(0.5).tobytes()
+    weight_layout.pack(data, weight_layout.HEADER["checksum"], zlib.crc32(bytes(data[16:])) & 0xFFFFFFFF)
+    (tmp_path / "bad.fwt").write_bytes(bytes(data))
+    r = run("check_weight_file.py", tmp_path / "bad.fwt")
+    assert r.returncode != 0 and "head_translation.log_prior" in r.stdout + r.stderr
+    # A cache that does not exist is refused with the option's name, no traceback.
+    r = run("export_weights.py", tmp_path / "m.pt", tmp_path / "x.fwt", "--translation-prior", tmp_path / "nothing")
+    assert r.returncode != 0 and "--translation-prior" in r.stderr and "Traceback" not in r.stderr

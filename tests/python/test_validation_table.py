@@ -12,7 +12,7 @@ import pytest
 
 import validation_table
 
-COLUMNS = ("frame", "delta_d_soft", "delta_theta_soft", "delta_d_gt", "delta_theta_gt")
+COLUMNS = ("frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt")
 
 
 def write_frames(path, rows) -> str:
@@ -63,8 +63,8 @@ def test_no_turning_frame_gives_nan_not_a_division_error(tmp_path):
 
 def test_missing_columns_name_the_file(tmp_path, capsys):
     path = tmp_path / "frames.csv"
-    path.write_text("frame,delta_d_soft\n1,1.0\n")
+    path.write_text("frame,delta_d\n1,1.0\n")
     with pytest.raises(SystemExit):
         validation_table.biases(str(path))
     err = capsys.readouterr().err
-    assert str(path) in err and "delta_theta_soft" in err
+    assert str(path) in err and "delta_theta" in err

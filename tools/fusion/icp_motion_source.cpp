@@ -33,8 +33,8 @@ class IcpMotionSource final : public MotionSource {
     const IcpResult m = icp_.match(prev_, curr_, last_);
     if (m.ok) last_ = m;
     PairResult r;
-    r.d_hard = r.d_soft = last_.motion.delta_d;
-    r.theta_hard = r.theta_soft = last_.motion.delta_theta;
+    r.d = r.d_hard = r.d_soft = r.d_flat_prior = last_.motion.delta_d;
+    r.theta = r.theta_hard = r.theta_soft = last_.motion.delta_theta;
     r.push_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::swap(prev_, curr_);
     r.pose = integrator_.step(PlanarMotion{r.d_soft, r.theta_soft});

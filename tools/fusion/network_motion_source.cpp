@@ -26,7 +26,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.camera_fallback_path = o.camera_fallback;
     oc_.network = NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision), parse_conv_selection(o.conv),
                                   o.pin_threads};
-    oc_.decoding = o.decode == "soft" ? Decoding::soft : Decoding::hard;
+    oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
     fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
     // Only the model's needs are read here; the Odometer is built once the image size is known.
@@ -64,7 +64,10 @@ class NetworkMotionSource final : public MotionSource {
     const bool has_image = need_images_ && read_image(i);
     const Estimate e = odometer_->push(frame(i, has_scan, has_image));
     PairResult r;
+    r.d = e.delta_d;
+    r.theta = e.delta_theta;
     r.d_hard = e.delta_d_hard;
+    r.d_flat_prior = e.delta_d_flat_prior;
     r.theta_hard = e.delta_theta_hard;
     r.d_soft = e.delta_d_soft;
     r.theta_soft = e.delta_theta_soft;

@@ -52,6 +52,10 @@ struct ModelConfig {
   // inputs of conv2 .. conv6, measured on training frames (tools/export_weights.py --calibrate) for
   // Precision::int8. All zero: not calibrated (weight format version 2; version 1 has none).
   std::array<float, 2 * (kCameraConvCount - 1)> camera_activation_ranges{};
+  // The file holds head_translation.log_prior [translation.classes]: log of the translation-label
+  // histogram of the training pairs, which flat-prior decoding divides out (ordinal.hpp; weight
+  // format version 3).
+  bool translation_prior = false;
 
   bool int8_calibrated() const {
     for (float v : camera_activation_ranges)

@@ -80,6 +80,8 @@ struct HeadOutput {
   std::size_t rank = 0;                  // #{logit > 0}
   double hard = 0.0;                     // bin centre of the rank
   double soft = 0.0;                     // from the expected rank
+  double flat_prior = 0.0;               // the training label prior divided out (ordinal.hpp); = soft
+                                         // for a head whose file holds no prior (the rotation head)
   double spread = 0.0;                   // ordinal_spread, in bins (ordinal.hpp)
 };
 
@@ -144,6 +146,7 @@ class Network {
   struct Head {
     Linear fc1, fc2;
     AlignedFloats hidden, logits, probabilities;
+    std::vector<double> inverse_prior;  // [K] 1 / prior_k, or empty: no prior in the file
   };
 
   void build_laser(const WeightFile& weights);

@@ -1,6 +1,11 @@
 // Ordinal decoding of one head (spec §6): K - 1 logits -> a value.
 //   hard (paper): rank = #{k : logit_k > 0}, value = lo + (rank + 0.5) * width (bin centre)
 //   soft:         E[y] = sum_k sigmoid(logit_k), value = lo + (E[y] + 0.5) * width
+//   flat-prior:   the class distribution p_k = P(y > k - 1) - P(y > k) (clipped at 0) times
+//                 1 / prior_k, the training pairs' label histogram divided out, renormalised:
+//                 value = lo + (sum k w_k / sum w_k + 0.5) * width, w_k = p_k / prior_k. A head
+//                 that is unsure falls back toward its training labels' mean under soft decoding
+//                 (slow frames read long, fast ones short); this takes that prior out again.
 // and the class of a value: clamp(floor((v - lo) / width), 0, K - 1).
 #pragma once
 
@@ -16,6 +21,9 @@ std::size_t hard_rank(std::span<const float> logits);
 double decode_hard(const OrdinalBins& bins, std::span<const float> logits);
 // `probabilities` are the sigmoids of the logits.
 double decode_soft(const OrdinalBins& bins, std::span<const float> probabilities);
+// `inverse_prior` [K]: 1 / prior_k (> 0). NaN probabilities give NaN.
+double decode_flat_prior(const OrdinalBins& bins, std::span<const float> probabilities,
+                         std::span<const double> inverse_prior);
 // The spread of the rank distribution a head's outputs imply, in bins (the per-frame confidence of
 // the embedding API, docs/embedding.md). Read as P(y > k) = p_k: E[y] = sum p_k and
 // E[y^2] = sum (2k + 1) p_k, so the standard deviation is sqrt(max(0, E[y^2] - E[y]^2)); to it is

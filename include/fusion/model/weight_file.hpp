@@ -28,6 +28,8 @@ inline constexpr std::size_t kWeightHeaderBytes = weight_layout::header_bytes;
 inline constexpr std::size_t kTensorEntryBytes = weight_layout::entry_bytes;
 inline constexpr std::size_t kTensorNameBytes = weight_layout::entry::name.count;
 static_assert(sizeof kWeightMagic == weight_layout::header::magic.count);
+// head_translation.log_prior: |sum of exp - 1| allowed (f16 rounds a log of -15 by ~0.008).
+inline constexpr double kLogPriorSumTolerance = 0.02;
 
 class WeightFileError : public std::runtime_error {
  public:
