@@ -4,12 +4,15 @@
 //                                  and share of the measured 2-thread peak
 //   layer_winograd/<name>/<isa>    the conv layers Winograd F(4x4, 3x3) applies to (direct FLOPs)
 //   layer_bf16/<name>/avx512bf16   the camera conv layers in bf16 (conv2d_bf16.hpp), 2 threads
+//   layer_winograd_bf16/<name>/avx512bf16  the camera conv layers Winograd F(2x2, 3x3) in bf16
+//                                  applies to (winograd_bf16_conv.hpp; GFLOP/s counts the direct FLOPs)
 //   layer_int8/<name>/<table>      the camera conv layers with Cin % 4 == 0 in int8 (conv2d_int8.hpp),
 //                                  u8 in and out, 2 threads, on every int8 table this CPU can run
 //                                  (avx512vnni, avxvnni, avx2); GFLOP/s counts the same FLOPs as fp32
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
+//   frame_bf16_direct/avx512/threads:T  the same without Winograd F(2x2) in bf16 (--conv direct)
 //   frame_int8/<isa>/threads:T     the same in int8 (avx512: AVX512-VNNI where the CPU has it; avx2:
 //                                  AVX-VNNI, else AVX2; random weights get timing-only ranges,
 //                                  FUSION_BENCH_WEIGHTS must be a calibrated file)
@@ -220,7 +223,7 @@ void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::siz
 }
 
 // One camera conv layer in a reduced precision, real shape, random weights and inputs.
-enum class LowPrecision { bf16, int8 };
+enum class LowPrecision { bf16, bf16_winograd, int8 };
 void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Conv2dShape shape, std::size_t h,
                             std::size_t w, int threads, const Int8KernelTable* int8_table) {
   std::mt19937 rng(3);
@@ -232,7 +235,18 @@ void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Con
   const std::size_t in_stride = (w + 2 * shape.pad_w) * shape.in_channels;
   const std::size_t in_size = (h + 2 * shape.pad_h) * in_stride, out_size = ho * wo * shape.out_channels;
   const std::size_t offset = shape.pad_h * in_stride + shape.pad_w * shape.in_channels;
-  if (precision == LowPrecision::bf16) {
+  if (precision == LowPrecision::bf16_winograd) {
+    const WinogradBf16Conv conv(*bf16_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, h, w);
+    std::vector<std::uint16_t> in(in_size), out(out_size);
+    for (auto& x : in) x = float_to_bf16(dist(rng));
+    const Bf16ImageView iv{in.data() + offset, h, w, shape.in_channels, in_stride};
+    const Bf16ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
+    for (auto _ : state) {
+      conv.run(iv, ov, threads);
+      benchmark::ClobberMemory();
+    }
+    state.SetLabel(bf16_kernels()->winograd_input_name);
+  } else if (precision == LowPrecision::bf16) {
     const Conv2dBf16 conv(*bf16_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f);
     std::vector<std::uint16_t> in(in_size), out(out_size);
     for (auto& x : in) x = float_to_bf16(dist(rng));
@@ -289,10 +303,15 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_direct/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                    Precision::f32, ConvSelection::direct)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-      if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
+      if (isa == Isa::avx512 && bf16_kernels() && c.has_camera()) {
         benchmark::RegisterBenchmark(("frame_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                      Precision::bf16, ConvSelection::automatic)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+        // bf16 without Winograd F(2x2) (--conv direct): the before/after of winograd_bf16_conv.hpp.
+        benchmark::RegisterBenchmark(("frame_bf16_direct/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa,
+                                     t, Precision::bf16, ConvSelection::direct)
+            ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+      }
       if (int8_frames(isa))
         benchmark::RegisterBenchmark(("frame_int8/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                      Precision::int8, ConvSelection::automatic)
@@ -324,6 +343,10 @@ void register_all() {
         if (isa == Isa::avx512 && bf16_kernels() && cin % 2 == 0)
           benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
                                        bm_low_precision_layer, LowPrecision::bf16, shape, h, w, 2, nullptr)
+              ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (isa == Isa::avx512 && bf16_kernels() && WinogradBf16Conv::applies(shape, h, w))
+          benchmark::RegisterBenchmark(("layer_winograd_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
+                                       bm_low_precision_layer, LowPrecision::bf16_winograd, shape, h, w, 2, nullptr)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();
         // Every int8 table this CPU can run, whichever a path would pick (the AVX2 one is the
         // fallback of CPUs without VNNI; here it can only be timed this way).

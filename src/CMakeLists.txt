@@ -27,6 +27,7 @@ add_library(fusion_kernels
   kernels/conv2d_int8.cpp
   kernels/conv2d.cpp
   kernels/winograd_conv.cpp
+  kernels/winograd_bf16_conv.cpp
   kernels/linear.cpp
   kernels/avg_pool.cpp
   kernels/worker_pool.cpp

@@ -10,6 +10,7 @@ add_executable(fusion_tests
   test_conv2d.cpp
   test_conv2d_int8.cpp
   test_winograd_conv.cpp
+  test_conv2d_bf16.cpp
   test_worker_pool.cpp
   test_linear_pool_sigmoid.cpp
   test_ordinal.cpp
@@ -23,7 +24,7 @@ target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest nlohma
 
 add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*,worker pool*)
 add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
-add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16*,*int8 precision*)
+add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16 precision*,*bf16 conversion*,*int8 precision*)
 # The shipped models (weights/): the engine against PyTorch on their golden frames (two frame pairs
 # of the sequence along 07, exported with them by tools/train_shipped.sh), every kernel path.
 if(TARGET fusion)

@@ -116,11 +116,27 @@ TEST_CASE("bf16 precision: close to PyTorch where AVX512_BF16 exists, a clear re
     return;
   }
   CHECK_THROWS_AS(Network(wf, NetworkOptions{2, true, Isa::avx2, Precision::bf16}), std::invalid_argument);
-  Network net(wf, NetworkOptions{2, true, Isa::avx512, Precision::bf16});
-  for (const auto& r : compare_golden(net, golden)) {
-    INFO("bf16 parity: rotation ", r.rotation_error, ", translation ", r.translation_error);
-    CHECK(r.worst() <= 5e-2);  // bf16 keeps 8 significant bits; measured 1.3e-2 on this fixture
-    CHECK(r.worst() > 0.0);    // and it really ran in reduced precision
+  // Direct bf16 everywhere, and Winograd F(2x2) bf16 on every layer it applies to (conv2, conv3,
+  // conv3_1, conv4_1, conv5_1, and the tiny fixture's stride-1 conv6); automatic picks by tile count.
+  std::size_t applicable = 0, h = wf.config().camera_height, w = wf.config().camera_width, cin = wf.config().camera_channels;
+  for (const CameraConvSpec& s : wf.config().camera_convs) {
+    applicable += WinogradBf16Conv::applies({cin, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding}, h, w);
+    h = conv_output_size(h, s.kernel, s.stride, s.padding);
+    w = conv_output_size(w, s.kernel, s.stride, s.padding);
+    cin = s.out_channels;
+  }
+  REQUIRE(applicable >= 5);
+  for (ConvSelection conv : {ConvSelection::direct, ConvSelection::winograd}) {
+    Network net(wf, NetworkOptions{2, true, Isa::avx512, Precision::bf16, conv});
+    std::size_t winograd_layers = 0;
+    for (const LayerInfo& l : net.layers()) winograd_layers += l.algorithm == "winograd_f2x2_bf16";
+    CHECK(winograd_layers == (conv == ConvSelection::winograd ? applicable : 0u));
+    for (const auto& r : compare_golden(net, golden)) {
+      INFO("bf16 parity, conv ", conv_selection_name(conv), ": rotation ", r.rotation_error, ", translation ",
+           r.translation_error);
+      CHECK(r.worst() <= 5e-2);  // bf16 keeps 8 significant bits; measured 1.3e-2 on this fixture (direct)
+      CHECK(r.worst() > 0.0);    // and it really ran in reduced precision
+    }
   }
 }
 
@@ -223,7 +239,7 @@ TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear 
   for (const auto& r : compare_golden(net, golden)) CHECK(r.worst() <= kParityTolerance);
 }
 
-TEST_CASE("flat-prior decoding on the Python-written prior of tiny_laser.fwt: the naive reference on its outputs") {
+TEST_CASE("golden fixture tiny_laser.fwt: flat-prior decoding on its Python-written prior: the naive reference on its outputs") {
   const std::string dir = test_data_dir() + "/golden/";
   const WeightFile wf = WeightFile::load(dir + "tiny_laser.fwt");
   REQUIRE(wf.config().translation_prior);

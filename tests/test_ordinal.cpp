@@ -48,7 +48,7 @@ double naive_flat_prior(const OrdinalBins& b, const std::vector<float>& p, const
   return b.lo + (mean + 0.5) * b.width;
 }
 
-TEST_CASE("flat-prior decoding: soft under a uniform prior, the prior divided out otherwise") {
+TEST_CASE("classes and decoding: flat-prior decoding is soft under a uniform prior, the prior divided out otherwise") {
   const OrdinalBins b{6, 0.0, 0.5};  // classes 0..5, centres 0.25 .. 2.75
   const std::vector<double> uniform(6, 1.0 / 6.0), inverse_uniform(6, 6.0);
   // Decreasing outputs: the class distribution's mean is the expected rank, so uniform = soft.

@@ -258,7 +258,7 @@ TEST_CASE("valid file: format version 1 reads as not calibrated; version 2 keeps
   CHECK_FALSE(v2.config().translation_prior);
 }
 
-TEST_CASE("format version 3: the translation prior (head_translation.log_prior) and its refusals") {
+TEST_CASE("valid file: format version 3, the translation prior (head_translation.log_prior) and its refusals") {
   ModelConfig c = tiny_config(ModelKind::laser);
   c.translation_prior = true;
   const auto tensors = random_weights(c, 5);

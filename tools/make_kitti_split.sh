@@ -37,7 +37,8 @@
 #              drives (seeds 11500 + D), and worlds-turns-D, as many turns drives (seeds 11600 + D),
 #              of FUSION_DRIVE_FRAMES each; laser only, 1 ring. What train_shipped.sh's stage 5 adds;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
-#              world each (seeds 5000 + NN), images at network size, plus a procedural drive;
+#              world each (seeds 5000 + NN), images at network size, plus a procedural drive
+#              (val-drive) and a highway window of another (val-highway: 01's speeds);
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
 #              trajectories 00 and 05 in one more world each (seeds 9000 + NN), laser only, 1 ring.
 #              A model's figures there against its figures on its own training worlds (laser-NN-w0)
@@ -196,7 +197,21 @@ for part in $parts; do
             done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done
-            one "val-drive" 70 5100 "--frames=1000" network 1 ;;
+            one "val-drive" 70 5100 "--frames=1000" network 1
+            # val-highway: the 750-frame window with the most frames above 1.85 m of a 2500-frame
+            # procedural drive (poses seed 5200, world seed 5201), as the camera-long windows: the
+            # highway speeds of 01, which the three worlds above do not reach (added in session 21).
+            seg="$root/poses_in/val-highway.txt"
+            if [[ ! -f "$seg" ]]; then
+                rm -rf "$root/sim/val-highway-poses"
+                "$fusion" sim --out "$root/sim/val-highway-poses" --sequence 71 --seed 5200 \
+                    --frames 2500 --count 1 --camera none --rings 1 --quiet > /dev/null
+                /usr/bin/python3 tools/drive_window.py "$root/sim/val-highway-poses/poses/71.txt" \
+                    "$camera_long_frames" > "$seg.tmp"
+                mv "$seg.tmp" "$seg"
+                rm -rf "$root/sim/val-highway-poses"
+            fi
+            one "val-highway" 71 5201 "$seg" network 1 ;;
         gap)
             for s in 00 05; do one "gap-$s" "$s" "$((9000 + 10#$s))" "$(trajectory "$s")" none 1; done ;;
         test)

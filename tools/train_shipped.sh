@@ -87,7 +87,7 @@ laser_first="$(caches 'laser-[0-9][0-9]-w[01]') $(caches 'laser-drive-*')"   # s
 laser_train=$(caches 'laser-*')
 camera_first="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*')"   # stage 1's 14 caches
 camera_train=$(caches 'camera-*')
-val=$(caches 'val-*')
+val="$(caches 'val-0[46]') $(caches 'val-drive')"   # the training's validation loss; val-highway (added later) only scores
 epoch_pairs=${FUSION_EPOCH_PAIRS:-8000}
 common=(--config "${FUSION_TRAIN_CONFIG:-quarter-camera}" --val $val --device "${FUSION_TRAIN_DEVICE:-auto}"
         --seed 0 --augment --epoch-pairs "$epoch_pairs")

@@ -6,6 +6,13 @@
 //     w0, w1 = panel[(r * run/2 + p)][32 channels][2]          (two zmm of bf16 pairs)
 //     acc[i][v] = vdpbf16ps(acc[i][v], broadcast32(A_i[2p, 2p+1]), w_v)
 //   activation in fp32, masked store as bf16 or fp32
+// and the Winograd F(2x2, 3x3) tile transforms of winograd_bf16_conv.hpp, 16 channels at a time
+// (a scalar loop for the tail), with
+//   B^T = [1  0 -1  0]      A^T = [1  1  1  0]
+//         [0  1  1  0]            [0  1 -1 -1]
+//         [0 -1  1  0]
+//         [0  1  0 -1]
+// each applied to the columns of the tile, then to its rows.
 #include <immintrin.h>
 
 #include <cstring>
@@ -74,6 +81,91 @@ template <std::size_t MR>
   }
 }
 
+// bf16 <-> fp32 for 16 channels; the store rounds to nearest even (vcvtneps2bf16).
+// (The zero-masked forms: GCC 12 warns that the plain ones read an uninitialised pass-through.)
+inline __m512 load16_bf16(const std::uint16_t* p) {
+  const __m512i wide = _mm512_maskz_cvtepu16_epi32(0xFFFF, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
+  return _mm512_castsi512_ps(_mm512_maskz_slli_epi32(0xFFFF, wide, 16));
+}
+inline void store16_bf16(std::uint16_t* p, __m512 v) {
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), (__m256i)_mm512_cvtneps_pbh(v));
+}
+
+// r = B^T d for one column (or row) of four values; T = __m512 (GCC's vector arithmetic) or float.
+template <class T>
+inline void input_1d(const T (&d)[4], T (&r)[4]) {
+  r[0] = d[0] - d[2];
+  r[1] = d[1] + d[2];
+  r[2] = d[2] - d[1];
+  r[3] = d[1] - d[3];
+}
+// y = A^T m for one column (or row) of four values.
+template <class T>
+inline void output_1d(const T (&m)[4], T (&y)[2]) {
+  y[0] = m[0] + m[1] + m[2];
+  y[1] = m[1] - m[2] - m[3];
+}
+
+// The separable 2D transform of one 4x4 tile (one T: 16 channels or one): `one_d` (four values ->
+// Out) on each column, then on each row of the result.
+template <std::size_t Out, class T, class Load, class Store, class OneD>
+inline void transform_2d(Load load, Store store, OneD one_d) {
+  T t[Out][4];
+  for (std::size_t j = 0; j < 4; ++j) {
+    T col[4], out[Out];
+    for (std::size_t i = 0; i < 4; ++i) col[i] = load(i * 4 + j);
+    one_d(col, out);
+    for (std::size_t i = 0; i < Out; ++i) t[i][j] = out[i];
+  }
+  for (std::size_t i = 0; i < Out; ++i) {
+    T out[Out];
+    one_d(t[i], out);
+    for (std::size_t j = 0; j < Out; ++j) store(i * Out + j, out[j]);
+  }
+}
+
+void bf16_winograd_input(const Bf16WinogradInputArgs& a) {
+  auto one_d = [](const auto (&d)[4], auto (&r)[4]) { input_1d(d, r); };
+  std::size_t c = 0;
+  for (; c + 16 <= a.channels; c += 16)
+    transform_2d<4, __m512>([&](std::size_t p) { return load16_bf16(a.patch[p] + c); },
+                            [&](std::size_t xi, __m512 v) { store16_bf16(a.v + xi * a.v_stride + c, v); }, one_d);
+  for (; c < a.channels; ++c)
+    transform_2d<4, float>([&](std::size_t p) { return bf16_to_float(a.patch[p][c]); },
+                           [&](std::size_t xi, float v) { a.v[xi * a.v_stride + c] = float_to_bf16(v); }, one_d);
+}
+
+inline float activate_scalar(float x, Activation act, float slope) {
+  if (act == Activation::relu) return x > 0.0f ? x : 0.0f;
+  if (act == Activation::leaky_relu) return x < 0.0f ? x * slope : x;
+  return x;
+}
+
+void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
+  auto one_d = [](const auto (&m)[4], auto (&y)[2]) { output_1d(m, y); };
+  std::size_t c = 0;
+  for (; c + 16 <= a.channels; c += 16) {
+    const __m512 bias = _mm512_loadu_ps(a.bias + c);
+    transform_2d<2, __m512>([&](std::size_t xi) { return _mm512_loadu_ps(a.m + xi * a.m_stride + c); },
+                            [&](std::size_t p, __m512 y) {
+                              if (!a.out[p]) return;
+                              const __m512 v = activate(_mm512_add_ps(y, bias), a.activation, a.slope);
+                              if (a.output_bf16) store16_bf16(static_cast<std::uint16_t*>(a.out[p]) + c, v);
+                              else _mm512_storeu_ps(static_cast<float*>(a.out[p]) + c, v);
+                            },
+                            one_d);
+  }
+  for (; c < a.channels; ++c)
+    transform_2d<2, float>([&](std::size_t xi) { return a.m[xi * a.m_stride + c]; },
+                           [&](std::size_t p, float y) {
+                             if (!a.out[p]) return;
+                             const float v = activate_scalar(y + a.bias[c], a.activation, a.slope);
+                             if (a.output_bf16) static_cast<std::uint16_t*>(a.out[p])[c] = float_to_bf16(v);
+                             else static_cast<float*>(a.out[p])[c] = v;
+                           },
+                           one_d);
+}
+
 const Bf16KernelTable table = {
     32,
     {
@@ -82,6 +174,10 @@ const Bf16KernelTable table = {
         {"bf16_conv_gemm_bias_act_7x32__avx512bf16", 7, &bf16_conv_tile<7>},
     },
     3,
+    "bf16_winograd_f2x2_input__avx512bf16",
+    &bf16_winograd_input,
+    "bf16_winograd_f2x2_output_bias_act__avx512bf16",
+    &bf16_winograd_output,
 };
 
 }  // namespace

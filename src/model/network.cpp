@@ -162,6 +162,8 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
   }
 }
 
+bool winograd_bf16_pays(const Conv2dShape& shape) { return shape.kernel_h == 3 && shape.stride_h == 1; }
+
 void Network::set_threads(int threads) {
   if (threads < 1 || threads > 256)
     throw std::invalid_argument("threads: expected 1..256, found " + std::to_string(threads));
@@ -285,6 +287,12 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
     } else if (bf16) {
       st.bf16 = true;
       st.conv_bf16 = Conv2dBf16(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.winograd_bf16 = WinogradBf16Conv::applies(shape, in_h, in_w) &&
+                         (selection == ConvSelection::winograd ||
+                          (selection == ConvSelection::automatic && winograd_bf16_pays(shape)));
+      if (st.winograd_bf16)
+        st.conv_winograd_bf16 = WinogradBf16Conv(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu,
+                                                 kCameraLeakySlope, in_h, in_w);
       st.input_bf16 = input_bf16;
       if (last) st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
       else st.output_bf16 = input_bf16 = padded_view_bf16(buffers_, h, w, s.out_channels, next_pad, next_pad);
@@ -324,6 +332,12 @@ void Network::run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clo
     if (st.int8) {
       if (st.output_u8.data) st.conv_int8.run(st.input_u8, st.output_u8, st.output_q, threads_);
       else st.conv_int8.run(st.input_u8, st.output, threads_);
+      mark(st.name.c_str(), since);
+      continue;
+    }
+    if (st.bf16 && st.winograd_bf16) {
+      if (st.output_bf16.data) st.conv_winograd_bf16.run(st.input_bf16, st.output_bf16, threads_);
+      else st.conv_winograd_bf16.run(st.input_bf16, st.output, threads_);
       mark(st.name.c_str(), since);
       continue;
     }
@@ -407,7 +421,7 @@ std::vector<LayerInfo> Network::layers() const {
       Conv2dShape sh = st.int8 ? st.conv_int8.shape() : st.bf16 ? st.conv_bf16.shape() : st.conv.shape();
       if (st.int8 && &st == &camera_stages_.front()) sh.in_channels = config_.camera_channels;  // the padding adds no FLOPs
       const char* algorithm = st.int8 ? "int8"
-                              : st.bf16 ? "bf16"
+                              : st.bf16 ? (st.winograd_bf16 ? "winograd_f2x2_bf16" : "bf16")
                               : st.conv.algorithm() == ConvAlgorithm::winograd ? "winograd_f4x4" : "direct";
       out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels,
                      algorithm});

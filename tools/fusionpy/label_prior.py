@@ -7,6 +7,11 @@ Flat-prior decoding divides prior_k out again. The prior is the histogram of the
 at every training stride (the pairs train.py --augment draws), add-one smoothed, then mixed with the
 uniform distribution (`uniform_mix`: a floor, so that a class the training hardly saw cannot take
 over an unsure frame).
+
+The top class is not a bin: spec §6's clamp puts every Δd ≥ lo + (K - 1) width in it, so its count
+is the whole tail (the stride-2 pairs at highway speed: 19 % of the fusion heads' training pairs,
+50 times its neighbour's count). Dividing that out would read every fast frame short; the prior
+gives the top class the count of the class below it instead (`censored_top`).
 """
 from typing import Sequence
 
@@ -34,10 +39,14 @@ def label_histogram(caches, strides: Sequence[int], lo: float, width: float, cla
     return counts
 
 
-def log_prior(counts: np.ndarray, uniform_mix: float = UNIFORM_MIX) -> np.ndarray:
-    """log((1 - m) (counts + 1) / sum + m / K), float64 [K]."""
+def log_prior(counts: np.ndarray, uniform_mix: float = UNIFORM_MIX, censored_top: bool = True) -> np.ndarray:
+    """log((1 - m) (c + 1) / sum + m / K), float64 [K], with c = counts and, when censored_top, the
+    top class's count replaced by the count of the class below it (the top class holds the tail)."""
     if not 0.0 <= uniform_mix <= 1.0:
         raise ValueError(f"uniform_mix: expected 0..1, found {uniform_mix}")
+    counts = np.asarray(counts, np.float64).copy()
+    if censored_top and len(counts) >= 2:
+        counts[-1] = counts[-2]
     smoothed = (counts + 1.0) / (counts + 1.0).sum()
     return np.log((1.0 - uniform_mix) * smoothed + uniform_mix / len(counts))
 

@@ -129,6 +129,33 @@ struct Bf16ConvTileArgs {
 };
 using Bf16ConvTileFn = void (*)(const Bf16ConvTileArgs&);
 
+// Winograd F(2x2, 3x3) transforms of one tile in bf16 (winograd_bf16_conv.hpp holds the algorithm),
+// over all channels, in fp32 between a bf16 load and a bf16 (or fp32) store. xi = 4 * row + col
+// indexes the 16 positions of the 4x4 transformed tile.
+//   input:  V[xi][c] = (B^T d B)[xi] of the 4x4 bf16 input patch d, rounded to bf16.
+//   output: Y = A^T M A, a 2x2 tile per channel from fp32 M, then + bias[c] and the activation.
+struct Bf16WinogradInputArgs {
+  const std::uint16_t* const* patch;  // [16] the patch's pixels, row-major, each [channels] bf16;
+                                      // pixels outside the image point at zeros
+  std::size_t channels;
+  std::uint16_t* v;                   // V[xi][c] at v + xi * v_stride + c
+  std::size_t v_stride;
+};
+using Bf16WinogradInputFn = void (*)(const Bf16WinogradInputArgs&);
+
+struct Bf16WinogradOutputArgs {
+  const float* m;            // M[xi][c] at m + xi * m_stride + c
+  std::size_t m_stride;
+  const float* bias;         // [channels]
+  void* const* out;          // [4] the 2x2 tile's output pixels, row-major: std::uint16_t* (bf16
+                             // output) or float*; nullptr: outside the output, not stored
+  bool output_bf16;
+  std::size_t channels;
+  Activation activation;
+  float slope;
+};
+using Bf16WinogradOutputFn = void (*)(const Bf16WinogradOutputArgs&);
+
 struct Bf16KernelTable {  // the element-type variant of one path's conv kernels
   std::size_t nr;  // 32
   struct Variant {
@@ -137,6 +164,10 @@ struct Bf16KernelTable {  // the element-type variant of one path's conv kernels
     Bf16ConvTileFn tile;
   } conv[kMaxConvVariants];
   std::size_t conv_count;  // largest MR first
+  const char* winograd_input_name;
+  Bf16WinogradInputFn winograd_input;
+  const char* winograd_output_name;
+  Bf16WinogradOutputFn winograd_output;
 };
 
 const Bf16KernelTable& bf16_kernel_table_avx512();  // exported by kernels_avx512_bf16.cpp

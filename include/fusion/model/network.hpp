@@ -26,6 +26,7 @@
 #include "fusion/kernels/image_view.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 #include "fusion/kernels/linear.hpp"
+#include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "fusion/model/model_config.hpp"
 
 namespace fusion {
@@ -49,9 +50,16 @@ Precision parse_precision(std::string_view name);  // "f32" | "bf16" | "int8"; t
 // (fusion_bench layer_winograd/ against layer/, 2 threads): conv2 (208 tiles) 1.2x faster, conv3
 // (52) 1.6x, conv3_1 (52) 2.1x, conv4_1 (14) 2.0x; conv5_1 (4 tiles) 1.1x slower: its 4x larger
 // weights are read for too few tiles.
-// direct: none (the reference arithmetic). winograd: every layer it applies to.
+// direct: none (the reference arithmetic). winograd: every layer it applies to. Precision::bf16
+// follows the same choice with its own algorithm and rule (winograd_bf16_pays below).
 enum class ConvSelection { automatic = 0, direct = 1, winograd = 2 };
 inline constexpr std::size_t kWinogradMinTiles = 12;
+// The same choice for Precision::bf16, with WinogradBf16Conv (F(2x2, 3x3), winograd_bf16_conv.hpp)
+// against the bf16 direct convolution: automatic takes the 3x3 stride-1 layers and leaves the 5x5
+// stride-2 ones direct. Measured (fusion_bench layer_winograd_bf16/ against layer_bf16/, 2 threads,
+// µs): conv3_1 959 / 1245, conv4_1 872 / 1262, conv5_1 233 / 317 (14 tiles), but through the
+// polyphase view conv2 2079 / 1731 and conv3 1649 / 1701 (36 / 25 more taps eat the 2.25x).
+bool winograd_bf16_pays(const Conv2dShape& shape);
 std::string_view conv_selection_name(ConvSelection selection);
 ConvSelection parse_conv_selection(std::string_view name);  // "auto" | "direct" | "winograd"; throws std::invalid_argument
 
@@ -134,6 +142,8 @@ class Network {
     ImageView input, output;  // output: conv result (pool source when pooled)
     bool bf16 = false;        // Precision::bf16 camera stage: the views below instead
     Conv2dBf16 conv_bf16;
+    bool winograd_bf16 = false;             // bf16 through WinogradBf16Conv instead of conv_bf16
+    WinogradBf16Conv conv_winograd_bf16;
     Bf16ImageView input_bf16, output_bf16;  // output_bf16 unused by the last stage (fp32 output)
     bool int8 = false;                      // Precision::int8 camera stage: the views below instead
     Conv2dInt8 conv_int8;

@@ -1,0 +1,202 @@
+// WinogradBf16Conv: the weight transform (and polyphase remapping) and bf16 packing at
+// construction, and the three threaded phases of a run (see winograd_bf16_conv.hpp). Portable code:
+// only the table's transforms and GEMM tile need AVX512_BF16.
+#include "fusion/kernels/winograd_bf16_conv.hpp"
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "conv_tiles.hpp"
+#include "fusion/kernels/parallel_blocks.hpp"
+#include "fusion/kernels/winograd_conv.hpp"
+
+namespace fusion {
+namespace {
+
+constexpr std::size_t kPositions = 16;  // 4 x 4 transformed values per tile
+
+// G (4 x 3) for F(2x2, 3x3) with the points 0, ±1, ∞: U = G g G^T.
+constexpr double kG[4][3] = {
+    {1.0, 0.0, 0.0},
+    {0.5, 0.5, 0.5},
+    {0.5, -0.5, 0.5},
+    {0.0, 0.0, 1.0},
+};
+
+// U[xi] of one 3x3 kernel g (row-major), in double.
+void transform_kernel(const float* g, float (&u)[kPositions]) {
+  for (std::size_t a = 0; a < 4; ++a)
+    for (std::size_t b = 0; b < 4; ++b) {
+      double s = 0.0;
+      for (std::size_t r = 0; r < 3; ++r)
+        for (std::size_t c = 0; c < 3; ++c) s += kG[a][r] * double(g[r * 3 + c]) * kG[b][c];
+      u[a * 4 + b] = static_cast<float>(s);
+    }
+}
+
+std::size_t floats_for_bf16(std::size_t n) { return (n + 1) / 2; }
+
+}  // namespace
+
+bool WinogradBf16Conv::applies(const Conv2dShape& shape, std::size_t height, std::size_t width) {
+  return WinogradConv::applies(shape, height, width) && shape.in_channels % 2 == 0;
+}
+
+std::size_t WinogradBf16Conv::tile_count(std::size_t out_height, std::size_t out_width) {
+  return ((out_height + kTile - 1) / kTile) * ((out_width + kTile - 1) / kTile);
+}
+
+WinogradBf16Conv::WinogradBf16Conv(const Bf16KernelTable& kernels, const Conv2dShape& shape, const float* weight,
+                                   const float* bias, Activation activation, float slope, std::size_t height,
+                                   std::size_t width)
+    : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope), height_(height), width_(width) {
+  if (!applies(shape, height, width))
+    throw std::invalid_argument("WinogradBf16Conv: needs an even number of input channels and a 3x3 kernel with stride 1 "
+                                "and padding 1, or 5x5 with stride 2 and padding 2 on an even-sized input; got " +
+                                std::to_string(shape.in_channels) + " channels, " + std::to_string(shape.kernel_h) + "x" +
+                                std::to_string(shape.kernel_w) + ", stride " + std::to_string(shape.stride_h) +
+                                ", padding " + std::to_string(shape.pad_h) + " on " + std::to_string(height) + "x" +
+                                std::to_string(width));
+  if (shape.out_channels == 0) throw std::invalid_argument("WinogradBf16Conv: no output channels");
+  const std::size_t cin = shape.in_channels, cout = shape.out_channels, nr = kernels.nr, k = shape.kernel_h;
+  phases_ = shape.stride_h;
+  out_h_ = height / phases_;
+  out_w_ = width / phases_;
+  channels_ = phases_ * phases_ * cin;
+  tiles_w_ = (out_w_ + kTile - 1) / kTile;
+  tiles_ = tile_count(out_h_, out_w_);
+  panels_ = (cout + nr - 1) / nr;
+  panel_bytes_ = conv_tiles::panel_bytes<std::uint16_t>(nr, channels_);  // a multiple of 64 for nr = 32
+  packed_ = AlignedFloats(kPositions * panels_ * panel_bytes_ / sizeof(float));
+  bias_ = AlignedFloats(cout);
+  for (std::size_t n = 0; n < cout; ++n) bias_[n] = bias ? bias[n] : 0.0f;
+  zeros_ = AlignedFloats(floats_for_bf16(phases_ * cin));
+  v_ = AlignedFloats(floats_for_bf16(kPositions * tiles_ * channels_));
+  m_ = AlignedFloats(kPositions * tiles_ * cout);
+
+  // U[xi] as the [Cout][C] weight of a 1x1 convolution (virtual channel (dy, dx, ci) holds tap
+  // w[2a + dy][2b + dx] for phases 2, w[a][b] for phases 1), packed in bf16 with zero bias.
+  std::vector<float> u_all(kPositions * cout * channels_);  // [16][Cout][C], construction only
+  for (std::size_t n = 0; n < cout; ++n)
+    for (std::size_t dy = 0; dy < phases_; ++dy)
+      for (std::size_t dx = 0; dx < phases_; ++dx)
+        for (std::size_t ci = 0; ci < cin; ++ci) {
+          float g[9];
+          for (std::size_t a = 0; a < 3; ++a)
+            for (std::size_t b = 0; b < 3; ++b) {
+              const std::size_t r = phases_ * a + dy, c = phases_ * b + dx;
+              g[a * 3 + b] = (r < k && c < k) ? weight[((n * cin + ci) * k + r) * k + c] : 0.0f;
+            }
+          float u[kPositions];
+          transform_kernel(g, u);
+          const std::size_t cv = (dy * phases_ + dx) * cin + ci;
+          for (std::size_t xi = 0; xi < kPositions; ++xi) u_all[(xi * cout + n) * channels_ + cv] = u[xi];
+        }
+  const Conv2dShape one_by_one{channels_, cout, 1, 1, 1, 1, 0, 0};
+  auto* base = reinterpret_cast<unsigned char*>(packed_.data());
+  for (std::size_t xi = 0; xi < kPositions; ++xi)
+    conv_tiles::pack_panels<std::uint16_t>(one_by_one, nr, u_all.data() + xi * cout * channels_, nullptr,
+                                           base + xi * panels_ * panel_bytes_, float_to_bf16);
+}
+
+void WinogradBf16Conv::check_sizes(const Bf16ImageView& input, std::size_t out_h, std::size_t out_w,
+                                   std::size_t out_c) const {
+  if (input.height != height_ || input.width != width_ || input.channels != shape_.in_channels || out_h != out_h_ ||
+      out_w != out_w_ || out_c != shape_.out_channels)
+    throw std::invalid_argument("WinogradBf16Conv: run on " + std::to_string(input.height) + "x" +
+                                std::to_string(input.width) + "x" + std::to_string(input.channels) + " -> " +
+                                std::to_string(out_h) + "x" + std::to_string(out_w) + "x" + std::to_string(out_c) +
+                                "; planned for " + std::to_string(height_) + "x" + std::to_string(width_) + "x" +
+                                std::to_string(shape_.in_channels) + " -> " + std::to_string(out_h_) + "x" +
+                                std::to_string(out_w_) + "x" + std::to_string(shape_.out_channels));
+}
+
+void WinogradBf16Conv::run(const Bf16ImageView& input, const Bf16ImageView& output, int threads) const {
+  check_sizes(input, output.height, output.width, output.channels);
+  transform_input(input, threads);
+  multiply(threads);
+  transform_output(output.data, output.row_stride, true, threads);
+}
+
+void WinogradBf16Conv::run(const Bf16ImageView& input, const ImageView& output, int threads) const {
+  check_sizes(input, output.height, output.width, output.channels);
+  transform_input(input, threads);
+  multiply(threads);
+  transform_output(output.data, output.row_stride, false, threads);
+}
+
+void WinogradBf16Conv::transform_input(const Bf16ImageView& input, int threads) const {
+  // One call per polyphase row dy: the virtual pixel's channels (dy, 0..1, ci) are the 2 Cin (or
+  // Cin) contiguous values from input pixel (phases * y + dy, phases * x).
+  const std::size_t run = phases_ * shape_.in_channels, cin = shape_.in_channels;
+  auto* v = reinterpret_cast<std::uint16_t*>(v_.data());  // mutable scratch
+  const auto* zeros = reinterpret_cast<const std::uint16_t*>(zeros_.data());
+  parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
+    const std::uint16_t* patch[kPositions];
+    for (std::size_t t = begin; t < end; ++t) {
+      const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
+      for (std::size_t dy = 0; dy < phases_; ++dy) {
+        for (std::size_t r = 0; r < 4; ++r)
+          for (std::size_t c = 0; c < 4; ++c) {
+            // Virtual row y0 + r - 1, column x0 + c - 1 (unsigned: -1 wraps and fails the test).
+            const std::size_t y = y0 + r - 1, x = x0 + c - 1;
+            patch[r * 4 + c] = (y < out_h_ && x < out_w_)
+                                   ? input.data + (phases_ * y + dy) * input.row_stride + phases_ * x * cin
+                                   : zeros;
+          }
+        kernels_->winograd_input(Bf16WinogradInputArgs{patch, run, v + t * channels_ + dy * run, tiles_ * channels_});
+      }
+    }
+  });
+}
+
+void WinogradBf16Conv::multiply(int threads) const {
+  const Bf16KernelTable& kt = *kernels_;
+  const Bf16KernelTable::Variant& variant = least_waste_variant(kt.conv, kt.conv_count, tiles_);
+  const std::size_t cin = channels_, cout = shape_.out_channels, mr = variant.mr, nr = kt.nr;
+  const std::size_t m_tiles = (tiles_ + mr - 1) / mr;
+  const std::size_t per_position = panels_ * m_tiles;
+  const auto* v = reinterpret_cast<const std::uint16_t*>(v_.data());
+  float* m = m_.data();  // mutable scratch
+  const auto* panels = reinterpret_cast<const unsigned char*>(packed_.data());
+  // Blocks ordered (xi, panel, M tile): consecutive blocks share one panel of U.
+  parallel_blocks(threads, kPositions * per_position, [&](std::size_t begin, std::size_t end) {
+    const std::uint16_t* a_rows[kMaxMr];
+    void* c_rows[kMaxMr];
+    for (std::size_t b = begin; b < end; ++b) {
+      const std::size_t xi = b / per_position, nt = (b % per_position) / m_tiles, mt = b % m_tiles;
+      const std::size_t t0 = mt * mr, n0 = nt * nr;
+      const std::size_t m_valid = tiles_ - t0 < mr ? tiles_ - t0 : mr;
+      const std::size_t n_valid = cout - n0 < nr ? cout - n0 : nr;
+      for (std::size_t i = 0; i < mr; ++i) {
+        const std::size_t t = t0 + (i < m_valid ? i : m_valid - 1);
+        a_rows[i] = v + (xi * tiles_ + t) * cin;
+        c_rows[i] = m + (xi * tiles_ + t) * cout + n0;
+      }
+      variant.tile(Bf16ConvTileArgs{a_rows, 1, cin, cin, panels + (xi * panels_ + nt) * panel_bytes_, c_rows, false,
+                                    m_valid, n_valid, Activation::none, 0.0f});
+    }
+  });
+}
+
+void WinogradBf16Conv::transform_output(void* out, std::size_t row_stride, bool output_bf16, int threads) const {
+  const std::size_t cout = shape_.out_channels, elem = output_bf16 ? sizeof(std::uint16_t) : sizeof(float);
+  const float* m = m_.data();
+  auto* base = static_cast<unsigned char*>(out);
+  parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
+    void* pixels[kTile * kTile];
+    for (std::size_t t = begin; t < end; ++t) {
+      const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
+      for (std::size_t r = 0; r < kTile; ++r)
+        for (std::size_t c = 0; c < kTile; ++c)
+          pixels[r * kTile + c] = (y0 + r < out_h_ && x0 + c < out_w_)
+                                      ? base + ((y0 + r) * row_stride + (x0 + c) * cout) * elem
+                                      : nullptr;
+      kernels_->winograd_output(Bf16WinogradOutputArgs{m + t * cout, tiles_ * cout, bias_.data(), pixels, output_bf16,
+                                                       cout, activation_, slope_});
+    }
+  });
+}
+
+}  // namespace fusion
