@@ -16,7 +16,8 @@
 //   frame_int8/<isa>/threads:T     the same in int8 (avx512: AVX512-VNNI where the CPU has it; avx2:
 //                                  AVX-VNNI, else AVX2; random weights get timing-only ranges,
 //                                  FUSION_BENCH_WEIGHTS must be a calibrated file)
-//   frame_profile/<isa>/threads:2  per-layer ms inside the real frame (Network::set_profiling)
+//   frame_profile/<isa>/threads:2  per-layer ms inside the real frame (Network::set_profiling);
+//                                  frame_profile_bf16{,_direct,_winograd}: bf16 with each --conv
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
 //   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
@@ -138,8 +139,8 @@ void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision
 }
 
 // The frame with per-layer timing on: each layer's mean ms inside the real frame, as counters.
-void bm_frame_profile(benchmark::State& state, Isa isa, int threads, Precision precision) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision});
+void bm_frame_profile(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv});
   net.set_profiling(true);
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
@@ -319,15 +320,19 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_cold/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_cold, isa, t)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     }
-    benchmark::RegisterBenchmark(("frame_profile/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2, Precision::f32)
+    benchmark::RegisterBenchmark(("frame_profile/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2, Precision::f32,
+                                 ConvSelection::automatic)
         ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
-      benchmark::RegisterBenchmark(("frame_profile_bf16/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
-                                   Precision::bf16)
-          ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+      for (ConvSelection conv : {ConvSelection::automatic, ConvSelection::direct, ConvSelection::winograd})
+        benchmark::RegisterBenchmark(("frame_profile_bf16" + std::string(conv == ConvSelection::automatic ? "" : "_") +
+                                      std::string(conv == ConvSelection::automatic ? "" : conv_selection_name(conv)) + "/" +
+                                      n + "/threads:2").c_str(),
+                                     bm_frame_profile, isa, 2, Precision::bf16, conv)
+            ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     if (int8_frames(isa))
       benchmark::RegisterBenchmark(("frame_profile_int8/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
-                                   Precision::int8)
+                                   Precision::int8, ConvSelection::automatic)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     for (int t : {1, 2})
       benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail, isa, t)
