@@ -18,6 +18,7 @@
 #include <cstring>
 
 #include "fusion/kernels/conv2d_bf16.hpp"
+#include "winograd_common.hpp"
 
 namespace fusion {
 namespace {
@@ -106,32 +107,14 @@ inline void output_1d(const T (&m)[4], T (&y)[2]) {
   y[1] = m[1] - m[2] - m[3];
 }
 
-// The separable 2D transform of one 4x4 tile (one T: 16 channels or one): `one_d` (four values ->
-// Out) on each column, then on each row of the result.
-template <std::size_t Out, class T, class Load, class Store, class OneD>
-inline void transform_2d(Load load, Store store, OneD one_d) {
-  T t[Out][4];
-  for (std::size_t j = 0; j < 4; ++j) {
-    T col[4], out[Out];
-    for (std::size_t i = 0; i < 4; ++i) col[i] = load(i * 4 + j);
-    one_d(col, out);
-    for (std::size_t i = 0; i < Out; ++i) t[i][j] = out[i];
-  }
-  for (std::size_t i = 0; i < Out; ++i) {
-    T out[Out];
-    one_d(t[i], out);
-    for (std::size_t j = 0; j < Out; ++j) store(i * Out + j, out[j]);
-  }
-}
-
 void bf16_winograd_input(const Bf16WinogradInputArgs& a) {
   auto one_d = [](const auto (&d)[4], auto (&r)[4]) { input_1d(d, r); };
   std::size_t c = 0;
   for (; c + 16 <= a.channels; c += 16)
-    transform_2d<4, __m512>([&](std::size_t p) { return load16_bf16(a.patch[p] + c); },
+    winograd::transform_2d<4, 4, __m512>([&](std::size_t p) { return load16_bf16(a.patch[p] + c); },
                             [&](std::size_t xi, __m512 v) { store16_bf16(a.v + xi * a.v_stride + c, v); }, one_d);
   for (; c < a.channels; ++c)
-    transform_2d<4, float>([&](std::size_t p) { return bf16_to_float(a.patch[p][c]); },
+    winograd::transform_2d<4, 4, float>([&](std::size_t p) { return bf16_to_float(a.patch[p][c]); },
                            [&](std::size_t xi, float v) { a.v[xi * a.v_stride + c] = float_to_bf16(v); }, one_d);
 }
 
@@ -146,7 +129,7 @@ void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
   std::size_t c = 0;
   for (; c + 16 <= a.channels; c += 16) {
     const __m512 bias = _mm512_loadu_ps(a.bias + c);
-    transform_2d<2, __m512>([&](std::size_t xi) { return _mm512_loadu_ps(a.m + xi * a.m_stride + c); },
+    winograd::transform_2d<4, 2, __m512>([&](std::size_t xi) { return _mm512_loadu_ps(a.m + xi * a.m_stride + c); },
                             [&](std::size_t p, __m512 y) {
                               if (!a.out[p]) return;
                               const __m512 v = activate(_mm512_add_ps(y, bias), a.activation, a.slope);
@@ -156,7 +139,7 @@ void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
                             one_d);
   }
   for (; c < a.channels; ++c)
-    transform_2d<2, float>([&](std::size_t xi) { return a.m[xi * a.m_stride + c]; },
+    winograd::transform_2d<4, 2, float>([&](std::size_t xi) { return a.m[xi * a.m_stride + c]; },
                            [&](std::size_t p, float y) {
                              if (!a.out[p]) return;
                              const float v = activate_scalar(y + a.bias[c], a.activation, a.slope);

@@ -10,6 +10,7 @@
 #include "conv_tiles.hpp"
 #include "fusion/kernels/parallel_blocks.hpp"
 #include "fusion/kernels/winograd_conv.hpp"
+#include "winograd_common.hpp"
 
 namespace fusion {
 namespace {
@@ -23,17 +24,6 @@ constexpr double kG[4][3] = {
     {0.5, -0.5, 0.5},
     {0.0, 0.0, 1.0},
 };
-
-// U[xi] of one 3x3 kernel g (row-major), in double.
-void transform_kernel(const float* g, float (&u)[kPositions]) {
-  for (std::size_t a = 0; a < 4; ++a)
-    for (std::size_t b = 0; b < 4; ++b) {
-      double s = 0.0;
-      for (std::size_t r = 0; r < 3; ++r)
-        for (std::size_t c = 0; c < 3; ++c) s += kG[a][r] * double(g[r * 3 + c]) * kG[b][c];
-      u[a * 4 + b] = static_cast<float>(s);
-    }
-}
 
 std::size_t floats_for_bf16(std::size_t n) { return (n + 1) / 2; }
 
@@ -59,13 +49,14 @@ WinogradBf16Conv::WinogradBf16Conv(const Bf16KernelTable& kernels, const Conv2dS
                                 ", padding " + std::to_string(shape.pad_h) + " on " + std::to_string(height) + "x" +
                                 std::to_string(width));
   if (shape.out_channels == 0) throw std::invalid_argument("WinogradBf16Conv: no output channels");
-  const std::size_t cin = shape.in_channels, cout = shape.out_channels, nr = kernels.nr, k = shape.kernel_h;
-  phases_ = shape.stride_h;
-  out_h_ = height / phases_;
-  out_w_ = width / phases_;
-  channels_ = phases_ * phases_ * cin;
-  tiles_w_ = (out_w_ + kTile - 1) / kTile;
-  tiles_ = tile_count(out_h_, out_w_);
+  const std::size_t cin = shape.in_channels, cout = shape.out_channels, nr = kernels.nr;
+  const winograd::Geometry g = winograd::geometry(shape, height, width, kTile);
+  phases_ = g.phases;
+  out_h_ = g.out_h;
+  out_w_ = g.out_w;
+  channels_ = g.channels;
+  tiles_w_ = g.tiles_w;
+  tiles_ = g.tiles;
   panels_ = (cout + nr - 1) / nr;
   panel_bytes_ = conv_tiles::panel_bytes<std::uint16_t>(nr, channels_);  // a multiple of 64 for nr = 32
   packed_ = AlignedFloats(kPositions * panels_ * panel_bytes_ / sizeof(float));
@@ -75,24 +66,8 @@ WinogradBf16Conv::WinogradBf16Conv(const Bf16KernelTable& kernels, const Conv2dS
   v_ = AlignedFloats(floats_for_bf16(kPositions * tiles_ * channels_));
   m_ = AlignedFloats(kPositions * tiles_ * cout);
 
-  // U[xi] as the [Cout][C] weight of a 1x1 convolution (virtual channel (dy, dx, ci) holds tap
-  // w[2a + dy][2b + dx] for phases 2, w[a][b] for phases 1), packed in bf16 with zero bias.
-  std::vector<float> u_all(kPositions * cout * channels_);  // [16][Cout][C], construction only
-  for (std::size_t n = 0; n < cout; ++n)
-    for (std::size_t dy = 0; dy < phases_; ++dy)
-      for (std::size_t dx = 0; dx < phases_; ++dx)
-        for (std::size_t ci = 0; ci < cin; ++ci) {
-          float g[9];
-          for (std::size_t a = 0; a < 3; ++a)
-            for (std::size_t b = 0; b < 3; ++b) {
-              const std::size_t r = phases_ * a + dy, c = phases_ * b + dx;
-              g[a * 3 + b] = (r < k && c < k) ? weight[((n * cin + ci) * k + r) * k + c] : 0.0f;
-            }
-          float u[kPositions];
-          transform_kernel(g, u);
-          const std::size_t cv = (dy * phases_ + dx) * cin + ci;
-          for (std::size_t xi = 0; xi < kPositions; ++xi) u_all[(xi * cout + n) * channels_ + cv] = u[xi];
-        }
+  // U[xi] as the [Cout][C] weight of a 1x1 convolution, packed in bf16 with zero bias.
+  const std::vector<float> u_all = winograd::transformed_weights(shape, weight, g, kG);  // [16][Cout][C]
   const Conv2dShape one_by_one{channels_, cout, 1, 1, 1, 1, 0, 0};
   auto* base = reinterpret_cast<unsigned char*>(packed_.data());
   for (std::size_t xi = 0; xi < kPositions; ++xi)
@@ -132,19 +107,13 @@ void WinogradBf16Conv::transform_input(const Bf16ImageView& input, int threads) 
   const std::size_t run = phases_ * shape_.in_channels, cin = shape_.in_channels;
   auto* v = reinterpret_cast<std::uint16_t*>(v_.data());  // mutable scratch
   const auto* zeros = reinterpret_cast<const std::uint16_t*>(zeros_.data());
+  const winograd::Geometry g{phases_, out_h_, out_w_, channels_, tiles_w_, tiles_};
   parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
     const std::uint16_t* patch[kPositions];
     for (std::size_t t = begin; t < end; ++t) {
-      const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
       for (std::size_t dy = 0; dy < phases_; ++dy) {
-        for (std::size_t r = 0; r < 4; ++r)
-          for (std::size_t c = 0; c < 4; ++c) {
-            // Virtual row y0 + r - 1, column x0 + c - 1 (unsigned: -1 wraps and fails the test).
-            const std::size_t y = y0 + r - 1, x = x0 + c - 1;
-            patch[r * 4 + c] = (y < out_h_ && x < out_w_)
-                                   ? input.data + (phases_ * y + dy) * input.row_stride + phases_ * x * cin
-                                   : zeros;
-          }
+        winograd::tile_patch<4>(g, kTile, t, dy, static_cast<const std::uint16_t*>(input.data), input.row_stride, cin,
+                                zeros, patch);
         kernels_->winograd_input(Bf16WinogradInputArgs{patch, run, v + t * channels_ + dy * run, tiles_ * channels_});
       }
     }

@@ -8,6 +8,7 @@
 
 #include "conv_tiles.hpp"
 #include "fusion/kernels/parallel_blocks.hpp"
+#include "winograd_common.hpp"
 
 namespace fusion {
 namespace {
@@ -23,17 +24,6 @@ constexpr double kG[6][3] = {
     {1.0 / 24, -1.0 / 12, 1.0 / 6},
     {0.0, 0.0, 1.0},
 };
-
-// U[xi] of one 3x3 kernel g (row-major), in double, rounded once.
-void transform_kernel(const float* g, float (&u)[kPositions]) {
-  for (std::size_t a = 0; a < 6; ++a)
-    for (std::size_t b = 0; b < 6; ++b) {
-      double s = 0.0;
-      for (std::size_t r = 0; r < 3; ++r)
-        for (std::size_t c = 0; c < 3; ++c) s += kG[a][r] * double(g[r * 3 + c]) * kG[b][c];
-      u[a * 6 + b] = static_cast<float>(s);
-    }
-}
 
 }  // namespace
 
@@ -59,13 +49,13 @@ WinogradConv::WinogradConv(const KernelTable& kernels, const Conv2dShape& shape,
                                 std::to_string(shape.pad_w) + " on " + std::to_string(height) + "x" + std::to_string(width));
   if (shape.in_channels == 0 || shape.out_channels == 0) throw std::invalid_argument("WinogradConv: no channels");
   const std::size_t cin = shape.in_channels, cout = shape.out_channels, nr = kernels.nr;
-  const std::size_t k = shape.kernel_h;
-  phases_ = shape.stride_h;
-  out_h_ = height / phases_;
-  out_w_ = width / phases_;
-  channels_ = phases_ * phases_ * cin;
-  tiles_w_ = (out_w_ + kTile - 1) / kTile;
-  tiles_ = tile_count(out_h_, out_w_);
+  const winograd::Geometry g = winograd::geometry(shape, height, width, kTile);
+  phases_ = g.phases;
+  out_h_ = g.out_h;
+  out_w_ = g.out_w;
+  channels_ = g.channels;
+  tiles_w_ = g.tiles_w;
+  tiles_ = g.tiles;
   panels_ = (cout + nr - 1) / nr;
   panel_floats_ = conv_tiles::panel_bytes<float>(nr, channels_) / sizeof(float);  // NR + C * NR
   packed_ = AlignedFloats(kPositions * panels_ * panel_floats_);
@@ -76,24 +66,8 @@ WinogradConv::WinogradConv(const KernelTable& kernels, const Conv2dShape& shape,
   m_ = AlignedFloats(kPositions * tiles_ * cout);
 
   // U[xi] as the [Cout][C] weight of a 1x1 convolution, packed by the Conv2d routine (zero bias:
-  // the bias is added after the output transform). Virtual channel (dy, dx, ci), tap (a, b) holds
-  // w[2a + dy][2b + dx] (phases 2), or w[a][b] (phases 1).
-  std::vector<float> u_all(kPositions * cout * channels_);  // [36][Cout][C], construction only
-  for (std::size_t n = 0; n < cout; ++n)
-    for (std::size_t dy = 0; dy < phases_; ++dy)
-      for (std::size_t dx = 0; dx < phases_; ++dx)
-        for (std::size_t ci = 0; ci < cin; ++ci) {
-          float g[9];
-          for (std::size_t a = 0; a < 3; ++a)
-            for (std::size_t b = 0; b < 3; ++b) {
-              const std::size_t r = phases_ * a + dy, c = phases_ * b + dx;
-              g[a * 3 + b] = (r < k && c < k) ? weight[((n * cin + ci) * k + r) * k + c] : 0.0f;
-            }
-          float u[kPositions];
-          transform_kernel(g, u);
-          const std::size_t cv = (dy * phases_ + dx) * cin + ci;
-          for (std::size_t xi = 0; xi < kPositions; ++xi) u_all[(xi * cout + n) * channels_ + cv] = u[xi];
-        }
+  // the bias is added after the output transform).
+  const std::vector<float> u_all = winograd::transformed_weights(shape, weight, g, kG);  // [36][Cout][C]
   const Conv2dShape one_by_one{channels_, cout, 1, 1, 1, 1, 0, 0};
   for (std::size_t xi = 0; xi < kPositions; ++xi)
     conv_tiles::pack_panels<float>(one_by_one, nr, u_all.data() + xi * cout * channels_, nullptr,
@@ -120,17 +94,13 @@ void WinogradConv::transform_input(const ImageView& input, int threads) const {
   // Cin) contiguous floats from input pixel (phases * y + dy, phases * x).
   const std::size_t run = phases_ * shape_.in_channels;
   float* v = v_.data();  // mutable scratch
+  const winograd::Geometry g{phases_, out_h_, out_w_, channels_, tiles_w_, tiles_};
   parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
     const float* patch[kPositions];
     for (std::size_t t = begin; t < end; ++t) {
-      const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
       for (std::size_t dy = 0; dy < phases_; ++dy) {
-        for (std::size_t r = 0; r < 6; ++r)
-          for (std::size_t c = 0; c < 6; ++c) {
-            // Virtual row y0 + r - 1, column x0 + c - 1 (unsigned: -1 wraps and fails the test).
-            const std::size_t y = y0 + r - 1, x = x0 + c - 1;
-            patch[r * 6 + c] = (y < out_h_ && x < out_w_) ? input.pixel(phases_ * y + dy, phases_ * x) : zeros_.data();
-          }
+        winograd::tile_patch<6>(g, kTile, t, dy, static_cast<const float*>(input.data), input.row_stride,
+                                shape_.in_channels, zeros_.data(), patch);
         kernels_->winograd.input(WinogradInputArgs{patch, run, v + t * channels_ + dy * run, tiles_ * channels_});
       }
     }

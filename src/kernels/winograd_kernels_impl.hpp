@@ -16,6 +16,7 @@
 #include <cstddef>
 
 #include "fusion/kernels/kernel_table.hpp"
+#include "winograd_common.hpp"
 
 namespace fusion {
 namespace {
@@ -44,33 +45,14 @@ inline void winograd_output_1d(const T (&m)[6], T (&y)[4]) {
   y[3] = d12 + eight * d34 + m[5];
 }
 
-// A separable 2D transform of one 6x6 tile, for one T (batch or float): the 1D transform `one_d`
-// (six values -> Out) on each column, then on each row of the result: Out x Out values.
-//   input:  Out = 6, one_d = B^T (V = B^T d B);  output: Out = 4, one_d = A^T (Y = A^T M A).
-template <std::size_t Out, class T, class Load, class Store, class OneD>
-inline void winograd_2d(Load load, Store store, OneD one_d) {
-  T t[Out][6];
-  for (std::size_t j = 0; j < 6; ++j) {
-    T col[6], out[Out];
-    for (std::size_t i = 0; i < 6; ++i) col[i] = load(i * 6 + j);
-    one_d(col, out);
-    for (std::size_t i = 0; i < Out; ++i) t[i][j] = out[i];
-  }
-  for (std::size_t i = 0; i < Out; ++i) {
-    T out[Out];
-    one_d(t[i], out);
-    for (std::size_t j = 0; j < Out; ++j) store(i * Out + j, out[j]);
-  }
-}
-
 template <class T, class Load, class Store>
 inline void winograd_input_block(Load load, Store store) {
-  winograd_2d<6, T>(load, store, [](const T (&d)[6], T (&r)[6]) { winograd_input_1d(d, r); });
+  winograd::transform_2d<6, 6, T>(load, store, [](const T (&d)[6], T (&r)[6]) { winograd_input_1d(d, r); });
 }
 
 template <class T, class Load, class Store>
 inline void winograd_output_block(Load load, Store store) {
-  winograd_2d<4, T>(load, store, [](const T (&m)[6], T (&y)[4]) { winograd_output_1d(m, y); });
+  winograd::transform_2d<6, 4, T>(load, store, [](const T (&m)[6], T (&y)[4]) { winograd_output_1d(m, y); });
 }
 
 template <class Arch>
