@@ -50,41 +50,36 @@ WinogradBf16Conv::WinogradBf16Conv(const Bf16KernelTable& kernels, const Conv2dS
                                 std::to_string(width));
   if (shape.out_channels == 0) throw std::invalid_argument("WinogradBf16Conv: no output channels");
   const std::size_t cin = shape.in_channels, cout = shape.out_channels, nr = kernels.nr;
-  const winograd::Geometry g = winograd::geometry(shape, height, width, kTile);
-  phases_ = g.phases;
-  out_h_ = g.out_h;
-  out_w_ = g.out_w;
-  channels_ = g.channels;
-  tiles_w_ = g.tiles_w;
-  tiles_ = g.tiles;
+  geo_ = winograd::geometry(shape, height, width, kTile);
+  const winograd::Geometry& g = geo_;
   panels_ = (cout + nr - 1) / nr;
-  panel_bytes_ = conv_tiles::panel_bytes<std::uint16_t>(nr, channels_);  // a multiple of 64 for nr = 32
+  panel_bytes_ = conv_tiles::panel_bytes<std::uint16_t>(nr, geo_.channels);  // a multiple of 64 for nr = 32
   packed_ = AlignedFloats(kPositions * panels_ * panel_bytes_ / sizeof(float));
   bias_ = AlignedFloats(cout);
   for (std::size_t n = 0; n < cout; ++n) bias_[n] = bias ? bias[n] : 0.0f;
-  zeros_ = AlignedFloats(floats_for_bf16(phases_ * cin));
-  v_ = AlignedFloats(floats_for_bf16(kPositions * tiles_ * channels_));
-  m_ = AlignedFloats(kPositions * tiles_ * cout);
+  zeros_ = AlignedFloats(floats_for_bf16(geo_.phases * cin));
+  v_ = AlignedFloats(floats_for_bf16(kPositions * geo_.tiles * geo_.channels));
+  m_ = AlignedFloats(kPositions * geo_.tiles * cout);
 
   // U[xi] as the [Cout][C] weight of a 1x1 convolution, packed in bf16 with zero bias.
   const std::vector<float> u_all = winograd::transformed_weights(shape, weight, g, kG);  // [16][Cout][C]
-  const Conv2dShape one_by_one{channels_, cout, 1, 1, 1, 1, 0, 0};
+  const Conv2dShape one_by_one{geo_.channels, cout, 1, 1, 1, 1, 0, 0};
   auto* base = reinterpret_cast<unsigned char*>(packed_.data());
   for (std::size_t xi = 0; xi < kPositions; ++xi)
-    conv_tiles::pack_panels<std::uint16_t>(one_by_one, nr, u_all.data() + xi * cout * channels_, nullptr,
+    conv_tiles::pack_panels<std::uint16_t>(one_by_one, nr, u_all.data() + xi * cout * geo_.channels, nullptr,
                                            base + xi * panels_ * panel_bytes_, float_to_bf16);
 }
 
 void WinogradBf16Conv::check_sizes(const Bf16ImageView& input, std::size_t out_h, std::size_t out_w,
                                    std::size_t out_c) const {
-  if (input.height != height_ || input.width != width_ || input.channels != shape_.in_channels || out_h != out_h_ ||
-      out_w != out_w_ || out_c != shape_.out_channels)
+  if (input.height != height_ || input.width != width_ || input.channels != shape_.in_channels || out_h != geo_.out_h ||
+      out_w != geo_.out_w || out_c != shape_.out_channels)
     throw std::invalid_argument("WinogradBf16Conv: run on " + std::to_string(input.height) + "x" +
                                 std::to_string(input.width) + "x" + std::to_string(input.channels) + " -> " +
                                 std::to_string(out_h) + "x" + std::to_string(out_w) + "x" + std::to_string(out_c) +
                                 "; planned for " + std::to_string(height_) + "x" + std::to_string(width_) + "x" +
-                                std::to_string(shape_.in_channels) + " -> " + std::to_string(out_h_) + "x" +
-                                std::to_string(out_w_) + "x" + std::to_string(shape_.out_channels));
+                                std::to_string(shape_.in_channels) + " -> " + std::to_string(geo_.out_h) + "x" +
+                                std::to_string(geo_.out_w) + "x" + std::to_string(shape_.out_channels));
 }
 
 void WinogradBf16Conv::run(const Bf16ImageView& input, const Bf16ImageView& output, int threads) const {
@@ -104,17 +99,17 @@ void WinogradBf16Conv::run(const Bf16ImageView& input, const ImageView& output, 
 void WinogradBf16Conv::transform_input(const Bf16ImageView& input, int threads) const {
   // One call per polyphase row dy: the virtual pixel's channels (dy, 0..1, ci) are the 2 Cin (or
   // Cin) contiguous values from input pixel (phases * y + dy, phases * x).
-  const std::size_t run = phases_ * shape_.in_channels, cin = shape_.in_channels;
+  const std::size_t run = geo_.phases * shape_.in_channels, cin = shape_.in_channels;
   auto* v = reinterpret_cast<std::uint16_t*>(v_.data());  // mutable scratch
   const auto* zeros = reinterpret_cast<const std::uint16_t*>(zeros_.data());
-  const winograd::Geometry g{phases_, out_h_, out_w_, channels_, tiles_w_, tiles_};
-  parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
+  const winograd::Geometry& g = geo_;
+  parallel_blocks(threads, geo_.tiles, [&](std::size_t begin, std::size_t end) {
     const std::uint16_t* patch[kPositions];
     for (std::size_t t = begin; t < end; ++t) {
-      for (std::size_t dy = 0; dy < phases_; ++dy) {
+      for (std::size_t dy = 0; dy < geo_.phases; ++dy) {
         winograd::tile_patch<4>(g, kTile, t, dy, static_cast<const std::uint16_t*>(input.data), input.row_stride, cin,
                                 zeros, patch);
-        kernels_->winograd_input(Bf16WinogradInputArgs{patch, run, v + t * channels_ + dy * run, tiles_ * channels_});
+        kernels_->winograd_input(Bf16WinogradInputArgs{patch, run, v + t * geo_.channels + dy * run, geo_.tiles * geo_.channels});
       }
     }
   });
@@ -122,9 +117,9 @@ void WinogradBf16Conv::transform_input(const Bf16ImageView& input, int threads) 
 
 void WinogradBf16Conv::multiply(int threads) const {
   const Bf16KernelTable& kt = *kernels_;
-  const Bf16KernelTable::Variant& variant = least_waste_variant(kt.conv, kt.conv_count, tiles_);
-  const std::size_t cin = channels_, cout = shape_.out_channels, mr = variant.mr, nr = kt.nr;
-  const std::size_t m_tiles = (tiles_ + mr - 1) / mr;
+  const Bf16KernelTable::Variant& variant = least_waste_variant(kt.conv, kt.conv_count, geo_.tiles);
+  const std::size_t cin = geo_.channels, cout = shape_.out_channels, mr = variant.mr, nr = kt.nr;
+  const std::size_t m_tiles = (geo_.tiles + mr - 1) / mr;
   const std::size_t per_position = panels_ * m_tiles;
   const auto* v = reinterpret_cast<const std::uint16_t*>(v_.data());
   float* m = m_.data();  // mutable scratch
@@ -136,12 +131,12 @@ void WinogradBf16Conv::multiply(int threads) const {
     for (std::size_t b = begin; b < end; ++b) {
       const std::size_t xi = b / per_position, nt = (b % per_position) / m_tiles, mt = b % m_tiles;
       const std::size_t t0 = mt * mr, n0 = nt * nr;
-      const std::size_t m_valid = tiles_ - t0 < mr ? tiles_ - t0 : mr;
+      const std::size_t m_valid = geo_.tiles - t0 < mr ? geo_.tiles - t0 : mr;
       const std::size_t n_valid = cout - n0 < nr ? cout - n0 : nr;
       for (std::size_t i = 0; i < mr; ++i) {
         const std::size_t t = t0 + (i < m_valid ? i : m_valid - 1);
-        a_rows[i] = v + (xi * tiles_ + t) * cin;
-        c_rows[i] = m + (xi * tiles_ + t) * cout + n0;
+        a_rows[i] = v + (xi * geo_.tiles + t) * cin;
+        c_rows[i] = m + (xi * geo_.tiles + t) * cout + n0;
       }
       variant.tile(Bf16ConvTileArgs{a_rows, 1, cin, cin, panels + (xi * panels_ + nt) * panel_bytes_, c_rows, false,
                                     m_valid, n_valid, Activation::none, 0.0f});
@@ -153,16 +148,16 @@ void WinogradBf16Conv::transform_output(void* out, std::size_t row_stride, bool 
   const std::size_t cout = shape_.out_channels, elem = output_bf16 ? sizeof(std::uint16_t) : sizeof(float);
   const float* m = m_.data();
   auto* base = static_cast<unsigned char*>(out);
-  parallel_blocks(threads, tiles_, [&](std::size_t begin, std::size_t end) {
+  parallel_blocks(threads, geo_.tiles, [&](std::size_t begin, std::size_t end) {
     void* pixels[kTile * kTile];
     for (std::size_t t = begin; t < end; ++t) {
-      const std::size_t y0 = (t / tiles_w_) * kTile, x0 = (t % tiles_w_) * kTile;
+      const std::size_t y0 = (t / geo_.tiles_w) * kTile, x0 = (t % geo_.tiles_w) * kTile;
       for (std::size_t r = 0; r < kTile; ++r)
         for (std::size_t c = 0; c < kTile; ++c)
-          pixels[r * kTile + c] = (y0 + r < out_h_ && x0 + c < out_w_)
+          pixels[r * kTile + c] = (y0 + r < geo_.out_h && x0 + c < geo_.out_w)
                                       ? base + ((y0 + r) * row_stride + (x0 + c) * cout) * elem
                                       : nullptr;
-      kernels_->winograd_output(Bf16WinogradOutputArgs{m + t * cout, tiles_ * cout, bias_.data(), pixels, output_bf16,
+      kernels_->winograd_output(Bf16WinogradOutputArgs{m + t * cout, geo_.tiles * cout, bias_.data(), pixels, output_bf16,
                                                        cout, activation_, slope_});
     }
   });

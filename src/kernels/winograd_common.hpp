@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fusion/kernels/conv2d.hpp"
+#include "fusion/kernels/winograd_conv.hpp"
 
 namespace fusion::winograd {
 
@@ -30,15 +31,8 @@ inline void transform_2d(Load load, Store store, OneD one_d) {
   }
 }
 
-// The virtual input of a 3x3 stride-1 convolution (phases 1) or of a 5x5 stride-2 one seen through
-// its polyphase view (phases 2: channel (dy, dx, ci) of virtual pixel (y, x) is input pixel
-// (2y + dy, 2x + dx)), cut into tiles of `tile` x `tile` output pixels.
-struct Geometry {
-  std::size_t phases = 1;
-  std::size_t out_h = 0, out_w = 0;  // = the virtual input's size
-  std::size_t channels = 0;          // phases^2 Cin
-  std::size_t tiles_w = 0, tiles = 0;
-};
+// WinogradGeometry (winograd_conv.hpp) of an input of height x width in tiles of tile x tile outputs.
+using Geometry = WinogradGeometry;
 inline Geometry geometry(const Conv2dShape& shape, std::size_t height, std::size_t width, std::size_t tile) {
   Geometry g;
   g.phases = shape.stride_h;

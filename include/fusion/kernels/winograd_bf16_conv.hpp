@@ -25,6 +25,7 @@
 #include "fusion/kernels/conv2d.hpp"
 #include "fusion/kernels/conv2d_bf16.hpp"
 #include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/winograd_conv.hpp"
 
 namespace fusion {
 
@@ -55,10 +56,8 @@ class WinogradBf16Conv {
   Conv2dShape shape_;
   Activation activation_ = Activation::none;
   float slope_ = 0.0f;
-  std::size_t height_ = 0, width_ = 0;                // input
-  std::size_t phases_ = 1;                            // 1: 3x3 stride 1; 2: 5x5 stride 2 (polyphase)
-  std::size_t out_h_ = 0, out_w_ = 0, channels_ = 0;  // output = virtual input size; C = phases^2 Cin
-  std::size_t tiles_w_ = 0, tiles_ = 0;
+  std::size_t height_ = 0, width_ = 0;  // input
+  WinogradGeometry geo_;                // phases 1: 3x3 stride 1; 2: 5x5 stride 2
   std::size_t panels_ = 0, panel_bytes_ = 0;  // per xi: ceil(Cout / NR) panels of [NR f32][C / 2][NR][2] bf16
   AlignedFloats packed_;                      // raw storage: [16][panels][panel_bytes]
   AlignedFloats bias_;                        // [Cout]

@@ -29,6 +29,17 @@
 
 namespace fusion {
 
+// The virtual input of a Winograd convolution (this one's and winograd_bf16_conv.hpp's): a 3x3
+// stride-1 convolution's input (phases 1), or a 5x5 stride-2 one's polyphase view (phases 2:
+// channel (dy, dx, ci) of virtual pixel (y, x) is input pixel (2y + dy, 2x + dx)), cut into square
+// tiles of output pixels.
+struct WinogradGeometry {
+  std::size_t phases = 1;
+  std::size_t out_h = 0, out_w = 0;  // = the virtual input's size
+  std::size_t channels = 0;          // phases^2 Cin
+  std::size_t tiles_w = 0, tiles = 0;
+};
+
 class WinogradConv {
  public:
   static constexpr std::size_t kTile = 4;  // output pixels per tile side
@@ -57,9 +68,7 @@ class WinogradConv {
   Activation activation_ = Activation::none;
   float slope_ = 0.0f;
   std::size_t height_ = 0, width_ = 0;          // input
-  std::size_t phases_ = 1;                      // 1: 3x3 stride 1; 2: 5x5 stride 2 (polyphase)
-  std::size_t out_h_ = 0, out_w_ = 0, channels_ = 0;  // output = virtual input size; C = phases^2 Cin
-  std::size_t tiles_w_ = 0, tiles_ = 0;
+  WinogradGeometry geo_;                        // phases 1: 3x3 stride 1; 2: 5x5 stride 2
   std::size_t panels_ = 0, panel_floats_ = 0;  // per xi: ceil(Cout / NR) panels of NR + C * NR
   AlignedFloats packed_;                        // [36][panels][panel_floats]
   AlignedFloats bias_;                          // [Cout]
