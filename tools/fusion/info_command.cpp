@@ -2,6 +2,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -94,6 +95,15 @@ void run_info(const InfoOptions& o) {
   j["bf16_available"] = bf16_kernels() != nullptr;
   j["int8_kernels"] = int8_kernels(isa) ? int8_kernels(isa)->isa_name : "none";
   j["int8_calibrated"] = c.int8_calibrated();
+  // The translation prior (weight format 3): its mean Δd, the mean of the training pairs' labels.
+  double prior_mean_m = 0.0;
+  if (c.translation_prior) {
+    const std::vector<float>& log_prior = wf.values("head_translation.log_prior");
+    for (std::size_t k = 0; k < log_prior.size(); ++k)
+      prior_mean_m += std::exp(double(log_prior[k])) * (c.translation.lo + (double(k) + 0.5) * c.translation.width);
+  }
+  j["translation_prior"] = c.translation_prior;
+  if (c.translation_prior) j["translation_prior_mean_m"] = prior_mean_m;
   std::string winograd_layers;  // fp32, --conv auto
   for (const LayerInfo& l : net.layers())
     if (l.algorithm == "winograd_f4x4") winograd_layers += (winograd_layers.empty() ? "" : ", ") + l.name;
@@ -146,6 +156,11 @@ void run_info(const InfoOptions& o) {
   std::printf("  int8 precision: %s kernels; this file %s\n", int8_kernels(isa) ? int8_kernels(isa)->isa_name : "no",
               c.has_camera() ? (c.int8_calibrated() ? "is calibrated" : "is not calibrated (export_weights.py --calibrate)")
                              : "has no camera (int8 changes nothing)");
+  if (c.translation_prior)
+    std::printf("  decoding: flat-prior by default (the file holds the training pairs' translation prior, mean %.3f m)\n",
+                prior_mean_m);
+  else
+    std::printf("  decoding: soft (no translation prior in the file: export_weights.py --translation-prior)\n");
   std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),
               std::string(isa_name(detect_isa())).c_str(), conv_names(kt).c_str(), kt.linear_name);
   std::printf("  Winograd F(4x4, 3x3) in fp32 (--conv auto): %s (%s)\n", winograd_layers.empty() ? "none" : winograd_layers.c_str(),
