@@ -3,9 +3,9 @@
 #
 #   fusion_kernels   kernels/    SIMD kernels per ISA, CPU detection, the worker pool
 #   fusion_model     model/      model configuration, ordinal decoding, the weight file, the network
-#   fusion_odometer  odometer/   laser pre-processing, area resize, poses, planar motion, fusion::Odometer
+#   fusion_odometer  odometer/   laser pre-processing, area resize, poses, planar motion, ICP, fusion::Odometer
 #   fusion_engine    (interface) the three above: what an embedding application links
-#   fusion_data      data/       errors, KITTI readers, PNG, training caches, pose files, metrics, ICP
+#   fusion_data      data/       errors, KITTI readers, PNG, training caches, pose files, metrics
 #   fusion_sim       sim/        the synthetic KITTI-format sequence generator
 #
 # Per-ISA kernel files are compiled with their own flags; each exports one kernel table and keeps
@@ -64,6 +64,8 @@ add_library(fusion_odometer
   odometer/area_resize.cpp
   odometer/pose.cpp
   odometer/planar_motion.cpp
+  odometer/icp_2d.cpp
+  odometer/scan_refinement.cpp
   odometer/odometer.cpp
 )
 target_include_directories(fusion_odometer PUBLIC ${FUSION_PUBLIC_INCLUDE})
@@ -76,7 +78,7 @@ foreach(lib kernels model odometer engine)
   set_target_properties(fusion_${lib} PROPERTIES EXPORT_NAME ${lib})
 endforeach()
 
-# The data and simulator libraries need OpenCV imgcodecs (PNG) and Eigen; the engine does not.
+# The data and simulator libraries need OpenCV imgcodecs (PNG), the simulator Eigen too; the engine neither.
 if(FUSION_BUILD_DATA)
   include(${CMAKE_CURRENT_SOURCE_DIR}/data_library.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/sim_library.cmake)

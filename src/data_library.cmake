@@ -1,6 +1,6 @@
 # The data library `fusion_data` (src/data, include/fusion/data): errors, PNG decoding, the KITTI
 # odometry and raw readers, the training cache written by `fusion prep`, KITTI pose files, the KITTI
-# metrics and the ICP baseline. Above the engine in the chain (src/CMakeLists.txt).
+# metrics. Above the engine in the chain (src/CMakeLists.txt).
 # It links the engine only for the ordinal classes (fusion::ordinal_class, fusion::paper_config);
 # the engine never depends on it. OpenCV is used for PNG decoding only (imgcodecs + core, no
 # imgproc); Debian's libopencv-imgcodecs-dev ships no CMake config, hence find_path/find_library.
@@ -22,7 +22,6 @@ add_library(fusion_data
   data/camera_image.cpp
   data/pose_file.cpp
   data/kitti_metrics.cpp
-  data/icp_2d.cpp
 )
 add_library(fusion::data ALIAS fusion_data)
 set_target_properties(fusion_data PROPERTIES EXPORT_NAME data)
@@ -30,6 +29,3 @@ target_include_directories(fusion_data
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fusion_data PUBLIC fusion_engine OpenMP::OpenMP_CXX PRIVATE fusion_opencv_imgcodecs)
-# Eigen (header-only) for the ICP baseline; include path only, so the installed package needs no Eigen target.
-find_package(Eigen3 REQUIRED NO_MODULE)
-target_include_directories(fusion_data SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})

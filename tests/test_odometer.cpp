@@ -22,6 +22,7 @@
 #include "fusion/data/camera_image.hpp"
 #include "fusion/model/weight_writer.hpp"
 #include "support/tiny_config.hpp"
+#include "support/yard_scans.hpp"
 
 namespace {
 
@@ -153,19 +154,84 @@ TEST_CASE("odometer/decoding: flat-prior by default when the file holds a transl
   };
   const Estimate flat = run(with_prior, std::nullopt);
   REQUIRE(flat.status == FrameStatus::fusion);
-  CHECK(flat.delta_d == flat.delta_d_flat_prior);
+  CHECK(flat.delta_d_network == flat.delta_d_flat_prior);  // before any ICP refinement
   CHECK(flat.delta_d_flat_prior > flat.delta_d_soft);
-  CHECK(flat.delta_theta == flat.delta_theta_soft);  // the rotation head has no prior
+  CHECK(flat.delta_theta_network == flat.delta_theta_soft);  // the rotation head has no prior
   const Estimate soft = run(with_prior, Decoding::soft);
-  CHECK(soft.delta_d == soft.delta_d_soft);
+  CHECK(soft.delta_d_network == soft.delta_d_soft);
   CHECK(soft.delta_d_soft == flat.delta_d_soft);
   const Estimate hard = run(with_prior, Decoding::hard);
-  CHECK(hard.delta_d == hard.delta_d_hard);
-  CHECK(hard.delta_theta == hard.delta_theta_hard);
+  CHECK(hard.delta_d_network == hard.delta_d_hard);
+  CHECK(hard.delta_theta_network == hard.delta_theta_hard);
   // A file without a prior decodes soft under the default.
   const Estimate plain = run(without, std::nullopt);
-  CHECK(plain.delta_d == plain.delta_d_soft);
+  CHECK(plain.delta_d_network == plain.delta_d_soft);
   CHECK(plain.delta_d_flat_prior == plain.delta_d_soft);
+}
+
+TEST_CASE("odometer/refinement: ICP started from the network's motion replaces it where they agree") {
+  // Two layers ray-cast in a walled yard (pre-processed ranges) with a known motion; a laser model
+  // of the paper's 3601 bins with random weights. The gate is opened wide and the correspondence
+  // distance raised so that ICP converges from wherever the random network starts it: this checks
+  // the plumbing (which scans, which guess, what is integrated); test_scan_refinement.cpp the gate.
+  const auto world = test_support::yard();
+  const double phi = 0.02, tx = 0.9 * std::cos(phi / 2), ty = 0.9 * std::sin(phi / 2);
+  const std::vector<float> prev = test_support::cast(world, 0, 0, 0), curr = test_support::cast(world, tx, ty, phi);
+  auto run = [&](Refinement refinement) {
+    OdometerConfig oc;
+    oc.model_bytes = models().laser;
+    oc.refinement = refinement;
+    oc.scan_refinement.gate = 1e300;
+    oc.icp.max_correspondence_m = 3.0;
+    Odometer odo(oc);
+    CHECK(odo.refines() == (refinement == Refinement::icp));
+    SensorFrame f;
+    f.laser = LaserScanView::ranges(prev);
+    odo.push(f);
+    f.timestamp_s = 0.1;
+    f.laser = LaserScanView::ranges(curr);
+    return odo.push(f);
+  };
+  const Estimate refined = run(Refinement::icp);
+  REQUIRE(refined.status == FrameStatus::fusion);
+  CHECK(refined.refined);
+  CHECK(std::fabs(refined.delta_d - 0.9) < 0.01);
+  CHECK(std::fabs(refined.delta_theta + phi) < 0.001);  // a left yaw is a negative delta_theta
+  CHECK(refined.delta_d == refined.delta_d_icp);
+  CHECK(refined.delta_theta == refined.delta_theta_icp);
+  PlanarIntegrator ref;
+  ref.step(PlanarMotion{refined.delta_d, refined.delta_theta});
+  CHECK(refined.x == ref.x());
+  CHECK(refined.z == ref.z());
+  const Estimate plain = run(Refinement::none);
+  CHECK_FALSE(plain.refined);
+  CHECK(plain.delta_d == plain.delta_d_network);
+  CHECK(plain.delta_theta == plain.delta_theta_network);
+  CHECK(plain.delta_d_icp == 0.0);
+  CHECK(plain.delta_d_network == refined.delta_d_network);  // the network saw the same pair
+  CHECK(std::fabs(plain.delta_d_network - 0.9) > 0.01);     // so the refinement did the work
+}
+
+TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-only frames") {
+  const ModelConfig short_layer = test::tiny_config(ModelKind::laser);  // laser_length != 3601
+  REQUIRE(short_layer.laser_length != kLaserBins);
+  const std::vector<std::uint8_t> bytes = write_weight_file(short_layer, random_weights(short_layer, 4));
+  OdometerConfig oc;
+  oc.model_bytes = bytes;
+  CHECK_FALSE(Odometer(oc).refines());
+  OdometerConfig camera;
+  camera.model_bytes = models().camera;
+  CHECK_FALSE(Odometer(camera).refines());
+  Odometer fusion_odo(config(false, true));
+  CHECK(fusion_odo.refines());
+  Frame f0 = good_frame(0), f1 = good_frame(1);
+  f0.has_scan = f1.has_scan = false;  // the camera fallback runs
+  fusion_odo.push(f0.view(0.0));
+  const Estimate e = fusion_odo.push(f1.view(0.1));
+  REQUIRE(e.status == FrameStatus::camera_only);
+  CHECK_FALSE(e.refined);
+  CHECK(e.delta_d == e.delta_d_network);
+  CHECK(e.delta_d_icp == 0.0);
 }
 
 TEST_CASE("odometer/inputs: raw points and raw images give the pre-processed inputs' bits") {

@@ -4,7 +4,9 @@
 # 3 s stop, speed changes; in a world none of the training sequences saw), checks the shipped fusion model against PyTorch on its golden frames, runs it over the
 # sequence through the embedding API (`fusion run`: pre-processing, inference, pose integration,
 # latency; the shipped laser and camera models as fallbacks) in fp32 and, where the CPU has
-# AVX512_BF16, in bf16, and where it has AVX512-VNNI, in int8, runs the shipped laser and camera models alone and the ICP scan-matching
+# AVX512_BF16, in bf16, and where it has AVX512-VNNI, in int8 (each frame's motion refined by ICP
+# started from the network's where the two agree: the Odometer's default), then the fusion network
+# alone (--refine none), the shipped laser and camera models alone and the ICP scan-matching
 # baseline beside it, scores them (`fusion eval`) and writes the trajectory and per-frame plots
 # (tools/plot.py), where each model and ICP can be seen deviating through the turns and the stop.
 # Everything is written under out/demo/.
@@ -36,10 +38,10 @@ echo "=== engine against PyTorch on the shipped fusion model (golden frames, eve
 "$fusion" golden "$weights/fusion-v1-fusion.fwt" "$weights/fusion-v1-fusion_golden.bin"
 
 echo
-echo "=== fusion run: the shipped fusion model, fp32 ==="
+echo "=== fusion run: the shipped fusion model, fp32, with ICP refinement (the default) ==="
 "$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_f32" \
     --laser-fallback "$weights/fusion-v1-laser.fwt" --camera-fallback "$weights/fusion-v1-camera.fwt"
-runs=(fusion="$out/run_f32")
+runs=(fusion="$out/run_f32" fusion_alone="$out/run_unrefined")
 if "$fusion" info "$weights/fusion-v1-fusion.fwt" | grep -q "bf16 precision (AVX512_BF16): available"; then
   echo
   echo "=== the same in bf16 (AVX512_BF16) ==="
@@ -52,7 +54,12 @@ if "$fusion" info "$weights/fusion-v1-fusion.fwt" | grep -q "int8 precision: avx
 fi
 
 echo
-echo "=== the shipped single-sensor models alone (what fusion is compared with) ==="
+echo "=== the fusion network alone: its own motion, without the ICP refinement ==="
+"$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_unrefined" --refine none \
+    --laser-fallback "$weights/fusion-v1-laser.fwt" --camera-fallback "$weights/fusion-v1-camera.fwt"
+
+echo
+echo "=== the shipped single-sensor models alone (what fusion is compared with; the laser model with ICP refinement) ==="
 "$fusion" run "$weights/fusion-v1-laser.fwt" "$seq" --out "$out/run_laser"
 "$fusion" run "$weights/fusion-v1-camera.fwt" "$seq" --out "$out/run_camera"
 runs+=(laser="$out/run_laser" camera="$out/run_camera")
@@ -66,6 +73,8 @@ echo
 echo "=== fusion eval: the shipped fusion model, then ICP; the oracle column is the floor of any planar estimator ==="
 "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_f32/poses.txt"
 "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_icp/poses.txt"
+echo "--- the fusion network alone (--refine none) ---"
+"$fusion" eval "$out/kitti/poses/00.txt" "$out/run_unrefined/poses.txt"
 for kind in laser camera; do
   echo "--- the shipped $kind model alone ---"
   "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_$kind/poses.txt"

@@ -8,7 +8,9 @@
 #   OUT/plots/                the figures (tools/plot.py) of world 0
 # Models: fusion (with the laser and camera models as fallbacks: on 01 the laser layer sees too
 # little on some frames), the same in bf16 (where the CPU has AVX512_BF16) and in int8 (where the
-# weight files are calibrated: export_weights.py --calibrate), laser, camera, icp.
+# weight files are calibrated: export_weights.py --calibrate), laser, camera, icp; fusion and laser
+# run as the Odometer does by default (ICP refinement, scan_refinement.hpp), and again without it
+# (fusion_unrefined, laser_unrefined: --refine none, the networks' own motion).
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
@@ -24,7 +26,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 worlds=${FUSION_TEST_WORLDS:-2}
 mkdir -p "$out"
-models=(fusion laser camera icp)
+models=(fusion fusion_unrefined laser laser_unrefined camera icp)
 info=$("$fusion" info "$w/fusion-v1-fusion.fwt")
 grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion_bf16)
 grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
@@ -51,9 +53,12 @@ for m in "${models[@]}"; do
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 fusion_int8) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --precision int8 \
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+                fusion_unrefined) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine none \
+                                 --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
+                laser_unrefined) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none ;;
                 icp)         "$fusion" run icp "$seq" --out "$run" ;;
-                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, laser, camera, icp, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, camera, icp, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
             echo "$m $s-w$k: $(tail -n 4 "$run.log" | head -n 1)"
             pairs+=("$(poses $s $k)" "$run/poses.txt")

@@ -7,7 +7,8 @@
 #   OUT/<model>/<name>/   `fusion run` outputs      OUT/eval_<model>.json   `fusion eval --json`
 # Usage: tools/evaluate_validation.sh WEIGHTS_DIR DATA_ROOT OUT
 #   WEIGHTS_DIR holds fusion-v1-{fusion,laser,camera}.fwt (train_shipped.sh writes them to RUNS_DIR)
-#   FUSION_VAL_MODELS (fusion laser camera icp)  FUSION_VAL_NAMES (val-04 val-06 val-drive: the
+#   FUSION_VAL_MODELS (fusion laser camera icp; fusion_unrefined and laser_unrefined: --refine none,
+#   the networks' own motion without the Odometer's ICP refinement)  FUSION_VAL_NAMES (val-04 val-06 val-drive: the
 #   sequences, any names of make_kitti_split.sh; e.g. "laser-05-w0 gap-05 gap-00" measures a laser
 #   model's world-generalisation gap, a training world against new worlds of training trajectories)
 set -euo pipefail
@@ -33,9 +34,12 @@ for m in "${models[@]}"; do
         case $m in
             fusion)       "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" \
                               --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+            fusion_unrefined) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine none \
+                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
             laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
+            laser_unrefined) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none ;;
             icp)          "$fusion" run icp "$seq" --out "$run" ;;
-            *) echo "$0: FUSION_VAL_MODELS: expected fusion, laser, camera or icp, found '$m'" >&2; exit 2 ;;
+            *) echo "$0: FUSION_VAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, camera or icp, found '$m'" >&2; exit 2 ;;
         esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
         pairs+=("$data/sim/$name/poses/$(basename "$seq").txt" "$run/poses.txt")
     done

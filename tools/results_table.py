@@ -14,7 +14,9 @@ import sys
 
 from fusionpy import errors, json_file
 
-LABELS = {"fusion": "CNN-Fusion (shipped)", "fusion_bf16": "CNN-Fusion, bf16", "fusion_int8": "CNN-Fusion, int8", "laser": "CNN-Laser (shipped)",
+LABELS = {"fusion": "CNN-Fusion + ICP refinement (shipped)", "fusion_unrefined": "CNN-Fusion alone (--refine none)",
+          "fusion_bf16": "CNN-Fusion + ICP, bf16", "fusion_int8": "CNN-Fusion + ICP, int8",
+          "laser": "CNN-Laser + ICP refinement (shipped)", "laser_unrefined": "CNN-Laser alone (--refine none)",
           "camera": "CNN-Cam (shipped)", "icp": "ICP baseline (point-to-line)"}
 # spec §9: t_rel %, r_rel deg/100 m (CNN-Fusion); sigma_r deg / sigma_t m per model.
 PAPER_DRIFT = {"07": (2.03, 0.85), "10": (7.60, 2.80)}

@@ -6,6 +6,7 @@
 //     -> checks (timestamp order and gap, each sensor usable?) -> pre-processing into preallocated
 //        buffers -> the fusion model, or the single-sensor fallback model for the sensor that is
 //        left, or nothing (pose held)
+//     -> ICP refinement of the motion where it agrees with the network (frames that use the laser)
 //     -> Estimate {status, faults, delta_d, delta_theta, spreads, confidence, pose}
 //
 // `push` is noexcept, allocates nothing, does no I/O and never returns NaN: every buffer (networks,
@@ -29,6 +30,7 @@
 #include "fusion/odometer/pose.hpp"
 #include "fusion/odometer/area_resize.hpp"
 #include "fusion/odometer/laser_scan.hpp"
+#include "fusion/odometer/scan_refinement.hpp"
 
 namespace fusion {
 
@@ -100,18 +102,31 @@ struct Estimate {
   double delta_d_hard = 0.0, delta_theta_hard = 0.0;  // the paper's decoding (bin centre of the rank)
   double delta_d_soft = 0.0, delta_theta_soft = 0.0;  // the expected rank (spec §6)
   double delta_d_flat_prior = 0.0;  // the training label prior divided out (= soft without one in the file)
+  // The network's motion in the configured decoding, before refinement, and ICP's motion started
+  // from it (0 when ICP did not run: refinement off, a camera_only frame, a held frame). `refined`:
+  // delta_d / delta_theta are ICP's (scan_refinement.hpp); otherwise they are the network's.
+  double delta_d_network = 0.0, delta_theta_network = 0.0;
+  double delta_d_icp = 0.0, delta_theta_icp = 0.0;
+  bool refined = false;
   double translation_spread_m = 0.0;    // ordinal_spread of each head, in its unit
   double rotation_spread_rad = 0.0;
   double confidence = 0.0;   // ordinal_confidence, (0, 1]; 0 when held
   Pose pose;                 // integrated (spec §7) since construction / reset(), KITTI camera frame
   double x = 0.0, z = 0.0, theta = 0.0;  // the planar state of `pose`
-  double inference_ms = 0.0; // pre-processing + network of this call
+  double inference_ms = 0.0; // pre-processing + network (+ ICP) of this call
   bool estimated() const { return status != FrameStatus::held; }
 };
 
 // soft: spec §6; hard: the paper's; flat_prior: Δd with the training label prior divided out when
 // the model's file holds one (weight format 3, head_translation.log_prior), Δθ soft (ordinal.hpp).
 enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
+
+// none: the network's motion as decoded; icp: each frame that uses the laser (status fusion or
+// laser_only) is matched by ICP started from the network's motion, and ICP's motion is used where
+// the two agree within the heads' spreads (scan_refinement.hpp; about 1 ms a frame, one thread).
+// Only for models of the spec's 3601-bin layer (laser_length 3601): others run unrefined
+// (Odometer::refines() says which).
+enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 
 struct OdometerConfig {
   // The main model (any kind), from a file or from a caller's buffer (read at construction, not kept).
@@ -123,6 +138,9 @@ struct OdometerConfig {
 
   NetworkOptions network;            // threads, kernel path, precision (shared by every model)
   Decoding decoding = Decoding::flat_prior;  // = soft for a file without a prior
+  Refinement refinement = Refinement::icp;
+  ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
+  IcpOptions icp;
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
   std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
   LaserOptions laser;                                   // the layer (default: nearest 0°)
@@ -155,6 +173,7 @@ class Odometer {
   const ModelConfig& model() const;  // the main model's configuration
   bool has_laser_fallback() const;
   bool has_camera_fallback() const;
+  bool refines() const;  // Refinement::icp and a 3601-bin laser model
   std::size_t memory_bytes() const;  // buffers owned (networks excluded)
 
  private:

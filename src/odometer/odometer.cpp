@@ -86,6 +86,8 @@ struct Odometer::State {
   bool previous_laser_ok = false, previous_camera_ok = false;
   bool previous_camera_ingested = false;  // the previous image was read (frozen or not)
   PlanarIntegrator integrator;
+  bool refine = false;           // Refinement::icp on a 3601-bin laser model
+  std::optional<Icp2d> icp;      // its buffers, sized once
 
   explicit State(const OdometerConfig& c) : config(c), laser_pre(0, 0) {}
 };
@@ -128,6 +130,8 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     s.laser_length = m.laser_length;
     for (auto& b : s.scans) b.assign(s.laser_length, 0.0f);
     s.range_changes.assign(s.laser_length, 0.0f);
+    s.refine = config.refinement == Refinement::icp && s.laser_length == kLaserBins;
+    if (s.refine) s.icp.emplace(config.icp, s.laser_length);
   }
   if (s.want_camera) {
     s.image_width = m.camera_width;
@@ -163,11 +167,13 @@ std::unique_ptr<Odometer> Odometer::create(const OdometerConfig& config, std::st
 const ModelConfig& Odometer::model() const { return *state_->main_config; }
 bool Odometer::has_laser_fallback() const { return state_->laser_fallback.has_value(); }
 bool Odometer::has_camera_fallback() const { return state_->camera_fallback.has_value(); }
+bool Odometer::refines() const { return state_->refine; }
 
 std::size_t Odometer::memory_bytes() const {
   const State& s = *state_;
   return 2 * (s.laser_length * sizeof(float) + s.image_bytes) + s.range_changes.size() * sizeof(float) +
-         s.laser_pre.max_points() * (sizeof(LaserPreprocessor::KeptPoint) + sizeof(double));
+         s.laser_pre.max_points() * (sizeof(LaserPreprocessor::KeptPoint) + sizeof(double)) +
+         (s.icp ? s.icp->memory_bytes() : 0);
 }
 
 void Odometer::reset() noexcept {
@@ -366,7 +372,20 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         e.translation_spread_m = r.translation.spread * net->config().translation.width;
         e.rotation_spread_rad = r.rotation.spread * net->config().rotation.width;
         e.confidence = ordinal_confidence(r.rotation.spread, r.translation.spread);
-        s.integrator.step(PlanarMotion{d, th});
+        e.delta_d_network = d;
+        e.delta_theta_network = th;
+        if (s.refine && use_laser && net->config().has_laser()) {
+          const PlanarMotion network{d, th};
+          const IcpResult m = s.icp->match(s.scans[prev], s.scans[cur], refinement_guess(network));
+          const RefinedMotion refined =
+              refine_motion(network, e.translation_spread_m, e.rotation_spread_rad, m, s.config.scan_refinement);
+          e.delta_d_icp = m.motion.delta_d;
+          e.delta_theta_icp = m.motion.delta_theta;
+          e.refined = refined.refined;
+          e.delta_d = refined.motion.delta_d;
+          e.delta_theta = refined.motion.delta_theta;
+        }
+        s.integrator.step(PlanarMotion{e.delta_d, e.delta_theta});
       }
     }
 

@@ -5,7 +5,7 @@
 #include <utility>
 #include <vector>
 
-#include "fusion/data/icp_2d.hpp"
+#include "fusion/odometer/icp_2d.hpp"
 #include "fusion/odometer/planar_motion.hpp"
 #include "fusion/odometer/laser_scan.hpp"
 #include "motion_source.hpp"

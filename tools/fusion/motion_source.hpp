@@ -22,7 +22,7 @@
 namespace fusion::cli {
 
 struct RunOptions {
-  std::string weights, sequence, out, precision = "f32", conv = "auto", decode = "flat-prior", poses, laser_fallback, camera_fallback;
+  std::string weights, sequence, out, precision = "f32", conv = "auto", decode = "flat-prior", refine = "icp", poses, laser_fallback, camera_fallback;
   int threads = 2;
   int layer = -1;
   bool pin_threads = false;
@@ -34,6 +34,9 @@ struct PairResult {
   double d = 0, theta = 0;  // the integrated motion (--decode)
   double d_hard = 0, d_soft = 0, d_flat_prior = 0, theta_hard = 0, theta_soft = 0;
   double spread_t = 0, spread_r = 0, confidence = 1;
+  // A network source: its motion before refinement, ICP's started from it, and which one d / theta is.
+  bool network = false, refined = false;
+  double d_network = 0, theta_network = 0, d_icp = 0, theta_icp = 0;
   std::string status = "icp", faults = "none";
   double push_ms = 0;  // pre-processing + inference (network) or matching (ICP)
   Pose pose;           // the integrated pose of frame i

@@ -20,7 +20,7 @@ namespace {
 class NetworkMotionSource final : public MotionSource {
  public:
   explicit NetworkMotionSource(const RunOptions& o) : sequence_(o.sequence), poses_path_(o.poses), precision_(o.precision),
-                                                      decode_(o.decode), threads_(o.threads) {
+                                                      decode_(o.decode), refine_(o.refine), threads_(o.threads) {
     oc_.model_path = o.weights;
     oc_.laser_fallback_path = o.laser_fallback;
     oc_.camera_fallback_path = o.camera_fallback;
@@ -28,6 +28,7 @@ class NetworkMotionSource final : public MotionSource {
                                   o.pin_threads};
     oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
+    oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;
     fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);
@@ -71,6 +72,12 @@ class NetworkMotionSource final : public MotionSource {
     r.theta_hard = e.delta_theta_hard;
     r.d_soft = e.delta_d_soft;
     r.theta_soft = e.delta_theta_soft;
+    r.network = true;
+    r.refined = e.refined;
+    r.d_network = e.delta_d_network;
+    r.theta_network = e.delta_theta_network;
+    r.d_icp = e.delta_d_icp;
+    r.theta_icp = e.delta_theta_icp;
     r.spread_t = e.translation_spread_m;
     r.spread_r = e.rotation_spread_rad;
     r.confidence = e.confidence;
@@ -81,6 +88,7 @@ class NetworkMotionSource final : public MotionSource {
     r.push_ms = e.inference_ms;
     r.pose = e.pose;
     ++status_count_[int(e.status)];
+    if (e.refined) ++refined_count_;
     return r;
   }
   void describe(nlohmann::json& j) const override {
@@ -88,15 +96,19 @@ class NetworkMotionSource final : public MotionSource {
     j["kernel_path"] = isa_;
     j["frames_by_status"] = {{"fusion", status_count_[0]}, {"laser_only", status_count_[1]},
                              {"camera_only", status_count_[2]}, {"held", status_count_[3]}};
+    j["refinement"] = odometer_ && odometer_->refines() ? "icp" : "none";
+    j["frames_refined"] = refined_count_;
     j["unreadable_files"] = {{"scans", unreadable_scans_}, {"images", unreadable_images_}, {"first_error", first_error_}};
   }
   std::string header(const KittiSequence& seq) const override {
     return sequence_ + ": " + std::to_string(seq.size()) + " frames, " + std::string(model_kind_name(config_.kind)) +
-           " model on " + isa_ + " (" + precision_ + ", " + std::to_string(threads_) + " threads), " + decode_ + " decoding";
+           " model on " + isa_ + " (" + precision_ + ", " + std::to_string(threads_) + " threads), " + decode_ + " decoding" +
+           (refine_ == "icp" ? ", ICP refinement" : "");
   }
   std::string footer() const override {
     return "frames by status: fusion " + std::to_string(status_count_[0]) + ", laser_only " + std::to_string(status_count_[1]) +
            ", camera_only " + std::to_string(status_count_[2]) + ", held " + std::to_string(status_count_[3]) +
+           "; refined by ICP " + std::to_string(refined_count_) +
            (unreadable_scans_ + unreadable_images_ > 0 ? " (unreadable files: see summary.json)" : "");
   }
 
@@ -129,7 +141,8 @@ class NetworkMotionSource final : public MotionSource {
     return f;
   }
 
-  std::string sequence_, poses_path_, precision_, decode_;
+  std::string sequence_, poses_path_, precision_, decode_, refine_;
+  std::size_t refined_count_ = 0;
   int threads_;
   OdometerConfig oc_;
   ModelConfig config_;

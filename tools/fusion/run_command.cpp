@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--layer N] [--laser-fallback W] [--camera-fallback W] [--json]
+//            [--refine icp|none] [--layer N] [--laser-fallback W] [--camera-fallback W] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -8,7 +8,8 @@
 // latency. A frame whose file cannot be read goes in without that sensor (the Odometer decides).
 // Writes DIR/poses.txt (KITTI format, N poses, the first the identity), DIR/frames.csv (one row per
 // pair: the integrated motion, every decoding, the ground truth where the sequence has poses, spreads, confidence, status,
-// push ms (pre-processing + inference) and end-to-end ms (+ reading the files)) and DIR/summary.json;
+// push ms (pre-processing + inference + ICP refinement) and end-to-end ms (+ reading the files), and for
+// a network the motion before refinement, ICP's and whether it was refined) and DIR/summary.json;
 // prints the latency statistics and, when the sequence has ground truth, the KITTI metrics of the run.
 #include <algorithm>
 #include <chrono>
@@ -54,9 +55,15 @@ void write_row(std::ofstream& csv, const KittiSequence& seq, std::size_t i, cons
     std::snprintf(line, sizeof line, "%.6f,%.8f", g.delta_d, g.delta_theta);
     gt = line;
   }
-  std::snprintf(line, sizeof line, "%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,%s,%.6f,%.8f,%.5f,%s,%s,%.3f,%.3f\n", i, r.d,
+  std::string network = ",,,,";
+  if (r.network) {
+    std::snprintf(line, sizeof line, "%.6f,%.8f,%.6f,%.8f,%d", r.d_network, r.theta_network, r.d_icp, r.theta_icp,
+                  int(r.refined));
+    network = line;
+  }
+  std::snprintf(line, sizeof line, "%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,%s,%.6f,%.8f,%.5f,%s,%s,%.3f,%.3f,%s\n", i, r.d,
                 r.theta, r.d_hard, r.d_soft, r.d_flat_prior, r.theta_hard, r.theta_soft, gt.c_str(), r.spread_t, r.spread_r, r.confidence, r.status.c_str(),
-                r.faults.c_str(), r.push_ms, frame_ms);
+                r.faults.c_str(), r.push_ms, frame_ms, network.c_str());
   csv << line;
 }
 
@@ -126,7 +133,8 @@ void run_sequence(const RunOptions& o) {
   if (!csv) throw std::runtime_error(o.out + "/frames.csv: cannot write (does the folder exist?)");
   csv << "frame,delta_d,delta_theta,delta_d_hard,delta_d_soft,delta_d_flat_prior,delta_theta_hard,delta_theta_soft,"
          "delta_d_gt,delta_theta_gt,"
-         "translation_spread_m,rotation_spread_rad,confidence,status,faults,push_ms,frame_ms\n";
+         "translation_spread_m,rotation_spread_rad,confidence,status,faults,push_ms,frame_ms,"
+         "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined\n";
   source->start(seq);
   std::vector<Pose> poses{Pose{}};
   std::vector<double> push_ms, frame_ms;
@@ -167,6 +175,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "ordinal decoding integrated into the poses: flat-prior (Δd with the file's training label prior "
                   "divided out, soft without one; Δθ soft), soft or hard")
       ->check(CLI::IsMember({"flat-prior", "soft", "hard"}))->capture_default_str();
+  cmd->add_option("--refine", opts->refine,
+                  "icp: refine each laser frame's motion by ICP started from the network's, where they agree "
+                  "(OdometerConfig::refinement); none: the network's motion as decoded")
+      ->check(CLI::IsMember({"icp", "none"}))->capture_default_str();
   cmd->add_option("--layer", opts->layer, "laser ring to use (-1: median elevation closest to 0)")->capture_default_str();
   cmd->add_option("--laser-fallback", opts->laser_fallback, "laser-only model used when the camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback, "camera-only model used when the laser is unusable");

@@ -1,0 +1,76 @@
+// 2D scan matching by point-to-line ICP (Censi's PLICP without the closed form) on the same laser
+// layer the network sees. Two users: the classical baseline (`fusion run icp`, each pair started
+// from the previous motion) and the Odometer's refinement (scan_refinement.hpp, each pair started
+// from the network's motion).
+//
+//   scans [3601] mean ranges (0 = empty) -> 2D points in the velodyne frame (x forward, y left),
+//   p = r (cos a, sin a), a = bin * 0.1°
+//   find (R(phi), t) with prev ≈ R · curr + t: for each current point, the nearest previous point
+//   and its neighbour along the scan give a line; Gauss-Newton on sum (n · (R p + t - q))^2 with
+//   outliers beyond max_correspondence_m dropped; iterate from the guess.
+//   (R, t) is the current velodyne pose in the previous one, so delta_d = |t| and
+//   delta_theta = -phi (the spec's delta_theta turns right, velodyne yaw turns left).
+// The lever arm between the velodyne and camera 0 is ignored (a few mm per frame when turning).
+//
+// Allocation-free after construction (the Odometer calls it inside push): the points of both scans
+// and the neighbour grid (an open-addressing table of cells of max_correspondence_m) live in
+// buffers sized for `capacity` bins. A longer scan is refused with std::invalid_argument.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "fusion/odometer/laser_scan.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+
+namespace fusion {
+
+struct IcpOptions {
+  int max_iterations = 30;
+  double max_correspondence_m = 1.0;  // pairs farther apart are outliers
+  double min_range_m = 1.0;           // ranges below (the car itself) are ignored
+  double max_range_m = 80.0;
+  double convergence = 1e-6;          // stop when the update is this small (m, rad)
+};
+
+struct IcpResult {
+  double tx = 0.0, ty = 0.0, phi = 0.0;  // velodyne frame: current pose in the previous one
+  PlanarMotion motion;                    // the spec's (delta_d, delta_theta)
+  int iterations = 0;
+  std::size_t correspondences = 0;  // at the last iteration
+  double rms_m = 0.0;               // point-to-line residual at the last iteration
+  bool ok = false;                  // enough correspondences (>= 10) to trust the estimate
+};
+
+class Icp2d {
+ public:
+  explicit Icp2d(const IcpOptions& options = {}, std::size_t capacity = kLaserBins);
+  // Matches scan `curr` against `prev` (each at most `capacity` ranges), starting from `guess`.
+  IcpResult match(std::span<const float> prev, std::span<const float> curr, const IcpResult& guess = {});
+  std::size_t memory_bytes() const;  // its buffers
+
+ private:
+  struct Points {
+    std::vector<double> x, y;
+    std::vector<std::uint32_t> bin;  // azimuth bin of each point, increasing
+    std::size_t size = 0;
+  };
+  void to_points(std::span<const float> ranges, Points& out) const;
+  void build_grid();                                      // cells of prev_
+  std::uint32_t cell_head(std::int64_t key) const;        // first point of a cell, or kNone
+
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  IcpOptions options_;
+  std::size_t capacity_;
+  Points prev_, curr_;
+  // The grid: slot -> (key, first and last point of the cell); next_[point] chains a cell's points
+  // in scan order. A slot is live when its generation is the current one.
+  std::vector<std::int64_t> slot_key_;
+  std::vector<std::uint32_t> slot_head_, slot_tail_, slot_generation_, next_;
+  std::uint32_t generation_ = 0;
+  std::size_t slot_mask_ = 0;
+};
+
+}  // namespace fusion

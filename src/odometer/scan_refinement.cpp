@@ -1,0 +1,34 @@
+// The network's motion refined by ICP where the two agree (see scan_refinement.hpp).
+#include "fusion/odometer/scan_refinement.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace fusion {
+
+IcpResult refinement_guess(const PlanarMotion& network) {
+  IcpResult g;
+  g.phi = -network.delta_theta;
+  g.tx = network.delta_d * std::cos(0.5 * g.phi);
+  g.ty = network.delta_d * std::sin(0.5 * g.phi);
+  g.motion = network;
+  return g;
+}
+
+RefinedMotion refine_motion(const PlanarMotion& network, double spread_t_m, double spread_r_rad, const IcpResult& icp,
+                            const ScanRefinementOptions& options) {
+  RefinedMotion r;
+  r.motion = network;
+  r.distance2 = std::numeric_limits<double>::infinity();
+  if (!icp.ok || !std::isfinite(icp.motion.delta_d) || !std::isfinite(icp.motion.delta_theta)) return r;
+  const double zd = (icp.motion.delta_d - network.delta_d) / std::hypot(spread_t_m, options.translation_floor_m);
+  const double zr = (icp.motion.delta_theta - network.delta_theta) / std::hypot(spread_r_rad, options.rotation_floor_rad);
+  r.distance2 = zd * zd + zr * zr;
+  if (r.distance2 < options.gate) {  // false for NaN
+    r.motion = icp.motion;
+    r.refined = true;
+  }
+  return r;
+}
+
+}  // namespace fusion

@@ -1,0 +1,49 @@
+// A 2D test world for the scan matcher: a walled yard with four boxes, and the 3601-bin layer
+// (spec §3) ray-cast from a pose in it. Shared by test_icp_2d.cpp and test_scan_refinement.cpp.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "fusion/odometer/laser_scan.hpp"
+
+namespace fusion::test_support {
+
+struct Segment {
+  double x0, y0, x1, y1;
+};
+
+inline std::vector<Segment> yard() {
+  std::vector<Segment> w = {{-15, -10, 25, -10}, {25, -10, 25, 12}, {25, 12, -15, 12}, {-15, 12, -15, -10}};
+  for (auto [cx, cy, h] : std::vector<std::array<double, 3>>{{5, 4, 0.8}, {12, -5, 1.2}, {-6, -4, 0.6}, {18, 6, 1.0}}) {
+    w.push_back({cx - h, cy - h, cx + h, cy - h});
+    w.push_back({cx + h, cy - h, cx + h, cy + h});
+    w.push_back({cx + h, cy + h, cx - h, cy + h});
+    w.push_back({cx - h, cy + h, cx - h, cy - h});
+  }
+  return w;
+}
+
+// Ranges [3601] seen from (x, y, heading phi), bins of 0.1° as the pre-processing makes them.
+inline std::vector<float> cast(const std::vector<Segment>& world, double x, double y, double phi) {
+  std::vector<float> r(kLaserBins, 0.0f);
+  for (std::size_t b = 0; b < kLaserBins; ++b) {
+    const double a = phi + double(b) * 0.1 * M_PI / 180.0;
+    const double dx = std::cos(a), dy = std::sin(a);
+    double best = 1e9;
+    for (const Segment& s : world) {
+      const double ex = s.x1 - s.x0, ey = s.y1 - s.y0;
+      const double den = dx * ey - dy * ex;
+      if (std::fabs(den) < 1e-12) continue;
+      const double t = ((s.x0 - x) * ey - (s.y0 - y) * ex) / den;
+      const double u = ((s.x0 - x) * dy - (s.y0 - y) * dx) / den;
+      if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    if (best < 80) r[b] = float(best);
+  }
+  return r;
+}
+
+}  // namespace fusion::test_support
