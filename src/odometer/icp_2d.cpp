@@ -42,6 +42,14 @@ bool solve_symmetric3(const double (&h)[9], const double (&b)[3], double (&x)[3]
 }  // namespace
 
 Icp2d::Icp2d(const IcpOptions& options, std::size_t capacity) : options_(options), capacity_(capacity) {
+  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  cos_.resize(capacity);
+  sin_.resize(capacity);
+  for (std::size_t b = 0; b < capacity; ++b) {
+    const double a = double(b) * kLaserBinWidthDeg * kDegToRad;
+    cos_[b] = std::cos(a);
+    sin_[b] = std::sin(a);
+  }
   for (Points* p : {&prev_, &curr_}) {
     p->x.resize(capacity);
     p->y.resize(capacity);
@@ -58,19 +66,17 @@ Icp2d::Icp2d(const IcpOptions& options, std::size_t capacity) : options_(options
 }
 
 std::size_t Icp2d::memory_bytes() const {
-  return 2 * capacity_ * (2 * sizeof(double) + sizeof(std::uint32_t)) + next_.size() * sizeof(std::uint32_t) +
+  return 2 * capacity_ * (2 * sizeof(double) + sizeof(std::uint32_t)) + 2 * capacity_ * sizeof(double) + next_.size() * sizeof(std::uint32_t) +
          slot_key_.size() * (sizeof(std::int64_t) + 3 * sizeof(std::uint32_t));
 }
 
 void Icp2d::to_points(std::span<const float> ranges, Points& out) const {
-  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
   out.size = 0;
   for (std::size_t b = 0; b < ranges.size(); ++b) {
     const double r = ranges[b];
     if (!(r >= options_.min_range_m && r <= options_.max_range_m)) continue;
-    const double a = double(b) * kLaserBinWidthDeg * kDegToRad;
-    out.x[out.size] = r * std::cos(a);
-    out.y[out.size] = r * std::sin(a);
+    out.x[out.size] = r * cos_[b];
+    out.y[out.size] = r * sin_[b];
     out.bin[out.size] = static_cast<std::uint32_t>(b);
     ++out.size;
   }

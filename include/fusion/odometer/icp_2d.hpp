@@ -64,6 +64,7 @@ class Icp2d {
   static constexpr std::uint32_t kNone = 0xffffffffu;
   IcpOptions options_;
   std::size_t capacity_;
+  std::vector<double> cos_, sin_;  // of each bin's azimuth
   Points prev_, curr_;
   // The grid: slot -> (key, first and last point of the cell); next_[point] chains a cell's points
   // in scan order. A slot is live when its generation is the current one.
