@@ -37,3 +37,121 @@ TEST_CASE("odometer/icp_2d refuses scans with too few points") {
   Icp2d icp;
   CHECK_FALSE(icp.match(empty, empty).ok);
 }
+
+namespace {
+
+// Ranges with a deterministic, slowly varying ±1 cm ripple (a period of 126 bins: it bends the
+// walls a little but not their local lines), so that the residuals and the covariance are not 0.
+std::vector<float> rippled(std::vector<float> r) {
+  for (std::size_t b = 0; b < r.size(); ++b)
+    if (r[b] > 0.0f) r[b] += 0.01f * float(std::sin(double(b) * 0.05));
+  return r;
+}
+
+// rms² H⁻¹ at pose (tx, ty, phi), written out again: every correspondence found by a search over all
+// previous points (the nearest within max_correspondence_m, the line to the closer of its two scan
+// neighbours within 20 bins), H = Σ J Jᵀ, then the 3x3 inverse by cofactors.
+std::array<double, 9> naive_covariance(const std::vector<float>& prev, const std::vector<float>& curr, double tx,
+                                       double ty, double phi, const IcpOptions& o = {}) {
+  auto points = [&](const std::vector<float>& r, std::vector<std::array<double, 3>>& out) {
+    for (std::size_t b = 0; b < r.size(); ++b)
+      if (r[b] >= o.min_range_m && r[b] <= o.max_range_m) {
+        const double a = double(b) * kLaserBinWidthDeg * M_PI / 180.0;
+        out.push_back({r[b] * std::cos(a), r[b] * std::sin(a), double(b)});
+      }
+  };
+  std::vector<std::array<double, 3>> p, c;
+  points(prev, p);
+  points(curr, c);
+  double h[9] = {}, sq = 0.0;
+  std::size_t pairs = 0;
+  for (const auto& q : c) {
+    const double rx = std::cos(phi) * q[0] - std::sin(phi) * q[1], ry = std::sin(phi) * q[0] + std::cos(phi) * q[1];
+    const double px = rx + tx, py = ry + ty;
+    std::size_t best = p.size();
+    double best_d2 = o.max_correspondence_m * o.max_correspondence_m;
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      const double d2 = (p[j][0] - px) * (p[j][0] - px) + (p[j][1] - py) * (p[j][1] - py);
+      if (d2 < best_d2) best_d2 = d2, best = j;
+    }
+    if (best == p.size()) continue;
+    std::size_t other = p.size();
+    double other_d2 = 4.0 * o.max_correspondence_m * o.max_correspondence_m;
+    for (std::size_t j : {best - 1, best + 1}) {
+      if (j >= p.size() || std::fabs(p[j][2] - p[best][2]) > 20) continue;
+      const double d2 = (p[j][0] - p[best][0]) * (p[j][0] - p[best][0]) + (p[j][1] - p[best][1]) * (p[j][1] - p[best][1]);
+      if (d2 > 1e-12 && d2 < other_d2) other_d2 = d2, other = j;
+    }
+    if (other == p.size()) continue;
+    const double len = std::sqrt(other_d2);
+    const double nx = -(p[other][1] - p[best][1]) / len, ny = (p[other][0] - p[best][0]) / len;
+    const double e = nx * (px - p[best][0]) + ny * (py - p[best][1]);
+    const double j3[3] = {nx, ny, -nx * ry + ny * rx};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) h[3 * a + b] += j3[a] * j3[b];
+    sq += e * e;
+    ++pairs;
+  }
+  const double r2 = sq / double(pairs);
+  const double det = h[0] * (h[4] * h[8] - h[5] * h[7]) - h[1] * (h[3] * h[8] - h[5] * h[6]) + h[2] * (h[3] * h[7] - h[4] * h[6]);
+  return {r2 * (h[4] * h[8] - h[5] * h[7]) / det, r2 * (h[2] * h[7] - h[1] * h[8]) / det, r2 * (h[1] * h[5] - h[2] * h[4]) / det,
+          r2 * (h[5] * h[6] - h[3] * h[8]) / det, r2 * (h[0] * h[8] - h[2] * h[6]) / det, r2 * (h[2] * h[3] - h[0] * h[5]) / det,
+          r2 * (h[3] * h[7] - h[4] * h[6]) / det, r2 * (h[1] * h[6] - h[0] * h[7]) / det, r2 * (h[0] * h[4] - h[1] * h[3]) / det};
+}
+
+// A straight corridor 8 m wide and 300 m long with a 0.4 m stub across it every 25 m on one side:
+// the walls fix the lateral position and the heading, only the stubs the position along it.
+std::vector<test_support::Segment> corridor() {
+  std::vector<test_support::Segment> w = {{-150, -4, 150, -4}, {-150, 4, 150, 4}};
+  for (double x = -150; x <= 150; x += 25) w.push_back({x, 3.6, x, 4.0});
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("odometer/icp_2d covariance against rms² H⁻¹ of its correspondences, written out again") {
+  const auto world = yard();
+  const auto prev = rippled(cast(world, 0, 0, 0));
+  const auto curr = rippled(cast(world, 0.9, 0.04, 0.015));
+  Icp2d icp;
+  const IcpResult r = icp.match(prev, curr);
+  REQUIRE(r.ok);
+  REQUIRE(r.rms_m > 1e-3);
+  const auto naive = naive_covariance(prev, curr, r.tx, r.ty, r.phi);
+  for (int k = 0; k < 9; ++k) {
+    INFO("entry ", k, ": ", r.covariance[k], " against ", naive[k]);
+    CHECK(r.covariance[k] == doctest::Approx(naive[k]).epsilon(0.02).scale(1e-3 * std::sqrt(naive[0] * naive[4])));
+  }
+  CHECK(r.covariance[1] == doctest::Approx(r.covariance[3]).epsilon(1e-9));  // H⁻¹ of a symmetric H, column by column
+  CHECK(r.variance_theta() == r.covariance[8]);
+  const double u = r.tx / std::hypot(r.tx, r.ty), v = r.ty / std::hypot(r.tx, r.ty);
+  CHECK(r.variance_d() == doctest::Approx(u * u * naive[0] + 2 * u * v * naive[1] + v * v * naive[4]).epsilon(0.02));
+}
+
+TEST_CASE("odometer/icp_2d covariance is large along a corridor and small across it") {
+  const auto world = corridor();
+  const auto prev = rippled(cast(world, 0, 0, 0));
+  const auto curr = rippled(cast(world, 2.4, 0.0, 0.0));
+  Icp2d icp;
+  IcpResult guess;
+  guess.tx = 2.3;  // the network's motion, 10 cm short
+  const IcpResult r = icp.match(prev, curr, guess);
+  REQUIRE(r.ok);
+  INFO("variances along ", r.covariance[0], ", across ", r.covariance[4], ", heading ", r.covariance[8]);
+  CHECK(r.covariance[0] > 20.0 * r.covariance[4]);
+  CHECK(r.variance_d() == doctest::Approx(r.covariance[0]).epsilon(0.01));  // delta_d runs along the corridor
+  // In the yard, where every direction is seen, the translation variances are of one size.
+  const IcpResult y = icp.match(rippled(cast(yard(), 0, 0, 0)), rippled(cast(yard(), 2.4, 0, 0)));
+  REQUIRE(y.ok);
+  CHECK(y.covariance[0] < 5.0 * y.covariance[4]);
+  CHECK(y.covariance[0] < r.covariance[0] / 5.0);
+}
+
+TEST_CASE("odometer/icp_2d variance of delta_d without a translation is the larger eigenvalue") {
+  IcpResult r;
+  r.covariance[0] = 4e-4, r.covariance[1] = r.covariance[3] = 1e-4, r.covariance[4] = 1e-4;
+  const double mean = 2.5e-4, half = std::sqrt(1.5e-4 * 1.5e-4 + 1e-4 * 1e-4);
+  CHECK(r.variance_d() == doctest::Approx(mean + half));
+  r.tx = 0.0, r.ty = 2.0;  // along y: the y variance
+  CHECK(r.variance_d() == doctest::Approx(1e-4));
+}

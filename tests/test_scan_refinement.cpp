@@ -99,3 +99,78 @@ TEST_CASE("odometer/scan refinement end to end on a ray-cast pair") {
     CHECK(refine_motion(net, 0.3, 0.0005, m).refined);
   }
 }
+
+namespace {
+
+IcpResult icp_with_variances(double d, double theta, double var_d, double var_theta) {
+  IcpResult r = icp_at(d, theta);
+  r.tx = d;  // along x: variance_d() is covariance[0]
+  r.covariance[0] = var_d;
+  r.covariance[4] = 1e-6;
+  r.covariance[8] = var_theta;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("odometer/scan refinement weighted combination against its formula") {
+  ScanRefinementOptions o;
+  o.combination = RefinementCombination::weighted;
+  o.icp_sigma_scale = 6.0;
+  const PlanarMotion net{2.30, 0.004};
+  int accepted = 0, rejected = 0;
+  for (double dd : {-0.4, -0.1, 0.0, 0.03, 0.15})
+    for (double dt : {-0.006, 0.0, 0.001, 0.02})
+      for (double st : {0.0, 0.1})
+        for (double sr : {0.0, 0.002})
+          for (double sd_icp : {0.0, 0.002, 0.05})
+            for (double sr_icp : {0.0, 1e-4, 2e-3}) {
+              const IcpResult m = icp_with_variances(net.delta_d + dd, net.delta_theta + dt, sd_icp * sd_icp, sr_icp * sr_icp);
+              const RefinedMotion r = refine_motion(net, st, sr, m, o);
+              const double vn_d = st * st + o.translation_floor_m * o.translation_floor_m;
+              const double vn_r = sr * sr + o.rotation_floor_rad * o.rotation_floor_rad;
+              const double vi_d = 36.0 * sd_icp * sd_icp, vi_r = 36.0 * sr_icp * sr_icp;
+              const bool expect = dd * dd / (vn_d + vi_d) + dt * dt / (vn_r + vi_r) < o.gate;
+              INFO("dd ", dd, " dt ", dt, " spreads ", st, " ", sr, " ICP sigmas ", sd_icp, " ", sr_icp);
+              REQUIRE(r.refined == expect);
+              if (expect) {
+                CHECK(r.motion.delta_d == doctest::Approx((net.delta_d / vn_d + m.motion.delta_d / (vi_d > 0 ? vi_d : 1e-300)) /
+                                                          (1 / vn_d + 1 / (vi_d > 0 ? vi_d : 1e-300))));
+                CHECK(r.motion.delta_theta == doctest::Approx((net.delta_theta / vn_r + m.motion.delta_theta / (vi_r > 0 ? vi_r : 1e-300)) /
+                                                              (1 / vn_r + 1 / (vi_r > 0 ? vi_r : 1e-300))));
+                ++accepted;
+              } else {
+                CHECK(r.motion.delta_d == net.delta_d);
+                CHECK(r.motion.delta_theta == net.delta_theta);
+                ++rejected;
+              }
+            }
+  CHECK(accepted > 50);
+  CHECK(rejected > 50);
+}
+
+TEST_CASE("odometer/scan refinement weighted: a corridor keeps the network's distance, and bad variances are refused") {
+  ScanRefinementOptions o;
+  o.combination = RefinementCombination::weighted;
+  const PlanarMotion net{2.4, 0.001};
+  // ICP 1 m off along an axis it cannot see (σ 10 m): accepted, the distance stays the network's
+  // to 1 %, the heading (σ 0.0001 rad) is ICP's.
+  const RefinedMotion corridor = refine_motion(net, 0.1, 0.001, icp_with_variances(1.4, 0.0015, 100.0, 1e-8), o);
+  REQUIRE(corridor.refined);
+  CHECK(std::fabs(corridor.motion.delta_d - 2.4) < 0.01 * 1.0);
+  CHECK(corridor.motion.delta_theta == doctest::Approx(0.0015).epsilon(0.02));
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const RefinedMotion blind = refine_motion(net, 0.1, 0.001, icp_with_variances(1.4, 0.0015, inf, 1e-8), o);
+  REQUIRE(blind.refined);
+  CHECK(blind.motion.delta_d == net.delta_d);
+  CHECK_FALSE(refine_motion(net, 0.1, 0.001, icp_with_variances(2.4, 0.001, nan, 1e-8), o).refined);
+  CHECK_FALSE(refine_motion(net, 0.1, 0.001, icp_with_variances(2.4, 0.001, -1.0, 1e-8), o).refined);
+  CHECK_FALSE(refine_motion(net, 0.1, 0.001, icp_at(2.4, 0.001, false), o).refined);
+  // With ICP's variance 0 the weighted mean is ICP's motion: the replace combination's answer.
+  const IcpResult exact = icp_with_variances(2.35, 0.0012, 0.0, 0.0);
+  const RefinedMotion w = refine_motion(net, 0.05, 0.001, exact, o);
+  const RefinedMotion r = refine_motion(net, 0.05, 0.001, exact);
+  CHECK(w.refined == r.refined);
+  CHECK(w.motion.delta_d == doctest::Approx(r.motion.delta_d).epsilon(1e-14));
+  CHECK(w.motion.delta_theta == doctest::Approx(r.motion.delta_theta).epsilon(1e-14));
+}

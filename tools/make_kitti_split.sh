@@ -38,7 +38,8 @@
 #              of FUSION_DRIVE_FRAMES each; laser only, 1 ring. What train_shipped.sh's stage 5 adds;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive
-#              (val-drive) and a highway window of another (val-highway: 01's speeds);
+#              (val-drive), a highway window of another (val-highway: 01's speeds) and 04 driven 1.65
+#              times faster in two worlds (val-04-fast-wW: 01's speeds on a real road's grades);
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
 #              trajectories 00 and 05 in one more world each (seeds 9000 + NN), laser only, 1 ring.
 #              A model's figures there against its figures on its own training worlds (laser-NN-w0)
@@ -55,7 +56,7 @@
 #   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D,
 #          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D,
 #          turns-laser-D, turns-camera-D, worlds-laser-NN-wW, worlds-drive-D, worlds-turns-D,
-#          val-NN, val-drive, gap-NN,
+#          val-NN, val-drive, val-highway, val-04-fast-wW, gap-NN,
 #          test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -211,7 +212,17 @@ for part in $parts; do
                 mv "$seg.tmp" "$seg"
                 rm -rf "$root/sim/val-highway-poses"
             fi
-            one "val-highway" 71 5201 "$seg" network 1 ;;
+            one "val-highway" 71 5201 "$seg" network 1
+            # val-04-fast-wW: KITTI 04 driven 1.65 times faster (tools/speed_up_trajectory.py, 2.40
+            # m/frame on average, at most 2.69): 01's speeds on a real road's grades (the procedural
+            # highway is flat, 01 descends 66 m), highway scenes, two worlds (seeds 5304 + 100 w;
+            # added in session 23).
+            seg="$root/poses_in/val-04-fast.txt"
+            if [[ ! -f "$seg" ]]; then
+                /usr/bin/python3 tools/speed_up_trajectory.py "$(trajectory 04)" 1.65 > "$seg.tmp"
+                mv "$seg.tmp" "$seg"
+            fi
+            for w in 0 1; do one "val-04-fast-w$w" 04 "$((5304 + 100 * w))" "$seg" network 1; done ;;
         gap)
             for s in 00 05; do one "gap-$s" "$s" "$((9000 + 10#$s))" "$(trajectory "$s")" none 1; done ;;
         test)

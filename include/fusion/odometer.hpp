@@ -107,6 +107,7 @@ struct Estimate {
   // delta_d / delta_theta are ICP's (scan_refinement.hpp); otherwise they are the network's.
   double delta_d_network = 0.0, delta_theta_network = 0.0;
   double delta_d_icp = 0.0, delta_theta_icp = 0.0;
+  double sigma_d_icp = 0.0, sigma_theta_icp = 0.0;  // ICP's Gauss-Newton σ (unscaled; IcpResult::covariance)
   bool refined = false;
   double translation_spread_m = 0.0;    // ordinal_spread of each head, in its unit
   double rotation_spread_rad = 0.0;

@@ -41,6 +41,14 @@ bool solve_symmetric3(const double (&h)[9], const double (&b)[3], double (&x)[3]
 
 }  // namespace
 
+double IcpResult::variance_d() const {
+  const double len = std::hypot(tx, ty);
+  const double a = covariance[0], b = covariance[1], d = covariance[4];
+  if (len < 1e-3) return 0.5 * (a + d) + std::sqrt(0.25 * (a - d) * (a - d) + b * b);  // larger eigenvalue
+  const double ux = tx / len, uy = ty / len;
+  return ux * ux * a + 2.0 * ux * uy * b + uy * uy * d;
+}
+
 Icp2d::Icp2d(const IcpOptions& options, std::size_t capacity) : options_(options), capacity_(capacity) {
   constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
   cos_.resize(capacity);
@@ -124,6 +132,7 @@ IcpResult Icp2d::match(std::span<const float> prev, std::span<const float> curr,
   const double cell = options_.max_correspondence_m;
 
   double tx = guess.tx, ty = guess.ty, phi = guess.phi;
+  double h_used[9] = {}, rms_used = 0.0;  // of the last step taken, for the covariance
   for (int it = 0; it < options_.max_iterations; ++it) {
     const double c = std::cos(phi), s = std::sin(phi);
     double h[9] = {}, g[3] = {};
@@ -178,6 +187,8 @@ IcpResult Icp2d::match(std::span<const float> prev, std::span<const float> curr,
     if (pairs < 10) break;
     double step[3];
     if (!solve_symmetric3(h, {-g[0], -g[1], -g[2]}, step)) break;
+    std::copy(std::begin(h), std::end(h), std::begin(h_used));
+    rms_used = res.rms_m;
     tx += step[0];
     ty += step[1];
     phi += step[2];
@@ -188,6 +199,15 @@ IcpResult Icp2d::match(std::span<const float> prev, std::span<const float> curr,
   res.ty = ty;
   res.phi = phi;
   res.motion = PlanarMotion{std::hypot(tx, ty), -phi};
+  for (double& v : res.covariance) v = 0.0;
+  if (res.ok) {  // rms² H⁻¹ of the last step taken, column by column (that H was positive definite)
+    const double r2 = rms_used * rms_used;
+    for (int col = 0; col < 3; ++col) {
+      double x[3] = {};
+      solve_symmetric3(h_used, {col == 0 ? 1.0 : 0.0, col == 1 ? 1.0 : 0.0, col == 2 ? 1.0 : 0.0}, x);
+      for (int row = 0; row < 3; ++row) res.covariance[3 * row + col] = r2 * x[row];
+    }
+  }
   return res;
 }
 

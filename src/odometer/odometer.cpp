@@ -381,6 +381,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
               refine_motion(network, e.translation_spread_m, e.rotation_spread_rad, m, s.config.scan_refinement);
           e.delta_d_icp = m.motion.delta_d;
           e.delta_theta_icp = m.motion.delta_theta;
+          e.sigma_d_icp = std::sqrt(m.variance_d());
+          e.sigma_theta_icp = std::sqrt(m.variance_theta());
           e.refined = refined.refined;
           e.delta_d = refined.motion.delta_d;
           e.delta_theta = refined.motion.delta_theta;

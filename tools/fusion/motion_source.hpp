@@ -23,6 +23,8 @@ namespace fusion::cli {
 
 struct RunOptions {
   std::string weights, sequence, out, precision = "f32", conv = "auto", decode = "flat-prior", refine = "icp", poses, laser_fallback, camera_fallback;
+  std::string refine_combination = "replace";  // ScanRefinementOptions::combination
+  double icp_sigma_scale = 1.0;                 // ScanRefinementOptions::icp_sigma_scale
   int threads = 2;
   int layer = -1;
   bool pin_threads = false;
@@ -36,7 +38,7 @@ struct PairResult {
   double spread_t = 0, spread_r = 0, confidence = 1;
   // A network source: its motion before refinement, ICP's started from it, and which one d / theta is.
   bool network = false, refined = false;
-  double d_network = 0, theta_network = 0, d_icp = 0, theta_icp = 0;
+  double d_network = 0, theta_network = 0, d_icp = 0, theta_icp = 0, sigma_d_icp = 0, sigma_theta_icp = 0;
   std::string status = "icp", faults = "none";
   double push_ms = 0;  // pre-processing + inference (network) or matching (ICP)
   Pose pose;           // the integrated pose of frame i

@@ -29,6 +29,10 @@ class NetworkMotionSource final : public MotionSource {
     oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
     oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;
+    oc_.scan_refinement.combination = o.refine_combination == "weighted"           ? RefinementCombination::weighted
+                                      : o.refine_combination == "weighted-heading" ? RefinementCombination::weighted_heading
+                                                                                   : RefinementCombination::replace;
+    oc_.scan_refinement.icp_sigma_scale = o.icp_sigma_scale;
     fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);
@@ -78,6 +82,8 @@ class NetworkMotionSource final : public MotionSource {
     r.theta_network = e.delta_theta_network;
     r.d_icp = e.delta_d_icp;
     r.theta_icp = e.delta_theta_icp;
+    r.sigma_d_icp = e.sigma_d_icp;
+    r.sigma_theta_icp = e.sigma_theta_icp;
     r.spread_t = e.translation_spread_m;
     r.spread_r = e.rotation_spread_rad;
     r.confidence = e.confidence;

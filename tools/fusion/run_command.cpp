@@ -55,10 +55,10 @@ void write_row(std::ofstream& csv, const KittiSequence& seq, std::size_t i, cons
     std::snprintf(line, sizeof line, "%.6f,%.8f", g.delta_d, g.delta_theta);
     gt = line;
   }
-  std::string network = ",,,,";
+  std::string network = ",,,,,,";
   if (r.network) {
-    std::snprintf(line, sizeof line, "%.6f,%.8f,%.6f,%.8f,%d", r.d_network, r.theta_network, r.d_icp, r.theta_icp,
-                  int(r.refined));
+    std::snprintf(line, sizeof line, "%.6f,%.8f,%.6f,%.8f,%d,%.3e,%.3e", r.d_network, r.theta_network, r.d_icp, r.theta_icp,
+                  int(r.refined), r.sigma_d_icp, r.sigma_theta_icp);
     network = line;
   }
   std::snprintf(line, sizeof line, "%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,%s,%.6f,%.8f,%.5f,%s,%s,%.3f,%.3f,%s\n", i, r.d,
@@ -134,7 +134,7 @@ void run_sequence(const RunOptions& o) {
   csv << "frame,delta_d,delta_theta,delta_d_hard,delta_d_soft,delta_d_flat_prior,delta_theta_hard,delta_theta_soft,"
          "delta_d_gt,delta_theta_gt,"
          "translation_spread_m,rotation_spread_rad,confidence,status,faults,push_ms,frame_ms,"
-         "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined\n";
+         "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined,sigma_d_icp,sigma_theta_icp\n";
   source->start(seq);
   std::vector<Pose> poses{Pose{}};
   std::vector<double> push_ms, frame_ms;
@@ -179,6 +179,14 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "icp: refine each laser frame's motion by ICP started from the network's, where they agree "
                   "(OdometerConfig::refinement); none: the network's motion as decoded")
       ->check(CLI::IsMember({"icp", "none"}))->capture_default_str();
+  cmd->add_option("--refine-combination", opts->refine_combination,
+                  "replace: ICP's motion replaces the network's where they agree; weighted: the inverse-variance "
+                  "mean of the two, ICP's variance from its Gauss-Newton covariance; weighted-heading: replace's "
+                  "distance, weighted's heading (ScanRefinementOptions)")
+      ->check(CLI::IsMember({"replace", "weighted", "weighted-heading"}))->capture_default_str();
+  cmd->add_option("--icp-sigma-scale", opts->icp_sigma_scale,
+                  "weighted: ICP's σ is this times its Gauss-Newton σ (ScanRefinementOptions::icp_sigma_scale)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--layer", opts->layer, "laser ring to use (-1: median elevation closest to 0)")->capture_default_str();
   cmd->add_option("--laser-fallback", opts->laser_fallback, "laser-only model used when the camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback, "camera-only model used when the laser is unusable");
