@@ -11,7 +11,9 @@
 #   A NAME ending in _pinned runs that fusion_bench with FUSION_BENCH_PIN_THREADS=1 (threads pinned
 #   to distinct CPUs: NetworkOptions::pin_threads), e.g. engine=B engine_pinned=B.
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
-#   FUSION_CONTENTION_FRAMES (150 frames per measurement)
+#   FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
+#   int8: the engines run frame_tail_bf16 / frame_tail_int8, int8 on a calibrated FUSION_BENCH_WEIGHTS;
+#   ONNX Runtime stays fp32, the runtime a user would pick instead)
 # The neighbour is a shell busy loop, one process (the ECU case: a logger or a planner waking up);
 # it is stopped after each measurement. Benchmarks measure; nothing here passes or fails.
 set -euo pipefail
@@ -21,6 +23,11 @@ engines=("$@")
 rounds=${FUSION_CONTENTION_ROUNDS:-3}
 frames=${FUSION_CONTENTION_FRAMES:-150}
 isa=${FUSION_CONTENTION_ISA:-$(grep -qw avx512f /proc/cpuinfo && echo avx512 || echo avx2)}
+case ${FUSION_CONTENTION_PRECISION:-f32} in
+  f32) tier=frame_tail ;;
+  bf16|int8) tier=frame_tail_$FUSION_CONTENTION_PRECISION ;;
+  *) echo "$0: FUSION_CONTENTION_PRECISION: expected f32, bf16 or int8, found '$FUSION_CONTENTION_PRECISION'" >&2; exit 2 ;;
+esac
 for e in "${engines[@]}"; do
   [ -x "${e#*=}" ] || [[ "${e#*=}" == *.onnx && -f "${e#*=}" ]] ||
     { echo "$0: ${e#*=}: expected a fusion_bench binary or an .onnx model (NAME=PATH), found none" >&2; exit 2; }
@@ -36,7 +43,7 @@ measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
   fi
   local pin=0
   [[ "$1" == *_pinned ]] && pin=1
-  FUSION_BENCH_PIN_THREADS=$pin FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^frame_tail/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
+  FUSION_BENCH_PIN_THREADS=$pin FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^$tier/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
     /usr/bin/python3 -c 'import json,sys; b = json.load(sys.stdin)["benchmarks"][0]; print("%.2f %.2f %.2f" % (b["mean_ms"], b["p50_ms"], b["p99_ms"]))'
 }
 
@@ -58,7 +65,7 @@ for round in $(seq 1 "$rounds"); do
     busy=
   done
 done
-/usr/bin/python3 - "$out" "$isa" <<'PY'
+/usr/bin/python3 - "$out" "$isa" "${FUSION_CONTENTION_PRECISION:-f32}" <<'PY'
 import collections, statistics, sys
 rows = [l.split() for l in open(sys.argv[1]).read().splitlines()[1:]]
 cases = collections.OrderedDict()
@@ -67,7 +74,7 @@ for rnd, cond, threads, name, mean, p50, p99 in rows:
         (float(mean), float(p50), float(p99)))
 names = list(next(iter(cases.values())).keys())
 n_rounds = len(next(iter(next(iter(cases.values())).values())))
-print(f"\nframe/{sys.argv[2]}, paper size fp32, ms per frame (mean / p50 / p99), median of {n_rounds} rounds")
+print(f"\nframe/{sys.argv[2]}, paper size, engines in {sys.argv[3]} (ONNX Runtime fp32), ms per frame (mean / p50 / p99), median of {n_rounds} rounds")
 print(f"{'neighbour':10s} {'threads':>7s} " + " ".join(f"{n:>22s}" for n in names))
 for (cond, threads), per in cases.items():
     cell = lambda v: "%6.2f / %6.2f / %6.2f" % tuple(statistics.median(x[i] for x in v) for i in range(3))  # noqa: E731

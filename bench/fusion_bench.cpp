@@ -21,6 +21,7 @@
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
 //   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
+//   frame_tail_bf16/, frame_tail_int8/  the same in bf16 (AVX512_BF16) and int8 (a calibrated file)
 //   preprocess/..., end_to_end/... pre-processing and PNG-to-estimate frames (preprocessing_bench.cpp)
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
@@ -164,8 +165,8 @@ void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
   set_frame_counters(state, *nets[0]);
 }
 
-void bm_frame_tail(benchmark::State& state, Isa isa, int threads) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, Precision::f32, ConvSelection::automatic,
+void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision precision) {
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, ConvSelection::automatic,
                                               bench_pin_threads()});
   const FrameData frame = random_frame(net.config(), 7);
   for (int i = 0; i < 10; ++i) net.run(frame.input());
@@ -334,9 +335,19 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_profile_int8/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
                                    Precision::int8, ConvSelection::automatic)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-    for (int t : {1, 2})
-      benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail, isa, t)
+    for (int t : {1, 2}) {
+      benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail, isa, t,
+                                   Precision::f32)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+      if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
+        benchmark::RegisterBenchmark(("frame_tail_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail,
+                                     isa, t, Precision::bf16)
+            ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+      if (int8_frames(isa))
+        benchmark::RegisterBenchmark(("frame_tail_int8/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail,
+                                     isa, t, Precision::int8)
+            ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+    }
     if (c.has_camera()) {
       std::size_t h = c.camera_height, w = c.camera_width, cin = c.camera_channels;
       for (std::size_t i = 0; i < kCameraConvCount; ++i) {

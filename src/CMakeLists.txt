@@ -29,6 +29,7 @@ add_library(fusion_kernels
   kernels/winograd_conv.cpp
   kernels/winograd_bf16_conv.cpp
   kernels/linear.cpp
+  kernels/linear_bf16.cpp
   kernels/avg_pool.cpp
   kernels/worker_pool.cpp
 )

@@ -6,7 +6,8 @@
 //     then the whole operator, 3x3 stride 1 and 5x5 stride 2 (polyphase), on sizes that cut tiles at
 //     every edge, channel counts with vector tails, Cout over several NR panels, every m <= MR of its
 //     GEMM, bf16 and fp32 outputs, within its measured accuracy, with thread-count independence and
-//     nothing written outside the output.
+//     nothing written outside the output;
+//   LinearBf16: within fp32 rounding of the reference on the rounded operands (end of the file).
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/linear_bf16.hpp"
 #include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
@@ -245,4 +247,42 @@ TEST_CASE("conv bf16 winograd: refuses shapes and sizes it was not planned for")
   const WinogradBf16Conv conv(*kt, {4, 4, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f, 8, 8);
   Bf16Image in(8, 9, 4, 0), out(8, 9, 4, 0);
   CHECK_THROWS_AS(conv.run(in.view, out.view, 1), std::invalid_argument);
+}
+
+// LinearBf16 (linear_bf16.hpp): fp32 sums of exact bf16 products, so within fp32 rounding of the
+// naive double reference on the rounded operands, for every row-group remainder (out mod 4), every
+// vector tail of in (mod 32), thread-count independent.
+TEST_CASE("linear bf16: matches the naive reference on the rounded operands; results independent of threads") {
+  const Bf16KernelTable* kt = bf16_kernels();
+  if (!kt) {
+    MESSAGE("this CPU has no AVX512_BF16: the bf16 Linear is not run (and the engine refuses bf16)");
+    return;
+  }
+  std::uint32_t seed = 900;
+  for (std::size_t out : {1, 3, 4, 5, 7, 256})
+    for (std::size_t in : {1, 2, 31, 32, 33, 63, 100, 7168}) {
+      const auto w = random_floats(out * in, seed++);
+      const auto x = random_floats(in, seed++);
+      const auto b = random_floats(out, seed++);
+      for (Activation act : {Activation::none, Activation::relu}) {
+        const LinearBf16 lin(*kt, out, in, w.data(), b.data(), act);
+        const auto wr = rounded_to_bf16(w), xr = rounded_to_bf16(x);
+        std::vector<float> y1(out), y2(out);
+        lin.run(x.data(), y1.data(), 1);
+        lin.run(x.data(), y2.data(), 2);
+        std::size_t bad = 0;
+        for (std::size_t r = 0; r < out; ++r) {
+          double sum = b[r], mag = std::fabs(b[r]);
+          for (std::size_t k = 0; k < in; ++k) {
+            sum += double(wr[r * in + k]) * double(xr[k]);
+            mag += std::fabs(double(wr[r * in + k]) * double(xr[k]));
+          }
+          const double ref = act == Activation::relu ? std::max(sum, 0.0) : sum;
+          bad += std::fabs(y1[r] - ref) > 1e-6 * mag + 1e-7;
+        }
+        INFO(kt->linear_name, " out=", out, " in=", in);
+        CHECK(bad == 0);
+        CHECK(std::memcmp(y1.data(), y2.data(), out * 4) == 0);
+      }
+    }
 }

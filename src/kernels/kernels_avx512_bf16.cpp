@@ -149,6 +149,50 @@ void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
                            one_d);
 }
 
+// Linear rows, four at a time: 32 bf16 weights of each row against 32 bf16 inputs per vdpbf16ps,
+// the tail of `in` through a masked load of the input (the weight rows are zero past `in`).
+inline float finish_row(__m512 acc, const Bf16LinearArgs& a, std::size_t r) {
+  return activate_scalar(_mm512_reduce_add_ps(acc) + a.bias[r], a.activation, a.slope);
+}
+
+void bf16_linear_rows(const Bf16LinearArgs& a) {
+  const std::size_t full = a.in / 32 * 32, tail = a.in - full;
+  const __mmask32 tail_mask = static_cast<__mmask32>(tail ? (1u << tail) - 1u : 0u);
+  std::size_t r = a.row_begin;
+  for (; r + 4 <= a.row_end; r += 4) {
+    const std::uint16_t* w = a.weight + r * a.row_stride;
+    __m512 acc0 = _mm512_setzero_ps(), acc1 = _mm512_setzero_ps(), acc2 = _mm512_setzero_ps(), acc3 = _mm512_setzero_ps();
+    for (std::size_t k = 0; k < full; k += 32) {
+      const __m512bh x = (__m512bh)_mm512_loadu_si512(a.input + k);
+      acc0 = _mm512_dpbf16_ps(acc0, x, (__m512bh)_mm512_load_si512(w + k));
+      acc1 = _mm512_dpbf16_ps(acc1, x, (__m512bh)_mm512_load_si512(w + a.row_stride + k));
+      acc2 = _mm512_dpbf16_ps(acc2, x, (__m512bh)_mm512_load_si512(w + 2 * a.row_stride + k));
+      acc3 = _mm512_dpbf16_ps(acc3, x, (__m512bh)_mm512_load_si512(w + 3 * a.row_stride + k));
+    }
+    if (tail) {
+      const __m512bh x = (__m512bh)_mm512_maskz_loadu_epi16(tail_mask, a.input + full);
+      acc0 = _mm512_dpbf16_ps(acc0, x, (__m512bh)_mm512_load_si512(w + full));
+      acc1 = _mm512_dpbf16_ps(acc1, x, (__m512bh)_mm512_load_si512(w + a.row_stride + full));
+      acc2 = _mm512_dpbf16_ps(acc2, x, (__m512bh)_mm512_load_si512(w + 2 * a.row_stride + full));
+      acc3 = _mm512_dpbf16_ps(acc3, x, (__m512bh)_mm512_load_si512(w + 3 * a.row_stride + full));
+    }
+    a.output[r] = finish_row(acc0, a, r);
+    a.output[r + 1] = finish_row(acc1, a, r + 1);
+    a.output[r + 2] = finish_row(acc2, a, r + 2);
+    a.output[r + 3] = finish_row(acc3, a, r + 3);
+  }
+  for (; r < a.row_end; ++r) {
+    const std::uint16_t* w = a.weight + r * a.row_stride;
+    __m512 acc = _mm512_setzero_ps();
+    for (std::size_t k = 0; k < full; k += 32)
+      acc = _mm512_dpbf16_ps(acc, (__m512bh)_mm512_loadu_si512(a.input + k), (__m512bh)_mm512_load_si512(w + k));
+    if (tail)
+      acc = _mm512_dpbf16_ps(acc, (__m512bh)_mm512_maskz_loadu_epi16(tail_mask, a.input + full),
+                             (__m512bh)_mm512_load_si512(w + full));
+    a.output[r] = finish_row(acc, a, r);
+  }
+}
+
 const Bf16KernelTable table = {
     32,
     {
@@ -161,6 +205,8 @@ const Bf16KernelTable table = {
     &bf16_winograd_input,
     "bf16_winograd_f2x2_output_bias_act__avx512bf16",
     &bf16_winograd_output,
+    "bf16_linear_rows_4__avx512bf16",
+    &bf16_linear_rows,
 };
 
 }  // namespace

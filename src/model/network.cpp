@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "fusion/kernels/parallel_blocks.hpp"
 #include "fusion/kernels/winograd_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/ordinal.hpp"
@@ -17,20 +18,24 @@ namespace {
 // through the per-channel lookup table of the element type (float, or bf16 bits).
 // `pixel_stride` elements a pixel: 6, or 8 for the int8 conv1 (channels 6 and 7 keep the zero point).
 template <class Elem>
+// Rows split over the threads (each row's lookups are independent: any split gives the same bytes).
 void normalise_images(const std::uint8_t* prev, const std::uint8_t* curr, std::size_t h, std::size_t w,
-                      const Elem (&lut)[3][256], Elem* out, std::size_t row_stride, std::size_t pixel_stride = 6) {
-  for (std::size_t r = 0; r < h; ++r) {
-    Elem* row = out + r * row_stride;
-    const std::uint8_t* p = prev + r * w * 3;
-    const std::uint8_t* q = curr + r * w * 3;
-    for (std::size_t c = 0; c < w; ++c) {
-      Elem* px = row + c * pixel_stride;
-      for (std::size_t j = 0; j < 3; ++j) {
-        px[j] = lut[j][p[3 * c + j]];
-        px[3 + j] = lut[j][q[3 * c + j]];
+                      const Elem (&lut)[3][256], Elem* out, std::size_t row_stride, int threads,
+                      std::size_t pixel_stride = 6) {
+  parallel_blocks(threads, h, [&](std::size_t r0, std::size_t r1) {
+    for (std::size_t r = r0; r < r1; ++r) {
+      Elem* row = out + r * row_stride;
+      const std::uint8_t* p = prev + r * w * 3;
+      const std::uint8_t* q = curr + r * w * 3;
+      for (std::size_t c = 0; c < w; ++c) {
+        Elem* px = row + c * pixel_stride;
+        for (std::size_t j = 0; j < 3; ++j) {
+          px[j] = lut[j][p[3 * c + j]];
+          px[3 + j] = lut[j][q[3 * c + j]];
+        }
       }
     }
-  }
+  });
 }
 
 // A zeroed buffer for an H x W x C activation with a border of pad_h rows and pad_w columns.
@@ -200,8 +205,12 @@ void Network::build_laser(const WeightFile& weights) {
     laser_stages_.push_back(std::move(st));
   }
   laser_flat_ = input;
-  laser_fc_ = Linear(*kernels_, config_.laser_features, length * channels, weights.values("laser.fc.weight").data(),
-                     weights.values("laser.fc.bias").data(), Activation::relu);
+  if (precision_ == Precision::bf16)
+    laser_fc_bf16_ = LinearBf16(*kernels_->bf16(), config_.laser_features, length * channels,
+                                weights.values("laser.fc.weight").data(), weights.values("laser.fc.bias").data(), Activation::relu);
+  else
+    laser_fc_ = Linear(*kernels_, config_.laser_features, length * channels, weights.values("laser.fc.weight").data(),
+                       weights.values("laser.fc.bias").data(), Activation::relu);
 }
 
 void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
@@ -309,8 +318,12 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
     camera_stages_.push_back(std::move(st));
   }
   camera_flat_ = input;
-  camera_fc_ = Linear(*kernels_, config_.camera_features, h * w * channels, weights.values("camera.fc.weight").data(),
-                      weights.values("camera.fc.bias").data(), Activation::relu);
+  if (bf16)
+    camera_fc_bf16_ = LinearBf16(*kernels_->bf16(), config_.camera_features, h * w * channels,
+                                 weights.values("camera.fc.weight").data(), weights.values("camera.fc.bias").data(), Activation::relu);
+  else
+    camera_fc_ = Linear(*kernels_, config_.camera_features, h * w * channels, weights.values("camera.fc.weight").data(),
+                        weights.values("camera.fc.bias").data(), Activation::relu);
 }
 
 void Network::mark(const char* name, std::chrono::steady_clock::time_point& since) {
@@ -379,17 +392,18 @@ const FrameOutput& Network::run(const FrameInput& in) {
     check_image(in.image_curr, h, w, "image_curr");
     if (precision_ == Precision::int8) {
       const U8ImageView& x = camera_stages_.front().input_u8;
-      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_u8_, x.data, x.row_stride, x.channels);
+      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_u8_, x.data, x.row_stride, threads_, x.channels);
     } else if (precision_ == Precision::bf16) {
       const Bf16ImageView& x = camera_stages_.front().input_bf16;
-      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_bf16_, x.data, x.row_stride);
+      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_bf16_, x.data, x.row_stride, threads_);
     } else {
       const ImageView& x = camera_stages_.front().input;
-      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_, x.data, x.row_stride);
+      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_, x.data, x.row_stride, threads_);
     }
     mark("camera.input", since);
     run_stages(camera_stages_, since);
-    camera_fc_.run(camera_flat_.data, features_.data(), threads_);
+    if (precision_ == Precision::bf16) camera_fc_bf16_.run(camera_flat_.data, features_.data(), threads_);
+    else camera_fc_.run(camera_flat_.data, features_.data(), threads_);
     mark("camera.fc", since);
     feature_offset = config_.camera_features;
   }
@@ -405,7 +419,8 @@ const FrameOutput& Network::run(const FrameInput& in) {
     }
     mark("laser.input", since);
     run_stages(laser_stages_, since);
-    laser_fc_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
+    if (precision_ == Precision::bf16) laser_fc_bf16_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
+    else laser_fc_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
     mark("laser.fc", since);
   }
   run_head(rotation_, config_.rotation, output_.rotation);
@@ -426,8 +441,15 @@ std::vector<LayerInfo> Network::layers() const {
       out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels,
                      algorithm});
     }
-  if (config_.has_camera()) out.push_back({"camera.fc", 2 * camera_fc_.in_features() * camera_fc_.out_features()});
-  if (config_.has_laser()) out.push_back({"laser.fc", 2 * laser_fc_.in_features() * laser_fc_.out_features()});
+  const bool fc_bf16 = precision_ == Precision::bf16;
+  if (config_.has_camera())
+    out.push_back({"camera.fc", fc_bf16 ? 2 * camera_fc_bf16_.in_features() * camera_fc_bf16_.out_features()
+                                        : 2 * camera_fc_.in_features() * camera_fc_.out_features(),
+                   fc_bf16 ? "bf16" : "direct"});
+  if (config_.has_laser())
+    out.push_back({"laser.fc", fc_bf16 ? 2 * laser_fc_bf16_.in_features() * laser_fc_bf16_.out_features()
+                                       : 2 * laser_fc_.in_features() * laser_fc_.out_features(),
+                   fc_bf16 ? "bf16" : "direct"});
   for (const auto& [name, head] : {std::pair{"head_rotation", &rotation_}, std::pair{"head_translation", &translation_}}) {
     out.push_back({std::string(name) + ".fc1", 2 * head->fc1.in_features() * head->fc1.out_features()});
     out.push_back({std::string(name) + ".fc2", 2 * head->fc2.in_features() * head->fc2.out_features()});

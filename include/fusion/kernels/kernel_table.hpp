@@ -156,6 +156,21 @@ struct Bf16WinogradOutputArgs {
 };
 using Bf16WinogradOutputFn = void (*)(const Bf16WinogradOutputArgs&);
 
+// The bf16 Linear rows (linear_bf16.hpp): y[r] = act(Σ_k w[r][k] x[k] + b[r]) for r in [row_begin,
+// row_end), bf16 weights (rows of row_stride elements, zero past `in`) and input, fp32 accumulation.
+struct Bf16LinearArgs {
+  const std::uint16_t* weight;
+  std::size_t row_stride;       // elements, a multiple of 32
+  const std::uint16_t* input;   // [in]
+  std::size_t in;
+  const float* bias;            // [rows]
+  float* output;                // [rows]
+  std::size_t row_begin, row_end;
+  Activation activation;
+  float slope;
+};
+using Bf16LinearFn = void (*)(const Bf16LinearArgs&);
+
 struct Bf16KernelTable {  // the element-type variant of one path's conv kernels
   std::size_t nr;  // 32
   struct Variant {
@@ -168,6 +183,8 @@ struct Bf16KernelTable {  // the element-type variant of one path's conv kernels
   Bf16WinogradInputFn winograd_input;
   const char* winograd_output_name;
   Bf16WinogradOutputFn winograd_output;
+  const char* linear_name;
+  Bf16LinearFn linear;
 };
 
 const Bf16KernelTable& bf16_kernel_table_avx512();  // exported by kernels_avx512_bf16.cpp

@@ -26,6 +26,7 @@
 #include "fusion/kernels/image_view.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 #include "fusion/kernels/linear.hpp"
+#include "fusion/kernels/linear_bf16.hpp"
 #include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "fusion/model/model_config.hpp"
 
@@ -102,7 +103,7 @@ struct FrameOutput {
 struct LayerInfo {
   std::string name;
   std::size_t flops = 0;  // per frame (of the direct convolution, whichever algorithm runs)
-  std::string algorithm = "direct";  // "direct", "winograd_f4x4", "bf16" or "int8"
+  std::string algorithm = "direct";  // "direct", "winograd_f4x4", "winograd_f2x2_bf16", "bf16" or "int8"
 };
 
 class Network {
@@ -173,6 +174,8 @@ class Network {
   std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
   std::vector<ConvStage> laser_stages_, camera_stages_;
   Linear laser_fc_, camera_fc_;
+  // bf16 precision: camera.fc and laser.fc in bf16 instead (the fp32 ones stay empty).
+  LinearBf16 laser_fc_bf16_, camera_fc_bf16_;
   ImageView laser_flat_, camera_flat_;
   AlignedFloats features_;  // [camera_features | laser_features]
   Head rotation_, translation_;
