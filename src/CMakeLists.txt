@@ -66,6 +66,7 @@ add_library(fusion_odometer
   odometer/pose.cpp
   odometer/planar_motion.cpp
   odometer/icp_2d.cpp
+  odometer/obstacle_scan.cpp
   odometer/scan_refinement.cpp
   odometer/odometer.cpp
 )

@@ -13,6 +13,7 @@ target_sources(fusion_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_kitti_metrics.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_icp_2d.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_scan_refinement.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_obstacle_scan.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer.cpp
 )
 target_link_libraries(fusion_tests PRIVATE fusion_data fusion_opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -40,6 +40,8 @@
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive
 #              (val-drive), a highway window of another (val-highway: 01's speeds) and 04 driven 1.65
 #              times faster in two worlds (val-04-fast-wW: 01's speeds on a real road's grades);
+#   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for the
+#              refinement's obstacle scan, which reads every ring;
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
 #              trajectories 00 and 05 in one more world each (seeds 9000 + NN), laser only, 1 ring.
 #              A model's figures there against its figures on its own training worlds (laser-NN-w0)
@@ -48,7 +50,7 @@
 #   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN) that no
 #              training or tuning touches: full-size images, 16 rings, as a user's recording.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
-#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds val gap test"; "test" alone reproduces the
+#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds val val16 gap test"; "test" alone reproduces the
 #                       README's table with the shipped weights)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
@@ -56,7 +58,7 @@
 #   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D,
 #          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D,
 #          turns-laser-D, turns-camera-D, worlds-laser-NN-wW, worlds-drive-D, worlds-turns-D,
-#          val-NN, val-drive, val-highway, val-04-fast-wW, gap-NN,
+#          val-NN, val-drive, val-highway, val-04-fast-wW, val16-*, gap-NN,
 #          test-NN-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -67,7 +69,7 @@ trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before 
 root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
-parts=${FUSION_DATA_PARTS:-laser camera mirrored turns worlds val gap test}
+parts=${FUSION_DATA_PARTS:-laser camera mirrored turns worlds val val16 gap test}
 laser_worlds=${FUSION_LASER_WORLDS:-4}
 drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}
@@ -223,6 +225,16 @@ for part in $parts; do
                 mv "$seg.tmp" "$seg"
             fi
             for w in 0 1; do one "val-04-fast-w$w" 04 "$((5304 + 100 * w))" "$seg" network 1; done ;;
+        val16)
+            # The validation worlds again with 16 rings (same seeds: the same worlds and the same layer
+            # nearest 0°, so the same network outputs), for the obstacle scan of the refinement, which
+            # reads every ring (stage 9, session 23). After the val part (its poses_in files).
+            for s in 04 06; do one "val16-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 16; done
+            one "val16-drive" 70 5100 "--frames=1000" network 16
+            [[ -f "$root/poses_in/val-highway.txt" && -f "$root/poses_in/val-04-fast.txt" ]] ||
+                { echo "$0: val16: expected the val part's poses_in files under $root, found none: run the val part first" >&2; exit 1; }
+            one "val16-highway" 71 5201 "$root/poses_in/val-highway.txt" network 16
+            for w in 0 1; do one "val16-04-fast-w$w" 04 "$((5304 + 100 * w))" "$root/poses_in/val-04-fast.txt" network 16; done ;;
         gap)
             for s in 00 05; do one "gap-$s" "$s" "$((9000 + 10#$s))" "$(trajectory "$s")" none 1; done ;;
         test)
@@ -231,7 +243,7 @@ for part in $parts; do
                     one "test-$s-w$w" "$s" "$((7000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
                 done
             done ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, worlds, val, gap or test, found '$part'" >&2; exit 2 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, worlds, val, val16, gap or test, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"

@@ -30,6 +30,7 @@
 #include "fusion/odometer/pose.hpp"
 #include "fusion/odometer/area_resize.hpp"
 #include "fusion/odometer/laser_scan.hpp"
+#include "fusion/odometer/obstacle_scan.hpp"
 #include "fusion/odometer/scan_refinement.hpp"
 
 namespace fusion {
@@ -129,6 +130,13 @@ enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
 // (Odometer::refines() says which).
 enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 
+// What the refinement's ICP matches: layer, the two pre-processed layers the network sees (stage
+// 7); obstacles, the obstacle scans of the whole Velodyne scans (obstacle_scan.hpp: every ring's
+// returns above the road, projected; stage 9), on every estimated frame whose two raw scans both
+// give at least min_obstacle_bins bins, camera_only frames included; the layers where they do not
+// (a ranges-form laser input has no rings to read).
+enum class RefinementScan : std::uint8_t { layer = 0, obstacles = 1 };
+
 struct OdometerConfig {
   // The main model (any kind), from a file or from a caller's buffer (read at construction, not kept).
   std::string model_path;
@@ -142,6 +150,9 @@ struct OdometerConfig {
   Refinement refinement = Refinement::icp;
   ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
   IcpOptions icp;
+  RefinementScan refinement_scan = RefinementScan::layer;
+  ObstacleScanOptions obstacle_scan;
+  std::size_t min_obstacle_bins = 100;
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
   std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
   LaserOptions laser;                                   // the layer (default: nearest 0°)

@@ -24,6 +24,7 @@ namespace fusion::cli {
 struct RunOptions {
   std::string weights, sequence, out, precision = "f32", conv = "auto", decode = "flat-prior", refine = "icp", poses, laser_fallback, camera_fallback;
   std::string refine_combination = "replace";  // ScanRefinementOptions::combination
+  std::string refine_scan = "layer";            // OdometerConfig::refinement_scan
   double icp_sigma_scale = 1.0;                 // ScanRefinementOptions::icp_sigma_scale
   int threads = 2;
   int layer = -1;

@@ -33,6 +33,7 @@ class NetworkMotionSource final : public MotionSource {
                                       : o.refine_combination == "weighted-heading" ? RefinementCombination::weighted_heading
                                                                                    : RefinementCombination::replace;
     oc_.scan_refinement.icp_sigma_scale = o.icp_sigma_scale;
+    oc_.refinement_scan = o.refine_scan == "obstacles" ? RefinementScan::obstacles : RefinementScan::layer;
     fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);

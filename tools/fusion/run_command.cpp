@@ -184,6 +184,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "mean of the two, ICP's variance from its Gauss-Newton covariance; weighted-heading: replace's "
                   "distance, weighted's heading (ScanRefinementOptions)")
       ->check(CLI::IsMember({"replace", "weighted", "weighted-heading"}))->capture_default_str();
+  cmd->add_option("--refine-scan", opts->refine_scan,
+                  "what ICP matches: layer (the network's pre-processed layers) or obstacles (every ring's returns "
+                  "above the road, projected: OdometerConfig::refinement_scan)")
+      ->check(CLI::IsMember({"layer", "obstacles"}))->capture_default_str();
   cmd->add_option("--icp-sigma-scale", opts->icp_sigma_scale,
                   "weighted: ICP's σ is this times its Gauss-Newton σ (ScanRefinementOptions::icp_sigma_scale)")
       ->check(CLI::PositiveNumber)->capture_default_str();
