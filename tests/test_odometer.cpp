@@ -265,6 +265,7 @@ TEST_CASE("odometer/refinement on obstacle scans: a frame whose layer sees too l
   const std::vector<std::uint8_t> image0 = raw_image(0), image1 = raw_image(1);
   auto run = [&](RefinementScan scan) {
     OdometerConfig oc = config(true, true);
+    oc.min_laser_bins = 200;  // the layer's 150 bins are too few: laser_invalid
     oc.refinement_scan = scan;
     oc.scan_refinement.gate = 1e300;
     oc.icp.max_correspondence_m = 3.0;
@@ -329,14 +330,16 @@ TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many p
   bad_points.push_back(std::vector<float>(4 * 5000, std::nanf("")));  // all NaN
   {
     std::vector<float> few = ring_scan(0);
-    few.resize(4 * 50);  // 50 points: 50 bins < min_laser_bins
+    few.resize(4 * 50);  // 50 points: 50 bins < the min_laser_bins of 200 set below
     bad_points.push_back(few);
   }
   for (bool camera_fallback : {false, true}) {
     for (std::size_t k = 0; k < bad_points.size(); ++k) {
       CAPTURE(k);
       CAPTURE(camera_fallback);
-      Odometer odo(config(false, camera_fallback));
+      OdometerConfig oc = config(false, camera_fallback);
+      oc.min_laser_bins = 200;  // a user's threshold (the default, 1, refuses only an empty layer)
+      Odometer odo(oc);
       odo.push(good_frame(0).view(0.0));
       Estimate before = odo.push(good_frame(1).view(0.1));
       REQUIRE(before.status == FrameStatus::fusion);
@@ -358,6 +361,16 @@ TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many p
       CHECK(next.status == (camera_fallback ? FrameStatus::camera_only : FrameStatus::held));
       CHECK(odo.push(good_frame(4).view(0.4)).status == FrameStatus::fusion);
     }
+  }
+  SUBCASE("with the default min_laser_bins (1) a sparse layer is used, only an empty one refused") {
+    Odometer odo(config(false, true));
+    odo.push(good_frame(0).view(0.0));
+    REQUIRE(odo.push(good_frame(1).view(0.1)).status == FrameStatus::fusion);
+    Frame f = good_frame(2);
+    f.scan = bad_points[3];  // 50 bins
+    const Estimate sparse = odo.push(f.view(0.2));
+    CHECK(sparse.status == FrameStatus::fusion);
+    CHECK(sparse.faults == fault::none);
   }
   SUBCASE("pre-processed ranges with NaN, negative or wrong length") {
     for (int k = 0; k < 3; ++k) {

@@ -82,9 +82,16 @@ for col, unit, scale in (("delta_d", "m", 1.0), ("delta_theta", "deg", 180 / mat
     print(f"{col}: max |default path - avx2| = {max(d):.3g} {unit}, frames differing: {sum(v > 0 for v in d)} of {len(d)}")
 PY
 "$fusion" eval "$(poses 07 0)" "$out/fusion_avx2/07-w0/poses.txt" | tail -n 2
-for s in 07 10; do
-    /usr/bin/python3 tools/plot.py --gt "$(poses $s 0)" --name "$s" --out-dir "$out/plots" \
-        fusion="$out/fusion/$s-w0" laser="$out/laser/$s-w0" camera="$out/camera/$s-w0" icp="$out/icp/$s-w0"
+# The figures of world 0, of the runs there are (FUSION_EVAL_MODELS may have run only some).
+plot_runs() {  # SEQ MODEL... -> NAME=DIR for each model run on SEQ in world 0
+    local s=$1 m
+    shift
+    for m in "$@"; do [[ -f "$out/$m/$s-w0/poses.txt" ]] && echo "$m=$out/$m/$s-w0"; done
+}
+for s in 07 10 01; do
+    models_here=(fusion laser camera icp)
+    [[ $s == 01 ]] && models_here=(fusion laser icp)
+    runs=($(plot_runs "$s" "${models_here[@]}"))
+    [[ ${#runs[@]} -gt 0 ]] && /usr/bin/python3 tools/plot.py --gt "$(poses $s 0)" --name "$s" --out-dir "$out/plots" "${runs[@]}"
 done
-/usr/bin/python3 tools/plot.py --gt "$(poses 01 0)" --name 01 --out-dir "$out/plots" \
-    fusion="$out/fusion/01-w0" laser="$out/laser/01-w0" icp="$out/icp/01-w0"
+true

@@ -156,7 +156,10 @@ struct OdometerConfig {
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
   std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
   LaserOptions laser;                                   // the layer (default: nearest 0°)
-  std::size_t min_laser_bins = 200;  // fewer filled bins (of 3601): laser_invalid (KITTI fills ~1900)
+  // Fewer filled bins (of 3601): laser_invalid, the camera fallback runs. 1 refuses only an empty
+  // layer: on an open highway the layer fills a few dozen bins and the models with ICP refinement
+  // still read it better than the camera alone (README "Results", stage 10; it was 200 before).
+  std::size_t min_laser_bins = 1;
   double max_frame_gap_s = 0.15;     // 1.5 periods at 10 Hz; the models learnt 0.1 s motions
   // Frozen camera (fault::camera_frozen): the model-size image differs from the previous one by at
   // most this mean absolute difference (levels of 255; 0 = byte-identical only) while the median

@@ -28,6 +28,7 @@ struct RunOptions {
   double icp_sigma_scale = 1.0;                 // ScanRefinementOptions::icp_sigma_scale
   int threads = 2;
   int layer = -1;
+  int min_laser_bins = 1;                       // OdometerConfig::min_laser_bins (its default)
   bool pin_threads = false;
   bool json = false;
 };

@@ -34,6 +34,7 @@ class NetworkMotionSource final : public MotionSource {
                                                                                    : RefinementCombination::replace;
     oc_.scan_refinement.icp_sigma_scale = o.icp_sigma_scale;
     oc_.refinement_scan = o.refine_scan == "obstacles" ? RefinementScan::obstacles : RefinementScan::layer;
+    oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);

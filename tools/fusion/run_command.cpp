@@ -192,6 +192,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "weighted: ICP's σ is this times its Gauss-Newton σ (ScanRefinementOptions::icp_sigma_scale)")
       ->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--layer", opts->layer, "laser ring to use (-1: median elevation closest to 0)")->capture_default_str();
+  cmd->add_option("--min-laser-bins", opts->min_laser_bins,
+                  "a layer with fewer filled bins (of 3601) is unusable: laser_invalid, the camera fallback runs "
+                  "(OdometerConfig::min_laser_bins)")
+      ->check(CLI::Range(1, 3601))->capture_default_str();
   cmd->add_option("--laser-fallback", opts->laser_fallback, "laser-only model used when the camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback, "camera-only model used when the laser is unusable");
   cmd->add_option("--poses", opts->poses, "ground-truth poses file (default: the sequence's own, if any)");
