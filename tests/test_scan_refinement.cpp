@@ -174,3 +174,30 @@ TEST_CASE("odometer/scan refinement weighted: a corridor keeps the network's dis
   CHECK(w.motion.delta_d == doctest::Approx(r.motion.delta_d).epsilon(1e-14));
   CHECK(w.motion.delta_theta == doctest::Approx(r.motion.delta_theta).epsilon(1e-14));
 }
+
+TEST_CASE("odometer/scan refinement weighted-heading: replace's gate and distance, the weighted heading") {
+  ScanRefinementOptions o;
+  o.combination = RefinementCombination::weighted_heading;
+  o.icp_sigma_scale = 6.0;
+  const PlanarMotion net{1.5, 0.002};
+  for (double dd : {-0.2, -0.02, 0.0, 0.05})
+    for (double dt : {-0.004, 0.0, 0.001})
+      for (double sr_icp : {0.0, 1e-4, 1e-3}) {
+        const IcpResult m = icp_with_variances(net.delta_d + dd, net.delta_theta + dt, 1e-4, sr_icp * sr_icp);
+        const RefinedMotion w = refine_motion(net, 0.05, 0.001, m, o);
+        const RefinedMotion r = refine_motion(net, 0.05, 0.001, m);  // replace: the same gate
+        INFO("dd ", dd, " dt ", dt, " ICP heading sigma ", sr_icp);
+        REQUIRE(w.refined == r.refined);
+        CHECK(w.distance2 == r.distance2);
+        if (!w.refined) {
+          CHECK(w.motion.delta_theta == net.delta_theta);
+          continue;
+        }
+        CHECK(w.motion.delta_d == m.motion.delta_d);  // the distance is ICP's, as replace's
+        const double vn = 0.001 * 0.001 + o.rotation_floor_rad * o.rotation_floor_rad;  // spread_r² + floor²
+        const double vi = 36.0 * sr_icp * sr_icp;
+        CHECK(w.motion.delta_theta == doctest::Approx(net.delta_theta + vn / (vn + vi) * dt).epsilon(1e-12));
+      }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(refine_motion(net, 0.05, 0.001, icp_with_variances(1.5, 0.002, 1e-4, nan), o).refined);
+}
