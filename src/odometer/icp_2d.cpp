@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "solve_symmetric3.hpp"
+
 namespace fusion {
 namespace {
 
@@ -18,25 +20,6 @@ std::int64_t cell_of(double v, double cell) { return std::llround(std::floor(v /
 
 std::size_t slot_of(std::int64_t key, std::size_t mask) {
   return static_cast<std::size_t>((static_cast<std::uint64_t>(key) * 0x9E3779B97F4A7C15ull) >> 20) & mask;
-}
-
-// x = H^-1 b for a symmetric 3x3 H (row-major), by LDLT without pivoting. false when a pivot is not
-// positive (a degenerate geometry: a corridor leaves the motion along it unobservable).
-bool solve_symmetric3(const double (&h)[9], const double (&b)[3], double (&x)[3]) {
-  const double d0 = h[0];
-  if (!(d0 > 0.0)) return false;
-  const double l10 = h[3] / d0, l20 = h[6] / d0;
-  const double d1 = h[4] - l10 * l10 * d0;
-  if (!(d1 > 0.0)) return false;
-  const double l21 = (h[7] - l20 * l10 * d0) / d1;
-  const double d2 = h[8] - l20 * l20 * d0 - l21 * l21 * d1;
-  if (!(d2 > 0.0)) return false;
-  // L y = b, D z = y, L^T x = z
-  const double y0 = b[0], y1 = b[1] - l10 * y0, y2 = b[2] - l20 * y0 - l21 * y1;
-  x[2] = y2 / d2;
-  x[1] = y1 / d1 - l21 * x[2];
-  x[0] = y0 / d0 - l10 * x[1] - l20 * x[2];
-  return std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]);
 }
 
 }  // namespace
@@ -186,7 +169,7 @@ IcpResult Icp2d::match(std::span<const float> prev, std::span<const float> curr,
     res.rms_m = pairs ? std::sqrt(sq / double(pairs)) : 0.0;
     if (pairs < 10) break;
     double step[3];
-    if (!solve_symmetric3(h, {-g[0], -g[1], -g[2]}, step)) break;
+    if (!detail::solve_symmetric3(h, {-g[0], -g[1], -g[2]}, step)) break;
     std::copy(std::begin(h), std::end(h), std::begin(h_used));
     rms_used = res.rms_m;
     tx += step[0];
@@ -204,7 +187,7 @@ IcpResult Icp2d::match(std::span<const float> prev, std::span<const float> curr,
     const double r2 = rms_used * rms_used;
     for (int col = 0; col < 3; ++col) {
       double x[3] = {};
-      solve_symmetric3(h_used, {col == 0 ? 1.0 : 0.0, col == 1 ? 1.0 : 0.0, col == 2 ? 1.0 : 0.0}, x);
+      detail::solve_symmetric3(h_used, {col == 0 ? 1.0 : 0.0, col == 1 ? 1.0 : 0.0, col == 2 ? 1.0 : 0.0}, x);
       for (int row = 0; row < 3; ++row) res.covariance[3 * row + col] = r2 * x[row];
     }
   }

@@ -7,27 +7,9 @@
 #include <stdexcept>
 
 #include "fusion/odometer/laser_scan.hpp"
+#include "solve_symmetric3.hpp"
 
 namespace fusion {
-namespace {
-
-// Solves the 3x3 system m x = v by Cramer's rule; false when (nearly) singular.
-bool solve3(const double (&m)[9], const double (&v)[3], double (&x)[3]) {
-  const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
-                     m[2] * (m[3] * m[7] - m[4] * m[6]);
-  if (!(std::fabs(det) > 1e-12)) return false;
-  for (int k = 0; k < 3; ++k) {
-    double c[9];
-    std::copy(std::begin(m), std::end(m), std::begin(c));
-    for (int r = 0; r < 3; ++r) c[3 * r + k] = v[r];
-    x[k] = (c[0] * (c[4] * c[8] - c[5] * c[7]) - c[1] * (c[3] * c[8] - c[5] * c[6]) +
-            c[2] * (c[3] * c[7] - c[4] * c[6])) / det;
-  }
-  return std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]);
-}
-
-}  // namespace
-
 ObstacleScanStats obstacle_scan(std::span<const float> points, std::span<float> out, const ObstacleScanOptions& o) {
   if (out.size() != kLaserBins)
     throw std::invalid_argument("obstacle_scan: expected an output of " + std::to_string(kLaserBins) + " bins, found " +
@@ -51,7 +33,7 @@ ObstacleScanStats obstacle_scan(std::span<const float> points, std::span<float> 
       ++count;
     }
     double s[3];
-    if (count < o.min_ground_points || !solve3(m, v, s) || std::fabs(s[0]) > o.max_tilt || std::fabs(s[1]) > o.max_tilt) {
+    if (count < o.min_ground_points || !detail::solve_symmetric3(m, v, s) || std::fabs(s[0]) > o.max_tilt || std::fabs(s[1]) > o.max_tilt) {
       a = 0.0, b = 0.0, c = -o.sensor_height_m;  // the flat road: no fit to trust
       st.road_fitted = false;
       st.ground_points = count;
