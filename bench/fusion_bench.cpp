@@ -326,11 +326,14 @@ void register_all() {
         ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
       for (ConvSelection conv : {ConvSelection::automatic, ConvSelection::direct, ConvSelection::winograd})
-        benchmark::RegisterBenchmark(("frame_profile_bf16" + std::string(conv == ConvSelection::automatic ? "" : "_") +
-                                      std::string(conv == ConvSelection::automatic ? "" : conv_selection_name(conv)) + "/" +
-                                      n + "/threads:2").c_str(),
-                                     bm_frame_profile, isa, 2, Precision::bf16, conv)
-            ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+        for (int t : {1, 2}) {
+          if (t == 1 && conv != ConvSelection::automatic) continue;  // threads:1 only for the shipped selection
+          benchmark::RegisterBenchmark(("frame_profile_bf16" + std::string(conv == ConvSelection::automatic ? "" : "_") +
+                                        std::string(conv == ConvSelection::automatic ? "" : conv_selection_name(conv)) + "/" +
+                                        n + "/threads:" + std::to_string(t)).c_str(),
+                                       bm_frame_profile, isa, t, Precision::bf16, conv)
+              ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+        }
     if (int8_frames(isa))
       benchmark::RegisterBenchmark(("frame_profile_int8/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2,
                                    Precision::int8, ConvSelection::automatic)

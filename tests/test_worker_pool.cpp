@@ -168,3 +168,63 @@ TEST_CASE("worker pool: pinning puts the caller and each worker on distinct CPUs
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof after, &after) == 0);
   CHECK(CPU_EQUAL(&before, &after));
 }
+
+// Each thread starts on its own part (the caller on the first, worker k on the k-th) and only then
+// steals from the back of another's: in every part the owner's chunks are a prefix and the thieves'
+// a suffix. This is what keeps a layer's blocks of one image region on the core that wrote that
+// region in the layer before (README "Performance").
+TEST_CASE("worker pool: each thread claims its own part from the front, others steal from the back") {
+  for (int threads : {2, 3}) {
+    CAPTURE(threads);
+    WorkerPool pool(threads);
+    constexpr std::size_t kChunks = 24;
+    struct Ctx {
+      std::atomic<std::thread::id> owner[kChunks];
+    } ctx;
+    auto body = [](void* p, std::size_t b, std::size_t) {
+      static_cast<Ctx*>(p)->owner[b].store(std::this_thread::get_id());
+      std::this_thread::sleep_for(std::chrono::microseconds(300));  // so that every thread takes part
+    };
+    for (int job = 0; job < 20; ++job) {
+      pool.run(kChunks, kChunks, body, &ctx);
+      CHECK(ctx.owner[0].load() == std::this_thread::get_id());  // the caller's first chunk is its own
+      for (int part = 0; part < threads; ++part) {
+        const std::size_t begin = kChunks * part / threads, end = kChunks * (part + 1) / threads;
+        const std::thread::id first = ctx.owner[begin].load();
+        std::size_t k = begin;
+        while (k < end && ctx.owner[k].load() == first) ++k;  // the prefix one thread ran from the front
+        for (std::size_t j = k; j < end; ++j)                 // past it: only chunks stolen from the back,
+          CHECK(ctx.owner[j].load() != first);                // never the front thread's again
+      }
+    }
+  }
+}
+
+TEST_CASE("parallel_blocks: PartedBlocks visits every (n tile, m tile) once, part by part") {
+  for (std::size_t parts : {1u, 2u, 3u, 5u})
+    for (std::size_t m_tiles : {1u, 2u, 7u, 16u})
+      for (std::size_t n_tiles : {1u, 3u, 8u}) {
+        CAPTURE(parts);
+        CAPTURE(m_tiles);
+        CAPTURE(n_tiles);
+        const PartedBlocks order{m_tiles, n_tiles, parts};
+        std::vector<int> seen(m_tiles * n_tiles, 0);
+        std::size_t previous_part = 0;
+        bool parts_in_order = true;
+        for (std::size_t b = 0; b < order.count(); ++b) {
+          std::size_t nt = n_tiles, mt = m_tiles;
+          order.block(b, nt, mt);
+          REQUIRE(nt < n_tiles);
+          REQUIRE(mt < m_tiles);
+          ++seen[nt * m_tiles + mt];
+          std::size_t part = 0;  // the part holding m tile mt
+          while (part + 1 < parts && mt >= m_tiles * (part + 1) / parts) ++part;
+          parts_in_order = parts_in_order && part >= previous_part;
+          previous_part = part;
+        }
+        std::size_t wrong = 0;
+        for (int s : seen) wrong += s != 1;
+        CHECK(wrong == 0);
+        CHECK(parts_in_order);
+      }
+}

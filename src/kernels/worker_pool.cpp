@@ -1,4 +1,5 @@
-// WorkerPool (see worker_pool.hpp): one atomic ticket to claim chunks, spin-then-block waits.
+// WorkerPool (see worker_pool.hpp): a part of the chunks per thread, claimed from its front by its
+// owner and stolen from its back by the others; spin-then-block waits.
 #include "fusion/kernels/worker_pool.hpp"
 
 #include <linux/futex.h>
@@ -58,11 +59,12 @@ void wake_waiters(const std::atomic<std::uint32_t>& word, const std::atomic<int>
 
 }  // namespace
 
-WorkerPool::WorkerPool(int threads, ThreadPinning pinning) : threads_(threads < 1 ? 1 : threads), pinning_(pinning) {
+WorkerPool::WorkerPool(int threads, ThreadPinning pinning)
+    : threads_(threads < 1 ? 1 : threads), pinning_(pinning), parts_(std::size_t(threads_)) {
   workers_.reserve(std::size_t(threads_ - 1));
   // Workers start from generation 0, whenever their thread actually starts: a job (or the stop)
   // published before that is then seen at once, not waited past.
-  for (int i = 1; i < threads_; ++i) workers_.emplace_back([this] { worker_loop(); });
+  for (int i = 1; i < threads_; ++i) workers_.emplace_back([this, i] { worker_loop(std::size_t(i)); });
   if (pinning_ == ThreadPinning::distinct_cpus && threads_ > 1) pin_threads();
 }
 
@@ -123,31 +125,55 @@ WorkerPool& WorkerPool::for_this_thread(int threads, ThreadPinning pinning) {
   return *pool;
 }
 
-bool WorkerPool::run_chunks(std::uint32_t generation) noexcept {
-  bool ran = false;
+namespace {
+constexpr std::uint64_t part_word(std::uint32_t generation, std::size_t front, std::size_t back) {
+  return std::uint64_t(generation) << 32 | std::uint64_t(front) << 16 | std::uint64_t(back);
+}
+}  // namespace
+
+// One chunk from the front (the owner) or the back (a thief) of `part`, if that part belongs to
+// `generation` and is not empty.
+bool WorkerPool::claim(std::size_t part, bool from_back, std::uint32_t generation, std::size_t& chunk) noexcept {
+  std::atomic<std::uint64_t>& word = parts_[part].word;
+  std::uint64_t w = word.load(std::memory_order_acquire);
   for (;;) {
-    std::uint64_t t = ticket_.load(std::memory_order_acquire);
-    for (;;) {
-      if (std::uint32_t(t >> 32) != generation) return ran;  // another job now: not ours to claim
-      if ((t & 0xffffffffu) >= chunks_.load(std::memory_order_relaxed)) return ran;  // all claimed, or closed
-      if (ticket_.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel, std::memory_order_acquire)) break;
+    if (std::uint32_t(w >> 32) != generation) return false;  // another job now: not ours to claim
+    const std::size_t front = (w >> 16) & 0xffffu, back = w & 0xffffu;
+    if (front >= back) return false;
+    const std::uint64_t next = from_back ? part_word(generation, front, back - 1) : part_word(generation, front + 1, back);
+    if (word.compare_exchange_weak(w, next, std::memory_order_acq_rel, std::memory_order_acquire)) {
+      chunk = from_back ? back - 1 : front;
+      return true;
     }
-    const std::size_t c = std::size_t(t & 0xffffffffu);
+  }
+}
+
+bool WorkerPool::run_chunks(std::uint32_t generation, std::size_t self) noexcept {
+  bool ran = false;
+  std::size_t victim = self;  // the own part first, then the others in turn
+  for (std::size_t tried = 0; tried < parts_.size();) {
+    std::size_t c;
+    if (!claim(victim, victim != self, generation, c)) {
+      victim = (victim + 1) % parts_.size();
+      ++tried;
+      continue;
+    }
     // Claimed: the job cannot change before this chunk is counted, so these are its values.
     const std::size_t total = total_.load(std::memory_order_relaxed), chunks = chunks_.load(std::memory_order_relaxed);
     body_(ctx_, total * c / chunks, total * (c + 1) / chunks);
     ran = true;
     if (chunks_done_.fetch_add(1, std::memory_order_seq_cst) + 1 == std::uint32_t(chunks)) wake_waiters(chunks_done_, done_waiters_);
   }
+  return ran;
 }
 
-void WorkerPool::worker_loop() {
+void WorkerPool::worker_loop(std::size_t self) {
   std::uint32_t seen = 0;
   for (;;) {
     spin_then_wait(generation_, seen, generation_waiters_);
     if (stop_.load(std::memory_order_acquire)) return;
     seen = generation_.load(std::memory_order_acquire);
-    run_chunks(seen);
+    run_chunks(seen, self);
   }
 }
 
@@ -155,25 +181,26 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   if (total == 0) return;
   if (chunks > total) chunks = total;
   if (chunks < 1) chunks = 1;
-  if (chunks >= kClosed) chunks = kClosed - 1;  // the ticket's chunk field, below the closed mark
+  if (chunks > kMaxChunks) chunks = kMaxChunks;
   if (threads_ <= 1 || chunks == 1) {
     body(ctx, 0, total);
     return;
   }
   const std::uint32_t generation = generation_.load(std::memory_order_relaxed) + 1;
-  // Close the previous job first: a worker that read its ticket (say, "all 2 chunks claimed") and
-  // then sees the new chunks_ (16) would otherwise claim a phantom chunk of the previous job with a
-  // compare-exchange against the unchanged ticket, and count it in this job.
-  ticket_.store((std::uint64_t(generation - 1) << 32) | kClosed, std::memory_order_seq_cst);
+  // Every part of the previous job is empty (run returned only when all its chunks were done), so
+  // nobody can claim against these fields while they are rewritten; the new words carry the new
+  // generation, so a compare-exchange prepared on an old word fails.
   body_ = body;
   ctx_ = ctx;
   total_.store(total, std::memory_order_relaxed);
   chunks_.store(chunks, std::memory_order_relaxed);
   chunks_done_.store(0, std::memory_order_relaxed);
-  ticket_.store(std::uint64_t(generation) << 32, std::memory_order_release);
+  const std::size_t parts = parts_.size();
+  for (std::size_t i = 0; i < parts; ++i)
+    parts_[i].word.store(part_word(generation, chunks * i / parts, chunks * (i + 1) / parts), std::memory_order_release);
   generation_.store(generation, std::memory_order_seq_cst);
   wake_waiters(generation_, generation_waiters_);
-  run_chunks(generation);
+  run_chunks(generation, 0);
   // The chunks claimed by workers: wait for the last one (spin, then block).
   for (;;) {
     const std::uint32_t done = chunks_done_.load(std::memory_order_acquire);

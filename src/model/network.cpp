@@ -167,7 +167,10 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
   }
 }
 
-bool winograd_bf16_pays(const Conv2dShape& shape) { return shape.kernel_h == 3 && shape.stride_h == 1; }
+bool winograd_bf16_pays(const Conv2dShape& shape) {
+  if (shape.kernel_h == 3 && shape.stride_h == 1) return true;
+  return shape.kernel_h == 5 && shape.stride_h == 2 && shape.out_channels >= 256;  // the transforms amortised over Cout
+}
 
 void Network::set_threads(int threads) {
   if (threads < 1 || threads > 256)

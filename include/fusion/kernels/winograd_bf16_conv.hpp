@@ -8,12 +8,14 @@
 // With V = Ho x Wo the output (= the virtual input) and C = phases^2 Cin its channels:
 //   tiles    T = ceil(Ho / 2) * ceil(Wo / 2); tile t covers output rows 2 ty .. 2 ty + 1 and reads the
 //            4x4 virtual patch from (2 ty - 1, 2 tx - 1) (zeros outside)
-//   input    V[16][T][C] bf16  = B^T d B per patch, in fp32, rounded once (table's winograd_input)
+//   input    V[T][16][C] bf16  = B^T d B per patch, in fp32, rounded once (table's winograd_input); tile-major, so
+//            that the transform writes one contiguous run per tile
 //   GEMM     M[xi][T][Cout] f32 = V[xi] . U[xi] for the 16 xi: the bf16 conv tile with a 1x1 kernel
 //            (K = C; U[xi] = (G g' G^T)[xi], computed in double and rounded to bf16 once, packed
-//            like a 1x1 Conv2dBf16 with zero bias)
+//            like a 1x1 Conv2dBf16 with zero bias), one block of MR tiles x NR channels at a time
+//            for all 16 xi into a [16][MR][NR] buffer on the stack (26 KB), so that M never leaves L1
 //   output   Y = A^T M A + bias, activation, stored as bf16 (or fp32) where the 2x2 tile lies inside
-//            the output (table's winograd_output)
+//            the output (table's winograd_output), on that block right after its GEMM
 // Buffers are sized for one input size at construction: `run` allocates nothing.
 // tests/test_winograd_bf16_conv.cpp holds it to the naive double reference like every kernel.
 #pragma once
@@ -49,8 +51,8 @@ class WinogradBf16Conv {
  private:
   void check_sizes(const Bf16ImageView& input, std::size_t out_h, std::size_t out_w, std::size_t out_c) const;
   void transform_input(const Bf16ImageView& input, int threads) const;
-  void multiply(int threads) const;
-  void transform_output(void* out, std::size_t row_stride, bool output_bf16, int threads) const;
+  // The GEMM and the output transform per block of (NR output channels, MR tiles): M stays in L1.
+  void multiply_and_transform_output(void* out, std::size_t row_stride, bool output_bf16, int threads) const;
 
   const Bf16KernelTable* kernels_ = nullptr;
   Conv2dShape shape_;
@@ -59,10 +61,11 @@ class WinogradBf16Conv {
   std::size_t height_ = 0, width_ = 0;  // input
   WinogradGeometry geo_;                // phases 1: 3x3 stride 1; 2: 5x5 stride 2
   std::size_t panels_ = 0, panel_bytes_ = 0;  // per xi: ceil(Cout / NR) panels of [NR f32][C / 2][NR][2] bf16
-  AlignedFloats packed_;                      // raw storage: [16][panels][panel_bytes]
+  AlignedFloats packed_;                      // raw storage: [panels][16][panel_bytes]
   AlignedFloats bias_;                        // [Cout]
   AlignedFloats zeros_;                       // raw storage of [phases * Cin] bf16 zeros: pixels outside
-  mutable AlignedFloats v_, m_;               // raw [16][T][C] bf16; [16][T][Cout] fp32
+  std::size_t tile_stride_ = 0;               // bf16 elements from one tile's V to the next (16 C + 32)
+  mutable AlignedFloats v_;                   // raw [T][16][C] bf16, tiles tile_stride_ apart
 };
 
 }  // namespace fusion

@@ -1,9 +1,16 @@
 // A team of worker threads for one calling thread, built to degrade gracefully when another process
-// takes part of a core (issue 11):
-//   - work is cut into more chunks than threads and each chunk is claimed from one atomic ticket, so
-//     a chunk a descheduled worker has not started is taken by whoever is running (the caller
-//     included): a frame beside a busy neighbour costs about the 1-thread frame, never the
-//     sum of a static half and a wait for a thread that is not running;
+// takes part of a core (issue 11) and to keep each thread on the same part of the data from one
+// layer to the next:
+//   - work is cut into more chunks than threads; thread i (the caller is 0, worker k is k) owns the
+//     i-th contiguous part of the chunks and claims them from its front, one at a time; a thread
+//     whose part is empty steals the chunks another thread has not started from the back of that
+//     thread's part. A chunk a descheduled worker has not started is taken by whoever is running
+//     (the caller included): a frame beside a busy neighbour costs about the 1-thread frame, never
+//     the sum of a static half and a wait for a thread that is not running. On a quiet machine each
+//     thread runs its own part, so a layer whose blocks are ordered by image region
+//     (PartedBlocks, parallel_blocks.hpp) reads mostly what the same core wrote in the previous
+//     layer: measured, the bf16 frame is 8 % faster than with chunks claimed from one shared
+//     ticket in turn (README "Performance").
 //   - idle workers spin for kSpinMicroseconds (layers follow each other within microseconds), then
 //     block in the kernel (a Linux futex), so a waiting worker does not burn the core its neighbour
 //     needs; the caller waits for the last chunk the same way. A count of blocked threads lets a
@@ -18,7 +25,8 @@
 // thread count. `run` allocates nothing; the workers are started at construction.
 //
 //   pool.run(total, chunks, body, ctx): body(ctx, begin, end) over [0, total) cut into `chunks`
-//   contiguous chunks (chunk c = [total·c/chunks, total·(c+1)/chunks)), returns when all are done.
+//   contiguous chunks (chunk c = [total·c/chunks, total·(c+1)/chunks); at most kMaxChunks), returns
+//   when all are done. Thread i's part: chunks [chunks·i/threads, chunks·(i+1)/threads).
 #pragma once
 
 #include <atomic>
@@ -35,6 +43,7 @@ class WorkerPool {
  public:
   using Body = void (*)(void* ctx, std::size_t begin, std::size_t end);
   static constexpr int kSpinMicroseconds = 50;
+  static constexpr std::size_t kMaxChunks = 0xffff;  // a part's front and back are 16-bit fields
 
   // threads - 1 workers; threads <= 1: none (run calls body itself). Constructed on the thread that
   // will call `run` (pinning pins that thread).
@@ -55,8 +64,9 @@ class WorkerPool {
   static WorkerPool& for_this_thread(int threads, ThreadPinning pinning);
 
  private:
-  void worker_loop();
-  bool run_chunks(std::uint32_t generation) noexcept;  // claims and runs chunks of that job
+  void worker_loop(std::size_t self);
+  bool run_chunks(std::uint32_t generation, std::size_t self) noexcept;  // claims and runs chunks of that job
+  bool claim(std::size_t part, bool from_back, std::uint32_t generation, std::size_t& chunk) noexcept;
 
   void pin_threads();
 
@@ -65,18 +75,18 @@ class WorkerPool {
   bool pinned_ = false;
   std::vector<unsigned char> caller_affinity_;  // the caller's cpu_set_t before pinning
   std::vector<std::thread> workers_;
-  // The job. Written by the caller before it publishes `ticket_` (release); read by a worker only
-  // after it claimed a chunk of that generation from `ticket_` (acquire), and never rewritten before
-  // every chunk of it is done.
-  // Before it rewrites them, the caller closes the finished job's ticket (index kClosed), so that
-  // a worker holding that job's ticket can no longer claim a chunk against the new fields (its
-  // compare-exchange fails). total_ and chunks_ are atomic because a worker reads chunks_ to
-  // decide whether to try a claim.
-  static constexpr std::uint32_t kClosed = 0xffffffffu;  // above any chunk count (run clamps to kClosed - 1)
+  // The job. Written by the caller before it publishes the parts (release); read by a worker only
+  // after it claimed a chunk of that generation from a part (acquire), and never rewritten before
+  // every chunk of it is done. A part word is generation << 32 | front << 16 | back (chunk
+  // indices, front == back: empty); a claim is a compare-exchange on the whole word, so a thread
+  // that read a finished job's word cannot claim against the next job's (its generation differs).
+  struct alignas(64) Part {
+    std::atomic<std::uint64_t> word{0};
+  };
   Body body_ = nullptr;
   void* ctx_ = nullptr;
   std::atomic<std::size_t> total_{0}, chunks_{0};
-  std::atomic<std::uint64_t> ticket_{0};        // generation << 32 | next chunk to claim
+  std::vector<Part> parts_;                     // [threads]: one cache line each
   std::atomic<std::uint32_t> generation_{0};    // what idle workers wait on (a futex word)
   std::atomic<std::uint32_t> chunks_done_{0};   // what the caller waits on (a futex word)
   std::atomic<int> generation_waiters_{0}, done_waiters_{0};  // threads blocked (or about to) on each

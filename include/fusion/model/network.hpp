@@ -56,10 +56,13 @@ Precision parse_precision(std::string_view name);  // "f32" | "bf16" | "int8"; t
 enum class ConvSelection { automatic = 0, direct = 1, winograd = 2 };
 inline constexpr std::size_t kWinogradMinTiles = 12;
 // The same choice for Precision::bf16, with WinogradBf16Conv (F(2x2, 3x3), winograd_bf16_conv.hpp)
-// against the bf16 direct convolution: automatic takes the 3x3 stride-1 layers and leaves the 5x5
-// stride-2 ones direct. Measured (fusion_bench layer_winograd_bf16/ against layer_bf16/, 2 threads,
-// µs): conv3_1 959 / 1245, conv4_1 872 / 1262, conv5_1 233 / 317 (14 tiles), but through the
-// polyphase view conv2 2079 / 1731 and conv3 1649 / 1701 (36 / 25 more taps eat the 2.25x).
+// against the bf16 direct convolution: automatic takes the 3x3 stride-1 layers, and the 5x5
+// stride-2 ones (through the polyphase view: 36 / 25 more taps, then 2.25x fewer multiplications)
+// only with at least 256 output channels, where the transforms of the 4 Cin virtual channels are
+// spread over enough of the GEMM. Measured with the GEMM and the output transform fused per block
+// (fusion_bench layer_winograd_bf16/ against layer_bf16/, 2 threads, µs, two rounds): conv3_1
+// 707-729 / 1095-1102, conv4_1 685 / 1087-1096, conv5_1 197 / 276 (14 tiles), conv3 (Cout 256)
+// 1341 / 1509-1520, but conv2 (Cout 128) 1608-1650 / 1543-1558.
 bool winograd_bf16_pays(const Conv2dShape& shape);
 std::string_view conv_selection_name(ConvSelection selection);
 ConvSelection parse_conv_selection(std::string_view name);  // "auto" | "direct" | "winograd"; throws std::invalid_argument
