@@ -8,8 +8,10 @@
 # (fusion_bench's frame_tail tier; the ONNX peer the same way) and gives their mean, p50 and p99.
 # Prints the raw rounds and, per case, the median over rounds (robust to one noisy round) of each.
 #   bench/contention.sh [NAME=FUSION_BENCH|NAME=MODEL.onnx ...]   (default: engine=build/bench/fusion_bench)
-#   A NAME ending in _pinned runs that fusion_bench with FUSION_BENCH_PIN_THREADS=1 (threads pinned
-#   to distinct CPUs: NetworkOptions::pin_threads), e.g. engine=B engine_pinned=B.
+#   A NAME ending in _pinned runs that fusion_bench with FUSION_BENCH_THREAD_PINNING=distinct-cpus
+#   (the caller and each worker on one CPU each), one ending in _unpinned with none (the kernel places
+#   every thread); others with NetworkOptions' default (workers-off-caller-cpu), e.g. engine=B
+#   engine_pinned=B engine_unpinned=B.
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
 #   FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
 #   int8: the engines run frame_tail_bf16 / frame_tail_int8, int8 on a calibrated FUSION_BENCH_WEIGHTS;
@@ -41,9 +43,10 @@ measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
       /usr/bin/python3 -c 'import json,sys; j = json.load(sys.stdin); print("%.2f %.2f %.2f" % (j["mean_ms"], j["p50_ms"], j["p99_ms"]))'
     return
   fi
-  local pin=0
-  [[ "$1" == *_pinned ]] && pin=1
-  FUSION_BENCH_PIN_THREADS=$pin FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^$tier/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
+  local pinning=
+  [[ "$1" == *_pinned ]] && pinning=distinct-cpus
+  [[ "$1" == *_unpinned ]] && pinning=none
+  FUSION_BENCH_THREAD_PINNING=$pinning FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^$tier/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
     /usr/bin/python3 -c 'import json,sys; b = json.load(sys.stdin)["benchmarks"][0]; print("%.2f %.2f %.2f" % (b["mean_ms"], b["p50_ms"], b["p99_ms"]))'
 }
 

@@ -25,7 +25,7 @@
 //   preprocess/..., end_to_end/... pre-processing and PNG-to-estimate frames (preprocessing_bench.cpp)
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
-// FUSION_BENCH_PIN_THREADS=1: frame/ and frame_tail/ pin their threads to distinct CPUs.
+// FUSION_BENCH_THREAD_PINNING=NAME: frame/ and frame_tail/ with that NetworkOptions::pinning.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -119,10 +119,11 @@ void bm_fma_peak(benchmark::State& state, Isa isa, int threads) {
                                                  benchmark::Counter::kIsRate);
 }
 
-// FUSION_BENCH_PIN_THREADS=1: the frame tiers pin their threads (NetworkOptions::pin_threads).
-bool bench_pin_threads() {
-  const char* env = std::getenv("FUSION_BENCH_PIN_THREADS");
-  return env && std::string(env) == "1";
+// FUSION_BENCH_THREAD_PINNING=none|distinct-cpus|workers-off-caller-cpu: the frame tiers' thread
+// pinning (NetworkOptions::pinning; unset: its default).
+ThreadPinning bench_thread_pinning() {
+  const char* env = std::getenv("FUSION_BENCH_THREAD_PINNING");
+  return env && *env ? parse_thread_pinning(env) : NetworkOptions{}.pinning;
 }
 
 void set_frame_counters(benchmark::State& state, const Network& net) {
@@ -131,7 +132,7 @@ void set_frame_counters(benchmark::State& state, const Network& net) {
 }
 
 void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_pin_threads()});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_thread_pinning()});
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
@@ -167,9 +168,10 @@ void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
 
 void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision precision) {
   Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, ConvSelection::automatic,
-                                              bench_pin_threads()});
+                                              bench_thread_pinning()});
   const FrameData frame = random_frame(net.config(), 7);
   for (int i = 0; i < 10; ++i) net.run(frame.input());
+  const std::uint64_t rescues_before = threads > 1 ? WorkerPool::for_this_thread(threads).rescues() : 0;
   // FUSION_BENCH_TAIL_FRAMES: how many (default 1000; bench/contention.sh takes fewer per condition).
   const char* env = std::getenv("FUSION_BENCH_TAIL_FRAMES");
   const int frames = env && std::atoi(env) > 0 ? std::atoi(env) : 1000;
@@ -191,6 +193,8 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
   state.counters["p99_ms"] = ms[ms.size() * 99 / 100];
   state.counters["max_ms"] = ms.back();
   state.counters["frames"] = double(ms.size());
+  // workers_off_caller_cpu: how often a worker that made no progress was moved to the caller's CPU.
+  state.counters["rescues"] = threads > 1 ? double(WorkerPool::for_this_thread(threads).rescues() - rescues_before) : 0.0;
 }
 
 // One conv layer of the paper network with its real shape, random weights, 2 threads; direct, or

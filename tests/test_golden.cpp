@@ -92,7 +92,7 @@ TEST_CASE("network output is bit-identical for 1 and 2 threads, pinned or not") 
     Network one(wf, options);
     options.threads = 2;
     Network two(wf, options);
-    options.pin_threads = true;
+    options.pinning = ThreadPinning::distinct_cpus;
     Network pinned(wf, options);
     for (const GoldenCase& gc : golden.cases) {
       const FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <chrono>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -227,4 +228,65 @@ TEST_CASE("parallel_blocks: PartedBlocks visits every (n tile, m tile) once, par
         CHECK(wrong == 0);
         CHECK(parts_in_order);
       }
+}
+
+// workers_off_caller_cpu leaves the caller alone and keeps every worker off the CPU it is on: here
+// a caller thread the application pinned to one CPU (the pool never pins in this mode), whose
+// workers go to the process's other CPUs.
+TEST_CASE("worker pool: workers_off_caller_cpu keeps the workers off the caller's CPU and never moves the caller") {
+  cpu_set_t process;
+  CPU_ZERO(&process);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
+  int caller_cpu = -1;
+  for (int c = 0; c < CPU_SETSIZE && caller_cpu < 0; ++c)
+    if (CPU_ISSET(c, &process)) caller_cpu = c;
+  struct Ctx {
+    std::thread::id caller;
+    int caller_cpu = -1;
+    std::atomic<int> worker_chunks{0}, worker_chunks_on_caller_cpu{0}, worker_allowed_caller_cpu{0};
+  } ctx;
+  ctx.caller_cpu = caller_cpu;
+  bool pinned = false, caller_untouched = false;
+  std::thread caller([&] {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(caller_cpu, &one);
+    if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) != 0) return;
+    ctx.caller = std::this_thread::get_id();
+    WorkerPool pool(2, ThreadPinning::workers_off_caller_cpu);
+    auto body = [](void* p, std::size_t, std::size_t) {
+      Ctx& c = *static_cast<Ctx*>(p);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));  // so the worker claims chunks too
+      if (std::this_thread::get_id() == c.caller) return;
+      c.worker_chunks.fetch_add(1);
+      c.worker_chunks_on_caller_cpu.fetch_add(sched_getcpu() == c.caller_cpu ? 1 : 0);
+      cpu_set_t mine;
+      CPU_ZERO(&mine);
+      pthread_getaffinity_np(pthread_self(), sizeof mine, &mine);
+      c.worker_allowed_caller_cpu.fetch_add(CPU_ISSET(c.caller_cpu, &mine) ? 1 : 0);
+    };
+    for (int job = 0; job < 5; ++job) pool.run(32, 32, body, &ctx);
+    pinned = pool.pinned();
+    cpu_set_t now;
+    CPU_ZERO(&now);
+    caller_untouched = pthread_getaffinity_np(pthread_self(), sizeof now, &now) == 0 && CPU_EQUAL(&now, &one);
+  });
+  caller.join();
+  CHECK(caller_untouched);  // the caller's affinity is the application's, untouched by the pool
+  if (CPU_COUNT(&process) < 2) {
+    CHECK_FALSE(pinned);  // one CPU: nowhere else to go
+    return;
+  }
+  CHECK(pinned);
+  CHECK(ctx.worker_chunks.load() > 0);
+  CHECK(ctx.worker_chunks_on_caller_cpu.load() == 0);
+  CHECK(ctx.worker_allowed_caller_cpu.load() == 0);
+}
+
+TEST_CASE("worker pool: thread pinning names round-trip, and an unknown one says what was expected") {
+  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu})
+    CHECK(parse_thread_pinning(thread_pinning_name(p)) == p);
+  CHECK_THROWS_WITH_AS(parse_thread_pinning("pinned"),
+                       "thread pinning: expected none, distinct-cpus or workers-off-caller-cpu, found 'pinned'",
+                       std::invalid_argument);
 }

@@ -12,6 +12,8 @@
 #include <climits>
 #include <cstring>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -29,8 +31,8 @@ inline void cpu_relax() {
 
 // A 4-byte std::atomic is its value (static_assert below), so its address is a futex word.
 static_assert(sizeof(std::atomic<std::uint32_t>) == 4);
-void futex_wait(const std::atomic<std::uint32_t>& word, std::uint32_t old) {
-  syscall(SYS_futex, reinterpret_cast<const std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, old, nullptr, nullptr, 0);
+void futex_wait(const std::atomic<std::uint32_t>& word, std::uint32_t old, const timespec* timeout = nullptr) {
+  syscall(SYS_futex, reinterpret_cast<const std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, old, timeout, nullptr, 0);
 }
 void futex_wake_all(const std::atomic<std::uint32_t>& word) {
   syscall(SYS_futex, reinterpret_cast<const std::uint32_t*>(&word), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
@@ -40,17 +42,34 @@ void futex_wake_all(const std::atomic<std::uint32_t>& word) {
 // `waiters` counts the threads that may be blocked, so that a store with no one blocked skips the
 // wake-up syscall (both sides seq_cst: the waiter's increment is ordered before its re-check, the
 // storer's store before its read of the count).
-void spin_then_wait(const std::atomic<std::uint32_t>& word, std::uint32_t old, std::atomic<int>& waiters) {
-  using clock = std::chrono::steady_clock;
-  const auto deadline = clock::now() + std::chrono::microseconds(WorkerPool::kSpinMicroseconds);
+// With a `give_up` time: returns false if the word still equals `old` then (true once it changed).
+using Clock = std::chrono::steady_clock;
+bool spin_then_wait(const std::atomic<std::uint32_t>& word, std::uint32_t old, std::atomic<int>& waiters,
+                    Clock::time_point give_up = Clock::time_point::max()) {
+  const auto spin_end = Clock::now() + std::chrono::microseconds(WorkerPool::kSpinMicroseconds);
   for (unsigned i = 1;; ++i) {
-    if (word.load(std::memory_order_acquire) != old) return;
+    if (word.load(std::memory_order_acquire) != old) return true;
     cpu_relax();
-    if ((i & 63) == 0 && clock::now() >= deadline) break;
+    if ((i & 63) == 0 && Clock::now() >= spin_end) break;
   }
   waiters.fetch_add(1, std::memory_order_seq_cst);
-  while (word.load(std::memory_order_seq_cst) == old) futex_wait(word, old);  // returns on a wake, a change or EINTR
+  bool changed = true;
+  while (word.load(std::memory_order_seq_cst) == old) {  // futex_wait returns on a wake, a change, EINTR or the timeout
+    if (give_up == Clock::time_point::max()) {
+      futex_wait(word, old);
+      continue;
+    }
+    const auto left = give_up - Clock::now();
+    if (left <= Clock::duration::zero()) {
+      changed = false;
+      break;
+    }
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+    const timespec timeout{time_t(ns / 1000000000), long(ns % 1000000000)};
+    futex_wait(word, old, &timeout);
+  }
   waiters.fetch_sub(1, std::memory_order_relaxed);
+  return changed;
 }
 
 void wake_waiters(const std::atomic<std::uint32_t>& word, const std::atomic<int>& waiters) {
@@ -58,6 +77,22 @@ void wake_waiters(const std::atomic<std::uint32_t>& word, const std::atomic<int>
 }
 
 }  // namespace
+
+std::string_view thread_pinning_name(ThreadPinning pinning) {
+  switch (pinning) {
+    case ThreadPinning::none: return "none";
+    case ThreadPinning::distinct_cpus: return "distinct-cpus";
+    case ThreadPinning::workers_off_caller_cpu: return "workers-off-caller-cpu";
+  }
+  return "unknown";
+}
+
+ThreadPinning parse_thread_pinning(std::string_view name) {
+  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu})
+    if (name == thread_pinning_name(p)) return p;
+  throw std::invalid_argument("thread pinning: expected none, distinct-cpus or workers-off-caller-cpu, found '" +
+                              std::string(name) + "'");
+}
 
 WorkerPool::WorkerPool(int threads, ThreadPinning pinning)
     : threads_(threads < 1 ? 1 : threads), pinning_(pinning), parts_(std::size_t(threads_)) {
@@ -93,6 +128,39 @@ void WorkerPool::pin_threads() {
   bool ok = pin(pthread_self(), 0);
   for (std::size_t i = 0; i < workers_.size(); ++i) ok = pin(workers_[i].native_handle(), i + 1) && ok;
   pinned_ = ok;
+}
+
+// The workers on every CPU the process may use (the main thread's set and the caller's) except the
+// one the caller is on now, left alone when that leaves none; the caller is never moved. Called
+// from `run` when the caller's CPU changed.
+void WorkerPool::keep_workers_off(int caller_cpu) noexcept {
+  workers_kept_off_ = caller_cpu;
+  cpu_set_t allowed, main_thread;
+  CPU_ZERO(&allowed);
+  CPU_ZERO(&main_thread);
+  if (pthread_getaffinity_np(pthread_self(), sizeof allowed, &allowed) != 0) return;
+  if (sched_getaffinity(getpid(), sizeof main_thread, &main_thread) == 0) CPU_OR(&allowed, &allowed, &main_thread);
+  cpu_set_t others = allowed;
+  if (caller_cpu >= 0 && caller_cpu < CPU_SETSIZE) CPU_CLR(caller_cpu, &others);
+  if (CPU_COUNT(&others) == 0) {  // the caller may use one CPU only: leave the workers where they are
+    pinned_ = false;
+    return;
+  }
+  bool ok = true;
+  for (std::thread& t : workers_) ok = pthread_setaffinity_np(t.native_handle(), sizeof others, &others) == 0 && ok;
+  pinned_ = ok;
+}
+
+// Every worker onto `cpu` (the caller's): a runnable worker not running there is migrated at once.
+// The next run's check of the caller's CPU finds workers_kept_off_ unset and puts them back.
+void WorkerPool::bring_workers_to(int cpu) noexcept {
+  workers_kept_off_ = -1;
+  ++rescues_;
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return;
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  for (std::thread& t : workers_) pthread_setaffinity_np(t.native_handle(), sizeof one, &one);
 }
 
 WorkerPool::~WorkerPool() {
@@ -186,6 +254,10 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
     body(ctx, 0, total);
     return;
   }
+  if (pinning_ == ThreadPinning::workers_off_caller_cpu) {
+    const int cpu = sched_getcpu();  // the vDSO: no system call
+    if (cpu != workers_kept_off_) keep_workers_off(cpu);
+  }
   const std::uint32_t generation = generation_.load(std::memory_order_relaxed) + 1;
   // Every part of the previous job is empty (run returned only when all its chunks were done), so
   // nobody can claim against these fields while they are rewritten; the new words carry the new
@@ -201,11 +273,20 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   generation_.store(generation, std::memory_order_seq_cst);
   wake_waiters(generation_, generation_waiters_);
   run_chunks(generation, 0);
-  // The chunks claimed by workers: wait for the last one (spin, then block).
+  // The chunks claimed by workers: wait for the last one (spin, then block). Kept off the caller's
+  // CPU, a worker that finishes no chunk for kRescueMicroseconds is most likely preempted by a
+  // neighbour on its own CPU, where it would wait out the neighbour's time slice: it is moved to the
+  // caller's CPU, which the caller leaves idle while it waits, and the next run puts it back.
+  const bool may_rescue = pinning_ == ThreadPinning::workers_off_caller_cpu && pinned_;
   for (;;) {
     const std::uint32_t done = chunks_done_.load(std::memory_order_acquire);
     if (done == std::uint32_t(chunks)) return;
-    spin_then_wait(chunks_done_, done, done_waiters_);
+    if (!may_rescue || workers_kept_off_ < 0) {
+      spin_then_wait(chunks_done_, done, done_waiters_);
+      continue;
+    }
+    if (!spin_then_wait(chunks_done_, done, done_waiters_, Clock::now() + std::chrono::microseconds(kRescueMicroseconds)))
+      bring_workers_to(workers_kept_off_);
   }
 }
 

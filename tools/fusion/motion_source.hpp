@@ -29,7 +29,7 @@ struct RunOptions {
   int threads = 2;
   int layer = -1;
   int min_laser_bins = 1;                       // OdometerConfig::min_laser_bins (its default)
-  bool pin_threads = false;
+  std::string thread_pinning = "workers-off-caller-cpu";  // NetworkOptions::pinning (its default)
   bool json = false;
 };
 

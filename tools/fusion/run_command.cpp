@@ -79,7 +79,7 @@ nlohmann::json summary(const RunOptions& o, const MotionSource& source, const Ki
   j["camera_fallback"] = o.camera_fallback;
   j["precision"] = o.precision;
   j["conv"] = o.conv;
-  j["pin_threads"] = o.pin_threads;
+  j["thread_pinning"] = o.thread_pinning;
   j["threads"] = o.threads;
   j["decode"] = o.decode;
   j["frames"] = seq.size();
@@ -170,7 +170,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
       ->check(CLI::IsMember({"f32", "bf16", "int8"}))->capture_default_str();
   cmd->add_option("--conv", opts->conv, "fp32 3x3 stride-1 layers: auto (Winograd where it pays), direct, winograd")
       ->check(CLI::IsMember({"auto", "direct", "winograd"}))->capture_default_str();
-  cmd->add_flag("--pin-threads", opts->pin_threads, "pin the engine's threads to distinct CPUs (NetworkOptions::pin_threads)");
+  cmd->add_option("--thread-pinning", opts->thread_pinning,
+                  "where the engine's threads run (NetworkOptions::pinning): workers-off-caller-cpu, distinct-cpus "
+                  "(the caller pinned too) or none (the kernel places them)")
+      ->check(CLI::IsMember({"workers-off-caller-cpu", "distinct-cpus", "none"}))->capture_default_str();
   cmd->add_option("--decode", opts->decode,
                   "ordinal decoding integrated into the poses: flat-prior (Δd with the file's training label prior "
                   "divided out, soft without one; Δθ soft), soft or hard")

@@ -32,18 +32,28 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <string_view>
 #include <thread>
 #include <vector>
 
 namespace fusion {
 
-enum class ThreadPinning { none = 0, distinct_cpus = 1 };
+// none: the kernel places every thread; distinct_cpus: the caller and each worker pinned to one CPU
+// each; workers_off_caller_cpu: the caller left where it is, the workers kept off the CPU it runs
+// on (re-checked at every run, their affinity rewritten only when the caller has moved).
+enum class ThreadPinning { none = 0, distinct_cpus = 1, workers_off_caller_cpu = 2 };
+std::string_view thread_pinning_name(ThreadPinning pinning);  // "none" | "distinct-cpus" | "workers-off-caller-cpu"
+ThreadPinning parse_thread_pinning(std::string_view name);    // the same names; throws std::invalid_argument
 
 class WorkerPool {
  public:
   using Body = void (*)(void* ctx, std::size_t begin, std::size_t end);
   static constexpr int kSpinMicroseconds = 50;
   static constexpr std::size_t kMaxChunks = 0xffff;  // a part's front and back are 16-bit fields
+  // workers_off_caller_cpu: how long the caller waits for a worker's next chunk before it moves the
+  // workers to its own CPU (a worker preempted on its CPU by a neighbour would wait out the
+  // neighbour's slice; a running one finishes a chunk well within this).
+  static constexpr int kRescueMicroseconds = 200;
 
   // threads - 1 workers; threads <= 1: none (run calls body itself). Constructed on the thread that
   // will call `run` (pinning pins that thread).
@@ -55,6 +65,7 @@ class WorkerPool {
   int threads() const { return threads_; }
   ThreadPinning pinning() const { return pinning_; }
   bool pinned() const { return pinned_; }  // pinning asked for and done
+  std::uint64_t rescues() const { return rescues_; }  // workers_off_caller_cpu: times the workers were moved to the caller
   void run(std::size_t total, std::size_t chunks, Body body, void* ctx) noexcept;
 
   // The calling thread's pool of `threads` (created on its first use, or when the count changes;
@@ -69,10 +80,14 @@ class WorkerPool {
   bool claim(std::size_t part, bool from_back, std::uint32_t generation, std::size_t& chunk) noexcept;
 
   void pin_threads();
+  void keep_workers_off(int caller_cpu) noexcept;
+  void bring_workers_to(int cpu) noexcept;
 
   int threads_;
   ThreadPinning pinning_ = ThreadPinning::none;
   bool pinned_ = false;
+  int workers_kept_off_ = -2;  // workers_off_caller_cpu: the caller CPU the workers' affinity excludes (< 0: none)
+  std::uint64_t rescues_ = 0;
   std::vector<unsigned char> caller_affinity_;  // the caller's cpu_set_t before pinning
   std::vector<std::thread> workers_;
   // The job. Written by the caller before it publishes the parts (release); read by a worker only

@@ -28,6 +28,7 @@
 #include "fusion/kernels/linear.hpp"
 #include "fusion/kernels/linear_bf16.hpp"
 #include "fusion/kernels/winograd_bf16_conv.hpp"
+#include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/model_config.hpp"
 
 namespace fusion {
@@ -73,11 +74,14 @@ struct NetworkOptions {
   Isa isa = Isa::sse2;
   Precision precision = Precision::f32;
   ConvSelection conv = ConvSelection::automatic;
-  // threads > 1: pin the calling thread and the workers to distinct CPUs (worker_pool.hpp), which
-  // keeps the frame multi-threaded beside a busy neighbour; changes the calling thread's affinity
-  // until its pool is destroyed (thread exit, or another thread count or pinning). Networks run
-  // from one thread should agree on it: alternating them would rebuild the team every frame.
-  bool pin_threads = false;
+  // threads > 1: where the team's threads may run (worker_pool.hpp). workers_off_caller_cpu (the
+  // default): the workers are kept off the CPU the calling thread is on, which is never moved, so
+  // that a worker woken beside a busy neighbour does not queue behind (or preempt) its caller;
+  // distinct_cpus: the calling thread and each worker pinned to one CPU each, changing the calling
+  // thread's affinity until its pool is destroyed (thread exit, or another thread count or
+  // pinning); none: the kernel places every thread. Networks run from one thread should agree on
+  // it: alternating them would rebuild the team every frame.
+  ThreadPinning pinning = ThreadPinning::workers_off_caller_cpu;
 };
 
 // One frame's inputs; the sensors the model does not use may be left empty.
@@ -171,7 +175,7 @@ class Network {
   ModelConfig config_;
   const KernelTable* kernels_ = nullptr;
   int threads_ = 2;
-  bool pin_threads_ = false;
+  ThreadPinning pinning_ = ThreadPinning::workers_off_caller_cpu;
   Precision precision_ = Precision::f32;
 
   std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
