@@ -70,7 +70,9 @@ rows=()
 for m in "${table[@]}"; do [[ -f "$out/eval_${m}_w0.json" ]] && rows+=("$m"); done
 /usr/bin/python3 tools/results_table.py "$out" "$worlds" "${rows[@]}" | tee "$out/results.md"
 
-# Kernel paths: the fusion model on 07 (world 0) again on the AVX2 path, against the default path.
+# Kernel paths: the fusion model on 07 (world 0) again on the AVX2 path, against the default path
+# (only when this run made the default path's frames: FUSION_EVAL_MODELS may leave fusion out).
+if [[ -f "$out/fusion/07-w0/frames.csv" ]]; then
 FUSION_ISA=avx2 "$fusion" run "$w/fusion-v1-fusion.fwt" "$(sequence 07 0)" --out "$out/fusion_avx2/07-w0" \
     > "$out/fusion_avx2_07.log" 2>&1 || { cat "$out/fusion_avx2_07.log"; exit 1; }
 /usr/bin/python3 - "$out/fusion/07-w0/frames.csv" "$out/fusion_avx2/07-w0/frames.csv" <<'PY' | tee "$out/isa_difference.txt"
@@ -82,6 +84,9 @@ for col, unit, scale in (("delta_d", "m", 1.0), ("delta_theta", "deg", 180 / mat
     print(f"{col}: max |default path - avx2| = {max(d):.3g} {unit}, frames differing: {sum(v > 0 for v in d)} of {len(d)}")
 PY
 "$fusion" eval "$(poses 07 0)" "$out/fusion_avx2/07-w0/poses.txt" | tail -n 2
+else
+  echo "kernel paths: no fusion run in $out, so no AVX2 comparison"
+fi
 # The figures of world 0, of the runs there are (FUSION_EVAL_MODELS may have run only some).
 plot_runs() {  # SEQ MODEL... -> NAME=DIR for each model run on SEQ in world 0
     local s=$1 m
