@@ -232,55 +232,135 @@ TEST_CASE("parallel_blocks: PartedBlocks visits every (n tile, m tile) once, par
 
 // workers_off_caller_cpu leaves the caller alone and keeps every worker off the CPU it is on: here
 // a caller thread the application pinned to one CPU (the pool never pins in this mode), whose
-// workers go to the process's other CPUs.
-TEST_CASE("worker pool: workers_off_caller_cpu keeps the workers off the caller's CPU and never moves the caller") {
+// workers go to the process's other CPUs. A job in which the caller moved a stalled worker to its
+// own CPU (a rescue: the next test) does not count, since that worker may then finish there.
+namespace {
+struct PlacementProbe {
+  std::thread::id caller;
+  int caller_cpu = -1;
+  int worker_sleep_us = 0;  // > 0: the worker's chunks sleep this long first (a stalled worker), and
+                            // the caller's wait (up to 2 s) until the worker has started one
+  std::atomic<bool> worker_started{false};
+  std::atomic<int> worker_chunks{0}, worker_chunks_on_caller_cpu{0}, worker_allowed_caller_cpu{0};
+  static void body(void* p, std::size_t, std::size_t) {
+    PlacementProbe& c = *static_cast<PlacementProbe*>(p);
+    const bool worker = std::this_thread::get_id() != c.caller;
+    if (worker) c.worker_started = true;
+    if (worker && c.worker_sleep_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(c.worker_sleep_us));
+    if (!worker && c.worker_sleep_us > 0) {  // so that the caller cannot steal the worker's chunk first
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+      while (!c.worker_started.load() && std::chrono::steady_clock::now() < give_up) std::this_thread::yield();
+    }
+    const auto end = std::chrono::steady_clock::now() + std::chrono::microseconds(30);  // short: no rescue
+    while (std::chrono::steady_clock::now() < end) {
+    }
+    if (!worker) return;
+    c.worker_chunks.fetch_add(1);
+    c.worker_chunks_on_caller_cpu.fetch_add(sched_getcpu() == c.caller_cpu ? 1 : 0);
+    cpu_set_t mine;
+    CPU_ZERO(&mine);
+    pthread_getaffinity_np(pthread_self(), sizeof mine, &mine);
+    c.worker_allowed_caller_cpu.fetch_add(CPU_ISSET(c.caller_cpu, &mine) ? 1 : 0);
+  }
+  void reset() { worker_chunks = 0, worker_chunks_on_caller_cpu = 0, worker_allowed_caller_cpu = 0, worker_started = false; }
+};
+
+// Runs `fn(pool, probe, one_cpu)` on a new thread pinned to the process's first CPU, with a
+// workers_off_caller_cpu pool of 2; false when that thread could not be pinned.
+template <class Fn>
+bool with_pinned_caller(PlacementProbe& probe, Fn fn) {
   cpu_set_t process;
   CPU_ZERO(&process);
-  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
-  int caller_cpu = -1;
-  for (int c = 0; c < CPU_SETSIZE && caller_cpu < 0; ++c)
-    if (CPU_ISSET(c, &process)) caller_cpu = c;
-  struct Ctx {
-    std::thread::id caller;
-    int caller_cpu = -1;
-    std::atomic<int> worker_chunks{0}, worker_chunks_on_caller_cpu{0}, worker_allowed_caller_cpu{0};
-  } ctx;
-  ctx.caller_cpu = caller_cpu;
-  bool pinned = false, caller_untouched = false;
+  if (pthread_getaffinity_np(pthread_self(), sizeof process, &process) != 0) return false;
+  for (int c = 0; c < CPU_SETSIZE && probe.caller_cpu < 0; ++c)
+    if (CPU_ISSET(c, &process)) probe.caller_cpu = c;
+  bool ok = false;
   std::thread caller([&] {
     cpu_set_t one;
     CPU_ZERO(&one);
-    CPU_SET(caller_cpu, &one);
+    CPU_SET(probe.caller_cpu, &one);
     if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) != 0) return;
-    ctx.caller = std::this_thread::get_id();
+    probe.caller = std::this_thread::get_id();
     WorkerPool pool(2, ThreadPinning::workers_off_caller_cpu);
-    auto body = [](void* p, std::size_t, std::size_t) {
-      Ctx& c = *static_cast<Ctx*>(p);
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));  // so the worker claims chunks too
-      if (std::this_thread::get_id() == c.caller) return;
-      c.worker_chunks.fetch_add(1);
-      c.worker_chunks_on_caller_cpu.fetch_add(sched_getcpu() == c.caller_cpu ? 1 : 0);
-      cpu_set_t mine;
-      CPU_ZERO(&mine);
-      pthread_getaffinity_np(pthread_self(), sizeof mine, &mine);
-      c.worker_allowed_caller_cpu.fetch_add(CPU_ISSET(c.caller_cpu, &mine) ? 1 : 0);
-    };
-    for (int job = 0; job < 5; ++job) pool.run(32, 32, body, &ctx);
+    fn(pool, one);
+    ok = true;
+  });
+  caller.join();
+  return ok;
+}
+}  // namespace
+
+TEST_CASE("worker pool: workers_off_caller_cpu keeps the workers off the caller's CPU and never moves the caller") {
+  PlacementProbe probe;
+  bool pinned = false, caller_untouched = false;
+  int counted_jobs = 0, worker_chunks = 0, on_caller_cpu = 0, allowed_caller_cpu = 0;
+  REQUIRE(with_pinned_caller(probe, [&](WorkerPool& pool, const cpu_set_t& one) {
+    for (int job = 0; job < 40; ++job) {
+      probe.reset();
+      const std::uint64_t rescues = pool.rescues();
+      pool.run(64, 64, &PlacementProbe::body, &probe);
+      if (pool.rescues() != rescues) continue;
+      ++counted_jobs;
+      worker_chunks += probe.worker_chunks.load();
+      on_caller_cpu += probe.worker_chunks_on_caller_cpu.load();
+      allowed_caller_cpu += probe.worker_allowed_caller_cpu.load();
+    }
     pinned = pool.pinned();
     cpu_set_t now;
     CPU_ZERO(&now);
     caller_untouched = pthread_getaffinity_np(pthread_self(), sizeof now, &now) == 0 && CPU_EQUAL(&now, &one);
-  });
-  caller.join();
+  }));
   CHECK(caller_untouched);  // the caller's affinity is the application's, untouched by the pool
+  cpu_set_t process;
+  CPU_ZERO(&process);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
   if (CPU_COUNT(&process) < 2) {
     CHECK_FALSE(pinned);  // one CPU: nowhere else to go
     return;
   }
   CHECK(pinned);
-  CHECK(ctx.worker_chunks.load() > 0);
-  CHECK(ctx.worker_chunks_on_caller_cpu.load() == 0);
-  CHECK(ctx.worker_allowed_caller_cpu.load() == 0);
+  MESSAGE(counted_jobs << " of 40 jobs without a rescue, " << worker_chunks << " chunks run by the worker in them");
+  CHECK(on_caller_cpu == 0);
+  CHECK(allowed_caller_cpu == 0);
+}
+
+// A worker that finishes no chunk for kRescueMicroseconds (here: it sleeps 20 ms in its chunk) is
+// moved to the caller's CPU while the caller waits, so it finishes there, and the next run puts it
+// back off that CPU.
+TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back off it on the next run") {
+  cpu_set_t process;
+  CPU_ZERO(&process);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
+  if (CPU_COUNT(&process) < 2) return;  // one CPU: nothing is ever moved
+  PlacementProbe probe;
+  bool stalled = false, rescued = false, finished_on_caller_cpu = false, measured_after = false;
+  int after_allowed_caller_cpu = 0;
+  REQUIRE(with_pinned_caller(probe, [&](WorkerPool& pool, const cpu_set_t&) {
+    pool.run(4, 4, &PlacementProbe::body, &probe);  // places the workers off the caller's CPU
+    // Two chunks: the caller's, which waits until the worker has started its own, and the worker's.
+    for (int attempt = 0; attempt < 3 && !stalled; ++attempt) {
+      probe.reset();
+      probe.worker_sleep_us = 20000;
+      const std::uint64_t before = pool.rescues();
+      pool.run(2, 2, &PlacementProbe::body, &probe);
+      stalled = probe.worker_chunks.load() == 1;
+      rescued = pool.rescues() > before;
+      finished_on_caller_cpu = probe.worker_chunks_on_caller_cpu.load() == 1;
+    }
+    probe.worker_sleep_us = 0;
+    for (int job = 0; job < 20 && !measured_after; ++job) {
+      probe.reset();
+      const std::uint64_t before = pool.rescues();
+      pool.run(64, 64, &PlacementProbe::body, &probe);
+      if (pool.rescues() != before || probe.worker_chunks.load() == 0) continue;
+      measured_after = true;
+      after_allowed_caller_cpu = probe.worker_allowed_caller_cpu.load();
+    }
+  }));
+  REQUIRE(stalled);  // the worker took its chunk (in one of 3 tries)
+  CHECK(rescued);
+  CHECK(finished_on_caller_cpu);
+  if (measured_after) CHECK(after_allowed_caller_cpu == 0);  // put back off the caller's CPU
 }
 
 TEST_CASE("worker pool: thread pinning names round-trip, and an unknown one says what was expected") {
