@@ -73,8 +73,8 @@ void for_each_tile(const Conv2dShape& shape, std::size_t out_h, std::size_t out_
   const std::size_t n_tiles = (shape.out_channels + nr - 1) / nr;
   const std::size_t cin = shape.in_channels;
   const std::size_t sh = shape.stride_h, sw = shape.stride_w;
-  const bool small_weights = shape.kernel_h * shape.kernel_w * cin * shape.out_channels * sizeof(AElem) <= (std::size_t(1) << 20);
-  const PartedBlocks order{m_tiles, n_tiles, small_weights && threads > 1 ? std::size_t(threads) : 1};
+  const std::size_t weight_bytes = shape.kernel_h * shape.kernel_w * cin * shape.out_channels * sizeof(AElem);
+  const PartedBlocks order{m_tiles, n_tiles, region_parts(threads, weight_bytes, kRegionFirstMaxWeightBytes)};
   auto run_tiles = [&](std::size_t begin, std::size_t end) {
     const AElem* a_rows[kMaxMr];
     std::size_t out_row[kMaxMr], out_col[kMaxMr];

@@ -139,8 +139,8 @@ void WinogradBf16Conv::multiply_and_transform_output(void* out, std::size_t row_
   auto* base = static_cast<unsigned char*>(out);
   // Blocks ordered (panel, M tile): consecutive blocks share the 16 positions' panel of U (in L2),
   // and each block's M never leaves L1.
-  const bool small_u = kPositions * cin * cout * 2 <= (std::size_t(9) << 19);
-  const PartedBlocks order{m_tiles, panels_, small_u && threads > 1 ? std::size_t(threads) : 1};
+  const std::size_t u_bytes = kPositions * cin * cout * sizeof(std::uint16_t);
+  const PartedBlocks order{m_tiles, panels_, region_parts(threads, u_bytes, kRegionFirstMaxWinogradWeightBytes)};
   parallel_blocks(threads, panels_ * m_tiles, [&](std::size_t begin, std::size_t end) {
     alignas(64) float m_block[kPositions * kMaxMr * kMaxBlockNr];  // [16][MR][NR] fp32: this block's M
     const std::uint16_t* a_rows[kMaxMr];

@@ -16,7 +16,16 @@ namespace fusion {
 inline constexpr std::size_t kChunksPerThread = 8;
 
 // Blocks (n tile, m tile) ordered part-major: the m tiles cut into `parts` contiguous parts, each
-// part's blocks contiguous and panel-major inside (parts = 1: plain panel-major).
+// part's blocks contiguous and panel-major inside (parts = 1: plain panel-major). With parts = the
+// thread count, part i is worker-pool thread i's own part, so a thread keeps one image region from
+// layer to layer; each thread then reads all the layer's weights, so layers use it only while
+// their (packed) weights fit these budgets (chosen, not tuned: the paper network's early layers are
+// far below them, conv4 (2.4 MB) and the bf16 Winograd conv4_1 / conv5_1 (8.4 MB) above):
+inline constexpr std::size_t kRegionFirstMaxWeightBytes = std::size_t(1) << 20;           // direct convolutions
+inline constexpr std::size_t kRegionFirstMaxWinogradWeightBytes = std::size_t(9) << 19;  // bf16 Winograd U (4.5 MB)
+inline std::size_t region_parts(int threads, std::size_t weight_bytes, std::size_t budget) {
+  return threads > 1 && weight_bytes <= budget ? std::size_t(threads) : 1;
+}
 struct PartedBlocks {
   std::size_t m_tiles, n_tiles, parts;
   std::size_t count() const { return m_tiles * n_tiles; }
