@@ -6,9 +6,11 @@
 //   layer_bf16/<name>/avx512bf16   the camera conv layers in bf16 (conv2d_bf16.hpp), 2 threads
 //   layer_winograd_bf16/<name>/avx512bf16  the camera conv layers Winograd F(2x2, 3x3) in bf16
 //                                  applies to (winograd_bf16_conv.hpp; GFLOP/s counts the direct FLOPs)
+//   layer_bf16/<name>/amxbf16     the same on Intel AMX tiles, the layers with Cin % 32 == 0 (AMX CPUs)
 //   layer_int8/<name>/<table>      the camera conv layers with Cin % 4 == 0 in int8 (conv2d_int8.hpp),
 //                                  u8 in and out, 2 threads, on every int8 table this CPU can run
-//                                  (avx512vnni, avxvnni, avx2); GFLOP/s counts the same FLOPs as fp32
+//                                  (avx512vnni, avxvnni, avx2; amxint8: on AMX tiles, Cin % 64 == 0);
+//                                  GFLOP/s counts the same FLOPs as fp32
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
 //   frame_direct/<isa>/threads:T   the same without Winograd (--conv direct)
 //   frame_bf16/avx512/threads:T    the same with the camera convolutions in bf16 (AVX512_BF16 CPUs)
@@ -26,11 +28,16 @@
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
 // FUSION_BENCH_THREAD_PINNING=NAME: frame/ and frame_tail/ with that NetworkOptions::pinning.
+// FUSION_BENCH_AMX=0: the bf16 and int8 frame tiers without Intel AMX, where the CPU has it (to compare).
+// FUSION_BENCH_TRACE_MARKER=PATH (e.g. /sys/kernel/tracing/trace_marker): frame_tail/ writes
+// "fusion_frame begin I" and "fusion_frame end I MS" there around each frame, so that a scheduler
+// trace (sched_switch, sched_wakeup) shows what ran on each CPU during the slow ones.
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
@@ -126,13 +133,19 @@ ThreadPinning bench_thread_pinning() {
   return env && *env ? parse_thread_pinning(env) : NetworkOptions{}.pinning;
 }
 
+// FUSION_BENCH_AMX=0: the bf16 and int8 frames without AMX (NetworkOptions::amx).
+bool bench_amx() {
+  const char* env = std::getenv("FUSION_BENCH_AMX");
+  return !(env && std::string(env) == "0");
+}
+
 void set_frame_counters(benchmark::State& state, const Network& net) {
   state.counters["GFLOP/s"] =
       benchmark::Counter(double(net.flops_per_frame()) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
 }
 
 void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_thread_pinning()});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_thread_pinning(), bench_amx()});
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
@@ -142,7 +155,7 @@ void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision
 
 // The frame with per-layer timing on: each layer's mean ms inside the real frame, as counters.
 void bm_frame_profile(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, NetworkOptions{}.pinning, bench_amx()});
   net.set_profiling(true);
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
@@ -168,23 +181,29 @@ void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
 
 void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision precision) {
   Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, ConvSelection::automatic,
-                                              bench_thread_pinning()});
+                                              bench_thread_pinning(), bench_amx()});
   const FrameData frame = random_frame(net.config(), 7);
   for (int i = 0; i < 10; ++i) net.run(frame.input());
   const std::uint64_t rescues_before = threads > 1 ? WorkerPool::for_this_thread(threads).rescues() : 0;
   // FUSION_BENCH_TAIL_FRAMES: how many (default 1000; bench/contention.sh takes fewer per condition).
   const char* env = std::getenv("FUSION_BENCH_TAIL_FRAMES");
   const int frames = env && std::atoi(env) > 0 ? std::atoi(env) : 1000;
+  const char* marker_path = std::getenv("FUSION_BENCH_TRACE_MARKER");
+  FILE* marker = marker_path ? std::fopen(marker_path, "w") : nullptr;
+  if (marker_path && !marker) state.SkipWithError(("FUSION_BENCH_TRACE_MARKER: cannot open " + std::string(marker_path)).c_str());
   std::vector<double> ms;
   for (auto _ : state) {
     ms.clear();
     ms.reserve(std::size_t(frames));
     for (int i = 0; i < frames; ++i) {
+      if (marker) std::fprintf(marker, "fusion_frame begin %d\n", i), std::fflush(marker);
       const auto t0 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      if (marker) std::fprintf(marker, "fusion_frame end %d %.3f\n", i, ms.back()), std::fflush(marker);
     }
   }
+  if (marker) std::fclose(marker);
   double sum = 0;
   for (double x : ms) sum += x;
   state.counters["mean_ms"] = sum / double(ms.size());
@@ -229,7 +248,7 @@ void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::siz
 }
 
 // One camera conv layer in a reduced precision, real shape, random weights and inputs.
-enum class LowPrecision { bf16, bf16_winograd, int8 };
+enum class LowPrecision { bf16, bf16_amx, bf16_winograd, int8, int8_amx };
 void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Conv2dShape shape, std::size_t h,
                             std::size_t w, int threads, const Int8KernelTable* int8_table) {
   std::mt19937 rng(3);
@@ -252,8 +271,9 @@ void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Con
       benchmark::ClobberMemory();
     }
     state.SetLabel(bf16_kernels()->winograd_input_name);
-  } else if (precision == LowPrecision::bf16) {
-    const Conv2dBf16 conv(*bf16_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f);
+  } else if (precision == LowPrecision::bf16 || precision == LowPrecision::bf16_amx) {
+    const Conv2dBf16 conv(*bf16_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f,
+                          precision == LowPrecision::bf16_amx ? bf16_amx_kernels() : nullptr);
     std::vector<std::uint16_t> in(in_size), out(out_size);
     for (auto& x : in) x = float_to_bf16(dist(rng));
     const Bf16ImageView iv{in.data() + offset, h, w, shape.in_channels, in_stride};
@@ -262,11 +282,13 @@ void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Con
       conv.run(iv, ov, threads);
       benchmark::ClobberMemory();
     }
-    state.SetLabel(least_waste_variant(bf16_kernels()->conv, bf16_kernels()->conv_count, ho * wo).name);
+    state.SetLabel(conv.uses_amx() ? bf16_amx_kernels()->conv_name
+                                   : least_waste_variant(bf16_kernels()->conv, bf16_kernels()->conv_count, ho * wo).name);
   } else {
     const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
     const Int8KernelTable& kt = *int8_table;
-    const Conv2dInt8 conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
+    const Conv2dInt8 conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q,
+                          precision == LowPrecision::int8_amx ? int8_amx_kernels() : nullptr);
     std::vector<std::uint8_t> in(in_size, static_cast<std::uint8_t>(q.zero_point)), out(out_size);
     std::uniform_int_distribution<int> bytes(0, 255);
     for (std::size_t i = 0; i < in_size; ++i) in[i] = static_cast<std::uint8_t>(bytes(rng));
@@ -276,7 +298,7 @@ void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Con
       conv.run(iv, ov, q, threads);
       benchmark::ClobberMemory();
     }
-    state.SetLabel(least_waste_variant(kt.conv, kt.conv_count, ho * wo).name);
+    state.SetLabel(conv.uses_amx() ? int8_amx_kernels()->conv_name : least_waste_variant(kt.conv, kt.conv_count, ho * wo).name);
   }
   const double flops = 2.0 * double(ho * wo * shape.out_channels) * double(shape.in_channels * shape.kernel_h * shape.kernel_w);
   state.counters["GFLOP/s"] = benchmark::Counter(flops * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
@@ -366,6 +388,15 @@ void register_all() {
         if (isa == Isa::avx512 && bf16_kernels() && cin % 2 == 0)
           benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
                                        bm_low_precision_layer, LowPrecision::bf16, shape, h, w, 2, nullptr)
+              ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (isa == Isa::avx512 && bf16_kernels() && bf16_amx_kernels() && Conv2dBf16::amx_applies(shape))
+          benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/amxbf16").c_str(),
+                                       bm_low_precision_layer, LowPrecision::bf16_amx, shape, h, w, 2, nullptr)
+              ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (isa == Isa::avx512 && int8_amx_kernels() && Conv2dInt8::amx_applies(shape))
+          benchmark::RegisterBenchmark(("layer_int8/camera." + std::string(kCameraConvNames[i]) + "/amxint8").c_str(),
+                                       bm_low_precision_layer, LowPrecision::int8_amx, shape, h, w, 2,
+                                       &int8_kernel_table_avx512vnni())
               ->Unit(benchmark::kMicrosecond)->UseRealTime();
         if (isa == Isa::avx512 && bf16_kernels() && WinogradBf16Conv::applies(shape, h, w))
           benchmark::RegisterBenchmark(("layer_winograd_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),

@@ -20,6 +20,8 @@ add_library(fusion_kernels
   kernels/kernels_avx2.cpp
   kernels/kernels_avx512.cpp
   kernels/kernels_avx512_bf16.cpp
+  kernels/kernels_amx_bf16.cpp
+  kernels/kernels_amx_int8.cpp
   kernels/conv2d_bf16.cpp
   kernels/kernels_avx512_vnni.cpp
   kernels/kernels_avx2_int8.cpp
@@ -42,6 +44,10 @@ set_source_files_properties(kernels/kernels_avx2_int8.cpp PROPERTIES COMPILE_OPT
 set_source_files_properties(kernels/kernels_avxvnni_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavxvnni")
 set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
+set_source_files_properties(kernels/kernels_amx_bf16.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mamx-tile;-mamx-bf16")
+set_source_files_properties(kernels/kernels_amx_int8.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mamx-tile;-mamx-int8")
 set_source_files_properties(kernels/kernels_avx512_vnni.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vnni;-mfma")
 set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES

@@ -106,13 +106,15 @@ void check_case(const Op& op, const Case& c, const std::vector<float>& input, co
   CHECK(one.storage == two.storage);
 }
 
-void check_direct(const Bf16KernelTable& kt, const Case& c, std::uint32_t seed) {
+// amx: nullptr runs the AVX512_BF16 micro-kernels; the AMX kernels run shapes with Cin % 32 == 0.
+void check_direct(const Bf16KernelTable& kt, const Case& c, std::uint32_t seed, const Bf16AmxKernels* amx = nullptr) {
   const auto input = rounded_to_bf16(random_floats(c.h * c.w * c.cin, seed));
   const std::size_t k = c.kernel;
   const auto weight = rounded_to_bf16(random_floats(c.cout * c.cin * k * k, seed + 1));
   const auto bias = random_floats(c.cout, seed + 2);
   const Conv2dBf16 conv(kt, {c.cin, c.cout, k, k, c.stride, c.stride, k / 2, k / 2}, weight.data(), bias.data(), c.act,
-                        0.1f);
+                        0.1f, amx);
+  REQUIRE(conv.uses_amx() == (amx != nullptr));
   check_case(conv, c, input, weight, bias, k / 2, 1e-5);
 }
 
@@ -143,6 +145,28 @@ TEST_CASE("conv bf16 direct: matches the naive reference on the rounded operands
     check_direct(*kt, {4, 8, 1, pixels, Activation::none}, seed++);
   check_direct(*kt, {6, 16, 12, 20, Activation::leaky_relu, 7, 2}, seed++);  // conv1's shape
   check_direct(*kt, {8, 16, 10, 14, Activation::leaky_relu, 5, 2}, seed++);
+}
+
+TEST_CASE("conv bf16 on AMX tiles: matches the naive reference on the rounded operands") {
+  const Bf16KernelTable* kt = bf16_kernels();
+  const Bf16AmxKernels* amx = bf16_amx_kernels();
+  if (!kt || !amx) {
+    MESSAGE("this CPU (or OS) has no AMX-BF16: the AMX convolution is not run (the engine uses AVX512_BF16)");
+    return;
+  }
+  std::uint32_t seed = 900;
+  // Output widths below, at and past one run of 16 (the last run shifted left), one and several rows
+  // (an odd run count leaves a block of one run), channel counts that end mid-panel.
+  for (std::size_t h : {1, 2, 3})
+    for (std::size_t w : {1, 7, 15, 16, 17, 31, 33, 40}) check_direct(*kt, {32, 40, h, w, Activation::leaky_relu}, seed++, amx);
+  for (std::size_t cout : {std::size_t{1}, std::size_t{16}, std::size_t{17}, std::size_t{31}, 2 * kt->nr + 3})
+    check_direct(*kt, {64, cout, 3, 18, Activation::relu}, seed++, amx);
+  check_direct(*kt, {32, 64, 12, 36, Activation::leaky_relu, 5, 2}, seed++, amx);  // conv2's kind: 5x5 stride 2
+  check_direct(*kt, {64, 32, 9, 27, Activation::none, 3, 2}, seed++, amx);         // 3x3 stride 2
+  check_direct(*kt, {96, 48, 4, 13, Activation::leaky_relu, 1, 1}, seed++, amx);   // 1x1
+  // A shape AMX does not take runs on AVX512_BF16 whatever is asked for.
+  const std::vector<float> w(16 * 6 * 9, 0.5f), b(16, 0.0f);
+  CHECK_FALSE(Conv2dBf16(*kt, {6, 16, 3, 3, 1, 1, 1, 1}, w.data(), b.data(), Activation::none, 0.1f, amx).uses_amx());
 }
 
 TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T M A") {

@@ -52,7 +52,9 @@ std::vector<float> dequantized_weights(const std::vector<float>& w, std::size_t 
   return out;
 }
 
-void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, std::uint32_t seed) {
+// amx: nullptr runs `kt`'s micro-kernels; the AMX kernels run shapes with Cin % 64 == 0.
+void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, std::uint32_t seed,
+                     const Int8AmxKernels* amx = nullptr) {
   // Inputs like a LeakyReLU output: mostly positive, a tenth as far below 0.
   const auto input = random_floats(c.h * c.w * c.cin, seed, -0.12f, 1.2f);
   const auto weight = random_floats(c.cout * c.cin * c.kh * c.kw, seed + 1, -0.3f, 0.3f);
@@ -77,7 +79,8 @@ void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, 
   const auto exact = conv2d_reference(input, c.h, c.w, c.cin, weight, bias, c.cout, c.kh, c.kw, c.sh, c.sw, c.ph, c.pw,
                                       c.act, 0.1, ho, wo);
   const Conv2dInt8 conv(kt, {c.cin, c.cout, c.kh, c.kw, c.sh, c.sw, c.ph, c.pw}, weight.data(), bias.data(), c.act, 0.1f,
-                        in_q);
+                        in_q, amx);
+  REQUIRE(conv.uses_amx() == (amx != nullptr));
 
   // fp32 output, with a sentinel border.
   PaddedImage out(ho, wo, c.cout, 1, 1);
@@ -223,6 +226,58 @@ TEST_CASE("int8 conv: 1 and 2 threads give the same bytes") {
   conv.run(in.view, b.view, out_q, 2);
   CHECK(a.storage == b.storage);
   }
+}
+
+TEST_CASE("int8 conv on AMX tiles: the dequantised reference, and the same bytes as AVX512-VNNI") {
+  const Int8AmxKernels* amx = int8_amx_kernels();
+  if (!amx) {
+    MESSAGE("this CPU (or OS) has no AMX-INT8: the AMX convolution is not run (the engine uses AVX512-VNNI)");
+    return;
+  }
+  const Int8KernelTable& vnni = int8_kernel_table_avx512vnni();
+  std::uint32_t seed = 700;
+  // Output widths below, at and past one run of 16 (the last run shifted left), one and several
+  // rows (an odd run count leaves a block of one run), channel counts that end mid-panel.
+  for (std::size_t h : {1, 2, 3})
+    for (std::size_t w : {1, 7, 15, 16, 17, 33}) {
+      INFO("AMX 3x3 ", h, "x", w);
+      check_int8_conv(vnni, {64, 40, h, w, 3, 3, 1, 1, 1, 1, Activation::leaky_relu}, 2, seed += 3, amx);
+    }
+  const Int8Case cases[] = {
+      {64, 1, 4, 18, 3, 3, 1, 1, 1, 1, Activation::relu},
+      {64, 17, 4, 18, 3, 3, 1, 1, 1, 1, Activation::none},
+      {64, 70, 12, 36, 5, 5, 2, 2, 2, 2, Activation::leaky_relu},   // conv2's kind: 5x5 stride 2
+      {128, 33, 9, 27, 3, 3, 2, 2, 1, 1, Activation::leaky_relu},   // 3x3 stride 2
+      {192, 48, 4, 13, 1, 1, 1, 1, 0, 0, Activation::relu},         // 1x1
+  };
+  for (const Int8Case& c : cases)
+    for (int threads : {1, 2}) {
+      INFO("AMX cin ", c.cin, " cout ", c.cout, " ", c.h, "x", c.w, " k", c.kh, " s", c.sh, " threads ", threads);
+      check_int8_conv(vnni, c, threads, seed += 3, amx);
+    }
+  // The same bytes as the AVX512-VNNI kernel (exact s32 sums, the same epilogue).
+  const auto input = random_floats(10 * 21 * 64, 31, 0.0f, 1.0f);
+  const auto weight = random_floats(45 * 64 * 9, 32);
+  const auto bias = random_floats(45, 33);
+  const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
+  PaddedU8 in(10, 21, 64, 1, 1, static_cast<std::uint8_t>(q.zero_point));
+  for (std::size_t i = 0; i < 10 * 21; ++i)
+    for (std::size_t ch = 0; ch < 64; ++ch) in.view.pixel(i / 21, i % 21)[ch] = q.quantize(input[i * 64 + ch]);
+  const QuantParams out_q = QuantParams::from_range(-3.0f, 12.0f);
+  const Conv2dShape shape{64, 45, 3, 3, 1, 1, 1, 1};
+  const Conv2dInt8 on_amx(vnni, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q, amx);
+  const Conv2dInt8 on_vnni(vnni, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
+  REQUIRE(on_amx.uses_amx());
+  PaddedU8 a(10, 21, 45, 0, 0, 0), b(10, 21, 45, 0, 0, 0);
+  on_amx.run(in.view, a.view, out_q, 2);
+  on_vnni.run(in.view, b.view, out_q, 2);
+  CHECK(a.storage == b.storage);
+  PaddedImage af(10, 21, 45, 0, 0), bf(10, 21, 45, 0, 0);
+  on_amx.run(in.view, af.view, 2);
+  on_vnni.run(in.view, bf.view, 2);
+  CHECK(std::equal(af.storage.data(), af.storage.data() + af.storage.size(), bf.storage.data()));
+  // A shape AMX does not take runs on the table's kernels whatever is asked for.
+  CHECK_FALSE(Conv2dInt8(vnni, {32, 16, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.1f, q, amx).uses_amx());
 }
 
 TEST_CASE("int8 conv quantisation: the grid holds 0 exactly, rounds to nearest and clamps") {

@@ -25,6 +25,11 @@ const Int8KernelTable* int8_kernels(Isa isa) {
 
 const Int8KernelTable* int8_kernels() { return int8_kernels(selected_isa()); }
 
+const Int8AmxKernels* int8_amx_kernels() {
+  static const bool usable = cpu_has_avx512_vnni() && cpuid_leaf7_bit(0, 3, 25) && amx_tiles_usable();
+  return usable ? &int8_amx_kernels_avx512() : nullptr;
+}
+
 QuantParams QuantParams::from_range(float lo, float hi) {
   if (!std::isfinite(lo) || !std::isfinite(hi))
     throw std::invalid_argument("int8 quantisation: expected a finite activation range, found [" + std::to_string(lo) +
@@ -55,8 +60,9 @@ void quantize_weights_per_channel(const float* weight, std::size_t cout, std::si
 }
 
 Conv2dInt8::Conv2dInt8(const Int8KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
-                       Activation activation, float slope, QuantParams input)
-    : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope), input_(input) {
+                       Activation activation, float slope, QuantParams input, const Int8AmxKernels* amx)
+    : kernels_(&kernels), amx_(amx && kernels.nr == 32 && amx_applies(shape) ? amx : nullptr), shape_(shape),
+      activation_(activation), slope_(slope), input_(input) {
   const std::size_t cin = shape.in_channels, cout = shape.out_channels;
   if (cin % 4 != 0)
     throw std::invalid_argument("int8 convolution: expected a multiple of 4 input channels, found " + std::to_string(cin));
@@ -107,6 +113,10 @@ void Conv2dInt8::run_any(const U8ImageView& input, void* out, std::size_t ho, st
   const auto* panels = reinterpret_cast<const unsigned char*>(packed_.data());
   const float inv_scale = 1.0f / output_params.scale;
   const float zero_point = static_cast<float>(output_params.zero_point);
+  if (amx_) {
+    run_amx(origin, input.row_stride, out, ho, wo, out_c, out_stride, output_u8, inv_scale, zero_point, threads);
+    return;
+  }
   conv_tiles::for_each_tile(shape_, ho, wo, variant.mr, kt.nr, origin, input.row_stride, threads,
                             [&](const conv_tiles::Tile<std::uint8_t>& t) {
                               void* c_rows[kMaxMr];
@@ -128,6 +138,32 @@ void Conv2dInt8::run_any(const U8ImageView& input, void* out, std::size_t ho, st
                                                           slope_};
                               variant.tile(args);
                             });
+}
+
+// conv_tiles::for_each_amx_block's runs through the AMX kernel.
+void Conv2dInt8::run_amx(const std::uint8_t* origin, std::size_t input_row_stride, void* out, std::size_t ho,
+                         std::size_t wo, std::size_t out_c, std::size_t out_stride, bool output_u8, float inv_scale,
+                         float zero_point, int threads) const {
+  const std::size_t cin = shape_.in_channels, nr = kernels_->nr, cout = shape_.out_channels;
+  const std::size_t elem = output_u8 ? sizeof(std::uint8_t) : sizeof(float);
+  const std::size_t weight_bytes = shape_.kernel_h * shape_.kernel_w * cin * cout;
+  auto* out_bytes = static_cast<unsigned char*>(out);
+  const auto* panels = reinterpret_cast<const unsigned char*>(packed_.data());
+  conv_tiles::for_each_amx_block(
+      ho, wo, (cout + nr - 1) / nr, weight_bytes, threads,
+      [&](std::size_t panel, const conv_tiles::AmxRun* runs, std::size_t count) {
+        const std::size_t n0 = panel * nr;
+        Int8AmxConvArgs args{{nullptr, nullptr}, shape_.stride_w * cin, shape_.kernel_h, shape_.kernel_w * cin,
+                             input_row_stride, panels + panel * panel_bytes_, multiplier_.data() + n0,
+                             {nullptr, nullptr}, out_c, conv_tiles::amx_run_pixels(wo), {0, 0}, output_u8, inv_scale,
+                             zero_point, cout - n0 < nr ? cout - n0 : nr, activation_, slope_};
+        for (std::size_t k = 0; k < count; ++k) {
+          args.a[k] = origin + runs[k].out_row * shape_.stride_h * input_row_stride + runs[k].out_col * shape_.stride_w * cin;
+          args.c[k] = out_bytes + (runs[k].out_row * out_stride + runs[k].out_col * out_c + n0) * elem;
+          args.first_store[k] = runs[k].first_store;
+        }
+        amx_->conv(args);
+      });
 }
 
 }  // namespace fusion

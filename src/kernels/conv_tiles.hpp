@@ -10,6 +10,11 @@
 // chunks by the worker pool (parallel_blocks.hpp). For each tile the loop gives the MR input row
 // pointers (the receptive field's top-left, rows past M repeat the last valid pixel) and the output
 // pixels, and the caller's micro-kernel call does the rest.
+//
+// AMX blocks (for_each_amx_block, bf16 and int8 on Intel AMX): runs of R = min(16, Wo) consecutive
+// pixels of one output row (an A tile's rows), the last run of a row shifted left to end at the
+// row's end (its pixels already covered are not stored again), taken two at a time, by panels;
+// blocks ordered as the tiles above (PartedBlocks of (run pair, panel)).
 #pragma once
 
 #include <cstddef>
@@ -95,6 +100,37 @@ void for_each_tile(const Conv2dShape& shape, std::size_t out_h, std::size_t out_
     }
   };
   parallel_blocks(threads, m_tiles * n_tiles, run_tiles);
+}
+
+struct AmxRun {
+  std::size_t out_row, out_col;  // its first pixel
+  std::size_t first_store;       // pixels before it were stored by the previous run of the row
+};
+
+// fn(panel, runs, run_count): run_count 1 or 2 runs of `amx_run_pixels(out_w)` pixels each.
+inline std::size_t amx_run_pixels(std::size_t out_w) { return out_w < 16 ? out_w : 16; }
+template <class BlockFn>
+void for_each_amx_block(std::size_t out_h, std::size_t out_w, std::size_t panels, std::size_t weight_bytes, int threads,
+                        BlockFn&& block_fn) {
+  const std::size_t pixels = amx_run_pixels(out_w);
+  const std::size_t runs_per_row = (out_w + pixels - 1) / pixels;
+  const std::size_t runs = out_h * runs_per_row, pairs = (runs + 1) / 2;
+  const PartedBlocks order{pairs, panels, region_parts(threads, weight_bytes, kRegionFirstMaxWeightBytes)};
+  auto run_blocks = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t b = begin; b < end; ++b) {
+      std::size_t panel, pair;
+      order.block(b, panel, pair);
+      AmxRun block[2];
+      std::size_t count = 0;
+      for (; count < 2 && 2 * pair + count < runs; ++count) {
+        const std::size_t run = 2 * pair + count, j = run % runs_per_row;
+        const std::size_t col = (j + 1) * pixels <= out_w ? j * pixels : out_w - pixels;
+        block[count] = AmxRun{run / runs_per_row, col, j * pixels - col};
+      }
+      block_fn(panel, block, count);
+    }
+  };
+  parallel_blocks(threads, order.count(), run_blocks);
 }
 
 }  // namespace fusion::conv_tiles

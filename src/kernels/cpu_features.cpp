@@ -2,6 +2,8 @@
 #include "fusion/kernels/cpu_features.hpp"
 
 #include <cpuid.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <cstdint>
 #include <cstdlib>
@@ -78,6 +80,19 @@ bool cpuid_leaf7_bit(unsigned subleaf, unsigned reg, unsigned bit) {
   unsigned r[4];
   __cpuid_count(7, subleaf, r[0], r[1], r[2], r[3]);
   return (r[reg & 3] >> bit) & 1u;
+}
+
+bool amx_tiles_usable() {
+  static const bool usable = [] {
+    if (detect_isa() != Isa::avx512 || !cpuid_leaf7_bit(0, 3, 24)) return false;
+    if ((read_xcr0() & (3u << 17)) != (3u << 17)) return false;
+    constexpr long kArchGetXcompPerm = 0x1022, kArchReqXcompPerm = 0x1023, kXfeatureXtiledata = 18;
+    if (syscall(SYS_arch_prctl, kArchReqXcompPerm, kXfeatureXtiledata) != 0) return false;
+    unsigned long permitted = 0;
+    if (syscall(SYS_arch_prctl, kArchGetXcompPerm, &permitted) != 0) return false;
+    return ((permitted >> kXfeatureXtiledata) & 1u) != 0;
+  }();
+  return usable;
 }
 
 std::vector<Isa> runnable_isas() {

@@ -140,7 +140,7 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
   }
   features_ = AlignedFloats(config_.head_input());
   if (config_.has_laser()) build_laser(weights);
-  if (config_.has_camera()) build_camera(weights, options.conv);
+  if (config_.has_camera()) build_camera(weights, options.conv, options.amx);
   for (Head* head : {&rotation_, &translation_}) {
     const bool rot = head == &rotation_;
     const std::string n = rot ? "head_rotation" : "head_translation";
@@ -216,7 +216,7 @@ void Network::build_laser(const WeightFile& weights) {
                        weights.values("laser.fc.bias").data(), Activation::relu);
 }
 
-void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
+void Network::build_camera(const WeightFile& weights, ConvSelection selection, bool amx) {
   const bool bf16 = precision_ == Precision::bf16;
   std::size_t h = config_.camera_height, w = config_.camera_width, channels = config_.camera_channels;
   if (bf16) {
@@ -283,7 +283,8 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
         shape8.in_channels = cin8;
         w8 = padded_weight.data();
       }
-      st.conv_int8 = Conv2dInt8(*int8_kernels(kernels_->isa), shape8, w8, bias, Activation::leaky_relu, kCameraLeakySlope, input_q);
+      st.conv_int8 = Conv2dInt8(*int8_kernels(kernels_->isa), shape8, w8, bias, Activation::leaky_relu, kCameraLeakySlope,
+                                input_q, amx && kernels_->isa == Isa::avx512 ? int8_amx_kernels() : nullptr);
       st.input_u8 = input_u8;
       if (last) {
         st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
@@ -298,10 +299,11 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection) {
       input = st.output;
     } else if (bf16) {
       st.bf16 = true;
-      st.conv_bf16 = Conv2dBf16(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope);
+      st.conv_bf16 = Conv2dBf16(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope,
+                                amx ? bf16_amx_kernels() : nullptr);
       st.winograd_bf16 = WinogradBf16Conv::applies(shape, in_h, in_w) &&
                          (selection == ConvSelection::winograd ||
-                          (selection == ConvSelection::automatic && winograd_bf16_pays(shape)));
+                          (selection == ConvSelection::automatic && !st.conv_bf16.uses_amx() && winograd_bf16_pays(shape)));
       if (st.winograd_bf16)
         st.conv_winograd_bf16 = WinogradBf16Conv(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu,
                                                  kCameraLeakySlope, in_h, in_w);

@@ -12,6 +12,9 @@
 // view keeps must hold z_in (the quantised 0), which the sum over all K taps assumes.
 // Same implicit GEMM and tiles as conv2d.hpp; Cin must be a multiple of 4 (each kernel row's run of
 // KW * Cin bytes is read as whole quads).
+// With Intel AMX (int8_amx_kernels(), passed by the caller), layers whose Cin is a multiple of 64
+// run on AMX tiles instead (Int8AmxConvArgs): the same panels, the same exact s32 sums, the same
+// epilogue, so the same bytes out; blocks as conv_tiles::for_each_amx_block.
 #pragma once
 
 #include <cstddef>
@@ -57,8 +60,9 @@ class Conv2dInt8 {
   Conv2dInt8() = default;
   // weight [Cout][Cin][KH][KW] (Cin a multiple of 4), bias [Cout] or nullptr, input: the
   // calibrated quantisation of the input tensor.
+  // amx: the AMX kernels (int8_amx_kernels()) to use where the shape allows; nullptr: `kernels` only.
   Conv2dInt8(const Int8KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
-             Activation activation, float slope, QuantParams input);
+             Activation activation, float slope, QuantParams input, const Int8AmxKernels* amx = nullptr);
 
   // input: u8 with a border of pad rows/columns holding input().zero_point.
   // output: u8 requantised with `output` params, or fp32.
@@ -67,12 +71,20 @@ class Conv2dInt8 {
 
   const Conv2dShape& shape() const { return shape_; }
   QuantParams input() const { return input_; }
+  bool uses_amx() const { return amx_ != nullptr; }
+  // The AMX kernels run layers with Cin a multiple of 64 (each kernel row's run in whole K steps).
+  static bool amx_applies(const Conv2dShape& shape) { return shape.in_channels % 64 == 0; }
 
  private:
   void run_any(const U8ImageView& input, void* out, std::size_t out_h, std::size_t out_w, std::size_t out_c,
                std::size_t out_stride, bool output_u8, QuantParams output_params, int threads) const;
 
+  void run_amx(const std::uint8_t* origin, std::size_t input_row_stride, void* out, std::size_t out_h,
+               std::size_t out_w, std::size_t out_c, std::size_t out_stride, bool output_u8, float inv_scale,
+               float zero_point, int threads) const;
+
   const Int8KernelTable* kernels_ = nullptr;
+  const Int8AmxKernels* amx_ = nullptr;
   Conv2dShape shape_;
   Activation activation_ = Activation::none;
   float slope_ = 0.0f;

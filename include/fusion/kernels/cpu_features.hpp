@@ -32,6 +32,12 @@ Isa parse_isa(std::string_view name);
 // extensions on top of a path (AVX512_BF16, AVX512-VNNI, AVX-VNNI) read it.
 bool cpuid_leaf7_bit(unsigned subleaf, unsigned reg, unsigned bit);
 
+// Intel AMX tiles: AMX-TILE (CPUID 7.0 EDX bit 24) on the avx512 path, the tile state enabled in
+// XCR0 (bits 17 and 18), and Linux's permission for this process to use the tile data (asked for
+// once, arch_prctl ARCH_REQ_XCOMP_PERM; Linux 5.16 and later grant it, older ones lack the call).
+// The AMX-BF16 and AMX-INT8 instructions are checked on top (bits 22 and 25).
+bool amx_tiles_usable();
+
 // Every path this machine can run, best first.
 std::vector<Isa> runnable_isas();
 

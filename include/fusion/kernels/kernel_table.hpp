@@ -191,6 +191,38 @@ const Bf16KernelTable& bf16_kernel_table_avx512();  // exported by kernels_avx51
 // The bf16 kernels, or nullptr when this CPU lacks AVX512_BF16 (KernelTable::bf16 of the AVX-512 path).
 const Bf16KernelTable* bf16_kernels();
 
+// The bf16 convolution on Intel AMX tiles (kernels_amx_bf16.cpp; conv2d_bf16.hpp): one block of up
+// to two runs of `rows` consecutive output pixels of one output row each, by the 32 channels of one
+// panel ([32 f32 bias][K / 2][32][2] bf16, as the AVX512_BF16 kernel reads it). Each run is an A tile
+// of `rows` pixels x 32 bf16 of K, read straight from the padded input at a constant pixel stride
+// (no im2col); the panel's channel halves are two B tiles; four C tiles of fp32 accumulate
+// (tdpbf16ps), then bias and activation in fp32, stored bf16 or fp32.
+struct Bf16AmxConvArgs {
+  const std::uint16_t* a[2];       // each run's first pixel's input at kernel row 0; a[1] nullptr: one run
+  std::size_t a_pixel_stride;      // bytes between two consecutive output pixels' inputs (stride_w * Cin * 2)
+  std::size_t kernel_rows;
+  std::size_t row_run;             // bf16 elements per kernel row (KW * Cin), a multiple of 32
+  std::size_t input_row_stride;    // elements
+  const void* panel;               // 64-byte aligned
+  void* c[2];                      // each run's first output pixel: std::uint16_t* (bf16 output) or float*
+  std::size_t c_pixel_stride;      // elements between two consecutive output pixels
+  std::size_t rows;                // pixels per run, 1..16
+  std::size_t first_store[2];      // pixels of each run before this one are not stored (computed by another run)
+  bool output_bf16;
+  std::size_t n_valid;             // channels of the panel stored, 1..32
+  Activation activation;
+  float slope;
+};
+using Bf16AmxConvFn = void (*)(const Bf16AmxConvArgs&);
+struct Bf16AmxKernels {
+  const char* conv_name;
+  Bf16AmxConvFn conv;
+};
+const Bf16AmxKernels& bf16_amx_kernels_avx512();  // exported by kernels_amx_bf16.cpp
+// The AMX kernels, or nullptr unless this CPU has AMX-TILE, AMX-BF16 and AVX512_BF16 and Linux
+// granted this process the tile data state (arch_prctl ARCH_REQ_XCOMP_PERM, asked once).
+const Bf16AmxKernels* bf16_amx_kernels();
+
 // The int8 variant of the conv micro-kernel (conv2d_int8.hpp): u8 activations (asymmetric, a
 // zero point) and s8 weights (symmetric, per output channel) read in quads, exact s32 accumulation
 // (`vpdpbusd`), then in fp32: y = multiplier[n] * acc + offset[n] (the panel's f32 row), the
@@ -232,6 +264,39 @@ const Int8KernelTable& int8_kernel_table_avx2();        // exported by kernels_a
 // bit for bit); nullptr on sse2.
 const Int8KernelTable* int8_kernels(Isa isa);
 const Int8KernelTable* int8_kernels();  // of selected_isa()
+
+// The int8 convolution on Intel AMX tiles (kernels_amx_int8.cpp; conv2d_int8.hpp): as
+// Bf16AmxConvArgs, with A tiles of `rows` pixels x 64 u8 of K, B tiles of 16 K quads x 16 channels
+// x 4 s8 from the same panels ([32 f32 offset][K / 4][32][4]), exact s32 accumulation (tdpbusd),
+// and Int8ConvTileArgs' epilogue: the same results as the AVX512-VNNI kernel, bit for bit.
+struct Int8AmxConvArgs {
+  const std::uint8_t* a[2];        // each run's first pixel's input at kernel row 0; a[1] nullptr: one run
+  std::size_t a_pixel_stride;      // bytes between two consecutive output pixels' inputs (stride_w * Cin)
+  std::size_t kernel_rows;
+  std::size_t row_run;             // bytes per kernel row (KW * Cin), a multiple of 64
+  std::size_t input_row_stride;    // bytes
+  const void* panel;               // 64-byte aligned
+  const float* multiplier;         // [32], this panel's
+  void* c[2];                      // each run's first output pixel: std::uint8_t* (u8 output) or float*
+  std::size_t c_pixel_stride;      // elements between two consecutive output pixels
+  std::size_t rows;                // pixels per run, 1..16
+  std::size_t first_store[2];      // pixels of each run before this one are not stored
+  bool output_u8;
+  float output_inv_scale;
+  float output_zero_point;
+  std::size_t n_valid;             // channels of the panel stored, 1..32
+  Activation activation;
+  float slope;
+};
+using Int8AmxConvFn = void (*)(const Int8AmxConvArgs&);
+struct Int8AmxKernels {
+  const char* conv_name;
+  Int8AmxConvFn conv;
+};
+const Int8AmxKernels& int8_amx_kernels_avx512();  // exported by kernels_amx_int8.cpp
+// The AMX kernels, or nullptr unless this CPU has AMX-TILE, AMX-INT8 and AVX512-VNNI (the path the
+// int8 layers AMX does not take run on) and Linux granted the tile data state (amx_tiles_usable()).
+const Int8AmxKernels* int8_amx_kernels();
 
 struct KernelTable {
   Isa isa;

@@ -82,6 +82,11 @@ struct NetworkOptions {
   // pinning); none: the kernel places every thread. Networks run from one thread should agree on
   // it: alternating them would rebuild the team every frame.
   ThreadPinning pinning = ThreadPinning::workers_off_caller_cpu;
+  // precision bf16 and int8: the camera convolutions that fit (Conv2dBf16::amx_applies,
+  // Conv2dInt8::amx_applies) on Intel AMX tiles where the CPU and Linux allow it (amx_tiles_usable();
+  // bf16 direct, never Winograd: AMX's rate leaves nothing for Winograd to save), else AVX512_BF16
+  // and AVX512-VNNI. false: those only (to compare them).
+  bool amx = true;
 };
 
 // One frame's inputs; the sensors the model does not use may be left empty.
@@ -168,7 +173,7 @@ class Network {
   };
 
   void build_laser(const WeightFile& weights);
-  void build_camera(const WeightFile& weights, ConvSelection selection);
+  void build_camera(const WeightFile& weights, ConvSelection selection, bool amx);
   void run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since);
   void run_head(Head& head, const OrdinalBins& bins, HeadOutput& out);
 
