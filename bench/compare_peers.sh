@@ -3,7 +3,8 @@
 # PyTorch 1.13 (bench/torch_baseline.py: eager, folded, frozen), ONNX Runtime 1.30 CPU
 # (bench/onnxruntime_peer.js on tools/export_onnx.py's model) and the engine (fusion_bench's frame
 # tier: fp32 on every kernel path of this CPU, bf16 where it has AVX512_BF16, int8 on every path
-# when FUSION_PEER_CALIBRATE names caches to calibrate on), for 1 and 2 threads,
+# when FUSION_PEER_CALIBRATE names caches to calibrate on; on an Intel AMX CPU bf16 and int8 once
+# with AMX, the default, and once without, `_no_amx`), for 1 and 2 threads,
 # alternated in FUSION_PEER_ROUNDS short rounds (this machine is shared and noisy). Prints every raw
 # round, then per peer the median over rounds and the ratio ONNX Runtime / peer (> 1: faster than
 # ONNX Runtime) at the same thread count.
@@ -39,6 +40,7 @@ calibrate=()
 info=$(build/tools/fusion info "$work/model.fwt")
 bf16=$(echo "$info" | grep -q "bf16 precision (AVX512_BF16): available" && echo 1 || echo 0)
 int8=$(echo "$info" | grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" && echo 1 || echo 0)
+amx=$(grep -qw amx_tile /proc/cpuinfo && echo 1 || echo 0)
 [ "$int8" = 1 ] || echo "no int8 row: $(echo "$info" | grep "int8 precision" | sed 's/^ *//')" >&2
 
 echo "round peer threads mean_ms p99_ms" > "$work/rounds.txt"
@@ -56,12 +58,22 @@ for round in $(seq 1 "$rounds"); do
     [ -n "$kinds" ] && filter="^frame($kinds)?/.*threads:$threads/"
     FUSION_BENCH_WEIGHTS=$work/model.fwt build/bench/fusion_bench --benchmark_filter="$filter" --benchmark_min_time=1 \
         --benchmark_format=json 2>/dev/null > "$work/engine.json"
-    while read -r name ms; do record "$round $name $threads $ms nan"; done < <(/usr/bin/python3 -c '
+    engine_rows() {  # fusion_bench JSON [NAME SUFFIX] -> "engine_<isa>_<precision><suffix> ms" lines
+      /usr/bin/python3 -c '
 import json, sys
 for b in json.load(open(sys.argv[1]))["benchmarks"]:
     kind, isa = b["run_name"].split("/")[:2]
     precision = {"frame_bf16": "bf16", "frame_int8": "int8"}.get(kind, "fp32")
-    print("engine_%s_%s %.2f" % (isa, precision, b["real_time"]))' "$work/engine.json")
+    print("engine_%s_%s%s %.2f" % (isa, precision, sys.argv[2], b["real_time"]))' "$1" "$2"
+    }
+    while read -r name ms; do record "$round $name $threads $ms nan"; done < <(engine_rows "$work/engine.json" "")
+    # On an AMX CPU, bf16 and int8 again without it (FUSION_BENCH_AMX=0: AVX512_BF16, AVX512-VNNI).
+    if [ "$amx" = 1 ] && [ -n "$kinds" ]; then
+      FUSION_BENCH_AMX=0 FUSION_BENCH_WEIGHTS=$work/model.fwt build/bench/fusion_bench \
+          --benchmark_filter="^frame($kinds)/avx512/threads:$threads/" --benchmark_min_time=1 \
+          --benchmark_format=json 2>/dev/null > "$work/engine_no_amx.json"
+      while read -r name ms; do record "$round $name $threads $ms nan"; done < <(engine_rows "$work/engine_no_amx.json" "_no_amx")
+    fi
   done
 done
 

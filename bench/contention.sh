@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The frame beside a busy neighbour: fusion_bench's whole-frame tier (frame/<isa>/threads:T, paper
 # size, fp32) quiet and with a CPU-bound process started by this script on the same cores, at nice 0
-# and at nice 19, for 1 and 2 threads; one or more engine builds side by side (e.g. before and after
+# and at nice 19, and a PyTorch training-like process at nice 19 (bench/training_neighbour.py), for 1 and 2 threads; one or more engine builds side by side (e.g. before and after
 # a threading change) and ONNX Runtime on an ONNX model of the same network (NAME=MODEL.onnx:
 # bench/onnxruntime_peer.js, onnxruntime-node on NODE_PATH as bench/compare_peers.sh installs it),
 # alternated in every round. Each measurement times FUSION_CONTENTION_FRAMES frames one by one
@@ -16,8 +16,9 @@
 #   FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
 #   int8: the engines run frame_tail_bf16 / frame_tail_int8, int8 on a calibrated FUSION_BENCH_WEIGHTS;
 #   ONNX Runtime stays fp32, the runtime a user would pick instead)
-# The neighbour is a shell busy loop, one process (the ECU case: a logger or a planner waking up);
-# it is stopped after each measurement. Benchmarks measure; nothing here passes or fails.
+# The neighbour is one process (the ECU case: a logger or a planner waking up, a training run): a
+# shell busy loop (nice0, nice19) or bench/training_neighbour.py (train19: one torch thread); it is
+# stopped after each measurement. FUSION_CONTENTION_CONDITIONS (default "quiet nice0 nice19 train19"). Benchmarks measure; nothing here passes or fails.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 engines=("$@")
@@ -52,11 +53,14 @@ measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
 
 echo "round condition threads engine mean_ms p50_ms p99_ms" > "$out"
 for round in $(seq 1 "$rounds"); do
-  for condition in quiet nice0 nice19; do
+  for condition in ${FUSION_CONTENTION_CONDITIONS:-quiet nice0 nice19 train19}; do
     busy=
     case $condition in
+      quiet) ;;
       nice0) bash -c 'while :; do :; done' & busy=$! ;;
       nice19) nice -n 19 bash -c 'while :; do :; done' & busy=$! ;;
+      train19) nice -n 19 /usr/bin/python3 bench/training_neighbour.py & busy=$!; sleep 2 ;;  # past torch's import
+      *) echo "$0: FUSION_CONTENTION_CONDITIONS: expected quiet, nice0, nice19 or train19, found '$condition'" >&2; exit 2 ;;
     esac
     for threads in 1 2; do
       for e in "${engines[@]}"; do

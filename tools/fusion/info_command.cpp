@@ -156,6 +156,12 @@ void run_info(const InfoOptions& o) {
   std::printf("  int8 precision: %s kernels; this file %s\n", int8_kernels(isa) ? int8_kernels(isa)->isa_name : "no",
               c.has_camera() ? (c.int8_calibrated() ? "is calibrated" : "is not calibrated (export_weights.py --calibrate)")
                              : "has no camera (int8 changes nothing)");
+  if (isa == Isa::avx512 && (bf16_amx_kernels() || int8_amx_kernels()))
+    std::printf("  Intel AMX (--amx on, the default): bf16 layers with Cin %% 32 == 0 on %s, int8 layers with Cin %% 64 == 0 on %s\n",
+                bf16_amx_kernels() ? bf16_amx_kernels()->conv_name : "none (no AMX-BF16)",
+                int8_amx_kernels() ? int8_amx_kernels()->conv_name : "none (no AMX-INT8)");
+  else
+    std::printf("  Intel AMX: %s\n", amx_tiles_usable() ? "not on this kernel path" : "not on this CPU (or not granted by Linux)");
   if (c.translation_prior)
     std::printf("  decoding: flat-prior by default (the file holds the training pairs' translation prior, mean %.3f m)\n",
                 prior_mean_m);

@@ -30,6 +30,7 @@ struct RunOptions {
   int layer = -1;
   int min_laser_bins = 1;                       // OdometerConfig::min_laser_bins (its default)
   std::string thread_pinning = "workers-off-caller-cpu";  // NetworkOptions::pinning (its default)
+  std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
 };
 

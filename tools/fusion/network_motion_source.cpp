@@ -25,7 +25,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.laser_fallback_path = o.laser_fallback;
     oc_.camera_fallback_path = o.camera_fallback;
     oc_.network = NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision), parse_conv_selection(o.conv),
-                                  parse_thread_pinning(o.thread_pinning)};
+                                  parse_thread_pinning(o.thread_pinning), o.amx == "on"};
     oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
     oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;

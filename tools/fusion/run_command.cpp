@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--layer N] [--laser-fallback W] [--camera-fallback W] [--json]
+//            [--refine icp|none] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -25,6 +25,7 @@
 #include "fusion/data/kitti_metrics.hpp"
 #include "fusion/odometer/planar_motion.hpp"
 #include "fusion/data/pose_file.hpp"
+#include "fusion/kernels/cpu_features.hpp"
 #include "motion_source.hpp"
 #include "progress_bar.hpp"
 
@@ -80,6 +81,8 @@ nlohmann::json summary(const RunOptions& o, const MotionSource& source, const Ki
   j["precision"] = o.precision;
   j["conv"] = o.conv;
   j["thread_pinning"] = o.thread_pinning;
+  j["amx"] = o.amx;
+  j["amx_available"] = amx_tiles_usable();
   j["threads"] = o.threads;
   j["decode"] = o.decode;
   j["frames"] = seq.size();
@@ -174,6 +177,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "where the engine's threads run (NetworkOptions::pinning): workers-off-caller-cpu, distinct-cpus "
                   "(the caller pinned too) or none (the kernel places them)")
       ->check(CLI::IsMember({"workers-off-caller-cpu", "distinct-cpus", "none"}))->capture_default_str();
+  cmd->add_option("--amx", opts->amx,
+                  "on: bf16 and int8 camera convolutions on Intel AMX tiles where the CPU and Linux allow it "
+                  "(NetworkOptions::amx); off: AVX512_BF16 and AVX512-VNNI only")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--decode", opts->decode,
                   "ordinal decoding integrated into the poses: flat-prior (Δd with the file's training label prior "
                   "divided out, soft without one; Δθ soft), soft or hard")
