@@ -14,34 +14,12 @@
 
 #include <cstdint>
 
+#include "amx_tiles.hpp"
+#include "epilogue_avx512.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 
 namespace fusion {
 namespace {
-
-struct alignas(64) TileConfig {  // ldtilecfg's 64-byte layout, palette 1
-  std::uint8_t palette_id = 1;
-  std::uint8_t start_row = 0;
-  std::uint8_t reserved[14] = {};
-  std::uint16_t colsb[16] = {};
-  std::uint8_t rows[16] = {};
-};
-static_assert(sizeof(TileConfig) == 64);
-
-inline __m512 activate(__m512 x, Activation act, float slope) {
-  if (act == Activation::relu) return _mm512_max_ps(x, _mm512_setzero_ps());
-  if (act == Activation::leaky_relu) {
-    const __mmask16 negative = _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_LT_OQ);
-    return _mm512_mask_mul_ps(x, negative, x, _mm512_set1_ps(slope));
-  }
-  return x;
-}
-
-// round(y * inv_scale) + zero_point, clamped to 0..255, as 16 bytes.
-inline __m128i requantize(__m512 y, __m512 inv_scale, __m512 zero_point) {
-  const __m512i q = _mm512_cvtps_epi32(_mm512_fmadd_ps(y, inv_scale, zero_point));  // round to nearest even
-  return _mm512_cvtusepi32_epi8(_mm512_max_epi32(q, _mm512_setzero_si512()));       // unsigned saturation at 255
-}
 
 constexpr std::size_t kPanelRowBytes = 32 * 4;  // one K quad of 32 channels
 
@@ -96,15 +74,7 @@ void store_run(const Int8AmxConvArgs& a, const std::int32_t (*half0)[16], const 
 }
 
 void int8_amx_conv(const Int8AmxConvArgs& a) {
-  TileConfig config;
-  const auto rows = static_cast<std::uint8_t>(a.rows);
-  for (int t = 0; t < 6; ++t) {  // C0-C3, A4, A5
-    config.rows[t] = rows;
-    config.colsb[t] = 64;
-  }
-  config.rows[6] = config.rows[7] = 16;  // B6, B7
-  config.colsb[6] = config.colsb[7] = 64;
-  _tile_loadconfig(&config);
+  configure_conv_tiles(a.rows);
   _tile_zero(0);
   _tile_zero(1);
   const bool two = a.a[1] != nullptr;

@@ -17,20 +17,12 @@
 
 #include <cstring>
 
+#include "epilogue_avx512.hpp"
 #include "fusion/kernels/conv2d_bf16.hpp"
 #include "winograd_common.hpp"
 
 namespace fusion {
 namespace {
-
-inline __m512 activate(__m512 x, Activation act, float slope) {
-  if (act == Activation::relu) return _mm512_max_ps(x, _mm512_setzero_ps());
-  if (act == Activation::leaky_relu) {
-    const __mmask16 negative = _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_LT_OQ);
-    return _mm512_mask_mul_ps(x, negative, x, _mm512_set1_ps(slope));
-  }
-  return x;
-}
 
 template <std::size_t MR>
 [[gnu::noinline]] void bf16_conv_tile(const Bf16ConvTileArgs& a) {

@@ -10,25 +10,11 @@
 
 #include <cstring>
 
+#include "epilogue_avx512.hpp"
 #include "fusion/kernels/conv2d_int8.hpp"
 
 namespace fusion {
 namespace {
-
-inline __m512 activate(__m512 x, Activation act, float slope) {
-  if (act == Activation::relu) return _mm512_max_ps(x, _mm512_setzero_ps());
-  if (act == Activation::leaky_relu) {
-    const __mmask16 negative = _mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_LT_OQ);
-    return _mm512_mask_mul_ps(x, negative, x, _mm512_set1_ps(slope));
-  }
-  return x;
-}
-
-// round(y * inv_scale) + zero_point, clamped to 0..255, as 16 bytes.
-inline __m128i requantize(__m512 y, __m512 inv_scale, __m512 zero_point) {
-  const __m512i q = _mm512_cvtps_epi32(_mm512_fmadd_ps(y, inv_scale, zero_point));  // round to nearest even
-  return _mm512_cvtusepi32_epi8(_mm512_max_epi32(q, _mm512_setzero_si512()));       // unsigned saturation at 255
-}
 
 template <std::size_t MR>
 [[gnu::noinline]] void int8_conv_tile(const Int8ConvTileArgs& a) {
