@@ -40,7 +40,7 @@ calibrate=()
 info=$(build/tools/fusion info "$work/model.fwt")
 bf16=$(echo "$info" | grep -q "bf16 precision (AVX512_BF16): available" && echo 1 || echo 0)
 int8=$(echo "$info" | grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" && echo 1 || echo 0)
-amx=$(grep -qw amx_tile /proc/cpuinfo && echo 1 || echo 0)
+amx=$(echo "$info" | grep -q "Intel AMX (--amx on" && echo 1 || echo 0)
 [ "$int8" = 1 ] || echo "no int8 row: $(echo "$info" | grep "int8 precision" | sed 's/^ *//')" >&2
 
 echo "round peer threads mean_ms p99_ms" > "$work/rounds.txt"

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <stdexcept>
 
-
 namespace fusion {
 
 bool cpu_has_avx512_bf16() { return detect_isa() == Isa::avx512 && cpuid_leaf7_bit(1, 0, 5); }

@@ -84,8 +84,9 @@ struct NetworkOptions {
   ThreadPinning pinning = ThreadPinning::workers_off_caller_cpu;
   // precision bf16 and int8: the camera convolutions that fit (Conv2dBf16::amx_applies,
   // Conv2dInt8::amx_applies) on Intel AMX tiles where the CPU and Linux allow it (amx_tiles_usable();
-  // bf16 direct, never Winograd: AMX's rate leaves nothing for Winograd to save), else AVX512_BF16
-  // and AVX512-VNNI. false: those only (to compare them).
+  // bf16 direct under --conv auto: AMX direct measured faster than the AVX512_BF16 Winograd layers,
+  // README "Performance"; there is no Winograd on AMX tiles), else AVX512_BF16 and AVX512-VNNI.
+  // false: those only (to compare them).
   bool amx = true;
 };
 
