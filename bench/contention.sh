@@ -10,8 +10,10 @@
 #   bench/contention.sh [NAME=FUSION_BENCH|NAME=MODEL.onnx ...]   (default: engine=build/bench/fusion_bench)
 #   A NAME ending in _pinned runs that fusion_bench with FUSION_BENCH_THREAD_PINNING=distinct-cpus
 #   (the caller and each worker on one CPU each), one ending in _unpinned with none (the kernel places
-#   every thread); others with NetworkOptions' default (workers-off-caller-cpu), e.g. engine=B
-#   engine_pinned=B engine_unpinned=B.
+#   every thread), one ending in _offcaller with workers-off-caller-cpu (the workers kept off the
+#   caller's CPU), one ending in _moving with move-preempted (that, and a preempted caller moved to
+#   an idle worker's CPU); others with NetworkOptions' default, e.g. engine=B engine_pinned=B
+#   engine_unpinned=B engine_offcaller=B.
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
 #   FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
 #   int8: the engines run frame_tail_bf16 / frame_tail_int8, int8 on a calibrated FUSION_BENCH_WEIGHTS;
@@ -47,6 +49,8 @@ measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
   local pinning=
   [[ "$1" == *_pinned ]] && pinning=distinct-cpus
   [[ "$1" == *_unpinned ]] && pinning=none
+  [[ "$1" == *_offcaller ]] && pinning=workers-off-caller-cpu
+  [[ "$1" == *_moving ]] && pinning=move-preempted
   FUSION_BENCH_THREAD_PINNING=$pinning FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^$tier/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
     /usr/bin/python3 -c 'import json,sys; b = json.load(sys.stdin)["benchmarks"][0]; print("%.2f %.2f %.2f" % (b["mean_ms"], b["p50_ms"], b["p99_ms"]))'
 }

@@ -126,7 +126,7 @@ void bm_fma_peak(benchmark::State& state, Isa isa, int threads) {
                                                  benchmark::Counter::kIsRate);
 }
 
-// FUSION_BENCH_THREAD_PINNING=none|distinct-cpus|workers-off-caller-cpu: the frame tiers' thread
+// FUSION_BENCH_THREAD_PINNING=none|distinct-cpus|workers-off-caller-cpu|move-preempted: the frame tiers' thread
 // pinning (NetworkOptions::pinning; unset: its default).
 ThreadPinning bench_thread_pinning() {
   const char* env = std::getenv("FUSION_BENCH_THREAD_PINNING");
@@ -185,6 +185,7 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
   const FrameData frame = random_frame(net.config(), 7);
   for (int i = 0; i < 10; ++i) net.run(frame.input());
   const std::uint64_t rescues_before = threads > 1 ? WorkerPool::for_this_thread(threads).rescues() : 0;
+  const std::uint64_t moves_before = threads > 1 ? WorkerPool::for_this_thread(threads).caller_moves() : 0;
   // FUSION_BENCH_TAIL_FRAMES: how many (default 1000; bench/contention.sh takes fewer per condition).
   const char* env = std::getenv("FUSION_BENCH_TAIL_FRAMES");
   const int frames = env && std::atoi(env) > 0 ? std::atoi(env) : 1000;
@@ -214,6 +215,8 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
   state.counters["frames"] = double(ms.size());
   // workers_off_caller_cpu: how often a worker that made no progress was moved to the caller's CPU.
   state.counters["rescues"] = threads > 1 ? double(WorkerPool::for_this_thread(threads).rescues() - rescues_before) : 0.0;
+  // move_preempted: how often a worker with nothing left moved a caller that was not running to its CPU.
+  state.counters["caller_moves"] = threads > 1 ? double(WorkerPool::for_this_thread(threads).caller_moves() - moves_before) : 0.0;
 }
 
 // One conv layer of the paper network with its real shape, random weights, 2 threads; direct, or

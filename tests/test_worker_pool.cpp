@@ -266,9 +266,9 @@ struct PlacementProbe {
 };
 
 // Runs `fn(pool, probe, one_cpu)` on a new thread pinned to the process's first CPU, with a
-// workers_off_caller_cpu pool of 2; false when that thread could not be pinned.
+// pool of 2 (workers_off_caller_cpu or move_preempted); false when that thread could not be pinned.
 template <class Fn>
-bool with_pinned_caller(PlacementProbe& probe, Fn fn) {
+bool with_pinned_caller(PlacementProbe& probe, Fn fn, ThreadPinning pinning = ThreadPinning::workers_off_caller_cpu) {
   cpu_set_t process;
   CPU_ZERO(&process);
   if (pthread_getaffinity_np(pthread_self(), sizeof process, &process) != 0) return false;
@@ -281,7 +281,7 @@ bool with_pinned_caller(PlacementProbe& probe, Fn fn) {
     CPU_SET(probe.caller_cpu, &one);
     if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) != 0) return;
     probe.caller = std::this_thread::get_id();
-    WorkerPool pool(2, ThreadPinning::workers_off_caller_cpu);
+    WorkerPool pool(2, pinning);
     fn(pool, one);
     ok = true;
   });
@@ -290,7 +290,9 @@ bool with_pinned_caller(PlacementProbe& probe, Fn fn) {
 }
 }  // namespace
 
-TEST_CASE("worker pool: workers_off_caller_cpu keeps the workers off the caller's CPU and never moves the caller") {
+TEST_CASE("worker pool: workers_off_caller_cpu and move_preempted keep the workers off the caller's CPU and never move a pinned caller") {
+  for (ThreadPinning pinning : {ThreadPinning::workers_off_caller_cpu, ThreadPinning::move_preempted}) {
+  CAPTURE(thread_pinning_name(pinning));
   PlacementProbe probe;
   bool pinned = false, caller_untouched = false;
   int counted_jobs = 0, worker_chunks = 0, on_caller_cpu = 0, allowed_caller_cpu = 0;
@@ -309,22 +311,24 @@ TEST_CASE("worker pool: workers_off_caller_cpu keeps the workers off the caller'
     cpu_set_t now;
     CPU_ZERO(&now);
     caller_untouched = pthread_getaffinity_np(pthread_self(), sizeof now, &now) == 0 && CPU_EQUAL(&now, &one);
-  }));
+  }, pinning));
   CHECK(caller_untouched);  // the caller's affinity is the application's, untouched by the pool
   cpu_set_t process;
   CPU_ZERO(&process);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
   if (CPU_COUNT(&process) < 2) {
     CHECK_FALSE(pinned);  // one CPU: nowhere else to go
-    return;
+    continue;
   }
   CHECK(pinned);
   MESSAGE(counted_jobs << " of 40 jobs without a rescue, " << worker_chunks << " chunks run by the worker in them");
   CHECK(on_caller_cpu == 0);
   CHECK(allowed_caller_cpu == 0);
+  }
 }
 
-// A worker that finishes no chunk for kRescueMicroseconds (here: it sleeps 20 ms in its chunk) is
+// A stalled worker (here: it sleeps 20 ms in its chunk; workers_off_caller_cpu: it finishes no
+// chunk for kRescueMicroseconds; move_preempted: its CPU time stops while it is inside a chunk) is
 // moved to the caller's CPU while the caller waits, so it finishes there, and the next run puts it
 // back off that CPU.
 TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back off it on the next run") {
@@ -332,6 +336,8 @@ TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back 
   CPU_ZERO(&process);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
   if (CPU_COUNT(&process) < 2) return;  // one CPU: nothing is ever moved
+  for (ThreadPinning pinning : {ThreadPinning::workers_off_caller_cpu, ThreadPinning::move_preempted}) {
+  CAPTURE(thread_pinning_name(pinning));
   PlacementProbe probe;
   bool stalled = false, rescued = false, finished_on_caller_cpu = false, measured_after = false;
   int after_allowed_caller_cpu = 0;
@@ -356,17 +362,200 @@ TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back 
       measured_after = true;
       after_allowed_caller_cpu = probe.worker_allowed_caller_cpu.load();
     }
-  }));
+  }, pinning));
   REQUIRE(stalled);  // the worker took its chunk (in one of 3 tries)
   CHECK(rescued);
   CHECK(finished_on_caller_cpu);
   if (measured_after) CHECK(after_allowed_caller_cpu == 0);  // put back off the caller's CPU
+  }
+}
+
+// move_preempted tells a worker waiting for its CPU from one running a long chunk by its CPU
+// time: a worker that spins 5 ms in its chunk is not moved (workers_off_caller_cpu would move it
+// after 200 µs). A neighbour on a busy CI machine may really preempt it now and then: one run of 3
+// without a move is enough.
+TEST_CASE("worker pool: move_preempted leaves a worker that runs a long chunk where it is") {
+  cpu_set_t process;
+  CPU_ZERO(&process);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
+  if (CPU_COUNT(&process) < 2) return;
+  struct LongChunk {
+    std::thread::id caller;
+    std::atomic<bool> worker_started{false};
+    std::atomic<int> worker_chunks{0};
+    static void body(void* p, std::size_t, std::size_t) {
+      LongChunk& c = *static_cast<LongChunk*>(p);
+      const bool worker = std::this_thread::get_id() != c.caller;
+      if (!worker) {  // wait until the worker has its chunk, so that the caller cannot steal it
+        const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+        while (!c.worker_started.load() && std::chrono::steady_clock::now() < give_up) std::this_thread::yield();
+        return;
+      }
+      c.worker_started = true;
+      const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(5);
+      while (std::chrono::steady_clock::now() < end) {
+      }
+      c.worker_chunks.fetch_add(1);
+    }
+  } probe;
+  probe.caller = std::this_thread::get_id();
+  WorkerPool pool(2, ThreadPinning::move_preempted);
+  pool.run(4, 4, &LongChunk::body, &probe);
+  int runs_without_rescue = 0, runs_with_worker_chunk = 0;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    probe.worker_started = false;
+    probe.worker_chunks = 0;
+    const std::uint64_t before = pool.rescues();
+    pool.run(2, 2, &LongChunk::body, &probe);
+    if (probe.worker_chunks.load() != 1) continue;
+    ++runs_with_worker_chunk;
+    runs_without_rescue += pool.rescues() == before;
+  }
+  REQUIRE(runs_with_worker_chunk > 0);
+  CHECK(runs_without_rescue > 0);
+}
+
+// move_preempted: a caller that does not run while a worker has nothing left (here its chunk
+// sleeps 20 ms: to its CPU clock that is a caller waiting for a CPU) is moved to that worker's
+// CPU, so it finishes its chunk there, and before `run` returns it has its own affinity back.
+namespace {
+struct CallerProbe {
+  std::thread::id caller;
+  int caller_sleep_us = 0;
+  std::atomic<int> caller_cpu_after_sleep{-1}, worker_cpu{-1}, chunks{0};
+  static void body(void* p, std::size_t begin, std::size_t end) {
+    CallerProbe& c = *static_cast<CallerProbe*>(p);
+    c.chunks.fetch_add(int(end - begin));
+    if (std::this_thread::get_id() != c.caller) {
+      c.worker_cpu = sched_getcpu();
+      return;
+    }
+    if (c.caller_sleep_us <= 0) return;
+    std::this_thread::sleep_for(std::chrono::microseconds(c.caller_sleep_us));
+    c.caller_cpu_after_sleep = sched_getcpu();
+  }
+  void reset() { caller_cpu_after_sleep = -1, worker_cpu = -1, chunks = 0; }
+};
+bool same_affinity_as(const cpu_set_t& before) {
+  cpu_set_t now;
+  CPU_ZERO(&now);
+  return pthread_getaffinity_np(pthread_self(), sizeof now, &now) == 0 && CPU_EQUAL(&now, &before);
+}
+}  // namespace
+
+TEST_CASE("worker pool: move_preempted moves a caller that does not run to the idle worker's CPU, and gives its affinity back") {
+  cpu_set_t before;
+  CPU_ZERO(&before);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof before, &before) == 0);
+  if (CPU_COUNT(&before) < 2) return;  // one CPU: nowhere to move to
+  CallerProbe probe;
+  probe.caller = std::this_thread::get_id();
+  bool worker_ran = false, moved = false, finished_on_worker_cpu = false, restored = true;
+  {
+    WorkerPool pool(2, ThreadPinning::move_preempted);
+    pool.run(4, 4, &CallerProbe::body, &probe);  // places the worker off the caller's CPU
+    for (int attempt = 0; attempt < 3 && !(worker_ran && moved); ++attempt) {
+      probe.reset();
+      probe.caller_sleep_us = 20000;
+      const std::uint64_t moves = pool.caller_moves();
+      pool.run(2, 2, &CallerProbe::body, &probe);  // the caller's chunk 0 sleeps, the worker's chunk 1 does not
+      CHECK(probe.chunks.load() == 2);
+      restored = restored && same_affinity_as(before);
+      worker_ran = probe.worker_cpu.load() >= 0;
+      moved = pool.caller_moves() > moves;
+      finished_on_worker_cpu = probe.caller_cpu_after_sleep.load() == probe.worker_cpu.load();
+    }
+    // A caller that runs is not moved: many short jobs, its affinity its own after each.
+    probe.caller_sleep_us = 0;
+    const std::uint64_t moves = pool.caller_moves();
+    for (int job = 0; job < 200; ++job) {
+      probe.reset();
+      pool.run(64, 64, &CallerProbe::body, &probe);
+      REQUIRE(probe.chunks.load() == 64);
+      restored = restored && same_affinity_as(before);
+    }
+    MESSAGE((pool.caller_moves() - moves) << " moves in 200 short jobs of a running caller");
+  }
+  REQUIRE(worker_ran);  // the worker took its chunk (in one of 3 tries)
+  CHECK(moved);
+  CHECK(finished_on_worker_cpu);
+  CHECK(restored);
+  CHECK(same_affinity_as(before));
+}
+
+TEST_CASE("worker pool: move_preempted never moves a caller the application pinned to one CPU, nor workers_off_caller_cpu any caller") {
+  cpu_set_t process;
+  CPU_ZERO(&process);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
+  if (CPU_COUNT(&process) < 2) return;
+  int first = 0;
+  while (!CPU_ISSET(first, &process)) ++first;
+  for (ThreadPinning pinning : {ThreadPinning::move_preempted, ThreadPinning::workers_off_caller_cpu}) {
+    CAPTURE(thread_pinning_name(pinning));
+    std::uint64_t moves = 1;
+    bool untouched = false;
+    std::thread caller([&] {
+      cpu_set_t one = process;  // workers_off_caller_cpu: free to move, but this mode does not
+      if (pinning == ThreadPinning::move_preempted) {
+        CPU_ZERO(&one);
+        CPU_SET(first, &one);
+      }
+      if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) != 0) return;
+      CallerProbe probe;
+      probe.caller = std::this_thread::get_id();
+      probe.caller_sleep_us = 5000;
+      WorkerPool pool(2, pinning);
+      for (int job = 0; job < 3; ++job) pool.run(2, 2, &CallerProbe::body, &probe);
+      moves = pool.caller_moves();
+      untouched = same_affinity_as(one);
+    });
+    caller.join();
+    CHECK(moves == 0);
+    CHECK(untouched);
+  }
+}
+
+// Moves racing the caller's end of `run`: callers whose chunks now and then sleep a little (so
+// that a worker may decide to move the caller just as it finishes); every chunk runs once, and
+// the caller's affinity is its own after every run.
+TEST_CASE("worker pool: move_preempted with a caller that sleeps at random keeps every chunk once and the caller's affinity") {
+  cpu_set_t before;
+  CPU_ZERO(&before);
+  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof before, &before) == 0);
+  struct Racer {
+    std::thread::id caller;
+    std::atomic<int> runs[64];
+    unsigned seed = 1;
+    static void body(void* p, std::size_t begin, std::size_t end) {
+      Racer& r = *static_cast<Racer*>(p);
+      for (std::size_t i = begin; i < end; ++i) r.runs[i].fetch_add(1);
+      if (std::this_thread::get_id() != r.caller) return;
+      r.seed = r.seed * 1103515245u + 12345u;
+      const unsigned us = (r.seed >> 16) % 8 == 0 ? 20 + (r.seed >> 20) % 200 : 0;
+      if (us) std::this_thread::sleep_for(std::chrono::microseconds(us));
+    }
+  } racer;
+  racer.caller = std::this_thread::get_id();
+  WorkerPool pool(3, ThreadPinning::move_preempted);
+  std::size_t wrong = 0, not_restored = 0;
+  for (int job = 0; job < 300; ++job) {
+    for (auto& r : racer.runs) r = 0;
+    const std::size_t chunks = 2 + std::size_t(job % 7);
+    pool.run(64, chunks, &Racer::body, &racer);
+    for (auto& r : racer.runs) wrong += r.load() != 1;
+    not_restored += !same_affinity_as(before);
+  }
+  MESSAGE(pool.caller_moves() << " caller moves in 300 jobs");
+  CHECK(wrong == 0);
+  CHECK(not_restored == 0);
 }
 
 TEST_CASE("worker pool: thread pinning names round-trip, and an unknown one says what was expected") {
-  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu})
+  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu,
+                          ThreadPinning::move_preempted})
     CHECK(parse_thread_pinning(thread_pinning_name(p)) == p);
-  CHECK_THROWS_WITH_AS(parse_thread_pinning("pinned"),
-                       "thread pinning: expected none, distinct-cpus or workers-off-caller-cpu, found 'pinned'",
-                       std::invalid_argument);
+  CHECK_THROWS_WITH_AS(
+      parse_thread_pinning("pinned"),
+      "thread pinning: expected none, distinct-cpus, workers-off-caller-cpu or move-preempted, found 'pinned'",
+      std::invalid_argument);
 }

@@ -1,5 +1,6 @@
 // WorkerPool (see worker_pool.hpp): a part of the chunks per thread, claimed from its front by its
-// owner and stolen from its back by the others; spin-then-block waits.
+// owner and stolen from its back by the others; spin-then-block waits; the moves of a preempted
+// thread to an idle team member's CPU (a worker to the caller's, the caller to a worker's).
 #include "fusion/kernels/worker_pool.hpp"
 
 #include <linux/futex.h>
@@ -38,15 +39,16 @@ void futex_wake_all(const std::atomic<std::uint32_t>& word) {
   syscall(SYS_futex, reinterpret_cast<const std::uint32_t*>(&word), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
 }
 
-// Spins while `word` equals `old` for up to kSpinMicroseconds, then blocks until it changes.
+// Spins while `word` equals `old` for up to `spin_us` (kSpinMicroseconds), then blocks until it changes.
 // `waiters` counts the threads that may be blocked, so that a store with no one blocked skips the
 // wake-up syscall (both sides seq_cst: the waiter's increment is ordered before its re-check, the
 // storer's store before its read of the count).
 // With a `give_up` time: returns false if the word still equals `old` then (true once it changed).
 using Clock = std::chrono::steady_clock;
 bool spin_then_wait(const std::atomic<std::uint32_t>& word, std::uint32_t old, std::atomic<int>& waiters,
-                    Clock::time_point give_up = Clock::time_point::max()) {
-  const auto spin_end = Clock::now() + std::chrono::microseconds(WorkerPool::kSpinMicroseconds);
+                    Clock::time_point give_up = Clock::time_point::max(),
+                    int spin_us = WorkerPool::kSpinMicroseconds) {
+  const auto spin_end = Clock::now() + std::chrono::microseconds(spin_us);
   for (unsigned i = 1;; ++i) {
     if (word.load(std::memory_order_acquire) != old) return true;
     cpu_relax();
@@ -83,23 +85,36 @@ std::string_view thread_pinning_name(ThreadPinning pinning) {
     case ThreadPinning::none: return "none";
     case ThreadPinning::distinct_cpus: return "distinct-cpus";
     case ThreadPinning::workers_off_caller_cpu: return "workers-off-caller-cpu";
+    case ThreadPinning::move_preempted: return "move-preempted";
   }
   return "unknown";
 }
 
 ThreadPinning parse_thread_pinning(std::string_view name) {
-  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu})
+  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu,
+                          ThreadPinning::move_preempted})
     if (name == thread_pinning_name(p)) return p;
-  throw std::invalid_argument("thread pinning: expected none, distinct-cpus or workers-off-caller-cpu, found '" +
-                              std::string(name) + "'");
+  throw std::invalid_argument(
+      "thread pinning: expected none, distinct-cpus, workers-off-caller-cpu or move-preempted, found '" +
+      std::string(name) + "'");
 }
 
 WorkerPool::WorkerPool(int threads, ThreadPinning pinning)
     : threads_(threads < 1 ? 1 : threads), pinning_(pinning), parts_(std::size_t(threads_)) {
+  if (pinning_ == ThreadPinning::move_preempted && threads_ > 1) {
+    caller_thread_ = pthread_self();
+    moves_caller_ = pthread_getcpuclockid(caller_thread_, &caller_clock_) == 0 && caller_cpu_ns() >= 0;
+    caller_mask_.resize(sizeof(cpu_set_t));
+  }
   workers_.reserve(std::size_t(threads_ - 1));
   // Workers start from generation 0, whenever their thread actually starts: a job (or the stop)
   // published before that is then seen at once, not waited past.
   for (int i = 1; i < threads_; ++i) workers_.emplace_back([this, i] { worker_loop(std::size_t(i)); });
+  if (moves_caller_) {
+    worker_clocks_.resize(workers_.size());
+    for (std::size_t i = 0; i < workers_.size(); ++i)
+      if (pthread_getcpuclockid(workers_[i].native_handle(), &worker_clocks_[i]) != 0) moves_caller_ = false;
+  }
   if (pinning_ == ThreadPinning::distinct_cpus && threads_ > 1) pin_threads();
 }
 
@@ -149,6 +164,17 @@ void WorkerPool::keep_workers_off(int caller_cpu) noexcept {
   bool ok = true;
   for (std::thread& t : workers_) ok = pthread_setaffinity_np(t.native_handle(), sizeof others, &others) == 0 && ok;
   pinned_ = ok;
+}
+
+// Worker `i` onto `cpu` (the caller's), as below: move_preempted moves only the stalled one.
+void WorkerPool::bring_worker_to(std::size_t i, int cpu) noexcept {
+  workers_kept_off_ = -1;
+  ++rescues_;
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return;
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  pthread_setaffinity_np(workers_[i].native_handle(), sizeof one, &one);
 }
 
 // Every worker onto `cpu` (the caller's): a runnable worker not running there is migrated at once.
@@ -228,7 +254,9 @@ bool WorkerPool::run_chunks(std::uint32_t generation, std::size_t self) noexcept
     }
     // Claimed: the job cannot change before this chunk is counted, so these are its values.
     const std::size_t total = total_.load(std::memory_order_relaxed), chunks = chunks_.load(std::memory_order_relaxed);
+    parts_[self].busy.store(1, std::memory_order_relaxed);
     body_(ctx_, total * c / chunks, total * (c + 1) / chunks);
+    parts_[self].busy.store(0, std::memory_order_relaxed);
     ran = true;
     if (chunks_done_.fetch_add(1, std::memory_order_seq_cst) + 1 == std::uint32_t(chunks)) wake_waiters(chunks_done_, done_waiters_);
   }
@@ -237,12 +265,143 @@ bool WorkerPool::run_chunks(std::uint32_t generation, std::size_t self) noexcept
 
 void WorkerPool::worker_loop(std::size_t self) {
   std::uint32_t seen = 0;
+  int spin_us = kSpinMicroseconds;
   for (;;) {
-    spin_then_wait(generation_, seen, generation_waiters_);
+    spin_then_wait(generation_, seen, generation_waiters_, Clock::time_point::max(), spin_us);
     if (stop_.load(std::memory_order_acquire)) return;
     seen = generation_.load(std::memory_order_acquire);
     run_chunks(seen, self);
+    // Having moved the caller here, block at once: this CPU is the caller's now.
+    spin_us = moves_caller_ && watch_caller(seen) ? 0 : kSpinMicroseconds;
   }
+}
+
+namespace {
+long long cpu_clock_ns(clockid_t clock) noexcept {
+  timespec t{};
+  if (clock_gettime(clock, &t) != 0) return -1;
+  return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+}  // namespace
+
+long long WorkerPool::caller_cpu_ns() const noexcept { return cpu_clock_ns(caller_clock_); }
+
+// move_preempted, the caller with no chunk left while workers still run theirs: it spins (keeping
+// its CPU for a worker it may move there) in windows of kWatchMicroseconds, for at most
+// kWatchLimitMicroseconds; a worker inside a chunk whose CPU time advanced by less than half a
+// window is waiting for its CPU behind a neighbour: it is moved to the caller's CPU, and the caller
+// then blocks at once to give it that CPU. After the limit it blocks (spinning kSpinMicroseconds
+// first) like every other wait.
+void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
+  constexpr std::size_t kMaxWatched = 16;
+  long long before[kMaxWatched];
+  const std::size_t watched = workers_.size() < kMaxWatched ? workers_.size() : kMaxWatched;
+  auto t0 = Clock::now();
+  const auto give_up = t0 + std::chrono::microseconds(kWatchLimitMicroseconds);
+  for (std::size_t i = 0; i < watched; ++i) before[i] = cpu_clock_ns(worker_clocks_[i]);
+  bool moved = false;
+  while (!moved && t0 < give_up) {
+    const auto window_end = t0 + std::chrono::microseconds(kWatchMicroseconds);
+    for (unsigned k = 1;; ++k) {
+      if (chunks_done_.load(std::memory_order_acquire) == chunks) return;
+      cpu_relax();
+      if ((k & 63) == 0 && Clock::now() >= window_end) break;
+    }
+    const auto t1 = Clock::now();
+    const long long wall = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+    for (std::size_t i = 0; i < watched; ++i) {
+      const long long now = cpu_clock_ns(worker_clocks_[i]);
+      if (now >= 0 && before[i] >= 0 && parts_[i + 1].busy.load(std::memory_order_relaxed) && 2 * (now - before[i]) < wall) {
+        bring_worker_to(i, workers_kept_off_ >= 0 ? workers_kept_off_ : sched_getcpu());
+        moved = true;
+      }
+      before[i] = now;
+    }
+    t0 = t1;
+  }
+  for (;;) {
+    const std::uint32_t done = chunks_done_.load(std::memory_order_acquire);
+    if (done == chunks) return;
+    spin_then_wait(chunks_done_, done, done_waiters_, Clock::time_point::max(), moved ? 0 : kSpinMicroseconds);
+  }
+}
+
+// A worker with no chunk left of job `generation`, while the caller is still inside that job's
+// `run`: every kWatchMicroseconds, if the caller should be running (the job is done, so it was
+// woken or is about to see it; or it is not blocked in its wait, so it is running a chunk or
+// spinning) but its CPU time advanced by less than half the wall time, it is waiting for a CPU:
+// move it here. Gives up when the caller leaves `run`, a new job or the stop comes, or after
+// kWatchLimitMicroseconds.
+bool WorkerPool::watch_caller(std::uint32_t generation) noexcept {
+  if (!job_watchable_.load(std::memory_order_relaxed)) return false;
+  auto t0 = Clock::now();
+  const auto give_up = t0 + std::chrono::microseconds(kWatchLimitMicroseconds);
+  long long c0 = caller_cpu_ns();
+  if (c0 < 0) return false;
+  for (;;) {
+    const auto window_end = t0 + std::chrono::microseconds(kWatchMicroseconds);
+    for (unsigned i = 1;; ++i) {
+      if (generation_.load(std::memory_order_acquire) != generation ||
+          caller_left_.load(std::memory_order_acquire) == generation)
+        return false;
+      cpu_relax();
+      if ((i & 63) == 0 && Clock::now() >= window_end) break;
+    }
+    const auto t1 = Clock::now();
+    const long long c1 = caller_cpu_ns();
+    if (c1 < 0) return false;
+    const long long wall = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+    const bool should_run = chunks_done_.load(std::memory_order_acquire) == std::uint32_t(chunks_.load(std::memory_order_relaxed)) ||
+                            done_waiters_.load(std::memory_order_acquire) == 0;
+    if (should_run && 2 * (c1 - c0) < wall) return move_caller_here(generation);
+    if (t1 >= give_up) return false;
+    t0 = t1;
+    c0 = c1;
+  }
+}
+
+// Pins the caller to this worker's CPU if it is still inside job `generation`'s `run` and its
+// affinity allows this CPU (and another: a caller pinned to one CPU is left alone). The caller's
+// end of `run` (finish_caller_move) sees caller_move_ != 0: a seq_cst compare-exchange here, then
+// the load of caller_left_, against the caller's store of caller_left_, then its load of
+// caller_move_. Generation read after caller_left_: if it is still `generation`, caller_left_
+// could not yet be later than it.
+bool WorkerPool::move_caller_here(std::uint32_t generation) noexcept {
+  std::uint32_t idle = 0;
+  if (!caller_move_.compare_exchange_strong(idle, 1, std::memory_order_seq_cst)) return false;
+  const std::uint32_t left = caller_left_.load(std::memory_order_seq_cst);
+  const std::uint32_t current = generation_.load(std::memory_order_seq_cst);
+  bool moved = false;
+  if (left != generation && current == generation) {
+    const int cpu = sched_getcpu();
+    cpu_set_t before;
+    CPU_ZERO(&before);
+    if (cpu >= 0 && cpu < CPU_SETSIZE && pthread_getaffinity_np(caller_thread_, sizeof before, &before) == 0 &&
+        CPU_ISSET(cpu, &before) && CPU_COUNT(&before) > 1) {
+      std::memcpy(caller_mask_.data(), &before, sizeof before);
+      cpu_set_t one;
+      CPU_ZERO(&one);
+      CPU_SET(cpu, &one);
+      moved = pthread_setaffinity_np(caller_thread_, sizeof one, &one) == 0;
+    }
+  }
+  caller_move_.store(moved ? 2 : 0, std::memory_order_seq_cst);
+  wake_waiters(caller_move_, move_waiters_);
+  if (moved) caller_moves_.fetch_add(1, std::memory_order_relaxed);
+  return moved;
+}
+
+// The caller, done with job `caller_left_`: waits out a move in progress, then gives itself back
+// the affinity it had (it runs on a CPU of that set, so nothing migrates).
+void WorkerPool::finish_caller_move() noexcept {
+  if (caller_move_.load(std::memory_order_seq_cst) == 0) return;
+  spin_then_wait(caller_move_, 1, move_waiters_);
+  if (caller_move_.load(std::memory_order_acquire) == 2) {
+    cpu_set_t before;
+    std::memcpy(&before, caller_mask_.data(), sizeof before);
+    pthread_setaffinity_np(pthread_self(), sizeof before, &before);
+  }
+  caller_move_.store(0, std::memory_order_seq_cst);
 }
 
 void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx) noexcept {
@@ -254,7 +413,7 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
     body(ctx, 0, total);
     return;
   }
-  if (pinning_ == ThreadPinning::workers_off_caller_cpu) {
+  if (keeps_workers_off()) {
     const int cpu = sched_getcpu();  // the vDSO: no system call
     if (cpu != workers_kept_off_) keep_workers_off(cpu);
   }
@@ -267,6 +426,7 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   total_.store(total, std::memory_order_relaxed);
   chunks_.store(chunks, std::memory_order_relaxed);
   chunks_done_.store(0, std::memory_order_relaxed);
+  job_watchable_.store(moves_caller_ && pthread_equal(pthread_self(), caller_thread_), std::memory_order_relaxed);
   const std::size_t parts = parts_.size();
   for (std::size_t i = 0; i < parts; ++i)
     parts_[i].word.store(part_word(generation, chunks * i / parts, chunks * (i + 1) / parts), std::memory_order_release);
@@ -277,16 +437,26 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   // CPU, a worker that finishes no chunk for kRescueMicroseconds is most likely preempted by a
   // neighbour on its own CPU, where it would wait out the neighbour's time slice: it is moved to the
   // caller's CPU, which the caller leaves idle while it waits, and the next run puts it back.
-  const bool may_rescue = pinning_ == ThreadPinning::workers_off_caller_cpu && pinned_;
+  const bool may_rescue = keeps_workers_off() && pinned_;
+  if (moves_caller_ && may_rescue && workers_kept_off_ >= 0) {
+    wait_moving_stalled_workers(std::uint32_t(chunks));
+    caller_left_.store(generation, std::memory_order_seq_cst);
+    finish_caller_move();
+    return;
+  }
   for (;;) {
     const std::uint32_t done = chunks_done_.load(std::memory_order_acquire);
-    if (done == std::uint32_t(chunks)) return;
+    if (done == std::uint32_t(chunks)) break;
     if (!may_rescue || workers_kept_off_ < 0) {
       spin_then_wait(chunks_done_, done, done_waiters_);
       continue;
     }
     if (!spin_then_wait(chunks_done_, done, done_waiters_, Clock::now() + std::chrono::microseconds(kRescueMicroseconds)))
       bring_workers_to(workers_kept_off_);
+  }
+  if (moves_caller_) {
+    caller_left_.store(generation, std::memory_order_seq_cst);
+    finish_caller_move();
   }
 }
 

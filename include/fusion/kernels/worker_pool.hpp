@@ -21,6 +21,15 @@
 //     neighbour holds the other, and the frame runs single-threaded (measured beside a niced
 //     training process: README "Performance"). The caller's previous affinity is restored when the
 //     pool is destroyed. With fewer allowed CPUs than threads nothing is pinned.
+//   - ThreadPinning::move_preempted (the default of NetworkOptions) adds the other direction to
+//     workers_off_caller_cpu's rescue of a preempted worker: a worker that has no chunk left while
+//     the caller is still inside `run` watches the caller's CPU time (its thread CPU clock); when
+//     it advanced less than half the wall time over kWatchMicroseconds although the caller should
+//     be running (it holds a chunk, or it was woken at the job's end), the caller is waiting for a
+//     CPU behind a neighbour: the worker pins it to its own CPU and blocks, so the caller runs there
+//     at once instead of waiting out the neighbour's time slice. The caller restores its own
+//     affinity before `run` returns, so outside `run` it is never left pinned; it is moved only to
+//     a CPU its affinity allowed.
 // Which chunk a thread runs never changes an item's arithmetic: results are identical for any
 // thread count. `run` allocates nothing; the workers are started at construction.
 //
@@ -28,6 +37,9 @@
 //   contiguous chunks (chunk c = [total·c/chunks, total·(c+1)/chunks); at most kMaxChunks), returns
 //   when all are done. Thread i's part: chunks [chunks·i/threads, chunks·(i+1)/threads).
 #pragma once
+
+#include <pthread.h>
+#include <time.h>
 
 #include <atomic>
 #include <cstddef>
@@ -40,9 +52,12 @@ namespace fusion {
 
 // none: the kernel places every thread; distinct_cpus: the caller and each worker pinned to one CPU
 // each; workers_off_caller_cpu: the caller left where it is, the workers kept off the CPU it runs
-// on (re-checked at every run, their affinity rewritten only when the caller has moved).
-enum class ThreadPinning { none = 0, distinct_cpus = 1, workers_off_caller_cpu = 2 };
-std::string_view thread_pinning_name(ThreadPinning pinning);  // "none" | "distinct-cpus" | "workers-off-caller-cpu"
+// on (re-checked at every run, their affinity rewritten only when the caller has moved);
+// move_preempted: workers_off_caller_cpu, and a preempted caller moved to an idle worker's CPU for
+// the rest of that run.
+enum class ThreadPinning { none = 0, distinct_cpus = 1, workers_off_caller_cpu = 2, move_preempted = 3 };
+// "none" | "distinct-cpus" | "workers-off-caller-cpu" | "move-preempted"
+std::string_view thread_pinning_name(ThreadPinning pinning);
 ThreadPinning parse_thread_pinning(std::string_view name);    // the same names; throws std::invalid_argument
 
 class WorkerPool {
@@ -54,6 +69,10 @@ class WorkerPool {
   // workers to its own CPU (a worker preempted on its CPU by a neighbour would wait out the
   // neighbour's slice; a running one finishes a chunk well within this).
   static constexpr int kRescueMicroseconds = 200;
+  // move_preempted: the window over which an idle worker measures the caller's CPU time, and how
+  // long it watches in all before it blocks (a running caller finishes its chunk well within it).
+  static constexpr int kWatchMicroseconds = 30;
+  static constexpr int kWatchLimitMicroseconds = 3000;
 
   // threads - 1 workers; threads <= 1: none (run calls body itself). Constructed on the thread that
   // will call `run` (pinning pins that thread).
@@ -66,6 +85,8 @@ class WorkerPool {
   ThreadPinning pinning() const { return pinning_; }
   bool pinned() const { return pinned_; }  // pinning asked for and done
   std::uint64_t rescues() const { return rescues_; }  // workers_off_caller_cpu: times the workers were moved to the caller
+  // move_preempted: times a worker moved the caller to its own CPU.
+  std::uint64_t caller_moves() const { return caller_moves_.load(std::memory_order_relaxed); }
   void run(std::size_t total, std::size_t chunks, Body body, void* ctx) noexcept;
 
   // The calling thread's pool of `threads` (created on its first use, or when the count changes;
@@ -82,6 +103,15 @@ class WorkerPool {
   void pin_threads();
   void keep_workers_off(int caller_cpu) noexcept;
   void bring_workers_to(int cpu) noexcept;
+  void bring_worker_to(std::size_t worker, int cpu) noexcept;
+  void wait_moving_stalled_workers(std::uint32_t chunks) noexcept;
+  bool keeps_workers_off() const {
+    return pinning_ == ThreadPinning::workers_off_caller_cpu || pinning_ == ThreadPinning::move_preempted;
+  }
+  bool watch_caller(std::uint32_t generation) noexcept;       // true: the caller was moved here
+  bool move_caller_here(std::uint32_t generation) noexcept;
+  void finish_caller_move() noexcept;                          // the caller, before `run` returns
+  long long caller_cpu_ns() const noexcept;                    // < 0: unreadable
 
   int threads_;
   ThreadPinning pinning_ = ThreadPinning::none;
@@ -89,6 +119,21 @@ class WorkerPool {
   int workers_kept_off_ = -2;  // workers_off_caller_cpu: the caller CPU the workers' affinity excludes (< 0: none)
   std::uint64_t rescues_ = 0;
   std::vector<unsigned char> caller_affinity_;  // the caller's cpu_set_t before pinning
+  // move_preempted. The caller's thread and CPU clock (moves_caller_ false when unreadable); the
+  // generation of the last job the caller finished waiting for (stored before it checks
+  // caller_move_, the Dekker pair of a mover's compare-exchange then load of it); caller_move_ is
+  // 0 (none), 1 (a worker is moving the caller) or 2 (moved: caller_mask_ holds the caller's
+  // cpu_set_t before), a futex word the caller waits on while it is 1.
+  bool moves_caller_ = false;
+  pthread_t caller_thread_{};
+  clockid_t caller_clock_{};
+  std::atomic<std::uint32_t> caller_left_{0};
+  std::atomic<bool> job_watchable_{false};  // this job's run is on caller_thread_ (written before the job is published)
+  std::atomic<std::uint32_t> caller_move_{0};
+  std::atomic<int> move_waiters_{0};
+  std::vector<unsigned char> caller_mask_;
+  std::vector<clockid_t> worker_clocks_;  // [threads - 1]
+  std::atomic<std::uint64_t> caller_moves_{0};
   std::vector<std::thread> workers_;
   // The job. Written by the caller before it publishes the parts (release); read by a worker only
   // after it claimed a chunk of that generation from a part (acquire), and never rewritten before
@@ -97,6 +142,7 @@ class WorkerPool {
   // that read a finished job's word cannot claim against the next job's (its generation differs).
   struct alignas(64) Part {
     std::atomic<std::uint64_t> word{0};
+    std::atomic<std::uint32_t> busy{0};  // thread i is inside a chunk (move_preempted reads it)
   };
   Body body_ = nullptr;
   void* ctx_ = nullptr;
