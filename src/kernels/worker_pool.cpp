@@ -330,8 +330,8 @@ void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
 // `run`: every kWatchMicroseconds, if the caller should be running (the job is done, so it was
 // woken or is about to see it; or it is not blocked in its wait, so it is running a chunk or
 // spinning) but its CPU time advanced by less than half the wall time, it is waiting for a CPU:
-// move it here. Gives up when the caller leaves `run`, a new job or the stop comes, or after
-// kWatchLimitMicroseconds.
+// move it here. Gives up when the caller leaves `run`, a new job or the stop comes, the caller
+// blocks waiting for another worker, or after kWatchLimitMicroseconds.
 bool WorkerPool::watch_caller(std::uint32_t generation) noexcept {
   if (!job_watchable_.load(std::memory_order_relaxed)) return false;
   auto t0 = Clock::now();
@@ -343,6 +343,10 @@ bool WorkerPool::watch_caller(std::uint32_t generation) noexcept {
     for (unsigned i = 1;; ++i) {
       if (generation_.load(std::memory_order_acquire) != generation ||
           caller_left_.load(std::memory_order_acquire) == generation)
+        return false;
+      // The caller blocked on another worker's chunk (3 threads or more): that worker watches it.
+      if (done_waiters_.load(std::memory_order_acquire) > 0 &&
+          chunks_done_.load(std::memory_order_acquire) != std::uint32_t(chunks_.load(std::memory_order_relaxed)))
         return false;
       cpu_relax();
       if ((i & 63) == 0 && Clock::now() >= window_end) break;

@@ -29,7 +29,7 @@ struct RunOptions {
   int threads = 2;
   int layer = -1;
   int min_laser_bins = 1;                       // OdometerConfig::min_laser_bins (its default)
-  std::string thread_pinning = "workers-off-caller-cpu";  // NetworkOptions::pinning (its default)
+  std::string thread_pinning = "move-preempted";  // NetworkOptions::pinning (its default)
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
 };

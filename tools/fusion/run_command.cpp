@@ -174,9 +174,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
   cmd->add_option("--conv", opts->conv, "fp32 3x3 stride-1 layers: auto (Winograd where it pays), direct, winograd")
       ->check(CLI::IsMember({"auto", "direct", "winograd"}))->capture_default_str();
   cmd->add_option("--thread-pinning", opts->thread_pinning,
-                  "where the engine's threads run (NetworkOptions::pinning): workers-off-caller-cpu, distinct-cpus "
-                  "(the caller pinned too) or none (the kernel places them)")
-      ->check(CLI::IsMember({"workers-off-caller-cpu", "distinct-cpus", "none"}))->capture_default_str();
+                  "where the engine's threads run (NetworkOptions::pinning): move-preempted (the workers kept off "
+                  "the caller's CPU, and a preempted team thread moved to an idle one's CPU), workers-off-caller-cpu "
+                  "(only a stalled worker moved), distinct-cpus (the caller pinned too) or none (the kernel places them)")
+      ->check(CLI::IsMember({"move-preempted", "workers-off-caller-cpu", "distinct-cpus", "none"}))->capture_default_str();
   cmd->add_option("--amx", opts->amx,
                   "on: bf16 and int8 camera convolutions on Intel AMX tiles where the CPU and Linux allow it "
                   "(NetworkOptions::amx); off: AVX512_BF16 and AVX512-VNNI only")

@@ -21,15 +21,22 @@
 //     neighbour holds the other, and the frame runs single-threaded (measured beside a niced
 //     training process: README "Performance"). The caller's previous affinity is restored when the
 //     pool is destroyed. With fewer allowed CPUs than threads nothing is pinned.
-//   - ThreadPinning::move_preempted (the default of NetworkOptions) adds the other direction to
-//     workers_off_caller_cpu's rescue of a preempted worker: a worker that has no chunk left while
-//     the caller is still inside `run` watches the caller's CPU time (its thread CPU clock); when
-//     it advanced less than half the wall time over kWatchMicroseconds although the caller should
-//     be running (it holds a chunk, or it was woken at the job's end), the caller is waiting for a
-//     CPU behind a neighbour: the worker pins it to its own CPU and blocks, so the caller runs there
-//     at once instead of waiting out the neighbour's time slice. The caller restores its own
-//     affinity before `run` returns, so outside `run` it is never left pinned; it is moved only to
-//     a CPU its affinity allowed.
+//   - ThreadPinning::move_preempted (the default of NetworkOptions) keeps the workers off the
+//     caller's CPU like workers_off_caller_cpu, and moves whichever team thread is waiting for a
+//     CPU behind a neighbour to the CPU of one that has nothing left to do, told by its thread CPU
+//     clock (a thread whose CPU time advanced by less than half the wall time over
+//     kWatchMicroseconds is not running), so that it runs at once instead of waiting out the
+//     neighbour's time slice (up to a scheduler tick and more, seen in traces):
+//       - the caller with no chunk left spins (keeping its CPU) and watches the workers inside a
+//         chunk; a stalled one is pinned to the caller's CPU and the caller blocks, handing it
+//         over (workers_off_caller_cpu instead moves every worker after kRescueMicroseconds
+//         without a finished chunk, which also moved running workers in long chunks);
+//       - a worker with no chunk left while the caller is still inside `run` watches the caller
+//         the same way when it should be running (it holds a chunk, or it was woken at the job's
+//         end); a stalled caller is pinned to the worker's CPU and the worker blocks. The caller
+//         restores its own affinity before `run` returns, so outside `run` it is never left
+//         pinned, and it is moved only to a CPU its affinity allowed (never when that is one CPU).
+//     Both watches end after kWatchLimitMicroseconds: then they block like every other wait.
 // Which chunk a thread runs never changes an item's arithmetic: results are identical for any
 // thread count. `run` allocates nothing; the workers are started at construction.
 //
