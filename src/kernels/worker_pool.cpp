@@ -311,8 +311,12 @@ void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
     const long long wall = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
     for (std::size_t i = 0; i < watched; ++i) {
       const long long now = cpu_clock_ns(worker_clocks_[i]);
-      if (now >= 0 && before[i] >= 0 && parts_[i + 1].busy.load(std::memory_order_relaxed) && 2 * (now - before[i]) < wall) {
+      std::uint32_t idle = 0;  // one move at a time in the team: a worker may be moving the caller
+      if (now >= 0 && before[i] >= 0 && parts_[i + 1].busy.load(std::memory_order_relaxed) && 2 * (now - before[i]) < wall &&
+          team_move_.compare_exchange_strong(idle, 1, std::memory_order_seq_cst)) {
         bring_worker_to(i, workers_kept_off_ >= 0 ? workers_kept_off_ : sched_getcpu());
+        team_move_.store(0, std::memory_order_seq_cst);
+        wake_waiters(team_move_, move_waiters_);
         moved = true;
       }
       before[i] = now;
@@ -366,18 +370,20 @@ bool WorkerPool::watch_caller(std::uint32_t generation) noexcept {
 
 // Pins the caller to this worker's CPU if it is still inside job `generation`'s `run` and its
 // affinity allows this CPU (and another: a caller pinned to one CPU is left alone). The caller's
-// end of `run` (finish_caller_move) sees caller_move_ != 0: a seq_cst compare-exchange here, then
+// end of `run` (finish_caller_move) sees team_move_ != 0: a seq_cst compare-exchange here, then
 // the load of caller_left_, against the caller's store of caller_left_, then its load of
-// caller_move_. Generation read after caller_left_: if it is still `generation`, caller_left_
+// team_move_. Generation read after caller_left_: if it is still `generation`, caller_left_
 // could not yet be later than it.
 bool WorkerPool::move_caller_here(std::uint32_t generation) noexcept {
   std::uint32_t idle = 0;
-  if (!caller_move_.compare_exchange_strong(idle, 1, std::memory_order_seq_cst)) return false;
+  if (!team_move_.compare_exchange_strong(idle, 1, std::memory_order_seq_cst)) return false;
   const std::uint32_t left = caller_left_.load(std::memory_order_seq_cst);
   const std::uint32_t current = generation_.load(std::memory_order_seq_cst);
-  bool moved = false;
-  if (left != generation && current == generation) {
-    const int cpu = sched_getcpu();
+  bool moved = false, here = false;
+  const int cpu = sched_getcpu();
+  if (left != generation && current == generation && cpu == caller_cpu_.load(std::memory_order_relaxed)) {
+    here = true;  // the caller waits for this very CPU (the worker was moved to it): block, and it runs
+  } else if (left != generation && current == generation) {
     cpu_set_t before;
     CPU_ZERO(&before);
     if (cpu >= 0 && cpu < CPU_SETSIZE && pthread_getaffinity_np(caller_thread_, sizeof before, &before) == 0 &&
@@ -389,23 +395,24 @@ bool WorkerPool::move_caller_here(std::uint32_t generation) noexcept {
       moved = pthread_setaffinity_np(caller_thread_, sizeof one, &one) == 0;
     }
   }
-  caller_move_.store(moved ? 2 : 0, std::memory_order_seq_cst);
-  wake_waiters(caller_move_, move_waiters_);
+  team_move_.store(moved ? 2 : 0, std::memory_order_seq_cst);
+  wake_waiters(team_move_, move_waiters_);
   if (moved) caller_moves_.fetch_add(1, std::memory_order_relaxed);
-  return moved;
+  return moved || here;
 }
 
 // The caller, done with job `caller_left_`: waits out a move in progress, then gives itself back
 // the affinity it had (it runs on a CPU of that set, so nothing migrates).
 void WorkerPool::finish_caller_move() noexcept {
-  if (caller_move_.load(std::memory_order_seq_cst) == 0) return;
-  spin_then_wait(caller_move_, 1, move_waiters_);
-  if (caller_move_.load(std::memory_order_acquire) == 2) {
+  if (team_move_.load(std::memory_order_seq_cst) == 0) return;
+  spin_then_wait(team_move_, 1, move_waiters_);
+  if (team_move_.load(std::memory_order_acquire) == 2) {
     cpu_set_t before;
     std::memcpy(&before, caller_mask_.data(), sizeof before);
     pthread_setaffinity_np(pthread_self(), sizeof before, &before);
+    caller_cpu_.store(sched_getcpu(), std::memory_order_relaxed);
   }
-  caller_move_.store(0, std::memory_order_seq_cst);
+  team_move_.store(0, std::memory_order_seq_cst);
 }
 
 void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx) noexcept {
@@ -419,6 +426,7 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   }
   if (keeps_workers_off()) {
     const int cpu = sched_getcpu();  // the vDSO: no system call
+    caller_cpu_.store(cpu, std::memory_order_relaxed);
     if (cpu != workers_kept_off_) keep_workers_off(cpu);
   }
   const std::uint32_t generation = generation_.load(std::memory_order_relaxed) + 1;

@@ -128,15 +128,18 @@ class WorkerPool {
   std::vector<unsigned char> caller_affinity_;  // the caller's cpu_set_t before pinning
   // move_preempted. The caller's thread and CPU clock (moves_caller_ false when unreadable); the
   // generation of the last job the caller finished waiting for (stored before it checks
-  // caller_move_, the Dekker pair of a mover's compare-exchange then load of it); caller_move_ is
-  // 0 (none), 1 (a worker is moving the caller) or 2 (moved: caller_mask_ holds the caller's
+  // team_move_, the Dekker pair of a mover's compare-exchange then load of it); team_move_, one
+  // move at a time in the team (two threads moving each other at once swapped CPUs in traces,
+  // the one moved last queued behind the neighbour), is 0 (none), 1 (a move in progress: a worker
+  // moving the caller, or the caller a worker) or 2 (the caller moved: caller_mask_ holds its
   // cpu_set_t before), a futex word the caller waits on while it is 1.
   bool moves_caller_ = false;
   pthread_t caller_thread_{};
   clockid_t caller_clock_{};
   std::atomic<std::uint32_t> caller_left_{0};
   std::atomic<bool> job_watchable_{false};  // this job's run is on caller_thread_ (written before the job is published)
-  std::atomic<std::uint32_t> caller_move_{0};
+  std::atomic<std::uint32_t> team_move_{0};
+  std::atomic<int> caller_cpu_{-1};  // where the caller was at its last check (run's start, a restore)
   std::atomic<int> move_waiters_{0};
   std::vector<unsigned char> caller_mask_;
   std::vector<clockid_t> worker_clocks_;  // [threads - 1]
