@@ -372,8 +372,10 @@ TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back 
 
 // move_preempted tells a worker waiting for its CPU from one running a long chunk by its CPU
 // time: a worker that spins 5 ms in its chunk is not moved (workers_off_caller_cpu would move it
-// after 200 µs). A neighbour on a busy CI machine may really preempt it now and then: one run of 3
-// without a move is enough.
+// after 200 µs). On a busy machine (CI runs two suites at once) the worker may really be
+// preempted, and then moving it is right: only the runs in which the worker's own CPU time shows
+// that it ran the whole chunk (at most 10 µs lost) are checked, and the check is skipped, with a
+// message, when none of 10 did.
 TEST_CASE("worker pool: move_preempted leaves a worker that runs a long chunk where it is") {
   cpu_set_t process;
   CPU_ZERO(&process);
@@ -381,8 +383,13 @@ TEST_CASE("worker pool: move_preempted leaves a worker that runs a long chunk wh
   if (CPU_COUNT(&process) < 2) return;
   struct LongChunk {
     std::thread::id caller;
-    std::atomic<bool> worker_started{false};
+    std::atomic<bool> worker_started{false}, ran_throughout{false};
     std::atomic<int> worker_chunks{0};
+    static long long thread_cpu_ns() {
+      timespec t{};
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+      return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
+    }
     static void body(void* p, std::size_t, std::size_t) {
       LongChunk& c = *static_cast<LongChunk*>(p);
       const bool worker = std::this_thread::get_id() != c.caller;
@@ -392,27 +399,32 @@ TEST_CASE("worker pool: move_preempted leaves a worker that runs a long chunk wh
         return;
       }
       c.worker_started = true;
-      const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(5);
-      while (std::chrono::steady_clock::now() < end) {
+      const long long cpu0 = thread_cpu_ns();
+      const auto t0 = std::chrono::steady_clock::now(), end = t0 + std::chrono::milliseconds(5);
+      auto now = t0;
+      while ((now = std::chrono::steady_clock::now()) < end) {
       }
+      const long long wall = std::chrono::duration_cast<std::chrono::nanoseconds>(now - t0).count();
+      c.ran_throughout = wall - (thread_cpu_ns() - cpu0) < 10000;
       c.worker_chunks.fetch_add(1);
     }
   } probe;
   probe.caller = std::this_thread::get_id();
   WorkerPool pool(2, ThreadPinning::move_preempted);
   pool.run(4, 4, &LongChunk::body, &probe);
-  int runs_without_rescue = 0, runs_with_worker_chunk = 0;
-  for (int attempt = 0; attempt < 3; ++attempt) {
+  int checked = 0, moved_while_running = 0;
+  for (int attempt = 0; attempt < 10; ++attempt) {
     probe.worker_started = false;
+    probe.ran_throughout = false;
     probe.worker_chunks = 0;
     const std::uint64_t before = pool.rescues();
     pool.run(2, 2, &LongChunk::body, &probe);
-    if (probe.worker_chunks.load() != 1) continue;
-    ++runs_with_worker_chunk;
-    runs_without_rescue += pool.rescues() == before;
+    if (probe.worker_chunks.load() != 1 || !probe.ran_throughout.load()) continue;
+    ++checked;
+    moved_while_running += pool.rescues() != before;
   }
-  REQUIRE(runs_with_worker_chunk > 0);
-  CHECK(runs_without_rescue > 0);
+  MESSAGE(checked << " of 10 runs in which the worker ran its whole chunk");
+  CHECK(moved_while_running == 0);
 }
 
 // move_preempted: a caller that does not run while a worker has nothing left (here its chunk

@@ -166,27 +166,18 @@ void WorkerPool::keep_workers_off(int caller_cpu) noexcept {
   pinned_ = ok;
 }
 
-// Worker `i` onto `cpu` (the caller's), as below: move_preempted moves only the stalled one.
-void WorkerPool::bring_worker_to(std::size_t i, int cpu) noexcept {
+// Every worker (or only worker `only`: move_preempted moves the stalled one) onto `cpu` (the
+// caller's): a runnable worker not running there is migrated at once. The next run's check of the
+// caller's CPU finds workers_kept_off_ unset and puts them back.
+void WorkerPool::bring_workers_to(int cpu, std::size_t only) noexcept {
   workers_kept_off_ = -1;
   ++rescues_;
   if (cpu < 0 || cpu >= CPU_SETSIZE) return;
   cpu_set_t one;
   CPU_ZERO(&one);
   CPU_SET(cpu, &one);
-  pthread_setaffinity_np(workers_[i].native_handle(), sizeof one, &one);
-}
-
-// Every worker onto `cpu` (the caller's): a runnable worker not running there is migrated at once.
-// The next run's check of the caller's CPU finds workers_kept_off_ unset and puts them back.
-void WorkerPool::bring_workers_to(int cpu) noexcept {
-  workers_kept_off_ = -1;
-  ++rescues_;
-  if (cpu < 0 || cpu >= CPU_SETSIZE) return;
-  cpu_set_t one;
-  CPU_ZERO(&one);
-  CPU_SET(cpu, &one);
-  for (std::thread& t : workers_) pthread_setaffinity_np(t.native_handle(), sizeof one, &one);
+  for (std::size_t i = 0; i < workers_.size(); ++i)
+    if (only == kAllWorkers || i == only) pthread_setaffinity_np(workers_[i].native_handle(), sizeof one, &one);
 }
 
 WorkerPool::~WorkerPool() {
@@ -314,7 +305,7 @@ void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
       std::uint32_t idle = 0;  // one move at a time in the team: a worker may be moving the caller
       if (now >= 0 && before[i] >= 0 && parts_[i + 1].busy.load(std::memory_order_relaxed) && 2 * (now - before[i]) < wall &&
           team_move_.compare_exchange_strong(idle, 1, std::memory_order_seq_cst)) {
-        bring_worker_to(i, workers_kept_off_ >= 0 ? workers_kept_off_ : sched_getcpu());
+        bring_workers_to(workers_kept_off_ >= 0 ? workers_kept_off_ : sched_getcpu(), i);
         team_move_.store(0, std::memory_order_seq_cst);
         wake_waiters(team_move_, move_waiters_);
         moved = true;

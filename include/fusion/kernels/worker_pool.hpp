@@ -109,8 +109,8 @@ class WorkerPool {
 
   void pin_threads();
   void keep_workers_off(int caller_cpu) noexcept;
-  void bring_workers_to(int cpu) noexcept;
-  void bring_worker_to(std::size_t worker, int cpu) noexcept;
+  static constexpr std::size_t kAllWorkers = ~std::size_t(0);
+  void bring_workers_to(int cpu, std::size_t only = kAllWorkers) noexcept;
   void wait_moving_stalled_workers(std::uint32_t chunks) noexcept;
   bool keeps_workers_off() const {
     return pinning_ == ThreadPinning::workers_off_caller_cpu || pinning_ == ThreadPinning::move_preempted;
