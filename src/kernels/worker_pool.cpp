@@ -286,10 +286,16 @@ long long WorkerPool::caller_cpu_ns() const noexcept { return cpu_clock_ns(calle
 void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
   constexpr std::size_t kMaxWatched = 16;
   long long before[kMaxWatched];
+  bool busy_before[kMaxWatched];
   const std::size_t watched = workers_.size() < kMaxWatched ? workers_.size() : kMaxWatched;
+  const auto give_up = Clock::now() + std::chrono::microseconds(kWatchLimitMicroseconds);
+  for (std::size_t i = 0; i < watched; ++i) {
+    busy_before[i] = parts_[i + 1].busy.load(std::memory_order_relaxed);
+    before[i] = cpu_clock_ns(worker_clocks_[i]);
+  }
+  // Wall time read after the CPU times at a window's start and before them at its end, so that a
+  // delay of the watcher itself between the reads can only make a worker look more running.
   auto t0 = Clock::now();
-  const auto give_up = t0 + std::chrono::microseconds(kWatchLimitMicroseconds);
-  for (std::size_t i = 0; i < watched; ++i) before[i] = cpu_clock_ns(worker_clocks_[i]);
   bool moved = false;
   while (!moved && t0 < give_up) {
     const auto window_end = t0 + std::chrono::microseconds(kWatchMicroseconds);
@@ -301,10 +307,14 @@ void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
     const auto t1 = Clock::now();
     const long long wall = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
     for (std::size_t i = 0; i < watched; ++i) {
+      const bool busy = parts_[i + 1].busy.load(std::memory_order_relaxed);
       const long long now = cpu_clock_ns(worker_clocks_[i]);
+      // Inside a chunk at both ends of the window (one that started a chunk within it may have
+      // been asleep before), and running less than half of it.
+      const bool stalled = now >= 0 && before[i] >= 0 && busy && busy_before[i] && 2 * (now - before[i]) < wall;
+      busy_before[i] = busy;
       std::uint32_t idle = 0;  // one move at a time in the team: a worker may be moving the caller
-      if (now >= 0 && before[i] >= 0 && parts_[i + 1].busy.load(std::memory_order_relaxed) && 2 * (now - before[i]) < wall &&
-          team_move_.compare_exchange_strong(idle, 1, std::memory_order_seq_cst)) {
+      if (stalled && team_move_.compare_exchange_strong(idle, 1, std::memory_order_seq_cst)) {
         bring_workers_to(workers_kept_off_ >= 0 ? workers_kept_off_ : sched_getcpu(), i);
         team_move_.store(0, std::memory_order_seq_cst);
         wake_waiters(team_move_, move_waiters_);
@@ -312,7 +322,7 @@ void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
       }
       before[i] = now;
     }
-    t0 = t1;
+    t0 = Clock::now();
   }
   for (;;) {
     const std::uint32_t done = chunks_done_.load(std::memory_order_acquire);
@@ -329,10 +339,17 @@ void WorkerPool::wait_moving_stalled_workers(std::uint32_t chunks) noexcept {
 // blocks waiting for another worker, or after kWatchLimitMicroseconds.
 bool WorkerPool::watch_caller(std::uint32_t generation) noexcept {
   if (!job_watchable_.load(std::memory_order_relaxed)) return false;
-  auto t0 = Clock::now();
-  const auto give_up = t0 + std::chrono::microseconds(kWatchLimitMicroseconds);
+  const auto give_up = Clock::now() + std::chrono::microseconds(kWatchLimitMicroseconds);
+  // The caller should be running: the job is done (it was woken, or is about to see it), or it is
+  // not blocked in its wait (it runs a chunk or spins). Checked at both ends of a window.
+  auto caller_should_run = [this] {
+    return chunks_done_.load(std::memory_order_acquire) == std::uint32_t(chunks_.load(std::memory_order_relaxed)) ||
+           done_waiters_.load(std::memory_order_acquire) == 0;
+  };
+  bool should_run_before = caller_should_run();
   long long c0 = caller_cpu_ns();
   if (c0 < 0) return false;
+  auto t0 = Clock::now();  // after the CPU time at a window's start, before it at its end (as above)
   for (;;) {
     const auto window_end = t0 + std::chrono::microseconds(kWatchMicroseconds);
     for (unsigned i = 1;; ++i) {
@@ -347,15 +364,15 @@ bool WorkerPool::watch_caller(std::uint32_t generation) noexcept {
       if ((i & 63) == 0 && Clock::now() >= window_end) break;
     }
     const auto t1 = Clock::now();
+    const bool should_run = caller_should_run();
     const long long c1 = caller_cpu_ns();
     if (c1 < 0) return false;
     const long long wall = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
-    const bool should_run = chunks_done_.load(std::memory_order_acquire) == std::uint32_t(chunks_.load(std::memory_order_relaxed)) ||
-                            done_waiters_.load(std::memory_order_acquire) == 0;
-    if (should_run && 2 * (c1 - c0) < wall) return move_caller_here(generation);
+    if (should_run && should_run_before && 2 * (c1 - c0) < wall) return move_caller_here(generation);
     if (t1 >= give_up) return false;
-    t0 = t1;
+    should_run_before = should_run;
     c0 = c1;
+    t0 = Clock::now();
   }
 }
 
