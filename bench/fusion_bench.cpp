@@ -23,7 +23,8 @@
 //   frame_cold/<isa>/threads:T     the same, cycling through 4 copies of the network (4 x ~80 MB),
 //                                  so weights come from memory as on a loaded ECU
 //   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
-//   frame_tail_bf16/, frame_tail_int8/  the same in bf16 (AVX512_BF16) and int8 (a calibrated file)
+//   frame_tail_bf16/, frame_tail_int8/  the same in bf16 (AVX512_BF16) and int8 (a calibrated file);
+//     FUSION_BENCH_TAIL_PERIOD_MS=P: one frame every P ms, each timed from its tick (the wake-up included)
 //   preprocess/..., end_to_end/... pre-processing and PNG-to-estimate frames (preprocessing_bench.cpp)
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
@@ -43,6 +44,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "fusion/kernels/conv2d.hpp"
@@ -192,13 +194,26 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
   const char* marker_path = std::getenv("FUSION_BENCH_TRACE_MARKER");
   FILE* marker = marker_path ? std::fopen(marker_path, "w") : nullptr;
   if (marker_path && !marker) state.SkipWithError(("FUSION_BENCH_TRACE_MARKER: cannot open " + std::string(marker_path)).c_str());
+  // FUSION_BENCH_TAIL_PERIOD_MS: frames on a sensor's clock instead of back to back: the thread
+  // sleeps until each tick (every PERIOD ms) and a frame's time runs from its tick, so that it
+  // counts how late the thread woke (e.g. behind a neighbour holding the CPU) as the ECU sees it.
+  const char* period_env = std::getenv("FUSION_BENCH_TAIL_PERIOD_MS");
+  const double period_ms = period_env ? std::atof(period_env) : 0.0;
+  if (period_env && !(period_ms > 0.0 && period_ms <= 10000.0))
+    state.SkipWithError(("FUSION_BENCH_TAIL_PERIOD_MS: expected a period in ms in (0, 10000], found '" +
+                         std::string(period_env) + "'").c_str());
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double, std::milli>(period_ms));
   std::vector<double> ms;
   for (auto _ : state) {
     ms.clear();
     ms.reserve(std::size_t(frames));
+    auto tick = std::chrono::steady_clock::now() + period;
     for (int i = 0; i < frames; ++i) {
+      if (period_ms > 0) std::this_thread::sleep_until(tick);
       if (marker) std::fprintf(marker, "fusion_frame begin %d\n", i), std::fflush(marker);
-      const auto t0 = std::chrono::steady_clock::now();
+      const auto t0 = period_ms > 0 ? tick : std::chrono::steady_clock::now();
+      tick += period;
       benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       if (marker) std::fprintf(marker, "fusion_frame end %d %.3f\n", i, ms.back()), std::fflush(marker);

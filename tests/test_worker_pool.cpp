@@ -174,30 +174,52 @@ TEST_CASE("worker pool: pinning puts the caller and each worker on distinct CPUs
 // steals from the back of another's: in every part the owner's chunks are a prefix and the thieves'
 // a suffix. This is what keeps a layer's blocks of one image region on the core that wrote that
 // region in the layer before (README "Performance").
+// Claim order, checked per job: the caller's first chunk is its own, and in every part the chunks
+// past the prefix one thread ran from the front are another thread's (stolen from the back). Not
+// every job can pass on a loaded machine (3 threads on 2 CPUs beside busy processes): a worker may
+// not run at all for a whole job, and then two thieves take its part from the back in turn, its
+// front chunk included, which is right. A wrong claim order (thieves from the front, the owner
+// from the back, or one shared ticket) fails nearly every job, whose threads interleave chunk by
+// chunk; so at least half of the jobs must pass.
 TEST_CASE("worker pool: each thread claims its own part from the front, others steal from the back") {
   for (int threads : {2, 3}) {
     CAPTURE(threads);
     WorkerPool pool(threads);
-    constexpr std::size_t kChunks = 24;
+    constexpr std::size_t kChunks = 60;
+    constexpr int kJobs = 20;
     struct Ctx {
+      std::thread::id caller;
       std::atomic<std::thread::id> owner[kChunks];
     } ctx;
+    ctx.caller = std::this_thread::get_id();
+    // Every chunk sleeps, so that every thread takes part; the caller's 1.5 times longer, so that the
+    // workers, done with their own parts first, steal the rest of the caller's while it still
+    // claims its own: thieves from the front would interleave with it there.
     auto body = [](void* p, std::size_t b, std::size_t) {
-      static_cast<Ctx*>(p)->owner[b].store(std::this_thread::get_id());
-      std::this_thread::sleep_for(std::chrono::microseconds(300));  // so that every thread takes part
+      Ctx& c = *static_cast<Ctx*>(p);
+      c.owner[b].store(std::this_thread::get_id());
+      const bool caller = std::this_thread::get_id() == c.caller;
+      std::this_thread::sleep_for(std::chrono::microseconds(caller ? 450 : 300));
     };
-    for (int job = 0; job < 20; ++job) {
+    int passed = 0, stolen = 0;
+    for (int job = 0; job < kJobs; ++job) {
       pool.run(kChunks, kChunks, body, &ctx);
-      CHECK(ctx.owner[0].load() == std::this_thread::get_id());  // the caller's first chunk is its own
+      bool ok = ctx.owner[0].load() == std::this_thread::get_id();  // the caller's first chunk is its own
       for (int part = 0; part < threads; ++part) {
         const std::size_t begin = kChunks * part / threads, end = kChunks * (part + 1) / threads;
         const std::thread::id first = ctx.owner[begin].load();
         std::size_t k = begin;
         while (k < end && ctx.owner[k].load() == first) ++k;  // the prefix one thread ran from the front
         for (std::size_t j = k; j < end; ++j)                 // past it: only chunks stolen from the back,
-          CHECK(ctx.owner[j].load() != first);                // never the front thread's again
+          ok = ok && ctx.owner[j].load() != first;            // never the front thread's again
       }
+      passed += ok;
+      stolen += ctx.owner[kChunks / threads - 1].load() != std::this_thread::get_id();  // the caller's last chunk
     }
+    CAPTURE(passed);
+    CAPTURE(stolen);
+    CHECK(2 * passed >= kJobs);
+    CHECK(2 * stolen >= kJobs);  // the order of steals was really tested
   }
 }
 

@@ -103,17 +103,17 @@ WorkerPool::WorkerPool(int threads, ThreadPinning pinning)
     : threads_(threads < 1 ? 1 : threads), pinning_(pinning), parts_(std::size_t(threads_)) {
   if (pinning_ == ThreadPinning::move_preempted && threads_ > 1) {
     caller_thread_ = pthread_self();
-    moves_caller_ = pthread_getcpuclockid(caller_thread_, &caller_clock_) == 0 && caller_cpu_ns() >= 0;
+    watches_stalls_ = pthread_getcpuclockid(caller_thread_, &caller_clock_) == 0 && caller_cpu_ns() >= 0;
     caller_mask_.resize(sizeof(cpu_set_t));
   }
   workers_.reserve(std::size_t(threads_ - 1));
   // Workers start from generation 0, whenever their thread actually starts: a job (or the stop)
   // published before that is then seen at once, not waited past.
   for (int i = 1; i < threads_; ++i) workers_.emplace_back([this, i] { worker_loop(std::size_t(i)); });
-  if (moves_caller_) {
+  if (watches_stalls_) {
     worker_clocks_.resize(workers_.size());
     for (std::size_t i = 0; i < workers_.size(); ++i)
-      if (pthread_getcpuclockid(workers_[i].native_handle(), &worker_clocks_[i]) != 0) moves_caller_ = false;
+      if (pthread_getcpuclockid(workers_[i].native_handle(), &worker_clocks_[i]) != 0) watches_stalls_ = false;
   }
   if (pinning_ == ThreadPinning::distinct_cpus && threads_ > 1) pin_threads();
 }
@@ -263,7 +263,7 @@ void WorkerPool::worker_loop(std::size_t self) {
     seen = generation_.load(std::memory_order_acquire);
     run_chunks(seen, self);
     // Having moved the caller here, block at once: this CPU is the caller's now.
-    spin_us = moves_caller_ && watch_caller(seen) ? 0 : kSpinMicroseconds;
+    spin_us = watches_stalls_ && watch_caller(seen) ? 0 : kSpinMicroseconds;
   }
 }
 
@@ -446,7 +446,7 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   total_.store(total, std::memory_order_relaxed);
   chunks_.store(chunks, std::memory_order_relaxed);
   chunks_done_.store(0, std::memory_order_relaxed);
-  job_watchable_.store(moves_caller_ && pthread_equal(pthread_self(), caller_thread_), std::memory_order_relaxed);
+  job_watchable_.store(watches_stalls_ && pthread_equal(pthread_self(), caller_thread_), std::memory_order_relaxed);
   const std::size_t parts = parts_.size();
   for (std::size_t i = 0; i < parts; ++i)
     parts_[i].word.store(part_word(generation, chunks * i / parts, chunks * (i + 1) / parts), std::memory_order_release);
@@ -458,7 +458,7 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   // neighbour on its own CPU, where it would wait out the neighbour's time slice: it is moved to the
   // caller's CPU, which the caller leaves idle while it waits, and the next run puts it back.
   const bool may_rescue = keeps_workers_off() && pinned_;
-  if (moves_caller_ && may_rescue && workers_kept_off_ >= 0) {
+  if (watches_stalls_ && may_rescue && workers_kept_off_ >= 0) {
     wait_moving_stalled_workers(std::uint32_t(chunks));
     caller_left_.store(generation, std::memory_order_seq_cst);
     finish_caller_move();
@@ -474,7 +474,7 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
     if (!spin_then_wait(chunks_done_, done, done_waiters_, Clock::now() + std::chrono::microseconds(kRescueMicroseconds)))
       bring_workers_to(workers_kept_off_);
   }
-  if (moves_caller_) {
+  if (watches_stalls_) {
     caller_left_.store(generation, std::memory_order_seq_cst);
     finish_caller_move();
   }

@@ -126,14 +126,15 @@ class WorkerPool {
   int workers_kept_off_ = -2;  // workers_off_caller_cpu: the caller CPU the workers' affinity excludes (< 0: none)
   std::uint64_t rescues_ = 0;
   std::vector<unsigned char> caller_affinity_;  // the caller's cpu_set_t before pinning
-  // move_preempted. The caller's thread and CPU clock (moves_caller_ false when unreadable); the
-  // generation of the last job the caller finished waiting for (stored before it checks
-  // team_move_, the Dekker pair of a mover's compare-exchange then load of it); team_move_, one
+  // move_preempted. watches_stalls_: the team watches for stalled threads both ways (the caller the
+  // workers, a worker the caller), false when a thread CPU clock is unreadable. The caller's thread
+  // and CPU clock; the generation of the last job the caller finished waiting for (stored before
+  // it checks team_move_, the Dekker pair of a mover's compare-exchange then load of it); team_move_, one
   // move at a time in the team (two threads moving each other at once swapped CPUs in traces,
   // the one moved last queued behind the neighbour), is 0 (none), 1 (a move in progress: a worker
   // moving the caller, or the caller a worker) or 2 (the caller moved: caller_mask_ holds its
   // cpu_set_t before), a futex word the caller waits on while it is 1.
-  bool moves_caller_ = false;
+  bool watches_stalls_ = false;
   pthread_t caller_thread_{};
   clockid_t caller_clock_{};
   std::atomic<std::uint32_t> caller_left_{0};
