@@ -8,3 +8,7 @@ if(TARGET fusion_data)
   target_link_libraries(fusion_bench PRIVATE fusion_data fusion_opencv_imgcodecs)
   target_compile_definitions(fusion_bench PRIVATE FUSION_BENCH_WITH_DATA=1)
 endif()
+# cpu_gap_probe: the time the machine takes from a spinning thread per CPU, and the frame tail it sets.
+find_package(Threads REQUIRED)
+add_executable(cpu_gap_probe cpu_gap_probe.cpp)
+target_link_libraries(cpu_gap_probe PRIVATE Threads::Threads)

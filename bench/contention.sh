@@ -20,7 +20,11 @@
 #   ONNX Runtime stays fp32, the runtime a user would pick instead)
 # The neighbour is one process (the ECU case: a logger or a planner waking up, a training run): a
 # shell busy loop (nice0, nice19) or bench/training_neighbour.py (train19: one torch thread); it is
-# stopped after each measurement. FUSION_CONTENTION_CONDITIONS (default "quiet nice0 nice19 train19"). Benchmarks measure; nothing here passes or fails.
+# stopped after each measurement. FUSION_CONTENTION_CONDITIONS (default "quiet nice0 nice19 train19").
+# In each condition, beside the same neighbour, build/bench/cpu_gap_probe (when built) measures for
+# 2 s what the machine takes from a thread per CPU, and gives the p99 / p50 no placement could beat
+# for a frame of the first engine's 2-thread p50 (printed after the table, median of the rounds).
+# Benchmarks measure; nothing here passes or fails.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 engines=("$@")
@@ -38,7 +42,9 @@ for e in "${engines[@]}"; do
     { echo "$0: ${e#*=}: expected a fusion_bench binary or an .onnx model (NAME=PATH), found none" >&2; exit 2; }
 done
 out=$(mktemp)
-trap 'rm -f "$out"; [ -n "${busy:-}" ] && kill "$busy" 2>/dev/null || true' EXIT
+probe_out=$(mktemp)
+probe=build/bench/cpu_gap_probe
+trap 'rm -f "$out" "$probe_out"; [ -n "${busy:-}" ] && kill "$busy" 2>/dev/null || true' EXIT
 
 measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
   if [[ "$2" == *.onnx ]]; then
@@ -72,11 +78,16 @@ for round in $(seq 1 "$rounds"); do
         echo "$round $condition $threads ${e%%=*} $ms" | tee -a "$out"
       done
     done
+    if [ -x "$probe" ]; then  # the bound beside the same neighbour, for the first engine's 2-thread p50
+      frame_ms=$(awk -v r="$round" -v c="$condition" -v e="${engines[0]%%=*}" '$1 == r && $2 == c && $3 == 2 && $4 == e { print $6 }' "$out")
+      bounds=$("$probe" --seconds 2 --frame-ms "$frame_ms" | sed -n 's/.*threads: \([0-9.]*\) with every gap.*; \([0-9.]*\) with the unseen.*/\1 \2/p')
+      echo "$round $condition $frame_ms $bounds" | tee -a "$probe_out" | sed 's/^/probe: /'
+    fi
     [ -n "$busy" ] && { kill "$busy"; wait "$busy" 2>/dev/null || true; }
     busy=
   done
 done
-/usr/bin/python3 - "$out" "$isa" "${FUSION_CONTENTION_PRECISION:-f32}" <<'PY'
+/usr/bin/python3 - "$out" "$isa" "${FUSION_CONTENTION_PRECISION:-f32}" "$probe_out" <<'PY'
 import collections, statistics, sys
 rows = [l.split() for l in open(sys.argv[1]).read().splitlines()[1:]]
 cases = collections.OrderedDict()
@@ -90,4 +101,15 @@ print(f"{'neighbour':10s} {'threads':>7s} " + " ".join(f"{n:>22s}" for n in name
 for (cond, threads), per in cases.items():
     cell = lambda v: "%6.2f / %6.2f / %6.2f" % tuple(statistics.median(x[i] for x in v) for i in range(3))  # noqa: E731
     print(f"{cond:10s} {threads:>7s} " + " ".join(f"{cell(per[n]):>22s}" for n in names))
+probe = collections.OrderedDict()
+for line in open(sys.argv[4]).read().splitlines():
+    words = line.split()
+    if len(words) == 5:
+        probe.setdefault(words[1], []).append((float(words[3]), float(words[4])))
+if probe:
+    print(f"\ncpu_gap_probe beside the same neighbour, a frame of {names[0]}'s 2-thread p50: the p99 / p50 no placement"
+          " could beat (every gap shared perfectly), and with the gaps no scheduler sees (interrupts, the hypervisor)"
+          f" in full; median of {n_rounds} rounds")
+    for cond, v in probe.items():
+        print(f"{cond:10s} {statistics.median(x[0] for x in v):6.3f} {statistics.median(x[1] for x in v):6.3f}")
 PY
