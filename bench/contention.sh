@@ -15,6 +15,10 @@
 #   an idle worker's CPU); others with NetworkOptions' default, e.g. engine=B engine_pinned=B
 #   engine_unpinned=B engine_offcaller=B.
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
+#   FUSION_CONTENTION_REST_S (0): seconds of rest (nothing started) before each condition of each
+#   round. On this project's 2 vCPU VM the tails beside a nice-0 loop grow the longer both CPUs
+#   have been saturated, for the 1-thread engine too, and are back after 30 s of rest (README
+#   "Performance", session 27): with a rest every condition starts from the same machine state.
 #   FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
 #   int8: the engines run frame_tail_bf16 / frame_tail_int8, int8 on a calibrated FUSION_BENCH_WEIGHTS;
 #   ONNX Runtime stays fp32, the runtime a user would pick instead)
@@ -30,6 +34,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 engines=("$@")
 [ ${#engines[@]} -eq 0 ] && engines=(engine=build/bench/fusion_bench)
 rounds=${FUSION_CONTENTION_ROUNDS:-3}
+rest=${FUSION_CONTENTION_REST_S:-0}
+[[ "$rest" =~ ^[0-9]+$ ]] || { echo "$0: FUSION_CONTENTION_REST_S: expected whole seconds >= 0, found '$rest'" >&2; exit 2; }
 frames=${FUSION_CONTENTION_FRAMES:-150}
 isa=${FUSION_CONTENTION_ISA:-$(grep -qw avx512f /proc/cpuinfo && echo avx512 || echo avx2)}
 case ${FUSION_CONTENTION_PRECISION:-f32} in
@@ -64,6 +70,7 @@ measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
 echo "round condition threads engine mean_ms p50_ms p99_ms" > "$out"
 for round in $(seq 1 "$rounds"); do
   for condition in ${FUSION_CONTENTION_CONDITIONS:-quiet nice0 nice19 train19}; do
+    sleep "$rest"
     busy=
     case $condition in
       quiet) ;;
