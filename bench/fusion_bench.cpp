@@ -220,6 +220,7 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
     }
   }
   if (marker) std::fclose(marker);
+  if (ms.empty()) return;  // skipped with an error (a bad FUSION_BENCH_TRACE_MARKER or period): no frames
   double sum = 0;
   for (double x : ms) sum += x;
   state.counters["mean_ms"] = sum / double(ms.size());
