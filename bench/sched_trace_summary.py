@@ -45,8 +45,9 @@ def main() -> int:
     ms = sorted(f[2] for f in frames)
     print(f"{len(frames)} frames, p50 {ms[len(ms) // 2]:.3f} ms, p99 {ms[len(ms) * 99 // 100]:.3f} ms, max {ms[-1]:.3f} ms")
     # Who ran on each CPU between switches, clipped to the frames.
-    # A task's span ends at its switch-out; when a switch was not recorded (the ring buffer drops
-    # events), at the last event it was seen running, the first event of another task on that CPU
+    # A task's span ends at its switch-out; when that switch was not recorded (on this project's VM
+    # the agent `tokio-rt-worker` never has its switch-outs in the trace), at the last event it was
+    # seen running, the first event of another task on that CPU
     # starting the next span: a dropped switch can then only shorten other tasks' spans, never
     # lengthen them, so `taken` below never overstates what others took.
     spans = []  # (cpu, comm, start, end)
