@@ -12,3 +12,6 @@ endif()
 find_package(Threads REQUIRED)
 add_executable(cpu_gap_probe cpu_gap_probe.cpp)
 target_link_libraries(cpu_gap_probe PRIVATE Threads::Threads)
+# cpu_speed_probe: how fast each CPU runs a fixed compute unit and a fixed memory unit, over time.
+add_executable(cpu_speed_probe cpu_speed_probe.cpp)
+target_link_libraries(cpu_speed_probe PRIVATE Threads::Threads)

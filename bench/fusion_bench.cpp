@@ -25,6 +25,7 @@
 //   frame_tail/<isa>/threads:2     1000 frames timed one by one: p50, p99 and max (ms) as counters
 //   frame_tail_bf16/, frame_tail_int8/  the same in bf16 (AVX512_BF16) and int8 (a calibrated file);
 //     FUSION_BENCH_TAIL_PERIOD_MS=P: one frame every P ms, each timed from its tick (the wake-up included)
+//     FUSION_BENCH_TAIL_BLOCK_FRAMES=B: also p50 / p99 per block of B frames in run order (stderr)
 //   preprocess/..., end_to_end/... pre-processing and PNG-to-estimate frames (preprocessing_bench.cpp)
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
@@ -181,6 +182,33 @@ void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
   set_frame_counters(state, *nets[0]);
 }
 
+// FUSION_BENCH_TAIL_BLOCK_FRAMES=B: frame_tail also cuts its frames, in run order, into blocks of B
+// and prints each block's p50 and p99 on stderr, with the first and the last block's p99 / p50 as
+// counters: a tail that grows over a long run on a quiet machine is the machine's drift (README
+// "Performance", session 28; bench/cpu_speed_probe), not the frame's own spread.
+void report_tail_blocks(benchmark::State& state, const std::vector<double>& ms_in_order) {
+  const char* env = std::getenv("FUSION_BENCH_TAIL_BLOCK_FRAMES");
+  if (!env) return;
+  char* end = nullptr;
+  const long block = std::strtol(env, &end, 10);
+  if (end == env || *end != '\0' || block < 100 || std::size_t(block) > ms_in_order.size()) {
+    state.SkipWithError(("FUSION_BENCH_TAIL_BLOCK_FRAMES: expected a whole number of frames in [100, " +
+                         std::to_string(ms_in_order.size()) + "] (the run's frames), found '" + std::string(env) + "'").c_str());
+    return;
+  }
+  std::vector<double> ratios;
+  for (std::size_t b = 0; b + std::size_t(block) <= ms_in_order.size(); b += std::size_t(block)) {
+    std::vector<double> v(ms_in_order.begin() + long(b), ms_in_order.begin() + long(b) + block);
+    std::sort(v.begin(), v.end());
+    const double p50 = v[v.size() / 2], p99 = v[v.size() * 99 / 100];
+    ratios.push_back(p99 / p50);
+    std::fprintf(stderr, "frame_tail block %zu (frames %zu-%zu): p50 %.3f ms, p99 %.3f ms, p99 / p50 %.3f\n",
+                 b / std::size_t(block), b, b + std::size_t(block) - 1, p50, p99, p99 / p50);
+  }
+  state.counters["first_block_p99_over_p50"] = ratios.front();
+  state.counters["last_block_p99_over_p50"] = ratios.back();
+}
+
 void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision precision) {
   Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, ConvSelection::automatic,
                                               bench_thread_pinning(), bench_amx()});
@@ -221,6 +249,7 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
   }
   if (marker) std::fclose(marker);
   if (ms.empty()) return;  // skipped with an error (a bad FUSION_BENCH_TRACE_MARKER or period): no frames
+  report_tail_blocks(state, ms);
   double sum = 0;
   for (double x : ms) sum += x;
   state.counters["mean_ms"] = sum / double(ms.size());
