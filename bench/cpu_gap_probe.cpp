@@ -29,6 +29,8 @@
 #include <thread>
 #include <vector>
 
+#include "probe_cpus.hpp"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -43,39 +45,21 @@ long context_switches() {
   return u.ru_nvcsw + u.ru_nivcsw;
 }
 
-double parse_positive(const char* flag, const char* text, double max) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  if (end == text || *end != '\0' || !(v > 0.0 && v <= max)) {
-    std::fprintf(stderr, "cpu_gap_probe: %s: expected a number in (0, %g], found '%s'\n", flag, max, text);
-    std::exit(2);
-  }
-  return v;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   double seconds = 5.0, frame_ms = 4.6;
   for (int i = 1; i < argc; ++i) {
     if (i + 1 < argc && std::strcmp(argv[i], "--seconds") == 0) {
-      seconds = parse_positive("--seconds", argv[++i], 600.0);
+      seconds = probe::parse_number("cpu_gap_probe", "--seconds", argv[++i], 0.0, 600.0, true);
     } else if (i + 1 < argc && std::strcmp(argv[i], "--frame-ms") == 0) {
-      frame_ms = parse_positive("--frame-ms", argv[++i], 10000.0);
+      frame_ms = probe::parse_number("cpu_gap_probe", "--frame-ms", argv[++i], 0.0, 10000.0, true);
     } else {
       std::fprintf(stderr, "usage: cpu_gap_probe [--seconds 5] [--frame-ms 4.6]; found '%s'\n", argv[i]);
       return 2;
     }
   }
-  cpu_set_t allowed;
-  CPU_ZERO(&allowed);
-  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
-    std::perror("cpu_gap_probe: sched_getaffinity");
-    return 1;
-  }
-  std::vector<int> cpus;
-  for (int c = 0; c < CPU_SETSIZE; ++c)
-    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  const std::vector<int> cpus = probe::allowed_cpus("cpu_gap_probe");
   std::vector<std::vector<Gap>> gaps(cpus.size());
   for (auto& g : gaps) g.reserve(1 << 20);
   const Clock::time_point start = Clock::now() + std::chrono::milliseconds(50);  // every thread started
@@ -83,10 +67,7 @@ int main(int argc, char** argv) {
   std::vector<std::thread> threads;
   for (std::size_t k = 0; k < cpus.size(); ++k)
     threads.emplace_back([&, k] {
-      cpu_set_t one;
-      CPU_ZERO(&one);
-      CPU_SET(cpus[k], &one);
-      pthread_setaffinity_np(pthread_self(), sizeof one, &one);
+      probe::pin_this_thread(cpus[k]);
       while (Clock::now() < start) {
       }
       long switches = context_switches();

@@ -26,6 +26,8 @@
 #include <thread>
 #include <vector>
 
+#include "probe_cpus.hpp"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -33,16 +35,6 @@ struct Unit {
   double at_s;                  // from the run's start
   double compute_ms, memory_ms;
 };
-
-double parse_number(const char* flag, const char* text, double min, double max) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  if (end == text || *end != '\0' || !(v >= min && v <= max)) {
-    std::fprintf(stderr, "cpu_speed_probe: %s: expected a number in [%g, %g], found '%s'\n", flag, min, max, text);
-    std::exit(2);
-  }
-  return v;
-}
 
 // 8 independent chains, so that the unit measures the core's throughput, not one chain's latency.
 float compute_unit(float seed) {
@@ -80,9 +72,10 @@ int main(int argc, char** argv) {
       huge_pages = true;
     } else if ((a == "--seconds" || a == "--block-seconds" || a == "--memory-mb") && i + 1 < argc) {
       const char* v = argv[++i];
-      if (a == "--seconds") seconds = parse_number("--seconds", v, 1, 3600);
-      else if (a == "--block-seconds") block_s = parse_number("--block-seconds", v, 1, 3600);
-      else memory_mb = parse_number("--memory-mb", v, 8, 4096);
+      const char* tool = "cpu_speed_probe";
+      if (a == "--seconds") seconds = probe::parse_number(tool, "--seconds", v, 1, 3600, false);
+      else if (a == "--block-seconds") block_s = probe::parse_number(tool, "--block-seconds", v, 1, 3600, false);
+      else memory_mb = probe::parse_number(tool, "--memory-mb", v, 8, 4096, false);
     } else {
       std::fprintf(stderr, "usage: cpu_speed_probe [--seconds 60] [--block-seconds 10] [--memory-mb 64] [--huge-pages]; found '%s'\n",
                    a.c_str());
@@ -93,15 +86,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cpu_speed_probe: --block-seconds: expected at most --seconds (%g), found %g\n", seconds, block_s);
     return 2;
   }
-  cpu_set_t allowed;
-  CPU_ZERO(&allowed);
-  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
-    std::perror("cpu_speed_probe: sched_getaffinity");
-    return 1;
-  }
-  std::vector<int> cpus;
-  for (int c = 0; c < CPU_SETSIZE; ++c)
-    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+  const std::vector<int> cpus = probe::allowed_cpus("cpu_speed_probe");
   const std::size_t floats = std::size_t(memory_mb * 1048576.0) / sizeof(float) / kSliceFloats * kSliceFloats;
 
   std::vector<std::vector<Unit>> units(cpus.size());
@@ -111,10 +96,7 @@ int main(int argc, char** argv) {
   std::vector<std::thread> threads;
   for (std::size_t t = 0; t < cpus.size(); ++t)
     threads.emplace_back([&, t] {
-      cpu_set_t one;
-      CPU_ZERO(&one);
-      CPU_SET(cpus[t], &one);
-      pthread_setaffinity_np(pthread_self(), sizeof one, &one);
+      probe::pin_this_thread(cpus[t]);
       void* raw = nullptr;
       if (posix_memalign(&raw, std::size_t(2) << 20, floats * sizeof(float)) != 0) {
         failed[t] = 1;
