@@ -47,11 +47,19 @@
 #              A model's figures there against its figures on its own training worlds (laser-NN-w0)
 #              are its world-generalisation gap: same trajectory, same labels, other places
 #              (FUSION_VAL_NAMES of tools/evaluate_validation.sh);
-#   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN) that no
-#              training or tuning touches: full-size images, 16 rings, as a user's recording.
+#   test       01 07 10 whole, FUSION_TEST_WORLDS worlds each (seeds 7000 + 100 w + NN): full-size
+#              images, 16 rings, as a user's recording. These worlds have informed decisions (the
+#              refinement, the layer threshold, the edges-of-the-domain measurements) and are a
+#              DEVELOPMENT set: report them as such, never as a held-out test;
+#   holdout    the held-out test split, defined before any run on it and used for no decision:
+#              holdout-NN-wW, 01 07 10 whole in two worlds each (seeds 13000 + 100 w + NN), and
+#              holdout-01-fast-wW, 01 driven 1.5 times faster (tools/speed_up_trajectory.py: 3.35 m/frame
+#              on average, at most 4.1; 72 % of the frames above the paper's 2.7 m head) in two
+#              worlds (seeds 13501 + 100 w);
+#              full-size images, 16 rings. Evaluated once, at the end of a training recipe.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds val val16 gap test"; "test" alone reproduces the
-#                       README's table with the shipped weights)
+#                       README's table with the shipped weights; "holdout" is never in the default)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches
@@ -59,7 +67,7 @@
 #          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D,
 #          turns-laser-D, turns-camera-D, worlds-laser-NN-wW, worlds-drive-D, worlds-turns-D,
 #          val-NN, val-drive, val-highway, val-04-fast-wW, val16-*, gap-NN,
-#          test-NN-wW
+#          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /work/data)" >&2
@@ -243,7 +251,19 @@ for part in $parts; do
                     one "test-$s-w$w" "$s" "$((7000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
                 done
             done ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, worlds, val, val16, gap or test, found '$part'" >&2; exit 2 ;;
+        holdout)
+            for s in 01 07 10; do
+                for w in 0 1; do
+                    one "holdout-$s-w$w" "$s" "$((13000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
+                done
+            done
+            seg="$root/poses_in/holdout-01-fast.txt"
+            if [[ ! -f "$seg" ]]; then
+                /usr/bin/python3 tools/speed_up_trajectory.py "$(trajectory 01)" 1.5 > "$seg.tmp"
+                mv "$seg.tmp" "$seg"
+            fi
+            for w in 0 1; do one "holdout-01-fast-w$w" 01 "$((13501 + 100 * w))" "$seg" full 16; done ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, worlds, val, val16, gap, test or holdout, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"
