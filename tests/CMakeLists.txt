@@ -83,6 +83,13 @@ set_tests_properties(train_smoke PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME train_ddp COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_ddp.sh ${CMAKE_CURRENT_BINARY_DIR}/train_ddp)
 set_tests_properties(train_ddp PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE PROCESSORS 2)
 
+# `fusion run` and the time between frames: dropped frames estimated, timestamps in the wrong unit
+# or at the wrong rate refused before the first frame.
+if(TARGET fusion)
+  add_test(NAME run_frame_timing COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_frame_timing.sh $<TARGET_FILE:fusion>
+                                          ${CMAKE_CURRENT_BINARY_DIR}/run_frame_timing)
+endif()
+
 # Python unit tests (tests/python, pytest; skipped without torch or pytest).
 add_test(NAME python_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_unit.sh ${CMAKE_CURRENT_BINARY_DIR}/python_unit)
 set_tests_properties(python_unit PROPERTIES SKIP_RETURN_CODE 77)

@@ -15,6 +15,7 @@ target_sources(fusion_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/test_scan_refinement.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_obstacle_scan.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer_edges.cpp
 )
 target_link_libraries(fusion_tests PRIVATE fusion_data fusion_opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_test(NAME data COMMAND fusion_tests --test-case=data/*)

@@ -28,9 +28,24 @@ namespace {
 
 using namespace fusion;
 
+// Random weights, but each head's last biases ramp down through 0 in mid-range (Δd 1.5 m, Δθ 0):
+// the outputs still depend on the inputs, and no head sits at an edge of its range (which the
+// Odometer flags as motion_out_of_range; test_odometer_edges.cpp).
+std::vector<WeightTensor> in_range_weights(const ModelConfig& c, std::uint32_t seed) {
+  std::vector<WeightTensor> w = random_weights(c, seed);
+  for (WeightTensor& t : w) {
+    const bool rotation = t.name == "head_rotation.fc2.bias", translation = t.name == "head_translation.fc2.bias";
+    if (!rotation && !translation) continue;
+    const OrdinalBins& b = rotation ? c.rotation : c.translation;
+    const double centre = ((rotation ? 0.0 : 1.5) - b.lo) / b.width;
+    for (std::size_t k = 0; k < t.values.size(); ++k) t.values[k] += float(0.5 * (centre - double(k)));
+  }
+  return w;
+}
+
 std::vector<std::uint8_t> model_bytes(ModelKind kind, std::uint32_t seed) {
   const ModelConfig c = test::paper_inputs_tiny_config(kind);
-  return write_weight_file(c, random_weights(c, seed));
+  return write_weight_file(c, in_range_weights(c, seed));
 }
 
 struct Models {
@@ -135,7 +150,7 @@ TEST_CASE("odometer/decoding: flat-prior by default when the file holds a transl
   // slow frames): dividing it out must read longer than soft decoding on the same outputs.
   ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
   c.translation_prior = true;
-  std::vector<WeightTensor> tensors = random_weights(c, 2);
+  std::vector<WeightTensor> tensors = in_range_weights(c, 2);
   std::vector<double> prior(c.translation.classes);
   double sum = 0.0;
   for (std::size_t k = 0; k < prior.size(); ++k) sum += prior[k] = std::exp(-0.05 * double(k));
@@ -215,7 +230,7 @@ TEST_CASE("odometer/refinement: ICP started from the network's motion replaces i
 TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-only frames") {
   const ModelConfig short_layer = test::tiny_config(ModelKind::laser);  // laser_length != 3601
   REQUIRE(short_layer.laser_length != kLaserBins);
-  const std::vector<std::uint8_t> bytes = write_weight_file(short_layer, random_weights(short_layer, 4));
+  const std::vector<std::uint8_t> bytes = write_weight_file(short_layer, in_range_weights(short_layer, 4));
   OdometerConfig oc;
   oc.model_bytes = bytes;
   CHECK_FALSE(Odometer(oc).refines());

@@ -6,8 +6,9 @@
 //     -> checks (timestamp order and gap, each sensor usable?) -> pre-processing into preallocated
 //        buffers -> the fusion model, or the single-sensor fallback model for the sensor that is
 //        left, or nothing (pose held)
-//     -> ICP refinement of the motion where it agrees with the network (frames that use the laser)
-//     -> Estimate {status, faults, delta_d, delta_theta, spreads, confidence, pose}
+//     -> ICP refinement of the motion where it agrees with the network (frames that use the laser);
+//        a head at an edge of its range: ICP beyond the edge or the constant velocity, flagged
+//     -> Estimate {status, origin, faults, delta_d, delta_theta, spreads, confidence, pose}
 //
 // `push` is noexcept, allocates nothing, does no I/O and never returns NaN: every buffer (networks,
 // pre-processing, resize) is sized at construction, so memory is bounded. A frame that cannot be
@@ -74,7 +75,9 @@ inline constexpr std::uint32_t none = 0;
 inline constexpr std::uint32_t first_frame = 1u << 0;         // nothing to pair with yet (start, or after reset())
 inline constexpr std::uint32_t timestamp_invalid = 1u << 1;   // NaN / inf: frame rejected, state unchanged
 inline constexpr std::uint32_t timestamp_not_increasing = 1u << 2;  // <= previous: rejected, state unchanged
-inline constexpr std::uint32_t timestamp_gap = 1u << 3;       // > max_frame_gap_s after the previous: not estimated; pairs restart here
+// More than max_missing_frames frames missing since the previous frame (the gap exceeds
+// (max_missing_frames + 1.5) x frame_period_s): not estimated; pairs restart here.
+inline constexpr std::uint32_t timestamp_gap = 1u << 3;
 inline constexpr std::uint32_t laser_absent = 1u << 4;
 inline constexpr std::uint32_t laser_invalid = 1u << 5;       // empty, all zero, NaN ranges, too few bins filled, too many points, mixed lasers
 inline constexpr std::uint32_t laser_previous_unusable = 1u << 6;  // this scan is fine; the previous frame's was not
@@ -90,12 +93,33 @@ inline constexpr std::uint32_t camera_frozen = 1u << 13;
 // A scan of points whose rings do not turn a full circle (a camera-field-of-view crop, as in KITTI's
 // object benchmark; LaserStats::cropped): the models learnt 360° layers. Laser unusable, like laser_invalid.
 inline constexpr std::uint32_t laser_cropped = 1u << 14;
+// A head's distribution sits at an edge of its range (ordinal_edges >= edge_probability): the motion
+// may lie beyond what the head can express, so its value is not integrated. The frame integrates ICP
+// where it converged beyond the edge and is plausible, else the constant-velocity motion pushed to
+// the edge (Estimate::origin says which); confidence 0.
+inline constexpr std::uint32_t motion_out_of_range = 1u << 15;
+// The pair spans one or more missing frames (1.5 to max_missing_frames + 1.5 periods): estimated as
+// one motion, like a pair of consecutive frames (the models learnt frame strides 1 and 2).
+inline constexpr std::uint32_t frames_missing = 1u << 16;
+// This frame and the previous one both came after a timestamp_gap: the stream's timestamps are in
+// another unit (ms, us) or at another rate than frame_period_s, or the sensor keeps stalling.
+inline constexpr std::uint32_t timestamp_rate = 1u << 17;
 }  // namespace fault
 // "first_frame|laser_absent" style; into a caller's buffer (no allocation); returns the length.
 std::size_t describe_faults(std::uint32_t faults, std::span<char> out);
 
+// Where the integrated motion of a frame comes from.
+enum class MotionOrigin : std::uint8_t {
+  none = 0,               // held: nothing integrated
+  network = 1,            // the network of `status`, as decoded
+  icp = 2,                // ICP: the refinement (refined), or the fallback of a motion_out_of_range frame
+  constant_velocity = 3,  // motion_out_of_range with nothing better: the previous frames' velocity, at least the edge
+};
+std::string_view motion_origin_name(MotionOrigin origin);
+
 struct Estimate {
   FrameStatus status = FrameStatus::held;
+  MotionOrigin origin = MotionOrigin::none;
   std::uint32_t faults = fault::none;
   double timestamp_s = 0.0;
   double delta_d = 0.0;      // m, this frame against the previous (decoding per OdometerConfig)
@@ -112,7 +136,7 @@ struct Estimate {
   bool refined = false;
   double translation_spread_m = 0.0;    // ordinal_spread of each head, in its unit
   double rotation_spread_rad = 0.0;
-  double confidence = 0.0;   // ordinal_confidence, (0, 1]; 0 when held
+  double confidence = 0.0;   // ordinal_confidence, (0, 1]; 0 when held or motion_out_of_range
   Pose pose;                 // integrated (spec §7) since construction / reset(), KITTI camera frame
   double x = 0.0, z = 0.0, theta = 0.0;  // the planar state of `pose`
   double inference_ms = 0.0; // pre-processing + network (+ ICP) of this call
@@ -160,7 +184,19 @@ struct OdometerConfig {
   // layer: on an open highway the layer fills a few dozen bins and the models with ICP refinement
   // still read it better than the camera alone (README "Results", stage 10; it was 200 before).
   std::size_t min_laser_bins = 1;
-  double max_frame_gap_s = 0.15;     // 1.5 periods at 10 Hz; the models learnt 0.1 s motions
+  // The sensors' period. A pair up to 1.5 periods apart is consecutive; up to
+  // max_missing_frames + 1.5 periods it spans missing frames and is still estimated (fault
+  // frames_missing; the models learnt frame strides 1 and 2); further apart: timestamp_gap.
+  double frame_period_s = 0.1;
+  std::size_t max_missing_frames = 1;
+  // Out of range (fault::motion_out_of_range): a head whose mass in its top class, or in its bottom
+  // class, is at least this (ordinal_edges). The translation head's bottom class at lo <= 0 holds
+  // the stops, which are inside the range: only its top edge counts.
+  double edge_probability = 0.5;
+  // What ICP may report for a motion_out_of_range frame, per second of the pair: beyond these it
+  // is implausible for a road vehicle and not used.
+  double max_speed_mps = 70.0;          // 252 km/h
+  double max_yaw_rate_rad_s = 3.14159;  // 180 deg/s
   // Frozen camera (fault::camera_frozen): the model-size image differs from the previous one by at
   // most this mean absolute difference (levels of 255; 0 = byte-identical only) while the median
   // range change of the bins both scans filled is at least frozen_camera_min_laser_change_m. A

@@ -63,4 +63,9 @@ std::uint32_t ordinal_class(const OrdinalBins& bins, double value) {
   return static_cast<std::uint32_t>(y < top ? y : top);
 }
 
+OrdinalEdges ordinal_edges(std::span<const float> probabilities) {
+  if (probabilities.empty()) return {1.0, 1.0};  // K = 1: the only class is both edges
+  return {1.0 - double(probabilities.front()), double(probabilities.back())};
+}
+
 }  // namespace fusion

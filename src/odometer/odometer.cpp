@@ -26,12 +26,23 @@ std::string_view frame_status_name(FrameStatus status) {
   return "unknown";
 }
 
+std::string_view motion_origin_name(MotionOrigin origin) {
+  switch (origin) {
+    case MotionOrigin::none: return "none";
+    case MotionOrigin::network: return "network";
+    case MotionOrigin::icp: return "icp";
+    case MotionOrigin::constant_velocity: return "constant_velocity";
+  }
+  return "unknown";
+}
+
 std::size_t describe_faults(std::uint32_t faults, std::span<char> out) {
   static constexpr const char* kNames[] = {
       "first_frame",   "timestamp_invalid", "timestamp_not_increasing", "timestamp_gap",
       "laser_absent",  "laser_invalid",     "laser_previous_unusable",  "camera_absent",
       "camera_invalid", "camera_previous_unusable", "no_model_for_sensors", "non_finite_output",
-      "internal_error", "camera_frozen", "laser_cropped"};
+      "internal_error", "camera_frozen", "laser_cropped", "motion_out_of_range", "frames_missing",
+      "timestamp_rate"};
   std::size_t n = 0;
   auto put = [&](const char* s) {
     for (; *s != '\0'; ++s)
@@ -86,6 +97,10 @@ struct Odometer::State {
   bool previous_laser_ok = false, previous_camera_ok = false;
   bool previous_camera_ingested = false;  // the previous image was read (frozen or not)
   PlanarIntegrator integrator;
+  // The velocity of the last estimated frame (m/s, rad/s): the constant-velocity motion of a
+  // motion_out_of_range frame. 0 until a frame is estimated.
+  double speed_mps = 0.0, yaw_rate_rad_s = 0.0;
+  bool previous_gap = false;  // the previous frame came after a timestamp_gap
   bool refine = false;           // Refinement::icp on a 3601-bin laser model
   std::optional<Icp2d> icp;      // its buffers, sized once
   bool use_obstacles = false;    // refine && RefinementScan::obstacles
@@ -152,8 +167,19 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     throw std::invalid_argument("OdometerConfig: frozen_camera_max_difference / frozen_camera_min_laser_change_m: expected >= 0, found " +
                                 std::to_string(config.frozen_camera_max_difference) + " / " +
                                 std::to_string(config.frozen_camera_min_laser_change_m));
-  if (!(config.max_frame_gap_s > 0.0))
-    throw std::invalid_argument("OdometerConfig: max_frame_gap_s: expected > 0, found " + std::to_string(config.max_frame_gap_s));
+  if (!(config.frame_period_s > 0.0) || !std::isfinite(config.frame_period_s))
+    throw std::invalid_argument("OdometerConfig: frame_period_s: expected a finite period > 0 s, found " +
+                                std::to_string(config.frame_period_s));
+  if (config.max_missing_frames > 100)
+    throw std::invalid_argument("OdometerConfig: max_missing_frames: expected 0..100, found " +
+                                std::to_string(config.max_missing_frames));
+  if (!(config.edge_probability > 0.0 && config.edge_probability <= 1.0))
+    throw std::invalid_argument("OdometerConfig: edge_probability: expected (0, 1], found " +
+                                std::to_string(config.edge_probability));
+  if (!(config.max_speed_mps > 0.0) || !std::isfinite(config.max_speed_mps) || !(config.max_yaw_rate_rad_s > 0.0) ||
+      !std::isfinite(config.max_yaw_rate_rad_s))
+    throw std::invalid_argument("OdometerConfig: max_speed_mps / max_yaw_rate_rad_s: expected finite values > 0, found " +
+                                std::to_string(config.max_speed_mps) + " / " + std::to_string(config.max_yaw_rate_rad_s));
 }
 
 Odometer::~Odometer() = default;
@@ -187,6 +213,8 @@ void Odometer::reset() noexcept {
   s.have_previous = false;
   s.previous_laser_ok = s.previous_camera_ok = s.previous_camera_ingested = false;
   s.integrator = PlanarIntegrator{};
+  s.speed_mps = s.yaw_rate_rad_s = 0.0;
+  s.previous_gap = false;
 }
 
 namespace {
@@ -282,6 +310,76 @@ double median_range_change(std::span<const float> prev, std::span<const float> c
   return *mid;
 }
 
+// The edge each head of one output sits at: +1 its top class, -1 its bottom class, 0 in range.
+struct HeadEdges {
+  int translation = 0, rotation = 0;
+  bool any() const { return translation != 0 || rotation != 0; }
+};
+
+HeadEdges head_edges(const FrameOutput& r, const ModelConfig& c, double threshold) noexcept {
+  HeadEdges h;
+  const OrdinalEdges t = ordinal_edges(r.translation.probabilities), q = ordinal_edges(r.rotation.probabilities);
+  if (t.above >= threshold) h.translation = +1;
+  else if (c.translation.lo > 0.0 && t.below >= threshold) h.translation = -1;  // lo <= 0: the stops, in range
+  if (q.above >= threshold) h.rotation = +1;
+  else if (q.below >= threshold) h.rotation = -1;
+  return h;
+}
+
+// The end of a head's range on one side: the least motion beyond it.
+double edge_value(const OrdinalBins& b, int side) noexcept {
+  return side > 0 ? b.lo + double(b.classes) * b.width : b.lo;
+}
+
+// The motion of a motion_out_of_range frame when nothing better is found: each coordinate at an
+// edge from the last velocity over this pair's time, at least the edge (the head says the motion
+// reaches it); the coordinates in range as the network read them.
+PlanarMotion constant_velocity_motion(const HeadEdges& edges, const ModelConfig& c, const PlanarMotion& network,
+                                      double speed_mps, double yaw_rate_rad_s, double dt) noexcept {
+  PlanarMotion m = network;
+  const double d = speed_mps * dt, th = yaw_rate_rad_s * dt;
+  if (edges.translation > 0) m.delta_d = std::max(d, edge_value(c.translation, +1));
+  if (edges.translation < 0) m.delta_d = std::clamp(d, 0.0, std::max(0.0, edge_value(c.translation, -1)));
+  if (edges.rotation > 0) m.delta_theta = std::max(th, edge_value(c.rotation, +1));
+  if (edges.rotation < 0) m.delta_theta = std::min(th, edge_value(c.rotation, -1));
+  return m;
+}
+
+// ICP's motion for a motion_out_of_range frame is used when it converged, is a road vehicle's
+// motion over dt, reads each coordinate at an edge at or beyond it (to within one bin and three
+// refinement floors: the truth may lie in the top class itself), and agrees with the network on
+// the coordinates in range (the refinement's gate on that coordinate alone).
+bool plausible_beyond_edge(const IcpResult& m, const HeadEdges& edges, const ModelConfig& c, const PlanarMotion& network,
+                           double spread_t_m, double spread_r_rad, double dt, const OdometerConfig& o) noexcept {
+  const double d = m.motion.delta_d, th = m.motion.delta_theta;
+  if (!m.ok || !std::isfinite(d) || !std::isfinite(th)) return false;
+  if (d < 0.0 || d > o.max_speed_mps * dt || std::abs(th) > o.max_yaw_rate_rad_s * dt) return false;
+  const ScanRefinementOptions& g = o.scan_refinement;
+  const double slack_d = c.translation.width + 3.0 * g.translation_floor_m;
+  const double slack_r = c.rotation.width + 3.0 * g.rotation_floor_rad;
+  if (edges.translation > 0 && d < edge_value(c.translation, +1) - slack_d) return false;
+  if (edges.translation < 0 && d > edge_value(c.translation, -1) + slack_d) return false;
+  if (edges.rotation > 0 && th < edge_value(c.rotation, +1) - slack_r) return false;
+  if (edges.rotation < 0 && th > edge_value(c.rotation, -1) + slack_r) return false;
+  if (edges.translation == 0) {
+    const double diff = d - network.delta_d;
+    if (!(diff * diff < g.gate * (spread_t_m * spread_t_m + g.translation_floor_m * g.translation_floor_m))) return false;
+  }
+  if (edges.rotation == 0) {
+    const double diff = th - network.delta_theta;
+    if (!(diff * diff < g.gate * (spread_r_rad * spread_r_rad + g.rotation_floor_rad * g.rotation_floor_rad))) return false;
+  }
+  return true;
+}
+
+// One network's motion in the configured decoding; false when any output is not finite.
+bool decoded_motion(const FrameOutput& r, Decoding how, PlanarMotion& out) noexcept {
+  out.delta_d = how == Decoding::hard ? r.translation.hard : how == Decoding::soft ? r.translation.soft : r.translation.flat_prior;
+  out.delta_theta = how == Decoding::hard ? r.rotation.hard : r.rotation.soft;
+  return std::isfinite(out.delta_d) && std::isfinite(out.delta_theta) && std::isfinite(r.translation.spread) &&
+         std::isfinite(r.rotation.spread) && all_finite(r.translation.probabilities) && all_finite(r.rotation.probabilities);
+}
+
 }  // namespace
 
 Estimate Odometer::push(const SensorFrame& frame) noexcept {
@@ -321,13 +419,19 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
             obstacle_scan(frame.laser.values, s.obstacles[cur], s.config.obstacle_scan).bins_filled >= s.config.min_obstacle_bins;
     }
 
-    bool pairable = true;
+    bool pairable = true, gap = false;
+    const double dt = s.have_previous ? frame.timestamp_s - s.previous_timestamp : 0.0;
+    const double period = s.config.frame_period_s;
     if (!s.have_previous) {
       e.faults |= fault::first_frame;
       pairable = false;
-    } else if (frame.timestamp_s - s.previous_timestamp > s.config.max_frame_gap_s) {
+    } else if (dt > (double(s.config.max_missing_frames) + 1.5) * period) {
       e.faults |= fault::timestamp_gap;
+      if (s.previous_gap) e.faults |= fault::timestamp_rate;
       pairable = false;
+      gap = true;
+    } else if (dt > 1.5 * period) {
+      e.faults |= fault::frames_missing;
     }
     // A frozen camera: the same image again while the laser pair says the car moved.
     const bool camera_ingested = camera_ok;
@@ -361,48 +465,76 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     }
 
     if (net != nullptr) {
-      FrameInput in;
-      if (net->config().has_laser()) in.scan_prev = s.scans[prev], in.scan_curr = s.scans[cur];
-      if (net->config().has_camera()) in.image_prev = s.images[prev], in.image_curr = s.images[cur];
-      const FrameOutput& r = net->run(in);
-      const Decoding how = s.config.decoding;
-      const double d = how == Decoding::hard ? r.translation.hard
-                       : how == Decoding::soft ? r.translation.soft : r.translation.flat_prior;
-      const double th = how == Decoding::hard ? r.rotation.hard : r.rotation.soft;
-      if (!std::isfinite(d) || !std::isfinite(th) || !std::isfinite(r.translation.spread) ||
-          !std::isfinite(r.rotation.spread) || !all_finite(r.translation.probabilities) ||
-          !all_finite(r.rotation.probabilities)) {
+      auto run = [&](Network& n) -> const FrameOutput& {
+        FrameInput in;
+        if (n.config().has_laser()) in.scan_prev = s.scans[prev], in.scan_curr = s.scans[cur];
+        if (n.config().has_camera()) in.image_prev = s.images[prev], in.image_curr = s.images[cur];
+        return n.run(in);
+      };
+      const FrameOutput& r = run(*net);
+      PlanarMotion network;
+      if (!decoded_motion(r, s.config.decoding, network)) {
         e.faults |= fault::non_finite_output;
       } else {
+        const ModelConfig& nc = net->config();
         e.status = status;
-        e.delta_d = d;
-        e.delta_theta = th;
+        e.origin = MotionOrigin::network;
         e.delta_d_hard = r.translation.hard;
         e.delta_theta_hard = r.rotation.hard;
         e.delta_d_soft = r.translation.soft;
         e.delta_theta_soft = r.rotation.soft;
         e.delta_d_flat_prior = r.translation.flat_prior;
-        e.translation_spread_m = r.translation.spread * net->config().translation.width;
-        e.rotation_spread_rad = r.rotation.spread * net->config().rotation.width;
+        e.translation_spread_m = r.translation.spread * nc.translation.width;
+        e.rotation_spread_rad = r.rotation.spread * nc.rotation.width;
         e.confidence = ordinal_confidence(r.rotation.spread, r.translation.spread);
-        e.delta_d_network = d;
-        e.delta_theta_network = th;
+        e.delta_d_network = network.delta_d;
+        e.delta_theta_network = network.delta_theta;
+        PlanarMotion motion = network;
+        // ICP on the obstacle scans, or on the layers of a frame whose network read the laser.
         const bool obstacle_pair = s.use_obstacles && pairable && s.obstacles_ok[prev] && s.obstacles_ok[cur];
-        if (s.refine && (obstacle_pair || (use_laser && net->config().has_laser()))) {
-          const PlanarMotion network{d, th};
+        const bool can_match = s.refine && (obstacle_pair || (use_laser && nc.has_laser()));
+        auto match = [&](const PlanarMotion& start) {
           const std::vector<float>* scans = obstacle_pair ? s.obstacles : s.scans;
-          const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(network));
-          const RefinedMotion refined =
-              refine_motion(network, e.translation_spread_m, e.rotation_spread_rad, m, s.config.scan_refinement);
+          const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
           e.delta_d_icp = m.motion.delta_d;
           e.delta_theta_icp = m.motion.delta_theta;
           e.sigma_d_icp = std::sqrt(m.variance_d());
           e.sigma_theta_icp = std::sqrt(m.variance_theta());
-          e.refined = refined.refined;
-          e.delta_d = refined.motion.delta_d;
-          e.delta_theta = refined.motion.delta_theta;
+          return m;
+        };
+        const HeadEdges edges = head_edges(r, nc, s.config.edge_probability);
+        if (!edges.any()) {
+          if (can_match) {
+            const RefinedMotion refined = refine_motion(network, e.translation_spread_m, e.rotation_spread_rad,
+                                                        match(network), s.config.scan_refinement);
+            e.refined = refined.refined;
+            motion = refined.motion;
+            if (e.refined) e.origin = MotionOrigin::icp;
+          }
+        } else {
+          // Out of range: the network's value is a clipped one. ICP started from the constant-velocity
+          // motion where it lands beyond the edge, else the constant-velocity motion itself. A
+          // fallback model that reads the pair in range is not asked: beyond the main model's edge
+          // it reads short (docs/embedding.md "Out of range").
+          e.faults |= fault::motion_out_of_range;
+          e.confidence = 0.0;
+          const PlanarMotion cv = constant_velocity_motion(edges, nc, network, s.speed_mps, s.yaw_rate_rad_s, dt);
+          motion = cv;
+          e.origin = MotionOrigin::constant_velocity;
+          if (can_match) {
+            const IcpResult m = match(cv);
+            if (plausible_beyond_edge(m, edges, nc, network, e.translation_spread_m, e.rotation_spread_rad, dt, s.config)) {
+              motion = m.motion;
+              e.origin = MotionOrigin::icp;
+              e.refined = true;
+            }
+          }
         }
-        s.integrator.step(PlanarMotion{e.delta_d, e.delta_theta});
+        e.delta_d = motion.delta_d;
+        e.delta_theta = motion.delta_theta;
+        s.integrator.step(motion);
+        s.speed_mps = motion.delta_d / dt;
+        s.yaw_rate_rad_s = motion.delta_theta / dt;
       }
     }
 
@@ -410,6 +542,7 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     s.previous_camera_ok = camera_ok;
     s.previous_camera_ingested = camera_ingested;
     s.previous_timestamp = frame.timestamp_s;
+    s.previous_gap = gap;
     s.have_previous = true;
     s.current = prev;
   } catch (...) {

@@ -29,6 +29,7 @@ struct RunOptions {
   int threads = 2;
   int layer = -1;
   int min_laser_bins = 1;                       // OdometerConfig::min_laser_bins (its default)
+  double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
   std::string thread_pinning = "move-preempted";  // NetworkOptions::pinning (its default)
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
@@ -42,7 +43,7 @@ struct PairResult {
   // A network source: its motion before refinement, ICP's started from it, and which one d / theta is.
   bool network = false, refined = false;
   double d_network = 0, theta_network = 0, d_icp = 0, theta_icp = 0, sigma_d_icp = 0, sigma_theta_icp = 0;
-  std::string status = "icp", faults = "none";
+  std::string status = "icp", faults = "none", origin = "icp";
   double push_ms = 0;  // pre-processing + inference (network) or matching (ICP)
   Pose pose;           // the integrated pose of frame i
 };

@@ -35,6 +35,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.scan_refinement.icp_sigma_scale = o.icp_sigma_scale;
     oc_.refinement_scan = o.refine_scan == "obstacles" ? RefinementScan::obstacles : RefinementScan::layer;
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
+    oc_.frame_period_s = o.frame_period;
     fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);
@@ -90,13 +91,21 @@ class NetworkMotionSource final : public MotionSource {
     r.spread_r = e.rotation_spread_rad;
     r.confidence = e.confidence;
     r.status = std::string(frame_status_name(e.status));
+    r.origin = std::string(motion_origin_name(e.origin));
     char text[256];
     describe_faults(e.faults, text);
     r.faults = text;
     r.push_ms = e.inference_ms;
     r.pose = e.pose;
     ++status_count_[int(e.status)];
+    ++origin_count_[int(e.origin)];
     if (e.refined) ++refined_count_;
+    if (e.faults & fault::motion_out_of_range) {
+      ++out_of_range_count_;
+      if (e.origin == MotionOrigin::icp) ++out_of_range_icp_;
+    }
+    if (e.faults & fault::frames_missing) ++frames_missing_count_;
+    if (e.faults & fault::timestamp_gap) ++gap_count_;
     return r;
   }
   void describe(nlohmann::json& j) const override {
@@ -106,6 +115,11 @@ class NetworkMotionSource final : public MotionSource {
                              {"camera_only", status_count_[2]}, {"held", status_count_[3]}};
     j["refinement"] = odometer_ && odometer_->refines() ? "icp" : "none";
     j["frames_refined"] = refined_count_;
+    j["frames_by_origin"] = {{"none", origin_count_[0]}, {"network", origin_count_[1]}, {"icp", origin_count_[2]},
+                             {"constant_velocity", origin_count_[3]}};
+    j["frames_out_of_range"] = out_of_range_count_;
+    j["frames_across_missing_frames"] = frames_missing_count_;
+    j["frames_after_timestamp_gap"] = gap_count_;
     j["unreadable_files"] = {{"scans", unreadable_scans_}, {"images", unreadable_images_}, {"first_error", first_error_}};
   }
   std::string header(const KittiSequence& seq) const override {
@@ -116,7 +130,10 @@ class NetworkMotionSource final : public MotionSource {
   std::string footer() const override {
     return "frames by status: fusion " + std::to_string(status_count_[0]) + ", laser_only " + std::to_string(status_count_[1]) +
            ", camera_only " + std::to_string(status_count_[2]) + ", held " + std::to_string(status_count_[3]) +
-           "; refined by ICP " + std::to_string(refined_count_) +
+           "; refined by ICP " + std::to_string(refined_count_) + "; out of range " + std::to_string(out_of_range_count_) +
+           " (ICP " + std::to_string(out_of_range_icp_) +
+           ", constant velocity " + std::to_string(origin_count_[3]) + "); across a missing frame " +
+           std::to_string(frames_missing_count_) + ", after a gap (held) " + std::to_string(gap_count_) +
            (unreadable_scans_ + unreadable_images_ > 0 ? " (unreadable files: see summary.json)" : "");
   }
 
@@ -161,6 +178,8 @@ class NetworkMotionSource final : public MotionSource {
   std::vector<float> points_;
   RgbImage image_;
   std::size_t status_count_[4] = {};
+  std::size_t origin_count_[4] = {};
+  std::size_t out_of_range_count_ = 0, out_of_range_icp_ = 0, frames_missing_count_ = 0, gap_count_ = 0;
   std::size_t unreadable_scans_ = 0, unreadable_images_ = 0;
   std::string first_error_;
 };

@@ -47,6 +47,27 @@ Percentiles percentiles(std::vector<double> v) {
   return p;
 }
 
+// A sequence whose timestamps are not seconds about --frame-period apart would be held frame after
+// frame (timestamp_gap): refused up front, naming the file, the period found and what it may mean.
+void check_frame_period(const KittiSequence& seq, double period) {
+  std::vector<double> steps;
+  const auto& t = seq.times();
+  for (std::size_t i = 1; i < t.size(); ++i) steps.push_back(t[i] - t[i - 1]);
+  const auto mid = steps.begin() + std::ptrdiff_t(steps.size() / 2);
+  std::nth_element(steps.begin(), mid, steps.end());
+  const double median = *mid;
+  if (median >= 0.5 * period && median <= 1.5 * period) return;
+  char found[256], expected[64];
+  std::snprintf(found, sizeof found, "%.6g s (%.3g Hz)", median, median > 0.0 ? 1.0 / median : 0.0);
+  std::snprintf(expected, sizeof expected, "%g", period);
+  std::string hint;
+  if (median >= 50.0 * period && median <= 1500.0 * period) hint = "; are the timestamps in milliseconds?";
+  else if (median >= 50000.0 * period) hint = "; are the timestamps in microseconds or nanoseconds?";
+  else hint = "; give the sensors' period with --frame-period";
+  throw std::invalid_argument(seq.times_path() + ": expected timestamps in seconds, " + expected +
+                              " s apart (--frame-period), found a median step of " + found + hint);
+}
+
 // One frames.csv row; the ground truth columns are empty without poses.
 void write_row(std::ofstream& csv, const KittiSequence& seq, std::size_t i, const PairResult& r, double frame_ms) {
   char line[768];
@@ -62,10 +83,13 @@ void write_row(std::ofstream& csv, const KittiSequence& seq, std::size_t i, cons
                   int(r.refined), r.sigma_d_icp, r.sigma_theta_icp);
     network = line;
   }
-  std::snprintf(line, sizeof line, "%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,%s,%.6f,%.8f,%.5f,%s,%s,%.3f,%.3f,%s\n", i, r.d,
-                r.theta, r.d_hard, r.d_soft, r.d_flat_prior, r.theta_hard, r.theta_soft, gt.c_str(), r.spread_t, r.spread_r, r.confidence, r.status.c_str(),
-                r.faults.c_str(), r.push_ms, frame_ms, network.c_str());
-  csv << line;
+  std::snprintf(line, sizeof line, "%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,", i, r.d, r.theta, r.d_hard, r.d_soft,
+                r.d_flat_prior, r.theta_hard, r.theta_soft);
+  csv << line << gt;
+  std::snprintf(line, sizeof line, ",%.6f,%.8f,%.5f,", r.spread_t, r.spread_r, r.confidence);
+  csv << line << r.status << ',' << r.faults;
+  std::snprintf(line, sizeof line, ",%.3f,%.3f,", r.push_ms, frame_ms);
+  csv << line << network << ',' << r.origin << '\n';
 }
 
 nlohmann::json summary(const RunOptions& o, const MotionSource& source, const KittiSequence& seq,
@@ -132,12 +156,13 @@ void run_sequence(const RunOptions& o) {
   const std::unique_ptr<MotionSource> source = o.weights == "icp" ? make_icp_source(o) : make_network_source(o);
   const KittiSequence seq = KittiSequence::open(o.sequence, source->needs());
   if (seq.size() < 2) throw std::invalid_argument(o.sequence + ": expected at least 2 frames, found " + std::to_string(seq.size()));
+  if (seq.has_times()) check_frame_period(seq, o.frame_period);
   std::ofstream csv(o.out + "/frames.csv");
   if (!csv) throw std::runtime_error(o.out + "/frames.csv: cannot write (does the folder exist?)");
   csv << "frame,delta_d,delta_theta,delta_d_hard,delta_d_soft,delta_d_flat_prior,delta_theta_hard,delta_theta_soft,"
          "delta_d_gt,delta_theta_gt,"
          "translation_spread_m,rotation_spread_rad,confidence,status,faults,push_ms,frame_ms,"
-         "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined,sigma_d_icp,sigma_theta_icp\n";
+         "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined,sigma_d_icp,sigma_theta_icp,origin\n";
   source->start(seq);
   std::vector<Pose> poses{Pose{}};
   std::vector<double> push_ms, frame_ms;
@@ -207,6 +232,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "a layer with fewer filled bins (of 3601) is unusable: laser_invalid, the camera fallback runs "
                   "(OdometerConfig::min_laser_bins)")
       ->check(CLI::Range(1, 3601))->capture_default_str();
+  cmd->add_option("--frame-period", opts->frame_period,
+                  "the sensors' period in s (OdometerConfig::frame_period_s); a sequence whose median timestamp step "
+                  "is not within 0.5-1.5 periods is refused")
+      ->check(CLI::Range(1e-3, 10.0))->capture_default_str();
   cmd->add_option("--laser-fallback", opts->laser_fallback, "laser-only model used when the camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback, "camera-only model used when the laser is unusable");
   cmd->add_option("--poses", opts->poses, "ground-truth poses file (default: the sequence's own, if any)");

@@ -35,4 +35,14 @@ double ordinal_spread(std::span<const float> probabilities);
 double ordinal_confidence(double rotation_spread_bins, double translation_spread_bins);
 std::uint32_t ordinal_class(const OrdinalBins& bins, double value);
 
+// The probability mass a head puts in each of its two outermost classes: below = P(y = 0) =
+// 1 - p_0, above = P(y = K - 1) = p_{K-2}. A head cannot say how far beyond its range a motion lies:
+// a motion beyond the top bin and one just inside it both pile into the top class (training labels
+// beyond the range are clamped into it). The Odometer calls a head out of range when either mass
+// reaches its threshold (OdometerConfig::edge_probability; docs/embedding.md).
+struct OrdinalEdges {
+  double below = 0.0, above = 0.0;
+};
+OrdinalEdges ordinal_edges(std::span<const float> probabilities);
+
 }  // namespace fusion

@@ -1,0 +1,94 @@
+"""tools/drop_frames.py and tools/edge_report.py, the tools of the edges-of-the-domain measurements:
+dropping keeps the kept frames' files, times and poses in order and refuses to overwrite; the
+report sorts frames beyond and inside the heads' range and counts flagged and accurate ones, and
+names the file and column of a bad frames.csv.
+Run: /usr/bin/python3 -m pytest tests/python
+"""
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import edge_report
+
+TOOLS = Path(__file__).resolve().parents[2] / "tools"
+
+
+def make_sequence(root: Path, frames: int) -> None:
+    seq = root / "sequences" / "07"
+    (seq / "velodyne").mkdir(parents=True)
+    (seq / "image_2").mkdir()
+    for i in range(frames):
+        (seq / "velodyne" / f"{i:06d}.bin").write_bytes(bytes([i]) * 16)
+        (seq / "image_2" / f"{i:06d}.png").write_bytes(bytes([i]) * 8)
+    (seq / "times.txt").write_text("".join(f"{0.1 * i:.6e}\n" for i in range(frames)))
+    (seq / "calib.txt").write_text("P0: 1\n")
+    (root / "poses").mkdir()
+    (root / "poses" / "07.txt").write_text("".join(f"1 0 0 0 0 1 0 0 0 0 1 {i}\n" for i in range(frames)))
+
+
+def run_tool(name: str, *args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(TOOLS / name), *map(str, args)], capture_output=True, text=True,
+                          env={"PYTHONPATH": str(TOOLS)})
+
+
+def test_drop_frames_keeps_the_others_in_order(tmp_path):
+    make_sequence(tmp_path / "src", 12)
+    r = run_tool("drop_frames.py", tmp_path / "src", "07", tmp_path / "out", "--every", 5)
+    assert r.returncode == 0, r.stderr
+    kept = [i for i in range(12) if i not in (4, 9)]
+    seq = tmp_path / "out" / "sequences" / "07"
+    assert sorted(p.name for p in (seq / "velodyne").iterdir()) == [f"{n:06d}.bin" for n in range(len(kept))]
+    for n, i in enumerate(kept):
+        assert (seq / "velodyne" / f"{n:06d}.bin").read_bytes() == bytes([i]) * 16
+        assert (seq / "image_2" / f"{n:06d}.png").read_bytes() == bytes([i]) * 8
+    times = [float(t) for t in (seq / "times.txt").read_text().split()]
+    assert times == [float(f"{0.1 * i:.6e}") for i in kept]
+    poses = (tmp_path / "out" / "poses" / "07.txt").read_text().splitlines()
+    assert [p.split()[-1] for p in poses] == [str(i) for i in kept]
+
+
+def test_drop_frames_refuses_bad_arguments_and_an_existing_folder(tmp_path):
+    make_sequence(tmp_path / "src", 6)
+    (tmp_path / "exists").mkdir()
+    r = run_tool("drop_frames.py", tmp_path / "src", "07", tmp_path / "exists", "--every", 3)
+    assert r.returncode != 0 and "exists" in r.stderr
+    r = run_tool("drop_frames.py", tmp_path / "src", "07", tmp_path / "o1", "--every", 1)
+    assert r.returncode != 0 and "--every" in r.stderr
+    (tmp_path / "src" / "sequences" / "07" / "velodyne" / "000002.bin").unlink()
+    r = run_tool("drop_frames.py", tmp_path / "src", "07", tmp_path / "o2", "--every", 4)
+    assert r.returncode != 0 and "000002.bin" in r.stderr
+
+
+def write_frames(path: Path, rows) -> None:
+    path.mkdir()
+    with open(path / "frames.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "origin"])
+        for i, r in enumerate(rows, start=1):
+            w.writerow([i, *r])
+
+
+def test_edge_report_counts_beyond_and_inside(tmp_path):
+    rad = 3.14159265358979 / 180
+    write_frames(tmp_path / "run", [
+        (3.5, 0.0, 3.6, 0.0, "fusion", "motion_out_of_range", "icp"),   # beyond, flagged and within 10 %
+        (2.6, 0.0, 3.6, 0.0, "fusion", "none", "network"),              # beyond, read short, not flagged
+        (3.4, 0.0, 3.6, 0.0, "fusion", "none", "icp"),                  # beyond, within 10 %
+        (1.0, 8 * rad, 1.0, 8.2 * rad, "fusion", "motion_out_of_range", "constant_velocity"),  # a sharp turn
+        (1.0, 0.0, 1.0, 0.0, "fusion", "none", "network"),              # inside
+        (2.0, 0.0, 2.0, 0.0, "fusion", "frames_missing|motion_out_of_range", "icp"),  # inside, flagged
+    ])
+    r = edge_report.report(edge_report.read_frames(str(tmp_path / "run")), 2.7, 5.6 * rad)
+    assert r["beyond"] == {"frames": 4, "flagged": 2, "within_10_percent": 3, "flagged_or_within": 3}
+    assert r["inside"] == {"frames": 2, "flagged": 1}
+    assert r["flagged_by_origin"]["icp/fusion"]["frames"] == 2
+    assert abs(r["flagged_by_origin"]["icp/fusion"]["abs_d_err"] - 0.05) < 1e-12
+
+
+def test_edge_report_names_a_bad_file(tmp_path):
+    write_frames(tmp_path / "run", [(1.0, 0.0, "", "", "fusion", "none", "network")])
+    r = run_tool("edge_report.py", tmp_path / "run")
+    assert r.returncode != 0 and "frames.csv" in r.stderr and "delta_d_gt" in r.stderr
+    r = run_tool("edge_report.py", tmp_path / "missing")
+    assert r.returncode != 0 and "missing" in r.stderr

@@ -1,0 +1,316 @@
+// The Odometer at the edges of its domain (fusion/odometer.hpp, docs/embedding.md "Out of range"):
+// the edge rule on both edges of both heads, what a motion_out_of_range frame integrates (ICP
+// beyond the edge or the constant-velocity motion), and the time between
+// frames (one missing frame estimated, longer gaps held, a stream in the wrong unit flagged).
+//
+// Models: the paper's input sizes and bins with tiny channels; the last layer of a head is set to
+// constant logits (weights 0, chosen biases), so its distribution is exactly the one a case needs
+// whatever the input.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "fusion/model/ordinal.hpp"
+#include "fusion/model/weight_writer.hpp"
+#include "fusion/odometer.hpp"
+#include "support/tiny_config.hpp"
+#include "support/yard_scans.hpp"
+
+namespace {
+
+using namespace fusion;
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// Logits [K - 1] whose sigmoids step from 1 to 0 at the class of `value` (a confident head), or
+// every logit +20 (all mass in the top class: "above") or -20 (all in the bottom class: "below").
+enum class Head { value, above, below };
+std::vector<float> head_logits(const OrdinalBins& b, Head head, double value = 0.0) {
+  std::vector<float> l(b.classes - 1);
+  const double rank = (value - b.lo) / b.width - 0.5;  // the expected rank of `value`
+  for (std::size_t k = 0; k < l.size(); ++k)
+    l[k] = head == Head::above ? 20.0f : head == Head::below ? -20.0f : float(4.0 * (rank - double(k)));
+  return l;
+}
+
+struct HeadSetting {
+  Head head = Head::value;
+  double value = 0.0;
+};
+
+// A model of `kind` whose heads give these distributions on every input; `translation_lo` moves the
+// translation head's range (0: the paper's 0..2.7 m).
+std::vector<std::uint8_t> model_with_heads(ModelKind kind, HeadSetting rotation, HeadSetting translation,
+                                           double translation_lo = 0.0) {
+  ModelConfig c = test::paper_inputs_tiny_config(kind);
+  c.translation.lo = translation_lo;
+  std::vector<WeightTensor> w = random_weights(c, 11);
+  for (WeightTensor& t : w) {
+    const bool rot = t.name.rfind("head_rotation.fc2", 0) == 0, tra = t.name.rfind("head_translation.fc2", 0) == 0;
+    if (!rot && !tra) continue;
+    if (t.name.ends_with(".weight")) std::fill(t.values.begin(), t.values.end(), 0.0f);
+    if (t.name.ends_with(".bias")) {
+      const HeadSetting& h = rot ? rotation : translation;
+      t.values = head_logits(rot ? c.rotation : c.translation, h.head, h.value);
+    }
+  }
+  return write_weight_file(c, w);
+}
+
+// The yard of the refinement tests, seen after driving `distance` straight ahead from the origin.
+std::vector<float> yard_at(double distance, double phi = 0.0) {
+  static const auto world = test_support::yard();
+  return test_support::cast(world, distance, 0.0, phi);
+}
+
+Estimate push_ranges(Odometer& odo, double t, const std::vector<float>& ranges) {
+  SensorFrame f;
+  f.timestamp_s = t;
+  f.laser = LaserScanView::ranges(ranges);
+  return odo.push(f);
+}
+
+OdometerConfig laser_config(const std::vector<std::uint8_t>& bytes) {
+  OdometerConfig oc;
+  oc.model_bytes = bytes;
+  oc.refinement = Refinement::none;
+  return oc;
+}
+
+}  // namespace
+
+TEST_CASE("odometer/edges: the rule on both edges of both heads") {
+  const ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
+  const double top_d = c.translation.lo + c.translation.classes * c.translation.width;  // 2.7 m
+  const double top_r = c.rotation.lo + c.rotation.classes * c.rotation.width;           // +5.6°
+  struct Case {
+    const char* name;
+    HeadSetting rotation, translation;
+    double translation_lo;
+    bool out;
+    double d, theta;  // what the frame integrates (the first pair: no velocity yet, so the edge)
+  };
+  const Case cases[] = {
+      {"in range", {Head::value, 1.0 * kDeg}, {Head::value, 1.2}, 0.0, false, 1.2, 1.0 * kDeg},
+      {"translation top", {Head::value, 1.0 * kDeg}, {Head::above}, 0.0, true, top_d, 1.0 * kDeg},
+      {"translation bottom at 0 m: a stop, in range", {Head::value, 1.0 * kDeg}, {Head::below}, 0.0, false, 0.005,
+       1.0 * kDeg},
+      {"translation bottom above 0 m", {Head::value, 1.0 * kDeg}, {Head::below}, 0.5, true, 0.0, 1.0 * kDeg},
+      {"rotation top", {Head::above}, {Head::value, 1.2}, 0.0, true, 1.2, top_r},
+      {"rotation bottom", {Head::below}, {Head::value, 1.2}, 0.0, true, 1.2, c.rotation.lo},
+      {"both", {Head::above}, {Head::above}, 0.0, true, top_d, top_r},
+  };
+  for (const Case& k : cases) {
+    CAPTURE(k.name);
+    const std::vector<std::uint8_t> bytes = model_with_heads(ModelKind::laser, k.rotation, k.translation, k.translation_lo);
+    OdometerConfig oc = laser_config(bytes);
+    oc.decoding = Decoding::soft;
+    Odometer odo(oc);
+    push_ranges(odo, 0.0, yard_at(0.0));
+    const Estimate e = push_ranges(odo, 0.1, yard_at(1.0));
+    REQUIRE(e.status == FrameStatus::fusion);
+    CHECK(((e.faults & fault::motion_out_of_range) != 0) == k.out);
+    if (k.out) {
+      CHECK(e.confidence == 0.0);
+      CHECK(e.origin == MotionOrigin::constant_velocity);
+    } else {
+      CHECK(e.confidence > 0.5);
+      CHECK(e.origin == MotionOrigin::network);
+    }
+    CHECK(e.delta_d == doctest::Approx(k.d).epsilon(0.02));
+    CHECK(e.delta_theta == doctest::Approx(k.theta).epsilon(0.02));
+  }
+}
+
+TEST_CASE("odometer/edges: the threshold is the mass in the outermost class") {
+  const ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
+  // A translation head whose top class holds 40 %: in range at 0.5, out of range at 0.4.
+  std::vector<float> p(c.translation.classes - 1, 0.9f);
+  p.back() = 0.4f;
+  CHECK(ordinal_edges(p).above == doctest::Approx(0.4));
+  CHECK(ordinal_edges(p).below == doctest::Approx(0.1));
+  const float logit = std::log(0.4f / 0.6f);
+  for (double threshold : {0.5, 0.4}) {
+    CAPTURE(threshold);
+    ModelConfig mc = c;
+    std::vector<WeightTensor> w = random_weights(mc, 5);
+    for (WeightTensor& t : w) {
+      if (t.name == "head_translation.fc2.weight") std::fill(t.values.begin(), t.values.end(), 0.0f);
+      if (t.name == "head_translation.fc2.bias") {
+        std::fill(t.values.begin(), t.values.end(), 5.0f);
+        t.values.back() = logit;
+      }
+      if (t.name == "head_rotation.fc2.weight") std::fill(t.values.begin(), t.values.end(), 0.0f);
+      if (t.name == "head_rotation.fc2.bias") t.values = head_logits(mc.rotation, Head::value, 0.0);
+    }
+    const std::vector<std::uint8_t> bytes = write_weight_file(mc, w);
+    OdometerConfig oc = laser_config(bytes);
+    oc.edge_probability = threshold;
+    Odometer odo(oc);
+    push_ranges(odo, 0.0, yard_at(0.0));
+    const Estimate e = push_ranges(odo, 0.1, yard_at(1.0));
+    CHECK(((e.faults & fault::motion_out_of_range) != 0) == (threshold <= 0.4));
+  }
+}
+
+TEST_CASE("odometer/edges: beyond the top, the constant velocity of the frames before, at least the edge") {
+  // The first pair has no velocity yet: the edge (2.7 m). Its 27 m/s carried over a pair across one
+  // missing frame (0.2 s) give 5.4 m.
+  const auto top = model_with_heads(ModelKind::laser, {Head::value, 0.0}, {Head::above});
+  OdometerConfig tc = laser_config(top);
+  Odometer odo(tc);
+  push_ranges(odo, 0.0, yard_at(0.0));
+  const Estimate first = push_ranges(odo, 0.1, yard_at(1.0));
+  CHECK(first.origin == MotionOrigin::constant_velocity);
+  CHECK(first.delta_d == doctest::Approx(2.7));
+  const Estimate across = push_ranges(odo, 0.3, yard_at(2.0));
+  CHECK((across.faults & fault::frames_missing) != 0);
+  CHECK((across.faults & fault::motion_out_of_range) != 0);
+  CHECK(across.delta_d == doctest::Approx(5.4));
+  CHECK(across.x != first.x);
+  // reset() forgets the velocity.
+  odo.reset();
+  push_ranges(odo, 1.0, yard_at(0.0));
+  CHECK(push_ranges(odo, 1.1, yard_at(1.0)).delta_d == doctest::Approx(2.7));
+}
+
+TEST_CASE("odometer/edges: ICP beyond the edge is used where it converged and is plausible") {
+  // A true motion of 3.5 m (beyond the 2.7 m head) in the yard; ICP starts from the edge.
+  const auto top = model_with_heads(ModelKind::laser, {Head::value, 0.0}, {Head::above});
+  OdometerConfig oc;
+  oc.model_bytes = top;
+  oc.icp.max_correspondence_m = 3.0;
+  Odometer odo(oc);
+  REQUIRE(odo.refines());
+  push_ranges(odo, 0.0, yard_at(0.0));
+  const Estimate e = push_ranges(odo, 0.1, yard_at(3.5));
+  CHECK((e.faults & fault::motion_out_of_range) != 0);
+  CHECK(e.origin == MotionOrigin::icp);
+  CHECK(e.refined);
+  CHECK(e.confidence == 0.0);
+  CHECK(e.delta_d == doctest::Approx(3.5).epsilon(0.01));
+  CHECK(std::fabs(e.delta_theta) < 0.002);
+
+  SUBCASE("ICP below the edge contradicts the head: the constant velocity stands") {
+    Odometer again(oc);
+    push_ranges(again, 0.0, yard_at(0.0));
+    const Estimate s = push_ranges(again, 0.1, yard_at(0.5));
+    CHECK(s.delta_d_icp == doctest::Approx(0.5).epsilon(0.02));
+    CHECK(s.origin == MotionOrigin::constant_velocity);
+    CHECK(s.delta_d == doctest::Approx(2.7));
+  }
+  SUBCASE("ICP beyond what a road vehicle covers in the pair's time: not used") {
+    OdometerConfig slow_car = oc;
+    slow_car.max_speed_mps = 30.0;  // 3.0 m in 0.1 s
+    Odometer again(slow_car);
+    push_ranges(again, 0.0, yard_at(0.0));
+    const Estimate s = push_ranges(again, 0.1, yard_at(3.5));
+    CHECK(s.origin == MotionOrigin::constant_velocity);
+  }
+  SUBCASE("the rotation in range must agree with the network") {
+    const auto turning = model_with_heads(ModelKind::laser, {Head::value, 3.0 * kDeg}, {Head::above});
+    OdometerConfig tc = oc;
+    tc.model_bytes = turning;
+    Odometer again(tc);
+    push_ranges(again, 0.0, yard_at(0.0));
+    const Estimate s = push_ranges(again, 0.1, yard_at(3.5));  // ICP reads no turn; the head reads 3°
+    CHECK(s.origin == MotionOrigin::constant_velocity);
+    CHECK(s.delta_theta == doctest::Approx(3.0 * kDeg).epsilon(0.02));
+  }
+}
+
+TEST_CASE("odometer/edges: a fallback model that reads the pair in range does not take over") {
+  // A fusion model at its top edge, a laser fallback in range: beyond the main model's edge a
+  // fallback reads short, so the frame keeps the main model's status and the constant velocity.
+  const auto fusion_top = model_with_heads(ModelKind::fusion, {Head::value, 0.0}, {Head::above});
+  const auto laser_ok = model_with_heads(ModelKind::laser, {Head::value, 0.5 * kDeg}, {Head::value, 2.0});
+  const auto camera_top = model_with_heads(ModelKind::camera, {Head::value, 0.0}, {Head::above});
+  OdometerConfig oc;
+  oc.model_bytes = fusion_top;
+  oc.laser_fallback_bytes = laser_ok;
+  oc.camera_fallback_bytes = camera_top;
+  oc.refinement = Refinement::none;
+  oc.decoding = Decoding::soft;
+  Odometer odo(oc);
+  std::vector<std::uint8_t> image(416 * 128 * 3);
+  for (std::size_t i = 0; i < image.size(); ++i) image[i] = std::uint8_t(i * 7 % 251);
+  auto frame = [&](double t, double x) {
+    SensorFrame f;
+    f.timestamp_s = t;
+    static std::vector<float> ranges;
+    ranges = yard_at(x);
+    f.laser = LaserScanView::ranges(ranges);
+    f.camera = CameraImageView{image.data(), 416, 128, 0};
+    return odo.push(f);
+  };
+  frame(0.0, 0.0);
+  const Estimate e = frame(0.1, 1.0);
+  CHECK((e.faults & fault::motion_out_of_range) != 0);
+  CHECK(e.status == FrameStatus::fusion);
+  CHECK(e.origin == MotionOrigin::constant_velocity);
+  CHECK(e.delta_d == doctest::Approx(2.7));
+  CHECK(e.confidence == 0.0);
+}
+
+TEST_CASE("odometer/frame timing: one missing frame is a motion, longer gaps are held, the wrong unit is flagged") {
+  const auto bytes = model_with_heads(ModelKind::laser, {Head::value, 0.0}, {Head::value, 1.0});
+  SUBCASE("one missing frame at 10 Hz: estimated, flagged frames_missing") {
+    Odometer odo(laser_config(bytes));
+    push_ranges(odo, 0.0, yard_at(0.0));
+    CHECK(push_ranges(odo, 0.1, yard_at(0.0)).faults == fault::none);
+    const Estimate e = push_ranges(odo, 0.3, yard_at(0.0));
+    CHECK(e.status == FrameStatus::fusion);
+    CHECK(e.faults == fault::frames_missing);
+    CHECK(e.delta_d == doctest::Approx(1.0).epsilon(0.02));
+  }
+  SUBCASE("two missing frames: held, pairs restart") {
+    Odometer odo(laser_config(bytes));
+    push_ranges(odo, 0.0, yard_at(0.0));
+    const Estimate e = push_ranges(odo, 0.31, yard_at(0.0));
+    CHECK(e.status == FrameStatus::held);
+    CHECK(e.faults == fault::timestamp_gap);
+    CHECK(push_ranges(odo, 0.41, yard_at(0.0)).status == FrameStatus::fusion);
+  }
+  SUBCASE("max_missing_frames 0: the old rule, 1.5 periods") {
+    OdometerConfig oc = laser_config(bytes);
+    oc.max_missing_frames = 0;
+    Odometer odo(oc);
+    push_ranges(odo, 0.0, yard_at(0.0));
+    CHECK(push_ranges(odo, 0.2, yard_at(0.0)).faults == fault::timestamp_gap);
+  }
+  SUBCASE("timestamps in milliseconds: every frame a gap, flagged timestamp_rate from the second") {
+    Odometer odo(laser_config(bytes));
+    push_ranges(odo, 0.0, yard_at(0.0));
+    CHECK(push_ranges(odo, 100.0, yard_at(0.0)).faults == fault::timestamp_gap);
+    for (int i = 2; i < 6; ++i) {
+      const Estimate e = push_ranges(odo, 100.0 * i, yard_at(0.0));
+      CHECK(e.status == FrameStatus::held);
+      CHECK(e.faults == (fault::timestamp_gap | fault::timestamp_rate));
+    }
+  }
+  SUBCASE("a 5 Hz stream with frame_period_s 0.2: consecutive pairs") {
+    OdometerConfig oc = laser_config(bytes);
+    oc.frame_period_s = 0.2;
+    Odometer odo(oc);
+    push_ranges(odo, 0.0, yard_at(0.0));
+    for (int i = 1; i < 4; ++i) CHECK(push_ranges(odo, 0.2 * i, yard_at(0.0)).faults == fault::none);
+  }
+  SUBCASE("bad settings are refused, naming the field") {
+    for (double period : {0.0, -0.1, std::nan(""), double(INFINITY)}) {
+      OdometerConfig oc = laser_config(bytes);
+      oc.frame_period_s = period;
+      std::string error;
+      CHECK(Odometer::create(oc, error) == nullptr);
+      CHECK(error.find("frame_period_s") != std::string::npos);
+    }
+    for (double p : {0.0, 1.5, std::nan("")}) {
+      OdometerConfig oc = laser_config(bytes);
+      oc.edge_probability = p;
+      std::string error;
+      CHECK(Odometer::create(oc, error) == nullptr);
+      CHECK(error.find("edge_probability") != std::string::npos);
+    }
+  }
+}

@@ -1,0 +1,158 @@
+"""How a `fusion run` treats the frames at and beyond the edges of its heads' range.
+
+    python3 tools/edge_report.py RUN_DIR [RUN_DIR ...] [--translation-top 2.7] [--rotation-edge-deg 5.6] [--json OUT]
+    python3 tools/edge_report.py --markdown REPORT.json    # the table of docs/embedding.md "Out of range"
+
+Reads each RUN_DIR/frames.csv (a run over a sequence with ground truth) and sorts its frames by the
+true motion: beyond the heads' range (true Δd above --translation-top, or |Δθ| above
+--rotation-edge-deg: the shipped files' bins unless given) or inside it. For the frames beyond, the
+share that is flagged motion_out_of_range or integrated within 10 % of the truth (per coordinate
+beyond the edge: Δd for a fast frame, Δθ for a sharp turn); for the frames inside, the share
+flagged. Then the integrated motion's error by origin (network, icp, constant_velocity) on the
+flagged frames, and the run's t_rel (its summary.json). --markdown turns a --json report into one
+table row per run. Standard library only (the python3 first on PATH has no numpy).
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+from fusionpy import errors
+
+
+def fail(msg: str) -> None:
+    errors.fail("edge_report", msg)
+
+
+def read_frames(run_dir: str) -> list:
+    path = os.path.join(run_dir, "frames.csv")
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        fail(f"{path}: cannot read ({e.strerror})")
+    needed = ("delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "faults", "status")  # origin: newer runs
+    if rows and any(k not in rows[0] for k in needed):
+        fail(f"{path}: expected the columns {', '.join(needed)} of `fusion run`, found {', '.join(rows[0])}")
+    frames = []
+    for n, r in enumerate(rows, start=2):
+        if r["delta_d_gt"] == "":
+            fail(f"{path}: line {n}: delta_d_gt: expected the ground truth (a sequence with poses), found it empty")
+        try:
+            frames.append({k: float(r[k]) for k in ("delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt")}
+                          | {"faults": r["faults"], "status": r["status"], "origin": r.get("origin") or "unknown"})
+        except ValueError:
+            fail(f"{path}: line {n}: expected numbers in delta_d, delta_theta, delta_d_gt, delta_theta_gt")
+    return frames
+
+
+def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
+    beyond = {"frames": 0, "flagged": 0, "within_10_percent": 0, "flagged_or_within": 0}
+    inside = {"frames": 0, "flagged": 0}
+    by_origin = {}
+    for f in frames:
+        flagged = "motion_out_of_range" in f["faults"].split("|")
+        fast = f["delta_d_gt"] > translation_top
+        sharp = abs(f["delta_theta_gt"]) > rotation_edge
+        if fast or sharp:
+            ok = True
+            if fast:
+                ok &= abs(f["delta_d"] - f["delta_d_gt"]) <= 0.1 * f["delta_d_gt"]
+            if sharp:
+                ok &= abs(f["delta_theta"] - f["delta_theta_gt"]) <= 0.1 * abs(f["delta_theta_gt"])
+            beyond["frames"] += 1
+            beyond["flagged"] += flagged
+            beyond["within_10_percent"] += ok
+            beyond["flagged_or_within"] += flagged or ok
+        else:
+            inside["frames"] += 1
+            inside["flagged"] += flagged
+        if flagged:
+            o = by_origin.setdefault(f["origin"] + "/" + f["status"], {"frames": 0, "abs_d_err": 0.0, "abs_theta_err_deg": 0.0})
+            o["frames"] += 1
+            o["abs_d_err"] += abs(f["delta_d"] - f["delta_d_gt"])
+            o["abs_theta_err_deg"] += math.degrees(abs(f["delta_theta"] - f["delta_theta_gt"]))
+    for o in by_origin.values():
+        o["abs_d_err"] /= o["frames"]
+        o["abs_theta_err_deg"] /= o["frames"]
+    return {"beyond": beyond, "inside": inside, "flagged_by_origin": by_origin}
+
+
+def t_rel(run_dir: str):
+    """The run's official t_rel in %, or None without ground truth or with too short a path."""
+    path = os.path.join(run_dir, "summary.json")
+    try:
+        with open(path) as f:
+            m = json.load(f).get("metrics")
+    except (OSError, ValueError) as e:
+        fail(f"{path}: expected the summary of `fusion run`, could not read it ({e})")
+    if not m or m["official"]["segments"] == 0:
+        return None
+    return m["official"]["t_rel_percent"]
+
+
+def markdown(reports: dict) -> str:
+    lines = ["| run | frames beyond the heads | flagged | flagged or within 10 % | in-range frames flagged | t_rel % |",
+             "|---|---|---|---|---|---|"]
+    for run, r in reports.items():
+        b, i = r["beyond"], r["inside"]
+        t = "" if r.get("t_rel_percent") is None else f"{r['t_rel_percent']:.2f}"
+        lines.append(f"| {os.path.basename(os.path.normpath(run))} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
+                     f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {t} |")
+    return "\n".join(lines)
+
+
+def share(n: int, d: int) -> str:
+    return f"{100.0 * n / d:.1f} %" if d else "-"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", nargs="*", help="`fusion run` output folders")
+    ap.add_argument("--markdown", metavar="REPORT_JSON", help="print a --json report as a markdown table, and nothing else")
+    ap.add_argument("--translation-top", type=float, default=2.7, help="the translation head's top, m")
+    ap.add_argument("--rotation-edge-deg", type=float, default=5.6, help="the rotation head's edge, degrees")
+    ap.add_argument("--json", help="write the reports here as JSON")
+    a = ap.parse_args()
+    if a.markdown:
+        try:
+            with open(a.markdown) as f:
+                print(markdown(json.load(f)))
+        except (OSError, ValueError) as e:
+            fail(f"{a.markdown}: expected a report of edge_report.py --json, could not read it ({e})")
+        return
+    if not a.runs:
+        fail("expected at least one `fusion run` folder (or --markdown REPORT_JSON)")
+    if not (a.translation_top > 0 and math.isfinite(a.translation_top)):
+        fail(f"--translation-top: expected a finite number > 0, found {a.translation_top}")
+    if not (a.rotation_edge_deg > 0 and math.isfinite(a.rotation_edge_deg)):
+        fail(f"--rotation-edge-deg: expected a finite number > 0, found {a.rotation_edge_deg}")
+    out = {}
+    for run in a.runs:
+        r = report(read_frames(run), a.translation_top, math.radians(a.rotation_edge_deg))
+        r["t_rel_percent"] = t_rel(run)
+        out[run] = r
+        b, i = r["beyond"], r["inside"]
+        print(f"{run}: beyond the heads {b['frames']} frames: flagged {share(b['flagged'], b['frames'])}, "
+              f"within 10 % {share(b['within_10_percent'], b['frames'])}, "
+              f"flagged or within {share(b['flagged_or_within'], b['frames'])}; "
+              f"inside {i['frames']} frames: flagged {share(i['flagged'], i['frames'])}")
+        for k, o in sorted(r["flagged_by_origin"].items()):
+            print(f"  flagged, {k}: {o['frames']} frames, mean |Δd error| {o['abs_d_err']:.3f} m, "
+                  f"mean |Δθ error| {o['abs_theta_err_deg']:.3f}°")
+    if a.json:
+        try:
+            with open(a.json, "w") as f:
+                json.dump(out, f, indent=2)
+                f.write("\n")
+        except OSError as e:
+            fail(f"{a.json}: cannot write ({e.strerror})")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except BrokenPipeError:
+        sys.exit(1)

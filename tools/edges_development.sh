@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The edges-of-the-domain measurements of docs/embedding.md "Out of range" on development worlds
+# (the old test part's seeds, a development set; never the holdout part of make_kitti_split.sh):
+#   01-fast     KITTI 01 driven 1.5x faster (tools/speed_up_trajectory.py), first 400 frames, seed 7001
+#   turns-fast  a 1500-frame `fusion sim --drive turns` drive (seed 7900) driven 2x faster, seed 7901
+#   07          KITTI 07's first 400 frames, seed 7007
+#   07-drop5    the same with every 5th frame dropped (tools/drop_frames.py --every 5)
+# network-size images, 16 rings, no camera noise; then `fusion run` of the shipped fusion model
+# (default: both fallbacks, ICP refinement; "alone": --refine none), of ICP, and, with
+# FUSION_BASE_BIN (a `fusion` built at another commit), of that build's default ("base"), and
+# tools/edge_report.py over all of them into OUT_ROOT/edges_development.json.
+# About 3 min of generation and 2 min of runs on 2 cores.
+# Usage: tools/edges_development.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
+set -euo pipefail
+if [[ $# -ne 2 ]]; then
+    echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /tmp/edges)" >&2
+    exit 2
+fi
+trajectories=$(realpath -m -- "$1")
+root=$(realpath -m -- "$2")
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
+w=$repo/weights
+py() { PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/$1" "${@:2}"; }
+for s in 01 07; do
+    [[ -f "$trajectories/$s.txt" ]] || { echo "$0: $trajectories/$s.txt: expected a KITTI poses file, found nothing" >&2; exit 1; }
+done
+mkdir -p "$root"
+cd "$root"
+if [[ ! -d sim-07-drop5 ]]; then
+    py speed_up_trajectory.py "$trajectories/01.txt" 1.5 > 01-fast-all.txt
+    head -n 400 01-fast-all.txt > 01-fast.txt
+    head -n 400 "$trajectories/07.txt" > 07-head.txt
+    rm -rf sim-turns-poses
+    "$f" sim --out sim-turns-poses --sequence 72 --seed 7900 --frames 1500 --drive turns --count 1 --camera none --rings 1 --quiet > /dev/null
+    py speed_up_trajectory.py sim-turns-poses/poses/72.txt 2 > turns-fast.txt
+    for spec in "01-fast 01 7001 01-fast.txt" "07 07 7007 07-head.txt" "turns-fast 72 7901 turns-fast.txt"; do
+        set -- $spec
+        rm -rf "sim-$1"
+        "$f" sim --out "sim-$1" --sequence "$((10#$2))" --seed "$3" --poses "$4" --rings 16 --camera network --noise 0 --threads 2 --quiet > /dev/null
+    done
+    py drop_frames.py sim-07 07 sim-07-drop5 --every 5
+fi
+runs=()
+for s in 01-fast turns-fast 07 07-drop5; do
+    seq=$(ls -d sim-$s/sequences/*)
+    if [[ -n ${FUSION_BASE_BIN:-} ]]; then
+        "$FUSION_BASE_BIN" run "$w/fusion-v1-fusion.fwt" "$seq" --out "base-$s-fusion" \
+            --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
+        runs+=("base-$s-fusion")
+    fi
+    "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "run-$s-fusion" \
+        --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
+    "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "run-$s-alone" --refine none > /dev/null 2>&1
+    "$f" run icp "$seq" --out "run-$s-icp" > /dev/null 2>&1
+    runs+=("run-$s-fusion" "run-$s-alone" "run-$s-icp")
+done
+py edge_report.py "${runs[@]}" --json edges_development.json
+py edge_report.py --markdown edges_development.json
