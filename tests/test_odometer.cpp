@@ -419,6 +419,32 @@ TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many p
   }
 }
 
+TEST_CASE("odometer/implausible returns: a glitched return is dropped, a scan in millimetres is refused") {
+  Odometer clean(config(true, true)), glitched(config(true, true));
+  clean.push(good_frame(0).view(0.0));
+  glitched.push(good_frame(0).view(0.0));
+  Frame f = good_frame(1);
+  const Estimate want = clean.push(f.view(0.1));
+  for (int c = 0; c < 3; ++c) f.scan[4 * 1800 + c] *= 1e6f;  // one of 3600 returns at a million times its range
+  const Estimate got = glitched.push(f.view(0.1));
+  CHECK(got.status == FrameStatus::fusion);
+  CHECK(got.faults == fault::none);
+  // One bin of 3601 empty instead of a 10^7 m range: the estimate moves by at most a little; with
+  // the range check off, the glitch moves it far.
+  CHECK(std::fabs(got.delta_d - want.delta_d) < 0.05);
+  OdometerConfig unchecked = config(true, true);
+  unchecked.laser.max_range_m = 1e30;
+  Odometer blind(unchecked);
+  blind.push(good_frame(0).view(0.0));
+  CHECK(std::fabs(blind.push(f.view(0.1)).delta_d - want.delta_d) > 0.2);
+  Frame mm = good_frame(2);
+  for (std::size_t i = 0; i < mm.scan.size(); i += 4)
+    for (int c = 0; c < 3; ++c) mm.scan[i + c] *= 1000.0f;
+  const Estimate e = glitched.push(mm.view(0.2));
+  CHECK((e.faults & fault::laser_invalid) != 0);
+  CHECK(e.status == FrameStatus::camera_only);
+}
+
 TEST_CASE("odometer/camera faults: missing, truncated or corrupt PNG, wrong size, blank") {
   // What an application does with a file it cannot decode: decode_png throws DataError, the frame
   // goes in without a camera.

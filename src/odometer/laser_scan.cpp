@@ -133,7 +133,7 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
   std::fill(ranges.begin(), ranges.end(), 0.0f);
   stats_.rings.clear();
   LaserStats& st = stats_;
-  st.points_read = st.points_dropped = st.dropped_non_finite = st.dropped_at_origin = 0;
+  st.points_read = st.points_dropped = st.dropped_non_finite = st.dropped_at_origin = st.dropped_out_of_range = 0;
   st.sweep_direction = 0;
   st.layer = -1;
   st.layer_median_elevation_deg = 0.0;
@@ -165,9 +165,13 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
       ++st.dropped_at_origin;
       continue;
     }
+    if (range > options.max_range_m || range < options.min_range_m) {
+      ++st.dropped_out_of_range;
+      continue;
+    }
     kept.push_back({i, std::atan2(y, x) * kRadToDeg, z / range, range});
   }
-  st.points_dropped = st.dropped_non_finite + st.dropped_at_origin;
+  st.points_dropped = st.dropped_non_finite + st.dropped_at_origin + st.dropped_out_of_range;
   if (kept.empty()) return Result::ok;
 
   // 2. Sweep direction from the small steps, then rings at the wrap-arounds against it.

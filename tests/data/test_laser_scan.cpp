@@ -343,8 +343,50 @@ TEST_CASE("data/laser: dropped points, empty scans, absent layers, odd input") {
     const std::vector<float> pts = {3e38f, 3e38f, 0, 0, 1e-30f, 1e-30f, 0, 0, -3e38f, 1, 3e38f, 0};
     const LaserVector v = preprocess_scan(pts);
     CHECK(v.stats.dropped_non_finite == 1);  // hypot(3e38, 3e38) is beyond float32
-    CHECK(v.stats.points_dropped == 1);
+    CHECK(v.stats.dropped_out_of_range == 2);  // 1.4e-30 m inside the vehicle, 3e38 m beyond the sensor
+    CHECK(v.stats.points_dropped == 3);
     for (float r : v.ranges) CHECK(std::isfinite(r));
+  }
+  SUBCASE("returns no Velodyne delivers: one glitched return, a scan in millimetres, the vehicle's own body") {
+    ScanSpec s;
+    std::vector<int> ring_of;
+    std::vector<float> pts = synthetic_scan(s, &ring_of);
+    const LaserVector clean = preprocess_scan(pts);
+    REQUIRE(clean.stats.dropped_out_of_range == 0);
+    // One return of the layer moved to 1e6 times its range: dropped, its bin empty, the rest unchanged.
+    std::size_t glitch = 0;
+    while (ring_of[glitch] != clean.stats.layer) ++glitch;
+    glitch += 40;
+    const std::size_t bin = laser_bin(std::atan2(pts[4 * glitch + 1], pts[4 * glitch]) * 180.0 / 3.14159265358979323846);
+    std::vector<float> glitched = pts;
+    for (int c = 0; c < 3; ++c) glitched[4 * glitch + c] *= 1e6f;
+    const LaserVector g = preprocess_scan(glitched);
+    CHECK(g.stats.dropped_out_of_range == 1);
+    CHECK(g.stats.layer == clean.stats.layer);
+    std::size_t differing = 0;
+    for (std::size_t b = 0; b < kLaserBins; ++b)
+      if (g.ranges[b] != clean.ranges[b]) {
+        ++differing;
+        CHECK(b == bin);
+        CHECK(g.ranges[b] < 120.0f);
+      }
+    CHECK(differing <= 1);
+    // Every coordinate in millimetres: every return beyond 120 m, nothing binned.
+    std::vector<float> mm = pts;
+    for (std::size_t i = 0; i < mm.size(); i += 4)
+      for (int c = 0; c < 3; ++c) mm[i + c] *= 1000.0f;
+    const LaserVector m = preprocess_scan(mm);
+    CHECK(m.stats.dropped_out_of_range == pts.size() / 4);
+    CHECK(m.stats.bins_filled == 0);
+    // Returns within min_range_m (the car's own roof rack): dropped; a smaller min_range_m keeps them.
+    std::vector<float> body = pts;
+    for (std::size_t i = 0; i < body.size(); i += 4 * 50)
+      for (int c = 0; c < 3; ++c) body[i + c] *= 0.5f / std::hypot(pts[i], pts[i + 1]);
+    const std::size_t moved = (body.size() / 4 + 49) / 50;
+    CHECK(preprocess_scan(body).stats.dropped_out_of_range == moved);
+    LaserOptions close;
+    close.min_range_m = 0.1;
+    CHECK(preprocess_scan(body, close).stats.dropped_out_of_range == 0);
   }
 }
 

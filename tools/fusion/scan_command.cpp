@@ -40,6 +40,7 @@ void run_scan(const ScanOptions& o) {
     j["points_dropped"] = s.points_dropped;
     j["dropped_non_finite"] = s.dropped_non_finite;
     j["dropped_at_origin"] = s.dropped_at_origin;
+    j["dropped_out_of_range"] = s.dropped_out_of_range;
     j["sweep_direction"] = s.sweep_direction;
     j["rings_found"] = s.rings.size();
     j["layer"] = s.layer;
@@ -66,8 +67,8 @@ void run_scan(const ScanOptions& o) {
     std::cout << j.dump(2) << "\n";
     return;
   }
-  std::printf("%s: %zu points read, %zu dropped (%zu non-finite, %zu at the origin)\n", o.file.c_str(), s.points_read,
-              s.points_dropped, s.dropped_non_finite, s.dropped_at_origin);
+  std::printf("%s: %zu points read, %zu dropped (%zu non-finite, %zu at the origin, %zu beyond the sensor's range)\n",
+              o.file.c_str(), s.points_read, s.points_dropped, s.dropped_non_finite, s.dropped_at_origin, s.dropped_out_of_range);
   const char* sweep = s.sweep_direction > 0 ? "atan2(y, x) increasing" : s.sweep_direction < 0 ? "atan2(y, x) decreasing" : "undetermined";
   std::printf("  rings found: %zu (sweep: %s)\n", s.rings.size(), sweep);
   if (s.layer >= 0) {

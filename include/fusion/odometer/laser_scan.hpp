@@ -1,8 +1,10 @@
 // Laser pre-processing (spec §3): one 360° layer of a Velodyne scan -> the CNN-Laser input vector.
 //
 //   points [N][4] (x, y, z, reflectance; velodyne frame: x forward, y left, z up)
-//     1. drop points with a non-finite value (or a horizontal range beyond float32) and points at
-//        zero horizontal range (at the origin or straight above it: no azimuth)
+//     1. drop points with a non-finite value (or a horizontal range beyond float32), points at
+//        zero horizontal range (at the origin or straight above it: no azimuth), and returns no
+//        Velodyne of the configured kind delivers: a horizontal range beyond max_range_m (a glitch,
+//        or a scan in millimetres) or within min_range_m (inside the vehicle)
 //     2. rings from azimuth wrap-arounds in point order (points are stored laser by laser, each laser
 //        sweeping azimuth once): with a = atan2(y, x) in (-180°, 180°], the sweep direction is the
 //        sign of most small steps between consecutive points (+1 in KITTI: a increases), and a new
@@ -58,6 +60,9 @@ inline constexpr double kMaxLayerElevationSpreadDeg = 8.0;
 
 struct LaserOptions {
   int layer = -1;  // ring index in point order (0 = first ring stored); -1: median elevation closest to 0°
+  // The sensor's range (HDL-64E: 120 m, 0.9 m; the simulator's too), on the horizontal range.
+  double max_range_m = 120.0;
+  double min_range_m = 0.9;
 };
 
 struct RingInfo {
@@ -70,8 +75,9 @@ struct RingInfo {
 
 struct LaserStats {
   std::size_t points_read = 0;
-  std::size_t points_dropped = 0;  // = dropped_non_finite + dropped_at_origin
+  std::size_t points_dropped = 0;  // = dropped_non_finite + dropped_at_origin + dropped_out_of_range
   std::size_t dropped_non_finite = 0, dropped_at_origin = 0;
+  std::size_t dropped_out_of_range = 0;  // beyond max_range_m or within min_range_m
   int sweep_direction = 0;         // +1: atan2(y, x) increases in point order; -1: decreases; 0: no steps
   std::vector<RingInfo> rings;     // rings found, in point order
   int layer = -1;                  // ring used; -1 if none (empty scan, or the requested ring is absent)
