@@ -168,7 +168,7 @@ TEST_CASE("odometer/decoding: flat-prior by default when the file holds a transl
     return odo.push(f1.view(0.1));
   };
   const Estimate flat = run(with_prior, std::nullopt);
-  REQUIRE(flat.status == FrameStatus::fusion);
+  REQUIRE(flat.status == FrameStatus::laser_only);
   CHECK(flat.delta_d_network == flat.delta_d_flat_prior);  // before any ICP refinement
   CHECK(flat.delta_d_flat_prior > flat.delta_d_soft);
   CHECK(flat.delta_theta_network == flat.delta_theta_soft);  // the rotation head has no prior
@@ -208,7 +208,7 @@ TEST_CASE("odometer/refinement: ICP started from the network's motion replaces i
     return odo.push(f);
   };
   const Estimate refined = run(Refinement::icp);
-  REQUIRE(refined.status == FrameStatus::fusion);
+  REQUIRE(refined.status == FrameStatus::laser_only);
   CHECK(refined.refined);
   CHECK(std::fabs(refined.delta_d - 0.9) < 0.01);
   CHECK(std::fabs(refined.delta_theta + phi) < 0.001);  // a left yaw is a negative delta_theta
@@ -612,6 +612,72 @@ TEST_CASE("odometer/timestamps: out of order, repeated and NaN frames are reject
   check_held(g, a);
   CHECK(g.faults == fault::timestamp_gap);
   CHECK(odo.push(good_frame(4).view(0.8)).status == FrameStatus::fusion);
+}
+
+TEST_CASE("odometer/timestamps: one frame stamped in the future costs a bounded number of frames") {
+  Odometer odo(config(true, true));
+  odo.push(good_frame(0).view(0.0));
+  odo.push(good_frame(1).view(0.1));
+  CHECK(odo.push(good_frame(2).view(1e6)).faults == fault::timestamp_gap);  // the bad stamp
+  CHECK(odo.push(good_frame(3).view(0.3)).faults == fault::timestamp_not_increasing);
+  CHECK(odo.push(good_frame(4).view(0.4)).faults == fault::timestamp_not_increasing);
+  const Estimate restart = odo.push(good_frame(5).view(0.5));
+  CHECK(restart.status == FrameStatus::held);
+  CHECK(restart.faults == (fault::timestamp_restart | fault::first_frame));
+  const Estimate next = odo.push(good_frame(6).view(0.6));
+  CHECK(next.status == FrameStatus::fusion);
+  CHECK(next.faults == fault::none);
+  // Frames that go back and forth are not a stream: no restart.
+  Odometer jitter(config(true, true));
+  jitter.push(good_frame(0).view(10.0));
+  for (double t : {9.0, 8.0, 7.0, 6.0})
+    CHECK(jitter.push(good_frame(1).view(t)).faults == fault::timestamp_not_increasing);
+}
+
+TEST_CASE("odometer/inputs and options out of range are refused, naming them") {
+  Odometer odo(config(true, true));
+  Frame f = good_frame(0);
+  f.scan.push_back(1.0f);  // [N][4] plus one float: a caller's bug, not a scan to guess from
+  CHECK((odo.push(f.view(0.0)).faults & fault::laser_invalid) != 0);
+  auto refused = [](OdometerConfig c, const char* field) {
+    std::string error;
+    CHECK(Odometer::create(c, error) == nullptr);
+    CHECK(error.find(field) != std::string::npos);
+  };
+  OdometerConfig c = config(true, true);
+  c.min_laser_bins = 100000;
+  refused(c, "min_laser_bins");
+  c = config(true, true);
+  c.min_laser_bins = 0;
+  refused(c, "min_laser_bins");
+  c = config(true, true);
+  c.max_laser_points = 0;
+  refused(c, "max_laser_points");
+  c = config(true, true);
+  c.laser.max_range_m = std::nan("");
+  refused(c, "max_range_m");
+  c = config(true, true);
+  c.laser.min_range_m = 200.0;
+  refused(c, "min_range_m");
+  c = config(true, true);
+  c.laser.layer = -2;
+  refused(c, "layer");
+  c = config(true, true);
+  c.timestamp_restart_after = 0;
+  refused(c, "timestamp_restart_after");
+}
+
+TEST_CASE("odometer/statuses say which sensors were used: a laser or camera main model") {
+  OdometerConfig laser;
+  laser.model_bytes = models().laser;
+  Odometer l(laser);
+  l.push(good_frame(0).view(0.0));
+  CHECK(l.push(good_frame(1).view(0.1)).status == FrameStatus::laser_only);
+  OdometerConfig camera;
+  camera.model_bytes = models().camera;
+  Odometer c(camera);
+  c.push(good_frame(0).view(0.0));
+  CHECK(c.push(good_frame(1).view(0.1)).status == FrameStatus::camera_only);
 }
 
 TEST_CASE("odometer/one sensor absent for a stretch: fallbacks take over and hand back") {

@@ -110,7 +110,7 @@ TEST_CASE("odometer/edges: the rule on both edges of both heads") {
     Odometer odo(oc);
     push_ranges(odo, 0.0, yard_at(0.0));
     const Estimate e = push_ranges(odo, 0.1, yard_at(1.0));
-    REQUIRE(e.status == FrameStatus::fusion);
+    REQUIRE(e.status == FrameStatus::laser_only);
     CHECK(((e.faults & fault::motion_out_of_range) != 0) == k.out);
     if (k.out) {
       CHECK(e.confidence == 0.0);
@@ -261,7 +261,7 @@ TEST_CASE("odometer/frame timing: one missing frame is a motion, longer gaps are
     push_ranges(odo, 0.0, yard_at(0.0));
     CHECK(push_ranges(odo, 0.1, yard_at(0.0)).faults == fault::none);
     const Estimate e = push_ranges(odo, 0.3, yard_at(0.0));
-    CHECK(e.status == FrameStatus::fusion);
+    CHECK(e.status == FrameStatus::laser_only);
     CHECK(e.faults == fault::frames_missing);
     CHECK(e.delta_d == doctest::Approx(1.0).epsilon(0.02));
   }
@@ -271,7 +271,7 @@ TEST_CASE("odometer/frame timing: one missing frame is a motion, longer gaps are
     const Estimate e = push_ranges(odo, 0.31, yard_at(0.0));
     CHECK(e.status == FrameStatus::held);
     CHECK(e.faults == fault::timestamp_gap);
-    CHECK(push_ranges(odo, 0.41, yard_at(0.0)).status == FrameStatus::fusion);
+    CHECK(push_ranges(odo, 0.41, yard_at(0.0)).status == FrameStatus::laser_only);
   }
   SUBCASE("max_missing_frames 0: the old rule, 1.5 periods") {
     OdometerConfig oc = laser_config(bytes);

@@ -61,9 +61,9 @@ struct SensorFrame {
 };
 
 enum class FrameStatus : std::uint8_t {
-  fusion = 0,       // both sensors, the fusion model (or the one model loaded, when it has one sensor)
-  laser_only = 1,   // the camera is unusable for this pair: the laser fallback model
-  camera_only = 2,  // the laser is unusable for this pair: the camera fallback model
+  fusion = 0,       // both sensors, the fusion model
+  laser_only = 1,   // the laser alone: the laser fallback model, or a laser main model
+  camera_only = 2,  // the camera alone: the camera fallback model, or a camera main model
   held = 3,         // not estimated: delta 0, pose held, confidence 0; `faults` says why
 };
 std::string_view frame_status_name(FrameStatus status);
@@ -74,7 +74,7 @@ namespace fault {
 inline constexpr std::uint32_t none = 0;
 inline constexpr std::uint32_t first_frame = 1u << 0;         // nothing to pair with yet (start, or after reset())
 inline constexpr std::uint32_t timestamp_invalid = 1u << 1;   // NaN / inf: frame rejected, state unchanged
-inline constexpr std::uint32_t timestamp_not_increasing = 1u << 2;  // <= previous: rejected, state unchanged
+inline constexpr std::uint32_t timestamp_not_increasing = 1u << 2;  // <= previous: rejected, state unchanged (timestamp_restart)
 // More than max_missing_frames frames missing since the previous frame (the gap exceeds
 // (max_missing_frames + 1.5) x frame_period_s): not estimated; pairs restart here.
 inline constexpr std::uint32_t timestamp_gap = 1u << 3;
@@ -104,6 +104,10 @@ inline constexpr std::uint32_t frames_missing = 1u << 16;
 // This frame and the previous one both came after a timestamp_gap: the stream's timestamps are in
 // another unit (ms, us) or at another rate than frame_period_s, or the sensor keeps stalling.
 inline constexpr std::uint32_t timestamp_rate = 1u << 17;
+// timestamp_restart_after frames in a row were not later than the previous accepted frame but later
+// than each other: that frame was stamped in the future. Pairs restart from this frame (as
+// first_frame; the pose is kept), so one bad timestamp costs a bounded number of frames.
+inline constexpr std::uint32_t timestamp_restart = 1u << 18;
 }  // namespace fault
 // "first_frame|laser_absent" style; into a caller's buffer (no allocation); returns the length.
 std::size_t describe_faults(std::uint32_t faults, std::span<char> out);
@@ -188,6 +192,7 @@ struct OdometerConfig {
   // max_missing_frames + 1.5 periods it spans missing frames and is still estimated (fault
   // frames_missing; the models learnt frame strides 1 and 2); further apart: timestamp_gap.
   double frame_period_s = 0.1;
+  std::size_t timestamp_restart_after = 3;  // fault::timestamp_restart
   std::size_t max_missing_frames = 1;
   // Out of range (fault::motion_out_of_range): a head whose mass in its top class, or in its bottom
   // class, is at least this (ordinal_edges). The translation head's bottom class at lo <= 0 holds

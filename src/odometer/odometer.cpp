@@ -42,7 +42,7 @@ std::size_t describe_faults(std::uint32_t faults, std::span<char> out) {
       "laser_absent",  "laser_invalid",     "laser_previous_unusable",  "camera_absent",
       "camera_invalid", "camera_previous_unusable", "no_model_for_sensors", "non_finite_output",
       "internal_error", "camera_frozen", "laser_cropped", "motion_out_of_range", "frames_missing",
-      "timestamp_rate"};
+      "timestamp_rate", "timestamp_restart"};
   std::size_t n = 0;
   auto put = [&](const char* s) {
     for (; *s != '\0'; ++s)
@@ -101,6 +101,8 @@ struct Odometer::State {
   // motion_out_of_range frame. 0 until a frame is estimated.
   double speed_mps = 0.0, yaw_rate_rad_s = 0.0;
   bool previous_gap = false;  // the previous frame came after a timestamp_gap
+  std::size_t rejected_run = 0;  // consecutive timestamp_not_increasing frames, each later than the one before
+  double last_rejected_timestamp = 0.0;
   bool refine = false;           // Refinement::icp on a 3601-bin laser model
   std::optional<Icp2d> icp;      // its buffers, sized once
   bool use_obstacles = false;    // refine && RefinementScan::obstacles
@@ -167,12 +169,26 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     throw std::invalid_argument("OdometerConfig: frozen_camera_max_difference / frozen_camera_min_laser_change_m: expected >= 0, found " +
                                 std::to_string(config.frozen_camera_max_difference) + " / " +
                                 std::to_string(config.frozen_camera_min_laser_change_m));
+  if (s.want_laser && (config.min_laser_bins < 1 || config.min_laser_bins > s.laser_length))
+    throw std::invalid_argument("OdometerConfig: min_laser_bins: expected 1.." + std::to_string(s.laser_length) +
+                                " (the model's laser_length), found " + std::to_string(config.min_laser_bins));
+  if (config.max_laser_points < 1 || config.max_laser_points > (std::size_t(1) << 24))
+    throw std::invalid_argument("OdometerConfig: max_laser_points: expected 1..16777216, found " +
+                                std::to_string(config.max_laser_points));
+  if (config.laser.layer < -1 || !(config.laser.min_range_m >= 0.0) || !(config.laser.max_range_m > config.laser.min_range_m) ||
+      !std::isfinite(config.laser.max_range_m))
+    throw std::invalid_argument("OdometerConfig: laser: expected layer >= -1 and 0 <= min_range_m < max_range_m (finite), found layer " +
+                                std::to_string(config.laser.layer) + ", min_range_m " + std::to_string(config.laser.min_range_m) +
+                                ", max_range_m " + std::to_string(config.laser.max_range_m));
   if (!(config.frame_period_s > 0.0) || !std::isfinite(config.frame_period_s))
     throw std::invalid_argument("OdometerConfig: frame_period_s: expected a finite period > 0 s, found " +
                                 std::to_string(config.frame_period_s));
   if (config.max_missing_frames > 100)
     throw std::invalid_argument("OdometerConfig: max_missing_frames: expected 0..100, found " +
                                 std::to_string(config.max_missing_frames));
+  if (config.timestamp_restart_after < 1 || config.timestamp_restart_after > 1000)
+    throw std::invalid_argument("OdometerConfig: timestamp_restart_after: expected 1..1000, found " +
+                                std::to_string(config.timestamp_restart_after));
   if (!(config.edge_probability > 0.0 && config.edge_probability <= 1.0))
     throw std::invalid_argument("OdometerConfig: edge_probability: expected (0, 1], found " +
                                 std::to_string(config.edge_probability));
@@ -215,6 +231,7 @@ void Odometer::reset() noexcept {
   s.integrator = PlanarIntegrator{};
   s.speed_mps = s.yaw_rate_rad_s = 0.0;
   s.previous_gap = false;
+  s.rejected_run = 0;
 }
 
 namespace {
@@ -222,7 +239,8 @@ namespace {
 // Laser of this frame -> ranges [laser_length]; false (and the fault) when unusable.
 bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const LaserOptions& options,
                   std::size_t min_bins, std::span<float> ranges, std::uint32_t& faults) noexcept {
-  if (in.form == LaserScanView::Form::absent || (in.form == LaserScanView::Form::points && in.values.empty())) {
+  if (in.form == LaserScanView::Form::absent || (in.form == LaserScanView::Form::points && in.values.size() % 4 != 0) ||
+      (in.form == LaserScanView::Form::points && in.values.empty())) {  // a trailing partial point: a caller's bug
     faults |= in.form == LaserScanView::Form::absent ? fault::laser_absent : fault::laser_invalid;
     return false;
   }
@@ -401,9 +419,20 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     return finish(e);
   }
   if (s.have_previous && !(frame.timestamp_s > s.previous_timestamp)) {
-    e.faults |= fault::timestamp_not_increasing;
-    return finish(e);
+    // Rejected; but a run of rejected frames whose own timestamps increase is a stream that went on
+    // from an earlier time than a frame stamped in the future: after timestamp_restart_after of
+    // them, pairs restart from this frame (the pose kept), instead of rejecting every later frame.
+    s.rejected_run = s.rejected_run > 0 && frame.timestamp_s > s.last_rejected_timestamp ? s.rejected_run + 1 : 1;
+    s.last_rejected_timestamp = frame.timestamp_s;
+    if (s.rejected_run < s.config.timestamp_restart_after) {
+      e.faults |= fault::timestamp_not_increasing;
+      return finish(e);
+    }
+    e.faults |= fault::timestamp_restart;
+    s.have_previous = false;
+    s.previous_laser_ok = s.previous_camera_ok = s.previous_camera_ingested = s.previous_gap = false;
   }
+  s.rejected_run = 0;
   try {
     const int cur = s.current, prev = 1 - s.current;
     bool laser_ok = false, camera_ok = false;
@@ -450,10 +479,15 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     Network* net = nullptr;
     FrameStatus status = FrameStatus::held;
     const ModelKind kind = s.main_config->kind;
-    if ((kind == ModelKind::fusion && use_laser && use_camera) || (kind == ModelKind::laser && use_laser) ||
-        (kind == ModelKind::camera && use_camera)) {
+    if (kind == ModelKind::fusion && use_laser && use_camera) {
       net = &*s.main;
       status = FrameStatus::fusion;
+    } else if (kind == ModelKind::laser && use_laser) {  // a single-sensor main model: its sensor's status
+      net = &*s.main;
+      status = FrameStatus::laser_only;
+    } else if (kind == ModelKind::camera && use_camera) {
+      net = &*s.main;
+      status = FrameStatus::camera_only;
     } else if (kind == ModelKind::fusion && use_laser && s.laser_fallback) {
       net = &*s.laser_fallback;
       status = FrameStatus::laser_only;
