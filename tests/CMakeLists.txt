@@ -88,6 +88,10 @@ set_tests_properties(train_ddp PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE PR
 if(TARGET fusion)
   add_test(NAME run_frame_timing COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_frame_timing.sh $<TARGET_FILE:fusion>
                                           ${CMAKE_CURRENT_BINARY_DIR}/run_frame_timing)
+  # `fusion run` on hostile inputs and outputs: one bad file loses one frame, hostile image headers,
+  # clobbered or failed outputs, NaN options, short paths, single-sensor statuses.
+  add_test(NAME run_hostile_inputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_hostile_inputs.sh $<TARGET_FILE:fusion>
+                                            ${CMAKE_CURRENT_BINARY_DIR}/run_hostile_inputs)
 endif()
 
 # Python unit tests (tests/python, pytest; skipped without torch or pytest).

@@ -441,7 +441,7 @@ TEST_CASE("odometer/implausible returns: a glitched return is dropped, a scan in
   for (std::size_t i = 0; i < mm.scan.size(); i += 4)
     for (int c = 0; c < 3; ++c) mm.scan[i + c] *= 1000.0f;
   const Estimate e = glitched.push(mm.view(0.2));
-  CHECK((e.faults & fault::laser_invalid) != 0);
+  CHECK((e.faults & fault::laser_implausible) != 0);
   CHECK(e.status == FrameStatus::camera_only);
 }
 

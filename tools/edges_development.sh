@@ -5,6 +5,8 @@
 #   turns-fast  a 1500-frame `fusion sim --drive turns` drive (seed 7900) driven 2x faster, seed 7901
 #   07          KITTI 07's first 400 frames, seed 7007
 #   07-drop5    the same with every 5th frame dropped (tools/drop_frames.py --every 5)
+#   07-damaged  the same with 10 scans glitched (one return at 1e6 times its range) and 5 in
+#               millimetres (tools/damage_scans.py make --seed 1), reported into damaged_development_{base,run}.json
 # network-size images, 16 rings, no camera noise; then `fusion run` of the shipped fusion model
 # (default: both fallbacks, ICP refinement; "alone": --refine none), of ICP, and, with
 # FUSION_BASE_BIN (a `fusion` built at another commit), of that build's default ("base"), and
@@ -41,6 +43,7 @@ if [[ ! -d sim-07-drop5 ]]; then
     done
     py drop_frames.py sim-07 07 sim-07-drop5 --every 5
 fi
+[[ -d sim-07-damaged ]] || py damage_scans.py make sim-07 07 sim-07-damaged --glitch 10 --millimetres 5 --seed 1
 runs=()
 for s in 01-fast turns-fast 07 07-drop5; do
     seq=$(ls -d sim-$s/sequences/*)
@@ -54,6 +57,14 @@ for s in 01-fast turns-fast 07 07-drop5; do
     "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "run-$s-alone" --refine none > /dev/null 2>&1
     "$f" run icp "$seq" --out "run-$s-icp" > /dev/null 2>&1
     runs+=("run-$s-fusion" "run-$s-alone" "run-$s-icp")
+done
+for kind in base run; do
+    [[ $kind == base && -z ${FUSION_BASE_BIN:-} ]] && continue
+    bin=$f
+    [[ $kind == base ]] && bin=$FUSION_BASE_BIN
+    "$bin" run "$w/fusion-v1-fusion.fwt" sim-07-damaged/sequences/07 --out "$kind-07-damaged-fusion" \
+        --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
+    py damage_scans.py report "$kind-07-damaged-fusion" sim-07-damaged/damage.json --json "damaged_development_$kind.json"
 done
 py edge_report.py "${runs[@]}" --json edges_development.json
 py edge_report.py --markdown edges_development.json

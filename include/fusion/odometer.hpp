@@ -108,6 +108,10 @@ inline constexpr std::uint32_t timestamp_rate = 1u << 17;
 // than each other: that frame was stamped in the future. Pairs restart from this frame (as
 // first_frame; the pose is kept), so one bad timestamp costs a bounded number of frames.
 inline constexpr std::uint32_t timestamp_restart = 1u << 18;
+// More than half of a scan's points lie beyond the sensor's range or inside the vehicle
+// (LaserOptions::max_range_m, min_range_m): a unit error (millimetres, centimetres) or a mounting
+// error, not a scene. Laser unusable, like laser_invalid. A few such returns are dropped, not flagged.
+inline constexpr std::uint32_t laser_implausible = 1u << 19;
 }  // namespace fault
 // "first_frame|laser_absent" style; into a caller's buffer (no allocation); returns the length.
 std::size_t describe_faults(std::uint32_t faults, std::span<char> out);

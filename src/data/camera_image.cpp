@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
 
 #include <opencv2/core.hpp>
@@ -49,7 +50,14 @@ std::string chunk_name(std::span<const std::uint8_t> b, std::size_t at) {
 // corrupt file gets an error naming the byte offset (and libpng prints nothing): IHDR first, with a
 // size within kMaxImagePixels; every chunk inside the file; the CRC of every critical chunk (libpng
 // rejects those too; ancillary ones only warn there); IEND present.
-void check_png_structure(std::span<const std::uint8_t> b, const std::string& source) {
+std::string size_list(std::span<const ImageSize> sizes) {
+  std::string s;
+  for (std::size_t i = 0; i < sizes.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == sizes.size() ? " or " : ", ") + std::to_string(sizes[i].width) + " x " + std::to_string(sizes[i].height);
+  return s;
+}
+
+void check_png_structure(std::span<const std::uint8_t> b, const std::string& source, std::span<const ImageSize> accepted) {
   std::size_t at = 8;
   bool first = true;
   while (true) {
@@ -72,6 +80,9 @@ void check_png_structure(std::span<const std::uint8_t> b, const std::string& sou
       if (w == 0 || h == 0 || w * h > kMaxImagePixels)
         throw DataError(source, "byte 16 (IHDR)", "an image of 1 to " + std::to_string(kMaxImagePixels) + " pixels",
                         std::to_string(w) + " x " + std::to_string(h));
+      if (!accepted.empty() && std::find(accepted.begin(), accepted.end(), ImageSize{w, h}) == accepted.end())
+        throw DataError(source, "byte 16 (IHDR)", "an image of " + size_list(accepted) + " pixels",
+                        std::to_string(w) + " x " + std::to_string(h) + " (not decoded)");
       first = false;
     }
     const bool critical = b[at + 4] >= 'A' && b[at + 4] <= 'Z';
@@ -93,11 +104,12 @@ void check_png_structure(std::span<const std::uint8_t> b, const std::string& sou
 
 }  // namespace
 
-RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& source, DecodedFormat* format) {
+RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& source, DecodedFormat* format,
+                    std::span<const ImageSize> accepted) {
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kPngSignature, 8) != 0)
     throw DataError(source, "byte 0", "the PNG signature 89 50 4e 47 0d 0a 1a 0a",
                     hex_bytes(bytes.subspan(0, std::min<std::size_t>(8, bytes.size()))));
-  check_png_structure(bytes, source);
+  check_png_structure(bytes, source, accepted);
   cv::Mat m;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<std::uint8_t*>(bytes.data()));
@@ -145,8 +157,21 @@ RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& sour
   return img;
 }
 
-RgbImage read_png(const std::string& path, DecodedFormat* format) {
-  return decode_png(detail::read_binary_file(path, kMaxPngBytes), path, format);
+RgbImage read_png(const std::string& path, DecodedFormat* format, std::span<const ImageSize> accepted) {
+  return decode_png(detail::read_binary_file(path, kMaxPngBytes), path, format, accepted);
+}
+
+ImageSize read_png_size(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(path, "file", "a readable PNG file", "it cannot be opened");
+  std::uint8_t b[24] = {};
+  in.read(reinterpret_cast<char*>(b), sizeof b);
+  const std::span<const std::uint8_t> bytes(b, std::size_t(in.gcount()));
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kPngSignature, 8) != 0)
+    throw DataError(path, "byte 0", "the PNG signature 89 50 4e 47 0d 0a 1a 0a", hex_bytes(bytes.subspan(0, std::min<std::size_t>(8, bytes.size()))));
+  if (bytes.size() < 24 || be32(bytes, 8) != 13 || chunk_name(bytes, 12) != "\"IHDR\"")
+    throw DataError(path, "byte 8", "the IHDR chunk (13 bytes) first", bytes.size() < 24 ? "the end of the file (truncated)" : "chunk " + chunk_name(bytes, 12));
+  return {be32(bytes, 16), be32(bytes, 20)};
 }
 
 }  // namespace fusion

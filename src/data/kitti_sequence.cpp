@@ -126,7 +126,7 @@ KittiSequence KittiSequence::open_odometry(const std::string& dir, const Sequenc
                     "neither velodyne/ nor image_2/");
   if (options.require_scans && !have_scans) throw DataError(velodyne.string(), "folder", "the scan folder", "no such folder");
   if (options.require_images && !have_images) throw DataError(images.string(), "folder", "the image folder", "no such folder");
-  if (have_scans) s.scan_paths_ = list_frames(velodyne, ".bin", 6, true);
+  if (have_scans) s.scan_paths_ = list_frames(velodyne, ".bin", 6, options.check_scan_sizes);
   if (have_images) s.image_paths_ = list_frames(images, ".png", 6, false);
   if (have_scans && have_images && s.scan_paths_.size() != s.image_paths_.size())
     throw DataError(images.string(), "folder",
@@ -171,7 +171,7 @@ KittiSequence KittiSequence::open_raw(const std::string& dir, const SequenceOpti
     throw DataError(dir, "folder", "a KITTI raw drive (velodyne_points/data/ and/or image_02/data/)", "neither");
   if (options.require_scans && !have_scans) throw DataError(velodyne.string(), "folder", "the scan folder", "no such folder");
   if (options.require_images && !have_images) throw DataError(images.string(), "folder", "the image folder", "no such folder");
-  if (have_scans) s.scan_paths_ = list_frames(velodyne, ".bin", 10, true);
+  if (have_scans) s.scan_paths_ = list_frames(velodyne, ".bin", 10, options.check_scan_sizes);
   if (have_images) s.image_paths_ = list_frames(images, ".png", 10, false);
   if (have_scans && have_images && s.scan_paths_.size() != s.image_paths_.size())
     throw DataError(images.string(), "folder",

@@ -56,6 +56,7 @@ void write_kitti_poses(const std::string& path, std::span<const Pose> poses) {
   if (!out) throw DataError(path, "file", "a writable file", std::string("cannot open (") + std::strerror(errno) + ")");
   for (const Pose& p : poses) out << format_kitti_pose(p) << '\n';
   out.flush();
+  out.close();
   if (!out) throw DataError(path, "file", "a complete write", "a write error");
 }
 

@@ -42,7 +42,7 @@ std::size_t describe_faults(std::uint32_t faults, std::span<char> out) {
       "laser_absent",  "laser_invalid",     "laser_previous_unusable",  "camera_absent",
       "camera_invalid", "camera_previous_unusable", "no_model_for_sensors", "non_finite_output",
       "internal_error", "camera_frozen", "laser_cropped", "motion_out_of_range", "frames_missing",
-      "timestamp_rate", "timestamp_restart"};
+      "timestamp_rate", "timestamp_restart", "laser_implausible"};
   std::size_t n = 0;
   auto put = [&](const char* s) {
     for (; *s != '\0'; ++s)
@@ -251,6 +251,10 @@ bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const LaserOp
       return false;
     }
     filled = pre.stats().bins_filled;
+    if (2 * pre.stats().dropped_out_of_range > pre.stats().points_read) {  // most returns impossible: units, mounting
+      faults |= fault::laser_implausible;
+      return false;
+    }
     if (pre.stats().cropped) {  // and too few bins too, when so: both are said
       faults |= fault::laser_cropped;
       if (filled < std::min(min_bins, ranges.size())) faults |= fault::laser_invalid;

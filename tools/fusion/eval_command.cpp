@@ -18,7 +18,11 @@ struct EvalOptions {
   bool json = false;
 };
 
+// No 100 m segment: no score (null and a note), never a 0.0 that reads as a perfect run.
 nlohmann::json drift_json(const DriftScore& d) {
+  if (d.segments == 0)
+    return {{"t_rel_percent", nullptr}, {"r_rel_deg_per_100m", nullptr}, {"segments", 0},
+            {"note", "not enough frames: the path is shorter than 100 m, no segment to score"}};
   return {{"t_rel_percent", d.t_rel}, {"r_rel_deg_per_100m", d.r_rel}, {"segments", d.segments}};
 }
 

@@ -33,6 +33,7 @@ struct RunOptions {
   std::string thread_pinning = "move-preempted";  // NetworkOptions::pinning (its default)
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
+  bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)
 };
 
 // One frame pair's result, as frames.csv has it.

@@ -1,7 +1,12 @@
 // `fusion run WEIGHTS`: a weight file as a MotionSource (motion_source.hpp), through the embedding API
 // (fusion::Odometer: the same pre-processing as `fusion prep`, the engine, the fallbacks, the spec §7
-// integration). A frame whose file cannot be read goes in without that sensor and the Odometer
-// decides, unless the model has no other sensor and no fallback (then the read error stops the run).
+// integration). A frame whose file cannot be read (a scan whose size is not a multiple of 16 bytes,
+// a corrupt PNG, an image of neither the sequence's camera size nor the model's, refused from its
+// header before decoding) goes in without that sensor, counted, and the Odometer decides; with
+// --strict the read error stops the run. The camera's raw size is the size most of the sequence's
+// image headers declare, not frame 0's.
+#include <algorithm>
+#include <map>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -20,7 +25,7 @@ namespace {
 class NetworkMotionSource final : public MotionSource {
  public:
   explicit NetworkMotionSource(const RunOptions& o) : sequence_(o.sequence), poses_path_(o.poses), precision_(o.precision),
-                                                      decode_(o.decode), refine_(o.refine), threads_(o.threads) {
+                                                      decode_(o.decode), threads_(o.threads) {
     oc_.model_path = o.weights;
     oc_.laser_fallback_path = o.laser_fallback;
     oc_.camera_fallback_path = o.camera_fallback;
@@ -36,7 +41,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.refinement_scan = o.refine_scan == "obstacles" ? RefinementScan::obstacles : RefinementScan::layer;
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     oc_.frame_period_s = o.frame_period;
-    fallbacks_ = !o.laser_fallback.empty() || !o.camera_fallback.empty();
+    strict_ = o.strict;
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);
     config_ = probe.config();
@@ -54,16 +59,20 @@ class NetworkMotionSource final : public MotionSource {
     so.require_scans = need_scans_;
     so.require_images = need_images_;
     so.poses_path = poses_path_;
+    so.check_scan_sizes = strict_;
     return so;
   }
   void start(const KittiSequence& seq) override {
     seq_ = &seq;
+    if (need_images_) {
+      const ImageSize raw = camera_size(seq);
+      oc_.camera_width = raw.width;
+      oc_.camera_height = raw.height;
+      accepted_sizes_ = {raw, ImageSize{config_.camera_width, config_.camera_height}};
+    }
+    if (need_scans_ && oc_.laser.layer >= 0) check_layer(seq);
     const bool has_scan = need_scans_ && read_scan(0);
     const bool has_image = need_images_ && read_image(0);
-    if (need_images_) {
-      oc_.camera_width = has_image ? image_.width : 1241;
-      oc_.camera_height = has_image ? image_.height : 376;
-    }
     odometer_ = std::make_unique<Odometer>(oc_);
     odometer_->push(frame(0, has_scan, has_image));
   }
@@ -125,7 +134,7 @@ class NetworkMotionSource final : public MotionSource {
   std::string header(const KittiSequence& seq) const override {
     return sequence_ + ": " + std::to_string(seq.size()) + " frames, " + std::string(model_kind_name(config_.kind)) +
            " model on " + isa_ + " (" + precision_ + ", " + std::to_string(threads_) + " threads), " + decode_ + " decoding" +
-           (refine_ == "icp" ? ", ICP refinement" : "");
+           (odometer_ && odometer_->refines() ? ", ICP refinement" : "");
   }
   std::string footer() const override {
     return "frames by status: fusion " + std::to_string(status_count_[0]) + ", laser_only " + std::to_string(status_count_[1]) +
@@ -138,25 +147,59 @@ class NetworkMotionSource final : public MotionSource {
   }
 
  private:
-  // A file that cannot be read leaves that sensor absent (counted), unless nothing else could run:
-  // a model of only that sensor (`sole`) and no fallbacks.
+  // The raw camera size: the one most image headers declare (1241 x 376, KITTI's, when none can be
+  // read), so that one bad image, frame 0's included, cannot set it.
+  static ImageSize camera_size(const KittiSequence& seq) {
+    std::map<std::pair<std::size_t, std::size_t>, std::size_t> votes;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      try {
+        const ImageSize s = read_png_size(seq.image_path(i));
+        ++votes[{s.width, s.height}];
+      } catch (const DataError&) {
+      }
+    }
+    if (votes.empty()) return {1241, 376};
+    const auto best = std::max_element(votes.begin(), votes.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+    return {best->first.first, best->first.second};
+  }
+
+  // --layer N beyond the rings of the first readable scan would hold every frame (laser_invalid):
+  // refused before the run.
+  void check_layer(const KittiSequence& seq) const {
+    for (std::size_t i = 0; i < seq.size() && i < 10; ++i) {
+      PointCloud scan;
+      try {
+        scan = seq.read_scan(i);
+      } catch (const DataError&) {
+        continue;
+      }
+      const std::size_t rings = preprocess_scan(scan.xyzr, LaserOptions{}).stats.rings.size();
+      if (std::size_t(oc_.laser.layer) >= rings)
+        throw std::invalid_argument("--layer " + std::to_string(oc_.laser.layer) + ": expected a ring of the scans (0.." +
+                                    std::to_string(rings == 0 ? 0 : rings - 1) + "), found " + seq.scan_path(i) + " has " +
+                                    std::to_string(rings) + " rings");
+      return;
+    }
+  }
+
+  // A file that cannot be read leaves that sensor absent for the frame (counted); --strict stops.
   template <class Read>
-  bool read_or_count(Read read, ModelKind sole, std::size_t& unreadable) {
+  bool read_or_count(Read read, std::size_t& unreadable) {
     try {
       read();
       return true;
     } catch (const DataError& e) {
-      if (!fallbacks_ && config_.kind == sole) throw;
+      if (strict_) throw;
       ++unreadable;
       if (first_error_.empty()) first_error_ = e.what();
       return false;
     }
   }
   bool read_scan(std::size_t i) {
-    return read_or_count([&] { points_ = seq_->read_scan(i).xyzr; }, ModelKind::laser, unreadable_scans_);
+    return read_or_count([&] { points_ = seq_->read_scan(i).xyzr; }, unreadable_scans_);
   }
   bool read_image(std::size_t i) {
-    return read_or_count([&] { image_ = seq_->read_image(i); }, ModelKind::camera, unreadable_images_);
+    return read_or_count([&] { image_ = read_png(seq_->image_path(i), nullptr, accepted_sizes_); }, unreadable_images_);
   }
   SensorFrame frame(std::size_t i, bool has_scan, bool has_image) const {
     SensorFrame f;
@@ -166,13 +209,14 @@ class NetworkMotionSource final : public MotionSource {
     return f;
   }
 
-  std::string sequence_, poses_path_, precision_, decode_, refine_;
+  std::string sequence_, poses_path_, precision_, decode_;
   std::size_t refined_count_ = 0;
   int threads_;
   OdometerConfig oc_;
   ModelConfig config_;
   std::string isa_;
-  bool fallbacks_ = false, need_scans_ = false, need_images_ = false;
+  bool strict_ = false, need_scans_ = false, need_images_ = false;
+  std::vector<ImageSize> accepted_sizes_;
   const KittiSequence* seq_ = nullptr;
   std::unique_ptr<Odometer> odometer_;
   std::vector<float> points_;

@@ -19,6 +19,8 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <thread>
+#include <cmath>
 
 #include "commands.hpp"
 #include "fusion/data/kitti_sequence.hpp"
@@ -68,28 +70,30 @@ void check_frame_period(const KittiSequence& seq, double period) {
                               " s apart (--frame-period), found a median step of " + found + hint);
 }
 
+// printf-style formatting into a string of whatever length the values need.
+template <class... Args>
+std::string format(const char* f, Args... args) {
+  const int n = std::snprintf(nullptr, 0, f, args...);
+  std::string out(n > 0 ? std::size_t(n) : 0, '\0');
+  if (n > 0) std::snprintf(out.data(), out.size() + 1, f, args...);
+  return out;
+}
+
 // One frames.csv row; the ground truth columns are empty without poses.
 void write_row(std::ofstream& csv, const KittiSequence& seq, std::size_t i, const PairResult& r, double frame_ms) {
-  char line[768];
   std::string gt = ",";
   if (seq.has_poses()) {
     const PlanarMotion g = planar_motion(relative(seq.poses()[i - 1], seq.poses()[i]));
-    std::snprintf(line, sizeof line, "%.6f,%.8f", g.delta_d, g.delta_theta);
-    gt = line;
+    gt = format("%.6f,%.8f", g.delta_d, g.delta_theta);
   }
   std::string network = ",,,,,,";
-  if (r.network) {
-    std::snprintf(line, sizeof line, "%.6f,%.8f,%.6f,%.8f,%d,%.3e,%.3e", r.d_network, r.theta_network, r.d_icp, r.theta_icp,
-                  int(r.refined), r.sigma_d_icp, r.sigma_theta_icp);
-    network = line;
-  }
-  std::snprintf(line, sizeof line, "%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,", i, r.d, r.theta, r.d_hard, r.d_soft,
-                r.d_flat_prior, r.theta_hard, r.theta_soft);
-  csv << line << gt;
-  std::snprintf(line, sizeof line, ",%.6f,%.8f,%.5f,", r.spread_t, r.spread_r, r.confidence);
-  csv << line << r.status << ',' << r.faults;
-  std::snprintf(line, sizeof line, ",%.3f,%.3f,", r.push_ms, frame_ms);
-  csv << line << network << ',' << r.origin << '\n';
+  if (r.network)
+    network = format("%.6f,%.8f,%.6f,%.8f,%d,%.3e,%.3e", r.d_network, r.theta_network, r.d_icp, r.theta_icp, int(r.refined),
+                     r.sigma_d_icp, r.sigma_theta_icp);
+  csv << format("%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,", i, r.d, r.theta, r.d_hard, r.d_soft, r.d_flat_prior, r.theta_hard,
+                r.theta_soft)
+      << gt << format(",%.6f,%.8f,%.5f,", r.spread_t, r.spread_r, r.confidence) << r.status << ',' << r.faults
+      << format(",%.3f,%.3f,", r.push_ms, frame_ms) << network << ',' << r.origin << '\n';
 }
 
 nlohmann::json summary(const RunOptions& o, const MotionSource& source, const KittiSequence& seq,
@@ -118,11 +122,15 @@ nlohmann::json summary(const RunOptions& o, const MotionSource& source, const Ki
     const DriftScore off = mean_drift(kitti_segment_errors(gt, poses));
     const DriftScore pl = mean_drift(kitti_segment_errors(planar_projection(gt), poses));
     const FrameErrors fe = per_frame_errors(gt, poses);
-    j["metrics"] = {{"official", {{"t_rel_percent", off.t_rel}, {"r_rel_deg_per_100m", off.r_rel}, {"segments", off.segments}}},
-                    {"planar", {{"t_rel_percent", pl.t_rel}, {"r_rel_deg_per_100m", pl.r_rel}}},
+    // No 100 m segment: no score (null and a note), never a 0.0 that reads as a perfect run.
+    auto score = [](double v, std::size_t segments) { return segments == 0 ? nlohmann::json(nullptr) : nlohmann::json(v); };
+    j["metrics"] = {{"official", {{"t_rel_percent", score(off.t_rel, off.segments)},
+                                  {"r_rel_deg_per_100m", score(off.r_rel, off.segments)}, {"segments", off.segments}}},
+                    {"planar", {{"t_rel_percent", score(pl.t_rel, pl.segments)}, {"r_rel_deg_per_100m", score(pl.r_rel, pl.segments)}}},
                     {"sigma_r_deg", fe.sigma_r},
                     {"sigma_t_m", fe.sigma_t},
                     {"ground_truth", seq.poses_path()}};
+    if (off.segments == 0) j["metrics"]["note"] = "not enough frames: the path is shorter than 100 m, no segment to score";
   }
   return j;
 }
@@ -150,6 +158,32 @@ void print_report(const RunOptions& o, const MotionSource& source, const KittiSe
   std::printf("  wrote %s/poses.txt, %s/frames.csv, %s/summary.json\n", o.out.c_str(), o.out.c_str(), o.out.c_str());
 }
 
+// An output that is one of the run's inputs (the ground truth, a sequence file, a weight file) would
+// be clobbered, and a second run would score the estimate against itself: refused before anything
+// is written.
+void refuse_overwriting_inputs(const RunOptions& o, const KittiSequence& seq, const std::vector<std::string>& outputs) {
+  std::vector<std::string> inputs = {seq.poses_path(), seq.times_path(), o.weights, o.laser_fallback, o.camera_fallback};
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    if (seq.has_scans()) inputs.push_back(seq.scan_path(i));
+    if (seq.has_images()) inputs.push_back(seq.image_path(i));
+  }
+  for (const std::string& out : outputs) {
+    std::error_code ec;
+    if (!std::filesystem::exists(out, ec)) continue;
+    for (const std::string& in : inputs)
+      if (!in.empty() && std::filesystem::equivalent(out, in, ec))
+        throw std::invalid_argument(out + ": --out: expected a folder whose outputs overwrite none of the run's inputs, "
+                                    "found this file is the input " + in);
+  }
+}
+
+// Closes a written file and checks that every byte reached it; a failure names the file.
+void close_checked(std::ofstream& f, const std::string& path) {
+  f.flush();
+  f.close();
+  if (!f) throw std::runtime_error(path + ": write failed (disk full, or the file was removed?): expected a complete file");
+}
+
 // The frame loop: rows, poses, latency, then the summary and the report.
 void run_sequence(const RunOptions& o) {
   using clock = std::chrono::steady_clock;
@@ -157,8 +191,10 @@ void run_sequence(const RunOptions& o) {
   const KittiSequence seq = KittiSequence::open(o.sequence, source->needs());
   if (seq.size() < 2) throw std::invalid_argument(o.sequence + ": expected at least 2 frames, found " + std::to_string(seq.size()));
   if (seq.has_times()) check_frame_period(seq, o.frame_period);
-  std::ofstream csv(o.out + "/frames.csv");
-  if (!csv) throw std::runtime_error(o.out + "/frames.csv: cannot write (does the folder exist?)");
+  const std::string poses_out = o.out + "/poses.txt", csv_out = o.out + "/frames.csv", summary_out = o.out + "/summary.json";
+  refuse_overwriting_inputs(o, seq, {poses_out, csv_out, summary_out});
+  std::ofstream csv(csv_out);
+  if (!csv) throw std::runtime_error(csv_out + ": cannot write (does the folder exist, is it writable?)");
   csv << "frame,delta_d,delta_theta,delta_d_hard,delta_d_soft,delta_d_flat_prior,delta_theta_hard,delta_theta_soft,"
          "delta_d_gt,delta_theta_gt,"
          "translation_spread_m,rotation_spread_rad,confidence,status,faults,push_ms,frame_ms,"
@@ -176,9 +212,13 @@ void run_sequence(const RunOptions& o) {
     write_row(csv, seq, i, r, frame_ms.back());
     bar(i, seq.size() - 1);
   }
-  write_kitti_poses(o.out + "/poses.txt", poses);
+  close_checked(csv, csv_out);
+  write_kitti_poses(poses_out, poses);
   const nlohmann::json j = summary(o, *source, seq, poses, push_ms, frame_ms);
-  std::ofstream(o.out + "/summary.json") << j.dump(2) << "\n";
+  std::ofstream summary_file(summary_out);
+  if (!summary_file) throw std::runtime_error(summary_out + ": cannot write (is the folder writable?)");
+  summary_file << j.dump(2) << "\n";
+  close_checked(summary_file, summary_out);
   if (o.json)
     std::cout << j.dump(2) << "\n";
   else
@@ -224,9 +264,15 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "what ICP matches: layer (the network's pre-processed layers) or obstacles (every ring's returns "
                   "above the road, projected: OdometerConfig::refinement_scan)")
       ->check(CLI::IsMember({"layer", "obstacles"}))->capture_default_str();
+  const CLI::Validator finite_positive(
+      [](std::string& v) {
+        const double x = std::strtod(v.c_str(), nullptr);
+        return std::isfinite(x) && x > 0.0 ? std::string() : "expected a finite number > 0, found " + v;
+      },
+      "FINITE > 0");
   cmd->add_option("--icp-sigma-scale", opts->icp_sigma_scale,
                   "weighted: ICP's σ is this times its Gauss-Newton σ (ScanRefinementOptions::icp_sigma_scale)")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(finite_positive)->capture_default_str();
   cmd->add_option("--layer", opts->layer, "laser ring to use (-1: median elevation closest to 0)")->capture_default_str();
   cmd->add_option("--min-laser-bins", opts->min_laser_bins,
                   "a layer with fewer filled bins (of 3601) is unusable: laser_invalid, the camera fallback runs "
@@ -235,13 +281,19 @@ void add_run_command(CLI::App& app, const CliContext& context) {
   cmd->add_option("--frame-period", opts->frame_period,
                   "the sensors' period in s (OdometerConfig::frame_period_s); a sequence whose median timestamp step "
                   "is not within 0.5-1.5 periods is refused")
-      ->check(CLI::Range(1e-3, 10.0))->capture_default_str();
+      ->check(finite_positive & CLI::Range(1e-3, 10.0))->capture_default_str();
   cmd->add_option("--laser-fallback", opts->laser_fallback, "laser-only model used when the camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback, "camera-only model used when the laser is unusable");
   cmd->add_option("--poses", opts->poses, "ground-truth poses file (default: the sequence's own, if any)");
   cmd->add_flag("--json", opts->json, "print the summary as JSON");
+  cmd->add_flag("--strict", opts->strict,
+                "stop at the first scan or image that cannot be read (default: that frame goes in without the "
+                "sensor, the Odometer falls back or holds it, and summary.json counts the unreadable files)");
   cmd->callback([opts, context] {
     if (context.parse_only) return;
+    if (unsigned hw = std::thread::hardware_concurrency(); hw != 0 && unsigned(opts->threads) > hw)
+      std::fprintf(stderr, "fusion run: warning: --threads %d is more than this machine's %u hardware threads: the "
+                           "engine's team will wait for CPUs (latency up, not down)\n", opts->threads, hw);
     std::filesystem::create_directories(opts->out);
     run_sequence(*opts);
   });

@@ -30,8 +30,19 @@ struct DecodedFormat {
   int bit_depth = 0;  // 8 or 16
 };
 
+struct ImageSize {
+  std::size_t width = 0, height = 0;
+  bool operator==(const ImageSize&) const = default;
+};
+
 // DataError for a missing or unreadable file, a file that is not a PNG, or an undecodable one.
-RgbImage read_png(const std::string& path, DecodedFormat* format = nullptr);
-RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& source, DecodedFormat* format = nullptr);
+// `accepted` (when not empty): the sizes the caller can use; another size in the IHDR is refused
+// before any pixel is decoded, so a hostile header costs no memory.
+RgbImage read_png(const std::string& path, DecodedFormat* format = nullptr, std::span<const ImageSize> accepted = {});
+RgbImage decode_png(std::span<const std::uint8_t> bytes, const std::string& source, DecodedFormat* format = nullptr,
+                    std::span<const ImageSize> accepted = {});
+// The size a PNG's IHDR declares, from its first 24 bytes (nothing decoded); DataError when the
+// file cannot be read or does not start with a PNG signature and an IHDR chunk.
+ImageSize read_png_size(const std::string& path);
 
 }  // namespace fusion

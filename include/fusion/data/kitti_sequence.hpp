@@ -33,6 +33,10 @@ struct SequenceOptions {
   bool require_images = false;  // ... no image folder
   bool require_poses = false;   // ... no pose file (odometry only; the raw layout has none)
   std::string poses_path;       // empty: <dir>/../../poses/<NN>.txt, used when it exists
+  // true: a scan whose size is not a multiple of 16 bytes refuses the whole sequence at open();
+  // false: it is found when that frame is read (read_scan throws its DataError), so a reader that
+  // goes on without the frame (fusion run) loses only that frame.
+  bool check_scan_sizes = true;
 };
 
 struct Frame {
