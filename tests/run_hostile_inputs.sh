@@ -70,6 +70,32 @@ if "$fusion" run "$work/laser.fwt" "$seq" --out "$work/full" 2> "$work/full.err"
 fi
 grep -q "frames.csv" "$work/full.err" || fail "the write error does not name frames.csv: $(cat "$work/full.err")"
 
+mkdir -p "$work/full-summary"
+ln -s /dev/full "$work/full-summary/summary.json"
+if "$fusion" run "$work/laser.fwt" "$seq" --out "$work/full-summary" 2> "$work/full-summary.err"; then
+    fail "a failed write of summary.json passed"
+fi
+grep -q "summary.json" "$work/full-summary.err" || fail "the write error does not name summary.json: $(cat "$work/full-summary.err")"
+
+# fusion eval on a path too short to score: null and a note, not 0.
+"$fusion" eval "$work/sim/poses/04.txt" "$work/laser/poses.txt" --json > "$work/eval.json"
+python3 - "$work/eval.json" <<'PY' || fail "fusion eval scored a path shorter than 100 m: $(cat "$work/eval.json")"
+import json, sys
+text = open(sys.argv[1]).read()
+assert "not enough frames" in text and '"t_rel_percent": null' in text, text
+PY
+
+# A camera model: no ICP refinement, and the header and summary.json say the same.
+"$fusion" random-weights "$work/camera.fwt" --kind camera --seed 7 > /dev/null
+"$fusion" run "$work/camera.fwt" "$seq" --out "$work/camera" > "$work/camera.out" 2>/dev/null
+! grep -q "ICP refinement" "$work/camera.out" || fail "a camera model's header says ICP refinement"
+grep -q '"refinement": "none"' "$work/camera/summary.json" || fail "a camera model's summary does not say refinement none"
+[[ $(json_field "$work/camera/summary.json" '["frames_by_status"]["camera_only"]') == 11 ]] || fail "a camera model's frames are not camera_only"
+
+# More threads than the machine has: warned.
+"$fusion" run "$work/laser.fwt" "$seq" --out "$work/threads" --threads 256 > /dev/null 2> "$work/threads.err"
+grep -q "warning: --threads 256" "$work/threads.err" || fail "--threads 256 was not warned about"
+
 # Options.
 for bad_option in "--icp-sigma-scale nan" "--icp-sigma-scale inf" "--frame-period nan" "--layer 100"; do
     # shellcheck disable=SC2086

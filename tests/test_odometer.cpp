@@ -353,7 +353,7 @@ TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many p
       CAPTURE(k);
       CAPTURE(camera_fallback);
       OdometerConfig oc = config(false, camera_fallback);
-      oc.min_laser_bins = 200;  // a user's threshold (the default, 1, refuses only an empty layer)
+      oc.min_laser_bins = 200;  // a user's threshold (the default is 30)
       Odometer odo(oc);
       odo.push(good_frame(0).view(0.0));
       Estimate before = odo.push(good_frame(1).view(0.1));
@@ -362,7 +362,7 @@ TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many p
       f.scan = bad_points[k];
       const Estimate e = odo.push(f.view(0.2));
       check_finite(e);
-      CHECK((e.faults & fault::laser_invalid) != 0);
+      CHECK((e.faults & (k == 2 ? fault::laser_implausible : fault::laser_invalid)) != 0);  // all NaN: implausible
       if (camera_fallback) {
         CHECK(e.status == FrameStatus::camera_only);
         CHECK(e.confidence > 0.0);
@@ -377,7 +377,7 @@ TEST_CASE("odometer/laser faults: empty, all-zero, NaN, too few bins, too many p
       CHECK(odo.push(good_frame(4).view(0.4)).status == FrameStatus::fusion);
     }
   }
-  SUBCASE("with the default min_laser_bins (1) a sparse layer is used, only an empty one refused") {
+  SUBCASE("with the default min_laser_bins (30) a sparse layer of 50 bins is used") {
     Odometer odo(config(false, true));
     odo.push(good_frame(0).view(0.0));
     REQUIRE(odo.push(good_frame(1).view(0.1)).status == FrameStatus::fusion);
@@ -443,6 +443,29 @@ TEST_CASE("odometer/implausible returns: a glitched return is dropped, a scan in
   const Estimate e = glitched.push(mm.view(0.2));
   CHECK((e.faults & fault::laser_implausible) != 0);
   CHECK(e.status == FrameStatus::camera_only);
+  CHECK(e.confidence > 0.0);  // the camera model's, not the damaged laser's
+
+  // Half the points NaN (every other one): implausible; 10 points: too few bins (min_laser_bins 30).
+  Odometer odo(config(true, true));
+  odo.push(good_frame(0).view(0.0));
+  Frame half = good_frame(1);
+  for (std::size_t i = 0; i < half.scan.size(); i += 8) half.scan[i] = std::nanf("");
+  const Estimate h = odo.push(half.view(0.1));
+  CHECK((h.faults & fault::laser_implausible) != 0);
+  Frame ten = good_frame(2);
+  ten.scan.resize(4 * 10);
+  const Estimate t = odo.push(ten.view(0.2));
+  CHECK((t.faults & fault::laser_invalid) != 0);
+  CHECK(t.laser_bins_filled > 0);
+  CHECK(t.laser_bins_filled <= 10);
+  // A few NaN points (5 %) are dropped, the scan used.
+  Frame some = good_frame(3);
+  for (std::size_t i = 0; i < some.scan.size(); i += 80) some.scan[i] = std::nanf("");
+  odo.push(good_frame(2).view(0.3));
+  const Estimate s = odo.push(some.view(0.4));
+  CHECK(s.status == FrameStatus::fusion);
+  CHECK(s.faults == fault::none);
+  CHECK(s.laser_bins_filled > 2000);
 }
 
 TEST_CASE("odometer/camera faults: missing, truncated or corrupt PNG, wrong size, blank") {

@@ -2,12 +2,16 @@
 
     python3 tools/damage_scans.py make SRC_ROOT NN OUT_ROOT [--glitch K] [--millimetres K] [--seed S]
     python3 tools/damage_scans.py report RUN_DIR OUT_ROOT/damage.json [--json REPORT]
+    python3 tools/damage_scans.py thin SRC_ROOT NN OUT_ROOT --keep F [--seed S]
 
 make: copies SRC_ROOT/sequences/NN and SRC_ROOT/poses/NN.txt to OUT_ROOT (hard links where the file
 system allows, copies otherwise) and damages K scans each way, at frames drawn with the seed (never
 frame 0, never two damaged scans in a row): `glitch`, one return moved to a million times its range
 (what a bad packet or a bit flip in a range does); `millimetres`, every coordinate times 1000 (a
 driver that delivers millimetres). The damaged frames go to OUT_ROOT/damage.json.
+
+thin: the same copy with every scan thinned, each point kept with probability F (a sparser sensor,
+or a scan that lost returns): what OdometerConfig::min_laser_bins is measured on.
 
 report: a pair touches a damaged scan when either of its frames is damaged. For those pairs, the
 share within 0.1 m and 0.2 degrees of the truth or flagged (any fault in frames.csv); for the clean
@@ -105,6 +109,34 @@ def make(a) -> None:
           f"{', '.join(str(k) for k in sorted(kinds))}")
 
 
+def thin(a) -> None:
+    src = os.path.join(a.src_root, "sequences", a.sequence)
+    if not os.path.isdir(os.path.join(src, "velodyne")):
+        fail(f"{src}/velodyne: expected the scans of a sequence, found no folder")
+    if not 0.0 < a.keep <= 1.0:
+        fail(f"--keep: expected a probability in (0, 1], found {a.keep}")
+    if os.path.exists(a.out_root):
+        fail(f"{a.out_root}: expected a new folder, found one that exists (nothing is overwritten)")
+    rng = random.Random(a.seed)
+    dst = os.path.join(a.out_root, "sequences", a.sequence)
+    shutil.copytree(src, dst, copy_function=link_or_copy)
+    poses = os.path.join(a.src_root, "poses", a.sequence + ".txt")
+    if os.path.exists(poses):
+        os.makedirs(os.path.join(a.out_root, "poses"))
+        shutil.copyfile(poses, os.path.join(a.out_root, "poses", a.sequence + ".txt"))
+    velodyne = os.path.join(dst, "velodyne")
+    for name in sorted(os.listdir(velodyne)):
+        path = os.path.join(velodyne, name)
+        p = read_points(path)
+        kept = array.array("f")
+        for i in range(0, len(p), 4):
+            if rng.random() < a.keep:
+                kept.extend(p[i:i + 4])
+        os.unlink(path)
+        write_points(path, kept)
+    print(f"{a.out_root}: every scan thinned to {a.keep:g} of its points")
+
+
 def report(a) -> None:
     try:
         with open(a.damage) as f:
@@ -171,8 +203,14 @@ def main() -> None:
     r.add_argument("run_dir")
     r.add_argument("damage")
     r.add_argument("--json")
+    t = sub.add_parser("thin", help="a copy of a sequence with every scan thinned")
+    t.add_argument("src_root")
+    t.add_argument("sequence")
+    t.add_argument("out_root")
+    t.add_argument("--keep", type=float, required=True, help="the probability that a point is kept")
+    t.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
-    make(a) if a.command == "make" else report(a)
+    {"make": make, "thin": thin, "report": report}[a.command](a)
 
 
 if __name__ == "__main__":

@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
       std::printf("frame %zu: deadline overrun, %.1f ms > %.1f ms\n", i, took, budget.count() * 1e3);
     }
     if (inject && fault != none) {
-      char text[256];
+      char text[1024];
       fusion::describe_faults(est.faults, text);
       std::printf("frame %zu: injected \"%s\" -> %s (%s)\n", i, kFaultNames[fault],
                   std::string(fusion::frame_status_name(est.status)).c_str(), text);

@@ -148,6 +148,7 @@ struct Estimate {
   Pose pose;                 // integrated (spec §7) since construction / reset(), KITTI camera frame
   double x = 0.0, z = 0.0, theta = 0.0;  // the planar state of `pose`
   double inference_ms = 0.0; // pre-processing + network (+ ICP) of this call
+  std::size_t laser_bins_filled = 0;  // this frame's layer: bins with a return (0 without a scan that pre-processed)
   bool estimated() const { return status != FrameStatus::held; }
 };
 
@@ -188,10 +189,15 @@ struct OdometerConfig {
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
   std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
   LaserOptions laser;                                   // the layer (default: nearest 0°)
-  // Fewer filled bins (of 3601): laser_invalid, the camera fallback runs. 1 refuses only an empty
-  // layer: on an open highway the layer fills a few dozen bins and the models with ICP refinement
-  // still read it better than the camera alone (README "Results", stage 10; it was 200 before).
-  std::size_t min_laser_bins = 1;
+  // Fewer filled bins (of 3601): laser_invalid, the camera fallback runs. Below every clean frame of
+  // the validation and development worlds (an open highway fills 57 bins at least, and the laser
+  // still reads it better than the camera) and above a scan of a few dozen points, which the laser
+  // path reads ten times worse than the camera (docs/embedding.md "Implausible returns").
+  std::size_t min_laser_bins = 30;
+  // A scan of points more than this share of which are non-finite is laser_implausible: a sensor
+  // delivers a return or nothing, so NaN points are corruption. A driver that marks no-return points
+  // with NaN (an organised cloud) should drop them first, or raise this.
+  double max_non_finite_fraction = 0.1;
   // The sensors' period. A pair up to 1.5 periods apart is consecutive; up to
   // max_missing_frames + 1.5 periods it spans missing frames and is still estimated (fault
   // frames_missing; the models learnt frame strides 1 and 2); further apart: timestamp_gap.

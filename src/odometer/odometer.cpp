@@ -186,6 +186,9 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
   if (config.max_missing_frames > 100)
     throw std::invalid_argument("OdometerConfig: max_missing_frames: expected 0..100, found " +
                                 std::to_string(config.max_missing_frames));
+  if (!(config.max_non_finite_fraction >= 0.0 && config.max_non_finite_fraction <= 1.0))
+    throw std::invalid_argument("OdometerConfig: max_non_finite_fraction: expected 0..1, found " +
+                                std::to_string(config.max_non_finite_fraction));
   if (config.timestamp_restart_after < 1 || config.timestamp_restart_after > 1000)
     throw std::invalid_argument("OdometerConfig: timestamp_restart_after: expected 1..1000, found " +
                                 std::to_string(config.timestamp_restart_after));
@@ -237,21 +240,25 @@ void Odometer::reset() noexcept {
 namespace {
 
 // Laser of this frame -> ranges [laser_length]; false (and the fault) when unusable.
-bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const LaserOptions& options,
-                  std::size_t min_bins, std::span<float> ranges, std::uint32_t& faults) noexcept {
+bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const OdometerConfig& config, std::span<float> ranges,
+                  std::size_t& filled, std::uint32_t& faults) noexcept {
+  const LaserOptions& options = config.laser;
+  const std::size_t min_bins = config.min_laser_bins;
+  filled = 0;
   if (in.form == LaserScanView::Form::absent || (in.form == LaserScanView::Form::points && in.values.size() % 4 != 0) ||
       (in.form == LaserScanView::Form::points && in.values.empty())) {  // a trailing partial point: a caller's bug
     faults |= in.form == LaserScanView::Form::absent ? fault::laser_absent : fault::laser_invalid;
     return false;
   }
-  std::size_t filled = 0;
   if (in.form == LaserScanView::Form::points) {
     if (ranges.size() != kLaserBins || pre.run(in.values, ranges, options) != LaserPreprocessor::Result::ok) {
       faults |= fault::laser_invalid;
       return false;
     }
     filled = pre.stats().bins_filled;
-    if (2 * pre.stats().dropped_out_of_range > pre.stats().points_read) {  // most returns impossible: units, mounting
+    const LaserStats& st = pre.stats();
+    if (2 * st.dropped_out_of_range > st.points_read ||  // most returns impossible: units, mounting
+        double(st.dropped_non_finite) > config.max_non_finite_fraction * double(st.points_read)) {
       faults |= fault::laser_implausible;
       return false;
     }
@@ -441,7 +448,7 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     const int cur = s.current, prev = 1 - s.current;
     bool laser_ok = false, camera_ok = false;
     if (s.want_laser)
-      laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config.laser, s.config.min_laser_bins, s.scans[cur], e.faults);
+      laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config, s.scans[cur], e.laser_bins_filled, e.faults);
     if (s.want_camera)
       camera_ok = ingest_camera(frame.camera, s.resizer, s.image_width, s.image_height, s.images[cur], e.faults);
     if (s.use_obstacles) {  // from the raw points, whatever the layer gave (on a highway it may see nothing)

@@ -28,7 +28,7 @@ struct RunOptions {
   double icp_sigma_scale = 1.0;                 // ScanRefinementOptions::icp_sigma_scale
   int threads = 2;
   int layer = -1;
-  int min_laser_bins = 1;                       // OdometerConfig::min_laser_bins (its default)
+  int min_laser_bins = 30;                      // OdometerConfig::min_laser_bins (its default)
   double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
   std::string thread_pinning = "move-preempted";  // NetworkOptions::pinning (its default)
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
@@ -46,6 +46,7 @@ struct PairResult {
   double d_network = 0, theta_network = 0, d_icp = 0, theta_icp = 0, sigma_d_icp = 0, sigma_theta_icp = 0;
   std::string status = "icp", faults = "none", origin = "icp";
   double push_ms = 0;  // pre-processing + inference (network) or matching (ICP)
+  std::size_t laser_bins = 0;  // the frame's layer: bins with a return (a network source; 0 otherwise)
   Pose pose;           // the integrated pose of frame i
 };
 

@@ -101,7 +101,8 @@ class NetworkMotionSource final : public MotionSource {
     r.confidence = e.confidence;
     r.status = std::string(frame_status_name(e.status));
     r.origin = std::string(motion_origin_name(e.origin));
-    char text[256];
+    r.laser_bins = e.laser_bins_filled;
+    char text[1024];  // every fault name fits (describe_faults truncates, never overflows)
     describe_faults(e.faults, text);
     r.faults = text;
     r.push_ms = e.inference_ms;
