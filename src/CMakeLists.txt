@@ -74,6 +74,7 @@ add_library(fusion_odometer
   odometer/icp_2d.cpp
   odometer/obstacle_scan.cpp
   odometer/scan_refinement.cpp
+  odometer/scan_odometry.cpp
   odometer/odometer.cpp
 )
 target_include_directories(fusion_odometer PUBLIC ${FUSION_PUBLIC_INCLUDE})

@@ -13,6 +13,7 @@ target_sources(fusion_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_kitti_metrics.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_icp_2d.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_scan_refinement.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_scan_odometry.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_obstacle_scan.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer_edges.cpp

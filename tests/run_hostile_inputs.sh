@@ -4,7 +4,9 @@
 # included) loses only its frame (--strict stops instead); an IHDR declaring 8000 x 8000 pixels is
 # refused from its header, not decoded; an output that is an input, or that cannot be written, is
 # an error naming the file; NaN and impossible options are refused; a path too short to score
-# reports no t_rel (null and a note), never 0; a laser model's frames are laser_only.
+# reports no t_rel (null and a note), never 0, in `fusion run` and `fusion eval`; a laser or camera
+# model's frames are laser_only / camera_only and a camera model's header claims no ICP refinement;
+# a thread count above the machine's is warned about; the gated ICP baseline runs over a bad scan.
 # Usage: tests/run_hostile_inputs.sh FUSION_BIN WORK_DIR
 set -euo pipefail
 fusion=$1
@@ -95,6 +97,16 @@ grep -q '"refinement": "none"' "$work/camera/summary.json" || fail "a camera mod
 # More threads than the machine has: warned.
 "$fusion" run "$work/laser.fwt" "$seq" --out "$work/threads" --threads 256 > /dev/null 2> "$work/threads.err"
 grep -q "warning: --threads 256" "$work/threads.err" || fail "--threads 256 was not warned about"
+
+# The gated ICP baseline over the misaligned scan: its pairs take the prior, the run goes on.
+"$fusion" run icp "$bad/sequences/04" --out "$work/icp-gated" --icp-gate --json > "$work/icp-gated.json"
+python3 - "$work/icp-gated/summary.json" <<'PY' || fail "the gated baseline: $(cat "$work/icp-gated/summary.json")"
+import json, sys
+j = json.load(open(sys.argv[1]))
+o = j["pairs_by_outcome"]
+assert j["icp_gate"] is True and j["unreadable_files"]["scans"] == 1, j
+assert sum(o.values()) == 11 and o["prior"] >= 2, o
+PY
 
 # Options.
 for bad_option in "--icp-sigma-scale nan" "--icp-sigma-scale inf" "--frame-period nan" "--layer 100"; do

@@ -42,6 +42,7 @@ def read_frames(run_dir: str) -> list:
             fail(f"{path}: line {n}: delta_d_gt: expected the ground truth (a sequence with poses), found it empty")
         try:
             frames.append({k: float(r[k]) for k in ("delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt")}
+                          | {k: float(r.get(k) or "nan") for k in ("translation_spread_m", "rotation_spread_rad")}
                           | {"faults": r["faults"], "status": r["status"], "origin": r.get("origin") or "unknown"})
         except ValueError:
             fail(f"{path}: line {n}: expected numbers in delta_d, delta_theta, delta_d_gt, delta_theta_gt")
@@ -52,7 +53,15 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
     beyond = {"frames": 0, "flagged": 0, "within_10_percent": 0, "flagged_or_within": 0}
     inside = {"frames": 0, "flagged": 0}
     by_origin = {}
+    # The spreads as standard deviations: the share of the estimated, unflagged frames whose error
+    # lies within two spreads (what a well-calibrated spread gives for ~95 %).
+    covered = {"frames": 0, "delta_d_within_2_spreads": 0, "delta_theta_within_2_spreads": 0}
     for f in frames:
+        if f["status"] not in ("held", "icp") and "motion_out_of_range" not in f["faults"].split("|") and \
+                math.isfinite(f["translation_spread_m"]):
+            covered["frames"] += 1
+            covered["delta_d_within_2_spreads"] += abs(f["delta_d"] - f["delta_d_gt"]) <= 2 * f["translation_spread_m"]
+            covered["delta_theta_within_2_spreads"] += abs(f["delta_theta"] - f["delta_theta_gt"]) <= 2 * f["rotation_spread_rad"]
         flagged = "motion_out_of_range" in f["faults"].split("|")
         fast = f["delta_d_gt"] > translation_top
         sharp = abs(f["delta_theta_gt"]) > rotation_edge
@@ -77,7 +86,7 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
     for o in by_origin.values():
         o["abs_d_err"] /= o["frames"]
         o["abs_theta_err_deg"] /= o["frames"]
-    return {"beyond": beyond, "inside": inside, "flagged_by_origin": by_origin}
+    return {"beyond": beyond, "inside": inside, "flagged_by_origin": by_origin, "two_spread_coverage": covered}
 
 
 def t_rel(run_dir: str):
@@ -94,13 +103,17 @@ def t_rel(run_dir: str):
 
 
 def markdown(reports: dict) -> str:
-    lines = ["| run | frames beyond the heads | flagged | flagged or within 10 % | in-range frames flagged | t_rel % |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| run | frames beyond the heads | flagged | flagged or within 10 % | in-range frames flagged | "
+             "Δd / Δθ within 2 spreads | t_rel % |",
+             "|---|---|---|---|---|---|---|"]
     for run, r in reports.items():
         b, i = r["beyond"], r["inside"]
         t = "" if r.get("t_rel_percent") is None else f"{r['t_rel_percent']:.2f}"
+        c = r.get("two_spread_coverage", {"frames": 0})
+        cover = (f"{share(c['delta_d_within_2_spreads'], c['frames'])} / {share(c['delta_theta_within_2_spreads'], c['frames'])}"
+                 if c["frames"] else "")
         lines.append(f"| {os.path.basename(os.path.normpath(run))} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
-                     f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {t} |")
+                     f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {cover} | {t} |")
     return "\n".join(lines)
 
 
@@ -139,6 +152,10 @@ def main() -> None:
               f"within 10 % {share(b['within_10_percent'], b['frames'])}, "
               f"flagged or within {share(b['flagged_or_within'], b['frames'])}; "
               f"inside {i['frames']} frames: flagged {share(i['flagged'], i['frames'])}")
+        c = r["two_spread_coverage"]
+        if c["frames"]:
+            print(f"  within two spreads ({c['frames']} estimated unflagged frames): Δd {share(c['delta_d_within_2_spreads'], c['frames'])}, "
+                  f"Δθ {share(c['delta_theta_within_2_spreads'], c['frames'])}")
         for k, o in sorted(r["flagged_by_origin"].items()):
             print(f"  flagged, {k}: {o['frames']} frames, mean |Δd error| {o['abs_d_err']:.3f} m, "
                   f"mean |Δθ error| {o['abs_theta_err_deg']:.3f}°")

@@ -8,7 +8,8 @@
 #   07-damaged  the same with 10 scans glitched (one return at 1e6 times its range) and 5 in
 #               millimetres (tools/damage_scans.py make --seed 1), reported into damaged_development_{base,run}.json
 # network-size images, 16 rings, no camera noise; then `fusion run` of the shipped fusion model
-# (default: both fallbacks, ICP refinement; "alone": --refine none), of ICP, and, with
+# (default: both fallbacks, ICP refinement; "alone": --refine none), of ICP (plain; "icpgated":
+# --icp-gate, the strong baseline; "icpgated-allrings": the same on every ring), and, with
 # FUSION_BASE_BIN (a `fusion` built at another commit), of that build's default ("base"), and
 # tools/edge_report.py over all of them into OUT_ROOT/edges_development.json.
 # About 3 min of generation and 2 min of runs on 2 cores.
@@ -56,7 +57,9 @@ for s in 01-fast turns-fast 07 07-drop5; do
         --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
     "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "run-$s-alone" --refine none > /dev/null 2>&1
     "$f" run icp "$seq" --out "run-$s-icp" > /dev/null 2>&1
-    runs+=("run-$s-fusion" "run-$s-alone" "run-$s-icp")
+    "$f" run icp "$seq" --out "run-$s-icpgated" --icp-gate > /dev/null 2>&1
+    "$f" run icp "$seq" --out "run-$s-icpgated-allrings" --icp-gate --icp-scan all-rings > /dev/null 2>&1
+    runs+=("run-$s-fusion" "run-$s-alone" "run-$s-icp" "run-$s-icpgated" "run-$s-icpgated-allrings")
 done
 for kind in base run; do
     [[ $kind == base && -z ${FUSION_BASE_BIN:-} ]] && continue

@@ -34,6 +34,8 @@ struct RunOptions {
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
   bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)
+  bool icp_gate = false;           // icp: the gated baseline (scan_odometry.hpp)
+  std::string icp_scan = "layer";  // icp: layer or all-rings (the obstacle scan)
 };
 
 // One frame pair's result, as frames.csv has it.

@@ -286,6 +286,13 @@ void add_run_command(CLI::App& app, const CliContext& context) {
   cmd->add_option("--camera-fallback", opts->camera_fallback, "camera-only model used when the laser is unusable");
   cmd->add_option("--poses", opts->poses, "ground-truth poses file (default: the sequence's own, if any)");
   cmd->add_flag("--json", opts->json, "print the summary as JSON");
+  cmd->add_flag("--icp-gate", opts->icp_gate,
+                "with `icp`: the baseline an engineer would run: a constant-velocity prior, a plausibility gate that "
+                "falls back to it, re-initialisation after rejected pairs (scan_odometry.hpp)");
+  cmd->add_option("--icp-scan", opts->icp_scan,
+                  "with `icp`: what ICP matches: layer (the one ring the networks see) or all-rings (every ring's "
+                  "returns above the road, projected)")
+      ->check(CLI::IsMember({"layer", "all-rings"}))->capture_default_str();
   cmd->add_flag("--strict", opts->strict,
                 "stop at the first scan or image that cannot be read (default: that frame goes in without the "
                 "sensor, the Odometer falls back or holds it, and summary.json counts the unreadable files)");
