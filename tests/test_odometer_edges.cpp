@@ -124,6 +124,57 @@ TEST_CASE("odometer/edges: the rule on both edges of both heads") {
   }
 }
 
+TEST_CASE("odometer/spreads: the calibrated deviations scale with their origin's factor; an edge has its own") {
+  // An in-range laser model whose head spreads about one bin: its deviations are the factors times
+  // that spread, and confidence follows them.
+  ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
+  std::vector<WeightTensor> w = random_weights(c, 9);
+  for (WeightTensor& t : w) {
+    const bool rot = t.name == "head_rotation.fc2.bias", tra = t.name == "head_translation.fc2.bias";
+    if (t.name.ends_with("fc2.weight")) std::fill(t.values.begin(), t.values.end(), 0.0f);
+    if (!rot && !tra) continue;
+    const OrdinalBins& b = rot ? c.rotation : c.translation;
+    const double rank = ((rot ? 0.0 : 1.2) - b.lo) / b.width - 0.5;
+    for (std::size_t k = 0; k < t.values.size(); ++k) t.values[k] = float(1.0 * (rank - double(k)));  // soft steps
+  }
+  const std::vector<std::uint8_t> bytes = write_weight_file(c, w);
+  auto run = [&](double factor) {
+    OdometerConfig oc = laser_config(bytes);
+    oc.spread_calibration.network_translation *= factor;
+    oc.spread_calibration.network_translation_per_m *= factor;
+    oc.spread_calibration.network_rotation *= factor;
+    oc.spread_calibration.network_rotation_per_m *= factor;
+    Odometer odo(oc);
+    push_ranges(odo, 0.0, yard_at(0.0));
+    return push_ranges(odo, 0.1, yard_at(1.0));
+  };
+  const Estimate one = run(1.0), two = run(2.0);
+  REQUIRE(one.origin == MotionOrigin::network);
+  CHECK(one.translation_ordinal_spread_m > 0.005);  // about a bin (0.01 m)
+  CHECK(two.translation_spread_m == doctest::Approx(2.0 * one.translation_spread_m));
+  CHECK(two.rotation_spread_rad == doctest::Approx(2.0 * one.rotation_spread_rad));
+  CHECK(two.confidence < one.confidence);
+  const SpreadCalibration k;
+  CHECK(one.translation_spread_m == doctest::Approx(std::hypot(k.network_translation * one.translation_ordinal_spread_m,
+                                                               k.network_translation_per_m * one.delta_d)));
+  CHECK(one.rotation_spread_rad == doctest::Approx(std::hypot(k.network_rotation * one.rotation_ordinal_spread_rad,
+                                                              k.network_rotation_per_m * one.delta_d)));
+  CHECK(one.confidence == doctest::Approx(spread_confidence(one.translation_spread_m, one.rotation_spread_rad,
+                                                            k.confidence_scale_m, k.confidence_scale_rad)));
+  // At an edge: a quarter of the motion integrated, confidence 0.
+  const auto top = model_with_heads(ModelKind::laser, {Head::value, 0.0}, {Head::above});
+  Odometer edge(laser_config(top));
+  push_ranges(edge, 0.0, yard_at(0.0));
+  const Estimate e = push_ranges(edge, 0.1, yard_at(1.0));
+  CHECK(e.translation_spread_m == doctest::Approx(0.25 * e.delta_d));
+  CHECK(e.confidence == 0.0);
+  OdometerConfig bad = laser_config(top);
+  bad.spread_calibration.icp_translation = 0.0;
+  std::string error;
+  CHECK(Odometer::create(bad, error) == nullptr);
+  CHECK(error.find("spread_calibration") != std::string::npos);
+}
+
 TEST_CASE("odometer/edges: the threshold is the mass in the outermost class") {
   const ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
   // A translation head whose top class holds 40 %: in range at 0.5, out of range at 0.4.

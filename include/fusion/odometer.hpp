@@ -142,9 +142,13 @@ struct Estimate {
   double delta_d_icp = 0.0, delta_theta_icp = 0.0;
   double sigma_d_icp = 0.0, sigma_theta_icp = 0.0;  // ICP's Gauss-Newton σ (unscaled; IcpResult::covariance)
   bool refined = false;
-  double translation_spread_m = 0.0;    // ordinal_spread of each head, in its unit
+  // Predicted standard deviations of delta_d and delta_theta as integrated (SpreadCalibration);
+  // 0 when held.
+  double translation_spread_m = 0.0;
   double rotation_spread_rad = 0.0;
-  double confidence = 0.0;   // ordinal_confidence, (0, 1]; 0 when held or motion_out_of_range
+  // The heads' ordinal spreads in their units (ordinal_spread x bin width), what the calibration scales.
+  double translation_ordinal_spread_m = 0.0, rotation_ordinal_spread_rad = 0.0;
+  double confidence = 0.0;   // spread_confidence of the two, (0, 1]; 0 when held or motion_out_of_range
   Pose pose;                 // integrated (spec §7) since construction / reset(), KITTI camera frame
   double x = 0.0, z = 0.0, theta = 0.0;  // the planar state of `pose`
   double inference_ms = 0.0; // pre-processing + network (+ ICP) of this call
@@ -169,6 +173,26 @@ enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 // give at least min_obstacle_bins bins, camera_only frames included; the layers where they do not
 // (a ranges-form laser input has no rings to read).
 enum class RefinementScan : std::uint8_t { layer = 0, obstacles = 1 };
+
+// The predicted standard deviations (Estimate::translation_spread_m, rotation_spread_rad), per
+// coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
+// (ordinal_spread x bin width), delta_d the distance integrated (errors grow with speed), with a
+// pair (a, b) for where the motion came from, fitted on the validation worlds by
+// tools/calibrate_spreads.py so that +-2 sigma covers 90-98 % of the frames of each and 95 % of
+// all (docs/embedding.md "Uncertainty"). A coordinate at an edge of its head
+// (motion_out_of_range) has no spread to scale: its deviation is out_of_range_fraction of the
+// motion integrated.
+struct SpreadCalibration {
+  // origin network: a (dimensionless), b (m per m of delta_d; rad per m)
+  double network_translation = 0.662, network_translation_per_m = 0.05;
+  double network_rotation = 0.650, network_rotation_per_m = 0.0002;
+  // origin icp: the refinement
+  double icp_translation = 0.061, icp_translation_per_m = 0.03;
+  double icp_rotation = 0.114, icp_rotation_per_m = 0.0005;
+  double out_of_range_fraction = 0.25;
+  // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
+  double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;
+};
 
 struct OdometerConfig {
   // The main model (any kind), from a file or from a caller's buffer (read at construction, not kept).
@@ -219,6 +243,7 @@ struct OdometerConfig {
   // 1.9 and their scans a median change of 0.019 to 0.058 m (validation worlds; docs/embedding.md).
   // Without a usable laser pair a frozen camera cannot be told from a still scene: not flagged.
   double frozen_camera_max_difference = 0.005;
+  SpreadCalibration spread_calibration;
   double frozen_camera_min_laser_change_m = 0.06;
 };
 

@@ -51,9 +51,9 @@ double ordinal_spread(std::span<const float> probabilities) {
   return std::sqrt(variance > 0.0 ? variance : 0.0) + disorder;
 }
 
-double ordinal_confidence(double rotation_spread_bins, double translation_spread_bins) {
-  const double s = 0.5 * (rotation_spread_bins + translation_spread_bins);
-  return s >= 0.0 ? 1.0 / (1.0 + s) : 0.0;  // NaN or a negative spread: no confidence
+double spread_confidence(double sigma_d_m, double sigma_theta_rad, double scale_d_m, double scale_theta_rad) {
+  const double s = 0.5 * (sigma_d_m / scale_d_m + sigma_theta_rad / scale_theta_rad);
+  return s >= 0.0 ? 1.0 / (1.0 + s) : 0.0;  // NaN or a negative deviation: no confidence
 }
 
 std::uint32_t ordinal_class(const OrdinalBins& bins, double value) {

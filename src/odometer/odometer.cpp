@@ -189,6 +189,16 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
   if (!(config.max_non_finite_fraction >= 0.0 && config.max_non_finite_fraction <= 1.0))
     throw std::invalid_argument("OdometerConfig: max_non_finite_fraction: expected 0..1, found " +
                                 std::to_string(config.max_non_finite_fraction));
+  const SpreadCalibration& k = config.spread_calibration;
+  for (double v : {k.network_translation, k.network_rotation, k.icp_translation, k.icp_rotation, k.out_of_range_fraction,
+                   k.confidence_scale_m, k.confidence_scale_rad})
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw std::invalid_argument("OdometerConfig: spread_calibration: expected finite factors and scales > 0, found " +
+                                  std::to_string(v));
+  for (double v : {k.network_translation_per_m, k.network_rotation_per_m, k.icp_translation_per_m, k.icp_rotation_per_m})
+    if (!(v >= 0.0) || !std::isfinite(v))
+      throw std::invalid_argument("OdometerConfig: spread_calibration: expected finite per-metre terms >= 0, found " +
+                                  std::to_string(v));
   if (config.timestamp_restart_after < 1 || config.timestamp_restart_after > 1000)
     throw std::invalid_argument("OdometerConfig: timestamp_restart_after: expected 1..1000, found " +
                                 std::to_string(config.timestamp_restart_after));
@@ -529,9 +539,10 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         e.delta_d_soft = r.translation.soft;
         e.delta_theta_soft = r.rotation.soft;
         e.delta_d_flat_prior = r.translation.flat_prior;
-        e.translation_spread_m = r.translation.spread * nc.translation.width;
-        e.rotation_spread_rad = r.rotation.spread * nc.rotation.width;
-        e.confidence = ordinal_confidence(r.rotation.spread, r.translation.spread);
+        // The heads' ordinal spreads in their units: the refinement's gate reads them; the Estimate
+        // gets them calibrated below.
+        const double spread_t = r.translation.spread * nc.translation.width;
+        const double spread_r = r.rotation.spread * nc.rotation.width;
         e.delta_d_network = network.delta_d;
         e.delta_theta_network = network.delta_theta;
         PlanarMotion motion = network;
@@ -550,7 +561,7 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         const HeadEdges edges = head_edges(r, nc, s.config.edge_probability);
         if (!edges.any()) {
           if (can_match) {
-            const RefinedMotion refined = refine_motion(network, e.translation_spread_m, e.rotation_spread_rad,
+            const RefinedMotion refined = refine_motion(network, spread_t, spread_r,
                                                         match(network), s.config.scan_refinement);
             e.refined = refined.refined;
             motion = refined.motion;
@@ -562,13 +573,12 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
           // fallback model that reads the pair in range is not asked: beyond the main model's edge
           // it reads short (docs/embedding.md "Out of range").
           e.faults |= fault::motion_out_of_range;
-          e.confidence = 0.0;
           const PlanarMotion cv = constant_velocity_motion(edges, nc, network, s.speed_mps, s.yaw_rate_rad_s, dt);
           motion = cv;
           e.origin = MotionOrigin::constant_velocity;
           if (can_match) {
             const IcpResult m = match(cv);
-            if (plausible_beyond_edge(m, edges, nc, network, e.translation_spread_m, e.rotation_spread_rad, dt, s.config)) {
+            if (plausible_beyond_edge(m, edges, nc, network, spread_t, spread_r, dt, s.config)) {
               motion = m.motion;
               e.origin = MotionOrigin::icp;
               e.refined = true;
@@ -577,9 +587,26 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         }
         e.delta_d = motion.delta_d;
         e.delta_theta = motion.delta_theta;
+        const SpreadCalibration& k = s.config.spread_calibration;
+        const bool by_icp = e.origin == MotionOrigin::icp;
+        const double d = std::abs(motion.delta_d);
+        e.translation_ordinal_spread_m = spread_t;
+        e.rotation_ordinal_spread_rad = spread_r;
+        e.translation_spread_m =
+            edges.translation != 0 ? k.out_of_range_fraction * d
+            : by_icp ? std::hypot(k.icp_translation * spread_t, k.icp_translation_per_m * d)
+                     : std::hypot(k.network_translation * spread_t, k.network_translation_per_m * d);
+        e.rotation_spread_rad =
+            edges.rotation != 0 ? k.out_of_range_fraction * std::abs(motion.delta_theta)
+            : by_icp ? std::hypot(k.icp_rotation * spread_r, k.icp_rotation_per_m * d)
+                     : std::hypot(k.network_rotation * spread_r, k.network_rotation_per_m * d);
+        e.confidence = edges.any() ? 0.0
+                                   : spread_confidence(e.translation_spread_m, e.rotation_spread_rad, k.confidence_scale_m,
+                                                       k.confidence_scale_rad);
         s.integrator.step(motion);
-        s.speed_mps = motion.delta_d / dt;
-        s.yaw_rate_rad_s = motion.delta_theta / dt;
+        // Bounded as ICP's is: a pair a few microseconds apart must not make the velocity absurd.
+        s.speed_mps = std::clamp(motion.delta_d / dt, 0.0, s.config.max_speed_mps);
+        s.yaw_rate_rad_s = std::clamp(motion.delta_theta / dt, -s.config.max_yaw_rate_rad_s, s.config.max_yaw_rate_rad_s);
       }
     }
 

@@ -1,7 +1,7 @@
-"""tools/drop_frames.py and tools/edge_report.py, the tools of the edges-of-the-domain measurements:
-dropping keeps the kept frames' files, times and poses in order and refuses to overwrite; the
-report sorts frames beyond and inside the heads' range and counts flagged and accurate ones, and
-names the file and column of a bad frames.csv.
+"""tools/drop_frames.py, tools/edge_report.py and tools/calibrate_spreads.py, the tools of the
+edges-of-the-domain measurements: dropping keeps the kept frames' files, times and poses in order
+and refuses to overwrite; the report sorts frames beyond and inside the heads' range and counts
+flagged and accurate ones; the calibration recovers a known factor; bad files are named.
 Run: /usr/bin/python3 -m pytest tests/python
 """
 import csv
@@ -92,3 +92,31 @@ def test_edge_report_names_a_bad_file(tmp_path):
     assert r.returncode != 0 and "frames.csv" in r.stderr and "delta_d_gt" in r.stderr
     r = run_tool("edge_report.py", tmp_path / "missing")
     assert r.returncode != 0 and "missing" in r.stderr
+
+
+def test_calibrate_spreads_recovers_the_factor_and_names_a_bad_file(tmp_path):
+    """Errors drawn as 0.5 x the spread times a normal deviate: the fitted a is near 0.5 with b 0."""
+    import random
+    import calibrate_spreads
+    rng = random.Random(1)
+    run = tmp_path / "run"
+    run.mkdir()
+    cols = ["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "origin",
+            "translation_ordinal_spread_m", "rotation_ordinal_spread_rad"]
+    with open(run / "frames.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for i in range(4000):
+            s_d, s_t = rng.uniform(0.01, 0.1), rng.uniform(0.0005, 0.002)
+            w.writerow([i, 1.0 + 0.5 * s_d * rng.gauss(0, 1), 0.5 * s_t * rng.gauss(0, 1), 1.0, 0.0,
+                        "fusion", "none", "icp", s_d, s_t])
+    data = calibrate_spreads.read([str(run)])
+    rows = data["icp"]
+    a = calibrate_spreads.smallest_factor(rows, "d", 0.0)
+    assert 0.45 < a < 0.55, a
+    assert abs(calibrate_spreads.coverage(rows, "d", a, 0.0) - 0.95) < 0.01
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "frames.csv").write_text("frame,delta_d,status,faults,origin\n1,0.5,fusion,none,icp\n")
+    r = run_tool("calibrate_spreads.py", bad)
+    assert r.returncode != 0 and "frames.csv" in r.stderr and "ordinal spreads" in r.stderr

@@ -43,6 +43,7 @@ struct PairResult {
   double d = 0, theta = 0;  // the integrated motion (--decode)
   double d_hard = 0, d_soft = 0, d_flat_prior = 0, theta_hard = 0, theta_soft = 0;
   double spread_t = 0, spread_r = 0, confidence = 1;
+  double ordinal_spread_t = 0, ordinal_spread_r = 0;  // a network source: the heads' own, before calibration
   // A network source: its motion before refinement, ICP's started from it, and which one d / theta is.
   bool network = false, refined = false;
   double d_network = 0, theta_network = 0, d_icp = 0, theta_icp = 0, sigma_d_icp = 0, sigma_theta_icp = 0;

@@ -98,6 +98,8 @@ class NetworkMotionSource final : public MotionSource {
     r.sigma_theta_icp = e.sigma_theta_icp;
     r.spread_t = e.translation_spread_m;
     r.spread_r = e.rotation_spread_rad;
+    r.ordinal_spread_t = e.translation_ordinal_spread_m;
+    r.ordinal_spread_r = e.rotation_ordinal_spread_rad;
     r.confidence = e.confidence;
     r.status = std::string(frame_status_name(e.status));
     r.origin = std::string(motion_origin_name(e.origin));

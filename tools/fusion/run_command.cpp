@@ -93,7 +93,7 @@ void write_row(std::ofstream& csv, const KittiSequence& seq, std::size_t i, cons
   csv << format("%zu,%.6f,%.8f,%.6f,%.6f,%.6f,%.8f,%.8f,", i, r.d, r.theta, r.d_hard, r.d_soft, r.d_flat_prior, r.theta_hard,
                 r.theta_soft)
       << gt << format(",%.6f,%.8f,%.5f,", r.spread_t, r.spread_r, r.confidence) << r.status << ',' << r.faults
-      << format(",%.3f,%.3f,", r.push_ms, frame_ms) << network << ',' << r.origin << ',' << r.laser_bins << '\n';
+      << format(",%.3f,%.3f,", r.push_ms, frame_ms) << network << ',' << r.origin << ',' << r.laser_bins << format(",%.6f,%.8f", r.ordinal_spread_t, r.ordinal_spread_r) << '\n';
 }
 
 nlohmann::json summary(const RunOptions& o, const MotionSource& source, const KittiSequence& seq,
@@ -198,7 +198,8 @@ void run_sequence(const RunOptions& o) {
   csv << "frame,delta_d,delta_theta,delta_d_hard,delta_d_soft,delta_d_flat_prior,delta_theta_hard,delta_theta_soft,"
          "delta_d_gt,delta_theta_gt,"
          "translation_spread_m,rotation_spread_rad,confidence,status,faults,push_ms,frame_ms,"
-         "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined,sigma_d_icp,sigma_theta_icp,origin,laser_bins\n";
+         "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined,sigma_d_icp,sigma_theta_icp,origin,laser_bins,"
+         "translation_ordinal_spread_m,rotation_ordinal_spread_rad\n";
   source->start(seq);
   std::vector<Pose> poses{Pose{}};
   std::vector<double> push_ms, frame_ms;

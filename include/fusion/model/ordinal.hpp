@@ -30,9 +30,10 @@ double decode_flat_prior(const OrdinalBins& bins, std::span<const float> probabi
 // added sum_k max(0, p_{k+1} - p_k), how far the outputs break the ordinal order (0 for a head
 // whose sigmoids decrease). 0: every output certain and consistent.
 double ordinal_spread(std::span<const float> probabilities);
-// One number per frame from both heads' spreads: 1 / (1 + (rotation + translation) / 2), in (0, 1];
-// 1 = both heads certain; 0.5 = a spread of one bin on average.
-double ordinal_confidence(double rotation_spread_bins, double translation_spread_bins);
+// One number per frame from the predicted standard deviations of its motion:
+// 1 / (1 + (sigma_d / scale_d + sigma_theta / scale_theta) / 2), in (0, 1]; 1 = certain, 0.5 = the
+// two deviations at their scales on average; 0 for a NaN or negative deviation.
+double spread_confidence(double sigma_d_m, double sigma_theta_rad, double scale_d_m, double scale_theta_rad);
 std::uint32_t ordinal_class(const OrdinalBins& bins, double value);
 
 // The probability mass a head puts in each of its two outermost classes: below = P(y = 0) =

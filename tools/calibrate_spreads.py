@@ -1,0 +1,115 @@
+"""Fit the Odometer's spread calibration (OdometerConfig::spread_calibration) on validation runs.
+
+    python3 tools/calibrate_spreads.py RUN_DIR [RUN_DIR ...] [--json OUT]
+
+Each RUN_DIR is a `fusion run` over a validation world with ground truth (with and without
+--refine none, so that both origins have frames). For each origin (network, icp) and coordinate
+(Δd, Δθ) the predicted standard deviation is sigma = hypot(a * s, b * Δd), s the head's ordinal
+spread in its unit (frames.csv translation_ordinal_spread_m, rotation_ordinal_spread_rad) and Δd
+the distance integrated. For each b of a grid, a is the smallest factor with which +-2 sigma covers
+95 % of all the frames; the b kept is the one whose worst world is best covered (errors grow with
+speed, which the spread alone misses on the highway worlds), the smaller mean sigma among equals.
+Frames that are held or motion_out_of_range are left out (their deviation is a fixed share of the
+motion). Prints the fit, each world's coverage, and the C++ defaults. Standard library only.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+
+from fusionpy import errors
+
+GRIDS = {"d": [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06], "theta": [0.0, 0.0001, 0.0002, 0.0003, 0.0004, 0.0005, 0.0006]}
+COLUMNS = {"d": ("delta_d", "delta_d_gt", "translation_ordinal_spread_m"),
+           "theta": ("delta_theta", "delta_theta_gt", "rotation_ordinal_spread_rad")}
+
+
+def fail(msg: str) -> None:
+    errors.fail("calibrate_spreads", msg)
+
+
+def read(run_dirs: list) -> dict:
+    """origin -> list of (world, coordinate -> (error, spread), distance)."""
+    out = {}
+    for run in run_dirs:
+        path = os.path.join(run, "frames.csv")
+        try:
+            with open(path, newline="") as f:
+                rows = list(csv.DictReader(f))
+        except OSError as e:
+            fail(f"{path}: cannot read ({e.strerror})")
+        for n, r in enumerate(rows, start=2):
+            if r.get("status") == "held" or "motion_out_of_range" in r.get("faults", "").split("|"):
+                continue
+            if r.get("origin") not in ("network", "icp"):
+                continue
+            try:
+                frame = {c: (abs(float(r[v]) - float(r[g])), float(r[s])) for c, (v, g, s) in COLUMNS.items()}
+                out.setdefault(r["origin"], []).append((run, frame, abs(float(r["delta_d"]))))
+            except (KeyError, ValueError):
+                fail(f"{path}: line {n}: expected the ground truth and the ordinal spreads of a `fusion run` "
+                     f"(columns {', '.join(sum((list(c) for c in COLUMNS.values()), []))})")
+    if not out:
+        fail("no estimated frame of origin network or icp in the runs given")
+    return out
+
+
+def coverage(rows, coord, a, b) -> float:
+    return sum(f[coord][0] <= 2 * math.hypot(a * f[coord][1], b * d) for _, f, d in rows) / len(rows)
+
+
+def smallest_factor(rows, coord, b) -> float:
+    lo, hi = 0.0, 100.0
+    if coverage(rows, coord, hi, b) < 0.95:
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if coverage(rows, coord, mid, b) >= 0.95 else (mid, hi)
+    return hi
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", nargs="+", help="`fusion run` folders over validation worlds")
+    ap.add_argument("--json", help="write the fit here")
+    a = ap.parse_args()
+    data = read(a.runs)
+    fit = {}
+    for origin, rows in sorted(data.items()):
+        for coord in ("d", "theta"):
+            best = None
+            for b in GRIDS[coord]:
+                k = smallest_factor(rows, coord, b)
+                worlds = {}
+                for w in sorted({r[0] for r in rows}):
+                    sub = [r for r in rows if r[0] == w]
+                    worlds[w] = coverage(sub, coord, k, b)
+                worst = min(worlds.values())
+                mean_sigma = sum(math.hypot(k * f[coord][1], b * d) for _, f, d in rows) / len(rows)
+                key = (round(worst, 3), -mean_sigma)
+                if best is None or key > best[0]:
+                    best = (key, {"a": k, "b": b, "frames": len(rows), "pooled_coverage": coverage(rows, coord, k, b),
+                                  "mean_sigma": mean_sigma, "coverage_by_world": worlds})
+            fit[f"{origin}_{coord}"] = best[1]
+            f = best[1]
+            print(f"{origin:8} {coord:5} a {f['a']:.3f} b {f['b']:g}: pooled {100 * f['pooled_coverage']:.1f} % of "
+                  f"{f['frames']} frames; by world " +
+                  ", ".join(f"{os.path.basename(os.path.normpath(w))} {100 * c:.0f} %" for w, c in f["coverage_by_world"].items()))
+    names = {"network_d": "network_translation", "network_theta": "network_rotation",
+             "icp_d": "icp_translation", "icp_theta": "icp_rotation"}
+    print("C++ defaults (SpreadCalibration):")
+    for k, n in names.items():
+        if k in fit:
+            print(f"  {n} = {fit[k]['a']:.3f}, {n}_per_m = {fit[k]['b']:g}")
+    if a.json:
+        try:
+            with open(a.json, "w") as f:
+                json.dump(fit, f, indent=2)
+                f.write("\n")
+        except OSError as e:
+            fail(f"{a.json}: cannot write ({e.strerror})")
+
+
+if __name__ == "__main__":
+    main()
