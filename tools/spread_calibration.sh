@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The spread calibration of the Odometer (SpreadCalibration's defaults; docs/embedding.md
+# "Uncertainty and confidence"): the validation worlds of tools/make_kitti_split.sh's val part
+# (val-04, val-06, val-drive, val-04-fast-w0/w1: the same seeds, network-size images, 1 ring; built
+# here under VAL_ROOT if absent), each run by the shipped fusion model with both fallbacks, with ICP
+# refinement and with --refine none, then tools/calibrate_spreads.py over all ten runs into
+# VAL_ROOT/spread_calibration.json. About 10 min of generation and 1 min of runs on 2 cores.
+# Usage: tools/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT
+set -euo pipefail
+if [[ $# -ne 2 ]]; then
+    echo "usage: $0 KITTI_TRAJECTORIES_DIR VAL_ROOT   (e.g. ../shared/kitti-trajectories /tmp/val)" >&2
+    exit 2
+fi
+trajectories=$(realpath -m -- "$1")
+root=$(realpath -m -- "$2")
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
+w=$repo/weights
+py() { PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/$1" "${@:2}"; }
+for s in 04 06; do
+    [[ -f "$trajectories/$s.txt" ]] || { echo "$0: $trajectories/$s.txt: expected a KITTI poses file, found nothing" >&2; exit 1; }
+done
+mkdir -p "$root"
+cd "$root"
+sim() { [[ -d $1 ]] || "$f" sim --out "$1" "${@:2}" --rings 1 --camera network --noise 0 --threads 2 --quiet > /dev/null; }
+for s in 04 06; do sim "val-$s" --sequence "$((10#$s))" --seed "$((5000 + 10#$s))" --poses "$trajectories/$s.txt"; done
+sim val-drive --sequence 70 --seed 5100 --frames 1000
+[[ -f val-04-fast.txt ]] || py speed_up_trajectory.py "$trajectories/04.txt" 1.65 > val-04-fast.txt
+for v in 0 1; do sim "val-04-fast-w$v" --sequence 4 --seed "$((5304 + 100 * v))" --poses val-04-fast.txt; done
+runs=()
+for v in val-04 val-06 val-drive val-04-fast-w0 val-04-fast-w1; do
+    for r in icp none; do
+        "$f" run "$w/fusion-v1-fusion.fwt" "$(ls -d "$v"/sequences/*)" --out "cal-$r-$v" --refine "$r" \
+            --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
+        runs+=("cal-$r-$v")
+    done
+done
+py calibrate_spreads.py "${runs[@]}" --json spread_calibration.json
