@@ -24,21 +24,14 @@ import json
 import math
 import os
 import random
-import shutil
 import sys
 
 from fusionpy import errors
+from fusionpy.sequence_copy import copy_sequence
 
 
 def fail(msg: str) -> None:
     errors.fail("damage_scans", msg)
-
-
-def link_or_copy(src: str, dst: str) -> None:
-    try:
-        os.link(src, dst)
-    except OSError:
-        shutil.copyfile(src, dst)
 
 
 def read_points(path: str) -> array.array:
@@ -83,12 +76,7 @@ def make(a) -> None:
         if all(abs(f - c) > 1 for c in chosen):
             chosen.append(f)
     kinds = {f: ("glitch" if k < a.glitch else "millimetres") for k, f in enumerate(chosen)}
-    dst = os.path.join(a.out_root, "sequences", a.sequence)
-    shutil.copytree(src, dst, copy_function=link_or_copy)
-    poses = os.path.join(a.src_root, "poses", a.sequence + ".txt")
-    if os.path.exists(poses):
-        os.makedirs(os.path.join(a.out_root, "poses"))
-        shutil.copyfile(poses, os.path.join(a.out_root, "poses", a.sequence + ".txt"))
+    dst = copy_sequence(a.src_root, a.sequence, a.out_root)
     for f, kind in sorted(kinds.items()):
         path = os.path.join(dst, "velodyne", f"{f:06d}.bin")
         p = read_points(path)
@@ -118,12 +106,7 @@ def thin(a) -> None:
     if os.path.exists(a.out_root):
         fail(f"{a.out_root}: expected a new folder, found one that exists (nothing is overwritten)")
     rng = random.Random(a.seed)
-    dst = os.path.join(a.out_root, "sequences", a.sequence)
-    shutil.copytree(src, dst, copy_function=link_or_copy)
-    poses = os.path.join(a.src_root, "poses", a.sequence + ".txt")
-    if os.path.exists(poses):
-        os.makedirs(os.path.join(a.out_root, "poses"))
-        shutil.copyfile(poses, os.path.join(a.out_root, "poses", a.sequence + ".txt"))
+    dst = copy_sequence(a.src_root, a.sequence, a.out_root)
     velodyne = os.path.join(dst, "velodyne")
     for name in sorted(os.listdir(velodyne)):
         path = os.path.join(velodyne, name)

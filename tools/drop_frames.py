@@ -14,17 +14,11 @@ import os
 import shutil
 
 from fusionpy import errors
+from fusionpy.sequence_copy import link_or_copy
 
 
 def fail(msg: str) -> None:
     errors.fail("drop_frames", msg)
-
-
-def link_or_copy(src: str, dst: str) -> None:
-    try:
-        os.link(src, dst)
-    except OSError:
-        shutil.copyfile(src, dst)
 
 
 def read_lines(path: str) -> list:

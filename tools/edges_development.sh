@@ -15,21 +15,9 @@
 # About 3 min of generation and 2 min of runs on 2 cores.
 # Usage: tools/edges_development.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-    echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /tmp/edges)" >&2
-    exit 2
-fi
-trajectories=$(realpath -m -- "$1")
-root=$(realpath -m -- "$2")
-repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
-w=$repo/weights
-py() { PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/$1" "${@:2}"; }
-for s in 01 07; do
-    [[ -f "$trajectories/$s.txt" ]] || { echo "$0: $trajectories/$s.txt: expected a KITTI poses file, found nothing" >&2; exit 1; }
-done
-mkdir -p "$root"
-cd "$root"
+source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
+[[ $# -eq 2 ]] || measurement_env
+measurement_env "$1" "$2" 01 07
 if [[ ! -d sim-07-drop5 ]]; then
     py speed_up_trajectory.py "$trajectories/01.txt" 1.5 > 01-fast-all.txt
     head -n 400 01-fast-all.txt > 01-fast.txt

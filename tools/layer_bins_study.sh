@@ -8,18 +8,10 @@
 # unthinned 07. Writes DEV_ROOT/layer_bins_study.json and prints its table.
 # Usage: tools/layer_bins_study.sh KITTI_TRAJECTORIES_DIR DEV_ROOT
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-    echo "usage: $0 KITTI_TRAJECTORIES_DIR DEV_ROOT   (DEV_ROOT as given to tools/edges_development.sh)" >&2
-    exit 2
-fi
-trajectories=$(realpath -m -- "$1")
-root=$(realpath -m -- "$2")
-repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
-w=$repo/weights
-py() { PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/$1" "${@:2}"; }
-[[ -d $root/sim-07/sequences/07 ]] || { echo "$0: $root/sim-07: expected tools/edges_development.sh's worlds, found none" >&2; exit 1; }
-cd "$root"
+source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
+[[ $# -eq 2 ]] || measurement_env
+measurement_env "$1" "$2" 04
+[[ -d sim-07/sequences/07 ]] || { echo "$0: $root/sim-07: expected tools/edges_development.sh's worlds, found none" >&2; exit 1; }
 models=(--laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt")
 runs=()
 for keep in 1 0.3 0.1 0.07 0.05 0.03 0.01 0.003; do

@@ -7,21 +7,9 @@
 # VAL_ROOT/spread_calibration.json. About 10 min of generation and 1 min of runs on 2 cores.
 # Usage: tools/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-    echo "usage: $0 KITTI_TRAJECTORIES_DIR VAL_ROOT   (e.g. ../shared/kitti-trajectories /tmp/val)" >&2
-    exit 2
-fi
-trajectories=$(realpath -m -- "$1")
-root=$(realpath -m -- "$2")
-repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
-w=$repo/weights
-py() { PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/$1" "${@:2}"; }
-for s in 04 06; do
-    [[ -f "$trajectories/$s.txt" ]] || { echo "$0: $trajectories/$s.txt: expected a KITTI poses file, found nothing" >&2; exit 1; }
-done
-mkdir -p "$root"
-cd "$root"
+source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
+[[ $# -eq 2 ]] || measurement_env
+measurement_env "$1" "$2" 04 06
 sim() { [[ -d $1 ]] || "$f" sim --out "$1" "${@:2}" --rings 1 --camera network --noise 0 --threads 2 --quiet > /dev/null; }
 for s in 04 06; do sim "val-$s" --sequence "$((10#$s))" --seed "$((5000 + 10#$s))" --poses "$trajectories/$s.txt"; done
 sim val-drive --sequence 70 --seed 5100 --frames 1000
