@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The project's main command (README): installs what it needs, builds, generates a short synthetic
 # KITTI-format sequence (`fusion sim` along tools/demo_drive.py's scripted drive: turns both ways, a
-# 3 s stop, speed changes; in a world none of the training sequences saw), checks the shipped fusion model against PyTorch on its golden frames, runs it over the
+# 3 s stop, speed changes up to 108 km/h, beyond the translation head, and one dropped frame; in a
+# world none of the training sequences saw), checks the shipped fusion model against PyTorch on its golden frames, runs it over the
 # sequence through the embedding API (`fusion run`: pre-processing, inference, pose integration,
 # latency; the shipped laser and camera models as fallbacks) in fp32 and, where the CPU has
 # AVX512_BF16, in bf16, and where it has AVX512-VNNI, in int8 (each frame's motion refined by ICP
@@ -28,7 +29,14 @@ echo "=== a synthetic KITTI-format sequence: $frames frames, 16 laser rings, tur
 rm -rf "$out/kitti"
 python3 tools/demo_drive.py "$out/demo_drive.txt" "$frames"
 "$fusion" sim --out "$out/kitti" --sequence 0 --seed 7 --poses "$out/demo_drive.txt" --rings 16 --noise 0
-seq="$out/kitti/sequences/00"
+# One frame lost on the sensor link, halfway (the pair across it spans 0.2 s).
+rm -rf "$out/kitti-dropped"
+python3 tools/drop_frames.py "$out/kitti" 00 "$out/kitti-dropped" --every "$frames" --first "$((frames / 2))"
+seq="$out/kitti-dropped/sequences/00"
+gt="$out/kitti-dropped/poses/00.txt"
+echo "the drive reaches 108 km/h (3 m a frame, beyond the 2.7 m translation head): such frames are flagged"
+echo "motion_out_of_range and integrate ICP beyond the edge or the constant velocity; the pair across the"
+echo "dropped frame is estimated as one motion (frames_missing); the run footers count both"
 
 echo
 echo "=== the shipped models ==="
@@ -65,23 +73,26 @@ echo "=== the shipped single-sensor models alone (what fusion is compared with; 
 runs+=(laser="$out/run_laser" camera="$out/run_camera")
 
 echo
-echo "=== the classical baseline: point-to-line ICP on the same laser layer ==="
+echo "=== the classical baselines: point-to-line ICP on the same laser layer, plain and gated ==="
 "$fusion" run icp "$seq" --out "$out/run_icp"
+"$fusion" run icp "$seq" --out "$out/run_icp_gated" --icp-gate
 runs+=(icp="$out/run_icp")
 
 echo
 echo "=== fusion eval: the shipped fusion model, then ICP; the oracle column is the floor of any planar estimator ==="
-"$fusion" eval "$out/kitti/poses/00.txt" "$out/run_f32/poses.txt"
-"$fusion" eval "$out/kitti/poses/00.txt" "$out/run_icp/poses.txt"
+"$fusion" eval "$gt" "$out/run_f32/poses.txt"
+"$fusion" eval "$gt" "$out/run_icp/poses.txt"
+echo "--- ICP gated (--icp-gate) ---"
+"$fusion" eval "$gt" "$out/run_icp_gated/poses.txt"
 echo "--- the fusion network alone (--refine none) ---"
-"$fusion" eval "$out/kitti/poses/00.txt" "$out/run_unrefined/poses.txt"
+"$fusion" eval "$gt" "$out/run_unrefined/poses.txt"
 for kind in laser camera; do
   echo "--- the shipped $kind model alone ---"
-  "$fusion" eval "$out/kitti/poses/00.txt" "$out/run_$kind/poses.txt"
+  "$fusion" eval "$gt" "$out/run_$kind/poses.txt"
 done
 
 echo
 echo "=== plots ==="
-/usr/bin/python3 tools/plot.py --gt "$out/kitti/poses/00.txt" --name demo --out-dir "$out/plots" "${runs[@]}"
+/usr/bin/python3 tools/plot.py --gt "$gt" --name demo --out-dir "$out/plots" "${runs[@]}"
 echo
 echo "demo outputs: $out/ (sequence, poses.txt, frames.csv, summary.json per run, plots/)"

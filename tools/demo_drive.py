@@ -2,7 +2,8 @@
 """The demo's drive: a scripted 10 Hz trajectory with what odometry gets wrong, as KITTI poses.
 
     start from rest, speed up to 8 m/s, a 90° left turn, brake to a stop and stand for 3 s, pull
-    away, a 90° right turn, speed up to 14 m/s on a straight, an S-bend, slow down
+    away, a 90° right turn, speed up to 30 m/s (108 km/h: 3 m a frame, beyond the paper's 2.7 m
+    translation head) on a straight and hold it, an S-bend, slow down
 
 `fusion sim --poses` builds a world around it (streets along the path) and renders it, so the demo's
 plots show each model and ICP through turns, a stop and speed changes. Poses are KITTI's: camera 0
@@ -26,7 +27,8 @@ SEGMENTS = [
     (30, 0.0, 0.0),      # stand for 3 s
     (25, 7.0, 0.0),      # pull away
     (30, 7.0, 90.0),     # right turn
-    (40, 14.0, 0.0),     # speed up on a straight
+    (25, 30.0, 0.0),     # speed up on a straight to 108 km/h
+    (15, 30.0, 0.0),     # hold it: 3 m a frame, beyond the translation head's 2.7 m
     (40, 12.0, 0.0),     # S-bend: heading changes below
     (20, 6.0, 0.0),      # slow down
 ]
