@@ -2,7 +2,7 @@
 
 The scripts in tools/ (train.py, export_weights.py, check_weight_file.py, ...) import it as
 `from fusionpy import ...`: Python puts a script's own folder on its path, so nothing edits
-sys.path. The tests find it through tests/python/pytest.ini (`pythonpath`) or PYTHONPATH=tools.
+sys.path. The tests find it through pyproject.toml (`[tool.pytest.ini_options] pythonpath`) or PYTHONPATH=tools.
 
     errors           fail(): the one way a tool stops on bad input ("TOOL: FILE: FIELD: expected X, found Y")
     ordinal          spec §6's ordinal classes, the one formula for the model and the data
