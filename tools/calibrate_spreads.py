@@ -14,11 +14,10 @@ motion). Prints the fit, each world's coverage, and the C++ defaults. Standard l
 """
 import argparse
 import csv
-import json
 import math
 import os
 
-from fusionpy import errors
+from fusionpy import errors, json_file
 
 GRIDS = {"d": [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06], "theta": [0.0, 0.0001, 0.0002, 0.0003, 0.0004, 0.0005, 0.0006]}
 COLUMNS = {"d": ("delta_d", "delta_d_gt", "translation_ordinal_spread_m"),
@@ -103,12 +102,7 @@ def main() -> None:
         if k in fit:
             print(f"  {n} = {fit[k]['a']:.3f}, {n}_per_m = {fit[k]['b']:g}")
     if a.json:
-        try:
-            with open(a.json, "w") as f:
-                json.dump(fit, f, indent=2)
-                f.write("\n")
-        except OSError as e:
-            fail(f"{a.json}: cannot write ({e.strerror})")
+        json_file.save("calibrate_spreads", a.json, fit)
 
 
 if __name__ == "__main__":

@@ -20,13 +20,12 @@ pairs, the share flagged. Standard library only (the python3 first on PATH has n
 import argparse
 import array
 import csv
-import json
 import math
 import os
 import random
 import sys
 
-from fusionpy import errors
+from fusionpy import errors, json_file
 from fusionpy.sequence_copy import copy_sequence
 
 
@@ -90,9 +89,8 @@ def make(a) -> None:
                     p[i + c] *= 1000.0
         os.unlink(path)  # a hard link to the source: write a file of its own
         write_points(path, p)
-    with open(os.path.join(a.out_root, "damage.json"), "w") as f:
-        json.dump({"sequence": a.sequence, "frames": {str(k): v for k, v in sorted(kinds.items())}}, f, indent=2)
-        f.write("\n")
+    json_file.save("damage_scans", os.path.join(a.out_root, "damage.json"),
+                   {"sequence": a.sequence, "frames": {str(k): v for k, v in sorted(kinds.items())}})
     print(f"{a.out_root}: {a.glitch} glitched and {a.millimetres} millimetre scans of {frames}, at frames "
           f"{', '.join(str(k) for k in sorted(kinds))}")
 
@@ -122,10 +120,9 @@ def thin(a) -> None:
 
 def report(a) -> None:
     try:
-        with open(a.damage) as f:
-            damaged = {int(k): v for k, v in json.load(f)["frames"].items()}
-    except (OSError, ValueError, KeyError) as e:
-        fail(f"{a.damage}: expected the damage.json of `damage_scans.py make`, could not read it ({e})")
+        damaged = {int(k): v for k, v in json_file.load("damage_scans", a.damage, "`damage_scans.py make`")["frames"].items()}
+    except (KeyError, ValueError, AttributeError):
+        fail(f"{a.damage}: expected the damage.json of `damage_scans.py make` (frames: frame -> kind), found another JSON")
     path = os.path.join(a.run_dir, "frames.csv")
     try:
         with open(path, newline="") as f:
@@ -154,12 +151,8 @@ def report(a) -> None:
         else:
             out["clean"]["pairs"] += 1
             out["clean"]["flagged"] += flagged
-    try:
-        with open(os.path.join(a.run_dir, "summary.json")) as f:
-            official = json.load(f)["metrics"]["official"]
-        out["t_rel_percent"] = official["t_rel_percent"] if official["segments"] else None
-    except (OSError, ValueError, KeyError):
-        out["t_rel_percent"] = None  # a run without ground truth metrics
+    official = json_file.load("damage_scans", os.path.join(a.run_dir, "summary.json"), "`fusion run`").get("metrics", {}).get("official")
+    out["t_rel_percent"] = official["t_rel_percent"] if official and official["segments"] else None
     t, c = out["touching"], out["clean"]
     print(f"{a.run_dir}: {t['pairs']} pairs touch a damaged scan: {t['flagged']} flagged, {t['accurate']} within 0.1 m "
           f"and 0.2 deg, {t['flagged_or_accurate']} flagged or within; {c['pairs']} clean pairs: {c['flagged']} flagged; "
@@ -167,9 +160,7 @@ def report(a) -> None:
     for w in t["worst_unflagged"]:
         print(f"  unflagged and off: frame {w['frame']}: {w['delta_d_error_m']:.3f} m, {w['delta_theta_error_deg']:.3f} deg")
     if a.json:
-        with open(a.json, "w") as f:
-            json.dump(out, f, indent=2)
-            f.write("\n")
+        json_file.save("damage_scans", a.json, out)
 
 
 def main() -> None:

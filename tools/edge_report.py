@@ -14,12 +14,11 @@ table row per run. Standard library only (the python3 first on PATH has no numpy
 """
 import argparse
 import csv
-import json
 import math
 import os
 import sys
 
-from fusionpy import errors
+from fusionpy import errors, json_file
 
 
 def fail(msg: str) -> None:
@@ -91,12 +90,7 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
 
 def t_rel(run_dir: str):
     """The run's official t_rel in %, or None without ground truth or with too short a path."""
-    path = os.path.join(run_dir, "summary.json")
-    try:
-        with open(path) as f:
-            m = json.load(f).get("metrics")
-    except (OSError, ValueError) as e:
-        fail(f"{path}: expected the summary of `fusion run`, could not read it ({e})")
+    m = json_file.load("edge_report", os.path.join(run_dir, "summary.json"), "`fusion run`").get("metrics")
     if not m or m["official"]["segments"] == 0:
         return None
     return m["official"]["t_rel_percent"]
@@ -130,11 +124,7 @@ def main() -> None:
     ap.add_argument("--json", help="write the reports here as JSON")
     a = ap.parse_args()
     if a.markdown:
-        try:
-            with open(a.markdown) as f:
-                print(markdown(json.load(f)))
-        except (OSError, ValueError) as e:
-            fail(f"{a.markdown}: expected a report of edge_report.py --json, could not read it ({e})")
+        print(markdown(json_file.load("edge_report", a.markdown, "edge_report.py --json")))
         return
     if not a.runs:
         fail("expected at least one `fusion run` folder (or --markdown REPORT_JSON)")
@@ -160,12 +150,7 @@ def main() -> None:
             print(f"  flagged, {k}: {o['frames']} frames, mean |Δd error| {o['abs_d_err']:.3f} m, "
                   f"mean |Δθ error| {o['abs_theta_err_deg']:.3f}°")
     if a.json:
-        try:
-            with open(a.json, "w") as f:
-                json.dump(out, f, indent=2)
-                f.write("\n")
-        except OSError as e:
-            fail(f"{a.json}: cannot write ({e.strerror})")
+        json_file.save("edge_report", a.json, out)
 
 
 if __name__ == "__main__":

@@ -14,18 +14,18 @@ measurement_env "$1" "$2" 04
 [[ -d sim-07/sequences/07 ]] || { echo "$0: $root/sim-07: expected tools/edges_development.sh's worlds, found none" >&2; exit 1; }
 models=(--laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt")
 runs=()
+both() {  # SEQ NAME: the fusion model over SEQ at --min-laser-bins 1 and at the default
+    "$f" run "$w/fusion-v1-fusion.fwt" "$1" --out "$2-min1" "${models[@]}" --min-laser-bins 1 > /dev/null 2>&1
+    "$f" run "$w/fusion-v1-fusion.fwt" "$1" --out "$2-mindefault" "${models[@]}" > /dev/null 2>&1
+    runs+=("$2-min1" "$2-mindefault")
+}
 for keep in 1 0.3 0.1 0.07 0.05 0.03 0.01 0.003; do
     seq=sim-07/sequences/07
     if [[ $keep != 1 ]]; then
         [[ -d thin-$keep ]] || py damage_scans.py thin sim-07 07 "thin-$keep" --keep "$keep" --seed 2 > /dev/null
         seq=thin-$keep/sequences/07
     fi
-    for bins in 1 default; do
-        opt=()
-        [[ $bins == 1 ]] && opt=(--min-laser-bins 1)
-        "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "bins-07-keep$keep-min$bins" "${models[@]}" "${opt[@]}" > /dev/null 2>&1
-        runs+=("bins-07-keep$keep-min$bins")
-    done
+    both "$seq" "bins-07-keep$keep"
 done
 "$f" run "$w/fusion-v1-camera.fwt" sim-07/sequences/07 --out bins-07-camera > /dev/null 2>&1
 runs+=(bins-07-camera)
@@ -33,12 +33,7 @@ runs+=(bins-07-camera)
 for v in 0 1; do
     [[ -d val-04-fast-w$v ]] || "$f" sim --out "val-04-fast-w$v" --sequence 4 --seed "$((5304 + 100 * v))" --poses val-04-fast.txt \
         --rings 1 --camera network --noise 0 --threads 2 --quiet > /dev/null
-    for bins in 1 default; do
-        opt=()
-        [[ $bins == 1 ]] && opt=(--min-laser-bins 1)
-        "$f" run "$w/fusion-v1-fusion.fwt" "val-04-fast-w$v/sequences/04" --out "bins-val04fast-w$v-min$bins" "${models[@]}" "${opt[@]}" > /dev/null 2>&1
-        runs+=("bins-val04fast-w$v-min$bins")
-    done
+    both "val-04-fast-w$v/sequences/04" "bins-val04fast-w$v"
 done
 /usr/bin/python3 - "${runs[@]}" <<'PY'
 import csv, json, math, sys

@@ -1,6 +1,7 @@
-"""Reading the JSON files one tool writes for another (`fusion eval --json`, `fusion run`'s
-summary.json): a missing file or a parse error stops the reading tool with a message that names
-the file and the tool expected to have written it, never a traceback.
+"""Reading and writing the JSON files one tool writes for another (`fusion eval --json`, `fusion
+run`'s summary.json, the measurement tools' reports): a missing file, a parse error or a failed
+write stops the tool with a message that names the file (and, reading, the tool expected to have
+written it), never a traceback.
 """
 import json
 import os
@@ -17,3 +18,13 @@ def load(tool: str, path: str, writer: str, status: int = 1) -> dict:
             return json.load(fh)
         except json.JSONDecodeError as e:
             errors.fail(tool, f"{path}: expected JSON, found a parse error at line {e.lineno}: {e.msg}", status)
+
+
+def save(tool: str, path: str, value, status: int = 1) -> None:
+    """`value` as indented JSON with a final newline in `path`; else `tool` stops (status)."""
+    try:
+        with open(path, "w") as fh:
+            json.dump(value, fh, indent=2)
+            fh.write("\n")
+    except OSError as e:
+        errors.fail(tool, f"{path}: cannot write ({e.strerror})", status)
