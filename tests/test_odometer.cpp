@@ -122,7 +122,7 @@ void check_held(const Estimate& e, const Estimate& before) {
 
 }  // namespace
 
-TEST_CASE("odometer/nominal: first frame held, then fusion estimates integrated as spec §7") {
+TEST_CASE("odometer/nominal: first frame held, then fusion estimates integrated as docs/spec.md §7") {
   Odometer odo(config(false, false));
   Estimate e = odo.push(good_frame(0).view(0.0));
   CHECK(e.status == FrameStatus::held);

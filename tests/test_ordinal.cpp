@@ -1,4 +1,4 @@
-// Ordinal classes and decoding (spec §6): bin centres, soft expectation, clamping, zero on an edge.
+// Ordinal classes and decoding (docs/spec.md §6): bin centres, soft expectation, clamping, zero on an edge.
 #include <doctest/doctest.h>
 
 #include <algorithm>

@@ -33,7 +33,7 @@ def write_cache(d, name, n, seed):
     dth = np.radians(rng.uniform(-4, 4, n - 1))
     poses = np.zeros((n, 3, 4))
     th = x = z = 0.0
-    for i in range(n):                                              # spec §7 integration
+    for i in range(n):                                              # docs/spec.md §7 integration
         if i:
             x += dd[i - 1] * math.sin(th + dth[i - 1] / 2); z += dd[i - 1] * math.cos(th + dth[i - 1] / 2)
             th += dth[i - 1]

@@ -2,7 +2,7 @@
 """Decoding study: how much of a trained model's drift is its decoding, not its features.
 
 Runs a checkpoint over the consecutive pairs of some caches (validation or diagnosis worlds, never
-the test), decodes the ordinal logits several ways, integrates each (spec §7), and scores each
+the test), decodes the ordinal logits several ways, integrates each (docs/spec.md §7), and scores each
 trajectory with `fusion eval` against the cache's own ground truth (the same metric as the tables):
 
   soft          E[y] = Σ σ(logit_k) (the engine's decoding)
@@ -76,7 +76,7 @@ def run_model(model, cache, need_scans, need_images, mirror: bool, batch: int = 
 
 
 def integrate(delta_d, delta_theta) -> np.ndarray:
-    """spec §7 (chord integration) -> KITTI rows [N, 12]."""
+    """docs/spec.md §7 (chord integration) -> KITTI rows [N, 12]."""
     x = z = th = 0.0
     rows = [(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)]
     for d, dt in zip(delta_d, delta_theta):

@@ -9,7 +9,7 @@
 plots show each model and ICP through turns, a stop and speed changes. Poses are KITTI's: camera 0
 of frame i in the frame of camera 0 at frame 0 (x right, y down, z forward), one line of 12 numbers
 (R | t) per frame; a heading θ turns the forward axis to (sin θ, 0, cos θ), so θ grows turning
-right (spec §7). Standard library only (the demo runs it with any python3).
+right (docs/spec.md §7). Standard library only (the demo runs it with any python3).
 Usage: tools/demo_drive.py OUT.txt [FRAMES]   (default 300; the script stretches to FRAMES)
 """
 

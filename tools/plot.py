@@ -5,7 +5,7 @@
 
 RUN_DIR is a `fusion run --out` folder (poses.txt, frames.csv). Writes
     DIR/trajectory_<name>.png   the trajectories in the ground plane (x right, z forward) against
-                                ground truth, each run integrated by spec §7
+                                ground truth, each run integrated by docs/spec.md §7
     DIR/motions_<name>.png      per-frame Δθ (deg) and Δd (m) of each run against ground truth
 and prints, per run with a confidence column, how the per-frame error grows as the confidence
 falls (frames split into four equal groups by confidence; mean |Δθ̂ − Δθ| and |Δd̂ − Δd| per group,

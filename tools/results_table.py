@@ -6,7 +6,7 @@ tools/evaluate_shipped.sh.
                                                     OUT/<MODEL>/<seq>-w<W>/summary.json
 
 Rows per test sequence (01, 07, 10, then pooled over the three): each model, the 2D oracle of the same
-ground truth, and the paper's figures (spec §9; real KITTI, for scale only). Every figure is the mean
+ground truth, and the paper's figures (docs/spec.md §9; real KITTI, for scale only). Every figure is the mean
 over the test worlds with its spread (min-max) when there are several: "2.41 (2.10-2.72)". Columns:
 official t_rel / r_rel, planar t_rel, σ_r, σ_t, and the median push latency of `fusion run`."""
 import os
@@ -18,7 +18,7 @@ LABELS = {"fusion": "CNN-Fusion + ICP refinement (shipped)", "fusion_unrefined":
           "fusion_bf16": "CNN-Fusion + ICP, bf16", "fusion_int8": "CNN-Fusion + ICP, int8",
           "laser": "CNN-Laser + ICP refinement (shipped)", "laser_unrefined": "CNN-Laser alone (--refine none)",
           "camera": "CNN-Cam (shipped)", "icp": "ICP baseline (point-to-line)"}
-# spec §9: t_rel %, r_rel deg/100 m (CNN-Fusion); sigma_r deg / sigma_t m per model.
+# docs/spec.md §9: t_rel %, r_rel deg/100 m (CNN-Fusion); sigma_r deg / sigma_t m per model.
 PAPER_DRIFT = {"07": (2.03, 0.85), "10": (7.60, 2.80)}
 PAPER_SIGMA = {"01": {"camera": (0.09, 0.30), "laser": (0.30, 0.33), "fusion": (0.06, 0.30)},
                "07": {"camera": (0.06, 0.06), "laser": (0.06, 0.03), "fusion": (0.04, 0.03)},

@@ -9,7 +9,7 @@
         [--warm-start CKPT]
     /usr/bin/python3 tools/train.py --benchmark STEPS --kind K --config C [--batch-size B]
 
-Loss L = BCE_t + beta * BCE_r over the ordinal targets of spec §6 (model.fusion_loss). The recipe
+Loss L = BCE_t + beta * BCE_r over the ordinal targets of docs/spec.md §6 (model.fusion_loss). The recipe
 (README "Training"): Kaiming initialisation (model.init_weights), BatchNorm on the laser convs
 (folded at export) and a difference input folded into conv1, beta 10, head dropout 0.1, AdamW at batch 32
 with a linear warm-up and a cosine decay over the run, frame
@@ -469,7 +469,7 @@ def init_from(model: FusionV1, paths, heads_from: str = "none") -> None:
 def init_heads(model: FusionV1, single: FusionV1, branch: str) -> None:
     """Copy a single-sensor model's heads into the fusion heads: the first Linear's columns of that
     sensor's features get its weights, the other sensor's columns 0 (fusion features are [camera,
-    laser], spec §5). In eval mode the fusion model then gives the single-sensor model's outputs."""
+    laser], docs/spec.md §5). In eval mode the fusion model then gives the single-sensor model's outputs."""
     cam = model.cfg.camera_features
     cols = slice(cam, None) if branch == "laser" else slice(0, cam)
     with torch.no_grad():

@@ -47,7 +47,7 @@ struct LaserScanView {
 };
 
 // One camera image, 8-bit RGB interleaved; pixels == nullptr: absent. Either the raw size given in
-// OdometerConfig (resized by area averaging, spec §4) or already the model's input size.
+// OdometerConfig (resized by area averaging, docs/spec.md §4) or already the model's input size.
 struct CameraImageView {
   const std::uint8_t* pixels = nullptr;
   std::size_t width = 0, height = 0;
@@ -133,7 +133,7 @@ struct Estimate {
   double delta_d = 0.0;      // m, this frame against the previous (decoding per OdometerConfig)
   double delta_theta = 0.0;  // rad, positive turns right
   double delta_d_hard = 0.0, delta_theta_hard = 0.0;  // the paper's decoding (bin centre of the rank)
-  double delta_d_soft = 0.0, delta_theta_soft = 0.0;  // the expected rank (spec §6)
+  double delta_d_soft = 0.0, delta_theta_soft = 0.0;  // the expected rank (docs/spec.md §6)
   double delta_d_flat_prior = 0.0;  // the training label prior divided out (= soft without one in the file)
   // The network's motion in the configured decoding, before refinement, and ICP's motion started
   // from it (0 when ICP did not run: refinement off, a camera_only frame, a held frame). `refined`:
@@ -149,14 +149,14 @@ struct Estimate {
   // The heads' ordinal spreads in their units (ordinal_spread x bin width), what the calibration scales.
   double translation_ordinal_spread_m = 0.0, rotation_ordinal_spread_rad = 0.0;
   double confidence = 0.0;   // spread_confidence of the two, (0, 1]; 0 when held or motion_out_of_range
-  Pose pose;                 // integrated (spec §7) since construction / reset(), KITTI camera frame
+  Pose pose;                 // integrated (docs/spec.md §7) since construction / reset(), KITTI camera frame
   double x = 0.0, z = 0.0, theta = 0.0;  // the planar state of `pose`
   double inference_ms = 0.0; // pre-processing + network (+ ICP) of this call
   std::size_t laser_bins_filled = 0;  // this frame's layer: bins with a return (0 without a scan that pre-processed)
   bool estimated() const { return status != FrameStatus::held; }
 };
 
-// soft: spec §6; hard: the paper's; flat_prior: Δd with the training label prior divided out when
+// soft: docs/spec.md §6; hard: the paper's; flat_prior: Δd with the training label prior divided out when
 // the model's file holds one (weight format 3, head_translation.log_prior), Δθ soft (ordinal.hpp).
 enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
 

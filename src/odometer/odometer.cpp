@@ -1,5 +1,5 @@
 // The embedding API (odometer.hpp): per-frame checks, pre-processing into preallocated buffers, the
-// choice between the fusion model and a fallback, decoding, confidence and the §7 integration.
+// choice between the fusion model and a fallback, decoding, confidence and the docs/spec.md §7 integration.
 //
 // State between frames: the previous frame's timestamp and, per sensor, its pre-processed input
 // and whether it was usable. Two buffers per sensor are swapped, never reallocated.

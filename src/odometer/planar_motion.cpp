@@ -1,4 +1,4 @@
-// Ground-truth planar motion and the spec §7 integration (see planar_motion.hpp).
+// Ground-truth planar motion and the docs/spec.md §7 integration (see planar_motion.hpp).
 #include "fusion/odometer/planar_motion.hpp"
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// Camera pre-processing (spec §4): the area resize against a naive 2D-overlap reference, exact on
+// Camera pre-processing (docs/spec.md §4): the area resize against a naive 2D-overlap reference, exact on
 // identity and integer ratios; PNG decoding of 8-bit BGR / BGRA / grey and 16-bit images to RGB;
 // errors for files that are not PNGs, truncated or absurdly large ones. With FUSION_KITTI_SAMPLES,
 // also the real KITTI image.

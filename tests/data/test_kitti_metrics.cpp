@@ -1,4 +1,4 @@
-// KITTI metrics (spec §8) on trajectories whose answer is known: a perfect estimate, a uniform
+// KITTI metrics (docs/spec.md §8) on trajectories whose answer is known: a perfect estimate, a uniform
 // 1 % scale error on a straight line (t_rel = 1 %), a constant heading bias, segment selection, and
 // the planar oracle recovering a planar ground truth exactly.
 #include <doctest/doctest.h>

@@ -1,4 +1,4 @@
-// Laser pre-processing (spec §3): ring recovery on synthetic laser-by-laser scans (both sweep
+// Laser pre-processing (docs/spec.md §3): ring recovery on synthetic laser-by-laser scans (both sweep
 // directions, points missing, a partial first ring as in KITTI), the layer choice, the binning
 // against a naive reference, the dropped points and degenerate scans. With FUSION_KITTI_SAMPLES set
 // to a folder holding KITTI's 0000000000.bin, also the figures on that real scan.

@@ -1,4 +1,4 @@
-// Odometry (spec §2, §6, §7): pose algebra, ground-truth (delta_d, delta_theta) from poses, their
+// Odometry (docs/spec.md §2, §6, §7): pose algebra, ground-truth (delta_d, delta_theta) from poses, their
 // ordinal classes, and the round trip poses -> motions -> integration. Planar trajectories made of
 // circular arcs (heading tangent to the path) come back exactly up to float error; a 3D trajectory
 // with pitch and roll comes back within the bound derived in its test case.
@@ -56,7 +56,7 @@ TEST_CASE("data/odometry: pose algebra") {
   Pose bad = a;
   bad.m[0] = NAN;
   CHECK(std::isinf(orthonormality_error(bad)));
-  // Spec §2: positive delta_theta turns the forward axis toward +x.
+  // docs/spec.md §2: positive delta_theta turns the forward axis toward +x.
   const Pose right = planar_pose(0.1, 0, 0, 0);
   CHECK(right.r(0, 2) > 0);
   CHECK(planar_motion(right).delta_theta == doctest::Approx(0.1));

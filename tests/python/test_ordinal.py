@@ -1,4 +1,4 @@
-"""Spec §6's ordinal classes, targets and decoding (fusionpy.ordinal, fusionpy.model): the same
+"""docs/spec.md §6's ordinal classes, targets and decoding (fusionpy.ordinal, fusionpy.model): the same
 edges as the C++ test_ordinal.cpp, and the round trip value -> class -> targets -> decoded value.
 Run: /usr/bin/python3 -m pytest tests/python
 """

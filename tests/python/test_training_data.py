@@ -32,7 +32,7 @@ def test_strides_follow_the_integrated_poses(cache):
     assert np.allclose(s.delta_theta[one], c.pairs["delta_theta"], atol=1e-9)
     assert (s.translation_class[one] == c.pairs["translation_class"]).all()
     assert (s.rotation_class[one] == c.pairs["rotation_class"]).all()
-    for two in np.flatnonzero(s.stride == 2):       # two steps of the spec §7 integration
+    for two in np.flatnonzero(s.stride == 2):       # two steps of the docs/spec.md §7 integration
         i = int(s.pair_index[two])
         dd, dt = c.pairs["delta_d"][i:i + 2], c.pairs["delta_theta"][i:i + 2]
         x = dd[0] * math.sin(dt[0] / 2) + dd[1] * math.sin(dt[0] + dt[1] / 2)

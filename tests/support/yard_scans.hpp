@@ -1,5 +1,5 @@
 // A 2D test world for the scan matcher: a walled yard with four boxes, and the 3601-bin layer
-// (spec §3) ray-cast from a pose in it. Shared by test_icp_2d.cpp and test_scan_refinement.cpp.
+// (docs/spec.md §3) ray-cast from a pose in it. Shared by test_icp_2d.cpp and test_scan_refinement.cpp.
 #pragma once
 
 #include <algorithm>

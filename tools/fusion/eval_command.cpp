@@ -1,4 +1,4 @@
-// fusion eval GT.txt EST.txt [GT2 EST2 ...] [--json]: the KITTI odometry metrics (spec §8) per
+// fusion eval GT.txt EST.txt [GT2 EST2 ...] [--json]: the KITTI odometry metrics (docs/spec.md §8) per
 // sequence and pooled over every given pair, in the official (3D ground truth) and planar views,
 // the per-frame sigma_r / sigma_t, and the 2D oracle of the same ground truth beside them.
 #include <cstdio>

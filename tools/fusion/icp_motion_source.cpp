@@ -6,7 +6,7 @@
 //                    re-initialisation after a run of rejected pairs
 //   --icp-scan all-rings  ICP on the obstacle scan of every ring (obstacle_scan.hpp) instead of the
 //                    one layer the networks see
-// Integrated with the spec §7 integrator. A scan that cannot be read is counted and its pairs take
+// Integrated with the docs/spec.md §7 integrator. A scan that cannot be read is counted and its pairs take
 // the previous motion (plain) or the prior (gated); --strict stops instead.
 #include <chrono>
 #include <utility>

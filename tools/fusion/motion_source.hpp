@@ -1,7 +1,7 @@
 // Where `fusion run` gets each frame pair's motion: one interface, two implementations.
 //
 //   NetworkMotionSource  a weight file through the embedding API (fusion::Odometer: pre-processing,
-//                        the engine, the fallbacks, the spec §7 integration)
+//                        the engine, the fallbacks, the docs/spec.md §7 integration)
 //   IcpMotionSource      the classical baseline (odometry/icp_2d.hpp: point-to-line ICP on the same
 //                        laser layer), integrated the same way
 //

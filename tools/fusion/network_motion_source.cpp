@@ -1,5 +1,5 @@
 // `fusion run WEIGHTS`: a weight file as a MotionSource (motion_source.hpp), through the embedding API
-// (fusion::Odometer: the same pre-processing as `fusion prep`, the engine, the fallbacks, the spec §7
+// (fusion::Odometer: the same pre-processing as `fusion prep`, the engine, the fallbacks, the docs/spec.md §7
 // integration). A frame whose file cannot be read (a scan whose size is not a multiple of 16 bytes,
 // a corrupt PNG, an image of neither the sequence's camera size nor the model's, refused from its
 // header before decoding) goes in without that sensor, counted, and the Odometer decides; with

@@ -3,7 +3,7 @@
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
-// pre-processing code as `fusion prep`, the engine, the fallbacks, the spec §7 integration): for every
+// pre-processing code as `fusion prep`, the engine, the fallbacks, the docs/spec.md §7 integration): for every
 // frame pair, (delta_d, delta_theta) as integrated and in every decoding, the status, faults and confidence, and the
 // latency. A frame whose file cannot be read goes in without that sensor (the Odometer decides).
 // Writes DIR/poses.txt (KITTI format, N poses, the first the identity), DIR/frames.csv (one row per

@@ -1,5 +1,5 @@
 // fusion scan FILE.bin [--layer N] [--rings] [--json] [--out VEC]: one Velodyne scan through the laser
-// pre-processing (spec §3, docs/data.md): what was read and dropped, the rings recovered from the
+// pre-processing (docs/spec.md §3, docs/data.md): what was read and dropped, the rings recovered from the
 // azimuth wrap-arounds, the layer used and how many of the 3601 bins it fills. --out writes the
 // 3601-float vector (raw little-endian float32, 14404 bytes).
 #include <cstdio>

@@ -5,7 +5,7 @@ The scripts in tools/ (train.py, export_weights.py, check_weight_file.py, ...) i
 sys.path. The tests find it through pyproject.toml (`[tool.pytest.ini_options] pythonpath`) or PYTHONPATH=tools.
 
     errors           fail(): the one way a tool stops on bad input ("TOOL: FILE: FIELD: expected X, found Y")
-    ordinal          spec §6's ordinal classes, the one formula for the model and the data
+    ordinal          docs/spec.md §6's ordinal classes, the one formula for the model and the data
     weight_layout    the weight file's byte layout (docs/weight-format.md), for the exporter and the checker
     test_configs     the sizes of the test configurations, shared with the C++ tests (test_configs.json)
     model            fusion-v1 in PyTorch (needs torch)

@@ -8,7 +8,7 @@ at every training stride (the pairs train.py --augment draws), add-one smoothed,
 uniform distribution (`uniform_mix`: a floor, so that a class the training hardly saw cannot take
 over an unsure frame).
 
-The top class is not a bin: spec §6's clamp puts every Δd ≥ lo + (K - 1) width in it, so its count
+The top class is not a bin: docs/spec.md §6's clamp puts every Δd ≥ lo + (K - 1) width in it, so its count
 is the whole tail (the stride-2 pairs at highway speed: 19 % of the fusion heads' training pairs,
 50 times its neighbour's count). Dividing that out would read every fast frame short; the prior
 gives the top class the count of the class below it instead (`censored_top`).

@@ -1,6 +1,6 @@
 """fusion-v1 in PyTorch: CNN-Laser, CNN-Cam, the two ordinal heads, and the ordinal helpers.
 
-The network of the shared spec (spec/fusion-v1.md) §5 with every size taken from a `ModelConfig`, whose
+The network of docs/spec.md §5 with every size taken from a `ModelConfig`, whose
 fields mirror the header of the weight file (docs/weight-format.md). Three model kinds share the
 heads: "fusion" (camera features first, then laser features), "laser" and "camera".
 
@@ -10,7 +10,7 @@ The forward pass takes RAW inputs, exactly what the C++ pre-processor produces:
     images [B, camera_channels, H, W]          float 0..255, [RGB of c_{t-1}, RGB of c_t];
                                                (x/255 - mean) / std per RGB channel inside
 and returns (rotation_logits [B, K_r - 1], translation_logits [B, K_t - 1]); a sigmoid on them
-gives P(class > k). The ordinal helpers at the end implement §6 (classes, targets, loss, decoding).
+gives P(class > k). The ordinal helpers at the end implement docs/spec.md §6 (classes, targets, loss, decoding).
 
 Module names map onto the weight file's tensor names: laser.conv1..6 / laser.fc are the tensors
 themselves (with `laser_batchnorm`, laser.bnN folds into laser.convN at export; with
@@ -421,7 +421,7 @@ def load_checkpoint(path: str) -> FusionV1:
     return model
 
 
-# ---- ordinal classes, targets, loss and decoding (spec §6) ---------------------------------------
+# ---- ordinal classes, targets, loss and decoding (docs/spec.md §6) ---------------------------------------
 
 def bins(cfg: ModelConfig, head: str) -> Tuple[float, float, int]:
     """(lo, width, K) of head "rotation" (rad) or "translation" (m)."""

@@ -1,4 +1,4 @@
-"""Spec §6's ordinal classes: one formula for the model (targets) and the training data (pairs).
+"""docs/spec.md §6's ordinal classes: one formula for the model (targets) and the training data (pairs).
 
     class = clamp(floor((value - lo) / width), 0, K - 1), computed in float64
 

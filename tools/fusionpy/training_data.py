@@ -18,9 +18,9 @@ Augmentation (training only, `PairSet.augment(strides, mirror)`):
   strides  pairs (i, i + k) for each k >= 1 given (k = 1 is the recording's rate, 2 doubles the
            motion; 0, a frame paired with itself, is refused: it taught the shipped models that two
            identical scans mean a stop, while real stops give two scans with independent noise,
-           which the simulated drives' stops provide); their motion comes from the cache's poses (spec §2: delta_d =
+           which the simulated drives' stops provide); their motion comes from the cache's poses (docs/spec.md §2: delta_d =
            hypot(t.x, t.z), delta_theta = atan2(R[0][2], R[2][2]) of P_i^-1 P_(i+k)) and their classes
-           from spec §6 (clamped), so one place is seen with several motions and cannot be
+           from docs/spec.md §6 (clamped), so one place is seen with several motions and cannot be
            memorised as one speed;
   mirror   with probability 1/2 per pair (seeded by seed and epoch), the world mirrored left-right:
            both scans reversed (bin b -> 3600 - b, azimuth a -> -a), both images flipped
@@ -202,7 +202,7 @@ def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cach
 
 
 def planar_motions(poses: np.ndarray, first: np.ndarray, stride: int):
-    """(delta_d, delta_theta) of P_i^-1 P_(i+stride) for each i in `first` (spec §2)."""
+    """(delta_d, delta_theta) of P_i^-1 P_(i+stride) for each i in `first` (docs/spec.md §2)."""
     a, b = poses[first], poses[first + stride]
     ra, rb = a[:, :, :3], b[:, :, :3]
     rel_r = np.einsum("nji,njk->nik", ra, rb)                               # Ra^T Rb

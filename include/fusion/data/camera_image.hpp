@@ -1,4 +1,4 @@
-// Camera pre-processing (spec §4): PNG -> 8-bit RGB -> area-averaged 416 x 128 (W x H), the
+// Camera pre-processing (docs/spec.md §4): PNG -> 8-bit RGB -> area-averaged 416 x 128 (W x H), the
 // [H][W][3] uint8 layout fusion::FrameInput takes. Normalisation ((x/255 - mean) / std) is applied
 // by the engine with the weight file's constants, not here.
 //

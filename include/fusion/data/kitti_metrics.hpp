@@ -1,4 +1,4 @@
-// The KITTI odometry metrics (spec §8, the devkit's evaluate_odometry.cpp), in two views.
+// The KITTI odometry metrics (docs/spec.md §8, the devkit's evaluate_odometry.cpp), in two views.
 //
 //   distances d[i]: path length along the ground truth; segments start every 10 frames, lengths
 //   100, 200, ..., 800 m; last = first frame with d[last] > d[first] + length (else skipped);
@@ -7,7 +7,7 @@
 //   segment of every sequence.
 // official view: against the full 3D ground truth. planar view: against the ground truth projected
 // to (x, z, theta) (what a 2D estimator can know). The 2D oracle integrates the ground truth's own
-// (delta_d, delta_theta) with spec §7 and scores it in the official view: the floor of any planar
+// (delta_d, delta_theta) with docs/spec.md §7 and scores it in the official view: the floor of any planar
 // estimator on that sequence. sigma_r / sigma_t: mean per-frame |error| of delta_theta (deg) and
 // delta_d (m), from consecutive poses.
 #pragma once
@@ -39,7 +39,7 @@ DriftScore mean_drift(std::span<const SegmentError> segments);
 
 // The ground truth projected to (x, z, theta): rot_y(heading) and (x, 0, z).
 std::vector<Pose> planar_projection(std::span<const Pose> gt);
-// Spec §7 integration of the ground truth's own planar motions.
+// docs/spec.md §7 integration of the ground truth's own planar motions.
 std::vector<Pose> planar_oracle(std::span<const Pose> gt);
 
 struct FrameErrors {

@@ -1,5 +1,5 @@
 // The training cache that `fusion prep` writes from a KITTI sequence, with this library's own
-// pre-processing, so that training reads exactly the numbers inference computes (spec §4). Every
+// pre-processing, so that training reads exactly the numbers inference computes (docs/spec.md §4). Every
 // file is a raw little-endian C-order array that numpy can np.memmap; meta.json gives each file's
 // dtype and shape (docs/data.md):
 //

@@ -1,6 +1,6 @@
 // The sizes of one fusion-v1 model, as read from its weight file, and what follows from them.
 //
-// The topology is fixed (spec §5): CNN-Laser = 6 Conv1d (+ReLU, optional AvgPool1d) -> Linear ->
+// The topology is fixed (docs/spec.md §5): CNN-Laser = 6 Conv1d (+ReLU, optional AvgPool1d) -> Linear ->
 // ReLU; CNN-Cam = 9 Conv2d (+folded BatchNorm, LeakyReLU 0.1) -> Linear -> ReLU; two heads
 // Linear -> ReLU -> Linear. Every size is a field here, so a tiny configuration runs the same code
 // as the paper one. `validate()` checks that the sizes chain; `expected_tensors()` lists the

@@ -1,4 +1,4 @@
-// The fusion-v1 graph (spec §5) built from a weight file: packed layers and preallocated buffers.
+// The fusion-v1 graph (docs/spec.md §5) built from a weight file: packed layers and preallocated buffers.
 //
 //   laser:  scans [L] x 2 -> (L, 2) * laser_scale -> 6 x [conv1d + ReLU (+ avg pool)] -> flatten
 //           (position, channel) -> laser.fc + ReLU -> [laser_features]

@@ -1,4 +1,4 @@
-// Ordinal decoding of one head (spec §6): K - 1 logits -> a value.
+// Ordinal decoding of one head (docs/spec.md §6): K - 1 logits -> a value.
 //   hard (paper): rank = #{k : logit_k > 0}, value = lo + (rank + 0.5) * width (bin centre)
 //   soft:         E[y] = sum_k sigmoid(logit_k), value = lo + (E[y] + 0.5) * width
 //   flat-prior:   the class distribution p_k = P(y > k - 1) - P(y > k) (clipped at 0) times

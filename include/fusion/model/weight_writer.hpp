@@ -19,7 +19,7 @@ struct WeightTensor {
   std::vector<float> values;
 };
 
-// The spec §5 configuration of one model kind, with the exporter's default normalisation.
+// The docs/spec.md §5 configuration of one model kind, with the exporter's default normalisation.
 ModelConfig paper_config(ModelKind kind);
 
 // Random weights of the right shapes (uniform, fan-in scaled), deterministic per seed.

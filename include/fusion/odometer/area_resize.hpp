@@ -1,4 +1,4 @@
-// Camera resize (spec §4): an exact box filter from any RGB image to the 416 x 128 (W x H) CNN-Cam
+// Camera resize (docs/spec.md §4): an exact box filter from any RGB image to the 416 x 128 (W x H) CNN-Cam
 // input, the project's own (no OpenCV imgproc).
 //
 // Output pixel (ox, oy) is the mean of the source over the rectangle [ox·W/w, (ox+1)·W/w) x

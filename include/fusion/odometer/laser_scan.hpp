@@ -1,4 +1,4 @@
-// Laser pre-processing (spec §3): one 360° layer of a Velodyne scan -> the CNN-Laser input vector.
+// Laser pre-processing (docs/spec.md §3): one 360° layer of a Velodyne scan -> the CNN-Laser input vector.
 //
 //   points [N][4] (x, y, z, reflectance; velodyne frame: x forward, y left, z up)
 //     1. drop points with a non-finite value (or a horizontal range beyond float32), points at

@@ -12,7 +12,7 @@
 //          at horizontal ranges [ground_min_range_m, ground_max_range_m]; kept only when it has
 //          at least min_ground_points points and tilts less than max_tilt (else the flat road)
 //   out    [3601] bins of 0.1° (azimuth atan2(y, x) in [0°, 360°), bin = round(azimuth / 0.1°) as
-//          spec §3): the nearest horizontal range of the points with height above the road in
+//          docs/spec.md §3): the nearest horizontal range of the points with height above the road in
 //          [min_height_m, max_height_m] and horizontal range in [min_range_m, max_range_m]; 0 empty
 //
 // Allocation-free (the Odometer calls it inside push); non-finite points are skipped.

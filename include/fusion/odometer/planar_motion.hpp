@@ -1,4 +1,4 @@
-// Ground-truth planar motion between frames (spec §2, §6) and the pose integration (spec §7).
+// Ground-truth planar motion between frames (docs/spec.md §2, §6) and the pose integration (docs/spec.md §7).
 //
 //   poses [N] --relative--> T_rel [N-1] --planar_motion--> (delta_d, delta_theta) [N-1]
 //            delta_d = hypot(t.x, t.z), delta_theta = atan2(R[0][2], R[2][2])   of T_{t-1}^-1 T_t
@@ -33,14 +33,14 @@ PlanarMotion planar_motion(const Pose& rel);
 // One motion per consecutive pair: [N] poses -> [N-1] motions (empty for N < 2).
 std::vector<PlanarMotion> ground_truth_motions(std::span<const Pose> poses);
 
-// The ordinal classes of one motion (spec §6): clamp(floor((v - lo) / width), 0, K - 1) per head.
+// The ordinal classes of one motion (docs/spec.md §6): clamp(floor((v - lo) / width), 0, K - 1) per head.
 struct MotionClasses {
   std::uint32_t translation = 0;  // class of delta_d
   std::uint32_t rotation = 0;     // class of delta_theta
 };
 MotionClasses motion_classes(const PlanarMotion& motion, const OrdinalBins& translation, const OrdinalBins& rotation);
 
-// Spec §7, one frame at a time; starts at the identity (or at a given planar state).
+// docs/spec.md §7, one frame at a time; starts at the identity (or at a given planar state).
 class PlanarIntegrator {
  public:
   PlanarIntegrator() = default;

@@ -1,6 +1,6 @@
 // Rigid poses as KITTI writes them: a 3x4 row-major matrix [R | t], the implied last row being
 // [0 0 0 1]. In KITTI odometry a pose is camera 0 at frame i in the frame of camera 0 at frame 0
-// (spec §2: x right, y down, z forward).
+// (docs/spec.md §2: x right, y down, z forward).
 //
 //   m = [ r00 r01 r02 tx ]      index  [ 0  1  2  3 ]
 //       [ r10 r11 r12 ty ]             [ 4  5  6  7 ]

@@ -1,4 +1,4 @@
-// The simulated sensors, with KITTI's geometry (fusion-v1 spec §2):
+// The simulated sensors, with KITTI's geometry (docs/spec.md §2):
 //  - camera: 1241 x 376 colour pinhole with sequence 00's intrinsics (fx = fy = 718.856,
 //    cx = 607.1928, cy = 185.2157), 1.65 m above the road; image_2 is rendered from camera 2,
 //    6 cm left of camera 0 (P2 in calib.txt), like KITTI's left colour camera;

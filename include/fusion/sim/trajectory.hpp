@@ -1,4 +1,4 @@
-// Vehicle trajectories for the simulator, in KITTI's convention (fusion-v1 spec §2): one camera-0
+// Vehicle trajectories for the simulator, in KITTI's convention (docs/spec.md §2): one camera-0
 // pose per frame at 10 Hz, the pose of camera 0 at frame i in the frame of camera 0 at frame 0
 // (camera x right, y down, z forward). Either procedural (city blocks with turns, tight turns and
 // U-turns, stops and crawls in queues, highway stretches; speeds 0-27 m/s, up to 5.5°/frame) or
@@ -55,7 +55,7 @@ Trajectory load_kitti_poses(const std::string& path);
 // Writes poses in KITTI's format (12 numbers a line, "%e"), as in the odometry ground truth.
 std::string format_kitti_poses(const Trajectory& trajectory);
 
-// Planar motion between consecutive frames (spec §2): delta_d = hypot(t.x, t.z), delta_theta =
+// Planar motion between consecutive frames (docs/spec.md §2): delta_d = hypot(t.x, t.z), delta_theta =
 // atan2(R[0][2], R[2][2]) of T_{i-1}^-1 T_i.
 struct FrameMotion {
   double delta_d = 0.0, delta_theta = 0.0;
