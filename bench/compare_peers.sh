@@ -10,8 +10,9 @@
 # ONNX Runtime) at the same thread count.
 #   bench/compare_peers.sh [CHECKPOINT.pt]   (default: a random paper-size fusion-v1 with the laser
 #   recipe's BatchNorm, seed 1).  FUSION_PEER_ROUNDS (5), FUSION_PEER_FRAMES (60 per round),
-#   FUSION_PEER_CALIBRATE ("CACHE ..." with images, e.g. /work/data/cache/camera-00-s0: the int8
-#   ranges, export_weights.py --calibrate; without it there is no int8 row).
+#   FUSION_PEER_CALIBRATE ("CACHE ..." with images, e.g. DATA_ROOT/cache/camera-00-s0: the int8
+#   ranges, export_weights.py --calibrate; without it there is no int8 row), FUSION_PEER_JSON (a
+#   file to write the raw rounds to, for docs/performance.md: tools/render_docs.py).
 # Needs build/ (Release), /usr/bin/python3 with torch, node and the npm registry (ONNX Runtime is
 # installed with `npm install --ignore-scripts onnxruntime-node@1.30.0` into build/ort-peer, once).
 # Figures are the mean ms per frame of each round (google-benchmark's real_time for the engine,
@@ -77,9 +78,18 @@ for b in json.load(open(sys.argv[1]))["benchmarks"]:
   done
 done
 
-/usr/bin/python3 - "$work/rounds.txt" "$rounds" <<'PY'
-import collections, math, statistics, sys
+/usr/bin/python3 - "$work/rounds.txt" "$rounds" "$frames" "${FUSION_PEER_JSON:-}" <<'PY'
+import collections, json, math, os, statistics, sys
 rows = [l.split() for l in open(sys.argv[1]).read().splitlines()[1:]]
+if sys.argv[4]:  # FUSION_PEER_JSON: the raw rounds for the docs (tools/render_docs.py `peers`)
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "unknown")
+    doc = {"command": "bench/compare_peers.sh", "rounds_per_peer": int(sys.argv[2]), "frames_per_round": int(sys.argv[3]),
+           "cpu": cpu, "cores": os.cpu_count(),
+           "rounds": [{"round": int(r), "peer": p, "threads": int(t), "mean_ms": float(m),
+                       "p99_ms": None if p99 == "nan" else float(p99)} for r, p, t, m, p99 in rows]}
+    with open(sys.argv[4], "w") as fh:
+        json.dump(doc, fh, indent=2)
+        fh.write("\n")
 table = collections.OrderedDict()
 for rnd, peer, threads, mean, p99 in rows:
     table.setdefault((peer, int(threads)), []).append((float(mean), float(p99)))

@@ -91,6 +91,19 @@ for kind in laser camera; do
   "$fusion" eval "$gt" "$out/run_$kind/poses.txt"
 done
 
+# The result files of the docs' demo tables (docs/results/demo*.json are copies of these; then
+# tools/render_docs.py): every run's `fusion eval --json` gathered, and the frames beyond the heads.
+collected=()
+for r in f32 bf16 int8 unrefined laser camera icp icp_gated; do
+  [[ -f "$out/run_$r/poses.txt" ]] || continue
+  "$fusion" eval "$gt" "$out/run_$r/poses.txt" --json > "$out/run_$r/eval.json"
+  name=$r
+  case $r in f32) name=fusion ;; bf16|int8) name=fusion_$r ;; unrefined) name=fusion_unrefined ;; esac
+  collected+=("$name=$out/run_$r/eval.json")
+done
+python3 tools/collect_runs.py "$out/demo_results.json" --command "tools/demo.sh" "${collected[@]}" > /dev/null
+python3 tools/edge_report.py "$out/run_f32" "$out/run_unrefined" "$out/run_icp_gated" --json "$out/demo_edges.json" > /dev/null
+echo "result files: $out/demo_results.json, $out/demo_edges.json"
 echo
 echo "=== plots ==="
 /usr/bin/python3 tools/plot.py --gt "$gt" --name demo --out-dir "$out/plots" "${runs[@]}"

@@ -1,0 +1,119 @@
+"""tools/render_docs.py and fusionpy.doc_tables: the docs' tables made from small result files whose
+figures are known (means, ranges, medians and ratios worked out by hand), a stale table found by
+--check, bad markers and result files named in the error; and the repository's own README and docs
+in step with docs/results/."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from fusionpy import doc_tables
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+RENDER = os.path.join(REPO, "tools", "render_docs.py")
+
+
+def world(t_rel, oracle=1.0, p50=None):
+    return {"t_rel_percent": t_rel, "r_rel_deg_per_100m": t_rel / 2, "sigma_r_deg": 0.05, "sigma_t_m": 0.02,
+            "oracle_t_rel_percent": oracle, "oracle_r_rel_deg_per_100m": 0.5, "push_p50_ms": p50}
+
+
+RUNS = {"command": "fixture", "models": {
+    "fusion": {"sequences": {"07": [world(2.0, p50=5.0), world(3.0, p50=7.0)], "pooled": [world(4.0), world(4.0)]}},
+    "icp": {"sequences": {"07": [world(1.5), world(2.5)], "pooled": [world(1.0), world(2.0)]}}}}
+
+PEERS = {"rounds": [
+    {"round": 1, "peer": "onnxruntime", "threads": 2, "mean_ms": 30.0, "p99_ms": 33.0},
+    {"round": 2, "peer": "onnxruntime", "threads": 2, "mean_ms": 20.0, "p99_ms": 22.0},
+    {"round": 3, "peer": "onnxruntime", "threads": 2, "mean_ms": 40.0, "p99_ms": 44.0},
+    {"round": 1, "peer": "engine_avx512_fp32", "threads": 2, "mean_ms": 10.0, "p99_ms": None},
+    {"round": 2, "peer": "engine_avx512_fp32", "threads": 2, "mean_ms": 12.0, "p99_ms": None},
+    {"round": 3, "peer": "engine_avx512_fp32", "threads": 2, "mean_ms": 11.0, "p99_ms": None}]}
+
+
+def run(args, cwd=REPO):
+    return subprocess.run([sys.executable, RENDER] + args, capture_output=True, text=True, cwd=cwd)
+
+
+def test_runs_table_gives_mean_and_range_over_worlds_and_the_oracle():
+    t = doc_tables.runs(RUNS)
+    assert "| 07 | fusion + ICP refinement (the Odometer's default) | 2.50 (2.00–3.00) | 1.25 (1.00–1.50) |" in t
+    assert "| 6.0 (5.0–7.0) |" in t                         # push latency per world
+    assert "| pooled | ICP (point-to-line) | 1.50 (1.00–2.00) |" in t
+    assert "| 07 | 2D oracle (the floor of any planar estimator) | 1.00 | 0.50 |" in t
+
+
+def test_headline_has_one_column_per_sequence():
+    t = doc_tables.runs_headline(RUNS).splitlines()
+    assert t[0] == "| t_rel % | 07 | pooled |"
+    assert t[2] == "| fusion + ICP refinement (the Odometer's default) | 2.50 (2.00–3.00) | 4.00 |"
+    assert t[-1] == "| 2D oracle (the floor) | 1.00 | 1.00 |"
+
+
+def test_peer_ratio_is_median_over_median():
+    t = doc_tables.peers(PEERS)
+    # ONNX Runtime median 30, the engine's 11: 30 / 11 = 2.73x; the rounds' range beside the median.
+    assert "| this engine, fp32 (avx512) | 11.00 (10.00–12.00) | 2.73x |" in t
+    assert "| ONNX Runtime 1.30 | 30.00 (20.00–40.00) | 1.00x |" in t
+    assert "| this engine, fp32 (avx512) | 11.00 | 2.73x |" in doc_tables.latency_headline(PEERS)
+
+
+def test_contention_p99_over_p50():
+    data = {"rounds": [{"runtime": "engine", "threads": 2, "condition": c, "mean_ms": m, "p50_ms": p, "p99_ms": q}
+                       for c, m, p, q in (("quiet", 10, 10, 12), ("quiet", 11, 10, 14), ("quiet", 12, 11, 13))]}
+    assert "| engine | 2 | quiet | 11.00 | 10.00 | 13.00 | 1.30 |" in doc_tables.contention(data)
+
+
+def test_missing_field_names_it():
+    with pytest.raises(doc_tables.TableError, match="'models'"):
+        doc_tables.runs({})
+
+
+def fixture_doc(tmp_path, body):
+    os.makedirs(tmp_path / "r", exist_ok=True)
+    (tmp_path / "r" / "runs.json").write_text(json.dumps(RUNS))
+    (tmp_path / "r" / "peers.json").write_text(json.dumps(PEERS))
+    doc = tmp_path / "doc.md"
+    doc.write_text(body)
+    return doc
+
+
+def test_render_fills_the_block_and_check_then_passes(tmp_path):
+    doc = fixture_doc(tmp_path, "# x\n<!-- table: runs_headline r/runs.json -->\nold\n<!-- end table -->\ntext after\n")
+    assert run(["--check", "--root", str(tmp_path), str(doc)]).returncode == 1   # stale: "old"
+    r = run(["--root", str(tmp_path), str(doc)])
+    assert r.returncode == 0, r.stderr
+    text = doc.read_text()
+    assert "old" not in text and "| 2D oracle (the floor) | 1.00 | 1.00 |" in text and text.endswith("text after\n")
+    assert run(["--check", "--root", str(tmp_path), str(doc)]).returncode == 0
+
+
+def test_several_files_become_one_table(tmp_path):
+    for name, t in (("before", 6.55), ("after", 2.31)):
+        (tmp_path / f"{name}.json").write_text(json.dumps({"touching": {"pairs": 30, "flagged": 1, "accurate": 2,
+                                                                        "flagged_or_accurate": 3},
+                                                           "clean": {"pairs": 369, "flagged": 0}, "t_rel_percent": t}))
+    doc = tmp_path / "doc.md"
+    doc.write_text("<!-- table: damaged before.json,after.json -->\n<!-- end table -->\n")
+    assert run(["--root", str(tmp_path), str(doc)]).returncode == 0
+    text = doc.read_text()
+    assert "| before | 30 | 1 | 2 | 3 | 0 of 369 | 6.55 |" in text and "| after |" in text
+
+
+@pytest.mark.parametrize("body, message", [
+    ("<!-- table: nonsense r/runs.json -->\n<!-- end table -->\n", "expected a kind among"),
+    ("<!-- table: runs r/absent.json -->\n<!-- end table -->\n", "cannot read r/absent.json"),
+    ("<!-- table: runs r/peers.json -->\n<!-- end table -->\n", "expected field 'models'"),
+    ("<!-- table: runs r/runs.json -->\nno end marker\n", "found 1 markers and 0 complete blocks"),
+])
+def test_bad_markers_and_files_are_named(tmp_path, body, message):
+    doc = fixture_doc(tmp_path, body)
+    r = run(["--root", str(tmp_path), str(doc)])
+    assert r.returncode == 1 and message in r.stderr and "doc.md" in r.stderr
+
+
+def test_repository_docs_match_their_result_files():
+    r = run(["--check"])
+    assert r.returncode == 0, r.stderr

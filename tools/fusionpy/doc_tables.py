@@ -1,0 +1,249 @@
+"""The markdown tables of README.md and docs/, each made from a result file that a measurement script
+wrote (docs/results/*.json), so that no figure in them is typed by hand (tools/render_docs.py puts
+them in place).
+
+One function per kind of table, `KIND(data) -> str`; `TABLES` maps the kind named in a document's
+marker to its function. The result files:
+  runs           tools/collect_runs.py: `fusion eval` figures per model, sequence and world
+                 (tools/evaluate_shipped.sh, tools/demo.sh)
+  edges          tools/edge_report.py --json: frames beyond the heads, flagged, within 10 %
+  spreads        tools/calibrate_spreads.py: the spread factors and their coverage per world
+  damaged        tools/damage_scans.py report --json, one report per build (before, now)
+  layer_bins     tools/layer_bins_study.sh: thinned layers against the accuracy
+  peers          bench/compare_peers.sh (FUSION_PEER_JSON): raw rounds of each runtime
+  contention     bench/contention.sh (FUSION_CONTENTION_JSON): raw rounds beside each neighbour
+"""
+import collections
+import math
+import os
+import statistics
+
+# The runs' model names and how a table names them.
+MODEL_LABELS = {
+    "fusion": "fusion + ICP refinement (the Odometer's default)",
+    "fusion_unrefined": "fusion network alone (`--refine none`)",
+    "fusion_bf16": "fusion + ICP, bf16",
+    "fusion_int8": "fusion + ICP, int8",
+    "laser": "laser model + ICP refinement",
+    "laser_unrefined": "laser network alone (`--refine none`)",
+    "camera": "camera model alone",
+    "icp": "ICP (point-to-line)",
+    "icp_gated": "ICP, gated (`--icp-gate`)",
+}
+
+
+class TableError(ValueError):
+    """A result file that lacks what its table needs (the message names the field)."""
+
+
+def field(d: dict, *keys):
+    """d[k0][k1]...; a missing key raises TableError naming the path."""
+    cur = d
+    for n, k in enumerate(keys):
+        if not isinstance(cur, dict) or k not in cur:
+            raise TableError(f"expected field '{'.'.join(map(str, keys[:n + 1]))}', found none")
+        cur = cur[k]
+    return cur
+
+
+def spread(values, digits: int) -> str:
+    """mean (min–max) over worlds; the value alone for one world."""
+    values = [v for v in values if v is not None]
+    if not values:
+        return "–"
+    mean = sum(values) / len(values)
+    if len(values) == 1 or max(values) == min(values):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f})"
+
+
+def share(n: int, d: int) -> str:
+    return f"{100.0 * n / d:.1f} %" if d else "–"
+
+
+def label(model: str) -> str:
+    return MODEL_LABELS.get(model, model)
+
+
+# ---- runs (tools/collect_runs.py) -------------------------------------------------------------
+
+def _run_rows(data: dict):
+    """(model, sequence, [world entries]) in the file's order; sequence 'pooled' last."""
+    models = field(data, "models")
+    for model, m in models.items():
+        for seq, worlds in field(m, "sequences").items():
+            yield model, seq, worlds
+
+
+def runs(data: dict) -> str:
+    """Every model on every sequence: t_rel, r_rel, σ_r, σ_t (mean and range over worlds), the push
+    latency's median, and the 2D oracle of the same ground truth under each sequence."""
+    lines = ["| sequence | model | t_rel % | r_rel °/100 m | σ_r ° | σ_t m | push ms (p50) |",
+             "|---|---|---|---|---|---|---|"]
+    by_seq = collections.OrderedDict()
+    for model, seq, worlds in _run_rows(data):
+        by_seq.setdefault(seq, []).append((model, worlds))
+    for seq, rows in by_seq.items():
+        for model, worlds in rows:
+            lat = spread([w.get("push_p50_ms") for w in worlds], 1) if seq != "pooled" else ""
+            lines.append(f"| {seq} | {label(model)} | {spread([w['t_rel_percent'] for w in worlds], 2)} | "
+                         f"{spread([w['r_rel_deg_per_100m'] for w in worlds], 2)} | "
+                         f"{spread([w['sigma_r_deg'] for w in worlds], 3)} | {spread([w['sigma_t_m'] for w in worlds], 3)} | "
+                         f"{'' if lat == '–' else lat} |")
+        worlds = rows[0][1]
+        lines.append(f"| {seq} | 2D oracle (the floor of any planar estimator) | "
+                     f"{spread([w['oracle_t_rel_percent'] for w in worlds], 2)} | "
+                     f"{spread([w['oracle_r_rel_deg_per_100m'] for w in worlds], 2)} | 0 | 0 | |")
+    return "\n".join(lines)
+
+
+def runs_headline(data: dict) -> str:
+    """t_rel % per sequence (columns) and model (rows), mean and range over worlds, the oracle last."""
+    seqs, table = [], collections.OrderedDict()
+    oracle = {}
+    for model, seq, worlds in _run_rows(data):
+        if seq not in seqs:
+            seqs.append(seq)
+        table.setdefault(model, {})[seq] = spread([w["t_rel_percent"] for w in worlds], 2)
+        oracle.setdefault(seq, spread([w["oracle_t_rel_percent"] for w in worlds], 2))
+    lines = ["| t_rel % | " + " | ".join(seqs) + " |", "|---|" + "---|" * len(seqs)]
+    for model, cells in table.items():
+        lines.append(f"| {label(model)} | " + " | ".join(cells.get(s, "–") for s in seqs) + " |")
+    lines.append("| 2D oracle (the floor) | " + " | ".join(oracle[s] for s in seqs) + " |")
+    return "\n".join(lines)
+
+
+# ---- edges (tools/edge_report.py --json) ------------------------------------------------------
+
+def edges(reports: dict) -> str:
+    lines = ["| run | frames beyond the heads | flagged | flagged or within 10 % | in-range frames flagged | "
+             "Δd / Δθ within 2 spreads | t_rel % |",
+             "|---|---|---|---|---|---|---|"]
+    for run, r in reports.items():
+        b, i = field(r, "beyond"), field(r, "inside")
+        t = "" if r.get("t_rel_percent") is None else f"{r['t_rel_percent']:.2f}"
+        c = r.get("two_spread_coverage", {"frames": 0})
+        cover = (f"{share(c['delta_d_within_2_spreads'], c['frames'])} / {share(c['delta_theta_within_2_spreads'], c['frames'])}"
+                 if c["frames"] else "")
+        lines.append(f"| {os.path.basename(os.path.normpath(run))} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
+                     f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {cover} | {t} |")
+    return "\n".join(lines)
+
+
+# ---- spreads (tools/calibrate_spreads.py) -----------------------------------------------------
+
+def spreads(data: dict) -> str:
+    """The fitted factors σ = hypot(a·spread, b·Δd) per origin and coordinate, with the ±2σ coverage
+    pooled and per world (min–max)."""
+    lines = ["| origin, coordinate | a | b | frames | ±2σ coverage pooled | per world (min–max) |",
+             "|---|---|---|---|---|---|"]
+    for key, f in data.items():
+        per_world = list(field(f, "coverage_by_world").values())
+        lines.append(f"| {key.replace('_', ', ')} | {field(f, 'a'):.3f} | {field(f, 'b'):g} | {field(f, 'frames')} | "
+                     f"{100 * field(f, 'pooled_coverage'):.1f} % | "
+                     f"{100 * min(per_world):.1f}–{100 * max(per_world):.1f} % |")
+    return "\n".join(lines)
+
+
+# ---- damaged (tools/damage_scans.py report --json) --------------------------------------------
+
+def damaged(data: dict) -> str:
+    """data: {build name: damage report}."""
+    lines = ["| build | pairs touching a damaged scan | flagged | within 0.1 m and 0.2° | flagged or within | "
+             "clean pairs flagged | t_rel % |", "|---|---|---|---|---|---|---|"]
+    for build, r in data.items():
+        t, c = field(r, "touching"), field(r, "clean")
+        tr = "–" if r.get("t_rel_percent") is None else f"{r['t_rel_percent']:.2f}"
+        lines.append(f"| {build} | {t['pairs']} | {t['flagged']} | {t['accurate']} | {t['flagged_or_accurate']} | "
+                     f"{c['flagged']} of {c['pairs']} | {tr} |")
+    return "\n".join(lines)
+
+
+# ---- layer_bins (tools/layer_bins_study.sh) ---------------------------------------------------
+
+def layer_bins(data: dict) -> str:
+    lines = ["| run | layer bins min / p50 | mean \\|Δd error\\| m | t_rel % | frames by status |", "|---|---|---|---|---|"]
+    for run, r in data.items():
+        status = ", ".join(f"{k} {v}" for k, v in field(r, "frames_by_status").items() if v)
+        bins = f"{r['bins_min']} / {r['bins_p50']}" if "bins_min" in r else "–"
+        tr = "–" if r.get("t_rel_percent") is None else f"{r['t_rel_percent']:.2f}"
+        lines.append(f"| {run} | {bins} | {field(r, 'mean_abs_delta_d_error_m'):.3f} | {tr} | {status} |")
+    return "\n".join(lines)
+
+
+# ---- peers (bench/compare_peers.sh) -----------------------------------------------------------
+
+PEER_LABELS = {"onnxruntime": "ONNX Runtime 1.30", "torch_frozen": "PyTorch 1.13 (frozen TorchScript)"}
+
+
+def _peer_medians(data: dict):
+    """{(peer, threads): (median mean ms, median p99 or None, rounds)} in the file's order."""
+    table = collections.OrderedDict()
+    for r in field(data, "rounds"):
+        table.setdefault((r["peer"], int(r["threads"])), []).append(r)
+    out = collections.OrderedDict()
+    for key, rows in table.items():
+        p99 = [r["p99_ms"] for r in rows if r.get("p99_ms") is not None and not math.isnan(r["p99_ms"])]
+        out[key] = (statistics.median(r["mean_ms"] for r in rows), statistics.median(p99) if p99 else None,
+                    [r["mean_ms"] for r in rows])
+    return out
+
+
+def _peer_label(peer: str) -> str:
+    if peer.startswith("engine_"):
+        isa, precision = peer[len("engine_"):].split("_", 1)
+        return f"this engine, {precision} ({isa})"
+    return PEER_LABELS.get(peer, peer)
+
+
+def peers(data: dict) -> str:
+    """Median ms per frame over the rounds, the range of the rounds, and the ratio ONNX Runtime / peer
+    at the same thread count (> 1: faster than ONNX Runtime)."""
+    med = _peer_medians(data)
+    threads = sorted({t for _, t in med})
+    lines = ["| runtime | " + " | ".join(f"{t} thread{'s' if t > 1 else ''}: ms (rounds) | ratio" for t in threads) + " |",
+             "|---|" + "---|---|" * len(threads)]
+    for peer in dict.fromkeys(p for p, _ in med):
+        cells = []
+        for t in threads:
+            if (peer, t) not in med or ("onnxruntime", t) not in med:
+                cells += ["–", "–"]
+                continue
+            ms, _, rounds = med[(peer, t)]
+            ort = med[("onnxruntime", t)][0]
+            cells += [f"{ms:.2f} ({min(rounds):.2f}–{max(rounds):.2f})", f"{ort / ms:.2f}x"]
+        lines.append(f"| {_peer_label(peer)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def latency_headline(data: dict) -> str:
+    """The engine's precisions and ONNX Runtime at 2 threads (the ECU case), one row each."""
+    med = _peer_medians(data)
+    lines = ["| paper-size frame, 2 threads | ms per frame | speed-up over ONNX Runtime |", "|---|---|---|"]
+    ort = med.get(("onnxruntime", 2))
+    if ort is None:
+        raise TableError("expected rounds of peer 'onnxruntime' at 2 threads, found none")
+    for (peer, t), (ms, _, _) in med.items():
+        if t == 2 and (peer.startswith("engine_") or peer == "onnxruntime"):
+            lines.append(f"| {_peer_label(peer)} | {ms:.2f} | {ort[0] / ms:.2f}x |")
+    return "\n".join(lines)
+
+
+# ---- contention (bench/contention.sh) ---------------------------------------------------------
+
+def contention(data: dict) -> str:
+    """Per runtime, threads and neighbour: the median over rounds of the mean, p50 and p99 ms, and
+    p99 / p50 (the tail a frame deadline has to cover)."""
+    table = collections.OrderedDict()
+    for r in field(data, "rounds"):
+        table.setdefault((r["runtime"], int(r["threads"]), r["condition"]), []).append(r)
+    lines = ["| runtime | threads | neighbour | mean ms | p50 ms | p99 ms | p99 / p50 |", "|---|---|---|---|---|---|---|"]
+    for (runtime, threads, condition), rows in table.items():
+        m = {k: statistics.median(r[k] for r in rows) for k in ("mean_ms", "p50_ms", "p99_ms")}
+        lines.append(f"| {runtime} | {threads} | {condition} | {m['mean_ms']:.2f} | {m['p50_ms']:.2f} | {m['p99_ms']:.2f} | "
+                     f"{m['p99_ms'] / m['p50_ms']:.2f} |")
+    return "\n".join(lines)
+
+
+TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "damaged": damaged,
+          "layer_bins": layer_bins, "peers": peers, "latency_headline": latency_headline, "contention": contention}
