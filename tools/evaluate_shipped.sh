@@ -4,7 +4,8 @@
 # tuning saw), scored by `fusion eval`; the 2D oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
-#   OUT/results.md            the table (tools/results_table.py: mean and spread over the worlds)
+#   OUT/development.json      every model's figures per sequence and world (tools/collect_runs.py)
+#   OUT/results.md            its table (fusionpy.doc_tables.runs: mean and range over the worlds)
 #   OUT/plots/                the figures (tools/plot.py) of world 0
 # Models: fusion (with the laser and camera models as fallbacks: on 01 the laser layer sees too
 # little on some frames), the same in bf16 (where the CPU has AVX512_BF16) and in int8 (where the
@@ -26,7 +27,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 worlds=${FUSION_TEST_WORLDS:-2}
 mkdir -p "$out"
-models=(fusion fusion_unrefined laser laser_unrefined camera icp)
+models=(fusion fusion_unrefined laser laser_unrefined camera icp icp_gated)
 info=$("$fusion" info "$w/fusion-v1-fusion.fwt")
 grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion_bf16)
 grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
@@ -58,7 +59,8 @@ for m in "${models[@]}"; do
                 laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
                 laser_unrefined) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none ;;
                 icp)         "$fusion" run icp "$seq" --out "$run" ;;
-                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, camera, icp, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
+                icp_gated)   "$fusion" run icp "$seq" --out "$run" --icp-gate ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, camera, icp, icp_gated, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
             echo "$m $s-w$k: $(tail -n 4 "$run.log" | head -n 1)"
             pairs+=("$(poses $s $k)" "$run/poses.txt")
@@ -68,7 +70,15 @@ for m in "${models[@]}"; do
 done
 rows=()
 for m in "${table[@]}"; do [[ -f "$out/eval_${m}_w0.json" ]] && rows+=("$m"); done
-/usr/bin/python3 tools/results_table.py "$out" "$worlds" "${rows[@]}" | tee "$out/results.md"
+# The result file of docs/results.md's development tables (docs/results/development.json is a copy;
+# then tools/render_docs.py), and its table in OUT/results.md.
+collected=()
+for m in "${rows[@]}"; do
+    for ((k = 0; k < worlds; k++)); do collected+=("$m=$out/eval_${m}_w$k.json"); done
+done
+/usr/bin/python3 tools/collect_runs.py "$out/development.json" --command "tools/evaluate_shipped.sh weights DATA_ROOT OUT" "${collected[@]}"
+(cd tools && /usr/bin/python3 -c 'import json, sys; from fusionpy import doc_tables; print(doc_tables.runs(json.load(open(sys.argv[1]))))' \
+    "$out/development.json") | tee "$out/results.md"
 
 # Kernel paths: the fusion model on 07 (world 0) again on the AVX2 path, against the default path
 # (only when this run made the default path's frames: FUSION_EVAL_MODELS may leave fusion out).

@@ -21,7 +21,6 @@ import glob
 import json
 import os
 import re
-import sys
 
 from fusionpy import doc_tables, errors
 
