@@ -10,7 +10,7 @@
 # ONNX Runtime) at the same thread count.
 #   bench/compare_peers.sh [CHECKPOINT.pt]   (default: a random paper-size fusion-v1 with the laser
 #   recipe's BatchNorm, seed 1).  FUSION_PEER_ROUNDS (5), FUSION_PEER_FRAMES (60 per round),
-#   FUSION_PEER_CALIBRATE ("CACHE ..." with images, e.g. /work/data/cache/camera-00-s0: the int8
+#   FUSION_PEER_CALIBRATE ("CACHE ..." with images, e.g. DATA_ROOT/cache/camera-00-s0: the int8
 #   ranges, export_weights.py --calibrate; without it there is no int8 row).
 # Needs build/ (Release), /usr/bin/python3 with torch, node and the npm registry (ONNX Runtime is
 # installed with `npm install --ignore-scripts onnxruntime-node@1.30.0` into build/ort-peer, once).

@@ -16,7 +16,7 @@
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
-    echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights /work/data out/results)" >&2
+    echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights data out/results)" >&2
     exit 2
 fi
 w=$(realpath -m -- "$1")       # paths are the caller's, resolved before the cd below

@@ -17,7 +17,7 @@
 #   model's world-generalisation gap, a training world against new worlds of training trajectories)
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
-    echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. /work/runs/ship3 /work/data /work/val_eval)" >&2
+    echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. RUNS_DIR data out/validation)" >&2
     exit 2
 fi
 w=$(realpath -m -- "$1")       # paths are the caller's, resolved before the cd below

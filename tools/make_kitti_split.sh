@@ -70,7 +70,7 @@
 #          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
-    echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /work/data)" >&2
+    echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses data)" >&2
     exit 2
 fi
 trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before the cd below

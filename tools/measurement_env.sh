@@ -6,7 +6,7 @@
 #   py SCRIPT ARGS...    tools/SCRIPT under /usr/bin/python3 with tools/ on the path
 measurement_env() {
     if [[ $# -lt 2 ]]; then
-        echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. ../shared/kitti-trajectories /tmp/measure)" >&2
+        echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses measure)" >&2
         exit 2
     fi
     trajectories=$(realpath -m -- "$1")
