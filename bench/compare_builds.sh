@@ -3,7 +3,7 @@
 # short rounds (this machine is shared and noisy): each round runs ONNX Runtime at THREADS threads
 # (bench/onnxruntime_peer.js, 40 frames) and then every NAME=FUSION_BENCH[:ENV=VALUE ...] on one
 # fusion_bench frame tier; prints per name the median ms over rounds and the median of the per-round
-# ratios ONNX Runtime / engine. Used for session 24's before/after figures (README "Performance").
+# ratios ONNX Runtime / engine: how docs/performance.md compares two builds.
 #   bench/compare_builds.sh MODEL.fwt MODEL.onnx NAME=BINARY[:ENV=VALUE] ...
 #   e.g. bench/compare_builds.sh m.fwt m.onnx old=/tmp/fusion_bench_old new=build/bench/fusion_bench \
 #        none=build/bench/fusion_bench:FUSION_BENCH_THREAD_PINNING=none

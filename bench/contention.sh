@@ -16,9 +16,9 @@
 #   engine_unpinned=B engine_offcaller=B.
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
 #   FUSION_CONTENTION_REST_S (0): seconds of rest (nothing started) before each condition of each
-#   round. On this project's 2 vCPU VM the tails beside a nice-0 loop grow the longer both CPUs
-#   have been saturated, for the 1-thread engine too, and are back after 30 s of rest (README
-#   "Performance", session 27): with a rest every condition starts from the same machine state.
+#   round. On a shared VM the tails beside a nice-0 loop grow the longer both CPUs have been
+#   saturated, for the 1-thread engine too, and come back after a rest (docs/performance.md): with
+#   a rest every condition starts from the same machine state.
 #   FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
 #   int8: the engines run frame_tail_bf16 / frame_tail_int8, int8 on a calibrated FUSION_BENCH_WEIGHTS;
 #   ONNX Runtime stays fp32, the runtime a user would pick instead)

@@ -10,7 +10,7 @@
 // Prints per CPU, per block of --block-seconds, each unit's p50, p99 and max and its share of units
 // over 1.2x the whole run's median ("slow"), then the drift: last block's p99 over the first's.
 // A frame of the engine is both kinds at once; a memory p99 that grows over a run while compute
-// stays level is the machine, not the thread placement (README "Performance", session 28).
+// stays level is the machine, not the thread placement (docs/performance.md).
 // --huge-pages asks for transparent huge pages on the buffers (madvise), to tell the TLB's part.
 // Benchmarks measure; nothing here passes or fails.
 #include <pthread.h>

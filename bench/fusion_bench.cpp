@@ -184,8 +184,8 @@ void bm_frame_cold(benchmark::State& state, Isa isa, int threads) {
 
 // FUSION_BENCH_TAIL_BLOCK_FRAMES=B: frame_tail also cuts its frames, in run order, into blocks of B
 // and prints each block's p50 and p99 on stderr, with the first and the last block's p99 / p50 as
-// counters: a tail that grows over a long run on a quiet machine is the machine's drift (README
-// "Performance", session 28; bench/cpu_speed_probe), not the frame's own spread.
+// counters: a tail that grows over a long run on a quiet machine is the machine's drift
+// (docs/performance.md; bench/cpu_speed_probe), not the frame's own spread.
 void report_tail_blocks(benchmark::State& state, const std::vector<double>& ms_in_order) {
   const char* env = std::getenv("FUSION_BENCH_TAIL_BLOCK_FRAMES");
   if (!env) return;
@@ -375,7 +375,7 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t, Precision::f32,
                                    ConvSelection::automatic)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-      // The same frame without Winograd (--conv direct): the before/after of winograd_conv.hpp.
+      // The same frame without Winograd (--conv direct): what winograd_conv.hpp saves, side by side.
       benchmark::RegisterBenchmark(("frame_direct/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                    Precision::f32, ConvSelection::direct)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -383,7 +383,7 @@ void register_all() {
         benchmark::RegisterBenchmark(("frame_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                      Precision::bf16, ConvSelection::automatic)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-        // bf16 without Winograd F(2x2) (--conv direct): the before/after of winograd_bf16_conv.hpp.
+        // bf16 without Winograd F(2x2) (--conv direct): what winograd_bf16_conv.hpp saves, side by side.
         benchmark::RegisterBenchmark(("frame_bf16_direct/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa,
                                      t, Precision::bf16, ConvSelection::direct)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);

@@ -1,5 +1,5 @@
 """A PyTorch training-like neighbour process for bench/contention.sh: what shares an ECU's cores
-with the engine when a user fine-tunes or logs beside it (issue 11's "PyTorch training-like process").
+with the engine when a user fine-tunes or logs beside it.
 
     /usr/bin/python3 bench/training_neighbour.py [--threads 1]
 

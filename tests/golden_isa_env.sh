@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # `fusion golden` honours FUSION_ISA like every other command: FUSION_ISA=sse2 checks the SSE2 path
-# only, and an unknown value is an error naming the variable (it used to pass silently).
+# only, and an unknown value is an error naming the variable (never a silent pass).
 # Usage: tests/golden_isa_env.sh FUSION_BINARY WEIGHTS.fwt GOLDEN.bin
 set -euo pipefail
 fusion=$1 weights=$2 golden=$3

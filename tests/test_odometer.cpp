@@ -1,5 +1,5 @@
 // The embedding API (fusion/odometer.hpp): nominal frames, raw against pre-processed inputs, every
-// sensor fault of issue 6 (empty / all-zero / NaN scan, missing / truncated / corrupt / wrong-size /
+// sensor fault the Odometer handles (empty / all-zero / NaN scan, missing / truncated / corrupt / wrong-size /
 // blank image, out-of-order / repeated / NaN timestamps, gaps, one sensor absent) with and without
 // fallback models, determinism across thread counts, concurrent instances, and a long random fault
 // sequence in which no output is ever NaN and every unestimated frame is flagged. Models: the paper's input sizes with

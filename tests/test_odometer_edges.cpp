@@ -1,4 +1,4 @@
-// The Odometer at the edges of its domain (fusion/odometer.hpp, docs/embedding.md "Out of range"):
+// The Odometer at the edges of its domain (fusion/odometer.hpp, docs/embedding.md):
 // the edge rule on both edges of both heads, what a motion_out_of_range frame integrates (ICP
 // beyond the edge or the constant-velocity motion), and the time between
 // frames (one missing frame estimated, longer gaps held, a stream in the wrong unit flagged).
@@ -324,7 +324,7 @@ TEST_CASE("odometer/frame timing: one missing frame is a motion, longer gaps are
     CHECK(e.faults == fault::timestamp_gap);
     CHECK(push_ranges(odo, 0.41, yard_at(0.0)).status == FrameStatus::laser_only);
   }
-  SUBCASE("max_missing_frames 0: the old rule, 1.5 periods") {
+  SUBCASE("max_missing_frames 0: no frame may be missing, 1.5 periods") {
     OdometerConfig oc = laser_config(bytes);
     oc.max_missing_frames = 0;
     Odometer odo(oc);

@@ -173,12 +173,12 @@ TEST_CASE("worker pool: pinning puts the caller and each worker on distinct CPUs
 // Each thread starts on its own part (the caller on the first, worker k on the k-th) and only then
 // steals from the back of another's: in every part the owner's chunks are a prefix and the thieves'
 // a suffix. This is what keeps a layer's blocks of one image region on the core that wrote that
-// region in the layer before (README "Performance"). Checked per job: the caller's first chunk is
+// region in the layer before (docs/performance.md). Checked per job: the caller's first chunk is
 // its own, and in every part the chunks past the prefix one thread ran from the front are another
 // thread's. Not every job can pass on a loaded machine (3 threads on 2 CPUs beside busy processes):
 // a worker may not run at all for a whole job, and then two thieves take its part from the back in
 // turn, its front chunk included, which is right. So at least half of the jobs must pass; with
-// thieves claiming from the front instead, 0 of 20 do (a mutation run in session 27).
+// thieves claiming from the front instead, none of the 20 does (the mutation this test catches).
 TEST_CASE("worker pool: each thread claims its own part from the front, others steal from the back") {
   for (int threads : {2, 3}) {
     CAPTURE(threads);

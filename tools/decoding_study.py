@@ -22,7 +22,7 @@ export_weights.py --translation-prior: fusionpy/label_prior.py, the same code as
         [--strides 1 2] [--uniform-mix 0.02] [--no-mirror] [--fusion build/tools/fusion] [--out FILE.json]
         [--threads 2]
 
-e.g. (README "Results", stage 6) the shipped laser on the validation and gap worlds:
+e.g. (docs/results.md) the shipped laser on the validation and gap worlds:
     /usr/bin/python3 tools/decoding_study.py /work/runs/ship3/laser_worlds_bn/best.pt \
         --caches /work/data/cache/{val-04,val-06,val-drive,gap-00,gap-05} \
         --prior-caches /work/data/cache/{laser,mirrored-laser,turns-laser,worlds}-*

@@ -1,7 +1,7 @@
 """How a `fusion run` treats the frames at and beyond the edges of its heads' range.
 
     python3 tools/edge_report.py RUN_DIR [RUN_DIR ...] [--translation-top 2.7] [--rotation-edge-deg 5.6] [--json OUT]
-    python3 tools/edge_report.py --markdown REPORT.json    # the table of docs/embedding.md "Out of range"
+    python3 tools/edge_report.py --markdown REPORT.json    # the table of docs/embedding.md
 
 Reads each RUN_DIR/frames.csv (a run over a sequence with ground truth) and sorts its frames by the
 true motion: beyond the heads' range (true Δd above --translation-top, or |Δθ| above
@@ -32,7 +32,7 @@ def read_frames(run_dir: str) -> list:
             rows = list(csv.DictReader(f))
     except OSError as e:
         fail(f"{path}: cannot read ({e.strerror})")
-    needed = ("delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "faults", "status")  # origin: newer runs
+    needed = ("delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "faults", "status")  # origin is optional
     if rows and any(k not in rows[0] for k in needed):
         fail(f"{path}: expected the columns {', '.join(needed)} of `fusion run`, found {', '.join(rows[0])}")
     frames = []

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The edges-of-the-domain measurements of docs/embedding.md "Out of range" on development worlds
-# (the old test part's seeds, a development set; never the holdout part of make_kitti_split.sh):
+# The edges-of-the-domain measurements of docs/embedding.md on development worlds
+# (the test part's seeds, a development set; never the holdout part of make_kitti_split.sh):
 #   01-fast     KITTI 01 driven 1.5x faster (tools/speed_up_trajectory.py), first 400 frames, seed 7001
 #   turns-fast  a 1500-frame `fusion sim --drive turns` drive (seed 7900) driven 2x faster, seed 7901
 #   07          KITTI 07's first 400 frames, seed 7007

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# How many filled layer bins the laser path needs (OdometerConfig::min_laser_bins; docs/embedding.md
-# "Implausible returns"): KITTI 07's development world of tools/edges_development.sh (run it first,
-# into the same DEV_ROOT) with every scan thinned (tools/damage_scans.py thin --keep F, seed 2),
+# How many filled layer bins the laser path needs (OdometerConfig::min_laser_bins; docs/embedding.md):
+# KITTI 07's development world of tools/edges_development.sh (run it first, into the same DEV_ROOT)
+# with every scan thinned (tools/damage_scans.py thin --keep F, seed 2),
 # and the validation highway val-04-fast-wW of tools/make_kitti_split.sh (04 at 1.65x, seeds 5304 +
 # 100 w, network-size images, 1 ring: rebuilt here if absent), each run by the shipped fusion model
 # with both fallbacks at MIN_BINS 1 and at the default, beside the camera model alone on the

@@ -2,12 +2,11 @@
 # The README's learning curves (docs/images/learning_curves_laser.png): CNN-Laser's validation σ_t and
 # σ_r against training pairs seen, against training time, and against data volume.
 #   volume: the recipe (tools/train.py defaults) on random subsets of FUSION_CURVE_SUBSETS distinct
-#           training pairs of stage 1's laser caches (worlds 0 and 1 and the drives, as in
+#           training pairs of the first laser run's caches (worlds 0 and 1 and the drives, as in
 #           tools/train_shipped.sh), each for the same compute (FUSION_CURVE_EPOCHS epochs
 #           of 8000 pairs), beside the same run on all of them;
 #   time:   the shipped laser run of tools/train_shipped.sh (RUNS_DIR/laser), when it exists, and the
-#           chain of its warm starts (stage 1c: laser_warm, stage 3: laser_balanced, stage 4: laser_turns,
-#           stage 5: laser_worlds)
+#           chain of its warm starts (laser_warm, laser_balanced, laser_turns, laser_worlds)
 #           as one line.
 # Validation is the val-* caches (model selection worlds); nothing here reads a test sequence.
 # Usage: tools/learning_curves.sh DATA_ROOT RUNS_DIR OUT.png
@@ -53,6 +52,6 @@ chain="$runs/laser"
 for stage in laser_warm laser_balanced laser_turns laser_worlds; do
     [[ -f "$runs/$stage/train_log.jsonl" ]] && chain+=",$runs/$stage"
 done
-[[ $chain == *,* ]] && curves+=("then its warm starts (stages 1c, 3, 4, 5)=$chain")
+[[ $chain == *,* ]] && curves+=("then its warm starts=$chain")
 /usr/bin/python3 tools/plot_learning_curves.py --out "$png" --volume \
     --title "CNN-Laser, validation worlds (04, 06, a drive)" "${curves[@]}"

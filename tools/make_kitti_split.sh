@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The experiment's data (README "Results"): synthetic KITTI-format sequences along the real KITTI
+# The experiment's data (docs/results.md): synthetic KITTI-format sequences along the real KITTI
 # ground-truth trajectories and along procedural drives, and their `fusion prep` training caches.
 # Every world (the streets, buildings, cars around a trajectory) comes from its seed; no world is
 # shared between two parts:
@@ -22,20 +22,21 @@
 #              the six drives turn 618° more to the left than to the right in all),
 #              and mirrored-camera-NN-sK / mirrored-camera-long-D, the mirror images of the camera
 #              segments and long windows above (seeds 6500 + 10 k + NN, 6600 + D; the camera part's
-#              poses files first). What train_shipped.sh's stage 3 trains on, with --mirror off;
-#   turns      sharp turns, the rare end of the rotation labels (every model read turns over 1°/frame
-#              4-5 % short): procedural drives of fusion sim's `turns` style (short city blocks that
-#              nearly all end in a turn, a U-turn or a tight corner: 28 % of the frames over 1°/frame,
-#              11 % over 3°, against 7 % and 2.4 % for the laser part's drives). turns-laser-D:
+#              poses files first). What train_shipped.sh's turn balance trains on, with --mirror off;
+#   turns      sharp turns, the rare end of the rotation labels (the models read turns over 1°/frame
+#              short: docs/results.md): procedural drives of fusion sim's `turns` style (short city
+#              blocks that nearly all end in a turn, a U-turn or a tight corner: 28 % of the frames
+#              over 1°/frame, 11 % over 3°, against 7 % and 2.4 % for the laser part's drives). turns-laser-D:
 #              FUSION_TURN_DRIVES (12) drives of FUSION_DRIVE_FRAMES, laser only (seeds 3100 + D);
 #              turns-camera-D: FUSION_TURN_CAMERA_DRIVES (6) drives of FUSION_TURN_CAMERA_FRAMES (500),
-#              images at network size (seeds 4700 + D). What train_shipped.sh's stage 4 adds;
-#   worlds     more places (the stage-4 laser read new worlds along its own training trajectories
-#              3 % long, and slow frames 0.07-0.09 m long, against +0.001 m on its training worlds):
+#              images at network size (seeds 4700 + D). What train_shipped.sh's sharp turns add;
+#   worlds     more places (the sharp turns' laser reads new worlds along its own training
+#              trajectories long, slow frames above all, and its own training worlds without that
+#              bias: docs/results.md):
 #              worlds-laser-NN-wW, the whole of 00 02 03 05 08 09 in FUSION_EXTRA_WORLDS (12) more
 #              worlds each (seeds 10000 + 100 w + NN), worlds-drive-D, FUSION_EXTRA_DRIVES (12) mixed
 #              drives (seeds 11500 + D), and worlds-turns-D, as many turns drives (seeds 11600 + D),
-#              of FUSION_DRIVE_FRAMES each; laser only, 1 ring. What train_shipped.sh's stage 5 adds;
+#              of FUSION_DRIVE_FRAMES each; laser only, 1 ring. What train_shipped.sh's more worlds add;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive
 #              (val-drive), a highway window of another (val-highway: 01's speeds) and 04 driven 1.65
@@ -211,7 +212,7 @@ for part in $parts; do
             one "val-drive" 70 5100 "--frames=1000" network 1
             # val-highway: the 750-frame window with the most frames above 1.85 m of a 2500-frame
             # procedural drive (poses seed 5200, world seed 5201), as the camera-long windows: the
-            # highway speeds of 01, which the three worlds above do not reach (added in session 21).
+            # highway speeds of 01, which the three worlds above do not reach.
             seg="$root/poses_in/val-highway.txt"
             if [[ ! -f "$seg" ]]; then
                 rm -rf "$root/sim/val-highway-poses"
@@ -225,8 +226,7 @@ for part in $parts; do
             one "val-highway" 71 5201 "$seg" network 1
             # val-04-fast-wW: KITTI 04 driven 1.65 times faster (tools/speed_up_trajectory.py, 2.40
             # m/frame on average, at most 2.69): 01's speeds on a real road's grades (the procedural
-            # highway is flat, 01 descends 66 m), highway scenes, two worlds (seeds 5304 + 100 w;
-            # added in session 23).
+            # highway is flat, 01 descends 66 m), highway scenes, two worlds (seeds 5304 + 100 w).
             seg="$root/poses_in/val-04-fast.txt"
             if [[ ! -f "$seg" ]]; then
                 /usr/bin/python3 tools/speed_up_trajectory.py "$(trajectory 04)" 1.65 > "$seg.tmp"
@@ -236,7 +236,7 @@ for part in $parts; do
         val16)
             # The validation worlds again with 16 rings (same seeds: the same worlds and the same layer
             # nearest 0°, so the same network outputs), for the obstacle scan of the refinement, which
-            # reads every ring (stage 9, session 23). After the val part (its poses_in files).
+            # reads every ring. After the val part (its poses_in files).
             for s in 04 06; do one "val16-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 16; done
             one "val16-drive" 70 5100 "--frames=1000" network 16
             [[ -f "$root/poses_in/val-highway.txt" && -f "$root/poses_in/val-04-fast.txt" ]] ||

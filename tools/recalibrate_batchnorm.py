@@ -7,9 +7,9 @@ weights, and write the result as a new checkpoint (the weights themselves unchan
 
 Why (README "Training"): the running statistics that training leaves behind are a moving average
 over the last batches, taken while the weights were still changing. The engine folds them into the
-convolutions, so any error in them is a fixed offset of every frame. Stage 4's CNN-Laser read
-the moving frames of one of its own training sequences 0.03 m long (median, stride-1 pairs). With
-the statistics re-estimated over 150 training batches of strides 1 and 2, the offset went to 0.001 m.
+convolutions, so any error in them is a fixed offset of every frame: a CNN-Laser can read the
+moving frames of its own training sequences long, and statistics re-estimated over training
+batches of strides 1 and 2 take most of that offset out (docs/results.md).
 Here every BatchNorm layer of the branches the model has (laser, camera) is reset and then
 averaged over `--batches` batches: momentum None, the cumulative mean. Each batch is drawn at
 random (seeded) from the pairs train.py trains on: frame strides 1 and 2, no mirroring. Nothing else in the model runs in

@@ -3,7 +3,7 @@ elevation), sampled every FACTOR frames of the original, for validation worlds a
 
     /usr/bin/python3 tools/speed_up_trajectory.py POSES FACTOR > FASTER.txt
 
-Why (README "Results", stage 8): the test trajectory 01 is the only real KITTI drive at highway
+Why (docs/results.md): the test trajectory 01 is the only real KITTI drive at highway
 speed (71 % of its frames above 1.85 m/frame) and the simulator builds highway scenes only above
 16 m/s. The procedural highway drives are flat; 01 climbs and descends 66 m. The validation
 trajectory 04 (a straight road with a 2 % grade) driven 1.7 times faster reaches 01's speeds on a

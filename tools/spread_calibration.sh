@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The spread calibration of the Odometer (SpreadCalibration's defaults; docs/embedding.md
-# "Uncertainty and confidence"): the validation worlds of tools/make_kitti_split.sh's val part
-# (val-04, val-06, val-drive, val-04-fast-w0/w1: the same seeds, network-size images, 1 ring; built
-# here under VAL_ROOT if absent), each run by the shipped fusion model with both fallbacks, with ICP
+# The spread calibration of the Odometer (SpreadCalibration's defaults; docs/embedding.md): the
+# validation worlds of tools/make_kitti_split.sh's val part (val-04, val-06, val-drive,
+# val-04-fast-w0/w1: the same seeds, network-size images, 1 ring; built here under VAL_ROOT if
+# absent), each run by the shipped fusion model with both fallbacks, with ICP
 # refinement and with --refine none, then tools/calibrate_spreads.py over all ten runs into
 # VAL_ROOT/spread_calibration.json. About 10 min of generation and 1 min of runs on 2 cores.
 # Usage: tools/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT

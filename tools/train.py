@@ -97,8 +97,8 @@ def tiny_channels_config() -> ModelConfig:
 def quarter_camera_config() -> ModelConfig:
     """The paper's network with a quarter of the camera channels (16 -> 32 -> 64 -> 64 -> 128 -> 128
     -> 128 -> 128 -> 256; flatten 256 x 2 x 7 = 3,584): ~1/16 of CNN-Cam's ~3.15 GMAC, so that the
-    camera and fusion models train for several epochs within a 2-core CPU session. CNN-Laser, the
-    256 features per sensor and the heads are the paper's. The shipped models use it (README)."""
+    camera and fusion models train for several epochs within a 2-core CPU budget. CNN-Laser, the
+    256 features per sensor and the heads are the paper's. The shipped models use it (tools/train_shipped.sh)."""
     p = ModelConfig.paper()
     return dataclasses.replace(
         p, camera_convs=tuple((c // 4, k, s, pd) for c, k, s, pd in p.camera_convs))

@@ -162,14 +162,15 @@ enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
 
 // none: the network's motion as decoded; icp: each frame that uses the laser (status fusion or
 // laser_only) is matched by ICP started from the network's motion, and ICP's motion is used where
-// the two agree within the heads' spreads (scan_refinement.hpp; about 1 ms a frame, one thread).
+// the two agree within the heads' spreads (scan_refinement.hpp; one thread; its cost:
+// docs/performance.md).
 // Only for models of the spec's 3601-bin layer (laser_length 3601): others run unrefined
 // (Odometer::refines() says which).
 enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 
-// What the refinement's ICP matches: layer, the two pre-processed layers the network sees (stage
-// 7); obstacles, the obstacle scans of the whole Velodyne scans (obstacle_scan.hpp: every ring's
-// returns above the road, projected; stage 9), on every estimated frame whose two raw scans both
+// What the refinement's ICP matches: layer, the two pre-processed layers the network sees;
+// obstacles, the obstacle scans of the whole Velodyne scans (obstacle_scan.hpp: every ring's
+// returns above the road, projected), on every estimated frame whose two raw scans both
 // give at least min_obstacle_bins bins, camera_only frames included; the layers where they do not
 // (a ranges-form laser input has no rings to read).
 enum class RefinementScan : std::uint8_t { layer = 0, obstacles = 1 };
@@ -179,7 +180,7 @@ enum class RefinementScan : std::uint8_t { layer = 0, obstacles = 1 };
 // (ordinal_spread x bin width), delta_d the distance integrated (errors grow with speed), with a
 // pair (a, b) for where the motion came from, fitted on the validation worlds by
 // tools/calibrate_spreads.py so that +-2 sigma covers 90-98 % of the frames of each and 95 % of
-// all (docs/embedding.md "Uncertainty"). A coordinate at an edge of its head
+// all (docs/embedding.md). A coordinate at an edge of its head
 // (motion_out_of_range) has no spread to scale: its deviation is out_of_range_fraction of the
 // motion integrated.
 struct SpreadCalibration {
@@ -214,9 +215,9 @@ struct OdometerConfig {
   std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
   LaserOptions laser;                                   // the layer (default: nearest 0°)
   // Fewer filled bins (of 3601): laser_invalid, the camera fallback runs. Below every clean frame of
-  // the validation and development worlds (an open highway fills 57 bins at least, and the laser
-  // still reads it better than the camera) and above a scan of a few dozen points, which the laser
-  // path reads ten times worse than the camera (docs/embedding.md "Implausible returns").
+  // the validation and development worlds (even an open highway, with few bins filled, which the
+  // laser still reads better than the camera) and above a scan of a few dozen points, which the
+  // laser path reads far worse than the camera (docs/embedding.md).
   std::size_t min_laser_bins = 30;
   // A scan of points more than this share of which are non-finite is laser_implausible: a sensor
   // delivers a return or nothing, so NaN points are corruption. A driver that marks no-return points
@@ -239,8 +240,9 @@ struct OdometerConfig {
   // Frozen camera (fault::camera_frozen): the model-size image differs from the previous one by at
   // most this mean absolute difference (levels of 255; 0 = byte-identical only) while the median
   // range change of the bins both scans filled is at least frozen_camera_min_laser_change_m. A
-  // real camera's noise alone gives more than 0.005; the simulator's stopped frames give 0.015 to
-  // 1.9 and their scans a median change of 0.019 to 0.058 m (validation worlds; docs/embedding.md).
+  // real camera's noise alone differs by more than the default; the simulator's stopped frames
+  // differ by more too, and their scans change by less than the default laser change (validation
+  // worlds; docs/embedding.md).
   // Without a usable laser pair a frozen camera cannot be told from a still scene: not flagged.
   double frozen_camera_max_difference = 0.005;
   SpreadCalibration spread_calibration;

@@ -1,8 +1,8 @@
 // The int8 conv micro-kernels of CPUs without AVX512-VNNI (AVX2 intrinsics): the same arithmetic as
 // kernels_avx512_vnni.cpp, exact s32 sums of u8 x s8 products, but through `vpmaddwd` on values
-// widened to 16 bits (`vpmaddubsw` would saturate: 2 x 255 x 127 > 32767): 1.1-1.4x the direct fp32
-// convolution, slower than fp32 Winograd (README); it makes --precision int8 run, bit for bit as on
-// AVX512-VNNI, on every AVX2 machine.
+// widened to 16 bits (`vpmaddubsw` would saturate: 2 x 255 x 127 > 32767): a little faster than the
+// direct fp32 convolution, slower than fp32 Winograd (docs/performance.md); it makes --precision
+// int8 run, bit for bit as on AVX512-VNNI, on every AVX2 machine.
 // Compiled with -mavx2 -mfma; exports only int8_kernel_table_avx2().
 //
 //   acc[MR][2] (s32, 8 lanes: channel c's two half-sums in lanes 2c, 2c+1 of its half) <- 0

@@ -571,7 +571,7 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
           // Out of range: the network's value is a clipped one. ICP started from the constant-velocity
           // motion where it lands beyond the edge, else the constant-velocity motion itself. A
           // fallback model that reads the pair in range is not asked: beyond the main model's edge
-          // it reads short (docs/embedding.md "Out of range").
+          // it reads short (docs/embedding.md).
           e.faults |= fault::motion_out_of_range;
           const PlanarMotion cv = constant_velocity_motion(edges, nc, network, s.speed_mps, s.yaw_rate_rad_s, dt);
           motion = cv;

@@ -251,6 +251,6 @@ TEST_CASE("sim: a scan cropped to +-45 deg (a camera field of view) gives each l
   CHECK(crop.stats.bins_filled >= in_crop);  // a full scan's share of the covered azimuth (+ the edge bins)
   CHECK(crop.stats.bins_filled <= in_crop + 2);
   CHECK(in_crop > 450);  // 2000 shots a turn: 500 in 90°
-  // What the reader did before rings were split in cropped scans: every laser in one "ring".
+  // Rings split in the cropped scan, one per laser, not every laser in one "ring".
   CHECK(crop.stats.rings.size() > 60);
 }

@@ -20,9 +20,9 @@ camera.convN.bn fold into camera.convN.{weight,bias} at export.
 Initialisation (`init_weights`, applied by FusionV1): Kaiming-normal (fan-in) for every convolution
 and linear layer, with the slope of the activation that follows it (0 for ReLU, 0.1 for the camera's
 LeakyReLU, linear for the heads' last layer), zero biases. PyTorch's default (uniform ±1/sqrt(fan-in),
-gain 1/sqrt(3)) shrinks the laser features by ~3x a layer: at init the 256 laser features had std
-~9e-3 and varied across inputs by ~2e-4, and training sat on the label prior for 20-40k pairs
-(issue 10's measurements).
+gain 1/sqrt(3)) shrinks the laser features by ~3x a layer: at init the 256 laser features are
+tiny and barely vary across inputs, and training sits on the label prior for tens of thousands of
+pairs before it learns anything else.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ and the ordinal classes of pairs.bin; the model normalises the raw inputs itself
 
 Augmentation (training only, `PairSet.augment(strides, mirror)`):
   strides  pairs (i, i + k) for each k >= 1 given (k = 1 is the recording's rate, 2 doubles the
-           motion; 0, a frame paired with itself, is refused: it taught the shipped models that two
+           motion; 0, a frame paired with itself, is refused: it teaches a model that two
            identical scans mean a stop, while real stops give two scans with independent noise,
            which the simulated drives' stops provide); their motion comes from the cache's poses (docs/spec.md §2: delta_d =
            hypot(t.x, t.z), delta_theta = atan2(R[0][2], R[2][2]) of P_i^-1 P_(i+k)) and their classes

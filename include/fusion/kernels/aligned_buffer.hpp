@@ -2,10 +2,9 @@
 // Allocated once (at load); never resized on the per-frame path. On Linux a large one asks for
 // transparent huge pages over the 2 MiB-aligned part of it (madvise MADV_HUGEPAGE, before the
 // first touch). A frame streams some 80 MB of packed fp32 weights, a TLB miss every 4 KiB with
-// small pages, a two-level page walk inside a VM: measured on a 2 vCPU VM, the frame's median was
-// the same either way, but with small pages the quiet 2-thread p99 / p50 drifted from 1.2x to 1.7x
-// over a minute of frames and with huge pages it stayed at 1.25–1.48x (README "Performance",
-// session 28). Nothing is rounded up, so no memory is wasted; where the kernel gives no huge pages
+// small pages, a two-level page walk inside a VM: huge pages leave the frame's median as it is and
+// keep its tail from drifting over a long run of frames (docs/performance.md). The allocation is not
+// rounded up to whole huge pages, so no memory is wasted; where the kernel gives no huge pages
 // (THP "never", none free) the pages stay small and nothing else changes.
 #pragma once
 

@@ -6,7 +6,7 @@
 // against a panel [NR f32 bias][K / 2][NR][2] bf16. The epilogue (bias, activation) runs in fp32
 // and stores bf16 for the next bf16 layer or fp32 for the Linear after the last one.
 // Only on CPUs with AVX512_BF16 (bf16_kernels() is null elsewhere); the accuracy cost is
-// measured, not assumed (README, performance).
+// measured, not assumed (docs/results.md).
 // With Intel AMX (bf16_amx_kernels(), passed by the caller), layers whose Cin is a multiple of 32 run on AMX
 // tiles instead (Bf16AmxConvArgs): the same panels, the same fp32 accumulation of bf16 products
 // (in another order), blocks of 2 x 16 output pixels (fewer when the output is narrower) by 32

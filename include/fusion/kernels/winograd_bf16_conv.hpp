@@ -3,8 +3,9 @@
 // two layer shapes as the fp32 WinogradConv (winograd_conv.hpp): 3x3 / stride 1 / pad 1 directly, and
 // 5x5 / stride 2 / pad 2 on an even-sized input as a 3x3 convolution of its polyphase view (4 Cin
 // channels (dy, dx, ci); 36 / 25 more taps, then 2.25x fewer multiplications).
-// F(2x2) and not fp32's F(4x4): rounding the transformed operands to bf16 costs F(4x4) 10-18x the
-// error of the bf16 direct convolution and F(2x2) about 2x (bench/winograd_bf16_error.py).
+// F(2x2) and not fp32's F(4x4): rounding the transformed operands to bf16 costs F(4x4), with its
+// larger transform coefficients, many times the error of the bf16 direct convolution and F(2x2)
+// little more than it (bench/winograd_bf16_error.py; docs/performance.md).
 // With V = Ho x Wo the output (= the virtual input) and C = phases^2 Cin its channels:
 //   tiles    T = ceil(Ho / 2) * ceil(Wo / 2); tile t covers output rows 2 ty .. 2 ty + 1 and reads the
 //            4x4 virtual patch from (2 ty - 1, 2 tx - 1) (zeros outside)

@@ -1,5 +1,5 @@
 // A team of worker threads for one calling thread, built to degrade gracefully when another process
-// takes part of a core (issue 11) and to keep each thread on the same part of the data from one
+// takes part of a core and to keep each thread on the same part of the data from one
 // layer to the next:
 //   - work is cut into more chunks than threads; thread i (the caller is 0, worker k is k) owns the
 //     i-th contiguous part of the chunks and claims them from its front, one at a time; a thread
@@ -9,8 +9,8 @@
 //     the sum of a static half and a wait for a thread that is not running. On a quiet machine each
 //     thread runs its own part, so a layer whose blocks are ordered by image region
 //     (PartedBlocks, parallel_blocks.hpp) reads mostly what the same core wrote in the previous
-//     layer: measured, the bf16 frame is 8 % faster than with chunks claimed from one shared
-//     ticket in turn (README "Performance").
+//     layer, which makes the frame faster than chunks claimed from one shared ticket in turn
+//     (docs/performance.md).
 //   - idle workers spin for kSpinMicroseconds (layers follow each other within microseconds), then
 //     block in the kernel (a Linux futex), so a waiting worker does not burn the core its neighbour
 //     needs; the caller waits for the last chunk the same way. A count of blocked threads lets a
@@ -18,8 +18,8 @@
 //   - optionally (ThreadPinning::distinct_cpus) the calling thread and each worker are pinned to
 //     distinct CPUs of the caller's allowed set, its current CPU first. Without it the kernel's
 //     wake-up placement may queue a woken worker behind the caller on one CPU while a busy
-//     neighbour holds the other, and the frame runs single-threaded (measured beside a niced
-//     training process: README "Performance"). The caller's previous affinity is restored when the
+//     neighbour holds the other, and the frame runs single-threaded (beside a niced training
+//     process: docs/performance.md). The caller's previous affinity is restored when the
 //     pool is destroyed. With fewer allowed CPUs than threads nothing is pinned.
 //   - ThreadPinning::move_preempted (the default of NetworkOptions) keeps the workers off the
 //     caller's CPU like workers_off_caller_cpu, and moves whichever team thread is waiting for a
@@ -30,7 +30,7 @@
 //       - the caller with no chunk left spins (keeping its CPU) and watches the workers inside a
 //         chunk; a stalled one is pinned to the caller's CPU and the caller blocks, handing it
 //         over (workers_off_caller_cpu instead moves every worker after kRescueMicroseconds
-//         without a finished chunk, which also moved running workers in long chunks);
+//         without a finished chunk, which also moves running workers in long chunks);
 //       - a worker with no chunk left while the caller is still inside `run` watches the caller
 //         the same way when it should be running (it holds a chunk, or it was woken at the job's
 //         end); a stalled caller is pinned to the worker's CPU and the worker blocks. The caller
@@ -130,8 +130,8 @@ class WorkerPool {
   // workers, a worker the caller), false when a thread CPU clock is unreadable. The caller's thread
   // and CPU clock; the generation of the last job the caller finished waiting for (stored before
   // it checks team_move_, the Dekker pair of a mover's compare-exchange then load of it); team_move_, one
-  // move at a time in the team (two threads moving each other at once swapped CPUs in traces,
-  // the one moved last queued behind the neighbour), is 0 (none), 1 (a move in progress: a worker
+  // move at a time in the team (two threads moving each other at once would swap CPUs, the one
+  // moved last queueing behind the neighbour), is 0 (none), 1 (a move in progress: a worker
   // moving the caller, or the caller a worker) or 2 (the caller moved: caller_mask_ holds its
   // cpu_set_t before), a futex word the caller waits on while it is 1.
   bool watches_stalls_ = false;

@@ -1,4 +1,4 @@
-// The obstacle scan (beyond the paper; README "Results", stage 9): what the scan matcher of the
+// The obstacle scan (beyond the paper; docs/results.md): what the scan matcher of the
 // Odometer's refinement can use when the network's one horizontal layer sees too little. Every
 // return of the whole Velodyne scan (all its rings) between min_height_m and max_height_m above
 // the road, projected on the horizontal plane: guard rails, their posts, curbs' tops, parked cars,

@@ -11,11 +11,11 @@
 //           nothing beside the road, a scan that barely overlaps the previous one)
 //
 // The spreads are the heads' own (ordinal_spread in metres and radians): a head that is unsure
-// lets ICP move further. The floors and the gate are fixed constants, chosen before any
-// measurement (README "Results", stage 7): 0.03 m, 0.001 rad (0.057°), 9 (3 σ in one coordinate).
+// lets ICP move further. The floors and the gate are fixed constants, set a priori, not fitted to
+// any measurement (docs/results.md): 0.03 m, 0.001 rad (0.057°), 9 (3 σ in one coordinate).
 //
-// combination (stage 8):
-//   replace    the gate above; ICP's motion replaces the network's (stage 7)
+// combination:
+//   replace    the gate above; ICP's motion replaces the network's
 //   weighted   each coordinate is the inverse-variance mean of the two, with the network's variance
 //              s_net² = spread² + floor² and ICP's s_icp² = (icp_sigma_scale · σ_icp)², σ_icp from
 //              ICP's Gauss-Newton covariance (IcpResult::variance_d / variance_theta): along a
@@ -23,7 +23,7 @@
 //              network's value stands; the gate reads z = Δ / sqrt(s_net² + s_icp²) per coordinate.
 //              icp_sigma_scale: the Gauss-Newton σ is far too small for ICP's real error
 //              (correspondence errors are correlated); the scale is measured on laser-only training
-//              trajectories in worlds of their own (README "Results", stage 8).
+//              trajectories in worlds of their own (docs/results.md).
 //   weighted_heading  replace's gate and replace's distance, the heading the inverse-variance mean as
 //              in weighted.
 #pragma once

@@ -24,8 +24,8 @@ namespace fusion::sim {
 
 // What `image_2` holds. Training data only needs the network's input: `network` renders the full
 // frame, area-resizes it in memory (the pre-processor's resizer, docs/spec.md §4) and writes 416 x 128, so
-// no full-size PNG is encoded, stored or decoded again; `none` writes the laser alone (a few ms a
-// frame instead of ~0.15 s).
+// no full-size PNG is encoded, stored or decoded again; `none` writes the laser alone, far faster
+// without a camera to render (docs/sim.md).
 enum class CameraOutput { full, network, none };
 
 struct SimOptions {
