@@ -22,7 +22,7 @@ export_weights.py --translation-prior: fusionpy/label_prior.py, the same code as
         [--strides 1 2] [--uniform-mix 0.02] [--no-mirror] [--fusion build/tools/fusion] [--out FILE.json]
         [--threads 2]
 
-e.g. (README "Results") the shipped laser on the validation and gap worlds, with RUNS_DIR the
+e.g. (docs/results.md) the shipped laser on the validation and gap worlds, with RUNS_DIR the
 folder of tools/train_shipped.sh and DATA_ROOT that of tools/make_kitti_split.sh:
     /usr/bin/python3 tools/decoding_study.py RUNS_DIR/laser_worlds_bn/best.pt \
         --caches DATA_ROOT/cache/{val-04,val-06,val-drive,gap-00,gap-05} \
