@@ -1,4 +1,4 @@
-# The libraries, one per folder, in one chain (README "Layout"; tools/check_layers.py fails the tests
+# The libraries, one per folder, in one chain (docs/engine.md "Layout"; tools/check_layers.py fails the tests
 # when a file includes a header of a layer above its own):
 #
 #   fusion_kernels   kernels/    SIMD kernels per ISA, CPU detection, the worker pool

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's results table: the shipped models and the ICP baseline on the test worlds of
+# docs/results.md's development table: the shipped models and the ICP baseline on the test worlds of
 # tools/make_kitti_split.sh (01, 07, 10 whole, each in FUSION_TEST_WORLDS worlds no training or
 # tuning saw), scored by `fusion eval`; the 2D oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)

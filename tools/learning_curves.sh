@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's learning curves (docs/images/learning_curves_laser.png): CNN-Laser's validation σ_t and
+# docs/training.md's learning curves (docs/images/learning_curves_laser.png): CNN-Laser's validation σ_t and
 # σ_r against training pairs seen, against training time, and against data volume.
 #   volume: the recipe (tools/train.py defaults) on random subsets of FUSION_CURVE_SUBSETS distinct
 #           training pairs of the first laser run's caches (worlds 0 and 1 and the drives, as in

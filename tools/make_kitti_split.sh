@@ -60,7 +60,7 @@
 #              full-size images, 16 rings. Evaluated once, at the end of a training recipe.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds val val16 gap test"; "test" alone reproduces the
-#                       README's table with the shipped weights; "holdout" is never in the default)
+#                       docs/results.md's development table with the shipped weights; "holdout" is never in the default)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches

@@ -3,7 +3,7 @@ same size, the distances stay, so that the simulator can drive it in a world of 
 
     /usr/bin/python3 tools/mirror_trajectory.py POSES > MIRRORED.txt
 
-Why (README "Training"): flipping the scans and images of a recorded pair (train.py --mirror) also
+Why (docs/training.md): flipping the scans and images of a recorded pair (train.py --mirror) also
 flips what no real recording flips: the side of the road the car drives on (right-hand traffic in
 every simulated world) and the direction the laser sweeps (clockwise, with its motion distortion).
 A network trained that way learns to be mirror-symmetric and reads the asymmetry of a real

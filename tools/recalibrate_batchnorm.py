@@ -5,7 +5,7 @@ weights, and write the result as a new checkpoint (the weights themselves unchan
     /usr/bin/python3 tools/recalibrate_batchnorm.py CKPT OUT --train CACHE [CACHE ...]
         [--batches 200] [--batch-size 32] [--strides 1 2] [--seed 0] [--threads 2]
 
-Why (README "Training"): the running statistics that training leaves behind are a moving average
+Why (docs/training.md): the running statistics that training leaves behind are a moving average
 over the last batches, taken while the weights were still changing. The engine folds them into the
 convolutions, so any error in them is a fixed offset of every frame: a CNN-Laser can read the
 moving frames of its own training sequences long, and statistics re-estimated over training

@@ -10,7 +10,7 @@
     /usr/bin/python3 tools/train.py --benchmark STEPS --kind K --config C [--batch-size B]
 
 Loss L = BCE_t + beta * BCE_r over the ordinal targets of docs/spec.md §6 (model.fusion_loss). The recipe
-(README "Training"): Kaiming initialisation (model.init_weights), BatchNorm on the laser convs
+(docs/training.md): Kaiming initialisation (model.init_weights), BatchNorm on the laser convs
 (folded at export) and a difference input folded into conv1, beta 10, head dropout 0.1, AdamW at batch 32
 with a linear warm-up and a cosine decay over the run, frame
 strides 1 and 2 and mirroring, no stride-0 copies. The split is by sequence: each --train / --val
