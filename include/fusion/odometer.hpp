@@ -179,7 +179,7 @@ enum class RefinementScan : std::uint8_t { layer = 0, obstacles = 1 };
 // coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
 // (ordinal_spread x bin width), delta_d the distance integrated (errors grow with speed), with a
 // pair (a, b) for where the motion came from, fitted on the validation worlds by
-// tools/calibrate_spreads.py so that +-2 sigma covers 90-98 % of the frames of each and 95 % of
+// experiments/calibrate_spreads.py so that +-2 sigma covers 90-98 % of the frames of each and 95 % of
 // all (docs/embedding.md). A coordinate at an edge of its head
 // (motion_out_of_range) has no spread to scale: its deviation is out_of_range_fraction of the
 // motion integrated.

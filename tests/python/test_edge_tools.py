@@ -1,4 +1,4 @@
-"""tools/drop_frames.py, tools/edge_report.py and tools/calibrate_spreads.py, the tools of the
+"""tools/drop_frames.py, tools/edge_report.py and experiments/calibrate_spreads.py, the tools of the
 edges-of-the-domain measurements: dropping keeps the kept frames' files, times and poses in order
 and refuses to overwrite; the report sorts frames beyond and inside the heads' range and counts
 flagged and accurate ones; the calibration recovers a known factor; bad files are named.
@@ -12,6 +12,7 @@ from pathlib import Path
 import edge_report
 
 TOOLS = Path(__file__).resolve().parents[2] / "tools"
+EXPERIMENTS = TOOLS.parent / "experiments"
 
 
 def make_sequence(root: Path, frames: int) -> None:
@@ -28,7 +29,8 @@ def make_sequence(root: Path, frames: int) -> None:
 
 
 def run_tool(name: str, *args) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(TOOLS / name), *map(str, args)], capture_output=True, text=True,
+    script = TOOLS / name if (TOOLS / name).exists() else EXPERIMENTS / name
+    return subprocess.run([sys.executable, str(script), *map(str, args)], capture_output=True, text=True,
                           env={"PYTHONPATH": str(TOOLS)})
 
 

@@ -7,9 +7,9 @@ marker to its function. The result files:
   runs           tools/collect_runs.py: `fusion eval` figures per model, sequence and world
                  (tools/evaluate_shipped.sh, tools/demo.sh)
   edges          tools/edge_report.py --json: frames beyond the heads, flagged, within 10 %
-  spreads        tools/calibrate_spreads.py: the spread factors and their coverage per world
-  damaged        tools/damage_scans.py report --json, one report per build (before, now)
-  layer_bins     tools/layer_bins_study.sh: thinned layers against the accuracy
+  spreads        experiments/calibrate_spreads.py: the spread factors and their coverage per world
+  damaged        experiments/damage_scans.py report --json, one report per build (before, now)
+  layer_bins     experiments/layer_bins_study.sh: thinned layers against the accuracy
   peers          bench/compare_peers.sh (FUSION_PEER_JSON): raw rounds of each runtime
   contention     bench/contention.sh (FUSION_CONTENTION_JSON): raw rounds beside each neighbour
 """
@@ -130,7 +130,7 @@ def edges(reports: dict) -> str:
     return "\n".join(lines)
 
 
-# ---- spreads (tools/calibrate_spreads.py) -----------------------------------------------------
+# ---- spreads (experiments/calibrate_spreads.py) -----------------------------------------------------
 
 def spreads(data: dict) -> str:
     """The fitted factors σ = hypot(a·spread, b·Δd) per origin and coordinate, with the ±2σ coverage
@@ -145,7 +145,7 @@ def spreads(data: dict) -> str:
     return "\n".join(lines)
 
 
-# ---- damaged (tools/damage_scans.py report --json) --------------------------------------------
+# ---- damaged (experiments/damage_scans.py report --json) --------------------------------------------
 
 def damaged(data: dict) -> str:
     """data: {build name: damage report}."""
@@ -159,7 +159,7 @@ def damaged(data: dict) -> str:
     return "\n".join(lines)
 
 
-# ---- layer_bins (tools/layer_bins_study.sh) ---------------------------------------------------
+# ---- layer_bins (experiments/layer_bins_study.sh) ---------------------------------------------------
 
 def layer_bins(data: dict) -> str:
     lines = ["| run | layer bins min / p50 | mean \\|Δd error\\| m | t_rel % | frames by status |", "|---|---|---|---|---|"]

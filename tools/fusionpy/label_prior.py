@@ -20,7 +20,7 @@ import numpy as np
 from .ordinal import classes_from_values
 from .training_data import planar_motions
 
-UNIFORM_MIX = 0.02   # the shipped files' floor (tools/decoding_study.py: 0, 0.02 and 0.1 within 0.03 pp)
+UNIFORM_MIX = 0.02   # the shipped files' floor (experiments/decoding_study.py: 0, 0.02 and 0.1 within 0.03 pp)
 
 
 def label_histogram(caches, strides: Sequence[int], lo: float, width: float, classes: int, head: str) -> np.ndarray:

@@ -6,14 +6,14 @@
 #   07          KITTI 07's first 400 frames, seed 7007
 #   07-drop5    the same with every 5th frame dropped (tools/drop_frames.py --every 5)
 #   07-damaged  the same with 10 scans glitched (one return at 1e6 times its range) and 5 in
-#               millimetres (tools/damage_scans.py make --seed 1), reported into damaged_development_{base,run}.json
+#               millimetres (experiments/damage_scans.py make --seed 1), reported into damaged_development_{base,run}.json
 # network-size images, 16 rings, no camera noise; then `fusion run` of the shipped fusion model
 # (default: both fallbacks, ICP refinement; "alone": --refine none), of ICP (plain; "icpgated":
 # --icp-gate, the strong baseline; "icpgated-allrings": the same on every ring), and, with
 # FUSION_BASE_BIN (a `fusion` built at another commit), of that build's default ("base"), and
 # tools/edge_report.py over all of them into OUT_ROOT/edges_development.json.
 # About 3 min of generation and 2 min of runs on 2 cores.
-# Usage: tools/edges_development.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
+# Usage: experiments/edges_development.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
 [[ $# -eq 2 ]] || measurement_env

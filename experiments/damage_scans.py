@@ -1,8 +1,8 @@
 """Damaged laser scans, and how a `fusion run` treated the frame pairs that touch them.
 
-    python3 tools/damage_scans.py make SRC_ROOT NN OUT_ROOT [--glitch K] [--millimetres K] [--seed S]
-    python3 tools/damage_scans.py report RUN_DIR OUT_ROOT/damage.json [--json REPORT]
-    python3 tools/damage_scans.py thin SRC_ROOT NN OUT_ROOT --keep F [--seed S]
+    PYTHONPATH=tools python3 experiments/damage_scans.py make SRC_ROOT NN OUT_ROOT [--glitch K] [--millimetres K] [--seed S]
+    PYTHONPATH=tools python3 experiments/damage_scans.py report RUN_DIR OUT_ROOT/damage.json [--json REPORT]
+    PYTHONPATH=tools python3 experiments/damage_scans.py thin SRC_ROOT NN OUT_ROOT --keep F [--seed S]
 
 make: copies SRC_ROOT/sequences/NN and SRC_ROOT/poses/NN.txt to OUT_ROOT (hard links where the file
 system allows, copies otherwise) and damages K scans each way, at frames drawn with the seed (never

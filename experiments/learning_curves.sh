@@ -9,7 +9,7 @@
 #           chain of its warm starts (laser_warm, laser_balanced, laser_turns, laser_worlds)
 #           as one line.
 # Validation is the val-* caches (model selection worlds); nothing here reads a test sequence.
-# Usage: tools/learning_curves.sh DATA_ROOT RUNS_DIR OUT.png
+# Usage: experiments/learning_curves.sh DATA_ROOT RUNS_DIR OUT.png
 #   FUSION_CURVE_SUBSETS ("8000 32000"), FUSION_CURVE_EPOCHS (6), FUSION_CURVE_JOBS (runs at a time,
 #   default 2; one torch thread each).
 set -euo pipefail
@@ -53,5 +53,5 @@ for stage in laser_warm laser_balanced laser_turns laser_worlds; do
     [[ -f "$runs/$stage/train_log.jsonl" ]] && chain+=",$runs/$stage"
 done
 [[ $chain == *,* ]] && curves+=("then its warm starts=$chain")
-/usr/bin/python3 tools/plot_learning_curves.py --out "$png" --volume \
+PYTHONPATH=tools /usr/bin/python3 experiments/plot_learning_curves.py --out "$png" --volume \
     --title "CNN-Laser, validation worlds (04, 06, a drive)" "${curves[@]}"

@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
 # How many filled layer bins the laser path needs (OdometerConfig::min_laser_bins; docs/embedding.md):
-# KITTI 07's development world of tools/edges_development.sh (run it first, into the same DEV_ROOT)
-# with every scan thinned (tools/damage_scans.py thin --keep F, seed 2),
+# KITTI 07's development world of experiments/edges_development.sh (run it first, into the same DEV_ROOT)
+# with every scan thinned (experiments/damage_scans.py thin --keep F, seed 2),
 # and the validation highway val-04-fast-wW of tools/make_kitti_split.sh (04 at 1.65x, seeds 5304 +
 # 100 w, network-size images, 1 ring: rebuilt here if absent), each run by the shipped fusion model
 # with both fallbacks at MIN_BINS 1 and at the default, beside the camera model alone on the
 # unthinned 07. Writes DEV_ROOT/layer_bins_study.json and prints its table.
-# Usage: tools/layer_bins_study.sh KITTI_TRAJECTORIES_DIR DEV_ROOT
+# Usage: experiments/layer_bins_study.sh KITTI_TRAJECTORIES_DIR DEV_ROOT
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
 [[ $# -eq 2 ]] || measurement_env
 measurement_env "$1" "$2" 04
-[[ -d sim-07/sequences/07 ]] || { echo "$0: $root/sim-07: expected tools/edges_development.sh's worlds, found none" >&2; exit 1; }
+[[ -d sim-07/sequences/07 ]] || { echo "$0: $root/sim-07: expected experiments/edges_development.sh's worlds, found none" >&2; exit 1; }
 models=(--laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt")
 runs=()
 both() {  # SEQ NAME: the fusion model over SEQ at --min-laser-bins 1 and at the default

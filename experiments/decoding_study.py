@@ -18,13 +18,13 @@ trajectory with `fusion eval` against the cache's own ground truth (the same met
 The engine ships flat-d (fusion::Decoding::flat_prior, the prior from
 export_weights.py --translation-prior: fusionpy/label_prior.py, the same code as here).
 
-    /usr/bin/python3 tools/decoding_study.py CHECKPOINT --caches C [C ...] --prior-caches C [C ...]
+    PYTHONPATH=tools /usr/bin/python3 experiments/decoding_study.py CHECKPOINT --caches C [C ...] --prior-caches C [C ...]
         [--strides 1 2] [--uniform-mix 0.02] [--no-mirror] [--fusion build/tools/fusion] [--out FILE.json]
         [--threads 2]
 
 e.g. (docs/results.md) the shipped laser on the validation and gap worlds, with RUNS_DIR the
 folder of tools/train_shipped.sh and DATA_ROOT that of tools/make_kitti_split.sh:
-    /usr/bin/python3 tools/decoding_study.py RUNS_DIR/laser_worlds_bn/best.pt \
+    PYTHONPATH=tools /usr/bin/python3 experiments/decoding_study.py RUNS_DIR/laser_worlds_bn/best.pt \
         --caches DATA_ROOT/cache/{val-04,val-06,val-drive,gap-00,gap-05} \
         --prior-caches DATA_ROOT/cache/{laser,mirrored-laser,turns-laser,worlds}-*
 """

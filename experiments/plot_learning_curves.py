@@ -4,7 +4,7 @@ against training time, one line per run; with --volume, the last epoch's σ of e
 many pairs as the first one (equal compute) against the number of distinct training pairs it could
 draw from (its --max-pairs, else its whole set).
 
-    /usr/bin/python3 tools/plot_learning_curves.py --out FIG.png [--volume] [--title T] LABEL=RUN_DIR[,RUN_DIR...] ...
+    PYTHONPATH=tools /usr/bin/python3 experiments/plot_learning_curves.py --out FIG.png [--volume] [--title T] LABEL=RUN_DIR[,RUN_DIR...] ...
 
 Several RUN_DIRs after one LABEL are a chain of warm starts (train.py --warm-start, each from the one
 before): one line, each run's pairs and minutes counted after all those of the runs before it (the

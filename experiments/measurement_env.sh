@@ -3,7 +3,7 @@
 # they need. After `measurement_env "$@" SEQ...`:
 #   trajectories, root   the two arguments, absolute (root is created and becomes the working folder)
 #   repo, f, w           the repository, the `fusion` binary (FUSION_BIN, else build/tools/fusion), weights/
-#   py SCRIPT ARGS...    tools/SCRIPT under /usr/bin/python3 with tools/ on the path
+#   py SCRIPT ARGS...    experiments/SCRIPT (else tools/SCRIPT) under /usr/bin/python3 with tools/ on the path
 measurement_env() {
     if [[ $# -lt 2 ]]; then
         echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses measure)" >&2
@@ -22,4 +22,8 @@ measurement_env() {
     mkdir -p "$root"
     cd "$root"
 }
-py() { PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/$1" "${@:2}"; }
+py() {  # experiments/SCRIPT, else tools/SCRIPT
+    local script=$repo/experiments/$1
+    [[ -f $script ]] || script=$repo/tools/$1
+    PYTHONPATH="$repo/tools" /usr/bin/python3 "$script" "${@:2}"
+}

@@ -1,6 +1,6 @@
 """Fit the Odometer's spread calibration (OdometerConfig::spread_calibration) on validation runs.
 
-    python3 tools/calibrate_spreads.py RUN_DIR [RUN_DIR ...] [--json OUT]
+    PYTHONPATH=tools python3 experiments/calibrate_spreads.py RUN_DIR [RUN_DIR ...] [--json OUT]
 
 Each RUN_DIR is a `fusion run` over a validation world with ground truth (with and without
 --refine none, so that both origins have frames). For each origin (network, icp) and coordinate

@@ -3,9 +3,9 @@
 # validation worlds of tools/make_kitti_split.sh's val part (val-04, val-06, val-drive,
 # val-04-fast-w0/w1: the same seeds, network-size images, 1 ring; built here under VAL_ROOT if
 # absent), each run by the shipped fusion model with both fallbacks, with ICP
-# refinement and with --refine none, then tools/calibrate_spreads.py over all ten runs into
+# refinement and with --refine none, then experiments/calibrate_spreads.py over all ten runs into
 # VAL_ROOT/spread_calibration.json. About 10 min of generation and 1 min of runs on 2 cores.
-# Usage: tools/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT
+# Usage: experiments/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
 [[ $# -eq 2 ]] || measurement_env
