@@ -40,7 +40,6 @@ def run(args, cwd=REPO):
 def test_runs_table_gives_mean_and_range_over_worlds_and_the_oracle():
     t = doc_tables.runs(RUNS)
     assert "| 07 | fusion + ICP refinement (the Odometer's default) | 2.50 (2.00–3.00) | 1.25 (1.00–1.50) |" in t
-    assert "| 6.0 (5.0–7.0) |" in t                         # push latency per world
     assert "| pooled | ICP (point-to-line) | 1.50 (1.00–2.00) |" in t
     assert "| 07 | 2D oracle (the floor of any planar estimator) | 1.00 | 0.50 |" in t
 

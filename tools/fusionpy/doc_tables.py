@@ -76,24 +76,22 @@ def _run_rows(data: dict):
 
 
 def runs(data: dict) -> str:
-    """Every model on every sequence: t_rel, r_rel, σ_r, σ_t (mean and range over worlds), the push
-    latency's median, and the 2D oracle of the same ground truth under each sequence."""
-    lines = ["| sequence | model | t_rel % | r_rel °/100 m | σ_r ° | σ_t m | push ms (p50) |",
-             "|---|---|---|---|---|---|---|"]
+    """Every model on every sequence: t_rel, r_rel, σ_r, σ_t (mean and range over worlds), and the 2D
+    oracle of the same ground truth under each sequence. Latency is not here: these runs share the
+    machine with other work, and docs/performance.md measures speed on its own."""
+    lines = ["| sequence | model | t_rel % | r_rel °/100 m | σ_r ° | σ_t m |", "|---|---|---|---|---|---|"]
     by_seq = collections.OrderedDict()
     for model, seq, worlds in _run_rows(data):
         by_seq.setdefault(seq, []).append((model, worlds))
     for seq, rows in by_seq.items():
         for model, worlds in rows:
-            lat = spread([w.get("push_p50_ms") for w in worlds], 1) if seq != "pooled" else ""
             lines.append(f"| {seq} | {label(model)} | {spread([w['t_rel_percent'] for w in worlds], 2)} | "
                          f"{spread([w['r_rel_deg_per_100m'] for w in worlds], 2)} | "
-                         f"{spread([w['sigma_r_deg'] for w in worlds], 3)} | {spread([w['sigma_t_m'] for w in worlds], 3)} | "
-                         f"{'' if lat == '–' else lat} |")
+                         f"{spread([w['sigma_r_deg'] for w in worlds], 3)} | {spread([w['sigma_t_m'] for w in worlds], 3)} |")
         worlds = rows[0][1]
         lines.append(f"| {seq} | 2D oracle (the floor of any planar estimator) | "
                      f"{spread([w['oracle_t_rel_percent'] for w in worlds], 2)} | "
-                     f"{spread([w['oracle_r_rel_deg_per_100m'] for w in worlds], 2)} | 0 | 0 | |")
+                     f"{spread([w['oracle_r_rel_deg_per_100m'] for w in worlds], 2)} | 0 | 0 |")
     return "\n".join(lines)
 
 
