@@ -84,10 +84,6 @@ def check_finite(where: str, name: str, t: np.ndarray) -> None:
 def engine_tensors(model: FusionV1, where: str) -> list:
     """[(name, float64 array)] in the file's layout, in the order of weight-format.md's table."""
     cfg, kind = model.cfg, model.kind
-    if cfg.laser_correlation > 0 and kind in ("fusion", "laser"):
-        sys.exit(f"export_weights: {where}: field laser_correlation: expected 0 (fusion-v1, the graph "
-                 f"the engine runs), found {cfg.laser_correlation} (fusion-v2's correlation trunk, "
-                 f"docs/fusion-v2-proposal.md, which the engine does not run yet)")
     sd = {k: v.detach().to(torch.float64).numpy() for k, v in model.state_dict().items()
           if v.is_floating_point()}
     for k, v in sd.items():

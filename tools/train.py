@@ -112,8 +112,7 @@ RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, 
                "lr": 1e-3, "batch_size": 32, "max_pairs": 0, "max_val_pairs": 0, "seed": 0,
                "freeze_branches": False, "augment": False, "strides": [1, 2], "mirror": True,
                "weight_decay": 1e-4, "lr_schedule": "cosine", "warmup_pairs": 2000, "epoch_pairs": 0,
-               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1,
-               "laser_correlation": 0}
+               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1}
 
 
 def fail(msg: str) -> None:
@@ -487,72 +486,98 @@ def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--kind", choices=("fusion", "laser", "camera"), default=None,
-                    help="model kind (default fusion)")
+                    help="model kind (default fusion): laser and camera first, then fusion from them "
+                         "(--init-from)")
     ap.add_argument("--config", choices=sorted(CONFIGS), default=None,
-                    help="model sizes: paper, or tiny-channels (full input size, few channels); "
-                         "default paper")
-    ap.add_argument("--train", nargs="+", metavar="DIR", help="training caches (fusion prep folders)")
-    ap.add_argument("--val", nargs="+", metavar="DIR", help="validation caches (other sequences)")
-    ap.add_argument("--out", metavar="DIR", help="checkpoints and train_log.jsonl go here")
-    ap.add_argument("--epochs", type=int, default=1, help="total epochs to reach (default 1)")
-    ap.add_argument("--batch-size", type=int, default=None, help="default 32")
-    ap.add_argument("--lr", type=float, default=None, help="peak AdamW learning rate (default 1e-3)")
-    ap.add_argument("--weight-decay", type=float, default=None, help="AdamW weight decay (default 1e-4)")
+                    help="model sizes (default paper): paper for the full network, quarter-camera to train "
+                         "the camera within a CPU budget (the shipped models), tiny-channels for smoke tests")
+    ap.add_argument("--train", nargs="+", metavar="DIR",
+                    help="training caches (fusion prep folders, one per sequence): needed by every run but "
+                         "--benchmark")
+    ap.add_argument("--val", nargs="+", metavar="DIR",
+                    help="validation caches (other sequences than --train): needed by every run but "
+                         "--benchmark; they choose best.pt")
+    ap.add_argument("--out", metavar="DIR",
+                    help="folder for the checkpoints and train_log.jsonl: a new one, or the run's own with --resume")
+    ap.add_argument("--epochs", type=int, default=1,
+                    help="total epochs to reach, also when resuming (default 1): raise it to train longer or "
+                         "to extend a finished run with --resume")
+    ap.add_argument("--batch-size", type=int, default=None,
+                    help="pairs per global batch (default 32, the recipe's; 8 with --benchmark): lower it when "
+                         "a batch does not fit in memory")
+    ap.add_argument("--lr", type=float, default=None,
+                    help="peak AdamW learning rate (default 1e-3): lower for a warm start or a fusion run "
+                         "(the shipped recipe's 5e-4, 2.5e-4, 3e-4)")
+    ap.add_argument("--weight-decay", type=float, default=None,
+                    help="AdamW weight decay (default 1e-4, the recipe's): change it only to study regularisation")
     ap.add_argument("--lr-schedule", choices=("cosine", "constant"), default=None,
-                    help="after the warm-up: cosine decay to 0 at the last epoch, or constant (default cosine)")
+                    help="after the warm-up: cosine (default) decays to 0 at the last epoch; constant when the "
+                         "rate must not depend on --epochs (comparing runs step by step)")
     ap.add_argument("--warmup-pairs", type=int, default=None,
-                    help="linear learning-rate warm-up over this many pairs (default 2000)")
+                    help="linear learning-rate warm-up over this many pairs (default 2000): lower it for a run "
+                         "of fewer pairs, 0 for none")
     ap.add_argument("--epoch-pairs", type=int, default=None,
-                    help="pairs per epoch, drawn from a seeded stream of shuffles (0 = one pass; default 0): "
-                         "validation and checkpoints every this many pairs")
+                    help="pairs per epoch, drawn from a seeded stream of shuffles (default 0: one pass): set it "
+                         "to validate and checkpoint more often than once a pass over large caches")
     ap.add_argument("--laser-batchnorm", choices=("on", "off"), default=None,
-                    help="BatchNorm1d after each laser conv, folded into it at export (default on; off "
-                         "is the paper's CNN-Laser)")
+                    help="BatchNorm1d after each laser conv, folded into it at export (default on); off to "
+                         "train the paper's CNN-Laser")
     ap.add_argument("--dropout", type=float, default=None, metavar="P",
-                    help="dropout probability in the heads, training only (default 0.1; 0.5 is the paper's; "
-                         "0 makes a torchrun run match one process, see the module docstring)")
+                    help="dropout probability in the heads, training only (default 0.1): 0.5 to train the "
+                         "paper's, 0 when a torchrun run must match one process (see the module docstring)")
     ap.add_argument("--laser-difference-gain", type=float, default=None, metavar="G",
-                    help="conv1 sees [s_{t-1}, G (s_t - s_{t-1})], folded into it at export (default 16; "
-                         "0 is the paper's [s_{t-1}, s_t])")
-    ap.add_argument("--laser-correlation", type=int, default=None, metavar="K",
-                    help="fusion-v2's CNN-Laser (docs/fusion-v2-proposal.md): a shared conv1-conv2 per scan "
-                         "and a circular correlation over shifts -K..K before conv3 (default 0: fusion-v1; "
-                         "implies --laser-difference-gain 0)")
+                    help="conv1 sees [s_{t-1}, G (s_t - s_{t-1})], folded into it at export (default 16); 0 to "
+                         "train the paper's input [s_{t-1}, s_t]")
     ap.add_argument("--heads-from", choices=("none", "laser", "camera"), default=None,
                     help="with --init-from: start the fusion heads from that single-sensor model's heads "
                          "(the other sensor's inputs weighted 0), so that fusion starts where that model "
                          "is (default none: random heads, the paper's)")
-    ap.add_argument("--beta", type=float, default=None, help="L = BCE_t + beta * BCE_r (default 10; the paper's Eq. 4 leaves beta open)")
+    ap.add_argument("--beta", type=float, default=None,
+                    help="L = BCE_t + beta * BCE_r (default 10; the paper's Eq. 4 leaves beta open): change it "
+                         "to weigh rotation against translation otherwise")
     ap.add_argument("--augment", action="store_true", default=None,
                     help="training pairs at frame strides --strides (motion from the cache's poses) and "
-                         "mirrored with probability 1/2 (fusionpy/training_data.py)")
+                         "mirrored with probability 1/2 (fusionpy/training_data.py): for every run but smoke "
+                         "tests (the recipe's)")
     ap.add_argument("--mirror", choices=("on", "off"), default=None,
-                    help="with --augment: mirror pairs left-right with probability 1/2 (default on). A mirrored "
-                         "scan sweeps the other way round, which the clockwise sensor never does, and a "
-                         "mirrored world drives on the other side of the road")
+                    help="with --augment: mirror pairs left-right with probability 1/2 (default on); off when "
+                         "the caches hold mirrored trajectories (tools/make_kitti_split.sh's mirrored-*), since "
+                         "a mirrored pair sweeps its laser the other way and drives on the other side")
     ap.add_argument("--strides", type=int, nargs="+", default=None, metavar="K",
-                    help="frame strides of --augment, each >= 1 (default 1 2)")
+                    help="with --augment: the frame strides, each >= 1 (default 1 2, the recipe's); others to "
+                         "train on other motions per pair than the caches' own")
     ap.add_argument("--max-pairs", type=int, default=None,
-                    help="train on a seeded random subset of this many pairs (0 = all)")
+                    help="train on a seeded random subset of this many pairs (0 = all): for learning curves "
+                         "and quick runs")
     ap.add_argument("--max-val-pairs", type=int, default=None,
-                    help="validate on this many evenly spaced pairs (0 = all)")
-    ap.add_argument("--seed", type=int, default=None, help="initialisation, subset and shuffle seed (default 0)")
-    ap.add_argument("--threads", type=int, default=2, help="torch CPU threads (default 2)")
-    ap.add_argument("--device", default="auto", help="auto (CUDA when available), cpu, cuda, cuda:N")
+                    help="validate on this many evenly spaced pairs (0 = all): when validation takes too long "
+                         "(the camera's forward pass)")
+    ap.add_argument("--seed", type=int, default=None,
+                    help="initialisation, subset and shuffle seed (default 0): change it to repeat a run with "
+                         "other draws")
+    ap.add_argument("--threads", type=int, default=2,
+                    help="torch CPU threads (default 2): the cores the run may have (1 each when two runs share "
+                         "2 cores)")
+    ap.add_argument("--device", default="auto",
+                    help="auto (default: CUDA when available); cpu, cuda or cuda:N to choose the device")
     ap.add_argument("--init-from", nargs=2, metavar=("LASER.pt", "CAMERA.pt"),
-                    help="fusion only: initialise the branches from single-sensor checkpoints")
+                    help="with --kind fusion: initialise the branches from single-sensor checkpoints (the "
+                         "paper's second stage)")
     ap.add_argument("--warm-start", metavar="CKPT", default=None,
-                    help="start from the weights of CKPT (same kind and config: a model trained on less "
-                         "data) with a new optimiser and schedule; it is validated first, as epoch 0")
+                    help="to go on training a model on more data: start from the weights of CKPT (same kind "
+                         "and config) with a new optimiser and schedule; it is validated first, as epoch 0")
     ap.add_argument("--freeze-branches", action="store_true", default=None,
-                    help="with --init-from: train the heads only (branches and their BatchNorm fixed)")
+                    help="with --init-from: train the heads only (branches and their BatchNorm fixed), when "
+                         "the fusion caches are too few to retrain the branches")
     ap.add_argument("--resume", nargs="?", const="", default=None, metavar="CKPT",
-                    help="continue from CKPT (default OUT/last.pt) exactly")
+                    help="after an interruption, or to extend --epochs: continue from CKPT (default "
+                         "OUT/last.pt) exactly")
     ap.add_argument("--stop-after-epoch", type=int, default=0, metavar="E",
-                    help="stop after epoch E, as an interruption would (--epochs still sets the schedule; "
-                         "--resume continues)")
+                    help="to split a run over sessions: stop after epoch E, as an interruption would (--epochs "
+                         "still sets the schedule; --resume continues)")
     ap.add_argument("--benchmark", type=int, default=0, metavar="STEPS",
-                    help="time STEPS training steps on synthetic inputs and exit")
+                    help="to measure training speed on this machine: time STEPS training steps on synthetic "
+                         "inputs, print pairs/s and exit")
     return ap.parse_args(argv)
 
 
@@ -573,8 +598,6 @@ def resolve_run(args, ckpt_run) -> dict:
             run[key] = old
         else:
             run[key] = default if given is None else given
-    if ckpt_run is None and run["laser_correlation"] > 0 and args.laser_difference_gain is None:
-        run["laser_difference_gain"] = 0.0     # the correlation trunk sees each scan alone
     return run
 
 
@@ -729,10 +752,12 @@ def train_main(argv=None) -> None:
     for k, v in run.items():
         setattr(args, k, v)
 
-    cfg = ModelConfig.from_dict(ckpt["config"]) if ckpt else \
-        dataclasses.replace(CONFIGS[run["config"]](), laser_batchnorm=run["laser_batchnorm"],
-                            laser_difference_gain=run["laser_difference_gain"],
-                            laser_correlation=run["laser_correlation"], dropout=run["dropout"])
+    try:
+        cfg = ModelConfig.from_dict(ckpt["config"]) if ckpt else \
+            dataclasses.replace(CONFIGS[run["config"]](), laser_batchnorm=run["laser_batchnorm"],
+                                laser_difference_gain=run["laser_difference_gain"], dropout=run["dropout"])
+    except ValueError as e:
+        fail(f"--resume: {args.resume or last_path}: {e}")
     need_s, need_i = uses(run["kind"])
     try:
         train_caches = td.open_caches(run["train"], need_s, need_i, cfg)

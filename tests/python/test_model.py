@@ -1,5 +1,5 @@
 """fusion-v1 in PyTorch (fusionpy.model): output and intermediate shapes for every kind, the sizes
-the config computes, and the config checks.
+the config computes, the config checks, and configs read back from checkpoints.
 Run: /usr/bin/python3 -m pytest tests/python
 """
 import dataclasses
@@ -74,3 +74,17 @@ def test_bad_configs_are_refused_naming_the_field(change, field):
     cfg = dataclasses.replace(ModelConfig.tiny(), **change)
     with pytest.raises(ValueError, match=field):
         FusionV1(cfg, "fusion")
+
+
+def test_checkpoint_configs_round_trip_and_the_removed_correlation_field_is_read_at_zero_only():
+    """from_dict inverts asdict; a config saved while ModelConfig still had fusion-v2's
+    laser_correlation (0 in every fusion-v1 checkpoint) still loads, and a correlation trunk is
+    refused naming the field and the commit that reads it."""
+    cfg = dataclasses.replace(ModelConfig.tiny(), laser_batchnorm=True, laser_difference_gain=16.0)
+    saved = dataclasses.asdict(cfg)
+    assert ModelConfig.from_dict(saved) == cfg
+    assert ModelConfig.from_dict(dict(saved, laser_correlation=0)) == cfg
+    with pytest.raises(ValueError, match="laser_correlation.*4244d47"):
+        ModelConfig.from_dict(dict(saved, laser_correlation=16))
+    with pytest.raises(ValueError, match="unknown field"):
+        ModelConfig.from_dict(dict(saved, laser_corelation=0))

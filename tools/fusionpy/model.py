@@ -92,11 +92,6 @@ class ModelConfig:
     # Training only, not in the weight file: the dropout probability of the heads' two Dropout
     # layers (identity at inference; the paper's 0.5). Checkpoints without the field get 0.5.
     dropout: float = 0.5
-    # fusion-v2 (docs/fusion-v2-proposal.md; 0 = fusion-v1's stacked trunk): with K > 0, laser conv1
-    # and conv2 (and conv2's pool) run on each scan alone with shared weights, then a circular 1D
-    # correlation over shifts -K..K of the two feature maps joins them, and conv3 sees
-    # [f_{t-1} (C2 channels), correlation (2K + 1 channels)].
-    laser_correlation: int = 0
 
     @classmethod
     def paper(cls) -> "ModelConfig":
@@ -112,11 +107,17 @@ class ModelConfig:
     @classmethod
     def from_dict(cls, d: dict) -> "ModelConfig":
         """Inverse of dataclasses.asdict (lists back to tuples); unknown keys are an error."""
+        kw = dict(d)
+        # Checkpoints of the fusion-v1 trunk written before fusion-v2's correlation trunk was taken
+        # out hold its radius at 0; a trunk with K > 0 is read by the tools of commit 4244d47.
+        radius = kw.pop("laser_correlation", 0)
+        if radius != 0:
+            raise ValueError(f"ModelConfig.laser_correlation: expected 0 (fusion-v1's trunk), found {radius} "
+                             f"(fusion-v2's correlation trunk, docs/fusion-v2-proposal.md: git checkout 4244d47)")
         names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - names)
+        unknown = sorted(set(kw) - names)
         if unknown:
             raise ValueError(f"ModelConfig: unknown field(s) {unknown}")
-        kw = dict(d)
         for key in ("laser_convs", "camera_convs"):
             if key in kw:
                 kw[key] = tuple(tuple(int(v) for v in row) for row in kw[key])
@@ -173,14 +174,6 @@ class ModelConfig:
         if self.laser_difference_gain < 0 or (self.laser_difference_gain > 0 and self.laser_channels != 2):
             raise ValueError(f"ModelConfig.laser_difference_gain: expected 0, or > 0 with 2 laser channels, "
                              f"found {self.laser_difference_gain} with {self.laser_channels} channels")
-        if self.laser_correlation < 0 or (self.laser_correlation > 0 and (
-                self.laser_channels != 2 or self.laser_difference_gain > 0)):
-            raise ValueError(f"ModelConfig.laser_correlation: expected 0, or > 0 with 2 laser channels and "
-                             f"no laser_difference_gain, found {self.laser_correlation} with "
-                             f"{self.laser_channels} channels, gain {self.laser_difference_gain}")
-        if self.laser_correlation > 0 and 2 * self.laser_correlation + 1 > self.laser_lengths()[2]:
-            raise ValueError(f"ModelConfig.laser_correlation: expected 2K + 1 <= conv2's output length "
-                             f"{self.laser_lengths()[2]}, found K = {self.laser_correlation}")
         if self.camera_channels % 3 != 0:
             raise ValueError(f"ModelConfig.camera_channels: expected a multiple of 3 (RGB images), "
                              f"found {self.camera_channels}")
@@ -233,16 +226,13 @@ class LaserCNN(nn.Module):
         self.pools = []
         self.batchnorm = cfg.laser_batchnorm
         self.difference_gain = cfg.laser_difference_gain
-        self.correlation = cfg.laser_correlation
-        in_c = 1 if self.correlation > 0 else cfg.laser_channels
+        in_c = cfg.laser_channels
         for i, (name, (out_c, k, s, p, pool)) in enumerate(zip(LASER_LAYER_NAMES, cfg.laser_convs), 1):
             self.add_module(name, nn.Conv1d(in_c, out_c, k, stride=s, padding=p, bias=True))
             if self.batchnorm:
                 self.add_module(f"bn{i}", nn.BatchNorm1d(out_c, eps=BATCHNORM_EPS))
             self.pools.append(pool)
             in_c = out_c
-            if i == 2 and self.correlation > 0:
-                in_c = out_c + 2 * self.correlation + 1     # conv3 sees [f_{t-1}, correlation]
         self.fc = nn.Linear(cfg.laser_flat(), cfg.laser_features)
 
     def layer(self, i: int, x: torch.Tensor) -> torch.Tensor:
@@ -256,35 +246,12 @@ class LaserCNN(nn.Module):
 
     def forward(self, scans: torch.Tensor) -> torch.Tensor:
         x = scans * self.scale                          # [B, C, L]
-        if self.correlation > 0:
-            return self.forward_correlation(x)
         if self.difference_gain > 0:                    # [s_{t-1}, G (s_t - s_{t-1})], folded at export
             x = torch.stack((x[:, 0], self.difference_gain * (x[:, 1] - x[:, 0])), dim=1)
         for i in range(1, 7):
             x = self.layer(i, x)                        # [B, out, L']
         x = torch.flatten(x, 1)                         # [B, out*L6], channel-major (c*L + l)
         return F.relu(self.fc(x))                       # [B, laser_features]
-
-    def forward_correlation(self, x: torch.Tensor) -> torch.Tensor:
-        """fusion-v2's trunk on scaled scans [B, 2, L]."""
-        b = x.shape[0]
-        f = x.reshape(b * 2, 1, -1)                     # both scans through the shared conv1, conv2
-        for i in (1, 2):
-            f = self.layer(i, f)                        # [2B, C2, L2]
-        f = f.reshape(b, 2, f.shape[1], f.shape[2])
-        x = torch.cat((f[:, 0], correlation1d(f[:, 0], f[:, 1], self.correlation)), dim=1)
-        for i in range(3, 7):
-            x = self.layer(i, x)
-        x = torch.flatten(x, 1)
-        return F.relu(self.fc(x))
-
-
-def correlation1d(a: torch.Tensor, b: torch.Tensor, radius: int) -> torch.Tensor:
-    """fusion-v2's circular 1D correlation: a, b [B, C, L] -> [B, 2K+1, L] with K = radius and
-    out[:, j, l] = (1/C) sum_c a[:, c, l] * b[:, c, (l + j - K) mod L]  (shift k = j - K)."""
-    c = a.shape[1]
-    rows = [(a * torch.roll(b, shifts=-k, dims=2)).sum(1) for k in range(-radius, radius + 1)]
-    return torch.stack(rows, dim=1) / c
 
 
 class CameraBlock(nn.Module):
