@@ -6,7 +6,7 @@
 # ratios ONNX Runtime / engine. Used for session 24's before/after figures (README "Performance").
 #   bench/compare_builds.sh MODEL.fwt MODEL.onnx NAME=BINARY[:ENV=VALUE] ...
 #   e.g. bench/compare_builds.sh m.fwt m.onnx old=/tmp/fusion_bench_old new=build/bench/fusion_bench \
-#        none=build/bench/fusion_bench:FUSION_BENCH_THREAD_PINNING=none
+#        noamx=build/bench/fusion_bench:FUSION_BENCH_AMX=0
 #   FUSION_COMPARE_ROUNDS (6), FUSION_COMPARE_TIER (frame_bf16: frame, frame_bf16 or frame_int8),
 #   FUSION_COMPARE_THREADS (2), FUSION_COMPARE_ISA (avx512). ONNX Runtime as bench/compare_peers.sh
 #   installs it (build/ort-peer). Benchmarks measure; nothing here passes or fails.

@@ -8,12 +8,6 @@
 # (fusion_bench's frame_tail tier; the ONNX peer the same way) and gives their mean, p50 and p99.
 # Prints the raw rounds and, per case, the median over rounds (robust to one noisy round) of each.
 #   bench/contention.sh [NAME=FUSION_BENCH|NAME=MODEL.onnx ...]   (default: engine=build/bench/fusion_bench)
-#   A NAME ending in _pinned runs that fusion_bench with FUSION_BENCH_THREAD_PINNING=distinct-cpus
-#   (the caller and each worker on one CPU each), one ending in _unpinned with none (the kernel places
-#   every thread), one ending in _offcaller with workers-off-caller-cpu (the workers kept off the
-#   caller's CPU), one ending in _moving with move-preempted (that, and a preempted caller moved to
-#   an idle worker's CPU); others with NetworkOptions' default, e.g. engine=B engine_pinned=B
-#   engine_unpinned=B engine_offcaller=B.
 #   FUSION_CONTENTION_ROUNDS (3), FUSION_CONTENTION_ISA (avx512 when the CPU has it, else avx2),
 #   FUSION_CONTENTION_REST_S (0): seconds of rest (nothing started) before each condition of each
 #   round. On this project's 2 vCPU VM the tails beside a nice-0 loop grow the longer both CPUs
@@ -58,12 +52,7 @@ measure() {  # NAME BINARY|MODEL.onnx THREADS -> "mean p50 p99" ms per frame
       /usr/bin/python3 -c 'import json,sys; j = json.load(sys.stdin); print("%.2f %.2f %.2f" % (j["mean_ms"], j["p50_ms"], j["p99_ms"]))'
     return
   fi
-  local pinning=
-  [[ "$1" == *_pinned ]] && pinning=distinct-cpus
-  [[ "$1" == *_unpinned ]] && pinning=none
-  [[ "$1" == *_offcaller ]] && pinning=workers-off-caller-cpu
-  [[ "$1" == *_moving ]] && pinning=move-preempted
-  FUSION_BENCH_THREAD_PINNING=$pinning FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^$tier/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
+  FUSION_BENCH_TAIL_FRAMES=$frames "$2" --benchmark_filter="^$tier/$isa/threads:$3/" --benchmark_format=json 2>/dev/null |
     /usr/bin/python3 -c 'import json,sys; b = json.load(sys.stdin)["benchmarks"][0]; print("%.2f %.2f %.2f" % (b["mean_ms"], b["p50_ms"], b["p99_ms"]))'
 }
 

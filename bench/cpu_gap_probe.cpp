@@ -7,7 +7,7 @@
 // context-switch count (getrusage RUSAGE_THREAD) grew was a switch in this kernel: another task
 // ran (bench/sched_trace.sh names it); one without was an interrupt or the hypervisor, which no
 // scheduler in this guest sees: a thread stuck that way looks running to its CPU clock, so the
-// engine's move-preempted cannot move it, and the team waits for its chunk at the layer's end.
+// engine's worker pool cannot move it, and the team waits for its chunk at the layer's end.
 // Prints per CPU the share of time lost and the gaps over 0.5 ms, of each kind, then cuts the run
 // into windows of --frame-ms and gives the p50 / p99 of the time lost in a window over all CPUs.
 // A team that shares a frame's work perfectly over the CPUs still needs frame + lost / CPUs in

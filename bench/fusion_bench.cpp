@@ -29,7 +29,6 @@
 //   preprocess/..., end_to_end/... pre-processing and PNG-to-estimate frames (preprocessing_bench.cpp)
 // Every kernel path this machine can run is registered (AVX-512 and AVX2 side by side).
 // Weights: FUSION_BENCH_WEIGHTS=path.fwt (e.g. exported from PyTorch), else paper-size random ones.
-// FUSION_BENCH_THREAD_PINNING=NAME: frame/ and frame_tail/ with that NetworkOptions::pinning.
 // FUSION_BENCH_AMX=0: the bf16 and int8 frame tiers without Intel AMX, where the CPU has it (to compare).
 // FUSION_BENCH_TRACE_MARKER=PATH (e.g. /sys/kernel/tracing/trace_marker): frame_tail/ writes
 // "fusion_frame begin I" and "fusion_frame end I MS" there around each frame, so that a scheduler
@@ -54,6 +53,7 @@
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
 #include "fusion/kernels/winograd_conv.hpp"
+#include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/weight_file.hpp"
 #include "fusion/model/weight_writer.hpp"
@@ -129,13 +129,6 @@ void bm_fma_peak(benchmark::State& state, Isa isa, int threads) {
                                                  benchmark::Counter::kIsRate);
 }
 
-// FUSION_BENCH_THREAD_PINNING=none|distinct-cpus|workers-off-caller-cpu|move-preempted: the frame tiers' thread
-// pinning (NetworkOptions::pinning; unset: its default).
-ThreadPinning bench_thread_pinning() {
-  const char* env = std::getenv("FUSION_BENCH_THREAD_PINNING");
-  return env && *env ? parse_thread_pinning(env) : NetworkOptions{}.pinning;
-}
-
 // FUSION_BENCH_AMX=0: the bf16 and int8 frames without AMX (NetworkOptions::amx).
 bool bench_amx() {
   const char* env = std::getenv("FUSION_BENCH_AMX");
@@ -148,7 +141,7 @@ void set_frame_counters(benchmark::State& state, const Network& net) {
 }
 
 void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_thread_pinning(), bench_amx()});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_amx()});
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
@@ -158,7 +151,7 @@ void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision
 
 // The frame with per-layer timing on: each layer's mean ms inside the real frame, as counters.
 void bm_frame_profile(benchmark::State& state, Isa isa, int threads, Precision precision, ConvSelection conv) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, NetworkOptions{}.pinning, bench_amx()});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, conv, bench_amx()});
   net.set_profiling(true);
   const FrameData frame = random_frame(net.config(), 7);
   net.run(frame.input());
@@ -210,8 +203,7 @@ void report_tail_blocks(benchmark::State& state, const std::vector<double>& ms_i
 }
 
 void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision precision) {
-  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, ConvSelection::automatic,
-                                              bench_thread_pinning(), bench_amx()});
+  Network net(bench_weights(), NetworkOptions{threads, true, isa, precision, ConvSelection::automatic, bench_amx()});
   const FrameData frame = random_frame(net.config(), 7);
   for (int i = 0; i < 10; ++i) net.run(frame.input());
   const std::uint64_t rescues_before = threads > 1 ? WorkerPool::for_this_thread(threads).rescues() : 0;
@@ -258,9 +250,9 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
   state.counters["p99_ms"] = ms[ms.size() * 99 / 100];
   state.counters["max_ms"] = ms.back();
   state.counters["frames"] = double(ms.size());
-  // workers_off_caller_cpu: how often a worker that made no progress was moved to the caller's CPU.
+  // How often a worker that made no progress was moved to the caller's CPU.
   state.counters["rescues"] = threads > 1 ? double(WorkerPool::for_this_thread(threads).rescues() - rescues_before) : 0.0;
-  // move_preempted: how often a worker with nothing left moved a caller that was not running to its CPU.
+  // How often a worker with nothing left moved a caller that was not running to its CPU.
   state.counters["caller_moves"] = threads > 1 ? double(WorkerPool::for_this_thread(threads).caller_moves() - moves_before) : 0.0;
 }
 

@@ -3,17 +3,16 @@
 # slow frames were made of: sched_switch / sched_wakeup / sched_migrate_task events from tracefs,
 # and a marker at each frame's begin and end (FUSION_BENCH_TRACE_MARKER). Then prints the summary
 # of bench/sched_trace_summary.py (the neighbour's time inside frames, the slowest frames' events).
-#   bench/sched_trace.sh CONDITION PINNING [FRAMES] [OUT]
+#   bench/sched_trace.sh CONDITION [FRAMES] [OUT]
 #   CONDITION: quiet | nice0 | nice19 (a shell busy loop) | train19 (bench/training_neighbour.py)
-#   PINNING: a NetworkOptions::pinning name (move-preempted, workers-off-caller-cpu, ...)
-#   FRAMES (500), OUT (sched_trace_CONDITION_PINNING.txt); FUSION_TRACE_TIER (frame_tail_bf16),
+#   FRAMES (500), OUT (sched_trace_CONDITION.txt); FUSION_TRACE_TIER (frame_tail_bf16),
 #   FUSION_TRACE_ISA (avx512 when the CPU has it, else avx2), 2 threads.
 # Needs root and tracefs (mounted here at /sys/kernel/tracing when it is not). Benchmarks measure;
 # nothing here passes or fails.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-[ $# -ge 2 ] || { echo "usage: $0 quiet|nice0|nice19|train19 PINNING [FRAMES] [OUT]" >&2; exit 2; }
-condition=$1 pinning=$2 frames=${3:-500} out=${4:-sched_trace_$1_$2.txt}
+[ $# -ge 1 ] || { echo "usage: $0 quiet|nice0|nice19|train19 [FRAMES] [OUT]" >&2; exit 2; }
+condition=$1 frames=${2:-500} out=${3:-sched_trace_$1.txt}
 tier=${FUSION_TRACE_TIER:-frame_tail_bf16}
 isa=${FUSION_TRACE_ISA:-$(grep -qw avx512f /proc/cpuinfo && echo avx512 || echo avx2)}
 T=/sys/kernel/tracing
@@ -41,7 +40,7 @@ case $condition in
 esac
 sleep 0.5
 echo 1 > "$T/tracing_on"
-FUSION_BENCH_THREAD_PINNING=$pinning FUSION_BENCH_TAIL_FRAMES=$frames FUSION_BENCH_TRACE_MARKER=$T/trace_marker \
+FUSION_BENCH_TAIL_FRAMES=$frames FUSION_BENCH_TRACE_MARKER=$T/trace_marker \
   build/bench/fusion_bench --benchmark_filter="^$tier/$isa/threads:2/" 2>&1 | grep "$tier"
 echo 0 > "$T/tracing_on"
 cat "$T/trace" > "$out"

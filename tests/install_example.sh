@@ -14,7 +14,7 @@ cmake -S "$here/../examples/ecu_loop" -B "$work/build" -DCMAKE_PREFIX_PATH="$wor
 cmake --build "$work/build" -j2 > /dev/null
 "$fusion_bin" sim --out "$work/seq" --sequence 0 --seed 5 --frames 30 --rings 8 --quiet
 "$fusion_bin" random-weights "$work/model.fwt" > /dev/null
-"$work/build/ecu_loop" "$work/model.fwt" "$work/seq/sequences/00" --no-wait --thread-pinning distinct-cpus   # threads pinned (docs/embedding.md)
+"$work/build/ecu_loop" "$work/model.fwt" "$work/seq/sequences/00" --no-wait
 # The same loop through injected sensor faults, with single-sensor fallbacks: it must survive them.
 "$fusion_bin" random-weights "$work/laser.fwt" --kind laser > /dev/null
 "$fusion_bin" random-weights "$work/camera.fwt" --kind camera > /dev/null

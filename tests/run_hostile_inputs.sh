@@ -109,7 +109,7 @@ assert sum(o.values()) == 11 and o["prior"] >= 2, o
 PY
 
 # Options.
-for bad_option in "--icp-sigma-scale nan" "--icp-sigma-scale inf" "--frame-period nan" "--layer 100"; do
+for bad_option in "--frame-period nan" "--frame-period inf" "--layer 100"; do
     # shellcheck disable=SC2086
     if "$fusion" run "$work/laser.fwt" "$seq" --out "$work/opt" $bad_option 2> "$work/opt.err"; then
         fail "$bad_option was accepted"

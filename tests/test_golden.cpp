@@ -10,7 +10,6 @@
 
 #include "fusion/kernels/conv2d_bf16.hpp"
 #include "fusion/kernels/conv2d_int8.hpp"
-#include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/golden_file.hpp"
 #include "fusion/model/weight_file.hpp"
@@ -83,7 +82,7 @@ TEST_CASE("golden parity with PyTorch with Winograd on every layer it applies to
   }
 }
 
-TEST_CASE("network output is bit-identical for 1 and 2 threads, pinned or not") {
+TEST_CASE("network output is bit-identical for 1 and 2 threads") {
   const std::string dir = test_data_dir() + "/golden/";
   const WeightFile wf = WeightFile::load(dir + "tiny_fusion.fwt");
   const GoldenFile golden = load_golden_file(dir + "tiny_fusion_golden.bin");
@@ -92,18 +91,13 @@ TEST_CASE("network output is bit-identical for 1 and 2 threads, pinned or not") 
     Network one(wf, options);
     options.threads = 2;
     Network two(wf, options);
-    options.pinning = ThreadPinning::distinct_cpus;
-    Network pinned(wf, options);
     for (const GoldenCase& gc : golden.cases) {
       const FrameInput in{gc.scan_prev, gc.scan_curr, gc.image_prev, gc.image_curr};
       const std::vector<float> a(one.run(in).translation.logits.begin(), one.run(in).translation.logits.end());
       const std::vector<float> b(two.run(in).translation.logits.begin(), two.run(in).translation.logits.end());
-      const FrameOutput& c = pinned.run(in);
       CHECK(std::memcmp(a.data(), b.data(), a.size() * 4) == 0);
-      CHECK(std::memcmp(a.data(), c.translation.logits.data(), a.size() * 4) == 0);
     }
   }
-  WorkerPool::for_this_thread(2, ThreadPinning::none);  // unpin this test thread again
 }
 
 TEST_CASE("bf16 precision: close to PyTorch where AVX512_BF16 exists, a clear refusal elsewhere") {

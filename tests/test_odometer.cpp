@@ -249,64 +249,6 @@ TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-onl
   CHECK(e.delta_d_icp == 0.0);
 }
 
-namespace {
-
-// A raw scan in the walled yard seen from (x, y, phi): a horizontal layer that sees only a 15°
-// sector (too few bins: laser_invalid, the camera fallback runs), one ring 0.73 m above the road
-// that sees every wall (ranges of test_support::cast), and a ring on the road 1.73 m down.
-std::vector<float> yard_points(double x, double y, double phi) {
-  const std::vector<float> walls = test_support::cast(test_support::yard(), x, y, phi);
-  std::vector<float> p;
-  auto ring = [&](double z, double max_azimuth_deg, auto range_of) {
-    for (std::size_t b = 0; b < kLaserBins - 1; ++b) {
-      const double deg = -180.0 + 0.1 * double(b) + 0.05;
-      if (std::fabs(deg) > max_azimuth_deg) continue;
-      const double r = range_of(deg), a = deg * 3.14159265358979323846 / 180.0;
-      if (r > 0) p.insert(p.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(z), 0.3f});
-    }
-  };
-  auto wall_range = [&](double deg) { return double(walls[std::size_t(std::lround((deg < 0 ? deg + 360 : deg) / 0.1)) % 3600]); };
-  ring(0.0, 7.5, wall_range);
-  ring(-1.0, 180.0, wall_range);
-  ring(-1.73, 180.0, [](double) { return 6.0; });
-  return p;
-}
-
-}  // namespace
-
-TEST_CASE("odometer/refinement on obstacle scans: a frame whose layer sees too little is refined by every ring") {
-  const double phi = 0.02, tx = 0.9 * std::cos(phi / 2), ty = 0.9 * std::sin(phi / 2);
-  const std::vector<float> prev = yard_points(0, 0, 0), curr = yard_points(tx, ty, phi);
-  const std::vector<std::uint8_t> image0 = raw_image(0), image1 = raw_image(1);
-  auto run = [&](RefinementScan scan) {
-    OdometerConfig oc = config(true, true);
-    oc.min_laser_bins = 200;  // the layer's 150 bins are too few: laser_invalid
-    oc.refinement_scan = scan;
-    oc.scan_refinement.gate = 1e300;
-    oc.icp.max_correspondence_m = 3.0;
-    Odometer odo(oc);
-    SensorFrame f;
-    f.laser = LaserScanView::points(prev);
-    f.camera = CameraImageView{image0.data(), 1241, 376, 0};
-    odo.push(f);
-    f.timestamp_s = 0.1;
-    f.laser = LaserScanView::points(curr);
-    f.camera = CameraImageView{image1.data(), 1241, 376, 0};
-    return odo.push(f);
-  };
-  const Estimate layer = run(RefinementScan::layer);
-  REQUIRE(layer.status == FrameStatus::camera_only);
-  CHECK((layer.faults & fault::laser_invalid) != 0);
-  CHECK_FALSE(layer.refined);  // the layers are unusable: nothing to match
-  const Estimate obstacles = run(RefinementScan::obstacles);
-  REQUIRE(obstacles.status == FrameStatus::camera_only);
-  CHECK(obstacles.refined);
-  CHECK(std::fabs(obstacles.delta_d - 0.9) < 0.01);
-  CHECK(std::fabs(obstacles.delta_theta + phi) < 0.001);
-  CHECK(obstacles.delta_d_network == layer.delta_d_network);  // the camera model saw the same pair
-  CHECK(std::fabs(obstacles.delta_d_network - 0.9) > 0.01);   // so the obstacle scans did the work
-}
-
 TEST_CASE("odometer/inputs: raw points and raw images give the pre-processed inputs' bits") {
   Odometer raw(config(false, false)), pre(config(false, false));
   for (int i = 0; i < 3; ++i) {

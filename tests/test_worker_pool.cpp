@@ -11,7 +11,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <chrono>
-#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -134,42 +133,6 @@ TEST_CASE("worker pool: parallel_blocks covers the range; one pool per calling t
   CHECK(&WorkerPool::for_this_thread(2) == &WorkerPool::for_this_thread(2));
 }
 
-TEST_CASE("worker pool: pinning puts the caller and each worker on distinct CPUs, and restores the caller") {
-  cpu_set_t before;
-  CPU_ZERO(&before);
-  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof before, &before) == 0);
-  const int allowed = CPU_COUNT(&before);
-  {
-    WorkerPool pool(2, ThreadPinning::distinct_cpus);
-    if (allowed < 2) {
-      CHECK_FALSE(pool.pinned());  // one CPU: nothing to pin to
-    } else {
-      REQUIRE(pool.pinned());
-      cpu_set_t now;
-      REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof now, &now) == 0);
-      CHECK(CPU_COUNT(&now) == 1);  // the caller, on its CPU
-      // Every worker reports the CPU it runs on: none is the caller's.
-      std::vector<std::atomic<int>> cpu_of_item(64);
-      auto body = [](void* ctx, std::size_t b, std::size_t e) {
-        auto& cpus = *static_cast<std::vector<std::atomic<int>>*>(ctx);
-        for (std::size_t i = b; i < e; ++i) cpus[i].store(sched_getcpu());
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));  // so the worker claims chunks too
-      };
-      pool.run(64, 64, body, &cpu_of_item);
-      int caller_cpu = -1;
-      for (int c = 0; c < CPU_SETSIZE; ++c)
-        if (CPU_ISSET(c, &now)) caller_cpu = c;
-      std::size_t elsewhere = 0;
-      for (auto& c : cpu_of_item) elsewhere += c.load() != caller_cpu;
-      CHECK(elsewhere > 0);
-    }
-  }
-  cpu_set_t after;
-  CPU_ZERO(&after);
-  REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof after, &after) == 0);
-  CHECK(CPU_EQUAL(&before, &after));
-}
-
 // Each thread starts on its own part (the caller on the first, worker k on the k-th) and only then
 // steals from the back of another's: in every part the owner's chunks are a prefix and the thieves'
 // a suffix. This is what keeps a layer's blocks of one image region on the core that wrote that
@@ -190,14 +153,15 @@ TEST_CASE("worker pool: each thread claims its own part from the front, others s
       std::atomic<std::thread::id> owner[kChunks];
     } ctx;
     ctx.caller = std::this_thread::get_id();
-    // Every chunk sleeps, so that every thread takes part; the caller's 1.5 times longer, so that the
+    // Every chunk sleeps, so that every thread takes part; the caller's twice as long, so that the
     // workers, done with their own parts first, steal the rest of the caller's while it still
-    // claims its own: thieves from the front would interleave with it there.
+    // claims its own: thieves from the front would interleave with it there. (Twice: the workers
+    // are kept off the caller's CPU, and beside a busy neighbour on theirs they wake late.)
     auto body = [](void* p, std::size_t b, std::size_t) {
       Ctx& c = *static_cast<Ctx*>(p);
       c.owner[b].store(std::this_thread::get_id());
       const bool caller = std::this_thread::get_id() == c.caller;
-      std::this_thread::sleep_for(std::chrono::microseconds(caller ? 450 : 300));
+      std::this_thread::sleep_for(std::chrono::microseconds(caller ? 600 : 300));
     };
     int passed = 0, stolen = 0;
     for (int job = 0; job < kJobs; ++job) {
@@ -250,10 +214,10 @@ TEST_CASE("parallel_blocks: PartedBlocks visits every (n tile, m tile) once, par
       }
 }
 
-// workers_off_caller_cpu leaves the caller alone and keeps every worker off the CPU it is on: here
-// a caller thread the application pinned to one CPU (the pool never pins in this mode), whose
-// workers go to the process's other CPUs. A job in which the caller moved a stalled worker to its
-// own CPU (a rescue: the next test) does not count, since that worker may then finish there.
+// The pool keeps every worker off the CPU the caller is on: here a caller thread the application
+// pinned to one CPU (which the pool leaves as it is), whose workers go to the process's other CPUs.
+// A job in which the caller moved a stalled worker to its own CPU (a rescue: the next test) does
+// not count, since that worker may then finish there.
 namespace {
 struct PlacementProbe {
   std::thread::id caller;
@@ -286,9 +250,9 @@ struct PlacementProbe {
 };
 
 // Runs `fn(pool, probe, one_cpu)` on a new thread pinned to the process's first CPU, with a
-// pool of 2 (workers_off_caller_cpu or move_preempted); false when that thread could not be pinned.
+// pool of 2; false when that thread could not be pinned.
 template <class Fn>
-bool with_pinned_caller(PlacementProbe& probe, Fn fn, ThreadPinning pinning = ThreadPinning::workers_off_caller_cpu) {
+bool with_pinned_caller(PlacementProbe& probe, Fn fn) {
   cpu_set_t process;
   CPU_ZERO(&process);
   if (pthread_getaffinity_np(pthread_self(), sizeof process, &process) != 0) return false;
@@ -301,7 +265,7 @@ bool with_pinned_caller(PlacementProbe& probe, Fn fn, ThreadPinning pinning = Th
     CPU_SET(probe.caller_cpu, &one);
     if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) != 0) return;
     probe.caller = std::this_thread::get_id();
-    WorkerPool pool(2, pinning);
+    WorkerPool pool(2);
     fn(pool, one);
     ok = true;
   });
@@ -310,9 +274,7 @@ bool with_pinned_caller(PlacementProbe& probe, Fn fn, ThreadPinning pinning = Th
 }
 }  // namespace
 
-TEST_CASE("worker pool: workers_off_caller_cpu and move_preempted keep the workers off the caller's CPU and never move a pinned caller") {
-  for (ThreadPinning pinning : {ThreadPinning::workers_off_caller_cpu, ThreadPinning::move_preempted}) {
-  CAPTURE(thread_pinning_name(pinning));
+TEST_CASE("worker pool: the workers are kept off the caller's CPU, and a pinned caller is never moved") {
   PlacementProbe probe;
   bool pinned = false, caller_untouched = false;
   int counted_jobs = 0, worker_chunks = 0, on_caller_cpu = 0, allowed_caller_cpu = 0;
@@ -331,33 +293,29 @@ TEST_CASE("worker pool: workers_off_caller_cpu and move_preempted keep the worke
     cpu_set_t now;
     CPU_ZERO(&now);
     caller_untouched = pthread_getaffinity_np(pthread_self(), sizeof now, &now) == 0 && CPU_EQUAL(&now, &one);
-  }, pinning));
+  }));
   CHECK(caller_untouched);  // the caller's affinity is the application's, untouched by the pool
   cpu_set_t process;
   CPU_ZERO(&process);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
   if (CPU_COUNT(&process) < 2) {
     CHECK_FALSE(pinned);  // one CPU: nowhere else to go
-    continue;
+    return;
   }
   CHECK(pinned);
   MESSAGE(counted_jobs << " of 40 jobs without a rescue, " << worker_chunks << " chunks run by the worker in them");
   CHECK(on_caller_cpu == 0);
   CHECK(allowed_caller_cpu == 0);
-  }
 }
 
-// A stalled worker (here: it sleeps 20 ms in its chunk; workers_off_caller_cpu: it finishes no
-// chunk for kRescueMicroseconds; move_preempted: its CPU time stops while it is inside a chunk) is
-// moved to the caller's CPU while the caller waits, so it finishes there, and the next run puts it
-// back off that CPU.
+// A stalled worker (here: it sleeps 20 ms in its chunk, so its CPU time stops while it is inside a
+// chunk) is moved to the caller's CPU while the caller waits, so it finishes there, and the next
+// run puts it back off that CPU.
 TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back off it on the next run") {
   cpu_set_t process;
   CPU_ZERO(&process);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
   if (CPU_COUNT(&process) < 2) return;  // one CPU: nothing is ever moved
-  for (ThreadPinning pinning : {ThreadPinning::workers_off_caller_cpu, ThreadPinning::move_preempted}) {
-  CAPTURE(thread_pinning_name(pinning));
   PlacementProbe probe;
   bool stalled = false, rescued = false, finished_on_caller_cpu = false, measured_after = false;
   int after_allowed_caller_cpu = 0;
@@ -382,17 +340,15 @@ TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back 
       measured_after = true;
       after_allowed_caller_cpu = probe.worker_allowed_caller_cpu.load();
     }
-  }, pinning));
+  }));
   REQUIRE(stalled);  // the worker took its chunk (in one of 3 tries)
   CHECK(rescued);
   CHECK(finished_on_caller_cpu);
   if (measured_after) CHECK(after_allowed_caller_cpu == 0);  // put back off the caller's CPU
-  }
 }
 
-// move_preempted tells a worker waiting for its CPU from one running a long chunk by its CPU
-// time: a worker that spins 5 ms in its chunk is not moved (workers_off_caller_cpu would move it
-// after 200 µs, every time). On a busy machine (CI runs two suites at once) the worker may
+// The caller tells a worker waiting for its CPU from one running a long chunk by its CPU
+// time: a worker that spins 5 ms in its chunk is not moved. On a busy machine (CI runs two suites at once) the worker may
 // really be preempted, and then moving it is right: only the runs in which the worker's own CPU
 // time shows that it ran nearly the whole chunk are counted (at most 500 µs lost: a migration by a
 // wrong move costs tens of µs, a neighbour's time slice milliseconds), fewer than half of them may
@@ -400,7 +356,7 @@ TEST_CASE("worker pool: a stalled worker is moved to the caller's CPU, and back 
 // skipped, with a message, when fewer than 4 of 10 runs count or when two threads spinning 20 ms
 // first did not both get 97 % of a CPU (a loaded machine: a move there ends a real preemption
 // early, which then looks like a run without one).
-TEST_CASE("worker pool: move_preempted leaves a worker that runs a long chunk where it is") {
+TEST_CASE("worker pool: a worker that runs a long chunk is left where it is") {
   cpu_set_t process;
   CPU_ZERO(&process);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
@@ -457,7 +413,7 @@ TEST_CASE("worker pool: move_preempted leaves a worker that runs a long chunk wh
     MESSAGE("skipped: the machine is loaded (two spinning threads did not both get 97 % of a CPU)");
     return;
   }
-  WorkerPool pool(2, ThreadPinning::move_preempted);
+  WorkerPool pool(2);
   pool.run(4, 4, &LongChunk::body, &probe);
   int checked = 0, moved_while_running = 0;
   for (int attempt = 0; attempt < 10; ++attempt) {
@@ -474,7 +430,7 @@ TEST_CASE("worker pool: move_preempted leaves a worker that runs a long chunk wh
   if (checked >= 4) CHECK(2 * moved_while_running < checked);
 }
 
-// move_preempted: a caller that does not run while a worker has nothing left (here its chunk
+// A caller that does not run while a worker has nothing left (here its chunk
 // sleeps 20 ms: to its CPU clock that is a caller waiting for a CPU) is moved to that worker's
 // CPU, so it finishes its chunk there, and before `run` returns it has its own affinity back.
 namespace {
@@ -502,7 +458,7 @@ bool same_affinity_as(const cpu_set_t& before) {
 }
 }  // namespace
 
-TEST_CASE("worker pool: move_preempted moves a caller that does not run to the idle worker's CPU, and gives its affinity back") {
+TEST_CASE("worker pool: a caller that does not run is moved to the idle worker's CPU, and gets its affinity back") {
   cpu_set_t before;
   CPU_ZERO(&before);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof before, &before) == 0);
@@ -511,7 +467,7 @@ TEST_CASE("worker pool: move_preempted moves a caller that does not run to the i
   probe.caller = std::this_thread::get_id();
   bool worker_ran = false, moved = false, finished_on_worker_cpu = false, restored = true;
   {
-    WorkerPool pool(2, ThreadPinning::move_preempted);
+    WorkerPool pool(2);
     pool.run(4, 4, &CallerProbe::body, &probe);  // places the worker off the caller's CPU
     for (int attempt = 0; attempt < 3 && !(worker_ran && moved); ++attempt) {
       probe.reset();
@@ -542,42 +498,37 @@ TEST_CASE("worker pool: move_preempted moves a caller that does not run to the i
   CHECK(same_affinity_as(before));
 }
 
-TEST_CASE("worker pool: move_preempted never moves a caller the application pinned to one CPU, nor workers_off_caller_cpu any caller") {
+TEST_CASE("worker pool: a caller the application pinned to one CPU is never moved") {
   cpu_set_t process;
   CPU_ZERO(&process);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof process, &process) == 0);
   if (CPU_COUNT(&process) < 2) return;
   int first = 0;
   while (!CPU_ISSET(first, &process)) ++first;
-  for (ThreadPinning pinning : {ThreadPinning::move_preempted, ThreadPinning::workers_off_caller_cpu}) {
-    CAPTURE(thread_pinning_name(pinning));
-    std::uint64_t moves = 1;
-    bool untouched = false;
-    std::thread caller([&] {
-      cpu_set_t one = process;  // workers_off_caller_cpu: free to move, but this mode does not
-      if (pinning == ThreadPinning::move_preempted) {
-        CPU_ZERO(&one);
-        CPU_SET(first, &one);
-      }
-      if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) != 0) return;
-      CallerProbe probe;
-      probe.caller = std::this_thread::get_id();
-      probe.caller_sleep_us = 5000;
-      WorkerPool pool(2, pinning);
-      for (int job = 0; job < 3; ++job) pool.run(2, 2, &CallerProbe::body, &probe);
-      moves = pool.caller_moves();
-      untouched = same_affinity_as(one);
-    });
-    caller.join();
-    CHECK(moves == 0);
-    CHECK(untouched);
-  }
+  std::uint64_t moves = 1;
+  bool untouched = false;
+  std::thread caller([&] {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(first, &one);
+    if (pthread_setaffinity_np(pthread_self(), sizeof one, &one) != 0) return;
+    CallerProbe probe;
+    probe.caller = std::this_thread::get_id();
+    probe.caller_sleep_us = 5000;
+    WorkerPool pool(2);
+    for (int job = 0; job < 3; ++job) pool.run(2, 2, &CallerProbe::body, &probe);
+    moves = pool.caller_moves();
+    untouched = same_affinity_as(one);
+  });
+  caller.join();
+  CHECK(moves == 0);
+  CHECK(untouched);
 }
 
 // Moves racing the caller's end of `run`: callers whose chunks now and then sleep a little (so
 // that a worker may decide to move the caller just as it finishes); every chunk runs once, and
 // the caller's affinity is its own after every run.
-TEST_CASE("worker pool: move_preempted with a caller that sleeps at random keeps every chunk once and the caller's affinity") {
+TEST_CASE("worker pool: a caller that sleeps at random keeps every chunk once and its affinity") {
   cpu_set_t before;
   CPU_ZERO(&before);
   REQUIRE(pthread_getaffinity_np(pthread_self(), sizeof before, &before) == 0);
@@ -595,7 +546,7 @@ TEST_CASE("worker pool: move_preempted with a caller that sleeps at random keeps
     }
   } racer;
   racer.caller = std::this_thread::get_id();
-  WorkerPool pool(3, ThreadPinning::move_preempted);
+  WorkerPool pool(3);
   std::size_t wrong = 0, not_restored = 0;
   for (int job = 0; job < 300; ++job) {
     for (auto& r : racer.runs) r = 0;
@@ -607,14 +558,4 @@ TEST_CASE("worker pool: move_preempted with a caller that sleeps at random keeps
   MESSAGE(pool.caller_moves() << " caller moves in 300 jobs");
   CHECK(wrong == 0);
   CHECK(not_restored == 0);
-}
-
-TEST_CASE("worker pool: thread pinning names round-trip, and an unknown one says what was expected") {
-  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu,
-                          ThreadPinning::move_preempted})
-    CHECK(parse_thread_pinning(thread_pinning_name(p)) == p);
-  CHECK_THROWS_WITH_AS(
-      parse_thread_pinning("pinned"),
-      "thread pinning: expected none, distinct-cpus, workers-off-caller-cpu or move-preempted, found 'pinned'",
-      std::invalid_argument);
 }

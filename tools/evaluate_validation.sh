@@ -8,10 +8,7 @@
 # Usage: tools/evaluate_validation.sh WEIGHTS_DIR DATA_ROOT OUT
 #   WEIGHTS_DIR holds fusion-v1-{fusion,laser,camera}.fwt (train_shipped.sh writes them to RUNS_DIR)
 #   FUSION_VAL_MODELS (fusion laser camera icp; fusion_unrefined and laser_unrefined: --refine none,
-#   the networks' own motion without the Odometer's ICP refinement; fusion_weighted and laser_weighted:
-#   --refine-combination weighted --icp-sigma-scale FUSION_ICP_SIGMA_SCALE (6); fusion_weighted_heading and
-#   laser_weighted_heading: --refine-combination weighted-heading; fusion_obstacles and laser_obstacles:
-#   --refine-scan obstacles, on worlds with all their rings, e.g. make_kitti_split.sh's val16-*;
+#   the networks' own motion without the Odometer's ICP refinement;
 #   fusion_any_layer and laser_any_layer: --min-laser-bins 1)  FUSION_VAL_NAMES (val-04 val-06 val-drive: the
 #   sequences, any names of make_kitti_split.sh; e.g. "laser-05-w0 gap-05 gap-00" measures a laser
 #   model's world-generalisation gap, a training world against new worlds of training trajectories)
@@ -27,7 +24,6 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 models=(${FUSION_VAL_MODELS:-fusion laser camera icp})
 names=(${FUSION_VAL_NAMES:-val-04 val-06 val-drive})
-sigma_scale=${FUSION_ICP_SIGMA_SCALE:-6}
 mkdir -p "$out"
 for m in "${models[@]}"; do
     pairs=()
@@ -43,24 +39,11 @@ for m in "${models[@]}"; do
                               --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
             laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
             laser_unrefined) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none ;;
-            fusion_weighted) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-combination weighted \
-                              --icp-sigma-scale "$sigma_scale" \
-                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
-            laser_weighted) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine-combination weighted \
-                              --icp-sigma-scale "$sigma_scale" ;;
-            fusion_weighted_heading) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" \
-                              --refine-combination weighted-heading --icp-sigma-scale "$sigma_scale" \
-                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
-            laser_weighted_heading) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" \
-                              --refine-combination weighted-heading --icp-sigma-scale "$sigma_scale" ;;
-            fusion_obstacles) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-scan obstacles \
-                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
-            laser_obstacles) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine-scan obstacles ;;
             fusion_any_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --min-laser-bins 1 \
                               --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
             laser_any_layer) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --min-laser-bins 1 ;;
             icp)          "$fusion" run icp "$seq" --out "$run" ;;
-            *) echo "$0: FUSION_VAL_MODELS: expected fusion, fusion_unrefined, fusion_weighted, fusion_weighted_heading, laser, laser_unrefined, laser_weighted, laser_weighted_heading, fusion_obstacles, laser_obstacles, fusion_any_layer, laser_any_layer, camera or icp, found '$m'" >&2; exit 2 ;;
+            *) echo "$0: FUSION_VAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_any_layer, laser_any_layer, camera or icp, found '$m'" >&2; exit 2 ;;
         esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
         pairs+=("$data/sim/$name/poses/$(basename "$seq").txt" "$run/poses.txt")
     done

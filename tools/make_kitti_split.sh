@@ -41,7 +41,7 @@
 #              (val-drive), a highway window of another (val-highway: 01's speeds) and 04 driven 1.65
 #              times faster in two worlds (val-04-fast-wW: 01's speeds on a real road's grades);
 #   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for the
-#              refinement's obstacle scan, which reads every ring;
+#              ICP baseline on every ring (fusion run icp --icp-scan all-rings);
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
 #              trajectories 00 and 05 in one more world each (seeds 9000 + NN), laser only, 1 ring.
 #              A model's figures there against its figures on its own training worlds (laser-NN-w0)

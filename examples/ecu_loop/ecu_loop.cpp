@@ -1,5 +1,5 @@
 // ecu_loop MODEL.fwt SEQUENCE_DIR [--laser-fallback W.fwt] [--camera-fallback W.fwt] [--rate-hz 10]
-//          [--frames N] [--no-wait] [--inject-faults SEED] [--thread-pinning NAME]
+//          [--frames N] [--no-wait] [--inject-faults SEED]
 // What an ECU application does with the engine: build a fusion::Odometer once, then run a 10 Hz
 // sensor loop over a KITTI-format sequence — read the scan and the image file as the drivers would
 // hand them over (the PNG is decoded here, outside the per-frame call), push the frame, use the
@@ -49,7 +49,7 @@ std::vector<std::uint8_t> read_bytes(const std::string& path) {
 int main(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr, "usage: %s MODEL.fwt SEQUENCE_DIR [--laser-fallback W] [--camera-fallback W] [--rate-hz 10] "
-                 "[--frames N] [--no-wait] [--inject-faults SEED] [--thread-pinning NAME]\n", argv[0]);
+                 "[--frames N] [--no-wait] [--inject-faults SEED]\n", argv[0]);
     return 2;
   }
   fusion::OdometerConfig config;
@@ -66,14 +66,6 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--camera-fallback") && has_value) config.camera_fallback_path = argv[++i];
     else if (!std::strcmp(argv[i], "--inject-faults") && has_value) inject = true, seed = unsigned(std::strtoul(argv[++i], nullptr, 10));
     else if (!std::strcmp(argv[i], "--no-wait")) wait = false;
-    else if (!std::strcmp(argv[i], "--thread-pinning") && has_value) {  // docs/embedding.md
-      try {
-        config.network.pinning = fusion::parse_thread_pinning(argv[++i]);
-      } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "ecu_loop: --thread-pinning: %s\n", e.what());
-        return 2;
-      }
-    }
     else {
       std::fprintf(stderr, "ecu_loop: unknown argument or missing value: \"%s\"\n", argv[i]);
       return 2;

@@ -31,7 +31,6 @@
 #include "fusion/odometer/pose.hpp"
 #include "fusion/odometer/area_resize.hpp"
 #include "fusion/odometer/laser_scan.hpp"
-#include "fusion/odometer/obstacle_scan.hpp"
 #include "fusion/odometer/scan_refinement.hpp"
 
 namespace fusion {
@@ -167,13 +166,6 @@ enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
 // (Odometer::refines() says which).
 enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 
-// What the refinement's ICP matches: layer, the two pre-processed layers the network sees (stage
-// 7); obstacles, the obstacle scans of the whole Velodyne scans (obstacle_scan.hpp: every ring's
-// returns above the road, projected; stage 9), on every estimated frame whose two raw scans both
-// give at least min_obstacle_bins bins, camera_only frames included; the layers where they do not
-// (a ranges-form laser input has no rings to read).
-enum class RefinementScan : std::uint8_t { layer = 0, obstacles = 1 };
-
 // The predicted standard deviations (Estimate::translation_spread_m, rotation_spread_rad), per
 // coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
 // (ordinal_spread x bin width), delta_d the distance integrated (errors grow with speed), with a
@@ -207,9 +199,6 @@ struct OdometerConfig {
   Refinement refinement = Refinement::icp;
   ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
   IcpOptions icp;
-  RefinementScan refinement_scan = RefinementScan::layer;
-  ObstacleScanOptions obstacle_scan;
-  std::size_t min_obstacle_bins = 100;
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
   std::size_t max_laser_points = 262144;                // bigger scans are refused (laser_invalid)
   LaserOptions laser;                                   // the layer (default: nearest 0°)

@@ -13,8 +13,6 @@
 #include <climits>
 #include <cstring>
 #include <memory>
-#include <stdexcept>
-#include <string>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -80,28 +78,8 @@ void wake_waiters(const std::atomic<std::uint32_t>& word, const std::atomic<int>
 
 }  // namespace
 
-std::string_view thread_pinning_name(ThreadPinning pinning) {
-  switch (pinning) {
-    case ThreadPinning::none: return "none";
-    case ThreadPinning::distinct_cpus: return "distinct-cpus";
-    case ThreadPinning::workers_off_caller_cpu: return "workers-off-caller-cpu";
-    case ThreadPinning::move_preempted: return "move-preempted";
-  }
-  return "unknown";
-}
-
-ThreadPinning parse_thread_pinning(std::string_view name) {
-  for (ThreadPinning p : {ThreadPinning::none, ThreadPinning::distinct_cpus, ThreadPinning::workers_off_caller_cpu,
-                          ThreadPinning::move_preempted})
-    if (name == thread_pinning_name(p)) return p;
-  throw std::invalid_argument(
-      "thread pinning: expected none, distinct-cpus, workers-off-caller-cpu or move-preempted, found '" +
-      std::string(name) + "'");
-}
-
-WorkerPool::WorkerPool(int threads, ThreadPinning pinning)
-    : threads_(threads < 1 ? 1 : threads), pinning_(pinning), parts_(std::size_t(threads_)) {
-  if (pinning_ == ThreadPinning::move_preempted && threads_ > 1) {
+WorkerPool::WorkerPool(int threads) : threads_(threads < 1 ? 1 : threads), parts_(std::size_t(threads_)) {
+  if (threads_ > 1) {
     caller_thread_ = pthread_self();
     watches_stalls_ = pthread_getcpuclockid(caller_thread_, &caller_clock_) == 0 && caller_cpu_ns() >= 0;
     caller_mask_.resize(sizeof(cpu_set_t));
@@ -115,34 +93,6 @@ WorkerPool::WorkerPool(int threads, ThreadPinning pinning)
     for (std::size_t i = 0; i < workers_.size(); ++i)
       if (pthread_getcpuclockid(workers_[i].native_handle(), &worker_clocks_[i]) != 0) watches_stalls_ = false;
   }
-  if (pinning_ == ThreadPinning::distinct_cpus && threads_ > 1) pin_threads();
-}
-
-// The caller on its current CPU, worker i on the i-th allowed CPU after it (in the order of the
-// caller's allowed set, wrapping); nothing when fewer CPUs are allowed than there are threads.
-void WorkerPool::pin_threads() {
-  cpu_set_t allowed;
-  CPU_ZERO(&allowed);
-  if (pthread_getaffinity_np(pthread_self(), sizeof allowed, &allowed) != 0) return;
-  std::vector<int> cpus;
-  for (int c = 0; c < CPU_SETSIZE; ++c)
-    if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
-  if (cpus.size() < std::size_t(threads_)) return;
-  const int current = sched_getcpu();
-  std::size_t first = 0;
-  for (std::size_t i = 0; i < cpus.size(); ++i)
-    if (cpus[i] == current) first = i;
-  auto pin = [&](pthread_t thread, std::size_t k) {
-    cpu_set_t one;
-    CPU_ZERO(&one);
-    CPU_SET(cpus[(first + k) % cpus.size()], &one);
-    return pthread_setaffinity_np(thread, sizeof one, &one) == 0;
-  };
-  caller_affinity_.resize(sizeof allowed);
-  std::memcpy(caller_affinity_.data(), &allowed, sizeof allowed);
-  bool ok = pin(pthread_self(), 0);
-  for (std::size_t i = 0; i < workers_.size(); ++i) ok = pin(workers_[i].native_handle(), i + 1) && ok;
-  pinned_ = ok;
 }
 
 // The workers on every CPU the process may use (the main thread's set and the caller's) except the
@@ -166,7 +116,7 @@ void WorkerPool::keep_workers_off(int caller_cpu) noexcept {
   pinned_ = ok;
 }
 
-// Every worker (or only worker `only`: move_preempted moves the stalled one) onto `cpu` (the
+// Every worker (or only worker `only`: the stalled one a watch found) onto `cpu` (the
 // caller's): a runnable worker not running there is migrated at once. The next run's check of the
 // caller's CPU finds workers_kept_off_ unset and puts them back.
 void WorkerPool::bring_workers_to(int cpu, std::size_t only) noexcept {
@@ -185,11 +135,6 @@ WorkerPool::~WorkerPool() {
   generation_.fetch_add(1, std::memory_order_seq_cst);
   wake_waiters(generation_, generation_waiters_);
   for (std::thread& t : workers_) t.join();
-  if (!caller_affinity_.empty()) {  // destroyed on the thread that created it (for_this_thread)
-    cpu_set_t before;
-    std::memcpy(&before, caller_affinity_.data(), sizeof before);
-    pthread_setaffinity_np(pthread_self(), sizeof before, &before);
-  }
 }
 
 namespace {
@@ -197,15 +142,10 @@ thread_local std::unique_ptr<WorkerPool> this_thread_pool;
 }
 
 WorkerPool& WorkerPool::for_this_thread(int threads) {
-  const ThreadPinning pinning = this_thread_pool ? this_thread_pool->pinning() : ThreadPinning::none;
-  return for_this_thread(threads, pinning);
-}
-
-WorkerPool& WorkerPool::for_this_thread(int threads, ThreadPinning pinning) {
   std::unique_ptr<WorkerPool>& pool = this_thread_pool;
-  if (!pool || pool->threads() != threads || pool->pinning() != pinning) {
-    pool.reset();  // restores the caller's affinity first, so the new pool starts from it
-    pool = std::make_unique<WorkerPool>(threads, pinning);
+  if (!pool || pool->threads() != threads) {
+    pool.reset();  // the old team stops before the new one starts
+    pool = std::make_unique<WorkerPool>(threads);
   }
   return *pool;
 }
@@ -277,7 +217,7 @@ long long cpu_clock_ns(clockid_t clock) noexcept {
 
 long long WorkerPool::caller_cpu_ns() const noexcept { return cpu_clock_ns(caller_clock_); }
 
-// move_preempted, the caller with no chunk left while workers still run theirs: it spins (keeping
+// The caller with no chunk left while workers still run theirs: it spins (keeping
 // its CPU for a worker it may move there) in windows of kWatchMicroseconds, for at most
 // kWatchLimitMicroseconds; a worker inside a chunk whose CPU time advanced by less than half a
 // window is waiting for its CPU behind a neighbour: it is moved to the caller's CPU, and the caller
@@ -432,11 +372,9 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
     body(ctx, 0, total);
     return;
   }
-  if (keeps_workers_off()) {
-    const int cpu = sched_getcpu();  // the vDSO: no system call
-    caller_cpu_.store(cpu, std::memory_order_relaxed);
-    if (cpu != workers_kept_off_) keep_workers_off(cpu);
-  }
+  const int cpu = sched_getcpu();  // the vDSO: no system call
+  caller_cpu_.store(cpu, std::memory_order_relaxed);
+  if (cpu != workers_kept_off_) keep_workers_off(cpu);
   const std::uint32_t generation = generation_.load(std::memory_order_relaxed) + 1;
   // Every part of the previous job is empty (run returned only when all its chunks were done), so
   // nobody can claim against these fields while they are rewritten; the new words carry the new
@@ -457,7 +395,7 @@ void WorkerPool::run(std::size_t total, std::size_t chunks, Body body, void* ctx
   // CPU, a worker that finishes no chunk for kRescueMicroseconds is most likely preempted by a
   // neighbour on its own CPU, where it would wait out the neighbour's time slice: it is moved to the
   // caller's CPU, which the caller leaves idle while it waits, and the next run puts it back.
-  const bool may_rescue = keeps_workers_off() && pinned_;
+  const bool may_rescue = pinned_;
   if (watches_stalls_ && may_rescue && workers_kept_off_ >= 0) {
     wait_moving_stalled_workers(std::uint32_t(chunks));
     caller_left_.store(generation, std::memory_order_seq_cst);

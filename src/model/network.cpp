@@ -124,7 +124,6 @@ Network Network::load(const std::string& path, const NetworkOptions& options) {
 Network::Network(const WeightFile& weights, const NetworkOptions& options) : config_(weights.config()) {
   kernels_ = &kernel_table(options.force_isa ? options.isa : selected_isa());
   set_threads(options.threads);
-  pinning_ = options.pinning;
   precision_ = options.precision;
   if (precision_ == Precision::bf16 && (kernels_->bf16 == nullptr || kernels_->bf16() == nullptr))
     throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
@@ -386,8 +385,8 @@ void Network::run_head(Head& head, const OrdinalBins& bins, HeadOutput& out) {
 }
 
 const FrameOutput& Network::run(const FrameInput& in) {
-  // The calling thread's pool with this network's pinning (every operator below takes it).
-  if (threads_ > 1) WorkerPool::for_this_thread(threads_, pinning_);
+  // The calling thread's pool (every operator below takes it).
+  if (threads_ > 1) WorkerPool::for_this_thread(threads_);
   std::size_t feature_offset = 0;
   timing_count_ = 0;
   auto since = std::chrono::steady_clock::now();

@@ -105,9 +105,6 @@ struct Odometer::State {
   double last_rejected_timestamp = 0.0;
   bool refine = false;           // Refinement::icp on a 3601-bin laser model
   std::optional<Icp2d> icp;      // its buffers, sized once
-  bool use_obstacles = false;    // refine && RefinementScan::obstacles
-  std::vector<float> obstacles[2];  // [kLaserBins] each, the obstacle scans of this and the previous frame
-  bool obstacles_ok[2] = {false, false};
 
   explicit State(const OdometerConfig& c) : config(c), laser_pre(0, 0) {}
 };
@@ -152,9 +149,6 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     s.range_changes.assign(s.laser_length, 0.0f);
     s.refine = config.refinement == Refinement::icp && s.laser_length == kLaserBins;
     if (s.refine) s.icp.emplace(config.icp, s.laser_length);
-    s.use_obstacles = s.refine && config.refinement_scan == RefinementScan::obstacles;
-    if (s.use_obstacles)
-      for (auto& o : s.obstacles) o.assign(kLaserBins, 0.0f);
   }
   if (s.want_camera) {
     s.image_width = m.camera_width;
@@ -234,7 +228,7 @@ std::size_t Odometer::memory_bytes() const {
   const State& s = *state_;
   return 2 * (s.laser_length * sizeof(float) + s.image_bytes) + s.range_changes.size() * sizeof(float) +
          s.laser_pre.max_points() * (sizeof(LaserPreprocessor::KeptPoint) + sizeof(double)) +
-         (s.icp ? s.icp->memory_bytes() : 0) + (s.obstacles[0].size() + s.obstacles[1].size()) * sizeof(float);
+         (s.icp ? s.icp->memory_bytes() : 0);
 }
 
 void Odometer::reset() noexcept {
@@ -461,13 +455,6 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
       laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config, s.scans[cur], e.laser_bins_filled, e.faults);
     if (s.want_camera)
       camera_ok = ingest_camera(frame.camera, s.resizer, s.image_width, s.image_height, s.images[cur], e.faults);
-    if (s.use_obstacles) {  // from the raw points, whatever the layer gave (on a highway it may see nothing)
-      s.obstacles_ok[cur] = false;
-      if (frame.laser.form == LaserScanView::Form::points && !frame.laser.values.empty() &&
-          frame.laser.values.size() / 4 <= s.config.max_laser_points)
-        s.obstacles_ok[cur] =
-            obstacle_scan(frame.laser.values, s.obstacles[cur], s.config.obstacle_scan).bins_filled >= s.config.min_obstacle_bins;
-    }
 
     bool pairable = true, gap = false;
     const double dt = s.have_previous ? frame.timestamp_s - s.previous_timestamp : 0.0;
@@ -546,12 +533,10 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         e.delta_d_network = network.delta_d;
         e.delta_theta_network = network.delta_theta;
         PlanarMotion motion = network;
-        // ICP on the obstacle scans, or on the layers of a frame whose network read the laser.
-        const bool obstacle_pair = s.use_obstacles && pairable && s.obstacles_ok[prev] && s.obstacles_ok[cur];
-        const bool can_match = s.refine && (obstacle_pair || (use_laser && nc.has_laser()));
+        // ICP on the layers of a frame whose network read the laser.
+        const bool can_match = s.refine && use_laser && nc.has_laser();
         auto match = [&](const PlanarMotion& start) {
-          const std::vector<float>* scans = obstacle_pair ? s.obstacles : s.scans;
-          const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
+          const IcpResult m = s.icp->match(s.scans[prev], s.scans[cur], refinement_guess(start));
           e.delta_d_icp = m.motion.delta_d;
           e.delta_theta_icp = m.motion.delta_theta;
           e.sigma_d_icp = std::sqrt(m.variance_d());

@@ -24,28 +24,9 @@ RefinedMotion refine_motion(const PlanarMotion& network, double spread_t_m, doub
   const double var_net_d = spread_t_m * spread_t_m + options.translation_floor_m * options.translation_floor_m;
   const double var_net_r = spread_r_rad * spread_r_rad + options.rotation_floor_rad * options.rotation_floor_rad;
   const double diff_d = icp.motion.delta_d - network.delta_d, diff_r = icp.motion.delta_theta - network.delta_theta;
-  const double k2 = options.icp_sigma_scale * options.icp_sigma_scale;
-  if (options.combination != RefinementCombination::weighted) {
-    r.distance2 = diff_d * diff_d / var_net_d + diff_r * diff_r / var_net_r;
-    if (r.distance2 < options.gate) {  // false for NaN
-      r.motion = icp.motion;
-      r.refined = true;
-      if (options.combination == RefinementCombination::weighted_heading) {
-        const double var_icp_r = k2 * icp.variance_theta();
-        if (!(var_icp_r >= 0.0)) return RefinedMotion{network, false, r.distance2};  // NaN: nothing to trust
-        const double wr = std::isinf(var_icp_r) ? 0.0 : var_net_r / (var_net_r + var_icp_r);
-        r.motion.delta_theta = network.delta_theta + wr * diff_r;
-      }
-    }
-    return r;
-  }
-  const double var_icp_d = k2 * icp.variance_d(), var_icp_r = k2 * icp.variance_theta();
-  if (!(var_icp_d >= 0.0) || !(var_icp_r >= 0.0)) return r;  // NaN or negative: nothing to trust
-  r.distance2 = diff_d * diff_d / (var_net_d + var_icp_d) + diff_r * diff_r / (var_net_r + var_icp_r);
-  if (r.distance2 < options.gate) {  // false for NaN (an infinite variance gives 0 and the network's value)
-    const double wd = std::isinf(var_icp_d) ? 0.0 : var_net_d / (var_net_d + var_icp_d);
-    const double wr = std::isinf(var_icp_r) ? 0.0 : var_net_r / (var_net_r + var_icp_r);
-    r.motion = PlanarMotion{network.delta_d + wd * diff_d, network.delta_theta + wr * diff_r};
+  r.distance2 = diff_d * diff_d / var_net_d + diff_r * diff_r / var_net_r;
+  if (r.distance2 < options.gate) {  // false for NaN
+    r.motion = icp.motion;
     r.refined = true;
   }
   return r;

@@ -23,14 +23,10 @@ namespace fusion::cli {
 
 struct RunOptions {
   std::string weights, sequence, out, precision = "f32", conv = "auto", decode = "flat-prior", refine = "icp", poses, laser_fallback, camera_fallback;
-  std::string refine_combination = "replace";  // ScanRefinementOptions::combination
-  std::string refine_scan = "layer";            // OdometerConfig::refinement_scan
-  double icp_sigma_scale = 1.0;                 // ScanRefinementOptions::icp_sigma_scale
   int threads = 2;
   int layer = -1;
   int min_laser_bins = 30;                      // OdometerConfig::min_laser_bins (its default)
   double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
-  std::string thread_pinning = "move-preempted";  // NetworkOptions::pinning (its default)
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
   bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)

@@ -30,15 +30,10 @@ class NetworkMotionSource final : public MotionSource {
     oc_.laser_fallback_path = o.laser_fallback;
     oc_.camera_fallback_path = o.camera_fallback;
     oc_.network = NetworkOptions{o.threads, false, Isa::sse2, parse_precision(o.precision), parse_conv_selection(o.conv),
-                                  parse_thread_pinning(o.thread_pinning), o.amx == "on"};
+                                  o.amx == "on"};
     oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
     oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;
-    oc_.scan_refinement.combination = o.refine_combination == "weighted"           ? RefinementCombination::weighted
-                                      : o.refine_combination == "weighted-heading" ? RefinementCombination::weighted_heading
-                                                                                   : RefinementCombination::replace;
-    oc_.scan_refinement.icp_sigma_scale = o.icp_sigma_scale;
-    oc_.refinement_scan = o.refine_scan == "obstacles" ? RefinementScan::obstacles : RefinementScan::layer;
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     oc_.frame_period_s = o.frame_period;
     strict_ = o.strict;

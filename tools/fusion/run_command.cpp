@@ -108,7 +108,6 @@ nlohmann::json summary(const RunOptions& o, const MotionSource& source, const Ki
   j["camera_fallback"] = o.camera_fallback;
   j["precision"] = o.precision;
   j["conv"] = o.conv;
-  j["thread_pinning"] = o.thread_pinning;
   j["amx"] = o.amx;
   j["amx_available"] = amx_tiles_usable();
   j["threads"] = o.threads;
@@ -231,72 +230,72 @@ void run_sequence(const RunOptions& o) {
 void add_run_command(CLI::App& app, const CliContext& context) {
   auto opts = std::make_shared<RunOptions>();
   CLI::App* cmd = app.add_subcommand("run", "Run a model over a KITTI-format sequence: poses, per-frame CSV, latency");
-  cmd->add_option("weights", opts->weights, "weight file (.fwt), or `icp` for the scan-matching baseline")->required();
-  cmd->add_option("sequence", opts->sequence, "sequence folder (odometry sequences/NN or a raw drive)")->required();
-  cmd->add_option("--out", opts->out, "output folder (created)")->required();
-  cmd->add_option("--threads", opts->threads, "engine threads")->capture_default_str()->check(CLI::Range(1, 256));
-  cmd->add_option("--precision", opts->precision, "f32, bf16 (AVX512_BF16) or int8 (AVX512-VNNI, a calibrated weight file)")
+  cmd->add_option("weights", opts->weights,
+                  "weight file (.fwt) to run; `icp` instead to run the scan-matching baseline it is compared with")
+      ->required();
+  cmd->add_option("sequence", opts->sequence, "sequence folder to run on (odometry sequences/NN or a raw drive)")->required();
+  cmd->add_option("--out", opts->out, "folder (created) that receives poses.txt, frames.csv and summary.json")->required();
+  cmd->add_option("--threads", opts->threads,
+                  "engine threads: as many as the cores the engine may have to itself (more than the machine's "
+                  "hardware threads raises latency)")
+      ->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--precision", opts->precision,
+                  "f32 on any CPU; bf16 on a CPU with AVX512_BF16, or int8 on one with AVX512-VNNI and a "
+                  "calibrated weight file, when the frame must be faster")
       ->check(CLI::IsMember({"f32", "bf16", "int8"}))->capture_default_str();
-  cmd->add_option("--conv", opts->conv, "fp32 3x3 stride-1 layers: auto (Winograd where it pays), direct, winograd")
+  cmd->add_option("--conv", opts->conv,
+                  "fp32 3x3 stride-1 layers: leave auto (Winograd where it pays); direct or winograd only to "
+                  "compare the kernels")
       ->check(CLI::IsMember({"auto", "direct", "winograd"}))->capture_default_str();
-  cmd->add_option("--thread-pinning", opts->thread_pinning,
-                  "where the engine's threads run (NetworkOptions::pinning): move-preempted (the workers kept off "
-                  "the caller's CPU, and a preempted team thread moved to an idle one's CPU), workers-off-caller-cpu "
-                  "(only a stalled worker moved), distinct-cpus (the caller pinned too) or none (the kernel places them)")
-      ->check(CLI::IsMember({"move-preempted", "workers-off-caller-cpu", "distinct-cpus", "none"}))->capture_default_str();
   cmd->add_option("--amx", opts->amx,
-                  "on: bf16 and int8 camera convolutions on Intel AMX tiles where the CPU and Linux allow it "
-                  "(NetworkOptions::amx); off: AVX512_BF16 and AVX512-VNNI only")
+                  "on: bf16 and int8 camera convolutions on Intel AMX tiles where the CPU and Linux allow it; "
+                  "off only to compare with AVX512_BF16 and AVX512-VNNI (NetworkOptions::amx)")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--decode", opts->decode,
-                  "ordinal decoding integrated into the poses: flat-prior (Δd with the file's training label prior "
-                  "divided out, soft without one; Δθ soft), soft or hard")
+                  "ordinal decoding integrated into the poses: leave flat-prior (Δd with the file's training label "
+                  "prior divided out, soft without one; Δθ soft); soft or hard only to compare decodings")
       ->check(CLI::IsMember({"flat-prior", "soft", "hard"}))->capture_default_str();
   cmd->add_option("--refine", opts->refine,
                   "icp: refine each laser frame's motion by ICP started from the network's, where they agree "
-                  "(OdometerConfig::refinement); none: the network's motion as decoded")
+                  "(OdometerConfig::refinement); none when the network's own motion is to be measured")
       ->check(CLI::IsMember({"icp", "none"}))->capture_default_str();
-  cmd->add_option("--refine-combination", opts->refine_combination,
-                  "replace: ICP's motion replaces the network's where they agree; weighted: the inverse-variance "
-                  "mean of the two, ICP's variance from its Gauss-Newton covariance; weighted-heading: replace's "
-                  "distance, weighted's heading (ScanRefinementOptions)")
-      ->check(CLI::IsMember({"replace", "weighted", "weighted-heading"}))->capture_default_str();
-  cmd->add_option("--refine-scan", opts->refine_scan,
-                  "what ICP matches: layer (the network's pre-processed layers) or obstacles (every ring's returns "
-                  "above the road, projected: OdometerConfig::refinement_scan)")
-      ->check(CLI::IsMember({"layer", "obstacles"}))->capture_default_str();
   const CLI::Validator finite_positive(
       [](std::string& v) {
         const double x = std::strtod(v.c_str(), nullptr);
         return std::isfinite(x) && x > 0.0 ? std::string() : "expected a finite number > 0, found " + v;
       },
       "FINITE > 0");
-  cmd->add_option("--icp-sigma-scale", opts->icp_sigma_scale,
-                  "weighted: ICP's σ is this times its Gauss-Newton σ (ScanRefinementOptions::icp_sigma_scale)")
-      ->check(finite_positive)->capture_default_str();
-  cmd->add_option("--layer", opts->layer, "laser ring to use (-1: median elevation closest to 0)")->capture_default_str();
+  cmd->add_option("--layer", opts->layer,
+                  "laser ring to use, when another than the default's is wanted (-1: the ring whose median "
+                  "elevation is closest to 0)")
+      ->capture_default_str();
   cmd->add_option("--min-laser-bins", opts->min_laser_bins,
-                  "a layer with fewer filled bins (of 3601) is unusable: laser_invalid, the camera fallback runs "
+                  "a layer with fewer filled bins (of 3601) is unusable: laser_invalid, the camera fallback runs; "
+                  "change it only for a laser whose clean scans fill far more or fewer bins "
                   "(OdometerConfig::min_laser_bins)")
       ->check(CLI::Range(1, 3601))->capture_default_str();
   cmd->add_option("--frame-period", opts->frame_period,
-                  "the sensors' period in s (OdometerConfig::frame_period_s); a sequence whose median timestamp step "
-                  "is not within 0.5-1.5 periods is refused")
+                  "the sensors' period in s, when they do not run at 10 Hz (OdometerConfig::frame_period_s); a "
+                  "sequence whose median timestamp step is not within 0.5-1.5 periods is refused")
       ->check(finite_positive & CLI::Range(1e-3, 10.0))->capture_default_str();
-  cmd->add_option("--laser-fallback", opts->laser_fallback, "laser-only model used when the camera is unusable");
-  cmd->add_option("--camera-fallback", opts->camera_fallback, "camera-only model used when the laser is unusable");
-  cmd->add_option("--poses", opts->poses, "ground-truth poses file (default: the sequence's own, if any)");
-  cmd->add_flag("--json", opts->json, "print the summary as JSON");
+  cmd->add_option("--laser-fallback", opts->laser_fallback,
+                  "with a fusion model: the laser-only model to run on frames whose camera is unusable");
+  cmd->add_option("--camera-fallback", opts->camera_fallback,
+                  "with a fusion model: the camera-only model to run on frames whose laser is unusable");
+  cmd->add_option("--poses", opts->poses,
+                  "ground-truth poses to score against, when not the sequence's own (default: the sequence's, if any)");
+  cmd->add_flag("--json", opts->json, "print the summary as JSON instead of the report, for scripts");
   cmd->add_flag("--icp-gate", opts->icp_gate,
-                "with `icp`: the baseline an engineer would run: a constant-velocity prior, a plausibility gate that "
-                "falls back to it, re-initialisation after rejected pairs (scan_odometry.hpp)");
+                "with `icp`: to compare with the baseline an engineer would run: a constant-velocity prior, a "
+                "plausibility gate that falls back to it, re-initialisation after rejected pairs (scan_odometry.hpp)");
   cmd->add_option("--icp-scan", opts->icp_scan,
-                  "with `icp`: what ICP matches: layer (the one ring the networks see) or all-rings (every ring's "
-                  "returns above the road, projected)")
+                  "with `icp`: what ICP matches: layer (the one ring the networks see), or all-rings (every ring's "
+                  "returns above the road, projected) to compare with a matcher that reads the whole scan")
       ->check(CLI::IsMember({"layer", "all-rings"}))->capture_default_str();
   cmd->add_flag("--strict", opts->strict,
-                "stop at the first scan or image that cannot be read (default: that frame goes in without the "
-                "sensor, the Odometer falls back or holds it, and summary.json counts the unreadable files)");
+                "stop at the first scan or image that cannot be read, when a damaged file must fail the run "
+                "(default: that frame goes in without the sensor, the Odometer falls back or holds it, and "
+                "summary.json counts the unreadable files)");
   cmd->callback([opts, context] {
     if (context.parse_only) return;
     if (unsigned hw = std::thread::hardware_concurrency(); hw != 0 && unsigned(opts->threads) > hw)

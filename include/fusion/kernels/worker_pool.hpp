@@ -15,28 +15,26 @@
 //     block in the kernel (a Linux futex), so a waiting worker does not burn the core its neighbour
 //     needs; the caller waits for the last chunk the same way. A count of blocked threads lets a
 //     publisher skip the wake-up syscall when nobody sleeps.
-//   - optionally (ThreadPinning::distinct_cpus) the calling thread and each worker are pinned to
-//     distinct CPUs of the caller's allowed set, its current CPU first. Without it the kernel's
-//     wake-up placement may queue a woken worker behind the caller on one CPU while a busy
-//     neighbour holds the other, and the frame runs single-threaded (measured beside a niced
-//     training process: README "Performance"). The caller's previous affinity is restored when the
-//     pool is destroyed. With fewer allowed CPUs than threads nothing is pinned.
-//   - ThreadPinning::move_preempted (the default of NetworkOptions) keeps the workers off the
-//     caller's CPU like workers_off_caller_cpu, and moves whichever team thread is waiting for a
-//     CPU behind a neighbour to the CPU of one that has nothing left to do, told by its thread CPU
+//   - the workers are kept off the CPU the caller is on (re-checked at every run, their affinity
+//     rewritten only when the caller has moved; left alone when the caller may use one CPU only).
+//     Otherwise the kernel's wake-up placement may queue a woken worker behind the caller on one
+//     CPU while a busy neighbour holds the other, and the frame runs single-threaded (measured
+//     beside a niced training process: README "Performance"). Whichever team thread is waiting for
+//     a CPU behind a neighbour is moved to the CPU of one that has nothing left to do, told by its thread CPU
 //     clock (a thread whose CPU time advanced by less than half the wall time over
 //     kWatchMicroseconds is not running), so that it runs at once instead of waiting out the
 //     neighbour's time slice (up to a scheduler tick and more, seen in traces):
 //       - the caller with no chunk left spins (keeping its CPU) and watches the workers inside a
 //         chunk; a stalled one is pinned to the caller's CPU and the caller blocks, handing it
-//         over (workers_off_caller_cpu instead moves every worker after kRescueMicroseconds
-//         without a finished chunk, which also moved running workers in long chunks);
+//         over;
 //       - a worker with no chunk left while the caller is still inside `run` watches the caller
 //         the same way when it should be running (it holds a chunk, or it was woken at the job's
 //         end); a stalled caller is pinned to the worker's CPU and the worker blocks. The caller
 //         restores its own affinity before `run` returns, so outside `run` it is never left
 //         pinned, and it is moved only to a CPU its affinity allowed (never when that is one CPU).
 //     Both watches end after kWatchLimitMicroseconds: then they block like every other wait.
+//     Where a thread CPU clock cannot be read, the caller instead moves every worker to its CPU
+//     after kRescueMicroseconds without a finished chunk.
 // Which chunk a thread runs never changes an item's arithmetic: results are identical for any
 // thread count. `run` allocates nothing; the workers are started at construction.
 //
@@ -51,82 +49,61 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
-#include <string_view>
 #include <thread>
 #include <vector>
 
 namespace fusion {
-
-// none: the kernel places every thread; distinct_cpus: the caller and each worker pinned to one CPU
-// each; workers_off_caller_cpu: the caller left where it is, the workers kept off the CPU it runs
-// on (re-checked at every run, their affinity rewritten only when the caller has moved);
-// move_preempted: workers_off_caller_cpu, and a preempted caller moved to an idle worker's CPU for
-// the rest of that run.
-enum class ThreadPinning { none = 0, distinct_cpus = 1, workers_off_caller_cpu = 2, move_preempted = 3 };
-// "none" | "distinct-cpus" | "workers-off-caller-cpu" | "move-preempted"
-std::string_view thread_pinning_name(ThreadPinning pinning);
-ThreadPinning parse_thread_pinning(std::string_view name);    // the same names; throws std::invalid_argument
 
 class WorkerPool {
  public:
   using Body = void (*)(void* ctx, std::size_t begin, std::size_t end);
   static constexpr int kSpinMicroseconds = 50;
   static constexpr std::size_t kMaxChunks = 0xffff;  // a part's front and back are 16-bit fields
-  // workers_off_caller_cpu: how long the caller waits for a worker's next chunk before it moves the
+  // Without thread CPU clocks: how long the caller waits for a worker's next chunk before it moves the
   // workers to its own CPU (a worker preempted on its CPU by a neighbour would wait out the
   // neighbour's slice; a running one finishes a chunk well within this).
   static constexpr int kRescueMicroseconds = 200;
-  // move_preempted: the window over which an idle worker measures the caller's CPU time, and how
+  // The window over which an idle thread measures another's CPU time, and how
   // long it watches in all before it blocks (a running caller finishes its chunk well within it).
   static constexpr int kWatchMicroseconds = 30;
   static constexpr int kWatchLimitMicroseconds = 3000;
 
   // threads - 1 workers; threads <= 1: none (run calls body itself). Constructed on the thread that
-  // will call `run` (pinning pins that thread).
-  explicit WorkerPool(int threads, ThreadPinning pinning = ThreadPinning::none);
+  // will call `run` (the one the workers watch and may move).
+  explicit WorkerPool(int threads);
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
 
   int threads() const { return threads_; }
-  ThreadPinning pinning() const { return pinning_; }
-  bool pinned() const { return pinned_; }  // pinning asked for and done
-  std::uint64_t rescues() const { return rescues_; }  // workers_off_caller_cpu: times the workers were moved to the caller
-  // move_preempted: times a worker moved the caller to its own CPU.
+  bool pinned() const { return pinned_; }  // the workers are kept off the caller's CPU
+  std::uint64_t rescues() const { return rescues_; }  // times workers were moved to the caller's CPU
+  // Times a worker moved the caller to its own CPU.
   std::uint64_t caller_moves() const { return caller_moves_.load(std::memory_order_relaxed); }
   void run(std::size_t total, std::size_t chunks, Body body, void* ctx) noexcept;
 
-  // The calling thread's pool of `threads` (created on its first use, or when the count changes;
-  // a new pool keeps the previous one's pinning).
+  // The calling thread's pool of `threads` (created on its first use, or when the count changes).
   static WorkerPool& for_this_thread(int threads);
-  // The same, recreated when the pinning differs too (Network::run calls this once per frame).
-  static WorkerPool& for_this_thread(int threads, ThreadPinning pinning);
 
  private:
   void worker_loop(std::size_t self);
   bool run_chunks(std::uint32_t generation, std::size_t self) noexcept;  // claims and runs chunks of that job
   bool claim(std::size_t part, bool from_back, std::uint32_t generation, std::size_t& chunk) noexcept;
 
-  void pin_threads();
   void keep_workers_off(int caller_cpu) noexcept;
   static constexpr std::size_t kAllWorkers = ~std::size_t(0);
   void bring_workers_to(int cpu, std::size_t only = kAllWorkers) noexcept;
   void wait_moving_stalled_workers(std::uint32_t chunks) noexcept;
-  bool keeps_workers_off() const {
-    return pinning_ == ThreadPinning::workers_off_caller_cpu || pinning_ == ThreadPinning::move_preempted;
-  }
   bool watch_caller(std::uint32_t generation) noexcept;       // true: the caller was moved here
   bool move_caller_here(std::uint32_t generation) noexcept;
   void finish_caller_move() noexcept;                          // the caller, before `run` returns
   long long caller_cpu_ns() const noexcept;                    // < 0: unreadable
 
   int threads_;
-  ThreadPinning pinning_ = ThreadPinning::none;
   bool pinned_ = false;
-  int workers_kept_off_ = -2;  // workers_off_caller_cpu: the caller CPU the workers' affinity excludes (< 0: none)
+  int workers_kept_off_ = -2;  // the caller CPU the workers' affinity excludes (< 0: none)
   std::uint64_t rescues_ = 0;
-  std::vector<unsigned char> caller_affinity_;  // the caller's cpu_set_t before pinning
-  // move_preempted. watches_stalls_: the team watches for stalled threads both ways (the caller the
+  // The moves. watches_stalls_: the team watches for stalled threads both ways (the caller the
   // workers, a worker the caller), false when a thread CPU clock is unreadable. The caller's thread
   // and CPU clock; the generation of the last job the caller finished waiting for (stored before
   // it checks team_move_, the Dekker pair of a mover's compare-exchange then load of it); team_move_, one
@@ -153,7 +130,7 @@ class WorkerPool {
   // that read a finished job's word cannot claim against the next job's (its generation differs).
   struct alignas(64) Part {
     std::atomic<std::uint64_t> word{0};
-    std::atomic<std::uint32_t> busy{0};  // thread i is inside a chunk (move_preempted reads it)
+    std::atomic<std::uint32_t> busy{0};  // thread i is inside a chunk (the caller's watch reads it)
   };
   Body body_ = nullptr;
   void* ctx_ = nullptr;

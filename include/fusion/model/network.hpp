@@ -74,18 +74,10 @@ struct NetworkOptions {
   Isa isa = Isa::sse2;
   Precision precision = Precision::f32;
   ConvSelection conv = ConvSelection::automatic;
-  // threads > 1: where the team's threads may run (worker_pool.hpp). move_preempted (the
-  // default): the workers are kept off the CPU the calling thread is on, so that a worker woken
-  // beside a busy neighbour does not queue behind (or preempt) its caller; a team thread whose CPU
-  // time stops while another has nothing left (preempted by a neighbour) is moved to that one's
-  // CPU: a worker inside a chunk to the waiting caller's, the caller to the idle worker's until its
-  // parallel step ends (its affinity is its own again before the step returns, and it is moved only
-  // to a CPU that affinity allows); workers_off_caller_cpu: the same without moving the caller, a
-  // worker moved when it finishes no chunk for 200 µs; distinct_cpus: the calling thread and each worker pinned to one CPU each, changing the calling
-  // thread's affinity until its pool is destroyed (thread exit, or another thread count or
-  // pinning); none: the kernel places every thread. Networks run from one thread should agree on
-  // it: alternating them would rebuild the team every frame.
-  ThreadPinning pinning = ThreadPinning::move_preempted;
+  // threads > 1: the team's threads are placed as worker_pool.hpp says: the workers kept off the CPU
+  // the calling thread is on; a team thread whose CPU time stops while another has nothing left
+  // (preempted by a neighbour) moved to that one's CPU, the caller only until its parallel step
+  // ends and only to a CPU its affinity allows.
   // precision bf16 and int8: the camera convolutions that fit (Conv2dBf16::amx_applies,
   // Conv2dInt8::amx_applies) on Intel AMX tiles where the CPU and Linux allow it (amx_tiles_usable();
   // bf16 direct under --conv auto: AMX direct measured faster than the AVX512_BF16 Winograd layers,
@@ -185,7 +177,6 @@ class Network {
   ModelConfig config_;
   const KernelTable* kernels_ = nullptr;
   int threads_ = 2;
-  ThreadPinning pinning_ = ThreadPinning::move_preempted;
   Precision precision_ = Precision::f32;
 
   std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here

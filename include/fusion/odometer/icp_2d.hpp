@@ -44,7 +44,7 @@ struct IcpResult {
   bool ok = false;                  // enough correspondences (>= 10) to trust the estimate
   // The Gauss-Newton covariance of (tx, ty, phi), row-major 3x3: rms_m² · H⁻¹ with H = Σ J Jᵀ of the
   // last iteration. Large along a direction the scene does not constrain (a corridor's axis); all
-  // zero when not ok. What scan_refinement.hpp's weighted combination reads.
+  // zero when not ok. The Odometer reports it (Estimate::sigma_d_icp, sigma_theta_icp).
   double covariance[9] = {};
   // Its projections on the spec's motion: the variance of delta_d = |t| (along t / |t|; the larger
   // eigenvalue of the translation block when |t| < 1 mm) and of delta_theta (= phi's).

@@ -1,5 +1,5 @@
-// The obstacle scan (beyond the paper; README "Results", stage 9): what the scan matcher of the
-// Odometer's refinement can use when the network's one horizontal layer sees too little. Every
+// The obstacle scan (beyond the paper; README "Results", stage 9): what the ICP baseline matches
+// with `fusion run icp --icp-scan all-rings` instead of the networks' one horizontal layer. Every
 // return of the whole Velodyne scan (all its rings) between min_height_m and max_height_m above
 // the road, projected on the horizontal plane: guard rails, their posts, curbs' tops, parked cars,
 // poles and walls, without the road itself (rings hitting the road draw circles that move with
@@ -15,7 +15,7 @@
 //          docs/spec.md §3): the nearest horizontal range of the points with height above the road in
 //          [min_height_m, max_height_m] and horizontal range in [min_range_m, max_range_m]; 0 empty
 //
-// Allocation-free (the Odometer calls it inside push); non-finite points are skipped.
+// Allocation-free; non-finite points are skipped.
 #pragma once
 
 #include <cstddef>
