@@ -13,7 +13,8 @@
 #   round. On a shared VM the tails beside a nice-0 loop grow the longer both CPUs have been
 #   saturated, for the 1-thread engine too, and come back after a rest (docs/performance.md): with
 #   a rest every condition starts from the same machine state.
-#   FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
+#   FUSION_CONTENTION_JSON (a file to write the raw rounds to, for docs/performance.md:
+#   tools/render_docs.py), FUSION_CONTENTION_FRAMES (150 frames per measurement), FUSION_CONTENTION_PRECISION (f32; bf16 or
 #   int8: the engines run frame_tail_bf16 / frame_tail_int8, int8 on a calibrated FUSION_BENCH_WEIGHTS;
 #   ONNX Runtime stays fp32, the runtime a user would pick instead)
 # The neighbour is one process (the ECU case: a logger or a planner waking up, a training run): a
@@ -83,9 +84,18 @@ for round in $(seq 1 "$rounds"); do
     busy=
   done
 done
-/usr/bin/python3 - "$out" "$isa" "${FUSION_CONTENTION_PRECISION:-f32}" "$probe_out" <<'PY'
-import collections, statistics, sys
+/usr/bin/python3 - "$out" "$isa" "${FUSION_CONTENTION_PRECISION:-f32}" "$probe_out" "${FUSION_CONTENTION_JSON:-}" "$frames" <<'PY'
+import collections, json, os, statistics, sys
 rows = [l.split() for l in open(sys.argv[1]).read().splitlines()[1:]]
+if sys.argv[5]:  # FUSION_CONTENTION_JSON: the raw rounds for the docs (tools/render_docs.py `contention`)
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "unknown")
+    doc = {"command": "bench/contention.sh", "isa": sys.argv[2], "precision": sys.argv[3], "frames_per_measurement": int(sys.argv[6]),
+           "cpu": cpu, "cores": os.cpu_count(),
+           "rounds": [{"round": int(r), "condition": c, "threads": int(t), "runtime": n, "mean_ms": float(m),
+                       "p50_ms": float(p50), "p99_ms": float(p99)} for r, c, t, n, m, p50, p99 in rows]}
+    with open(sys.argv[5], "w") as fh:
+        json.dump(doc, fh, indent=2)
+        fh.write("\n")
 cases = collections.OrderedDict()
 for rnd, cond, threads, name, mean, p50, p99 in rows:
     cases.setdefault((cond, threads), collections.OrderedDict()).setdefault(name, []).append(
