@@ -63,7 +63,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("files", nargs="*", help="markdown documents (default: README.md and docs/*.md)")
     ap.add_argument("--check", action="store_true", help="change nothing; exit 1 if a table differs from its result file")
-    ap.add_argument("--root", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."),
+    ap.add_argument("--root", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")),
                     help="the folder result-file paths are relative to (default: the repository root)")
     a = ap.parse_args()
     files = a.files or [os.path.join(a.root, "README.md")] + sorted(glob.glob(os.path.join(a.root, "docs", "*.md")))
