@@ -4,7 +4,8 @@
 # val-04-fast-w0/w1: the same seeds, network-size images, 1 ring; built here under VAL_ROOT if
 # absent), each run by the shipped fusion model with both fallbacks, with ICP
 # refinement and with --refine none, then experiments/calibrate_spreads.py over all ten runs into
-# VAL_ROOT/spread_calibration.json. About 10 min of generation and 1 min of runs on 2 cores.
+# VAL_ROOT/spread_calibration.json, and experiments/distance_bias.py over them into
+# VAL_ROOT/distance_bias_validation.json. About 10 min of generation and 1 min of runs on 2 cores.
 # Usage: experiments/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
@@ -24,3 +25,6 @@ for v in val-04 val-06 val-drive val-04-fast-w0 val-04-fast-w1; do
     done
 done
 py calibrate_spreads.py "${runs[@]}" --json spread_calibration.json
+# The distance bias per true speed on the same runs (docs/results.md "Distance bias").
+group() { local IFS=,; echo "$*"; }
+py distance_bias.py "network alone=$(group cal-none-*)" "default=$(group cal-icp-*)" --json distance_bias_validation.json

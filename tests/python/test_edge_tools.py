@@ -122,3 +122,21 @@ def test_calibrate_spreads_recovers_the_factor_and_names_a_bad_file(tmp_path):
     (bad / "frames.csv").write_text("frame,delta_d,status,faults,origin\n1,0.5,fusion,none,icp\n")
     r = run_tool("calibrate_spreads.py", bad)
     assert r.returncode != 0 and "frames.csv" in r.stderr and "ordinal spreads" in r.stderr
+
+
+def test_distance_bias_bins_by_true_distance_and_skips_held_frames(tmp_path):
+    import distance_bias
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "frames.csv").write_text("frame,delta_d,delta_d_gt,status\n1,0.30,0.20,fusion\n2,0.10,0.20,held\n"
+                                    "3,2.50,2.65,fusion\n4,2.60,2.66,laser_only\n")
+    bins = distance_bias.bias(distance_bias.read_frames(str(run)))
+    slow = next(b for b in bins if b["lo_m"] == 0.05)
+    fast = next(b for b in bins if b["lo_m"] == 2.6)
+    assert slow["frames"] == 1 and abs(slow["mean_error_m"] - 0.10) < 1e-9
+    assert fast["frames"] == 2 and abs(fast["mean_error_m"] - (-0.105)) < 1e-9
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "frames.csv").write_text("frame,delta_d\n1,0.5\n")
+    r = run_tool("distance_bias.py", f"x={bad}")
+    assert r.returncode != 0 and "frames.csv" in r.stderr and "delta_d_gt" in r.stderr

@@ -65,6 +65,17 @@ def test_contention_p99_over_p50():
     assert "| engine | 2 | quiet | 11.00 | 10.00 | 13.00 | 1.30 |" in doc_tables.contention(data)
 
 
+def test_distance_bias_rows_are_bins_and_columns_groups():
+    def b(lo, hi, n, err, true):
+        return {"lo_m": lo, "hi_m": hi, "frames": n, "mean_error_m": err, "mean_abs_error_m": abs(err) * 2,
+                "mean_true_m": true} if n else {"lo_m": lo, "hi_m": hi, "frames": 0}
+    data = {"groups": {"alone": {"bins": [b(0.0, 0.5, 10, 0.02, 0.25), b(0.5, None, 0, 0, 0)]},
+                       "default": {"bins": [b(0.0, 0.5, 10, -0.005, 0.25), b(0.5, None, 0, 0, 0)]}}}
+    t = doc_tables.distance_bias(data).splitlines()
+    assert t[2] == "| 0.00–0.50 | 10 | +0.020 (+8.0 %) | 0.040 | 10 | -0.005 (-2.0 %) | 0.010 |"
+    assert t[3] == "| 0.50– | 0 | – | – | 0 | – | – |"
+
+
 def test_missing_field_names_it():
     with pytest.raises(doc_tables.TableError, match="'models'"):
         doc_tables.runs({})

@@ -10,6 +10,7 @@ marker to its function. The result files:
   spreads        experiments/calibrate_spreads.py: the spread factors and their coverage per world
   damaged        experiments/damage_scans.py report --json, one report per build (before, now)
   layer_bins     experiments/layer_bins_study.sh: thinned layers against the accuracy
+  distance_bias  experiments/distance_bias.py --json: the mean Δd error per true-speed bin
   peers          bench/compare_peers.sh (FUSION_PEER_JSON): raw rounds of each runtime
   contention     bench/contention.sh (FUSION_CONTENTION_JSON): raw rounds beside each neighbour
 """
@@ -169,6 +170,29 @@ def layer_bins(data: dict) -> str:
     return "\n".join(lines)
 
 
+# ---- distance_bias (experiments/distance_bias.py --json) -----------------------------------
+
+def distance_bias(data: dict) -> str:
+    """Rows: true-Δd bins; per group: frames, mean signed error (m and % of the bin's mean true Δd)
+    and mean absolute error (m)."""
+    groups = field(data, "groups")
+    names = list(groups)
+    head = "| true Δd m | " + " | ".join(f"{g}: frames | mean error | mean \\|error\\| m" for g in names) + " |"
+    lines = [head, "|---|" + "---|---|---|" * len(names)]
+    for i, b in enumerate(field(groups[names[0]], "bins")):
+        hi = "" if b["hi_m"] is None else f"{b['hi_m']:.2f}"
+        cells = []
+        for g in names:
+            e = field(groups[g], "bins")[i]
+            if not e["frames"]:
+                cells += ["0", "–", "–"]
+                continue
+            rel = f" ({100 * e['mean_error_m'] / e['mean_true_m']:+.1f} %)" if e["mean_true_m"] > 0.05 else ""
+            cells += [str(e["frames"]), f"{e['mean_error_m']:+.3f}{rel}", f"{e['mean_abs_error_m']:.3f}"]
+        lines.append(f"| {b['lo_m']:.2f}–{hi} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 # ---- peers (bench/compare_peers.sh) -----------------------------------------------------------
 
 PEER_LABELS = {"onnxruntime": "ONNX Runtime 1.30", "torch_frozen": "PyTorch 1.13 (frozen TorchScript)"}
@@ -244,4 +268,4 @@ def contention(data: dict) -> str:
 
 
 TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "damaged": damaged,
-          "layer_bins": layer_bins, "peers": peers, "latency_headline": latency_headline, "contention": contention}
+          "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention}
