@@ -11,7 +11,6 @@ optimize_for_inference). Prints p50/p99 ms per variant; --json prints one JSON o
 
 import argparse
 import json
-import os
 import sys
 import time
 

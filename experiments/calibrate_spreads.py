@@ -13,11 +13,10 @@ Frames that are held or motion_out_of_range are left out (their deviation is a f
 motion). Prints the fit, each world's coverage, and the C++ defaults. Standard library only.
 """
 import argparse
-import csv
 import math
 import os
 
-from fusionpy import errors, json_file
+from fusionpy import errors, json_file, run_files
 
 GRIDS = {"d": [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06], "theta": [0.0, 0.0001, 0.0002, 0.0003, 0.0004, 0.0005, 0.0006]}
 COLUMNS = {"d": ("delta_d", "delta_d_gt", "translation_ordinal_spread_m"),
@@ -32,12 +31,7 @@ def read(run_dirs: list) -> dict:
     """origin -> list of (world, coordinate -> (error, spread), distance)."""
     out = {}
     for run in run_dirs:
-        path = os.path.join(run, "frames.csv")
-        try:
-            with open(path, newline="") as f:
-                rows = list(csv.DictReader(f))
-        except OSError as e:
-            fail(f"{path}: cannot read ({e.strerror})")
+        path, rows = run_files.frame_rows("calibrate_spreads", run)
         for n, r in enumerate(rows, start=2):
             if r.get("status") == "held" or "motion_out_of_range" in r.get("faults", "").split("|"):
                 continue

@@ -19,13 +19,12 @@ pairs, the share flagged. Standard library only (the python3 first on PATH has n
 """
 import argparse
 import array
-import csv
 import math
 import os
 import random
 import sys
 
-from fusionpy import errors, json_file
+from fusionpy import errors, json_file, run_files
 from fusionpy.sequence_copy import copy_sequence
 
 
@@ -123,12 +122,7 @@ def report(a) -> None:
         damaged = {int(k): v for k, v in json_file.load("damage_scans", a.damage, "`damage_scans.py make`")["frames"].items()}
     except (KeyError, ValueError, AttributeError):
         fail(f"{a.damage}: expected the damage.json of `damage_scans.py make` (frames: frame -> kind), found another JSON")
-    path = os.path.join(a.run_dir, "frames.csv")
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        fail(f"{path}: cannot read ({e.strerror})")
+    path, rows = run_files.frame_rows("damage_scans", a.run_dir)
     out = {"touching": {"pairs": 0, "flagged": 0, "accurate": 0, "flagged_or_accurate": 0, "worst_unflagged": []},
            "clean": {"pairs": 0, "flagged": 0}}
     for n, r in enumerate(rows, start=2):

@@ -12,10 +12,9 @@ signed error relative to the bin's mean true Δd. experiments/spread_calibration
 validation worlds (docs/results.md "Distance bias"). Standard library only.
 """
 import argparse
-import csv
 import os
 
-from fusionpy import errors, json_file
+from fusionpy import errors, json_file, run_files
 
 TOOL = "distance_bias.py"
 # Edges of the true-Δd bins, m: stops, crawls, city speeds, then finely up to the paper's 2.7 m head.
@@ -24,12 +23,7 @@ BIN_EDGES = [0.0, 0.05, 0.5, 1.0, 1.5, 2.0, 2.4, 2.6, 2.7, float("inf")]
 
 def read_frames(run: str) -> list:
     """(true Δd, integrated Δd) of every estimated frame of RUN/frames.csv."""
-    path = os.path.join(run, "frames.csv")
-    try:
-        with open(path, newline="") as fh:
-            rows = list(csv.DictReader(fh))
-    except OSError as e:
-        errors.fail(TOOL, f"{path}: cannot read ({e.strerror})")
+    path, rows = run_files.frame_rows(TOOL, run)
     out = []
     for n, r in enumerate(rows, start=2):
         try:

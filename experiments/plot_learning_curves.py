@@ -17,7 +17,6 @@ best epoch as a table row too, so the figures can be quoted with the command tha
 import argparse
 import json
 import os
-import sys
 
 import matplotlib
 

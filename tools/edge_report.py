@@ -1,7 +1,7 @@
 """How a `fusion run` treats the frames at and beyond the edges of its heads' range.
 
     python3 tools/edge_report.py RUN_DIR [RUN_DIR ...] [--translation-top 2.7] [--rotation-edge-deg 5.6] [--json OUT]
-    python3 tools/edge_report.py --markdown REPORT.json    # the table of docs/embedding.md
+    python3 tools/edge_report.py --markdown REPORT.json    # its table (as docs/results.md shows it)
 
 Reads each RUN_DIR/frames.csv (a run over a sequence with ground truth) and sorts its frames by the
 true motion: beyond the heads' range (true Δd above --translation-top, or |Δθ| above
@@ -13,12 +13,11 @@ flagged frames, and the run's t_rel (its summary.json). --markdown turns a --jso
 table row per run. Standard library only (the python3 first on PATH has no numpy).
 """
 import argparse
-import csv
 import math
 import os
 import sys
 
-from fusionpy import errors, json_file
+from fusionpy import doc_tables, errors, json_file, run_files
 
 
 def fail(msg: str) -> None:
@@ -26,12 +25,7 @@ def fail(msg: str) -> None:
 
 
 def read_frames(run_dir: str) -> list:
-    path = os.path.join(run_dir, "frames.csv")
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        fail(f"{path}: cannot read ({e.strerror})")
+    path, rows = run_files.frame_rows("edge_report", run_dir)
     needed = ("delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "faults", "status")  # origin is optional
     if rows and any(k not in rows[0] for k in needed):
         fail(f"{path}: expected the columns {', '.join(needed)} of `fusion run`, found {', '.join(rows[0])}")
@@ -96,25 +90,6 @@ def t_rel(run_dir: str):
     return m["official"]["t_rel_percent"]
 
 
-def markdown(reports: dict) -> str:
-    lines = ["| run | frames beyond the heads | flagged | flagged or within 10 % | in-range frames flagged | "
-             "Δd / Δθ within 2 spreads | t_rel % |",
-             "|---|---|---|---|---|---|---|"]
-    for run, r in reports.items():
-        b, i = r["beyond"], r["inside"]
-        t = "" if r.get("t_rel_percent") is None else f"{r['t_rel_percent']:.2f}"
-        c = r.get("two_spread_coverage", {"frames": 0})
-        cover = (f"{share(c['delta_d_within_2_spreads'], c['frames'])} / {share(c['delta_theta_within_2_spreads'], c['frames'])}"
-                 if c["frames"] else "")
-        lines.append(f"| {os.path.basename(os.path.normpath(run))} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
-                     f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {cover} | {t} |")
-    return "\n".join(lines)
-
-
-def share(n: int, d: int) -> str:
-    return f"{100.0 * n / d:.1f} %" if d else "-"
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="*", help="`fusion run` output folders")
@@ -124,7 +99,7 @@ def main() -> None:
     ap.add_argument("--json", help="write the reports here as JSON")
     a = ap.parse_args()
     if a.markdown:
-        print(markdown(json_file.load("edge_report", a.markdown, "edge_report.py --json")))
+        print(doc_tables.edges(json_file.load("edge_report", a.markdown, "edge_report.py --json")))
         return
     if not a.runs:
         fail("expected at least one `fusion run` folder (or --markdown REPORT_JSON)")
@@ -138,14 +113,14 @@ def main() -> None:
         r["t_rel_percent"] = t_rel(run)
         out[run] = r
         b, i = r["beyond"], r["inside"]
-        print(f"{run}: beyond the heads {b['frames']} frames: flagged {share(b['flagged'], b['frames'])}, "
-              f"within 10 % {share(b['within_10_percent'], b['frames'])}, "
-              f"flagged or within {share(b['flagged_or_within'], b['frames'])}; "
-              f"inside {i['frames']} frames: flagged {share(i['flagged'], i['frames'])}")
+        print(f"{run}: beyond the heads {b['frames']} frames: flagged {doc_tables.share(b['flagged'], b['frames'])}, "
+              f"within 10 % {doc_tables.share(b['within_10_percent'], b['frames'])}, "
+              f"flagged or within {doc_tables.share(b['flagged_or_within'], b['frames'])}; "
+              f"inside {i['frames']} frames: flagged {doc_tables.share(i['flagged'], i['frames'])}")
         c = r["two_spread_coverage"]
         if c["frames"]:
-            print(f"  within two spreads ({c['frames']} estimated unflagged frames): Δd {share(c['delta_d_within_2_spreads'], c['frames'])}, "
-                  f"Δθ {share(c['delta_theta_within_2_spreads'], c['frames'])}")
+            print(f"  within two spreads ({c['frames']} estimated unflagged frames): Δd {doc_tables.share(c['delta_d_within_2_spreads'], c['frames'])}, "
+                  f"Δθ {doc_tables.share(c['delta_theta_within_2_spreads'], c['frames'])}")
         for k, o in sorted(r["flagged_by_origin"].items()):
             print(f"  flagged, {k}: {o['frames']} frames, mean |Δd error| {o['abs_d_err']:.3f} m, "
                   f"mean |Δθ error| {o['abs_theta_err_deg']:.3f}°")

@@ -16,7 +16,6 @@ The script checks the folded module against the checkpoint's own forward pass be
 
 from __future__ import annotations
 
-import os
 import sys
 
 import torch
@@ -56,7 +55,7 @@ class FoldedNetwork(nn.Module):
         self.head_rotation, self.head_translation = model.head_rotation, model.head_translation
 
     def forward(self, *inputs):
-        parts, k = [], 0
+        parts = []
         if self.kind in ("fusion", "camera"):
             x = (inputs[-1] / 255.0 - self.camera_mean) / self.camera_std          # [1, 6, H, W]
             for name, stride, pad in self.camera_layers:

@@ -35,7 +35,6 @@ original unfolded PyTorch model run in float64 (model.double()): for f32 the two
 """
 
 import argparse
-import os
 import struct
 import sys
 import zlib

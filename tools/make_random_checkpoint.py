@@ -19,8 +19,6 @@ The output is the checkpoint format of tools/fusionpy/model.py: {"config", "kind
 import argparse
 import dataclasses
 import math
-import os
-import sys
 
 import torch
 

@@ -14,7 +14,6 @@ numpy (Debian: python3-matplotlib, python3-numpy)."""
 import argparse
 import csv
 import os
-import sys
 
 import numpy as np
 

@@ -1,6 +1,6 @@
-"""The tracked text speaks of the product alone: no path outside the repository (`../shared`, a
-machine's `/work/...`), no development diary ("session 12", "stage 4", "issue 11"), and a README
-short enough to read. Skipped outside a git checkout (a source tarball has no `git ls-files`)."""
+"""The tracked text speaks of the product alone: no path outside the repository (the sibling
+folder of shared notes, a development machine's work folder), no development diary (numbered
+sessions, stages or issues), and a README short enough to read. Skipped outside a git checkout (a source tarball has no `git ls-files`)."""
 import os
 import re
 import subprocess
