@@ -73,6 +73,11 @@ endif()
 # The include chain (src/CMakeLists.txt): no file includes a header of a layer above its own, and
 # the check does catch a deliberate wrong-way include in a copy of the tree.
 add_test(NAME include_layers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/include_layers.sh ${PROJECT_SOURCE_DIR})
+# The public surface stays small: `#include "fusion/odometer.hpp"`, preprocessed by the build's
+# compiler, reaches no header of include/fusion/kernels/ and at most 700 lines of project headers,
+# and the check catches odometer.hpp including the network again (in a copy of the headers).
+add_test(NAME public_surface COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/public_surface.py ${CMAKE_CXX_COMPILER}
+                                     ${PROJECT_SOURCE_DIR})
 
 # tools/train.py end to end on tiny synthetic caches: each kind, resume, two-stage init, export
 # (skipped without torch).

@@ -3,9 +3,12 @@ own layer and of the layers below, never above.
 
     kernels  <  model  <  odometer  <  data  <  sim        (tools/ bench/ tests/ fuzz/ examples/: any)
 
-A file's layer is its folder under include/fusion/ or src/ (include/fusion/odometer.hpp, the public
-API, is the odometer layer). Every `#include "fusion/LAYER/..."` is checked; a file of an unknown
-folder, or an include of an unknown folder, is an error too (a new folder needs a place in the chain).
+A file's layer is its folder under include/fusion/ or src/; a public header at the top of
+include/fusion/ has the layer TOP_LEVEL gives it (odometer.hpp, the embedding API: odometer; isa.hpp,
+the kernel-path enum the API names without the kernel headers: kernels). Every
+`#include "fusion/LAYER/..."` and `#include "fusion/NAME.hpp"` is checked; a file of an unknown
+folder, an unknown top-level header, or an include of either, is an error too (a new folder or
+top-level header needs a place in the chain).
 
     python3 tools/check_layers.py [ROOT]     exit 0, or 1 listing each "FILE:LINE: ..." (standard library only)
 """
@@ -15,14 +18,15 @@ import sys
 
 CHAIN = ("kernels", "model", "odometer", "data", "sim")
 RANK = {name: i for i, name in enumerate(CHAIN)}
+TOP_LEVEL = {"odometer.hpp": "odometer", "isa.hpp": "kernels"}
 INCLUDE = re.compile(r'^\s*#\s*include\s+"fusion/([A-Za-z_0-9]+)(/|\.hpp")')
 
 
 def layer_of(rel: str):
-    """include/fusion/LAYER/... or src/LAYER/... -> LAYER; include/fusion/odometer.hpp -> odometer."""
+    """include/fusion/LAYER/... or src/LAYER/... -> LAYER; include/fusion/NAME.hpp -> TOP_LEVEL[NAME.hpp]."""
     parts = rel.split("/")
     if parts[:2] == ["include", "fusion"]:
-        return "odometer" if parts[2] == "odometer.hpp" else parts[2]
+        return TOP_LEVEL.get(parts[2], parts[2]) if len(parts) == 3 else parts[2]
     return parts[1]
 
 
@@ -37,6 +41,10 @@ def check(root: str):
                 rel = os.path.relpath(path, root).replace(os.sep, "/")
                 own = layer_of(rel)
                 files += 1
+                if own not in RANK and rel.count("/") == 2 and rel.startswith("include/fusion/"):
+                    problems.append(f"{rel}: top-level header: expected one of {', '.join(sorted(TOP_LEVEL))} "
+                                    f"(TOP_LEVEL gives their layers), found another")
+                    continue
                 if own not in RANK:
                     problems.append(f"{rel}: folder '{own}': expected one of the chain {' < '.join(CHAIN)}, "
                                     f"found a folder outside it")
@@ -46,8 +54,12 @@ def check(root: str):
                         m = INCLUDE.match(line)
                         if not m:
                             continue
-                        target = "odometer" if m.group(2) == '.hpp"' and m.group(1) == "odometer" else m.group(1)
-                        if target not in RANK:
+                        top = m.group(2) == '.hpp"'
+                        target = TOP_LEVEL.get(m.group(1) + ".hpp", "") if top else m.group(1)
+                        if top and target not in RANK:
+                            problems.append(f"{rel}:{number}: include of 'fusion/{m.group(1)}.hpp': expected a "
+                                            f"top-level header of {', '.join(sorted(TOP_LEVEL))}, found an unknown one")
+                        elif target not in RANK:
                             problems.append(f"{rel}:{number}: include of 'fusion/{m.group(1)}': expected a layer "
                                             f"of {' < '.join(CHAIN)}, found an unknown one")
                         elif RANK[target] > RANK[own]:

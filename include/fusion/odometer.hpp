@@ -24,14 +24,15 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
-#include "fusion/model/network.hpp"
-#include "fusion/odometer/planar_motion.hpp"
-#include "fusion/odometer/pose.hpp"
-#include "fusion/odometer/area_resize.hpp"
-#include "fusion/odometer/laser_scan.hpp"
-#include "fusion/odometer/scan_refinement.hpp"
+// The public surface is these small headers alone, not the network, the kernels or the
+// pre-processing behind them (ctest public_surface, tests/public_surface.py, keeps it so).
+#include "fusion/model/model_config.hpp"      // ModelConfig (Odometer::model)
+#include "fusion/model/network_options.hpp"   // NetworkOptions, Precision, ConvSelection, Isa
+#include "fusion/odometer/options.hpp"        // LaserOptions, IcpOptions, ScanRefinementOptions, kLaserBins
+#include "fusion/odometer/pose.hpp"           // Pose
 
 namespace fusion {
 

@@ -11,8 +11,14 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "fusion/model/network.hpp"
 #include "fusion/model/ordinal.hpp"
 #include "fusion/model/weight_file.hpp"
+#include "fusion/odometer/area_resize.hpp"
+#include "fusion/odometer/icp_2d.hpp"
+#include "fusion/odometer/laser_scan.hpp"
+#include "fusion/odometer/planar_motion.hpp"
+#include "fusion/odometer/scan_refinement.hpp"
 
 namespace fusion {
 

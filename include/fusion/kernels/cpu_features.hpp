@@ -11,11 +11,9 @@
 #include <string_view>
 #include <vector>
 
+#include "fusion/isa.hpp"  // Isa, isa_name, parse_isa
+
 namespace fusion {
-
-enum class Isa { sse2 = 0, avx2 = 1, avx512 = 2 };
-
-std::string_view isa_name(Isa isa);
 
 // What the CPU and the OS allow (CPUID feature bits and XCR0 register state), ignoring FUSION_ISA.
 Isa detect_isa();
@@ -23,9 +21,6 @@ Isa detect_isa();
 // The path to use: detect_isa(), lowered by FUSION_ISA when set. Throws std::runtime_error when
 // FUSION_ISA names an unknown path or one this machine cannot run.
 Isa selected_isa();
-
-// Parses "avx512", "avx2" or "sse2"; throws std::runtime_error naming the value otherwise.
-Isa parse_isa(std::string_view name);
 
 // CPUID leaf 7 (structured extended features), the given subleaf: bit `bit` of register `reg`
 // (0 EAX, 1 EBX, 2 ECX, 3 EDX); false where the CPU has no leaf 7. The checks of the instruction-set

@@ -16,10 +16,9 @@
 #include <span>
 #include <vector>
 
-namespace fusion {
+#include "fusion/odometer/options.hpp"  // kCameraInputWidth, kCameraInputHeight
 
-inline constexpr std::size_t kCameraInputWidth = 416;
-inline constexpr std::size_t kCameraInputHeight = 128;
+namespace fusion {
 
 struct RgbImage {
   std::size_t height = 0, width = 0;

@@ -23,17 +23,10 @@
 #include <vector>
 
 #include "fusion/odometer/laser_scan.hpp"
+#include "fusion/odometer/options.hpp"  // IcpOptions
 #include "fusion/odometer/planar_motion.hpp"
 
 namespace fusion {
-
-struct IcpOptions {
-  int max_iterations = 30;
-  double max_correspondence_m = 1.0;  // pairs farther apart are outliers
-  double min_range_m = 1.0;           // ranges below (the car itself) are ignored
-  double max_range_m = 80.0;
-  double convergence = 1e-6;          // stop when the update is this small (m, rad)
-};
 
 struct IcpResult {
   double tx = 0.0, ty = 0.0, phi = 0.0;  // velodyne frame: current pose in the previous one

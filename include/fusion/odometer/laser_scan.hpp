@@ -31,10 +31,10 @@
 #include <span>
 #include <vector>
 
+#include "fusion/odometer/options.hpp"  // kLaserBins, kLaserBinWidthDeg, LaserOptions
+
 namespace fusion {
 
-inline constexpr std::size_t kLaserBins = 3601;
-inline constexpr double kLaserBinWidthDeg = 0.1;
 // A jump of atan2(y, x) this large against the sweep direction is a wrap-around (a new ring). KITTI's
 // wraps are >= 290° (gaps at the ring ends), steps inside a ring go back by at most 0.02°; 90° keeps
 // rings apart even when up to 270° of azimuth is missing around a ring boundary.
@@ -57,13 +57,6 @@ inline constexpr double kCroppedRingBackDeg = 5.0;
 // One laser's points lie within a few degrees of elevation (KITTI's real scan: 10th-90th percentile
 // spread at most 4.4°, close returns off the beam's nominal angle); 64 lasers mixed: ~20°.
 inline constexpr double kMaxLayerElevationSpreadDeg = 8.0;
-
-struct LaserOptions {
-  int layer = -1;  // ring index in point order (0 = first ring stored); -1: median elevation closest to 0°
-  // The sensor's range (HDL-64E: 120 m, 0.9 m; the simulator's too), on the horizontal range.
-  double max_range_m = 120.0;
-  double min_range_m = 0.9;
-};
 
 struct RingInfo {
   std::size_t first_point = 0;      // index in the scan of the ring's first kept point

@@ -16,15 +16,10 @@
 #pragma once
 
 #include "fusion/odometer/icp_2d.hpp"
+#include "fusion/odometer/options.hpp"  // ScanRefinementOptions
 #include "fusion/odometer/planar_motion.hpp"
 
 namespace fusion {
-
-struct ScanRefinementOptions {
-  double translation_floor_m = 0.03;
-  double rotation_floor_rad = 0.001;
-  double gate = 9.0;  // on z_d² + z_theta²
-};
 
 struct RefinedMotion {
   PlanarMotion motion;       // what the frame integrates: ICP's when refined, else the network's
