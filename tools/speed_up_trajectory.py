@@ -6,8 +6,8 @@ elevation), sampled every FACTOR frames of the original, for validation worlds a
 Why (docs/results.md): the test trajectory 01 is the only real KITTI drive at highway
 speed (71 % of its frames above 1.85 m/frame) and the simulator builds highway scenes only above
 16 m/s. The procedural highway drives are flat; 01 climbs and descends 66 m. The validation
-trajectory 04 (a straight road with a 2 % grade) driven 1.65 times faster (the validation part of tools/make_kitti_split.sh) reaches 01's speeds on a
-real road profile, and so does 06 at 1.75.
+trajectory 04 (a straight road with a 2 % grade) driven 1.65 times faster (the validation part of
+tools/make_kitti_split.sh) reaches 01's speeds on a real road profile, and so does 06 at 1.75.
 
 Output pose j is the original trajectory at time t = j * FACTOR (in frames), for every t up to the
 last pose: the translation interpolated linearly between poses floor(t) and floor(t) + 1, the
