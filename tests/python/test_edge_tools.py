@@ -140,3 +140,11 @@ def test_distance_bias_bins_by_true_distance_and_skips_held_frames(tmp_path):
     (bad / "frames.csv").write_text("frame,delta_d\n1,0.5\n")
     r = run_tool("distance_bias.py", f"x={bad}")
     assert r.returncode != 0 and "frames.csv" in r.stderr and "delta_d_gt" in r.stderr
+
+
+def test_distance_calibration_inverts_a_shrinkage_common_to_all_worlds():
+    import distance_calibration_study as study
+    frames = [(gt, 0.2 + 0.8 * gt) for gt in (i * 0.01 for i in range(271))]   # slow read long, fast short
+    g = study.fit(frames)
+    for gt in (0.3, 1.0, 2.0, 2.5):
+        assert abs(study.calibrate(g, 0.2 + 0.8 * gt) - gt) < 0.01, gt
