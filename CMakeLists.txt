@@ -13,6 +13,16 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
+# The engine alone (kernels, model, odometer) and a test binary of its tests: what a build for another
+# architecture configures (cmake/aarch64-linux-gnu.cmake, tests/arm64_qemu.sh). No tool, benchmark,
+# data or simulator library, so neither OpenCV nor Eigen is needed.
+option(FUSION_ENGINE_ONLY "Build the engine libraries and their tests only" OFF)
+if(FUSION_ENGINE_ONLY)
+  set(FUSION_BUILD_BENCH OFF)
+  set(FUSION_BUILD_TOOLS OFF)
+  set(FUSION_BUILD_FUZZ OFF)
+  set(FUSION_BUILD_DATA OFF)
+endif()
 option(FUSION_BUILD_TESTS "Build the doctest suite" ON)
 option(FUSION_BUILD_BENCH "Build fusion_bench (Google Benchmark)" ON)
 option(FUSION_BUILD_TOOLS "Build the fusion command-line tool" ON)
@@ -25,6 +35,20 @@ if(FUSION_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# A cross build takes the header-only dependencies (xsimd, doctest, nlohmann/json: the same for every
+# architecture) from the build machine, through a folder of links to those alone, so that none of the
+# build machine's C library headers can shadow the target's.
+if(CMAKE_CROSSCOMPILING)
+  set(FUSION_HOST_INCLUDE_DIR "/usr/include" CACHE PATH "The build machine's header-only dependencies (cross builds)")
+  set(FUSION_HOST_HEADERS "${PROJECT_BINARY_DIR}/host_headers")
+  file(MAKE_DIRECTORY "${FUSION_HOST_HEADERS}")
+  foreach(dir xsimd doctest nlohmann)
+    if(EXISTS "${FUSION_HOST_INCLUDE_DIR}/${dir}" AND NOT EXISTS "${FUSION_HOST_HEADERS}/${dir}")
+      file(CREATE_LINK "${FUSION_HOST_INCLUDE_DIR}/${dir}" "${FUSION_HOST_HEADERS}/${dir}" SYMBOLIC)
+    endif()
+  endforeach()
+  find_path(XSIMD_INCLUDE_DIR xsimd/xsimd.hpp PATHS "${FUSION_HOST_HEADERS}" NO_DEFAULT_PATH NO_CMAKE_FIND_ROOT_PATH REQUIRED)
+endif()
 find_path(XSIMD_INCLUDE_DIR xsimd/xsimd.hpp REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 

@@ -13,19 +13,13 @@
 find_package(Threads REQUIRED)
 set(FUSION_PUBLIC_INCLUDE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 
-add_library(fusion_kernels
+# The portable kernel sources (operators, packing, threading, detection) and, per architecture, the
+# per-ISA files: on x86-64 SSE2, AVX2, AVX-512 (with its bf16, VNNI and AMX extensions) and the int8
+# AVX2 and AVX-VNNI kernels; on aarch64 the NEON file only (docs/engine.md "Adding an architecture").
+set(FUSION_KERNEL_SOURCES
   kernels/cpu_features.cpp
   kernels/kernel_table.cpp
-  kernels/kernels_sse2.cpp
-  kernels/kernels_avx2.cpp
-  kernels/kernels_avx512.cpp
-  kernels/kernels_avx512_bf16.cpp
-  kernels/kernels_amx_bf16.cpp
-  kernels/kernels_amx_int8.cpp
   kernels/conv2d_bf16.cpp
-  kernels/kernels_avx512_vnni.cpp
-  kernels/kernels_avx2_int8.cpp
-  kernels/kernels_avxvnni_int8.cpp
   kernels/conv2d_int8.cpp
   kernels/conv2d.cpp
   kernels/winograd_conv.cpp
@@ -35,23 +29,45 @@ add_library(fusion_kernels
   kernels/avg_pool.cpp
   kernels/worker_pool.cpp
 )
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ARM64)$")
+  set(FUSION_ARCH aarch64)
+  list(APPEND FUSION_KERNEL_SOURCES kernels/kernels_neon64.cpp)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(FUSION_ARCH x86_64)
+  list(APPEND FUSION_KERNEL_SOURCES
+    kernels/kernels_sse2.cpp
+    kernels/kernels_avx2.cpp
+    kernels/kernels_avx512.cpp
+    kernels/kernels_avx512_bf16.cpp
+    kernels/kernels_amx_bf16.cpp
+    kernels/kernels_amx_int8.cpp
+    kernels/kernels_avx512_vnni.cpp
+    kernels/kernels_avx2_int8.cpp
+    kernels/kernels_avxvnni_int8.cpp
+  )
+else()
+  message(FATAL_ERROR "fusion: kernel paths exist for x86_64 and aarch64, not for CMAKE_SYSTEM_PROCESSOR ${CMAKE_SYSTEM_PROCESSOR}")
+endif()
+add_library(fusion_kernels ${FUSION_KERNEL_SOURCES})
 target_include_directories(fusion_kernels PUBLIC ${FUSION_PUBLIC_INCLUDE} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fusion_kernels PUBLIC OpenMP::OpenMP_CXX Threads::Threads)
 # xsimd is header-only; its CMake target drags in an xtl link flag that Debian does not ship as a library.
 target_include_directories(fusion_kernels SYSTEM PRIVATE ${XSIMD_INCLUDE_DIR})
-set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
-set_source_files_properties(kernels/kernels_avx2_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-set_source_files_properties(kernels/kernels_avxvnni_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavxvnni")
-set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
-  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
-set_source_files_properties(kernels/kernels_amx_bf16.cpp PROPERTIES
-  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mamx-tile;-mamx-bf16")
-set_source_files_properties(kernels/kernels_amx_int8.cpp PROPERTIES
-  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mamx-tile;-mamx-int8")
-set_source_files_properties(kernels/kernels_avx512_vnni.cpp PROPERTIES
-  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vnni;-mfma")
-set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
-  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
+if(FUSION_ARCH STREQUAL "x86_64")
+  set_source_files_properties(kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
+  set_source_files_properties(kernels/kernels_avx2_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(kernels/kernels_avxvnni_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavxvnni")
+  set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
+  set_source_files_properties(kernels/kernels_amx_bf16.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mamx-tile;-mamx-bf16")
+  set_source_files_properties(kernels/kernels_amx_int8.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mamx-tile;-mamx-int8")
+  set_source_files_properties(kernels/kernels_avx512_vnni.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vnni;-mfma")
+  set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512cd;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
+endif()
 
 add_library(fusion_model
   model/model_config.cpp
@@ -65,6 +81,11 @@ add_library(fusion_model
 )
 target_include_directories(fusion_model PUBLIC ${FUSION_PUBLIC_INCLUDE})
 target_link_libraries(fusion_model PUBLIC fusion_kernels)
+# GCC 12 for aarch64 stops with an internal compiler error (vect_transform_reduction) vectorising the
+# fmax reductions of golden_file.cpp's relative error; that file is checking code, not a frame's path.
+if(FUSION_ARCH STREQUAL "aarch64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(model/golden_file.cpp PROPERTIES COMPILE_OPTIONS "-fno-tree-vectorize")
+endif()
 
 add_library(fusion_odometer
   odometer/laser_scan.cpp

@@ -1,5 +1,11 @@
 # fusion_tests (doctest), run by ctest in suites; the AVX2 path is also run under
 # `qemu-x86_64 -cpu Haswell` when qemu-user is installed, so no AVX-512 instruction can leak into it.
+# FUSION_ENGINE_ONLY (another architecture, cross-built): the engine's tests alone, engine_tests.cmake.
+if(FUSION_ENGINE_ONLY)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/engine_tests.cmake)
+  return()
+endif()
+
 find_package(doctest REQUIRED)
 find_package(nlohmann_json REQUIRED)   # support/tiny_config.hpp reads tools/fusionpy/test_configs.json
 set(FUSION_TEST_CONFIGS "${PROJECT_SOURCE_DIR}/tools/fusionpy/test_configs.json")
@@ -45,6 +51,11 @@ if(QEMU_X86_64)
   add_test(NAME haswell_qemu COMMAND ${QEMU_X86_64} -cpu Haswell $<TARGET_FILE:fusion_tests>
            --test-case-exclude=*flip*,*truncation*)
 endif()
+
+# The aarch64 path: the engine cross-compiled (cmake/aarch64-linux-gnu.cmake) in a build folder of its
+# own, its tests run under qemu-aarch64 (tests/arm64_qemu.sh); skipped without the cross toolchain.
+add_test(NAME arm64_qemu COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/arm64_qemu.sh ${PROJECT_BINARY_DIR}/build-arm64)
+set_tests_properties(arm64_qemu PROPERTIES SKIP_RETURN_CODE 77)
 
 # Tests of the data library (readers, pre-processing, odometry) and of the simulator.
 if(FUSION_BUILD_DATA)

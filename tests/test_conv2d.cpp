@@ -147,12 +147,20 @@ TEST_CASE("conv micro-kernel: every m in 1..MR, n in 1..NR, several K, exact on 
 }
 
 TEST_CASE("conv variant choice wastes the fewest rows") {
+#if defined(__aarch64__)
+  const KernelTable& kt = kernel_table(Isa::neon64);  // 6x16 and 4x16
+  CHECK(conv_variant_for(kt, 12).mr == 6);
+  CHECK(conv_variant_for(kt, 14).mr == 4);
+  CHECK(conv_variant_for(kt, 18).mr == 6);
+  CHECK(conv_variant_for(kt, 64 * 208).mr == 4);
+#else
   const KernelTable& kt = kernel_table(Isa::avx512);  // choosing needs no AVX-512 instruction
   CHECK(conv_variant_for(kt, 64 * 208).mr == 13);
   CHECK(conv_variant_for(kt, 4 * 13).mr == 13);
   CHECK(conv_variant_for(kt, 2 * 7).mr == 7);
   CHECK(conv_variant_for(kt, 24).mr == 12);
   CHECK(conv_variant_for(kernel_table(Isa::sse2), 14).mr == 4);
+#endif
 }
 
 TEST_CASE("conv_output_size follows PyTorch's floor arithmetic") {

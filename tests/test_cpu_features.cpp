@@ -27,6 +27,42 @@ struct EnvGuard {
 };
 }  // namespace
 
+#if defined(__aarch64__)
+// aarch64 has one path, neon64 (Advanced SIMD is part of the architecture): FUSION_ISA names it or
+// is refused, the x86-64 paths included; no int8 (or bf16) kernels.
+TEST_CASE("FUSION_ISA selects, lowers and refuses") {
+  EnvGuard guard;
+  unsetenv("FUSION_ISA");
+  CHECK(detect_isa() == Isa::neon64);
+  CHECK(selected_isa() == Isa::neon64);
+  setenv("FUSION_ISA", "neon64", 1);
+  CHECK(selected_isa() == Isa::neon64);
+  setenv("FUSION_ISA", "sse2", 1);
+  CHECK_THROWS_WITH(selected_isa(), doctest::Contains("expected one of neon64; found \"sse2\""));
+  setenv("FUSION_ISA", "avx9", 1);
+  CHECK_THROWS_WITH(selected_isa(), doctest::Contains("expected one of neon64; found \"avx9\""));
+}
+
+TEST_CASE("kernel tables name their paths") {
+  REQUIRE(runnable_isas().size() == 1);
+  CHECK(runnable_isas().front() == Isa::neon64);
+  const KernelTable& kt = kernel_table(Isa::neon64);
+  CHECK(kt.isa == Isa::neon64);
+  CHECK(std::string(isa_name(kt.isa)) == "neon64");
+  REQUIRE(kt.conv_count >= 1);
+  REQUIRE(kt.conv_count <= kMaxConvVariants);
+  for (std::size_t i = 0; i < kt.conv_count; ++i) {
+    CHECK(kt.conv[i].mr >= 1);
+    CHECK(kt.conv[i].mr <= kMaxMr);
+    CHECK(std::string(kt.conv[i].name).find("__neon64") != std::string::npos);
+    if (i > 0) CHECK(kt.conv[i].mr < kt.conv[i - 1].mr);
+  }
+  CHECK(kt.nr % 4 == 0);
+  CHECK(int8_kernels(Isa::neon64) == nullptr);
+  CHECK(int8_kernels() == nullptr);
+  CHECK_FALSE(amx_tiles_usable());
+}
+#else
 TEST_CASE("FUSION_ISA selects, lowers and refuses") {
   EnvGuard guard;
   unsetenv("FUSION_ISA");
@@ -76,3 +112,4 @@ TEST_CASE("kernel tables name their paths") {
     }
   }
 }
+#endif

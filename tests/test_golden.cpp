@@ -191,6 +191,13 @@ TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear 
     for (const TensorInfo& t : plain.tensors()) tensors.push_back({t.name, t.shape, plain.values(t.name)});
     const WeightFile calibrated =
         WeightFile::parse(write_weight_file(calibrated_on_goldens(plain, golden), tensors), "calibrated.fwt");
+#if defined(__aarch64__)
+    // No int8 kernels on aarch64: the one path refuses the precision.
+    CHECK_THROWS_WITH_AS(Network(calibrated, NetworkOptions{2, true, Isa::neon64, Precision::int8}),
+                         doctest::Contains("precision int8: expected the avx512 or avx2 kernel path, found the neon64 path"),
+                         std::invalid_argument);
+    continue;
+#endif
     CHECK_THROWS_WITH_AS(Network(calibrated, NetworkOptions{2, true, Isa::sse2, Precision::int8}),
                          doctest::Contains("precision int8: expected the avx512 or avx2 kernel path, found the sse2 path"),
                          std::invalid_argument);
@@ -218,6 +225,7 @@ TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear 
       CHECK(std::memcmp(a.data(), net.run(in).translation.logits.data(), a.size() * 4) == 0);
     }
   }
+#if !defined(__aarch64__)  // (there, the precision itself is refused first)
   // A camera conv past conv1 whose input is not whole quads is refused, naming the layer.
   ModelConfig odd = tiny_config(ModelKind::camera);
   odd.camera_convs[2].out_channels = 10;  // conv3 -> conv3_1's input
@@ -226,6 +234,7 @@ TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear 
   CHECK_THROWS_WITH_AS(Network(odd_file, NetworkOptions{2, true, selected_isa(), Precision::int8}),
                        doctest::Contains("precision int8: camera.conv3_1 has 10 input channels; expected a multiple of 4"),
                        std::invalid_argument);
+#endif
   // A laser model has no camera: int8 changes nothing and needs no calibration.
   const WeightFile laser = WeightFile::load(dir + "tiny_laser.fwt");
   Network net(laser, NetworkOptions{2, true, selected_isa(), Precision::int8});

@@ -9,6 +9,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   python3-torch python3-numpy python3-matplotlib python3-pytest
   qemu-user clang libclang-rt-14-dev
+  crossbuild-essential-arm64
 )
 
 missing=()

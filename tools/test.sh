@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The project's test command (README). Quick by default: installs the Debian packages, builds in
 # Release and runs every ctest suite (kernels and golden parity on every kernel path this CPU has,
-# the AVX2 path again under `qemu-x86_64 -cpu Haswell`, the weight-file corruption sweep, the
+# the AVX2 path again under `qemu-x86_64 -cpu Haswell`, the engine cross-compiled for aarch64 and its
+# tests run under qemu-aarch64, the weight-file corruption sweep, the
 # exporter-to-engine parity on fresh PyTorch exports, paper size included, the Python unit tests,
 # the trainer under torchrun), as many at a time as there are cores.
 # --full (what .ci/run calls) adds the suite under ASan + UBSan (FUSION_SANITIZER_JOB=0 skips it)
@@ -31,11 +32,11 @@ fi
 
 # The test suite again under AddressSanitizer + UndefinedBehaviorSanitizer (small inputs: the
 # doctest suites, data and simulator included, and the shipped models' golden check through the
-# `fusion` tool; not the PyTorch, qemu or install tests).
+# `fusion` tool; not the PyTorch, qemu (Haswell, aarch64) or install tests).
 if [ "${FUSION_SANITIZER_JOB:-1}" = "1" ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFUSION_SANITIZE=ON -DFUSION_BUILD_BENCH=OFF
   cmake --build build-asan -j"$jobs" --target fusion_tests fusion
-  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j"$jobs" -E 'python|train_smoke|train_ddp|install_example|haswell_qemu|all_tests_listed')
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j"$jobs" -E 'python|train_smoke|train_ddp|install_example|haswell_qemu|arm64_qemu|all_tests_listed')
 fi
 
 fuzz_seconds=${FUSION_FUZZ_SECONDS:-45}

@@ -9,6 +9,7 @@
 
 namespace fusion {
 
+#if defined(__x86_64__)
 bool cpu_has_avx512_bf16() { return detect_isa() == Isa::avx512 && cpuid_leaf7_bit(1, 0, 5); }
 
 const Bf16KernelTable* bf16_kernels() {
@@ -20,6 +21,11 @@ const Bf16AmxKernels* bf16_amx_kernels() {
   static const bool usable = cpu_has_avx512_bf16() && cpuid_leaf7_bit(0, 3, 22) && amx_tiles_usable();
   return usable ? &bf16_amx_kernels_avx512() : nullptr;
 }
+#else  // no bf16 kernels outside x86-64: precision bf16 is refused as on an x86 CPU without AVX512_BF16
+bool cpu_has_avx512_bf16() { return false; }
+const Bf16KernelTable* bf16_kernels() { return nullptr; }
+const Bf16AmxKernels* bf16_amx_kernels() { return nullptr; }
+#endif
 
 std::uint16_t float_to_bf16(float f) {
   std::uint32_t bits;

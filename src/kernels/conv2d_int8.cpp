@@ -12,6 +12,7 @@
 
 namespace fusion {
 
+#if defined(__x86_64__)
 bool cpu_has_avx512_vnni() { return detect_isa() == Isa::avx512 && cpuid_leaf7_bit(0, 2, 11); }
 
 bool cpu_has_avx_vnni() { return detect_isa() != Isa::sse2 && cpuid_leaf7_bit(1, 0, 4); }
@@ -23,12 +24,18 @@ const Int8KernelTable* int8_kernels(Isa isa) {
   return nullptr;
 }
 
-const Int8KernelTable* int8_kernels() { return int8_kernels(selected_isa()); }
-
 const Int8AmxKernels* int8_amx_kernels() {
   static const bool usable = cpu_has_avx512_vnni() && cpuid_leaf7_bit(0, 3, 25) && amx_tiles_usable();
   return usable ? &int8_amx_kernels_avx512() : nullptr;
 }
+#else  // no int8 kernels outside x86-64: precision int8 is refused as on the sse2 path
+bool cpu_has_avx512_vnni() { return false; }
+bool cpu_has_avx_vnni() { return false; }
+const Int8KernelTable* int8_kernels(Isa) { return nullptr; }
+const Int8AmxKernels* int8_amx_kernels() { return nullptr; }
+#endif
+
+const Int8KernelTable* int8_kernels() { return int8_kernels(selected_isa()); }
 
 QuantParams QuantParams::from_range(float lo, float hi) {
   if (!std::isfinite(lo) || !std::isfinite(hi))

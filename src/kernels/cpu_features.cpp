@@ -1,15 +1,55 @@
-// CPUID + XGETBV feature detection (see cpu_features.hpp). Compiled at the x86-64 baseline.
+// CPUID + XGETBV feature detection (see cpu_features.hpp). Compiled at the x86-64 baseline. On
+// aarch64 there is nothing to detect: Advanced SIMD (NEON) is part of the architecture, so the
+// neon64 path is the one path and the x86 extension checks answer false.
 #include "fusion/kernels/cpu_features.hpp"
-
-#include <cpuid.h>
-#include <sys/syscall.h>
-#include <unistd.h>
 
 #include <cstdint>
 #include <cstdlib>
 #include <stdexcept>
 
+#if defined(__x86_64__)
+#include <cpuid.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#elif !defined(__aarch64__)
+#error "fusion: the kernel paths are built for x86-64 or aarch64 only"
+#endif
+
 namespace fusion {
+
+std::string_view isa_name(Isa isa) {
+  switch (isa) {
+    case Isa::avx512: return "avx512";
+    case Isa::avx2: return "avx2";
+    case Isa::sse2: return "sse2";
+    case Isa::neon64: return "neon64";
+  }
+  return "unknown";
+}
+
+#if defined(__aarch64__)
+
+Isa detect_isa() { return Isa::neon64; }
+
+Isa parse_isa(std::string_view name) {
+  if (name == "neon64") return Isa::neon64;
+  throw std::runtime_error("FUSION_ISA: expected one of neon64; found \"" + std::string(name) + "\"");
+}
+
+Isa selected_isa() {
+  const char* forced = std::getenv("FUSION_ISA");
+  if (forced != nullptr && *forced != '\0') return parse_isa(forced);
+  return detect_isa();
+}
+
+bool cpuid_leaf7_bit(unsigned, unsigned, unsigned) { return false; }
+
+bool amx_tiles_usable() { return false; }
+
+std::vector<Isa> runnable_isas() { return {Isa::neon64}; }
+
+#else  // x86-64
+
 namespace {
 
 std::uint64_t read_xcr0() {
@@ -19,15 +59,6 @@ std::uint64_t read_xcr0() {
 }
 
 }  // namespace
-
-std::string_view isa_name(Isa isa) {
-  switch (isa) {
-    case Isa::avx512: return "avx512";
-    case Isa::avx2: return "avx2";
-    case Isa::sse2: return "sse2";
-  }
-  return "unknown";
-}
 
 Isa detect_isa() {
   unsigned eax, ebx, ecx, edx;
@@ -100,5 +131,7 @@ std::vector<Isa> runnable_isas() {
   for (int i = static_cast<int>(detect_isa()); i >= 0; --i) out.push_back(static_cast<Isa>(i));
   return out;
 }
+
+#endif
 
 }  // namespace fusion

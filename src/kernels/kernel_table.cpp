@@ -1,15 +1,22 @@
-// Maps a kernel path to its table (the tables live in the per-ISA files).
+// Maps a kernel path to its table (the tables live in the per-ISA files). An x86-64 build carries
+// the sse2, avx2 and avx512 tables, an aarch64 build the neon64 one.
 #include "fusion/kernels/kernel_table.hpp"
 
 namespace fusion {
 
 const KernelTable& kernel_table(Isa isa) {
+#if defined(__aarch64__)
+  static_cast<void>(isa);  // the one path of the architecture
+  return kernel_table_neon64();
+#else
   switch (isa) {
     case Isa::avx512: return kernel_table_avx512();
     case Isa::avx2: return kernel_table_avx2();
     case Isa::sse2: break;
+    case Isa::neon64: break;  // not in an x86-64 build
   }
   return kernel_table_sse2();
+#endif
 }
 
 }  // namespace fusion

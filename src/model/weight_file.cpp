@@ -314,7 +314,7 @@ std::map<std::string, std::vector<float>> read_values(std::span<const std::uint8
     const std::uint8_t* p = b.data() + t.offset;
     if (t.dtype == TensorDtype::f32) {
       v.resize(t.elements());
-      std::memcpy(v.data(), p, v.size() * sizeof(float));  // x86-64 is little-endian, as the file
+      std::memcpy(v.data(), p, v.size() * sizeof(float));  // x86-64 and aarch64 Linux are little-endian, as the file
     } else {
       v.resize(t.elements());
       for (std::size_t i = 0; i < v.size(); ++i) v[i] = half_to_float(std::uint16_t(p[2 * i] | p[2 * i + 1] << 8));

@@ -140,7 +140,7 @@ std::vector<std::uint8_t> write_weight_file(const ModelConfig& c, const std::vec
     std::uint8_t* out = b.data() + offsets[i];
     for (std::size_t k = 0; k < t.values.size(); ++k) {
       if (dtype == TensorDtype::f32) {
-        std::memcpy(out + 4 * k, &t.values[k], 4);  // x86-64 is little-endian, as the file
+        std::memcpy(out + 4 * k, &t.values[k], 4);  // x86-64 and aarch64 Linux are little-endian, as the file
       } else {
         const std::uint16_t h = float_to_half(t.values[k]);
         out[2 * k] = static_cast<std::uint8_t>(h);

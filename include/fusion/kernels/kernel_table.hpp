@@ -342,9 +342,11 @@ inline const ConvVariant& conv_variant_for(const KernelTable& table, std::size_t
 // runnable_isas() first).
 const KernelTable& kernel_table(Isa isa);
 
-// Each per-ISA file exports exactly one of these.
+// Each per-ISA file exports exactly one of these; an x86-64 build has the first three, an aarch64
+// build the last.
 const KernelTable& kernel_table_sse2();
 const KernelTable& kernel_table_avx2();
 const KernelTable& kernel_table_avx512();
+const KernelTable& kernel_table_neon64();
 
 }  // namespace fusion
