@@ -1,36 +1,12 @@
 # fusion_tests (doctest), run by ctest in suites; the AVX2 path is also run under
 # `qemu-x86_64 -cpu Haswell` when qemu-user is installed, so no AVX-512 instruction can leak into it.
-# FUSION_ENGINE_ONLY (another architecture, cross-built): the engine's tests alone, engine_tests.cmake.
+# The engine's tests and suites (engine_tests.cmake) are all a FUSION_ENGINE_ONLY build has.
+include(${CMAKE_CURRENT_SOURCE_DIR}/engine_tests.cmake)
 if(FUSION_ENGINE_ONLY)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/engine_tests.cmake)
   return()
 endif()
+target_sources(fusion_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/test_conv2d_int8.cpp)
 
-find_package(doctest REQUIRED)
-find_package(nlohmann_json REQUIRED)   # support/tiny_config.hpp reads tools/fusionpy/test_configs.json
-set(FUSION_TEST_CONFIGS "${PROJECT_SOURCE_DIR}/tools/fusionpy/test_configs.json")
-
-add_executable(fusion_tests
-  test_main.cpp
-  test_cpu_features.cpp
-  test_conv2d.cpp
-  test_conv2d_int8.cpp
-  test_winograd_conv.cpp
-  test_conv2d_bf16.cpp
-  test_worker_pool.cpp
-  test_linear_pool_sigmoid.cpp
-  test_ordinal.cpp
-  test_weight_file.cpp
-  test_golden.cpp
-)
-target_include_directories(fusion_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(fusion_tests PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-                           FUSION_TEST_CONFIGS="${FUSION_TEST_CONFIGS}")
-target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest nlohmann_json::nlohmann_json)
-
-add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*,worker pool*)
-add_test(NAME weight_file COMMAND fusion_tests --test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*)
-add_test(NAME golden COMMAND fusion_tests --test-case=*golden*,*bit-identical*,*bf16 precision*,*bf16 conversion*,*int8 precision*)
 # The shipped models (weights/): the engine against PyTorch on their golden frames (two frame pairs
 # of the sequence along 07, exported with them by tools/train_shipped.sh), every kernel path.
 if(TARGET fusion)
@@ -43,8 +19,6 @@ if(TARGET fusion)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/golden_isa_env.sh $<TARGET_FILE:fusion>
                    ${PROJECT_SOURCE_DIR}/weights/fusion-v1-laser.fwt ${PROJECT_SOURCE_DIR}/weights/fusion-v1-laser_golden.bin)
 endif()
-add_test(NAME ordinal COMMAND fusion_tests --test-case=*classes and decoding*)
-add_test(NAME all_tests_listed COMMAND fusion_tests)
 
 find_program(QEMU_X86_64 qemu-x86_64)
 if(QEMU_X86_64)

@@ -11,14 +11,7 @@ target_sources(fusion_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_odometry.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_training_cache.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test_kitti_metrics.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_icp_2d.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_scan_refinement.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_scan_odometry.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_obstacle_scan.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer_edges.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_odometer.cpp   # the embedding API's sensor faults (it decodes PNGs as an application would)
 )
 target_link_libraries(fusion_tests PRIVATE fusion_data fusion_opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_test(NAME data COMMAND fusion_tests --test-case=data/*)
-# The embedding API's sensor faults (it decodes PNGs the way an application would, hence here).
-add_test(NAME odometer COMMAND fusion_tests --test-case=odometer/*)

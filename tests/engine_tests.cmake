@@ -1,9 +1,10 @@
-# The engine's tests for a build of the engine alone (FUSION_ENGINE_ONLY: another architecture, cross-built
-# and run under its emulator, tests/arm64_qemu.sh): the kernels of the architecture's path against the
-# naive references, CPU detection, the worker pool, ordinal decoding, the weight file, golden parity on
-# the tiny fixtures of tests/golden, and the odometer layer (ICP, scan refinement and odometry, the
-# obstacle scan, fusion::Odometer's edge rules). The tests that read images through the data library
-# (test_odometer.cpp, data/) and the int8 kernel tests (their x86-64 kernels only) stay in the full build.
+# fusion_tests, the engine's part: the kernels of this build's paths against the naive references, CPU
+# detection, the worker pool, ordinal decoding, the weight file, golden parity on the tiny fixtures of
+# tests/golden, and the odometer layer (ICP, scan refinement and odometry, the obstacle scan,
+# fusion::Odometer's edge rules), with their ctest suites. The whole of a build of the engine alone
+# (FUSION_ENGINE_ONLY: another architecture, cross-built and run under its emulator,
+# tests/arm64_qemu.sh); the full build (tests/CMakeLists.txt) adds the int8 kernel tests (x86-64
+# kernels only) and the tests that read images through the data library (data_tests.cmake).
 if(CMAKE_CROSSCOMPILING)
   # Header-only, from the build machine (the top-level CMakeLists.txt links them into FUSION_HOST_HEADERS).
   foreach(lib doctest nlohmann_json)
@@ -12,7 +13,7 @@ if(CMAKE_CROSSCOMPILING)
   endforeach()
 else()
   find_package(doctest REQUIRED)
-  find_package(nlohmann_json REQUIRED)
+  find_package(nlohmann_json REQUIRED)   # support/tiny_config.hpp reads tools/fusionpy/test_configs.json
 endif()
 set(FUSION_TEST_CONFIGS "${PROJECT_SOURCE_DIR}/tools/fusionpy/test_configs.json")
 
@@ -39,8 +40,8 @@ target_compile_definitions(fusion_tests PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CU
 target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest nlohmann_json::nlohmann_json)
 
 # ctest runs each through CMAKE_CROSSCOMPILING_EMULATOR when cross-built (the whole binary takes
-# about 15 s under qemu-aarch64, the corruption sweeps included). A filter with a space is one quoted
-# argument.
+# about 15 s under qemu-aarch64, the corruption sweeps included). A filter with a space must be one
+# quoted argument: unquoted, CMake splits it and the suite runs only the cases before the space.
 add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*)
 add_test(NAME worker_pool COMMAND fusion_tests "--test-case=worker pool*,parallel_blocks*")
 add_test(NAME weight_file COMMAND fusion_tests "--test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*")
