@@ -37,10 +37,24 @@
 #              worlds each (seeds 10000 + 100 w + NN), worlds-drive-D, FUSION_EXTRA_DRIVES (12) mixed
 #              drives (seeds 11500 + D), and worlds-turns-D, as many turns drives (seeds 11600 + D),
 #              of FUSION_DRIVE_FRAMES each; laser only, 1 ring. What train_shipped.sh's more worlds add;
+#   fast       the wide heads' domain (train.py --heads wide: Δd up to 4 m, Δθ up to 10° a frame), laser
+#              only, 1 ring: fast-laser-NN-wW, the whole of 00 02 03 05 08 09 driven FUSION_FAST_FACTOR
+#              (1.7) times faster (tools/speed_up_trajectory.py) in FUSION_FAST_WORLDS (2) worlds each
+#              (seeds 14000 + 100 w + NN); fast-drive-D and fast-turns-D, FUSION_FAST_DRIVES (6) procedural
+#              drives each of the mixed and the turns style, FUSION_DRIVE_FRAMES long before the speed-up,
+#              driven 1.5 times faster (seeds 14600 + D and 14700 + D): highway at 2.85-4.0 m/frame and
+#              turns 1.5 times as sharp. With images at network size (after the camera part: its
+#              windows' poses files): fast-camera-long-D, the camera part's long windows driven 1.5
+#              times faster (seeds 14800 + D: highway at 2.85-4.0 m/frame), and fast-camera-turns-D,
+#              FUSION_FAST_CAMERA_TURNS (3) turns drives of FUSION_TURN_CAMERA_FRAMES driven 1.5 times
+#              faster (seeds 14900 + D): what the fusion heads of train_shipped.sh's wide heads train
+#              on. The strides 1 and 2 of training (pairs across a dropped frame) double both again;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive
 #              (val-drive), a highway window of another (val-highway: 01's speeds) and 04 driven 1.65
-#              times faster in two worlds (val-04-fast-wW: 01's speeds on a real road's grades);
+#              times faster in two worlds (val-04-fast-wW: 01's speeds on a real road's grades),
+#              04 driven 2.4 times faster in two more (val-04-faster-wW: 3.5 m/frame on average, at
+#              most 3.9, beyond the paper's 2.7 m head) and a turns-style drive (val-turns);
 #   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for the
 #              ICP baseline on every ring (fusion run icp --icp-scan all-rings);
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
@@ -67,7 +81,8 @@
 #   NAME = laser-NN-wW, laser-drive-D, camera-NN-sK, camera-drive-D, camera-long-D,
 #          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D,
 #          turns-laser-D, turns-camera-D, worlds-laser-NN-wW, worlds-drive-D, worlds-turns-D,
-#          val-NN, val-drive, val-highway, val-04-fast-wW, val16-*, gap-NN,
+#          fast-laser-NN-wW, fast-drive-D, fast-turns-D, fast-camera-long-D, fast-camera-turns-D,
+#          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val16-*, gap-NN,
 #          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -92,6 +107,10 @@ turn_camera_frames=${FUSION_TURN_CAMERA_FRAMES:-500}
 extra_worlds=${FUSION_EXTRA_WORLDS:-12}
 extra_drives=${FUSION_EXTRA_DRIVES:-12}
 test_worlds=${FUSION_TEST_WORLDS:-2}
+fast_factor=${FUSION_FAST_FACTOR:-1.7}
+fast_worlds=${FUSION_FAST_WORLDS:-2}
+fast_drives=${FUSION_FAST_DRIVES:-6}
+fast_camera_turns=${FUSION_FAST_CAMERA_TURNS:-3}
 threads=${FUSION_SIM_THREADS:-2}
 train_seqs=(00 02 03 05 08 09)
 mkdir -p "$root/poses_in" "$root/sim" "$root/cache"
@@ -113,6 +132,32 @@ one() {
         --rings "$rings" --camera "$camera" --noise 0 --threads "$threads" --quiet > /dev/null
     "$fusion" prep "$root/sim/$name/sequences/$seq" "$root/cache/$name" --threads "$threads" > /dev/null
     echo "$name: $(ls "$root/sim/$name/sequences/$seq/velodyne" | wc -l) frames, seed $seed, camera $camera, $rings rings, $(( $(date +%s) - start )) s"
+}
+
+# drive_poses NAME SEQ SEED STYLE FRAMES: the poses file of a procedural drive (fusion sim's STYLE),
+# written once to poses_in/NAME.txt; prints its path.
+drive_poses() {
+    local name=$1 seq=$2 seed=$3 style=$4 frames=$5
+    local out="$root/poses_in/$name.txt"
+    if [[ ! -f "$out" ]]; then
+        rm -rf "$root/sim/$name-poses"
+        "$fusion" sim --out "$root/sim/$name-poses" --sequence "$seq" --seed "$seed" --frames "$frames" \
+            --drive "$style" --count 1 --camera none --rings 1 --quiet > /dev/null
+        cp "$root/sim/$name-poses/poses/$seq.txt" "$out.tmp"
+        mv "$out.tmp" "$out"
+        rm -rf "$root/sim/$name-poses"
+    fi
+    echo "$out"
+}
+
+# faster SRC FACTOR NAME: SRC driven FACTOR times faster, written once to poses_in/NAME.txt; prints its path.
+faster() {
+    local out="$root/poses_in/$3.txt"
+    if [[ ! -f "$out" ]]; then
+        /usr/bin/python3 tools/speed_up_trajectory.py "$1" "$2" > "$out.tmp"
+        mv "$out.tmp" "$out"
+    fi
+    echo "$out"
 }
 
 trajectory() {  # SEQ -> the KITTI poses file
@@ -207,6 +252,28 @@ for part in $parts; do
                 one "worlds-drive-$d" 53 "$((11500 + d))" "--frames=$drive_frames" none 1
                 one "worlds-turns-$d" 54 "$((11600 + d))" "--turns=$drive_frames" none 1
             done ;;
+        fast)
+            for s in "${train_seqs[@]}"; do
+                src=$(faster "$(trajectory "$s")" "$fast_factor" "fast-$s")
+                for ((w = 0; w < fast_worlds; w++)); do
+                    one "fast-laser-$s-w$w" "$s" "$((14000 + 100 * w + 10#$s))" "$src" none 1
+                done
+            done
+            for ((d = 0; d < fast_drives; d++)); do
+                src=$(faster "$(drive_poses "fast-drive-$d-poses" 55 "$((14600 + d))" mixed "$drive_frames")" 1.5 "fast-drive-$d")
+                one "fast-drive-$d" 55 "$((14600 + d))" "$src" none 1
+                src=$(faster "$(drive_poses "fast-turns-$d-poses" 56 "$((14700 + d))" turns "$drive_frames")" 1.5 "fast-turns-$d")
+                one "fast-turns-$d" 56 "$((14700 + d))" "$src" none 1
+            done
+            for ((d = 0; d < camera_long_drives; d++)); do
+                seg="$root/poses_in/camera-long-$d.txt"
+                [[ -f "$seg" ]] || { echo "$0: $seg: expected the camera part's window (run the camera part first), found nothing" >&2; exit 1; }
+                one "fast-camera-long-$d" 61 "$((14800 + d))" "$(faster "$seg" 1.5 "fast-camera-long-$d")" network 1
+            done
+            for ((d = 0; d < fast_camera_turns; d++)); do
+                src=$(faster "$(drive_poses "fast-camera-turns-$d-poses" 62 "$((14900 + d))" turns "$turn_camera_frames")" 1.5 "fast-camera-turns-$d")
+                one "fast-camera-turns-$d" 62 "$((14900 + d))" "$src" network 1
+            done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done
             one "val-drive" 70 5100 "--frames=1000" network 1
@@ -232,7 +299,13 @@ for part in $parts; do
                 /usr/bin/python3 tools/speed_up_trajectory.py "$(trajectory 04)" 1.65 > "$seg.tmp"
                 mv "$seg.tmp" "$seg"
             fi
-            for w in 0 1; do one "val-04-fast-w$w" 04 "$((5304 + 100 * w))" "$seg" network 1; done ;;
+            for w in 0 1; do one "val-04-fast-w$w" 04 "$((5304 + 100 * w))" "$seg" network 1; done
+            # val-04-faster-wW: 04 driven 2.4 times faster (3.5 m/frame on average, at most 3.9), beyond
+            # the paper's 2.7 m head and inside the wide heads' 4 m (seeds 5504 + 100 w); val-turns: a
+            # 500-frame drive of the turns style (seed 5600), the sharp turns of the wide rotation head.
+            seg=$(faster "$(trajectory 04)" 2.4 val-04-faster)
+            for w in 0 1; do one "val-04-faster-w$w" 04 "$((5504 + 100 * w))" "$seg" network 1; done
+            one "val-turns" 72 5600 "--turns=500" network 1 ;;
         val16)
             # The validation worlds again with 16 rings (same seeds: the same worlds and the same layer
             # nearest 0°, so the same network outputs), for the obstacle scan of the refinement, which
@@ -263,7 +336,7 @@ for part in $parts; do
                 mv "$seg.tmp" "$seg"
             fi
             for w in 0 1; do one "holdout-01-fast-w$w" 01 "$((13501 + 100 * w))" "$seg" full 16; done ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, worlds, val, val16, gap, test or holdout, found '$part'" >&2; exit 2 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, gap, test or holdout, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"

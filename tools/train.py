@@ -107,12 +107,30 @@ def quarter_camera_config() -> ModelConfig:
 CONFIGS = {"paper": ModelConfig.paper, "quarter-camera": quarter_camera_config,
            "tiny-channels": tiny_channels_config}
 
+
+def head_bins(name: str) -> dict:
+    """The ordinal heads' classes (docs/spec.md §6), as ModelConfig fields. paper: Δd 270 classes of
+    1 cm over [0, 2.7) m, Δθ 112 classes of 0.1° over [-5.6°, 5.6°) (the paper's). wide: the same bin
+    widths over [0, 4.0) m (145 km/h at 10 Hz, or 72 km/h across one dropped frame) and [-10°, 10°)
+    (400 and 200 classes): the domain of highway drives, sharp turns and pairs across a missing frame."""
+    if name == "paper":
+        return dict(rotation_classes=112, rotation_lo=math.radians(-5.6), rotation_width=math.radians(0.1),
+                    translation_classes=270, translation_lo=0.0, translation_width=0.01)
+    if name == "wide":
+        return dict(rotation_classes=200, rotation_lo=math.radians(-10.0), rotation_width=math.radians(0.1),
+                    translation_classes=400, translation_lo=0.0, translation_width=0.01)
+    raise ValueError(f"heads: expected paper or wide, found {name!r}")
+
+
+HEADS = ("paper", "wide")
+
 # Options that define a run; on --resume they default to the checkpoint's and must not differ.
 RUN_OPTIONS = {"kind": "fusion", "config": "paper", "train": None, "val": None, "beta": 10.0,
                "lr": 1e-3, "batch_size": 32, "max_pairs": 0, "max_val_pairs": 0, "seed": 0,
                "freeze_branches": False, "augment": False, "strides": [1, 2], "mirror": True,
                "weight_decay": 1e-4, "lr_schedule": "cosine", "warmup_pairs": 2000, "epoch_pairs": 0,
-               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1}
+               "laser_batchnorm": True, "laser_difference_gain": 16.0, "heads_from": "none", "dropout": 0.1,
+               "heads": "paper"}
 
 
 def fail(msg: str) -> None:
@@ -528,6 +546,10 @@ def parse_args(argv=None):
     ap.add_argument("--laser-difference-gain", type=float, default=None, metavar="G",
                     help="conv1 sees [s_{t-1}, G (s_t - s_{t-1})], folded into it at export (default 16); 0 to "
                          "train the paper's input [s_{t-1}, s_t]")
+    ap.add_argument("--heads", choices=HEADS, default=None,
+                    help="the heads' classes (default paper: Δd over [0, 2.7) m, Δθ over ±5.6°, the "
+                         "paper's); wide: [0, 4.0) m and ±10° at the same 1 cm and 0.1° bins, for data "
+                         "that reaches highway speeds, sharp turns and pairs across a dropped frame")
     ap.add_argument("--heads-from", choices=("none", "laser", "camera"), default=None,
                     help="with --init-from: start the fusion heads from that single-sensor model's heads "
                          "(the other sensor's inputs weighted 0), so that fusion starts where that model "
@@ -755,7 +777,8 @@ def train_main(argv=None) -> None:
     try:
         cfg = ModelConfig.from_dict(ckpt["config"]) if ckpt else \
             dataclasses.replace(CONFIGS[run["config"]](), laser_batchnorm=run["laser_batchnorm"],
-                                laser_difference_gain=run["laser_difference_gain"], dropout=run["dropout"])
+                                laser_difference_gain=run["laser_difference_gain"], dropout=run["dropout"],
+                                **head_bins(run["heads"]))
     except ValueError as e:
         fail(f"--resume: {args.resume or last_path}: {e}")
     need_s, need_i = uses(run["kind"])

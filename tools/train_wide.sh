@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# The wide heads (train.py --heads wide: Δd over [0, 4.0) m, Δθ over ±10°, at the paper's 1 cm and
+# 0.1° bins), fine-tuned from the shipped fusion-v1 files in weights/, on the caches of
+# tools/make_kitti_split.sh. One command, resumable (run it again: each run resumes from its last.pt),
+# seeds fixed. The steps, each in RUNS_DIR/<run> with its log RUNS_DIR/<run>.log:
+#   import:      weights/fusion-v1-laser.fwt and weights/fusion-v1-camera.fwt back into checkpoints
+#                (tools/import_weights.py): the laser with its heads widened (each threshold of the
+#                file kept, the new ones beyond each edge extrapolated), the camera as it is. The
+#                files hold the folded network, so the laser trains without BatchNorm and without
+#                the difference input (--laser-batchnorm off --laser-difference-gain 0: the same
+#                function class);
+#   laser_wide:  CNN-Laser warm-started from the import on every laser-only cache (laser, turns,
+#                worlds and fast parts: the fast part's trajectories driven 1.5-1.7 times faster
+#                reach 4 m and 10° a frame, and strides 1 and 2 are pairs across a dropped frame),
+#                FUSION_WIDE_LASER_EPOCHS (16) epochs of 8000 pairs at FUSION_WIDE_LR (2.5e-4), two
+#                torch threads, --mirror off (the turn balance comes with the warm start);
+#   fusion_wide: the fusion heads as train_shipped.sh trains them (branches frozen, heads from the
+#                laser model's), from laser_wide and the imported camera, on the camera, turns-camera
+#                and fast-camera caches, FUSION_FUSION_EPOCHS (8) epochs of 3000 pairs at lr 3e-4;
+#   export:      RUNS_DIR/fusion-v1-{fusion,laser}.fwt in f16 with their translation priors, golden
+#                frames from test-07-w0 and (fusion) the int8 calibration, as train_shipped.sh's.
+#                The camera model stays weights/fusion-v1-camera.fwt (the paper's heads): as a fallback
+#                it is not asked about a pair it reads at its edge (docs/embedding.md).
+# Validation (model selection, train.py's best.pt): val-04, val-06, val-drive, and the wide heads'
+# domain: val-04-faster-w0/w1 (04 driven 2.4 times faster, 3.5 m/frame) and val-turns. 01 07 10 are
+# never read but for the golden inputs.
+# Data: FUSION_DATA_PARTS="laser camera turns worlds fast val test" tools/make_kitti_split.sh (about
+# 40 min on two cores; "fast" after "camera").
+# Usage: tools/train_wide.sh DATA_ROOT RUNS_DIR
+#   FUSION_WIDE_LASER_EPOCHS (16) FUSION_WIDE_LR (2.5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_TRAIN_DEVICE (auto: CUDA when present)
+set -euo pipefail
+if [[ $# -ne 2 ]]; then
+    echo "usage: $0 DATA_ROOT RUNS_DIR   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
+    exit 2
+fi
+data=$(realpath -m -- "$1")
+runs=$(realpath -m -- "$2")
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+py=/usr/bin/python3
+caches() {  # PATTERN -> the cache folders matching it
+    local found=("$data"/cache/$1)
+    [[ -f "${found[0]}/meta.json" ]] || { echo "$0: $data/cache/$1: expected caches of tools/make_kitti_split.sh, found none" >&2; exit 1; }
+    echo "${found[@]}"
+}
+laser_train="$(caches 'laser-*') $(caches 'turns-laser-*') $(caches 'worlds-*') $(caches 'fast-laser-*') $(caches 'fast-drive-*') $(caches 'fast-turns-*')"
+val="$(caches 'val-0[46]') $(caches 'val-drive') $(caches 'val-04-faster-w*') $(caches 'val-turns')"
+wide=(--config quarter-camera --heads wide --laser-batchnorm off --laser-difference-gain 0 --val $val
+      --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0 --augment --mirror off)
+mkdir -p "$runs"
+
+stage() {  # name epochs threads extra...   (the kind is the name up to a "_")
+    local name=$1 epochs=$2 threads=$3
+    shift 3
+    local resume=()
+    [[ -f "$runs/$name/last.pt" ]] && resume=(--resume)
+    $py tools/train.py --kind "${name%%_*}" --epochs "$epochs" --threads "$threads" --out "$runs/$name" "${resume[@]}" \
+        "${wide[@]}" "$@" >> "$runs/$name.log" 2>&1
+}
+
+start=$(date +%s)
+export PYTHONPATH=tools
+[[ -f "$runs/v1-laser-wide.pt" ]] || $py tools/import_weights.py weights/fusion-v1-laser.fwt "$runs/v1-laser-wide.pt" --heads wide
+[[ -f "$runs/v1-camera.pt" ]] || $py tools/import_weights.py weights/fusion-v1-camera.fwt "$runs/v1-camera.pt"
+warm=()
+[[ -f "$runs/laser_wide/last.pt" ]] || warm=(--warm-start "$runs/v1-laser-wide.pt")
+stage laser_wide "${FUSION_WIDE_LASER_EPOCHS:-16}" 2 --train $laser_train --lr "${FUSION_WIDE_LR:-2.5e-4}" \
+    --epoch-pairs "${FUSION_EPOCH_PAIRS:-8000}" "${warm[@]}"
+echo "laser_wide: $(( $(date +%s) - start )) s"
+camera_train="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*') $(caches 'camera-long-*') $(caches 'turns-camera-*') $(caches 'fast-camera-*')"
+stage fusion_wide "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
+    --init-from "$runs/laser_wide/best.pt" "$runs/v1-camera.pt" --heads-from laser --freeze-branches
+echo "fusion_wide: $(( $(date +%s) - start )) s in all"
+
+calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
+for kind in fusion laser; do
+    calibrate=()
+    [[ $kind == fusion ]] && calibrate=(--calibrate $calibration)
+    $py tools/export_weights.py "$runs/${kind}_wide/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
+        --translation-prior \
+        --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
+done
+echo "exported $runs/fusion-v1-{fusion,laser}.fwt: $(( $(date +%s) - start )) s in all"
