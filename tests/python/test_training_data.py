@@ -57,11 +57,27 @@ def test_mirroring_flips_scans_images_and_heading(cache):
     assert mirrored["rotation_class"][0] == want
 
 
-def test_a_cache_whose_bins_differ_from_the_model_is_refused(cache):
+def set_translation_bins(cache, **fields):
     with open(f"{cache}/meta.json") as fh:
         meta = json.load(fh)
-    meta["classes"]["translation"]["width"] = 0.02
+    meta["classes"]["translation"].update(fields)
     with open(f"{cache}/meta.json", "w") as fh:
         json.dump(meta, fh)
-    with pytest.raises(td.CacheError, match="meta.json"):
+
+
+def test_a_cache_of_other_bins_gets_the_models_classes_from_its_true_motion(cache):
+    import dataclasses
+    from train import head_bins
+    set_translation_bins(cache, width=0.02, classes=135)      # as if prepared for coarser bins
+    cfg = dataclasses.replace(CONFIGS["tiny-channels"](), **head_bins("wide"))
+    c = td.open_cache(cache, True, False, cfg)
+    d, th = c.pairs["delta_d"], c.pairs["delta_theta"]
+    assert (c.pairs["translation_class"] == np.clip(np.floor(d / 0.01), 0, 399)).all()
+    assert (c.pairs["rotation_class"] == np.clip(np.floor((th - math.radians(-10)) / math.radians(0.1)), 0, 199)).all()
+    assert c.pairs["translation_class"].max() > 0
+
+
+def test_a_cache_with_invalid_bins_is_refused_naming_the_field(cache):
+    set_translation_bins(cache, width=0.0)
+    with pytest.raises(td.CacheError, match=r"meta.json: field classes.translation: expected .* found"):
         td.open_cache(cache, True, False, CONFIGS["tiny-channels"]())

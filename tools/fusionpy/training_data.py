@@ -4,8 +4,9 @@ A cache folder holds raw little-endian arrays described by its meta.json: scans.
 images.u8 [N][128][416][3] RGB, pairs.bin [N-1] records (delta_d <f8, delta_theta <f8,
 translation_class <u4, rotation_class <u4) for frames (i, i+1). pairs.bin, the poses and the scans
 (14 kB a frame) are read into memory; the images (160 kB a frame) are np.memmap'ed. `open_cache` checks the meta.json against the files (format,
-version, dtypes, shapes, byte sizes, N vs N-1, class bins vs the model's) and raises CacheError naming
-the file, the field, what was expected and what was found.
+version, dtypes, shapes, byte sizes, N vs N-1) and raises CacheError naming the file, the field, what
+was expected and what was found. A cache prepared for other class bins than the model's gets its
+classes again from the stored true motion (delta_d, delta_theta), by the same rule as `fusion prep`.
 
 `PairSet` is the deterministic loader: a list of (cache, frame, stride) indices, batches gathered by
 memmap slicing in the calling thread (no worker processes). Without augmentation pair i gives
@@ -180,11 +181,17 @@ def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cach
             b = field(classes, head, f"classes.{head}", dict)
             found = (field(b, "classes", f"classes.{head}.classes"), field(b, "lo", f"classes.{head}.lo"),
                      field(b, "width", f"classes.{head}.width"))
+            if not isinstance(found[0], int) or found[0] < 2 or not math.isfinite(float(found[1])) or \
+                    not (math.isfinite(float(found[2])) and float(found[2]) > 0):
+                raise CacheError(f"{meta_path}: field classes.{head}: expected classes >= 2, a finite lo and a "
+                                 f"width > 0, found (classes {found[0]}, lo {found[1]!r}, width {found[2]!r})")
             if found[0] != k or not _close(float(found[1]), lo) or not _close(float(found[2]), width):
-                raise CacheError(f"{meta_path}: field classes.{head}: expected the model's bins "
-                                 f"(classes {k}, lo {lo!r}, width {width!r}), found (classes {found[0]}, "
-                                 f"lo {found[1]!r}, width {found[2]!r}); re-run `fusion prep --weights` "
-                                 f"or train with matching bins")
+                # Bins other than the model's (a cache prepared for the paper's heads, a model with
+                # wide ones): the classes again from the stored true motion (f8), by prep's rule
+                # (docs/spec.md §6), so that any head trains on any cache.
+                column = "delta_d" if head == "translation" else "delta_theta"
+                pairs = pairs.copy()
+                pairs[f"{head}_class"] = classes_from_values(pairs[column], lo, width, k)
         for col, k in (("translation_class", cfg.translation_classes), ("rotation_class", cfg.rotation_classes)):
             bad = np.flatnonzero(pairs[col] >= k)
             if bad.size:
