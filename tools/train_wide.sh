@@ -12,7 +12,7 @@
 #   laser_wide:  CNN-Laser warm-started from the import on every laser-only cache (laser, turns,
 #                worlds and fast parts: the fast part's trajectories driven 1.5-1.7 times faster
 #                reach 4 m and 10° a frame, and strides 1 and 2 are pairs across a dropped frame),
-#                FUSION_WIDE_LASER_EPOCHS (16) epochs of 8000 pairs at FUSION_WIDE_LR (2.5e-4), two
+#                FUSION_WIDE_LASER_EPOCHS (40) epochs of 8000 pairs at FUSION_WIDE_LR (2.5e-4), two
 #                torch threads, --mirror off (the turn balance comes with the warm start);
 #   fusion_wide: the fusion heads as train_shipped.sh trains them (branches frozen, heads from the
 #                laser model's), from laser_wide and the imported camera, on the camera, turns-camera
@@ -27,7 +27,7 @@
 # Data: FUSION_DATA_PARTS="laser camera turns worlds fast val test" tools/make_kitti_split.sh (about
 # 40 min on two cores; "fast" after "camera").
 # Usage: tools/train_wide.sh DATA_ROOT RUNS_DIR
-#   FUSION_WIDE_LASER_EPOCHS (16) FUSION_WIDE_LR (2.5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_WIDE_LASER_EPOCHS (40) FUSION_WIDE_LR (2.5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -64,7 +64,7 @@ export PYTHONPATH=tools
 [[ -f "$runs/v1-camera.pt" ]] || $py tools/import_weights.py weights/fusion-v1-camera.fwt "$runs/v1-camera.pt"
 warm=()
 [[ -f "$runs/laser_wide/last.pt" ]] || warm=(--warm-start "$runs/v1-laser-wide.pt")
-stage laser_wide "${FUSION_WIDE_LASER_EPOCHS:-16}" 2 --train $laser_train --lr "${FUSION_WIDE_LR:-2.5e-4}" \
+stage laser_wide "${FUSION_WIDE_LASER_EPOCHS:-40}" 2 --train $laser_train --lr "${FUSION_WIDE_LR:-2.5e-4}" \
     --epoch-pairs "${FUSION_EPOCH_PAIRS:-8000}" "${warm[@]}"
 echo "laser_wide: $(( $(date +%s) - start )) s"
 camera_train="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*') $(caches 'camera-long-*') $(caches 'turns-camera-*') $(caches 'fast-camera-*')"
