@@ -13,6 +13,7 @@ marker to its function. The result files:
   distance_bias  experiments/distance_bias.py --json: the mean Δd error per true-speed bin
   peers          bench/compare_peers.sh (FUSION_PEER_JSON): raw rounds of each runtime
   contention     bench/contention.sh (FUSION_CONTENTION_JSON): raw rounds beside each neighbour
+  wide_heads     experiments/wide_heads_table.py: paper against wide heads on the validation worlds
 """
 import collections
 import math
@@ -267,5 +268,32 @@ def contention(data: dict) -> str:
     return "\n".join(lines)
 
 
+# ---- wide_heads (experiments/wide_heads_table.py) ---------------------------------------------------
+
+def wide_heads(data: dict) -> str:
+    """Per weights set and model: mean t_rel of each group of validation worlds, and pooled over every
+    group the frames beyond the paper's heads that are flagged or within 10 %, the in-range frames
+    flagged, and the ±2σ coverage of Δd and Δθ on the estimated frames."""
+    groups = list(field(data, "groups"))
+    lines = ["| heads | model | " + " | ".join(f"t_rel % {g}" for g in groups) +
+             " | beyond 2.7 m / 5.6°: frames | flagged or within 10 % | in range: flagged | ±2σ Δd / Δθ |",
+             "|---|---|" + "---|" * len(groups) + "---|---|---|---|"]
+    for name, models in field(data, "sets").items():
+        for model, m in models.items():
+            t = []
+            total = collections.Counter()
+            for g in groups:
+                gm = field(m, "groups", g)
+                t.append("–" if gm["t_rel_percent_mean"] is None else f"{gm['t_rel_percent_mean']:.2f}")
+                total.update(field(gm, "edges"))
+            lines.append(f"| {name} | {label(model)} | " + " | ".join(t) +
+                         f" | {total['beyond_frames']} | {share(total['beyond_flagged_or_within'], total['beyond_frames'])}"
+                         f" | {share(total['inside_flagged'], total['inside_frames'])}"
+                         f" | {share(total['d_within_2_spreads'], total['covered_frames'])} / "
+                         f"{share(total['theta_within_2_spreads'], total['covered_frames'])} |")
+    return "\n".join(lines)
+
+
 TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "damaged": damaged,
-          "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention}
+          "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention,
+          "wide_heads": wide_heads}

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Paper heads against wide heads on the validation worlds (model selection: never a test or
+# development sequence). For each weights folder (fusion-v1-{fusion,laser,camera}.fwt), the Odometer's
+# default (fusion with both fallbacks and ICP refinement), the fusion network alone (--refine none)
+# and the laser network alone over:
+#   city     val-04, val-06, val-drive (within the paper's heads)
+#   fast     val-highway, val-04-fast-w0/w1 (up to 2.69 m/frame) and val-04-faster-w0/w1 (3.5 m/frame,
+#            beyond the paper's 2.7 m head)
+#   turns    val-turns (the turns style: sharp corners and U-turns)
+# by tools/evaluate_validation.sh (OUT/NAME/), then tools/edge_report.py at the paper's edges (2.7 m,
+# 5.6°) over every run (OUT/NAME/edges.json), and experiments/wide_heads_table.py over both into
+# OUT/wide_heads_validation.json (what docs/results.md's table reads). About 6 min on 2 cores.
+# Usage: experiments/wide_heads_validation.sh DATA_ROOT OUT NAME=WEIGHTS_DIR [NAME=WEIGHTS_DIR ...]
+#   DATA_ROOT as given to tools/make_kitti_split.sh (its val part)
+set -euo pipefail
+if [[ $# -lt 3 ]]; then
+    echo "usage: $0 DATA_ROOT OUT NAME=WEIGHTS_DIR [NAME=WEIGHTS_DIR ...]" >&2
+    exit 2
+fi
+data=$(realpath -m -- "$1")
+out=$(realpath -m -- "$2")
+shift 2
+sets=()
+for spec in "$@"; do
+    [[ $spec == *=* ]] || { echo "$0: $spec: expected NAME=WEIGHTS_DIR" >&2; exit 2; }
+    sets+=("${spec%%=*}=$(realpath -m -- "${spec#*=}")")
+done
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+names="val-04 val-06 val-drive val-highway val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 val-04-faster-w1 val-turns"
+models="fusion fusion_unrefined laser_unrefined"
+args=()
+for spec in "${sets[@]}"; do
+    name=${spec%%=*} dir=${spec#*=}
+    FUSION_VAL_MODELS=$models FUSION_VAL_NAMES=$names tools/evaluate_validation.sh "$dir" "$data" "$out/$name" > /dev/null
+    runs=()
+    for m in $models; do for n in $names; do runs+=("$out/$name/$m/$n"); done; done
+    PYTHONPATH=tools python3 tools/edge_report.py "${runs[@]}" --translation-top 2.7 --rotation-edge-deg 5.6 \
+        --json "$out/$name/edges.json" > /dev/null
+    args+=("$name=$out/$name")
+done
+PYTHONPATH=tools python3 experiments/wide_heads_table.py "${args[@]}" --models $models --json "$out/wide_heads_validation.json"
