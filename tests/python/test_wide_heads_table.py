@@ -54,13 +54,12 @@ def test_groups_average_their_sequences_and_edges_pool_over_runs(tmp_path):
     assert t[3].startswith("| wide | fusion + ICP refinement (the Odometer's default) | 2.00 | 6.00 | 9.00 |")
 
 
-def test_a_missing_sequence_or_run_is_named(tmp_path, capsys):
+def test_a_missing_sequence_or_run_is_named(tmp_path):
     write_set(str(tmp_path / "paper"))
     path = tmp_path / "paper" / "edges.json"
     edges = json.loads(path.read_text())
     del edges[os.path.join(str(tmp_path / "paper"), "fusion", "val-turns")]
     path.write_text(json.dumps(edges))
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as e:
         wht.build([f"paper={tmp_path / 'paper'}"], ["fusion"])
-    err = capsys.readouterr().err
-    assert "edges.json: expected the run" in err and "val-turns" in err
+    assert "edges.json: expected the run" in str(e.value.code) and "val-turns" in str(e.value.code)
