@@ -14,8 +14,8 @@ import os
 
 from fusionpy import doc_tables, errors, json_file
 
-GROUPS = {"city": ("val-04", "val-06", "val-drive"),
-          "fast": ("val-highway", "val-04-fast-w0", "val-04-fast-w1", "val-04-faster-w0", "val-04-faster-w1"),
+GROUPS = {"city": ("val-04", "val-06", "val-drive", "val-highway"),     # val-highway: a city window (docs/results.md)
+          "fast": ("val-04-fast-w0", "val-04-fast-w1", "val-04-faster-w0", "val-04-faster-w1"),
           "turns": ("val-turns",)}
 
 

@@ -3,9 +3,9 @@
 # development sequence). For each weights folder (fusion-v1-{fusion,laser,camera}.fwt), the Odometer's
 # default (fusion with both fallbacks and ICP refinement), the fusion network alone (--refine none)
 # and the laser network alone over:
-#   city     val-04, val-06, val-drive (within the paper's heads)
-#   fast     val-highway, val-04-fast-w0/w1 (up to 2.69 m/frame) and val-04-faster-w0/w1 (3.5 m/frame,
-#            beyond the paper's 2.7 m head)
+#   city     val-04, val-06, val-drive, val-highway (a city window despite its name; within the paper's heads)
+#   fast     val-04-fast-w0/w1 (up to 2.69 m/frame) and val-04-faster-w0/w1 (3.5 m/frame, beyond the
+#            paper's 2.7 m head)
 #   turns    val-turns (the turns style: sharp corners and U-turns)
 # by tools/evaluate_validation.sh (OUT/NAME/), then tools/edge_report.py at the paper's edges (2.7 m,
 # 5.6°) over every run (OUT/NAME/edges.json), and experiments/wide_heads_table.py over both into

@@ -27,7 +27,7 @@ def edge(beyond, flagged_or_within, inside, inside_flagged, covered, d_in, theta
 
 def write_set(root, t_shift=0.0):
     names = [n for g in wht.GROUPS.values() for n in g]
-    t_rel = {n: 2.0 + i + t_shift for i, n in enumerate(names)}      # city 2 3 4, fast 5..9, turns 10
+    t_rel = {n: 2.0 + i + t_shift for i, n in enumerate(names)}      # city 2..5, fast 6..9, turns 10
     edges = {}
     for n in names:
         fast = n in wht.GROUPS["fast"]
@@ -44,14 +44,14 @@ def test_groups_average_their_sequences_and_edges_pool_over_runs(tmp_path):
     write_set(str(tmp_path / "wide"), t_shift=-1.0)
     data = wht.build([f"paper={tmp_path / 'paper'}", f"wide={tmp_path / 'wide'}"], ["fusion"])
     g = data["sets"]["paper"]["fusion"]["groups"]
-    assert g["city"]["t_rel_percent_mean"] == pytest.approx(3.0)
-    assert g["fast"]["t_rel_percent_mean"] == pytest.approx(7.0)
-    assert g["fast"]["edges"]["beyond_frames"] == 50 and g["city"]["edges"]["beyond_frames"] == 0
+    assert g["city"]["t_rel_percent_mean"] == pytest.approx(3.5)
+    assert g["fast"]["t_rel_percent_mean"] == pytest.approx(7.5)
+    assert g["fast"]["edges"]["beyond_frames"] == 40 and g["city"]["edges"]["beyond_frames"] == 0
     t = doc_tables.wide_heads(data).splitlines()
-    # 5 fast runs: 50 frames beyond, 45 flagged or within; 9 runs x 90 in range, 9 flagged (1.1 %)
-    assert t[2] == ("| paper | fusion + ICP refinement (the Odometer's default) | 3.00 | 7.00 | 10.00 | 50 | 90.0 % | "
+    # 4 fast runs: 40 frames beyond, 36 flagged or within; 9 runs x 90 in range, 9 flagged (1.1 %)
+    assert t[2] == ("| paper | fusion + ICP refinement (the Odometer's default) | 3.50 | 7.50 | 10.00 | 40 | 90.0 % | "
                     "1.1 % | 95.0 % / 90.0 % |")
-    assert t[3].startswith("| wide | fusion + ICP refinement (the Odometer's default) | 2.00 | 6.00 | 9.00 |")
+    assert t[3].startswith("| wide | fusion + ICP refinement (the Odometer's default) | 2.50 | 6.50 | 9.00 |")
 
 
 def test_a_missing_sequence_or_run_is_named(tmp_path):
