@@ -17,8 +17,9 @@ import os
 from fusionpy import errors, json_file, run_files
 
 TOOL = "distance_bias.py"
-# Edges of the true-Δd bins, m: stops, crawls, city speeds, then finely up to the paper's 2.7 m head.
-BIN_EDGES = [0.0, 0.05, 0.5, 1.0, 1.5, 2.0, 2.4, 2.6, 2.7, float("inf")]
+# Edges of the true-Δd bins, m: stops, crawls, city speeds, finely up to the paper's 2.7 m head, then
+# on to the wide heads' 4 m.
+BIN_EDGES = [0.0, 0.05, 0.5, 1.0, 1.5, 2.0, 2.4, 2.6, 2.7, 3.0, 3.5, 4.0, float("inf")]
 
 
 def read_frames(run: str) -> list:

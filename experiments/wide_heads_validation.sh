@@ -8,8 +8,10 @@
 #            paper's 2.7 m head)
 #   turns    val-turns (the turns style: sharp corners and U-turns)
 # by tools/evaluate_validation.sh (OUT/NAME/), then tools/edge_report.py at the paper's edges (2.7 m,
-# 5.6°) over every run (OUT/NAME/edges.json), and experiments/wide_heads_table.py over both into
-# OUT/wide_heads_validation.json (what docs/results.md's table reads). About 6 min on 2 cores.
+# 5.6°) over every run (OUT/NAME/edges.json), experiments/wide_heads_table.py over both into
+# OUT/wide_heads_validation.json, and experiments/distance_bias.py over every set's network-alone and
+# default runs into OUT/distance_bias_wide.json (what docs/results.md's tables read). About 6 min on
+# 2 cores.
 # Usage: experiments/wide_heads_validation.sh DATA_ROOT OUT NAME=WEIGHTS_DIR [NAME=WEIGHTS_DIR ...]
 #   DATA_ROOT as given to tools/make_kitti_split.sh (its val part)
 set -euo pipefail
@@ -28,7 +30,8 @@ done
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 names="val-04 val-06 val-drive val-highway val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 val-04-faster-w1 val-turns"
 models="fusion fusion_unrefined laser_unrefined"
-args=()
+args=() bias=()
+group() { local IFS=,; echo "$*"; }
 for spec in "${sets[@]}"; do
     name=${spec%%=*} dir=${spec#*=}
     FUSION_VAL_MODELS=$models FUSION_VAL_NAMES=$names tools/evaluate_validation.sh "$dir" "$data" "$out/$name" > /dev/null
@@ -37,5 +40,7 @@ for spec in "${sets[@]}"; do
     PYTHONPATH=tools python3 tools/edge_report.py "${runs[@]}" --translation-top 2.7 --rotation-edge-deg 5.6 \
         --json "$out/$name/edges.json" > /dev/null
     args+=("$name=$out/$name")
+    bias+=("$name, network alone=$(group "$out/$name"/fusion_unrefined/val-*/)" "$name, default=$(group "$out/$name"/fusion/val-*/)")
 done
 PYTHONPATH=tools python3 experiments/wide_heads_table.py "${args[@]}" --models $models --json "$out/wide_heads_validation.json"
+PYTHONPATH=tools python3 experiments/distance_bias.py "${bias[@]}" --json "$out/distance_bias_wide.json"

@@ -34,9 +34,15 @@ rm -rf "$out/kitti-dropped"
 python3 tools/drop_frames.py "$out/kitti" 00 "$out/kitti-dropped" --every "$frames" --first "$((frames / 2))"
 seq="$out/kitti-dropped/sequences/00"
 gt="$out/kitti-dropped/poses/00.txt"
-echo "the drive reaches 108 km/h (3 m a frame, beyond the 2.7 m translation head): such frames are flagged"
-echo "motion_out_of_range and integrate ICP beyond the edge or the constant velocity; the pair across the"
-echo "dropped frame is estimated as one motion (frames_missing); the run footers count both"
+# The shipped heads' range, from the file (docs/spec.md §6: lo + classes x width).
+heads=$("$fusion" info "$weights/fusion-v1-fusion.fwt" --json | python3 -c "import json, sys
+d = json.load(sys.stdin); t, r = d['translation'], d['rotation']
+print(f\"{t['lo_m'] + t['classes'] * t['width_m']:.1f} {abs(r['lo_deg']):.1f}\")")
+read -r top edge <<< "$heads"
+echo "the drive reaches 108 km/h (3 m a frame; the shipped heads reach $top m and ±$edge° a frame): a frame"
+echo "beyond a head is flagged motion_out_of_range and integrates ICP beyond the edge or the constant"
+echo "velocity; the pair across the dropped frame is estimated as one motion (frames_missing); the run"
+echo "footers count both"
 
 echo
 echo "=== the shipped models ==="

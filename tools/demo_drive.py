@@ -28,7 +28,7 @@ SEGMENTS = [
     (25, 7.0, 0.0),      # pull away
     (30, 7.0, 90.0),     # right turn
     (25, 30.0, 0.0),     # speed up on a straight to 108 km/h
-    (15, 30.0, 0.0),     # hold it: 3 m a frame, beyond the translation head's 2.7 m
+    (15, 30.0, 0.0),     # hold it: 3 m a frame, beyond the paper's 2.7 m head
     (40, 12.0, 0.0),     # S-bend: heading changes below
     (20, 6.0, 0.0),      # slow down
 ]
