@@ -85,11 +85,7 @@ data=$(realpath -m -- "$1")    # paths are the caller's, resolved before the cd 
 runs=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 py=/usr/bin/python3
-caches() {  # PATTERN -> the cache folders matching it
-    local found=("$data"/cache/$1)
-    [[ -f "${found[0]}/meta.json" ]] || { echo "$0: $data/cache/$1: expected caches of tools/make_kitti_split.sh, found none" >&2; exit 1; }
-    echo "${found[@]}"
-}
+source tools/cache_folders.sh   # caches PATTERN -> the cache folders matching it
 laser_first="$(caches 'laser-[0-9][0-9]-w[01]') $(caches 'laser-drive-*')"   # the first laser run's 18 caches
 laser_train=$(caches 'laser-*')
 camera_first="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*')"   # the first camera run's 14 caches

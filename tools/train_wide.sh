@@ -38,11 +38,7 @@ data=$(realpath -m -- "$1")
 runs=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 py=/usr/bin/python3
-caches() {  # PATTERN -> the cache folders matching it
-    local found=("$data"/cache/$1)
-    [[ -f "${found[0]}/meta.json" ]] || { echo "$0: $data/cache/$1: expected caches of tools/make_kitti_split.sh, found none" >&2; exit 1; }
-    echo "${found[@]}"
-}
+source tools/cache_folders.sh   # caches PATTERN -> the cache folders matching it
 laser_train="$(caches 'laser-*') $(caches 'turns-laser-*') $(caches 'worlds-*') $(caches 'fast-laser-*') $(caches 'fast-drive-*') $(caches 'fast-turns-*')"
 val="$(caches 'val-0[46]') $(caches 'val-drive') $(caches 'val-04-faster-w*') $(caches 'val-turns')"
 wide=(--config quarter-camera --heads wide --laser-batchnorm off --laser-difference-gain 0 --val $val
