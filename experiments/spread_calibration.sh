@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The spread calibration of the Odometer (SpreadCalibration's defaults; docs/embedding.md): the
 # validation worlds of tools/make_kitti_split.sh's val part (val-04, val-06, val-drive,
-# val-04-fast-w0/w1, val-04-faster-w0/w1, val-turns: the same seeds, network-size images, 1 ring;
-# built here under VAL_ROOT if absent), each run by the shipped fusion model with both fallbacks,
-# with ICP refinement and with --refine none, then experiments/calibrate_spreads.py over all 16 runs into
+# val-04-fast-w0/w1: the same seeds, network-size images, 1 ring; built here under VAL_ROOT if
+# absent), each run by the shipped fusion model with both fallbacks, with ICP
+# refinement and with --refine none, then experiments/calibrate_spreads.py over all ten runs into
 # VAL_ROOT/spread_calibration.json, and experiments/distance_bias.py over them into
 # VAL_ROOT/distance_bias_validation.json. About 10 min of generation and 1 min of runs on 2 cores.
 # Usage: experiments/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT
@@ -16,11 +16,8 @@ for s in 04 06; do sim "val-$s" --sequence "$((10#$s))" --seed "$((5000 + 10#$s)
 sim val-drive --sequence 70 --seed 5100 --frames 1000
 [[ -f val-04-fast.txt ]] || py speed_up_trajectory.py "$trajectories/04.txt" 1.65 > val-04-fast.txt
 for v in 0 1; do sim "val-04-fast-w$v" --sequence 4 --seed "$((5304 + 100 * v))" --poses val-04-fast.txt; done
-[[ -f val-04-faster.txt ]] || py speed_up_trajectory.py "$trajectories/04.txt" 2.4 > val-04-faster.txt
-for v in 0 1; do sim "val-04-faster-w$v" --sequence 4 --seed "$((5504 + 100 * v))" --poses val-04-faster.txt; done
-sim val-turns --sequence 72 --seed 5600 --frames 500 --drive turns
 runs=()
-for v in val-04 val-06 val-drive val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 val-04-faster-w1 val-turns; do
+for v in val-04 val-06 val-drive val-04-fast-w0 val-04-fast-w1; do
     for r in icp none; do
         "$f" run "$w/fusion-v1-fusion.fwt" "$(ls -d "$v"/sequences/*)" --out "cal-$r-$v" --refine "$r" \
             --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
