@@ -2,10 +2,11 @@
 each validation sequence (`fusion eval --json` of tools/evaluate_validation.sh) and, per group of
 sequences (city, fast, turns), the mean t_rel and the edge figures of tools/edge_report.py pooled
 over the group's runs (frames beyond the paper's heads, flagged, flagged or within 10 %, in-range
-frames flagged, ±2σ coverage of the estimated frames).
+frames flagged, ±2σ coverage of the estimated frames); the scan-matching baselines once, and the
+2D oracle's mean t_rel per group.
 
     PYTHONPATH=tools python3 experiments/wide_heads_table.py NAME=OUT_DIR [NAME=OUT_DIR ...] \
-        --models fusion fusion_unrefined laser_unrefined --json OUT.json
+        --models fusion fusion_unrefined laser_unrefined --baselines icp icp_gated --json OUT.json
 
 Prints the table that docs/results.md shows (fusionpy.doc_tables.wide_heads). Standard library only.
 """
@@ -32,7 +33,9 @@ def sequences(eval_json: dict, model: str, where: str) -> dict:
         if os.path.basename(parent) != model:
             fail(f"{where}: sequence {est}: expected a run under {model}/, found one under {os.path.basename(parent)}/")
         off = doc_tables.field(s, "official")
+        oracle = doc_tables.field(s, "oracle_2d")
         out[leaf] = {"t_rel_percent": off["t_rel_percent"] if off["segments"] else None,
+                     "oracle_t_rel_percent": oracle["t_rel_percent"] if oracle["segments"] else None,
                      "r_rel_deg_per_100m": off["r_rel_deg_per_100m"] if off["segments"] else None,
                      "sigma_t_m": s["sigma_t_m"], "sigma_r_deg": s["sigma_r_deg"], "frames": s["frames"]}
     return out
@@ -57,16 +60,23 @@ def pooled_edges(edges: dict, runs: list) -> dict:
     return total
 
 
-def build(sets: list, models: list) -> dict:
-    out = {"groups": {k: list(v) for k, v in GROUPS.items()}, "sets": {}}
-    for spec in sets:
+def mean(values):
+    values = [v for v in values if v is not None]
+    return sum(values) / len(values) if values else None
+
+
+def build(sets: list, models: list, baselines: tuple = ()) -> dict:
+    """sets: NAME=OUT_DIR; models: the rows run per set; baselines: rows that do not depend on the
+    weights (scan matching), read from the first set's folder. The 2D oracle comes with every run."""
+    out = {"groups": {k: list(v) for k, v in GROUPS.items()}, "sets": {}, "baselines": {}, "oracle": {}}
+    for n, spec in enumerate(sets):
         if "=" not in spec:
             fail(f"{spec}: expected NAME=OUT_DIR")
         name, d = spec.split("=", 1)
         edges_path = os.path.join(d, "edges.json")
         edges = {os.path.normpath(k): v for k, v in json_file.load("wide_heads_table", edges_path, "edge_report.py --json").items()}
         per_model = {}
-        for m in models:
+        for m in list(models) + (list(baselines) if n == 0 else []):
             path = os.path.join(d, f"eval_{m}.json")
             seqs = sequences(json_file.load("wide_heads_table", path, "`fusion eval --json`"), m, path)
             groups = {}
@@ -78,10 +88,11 @@ def build(sets: list, models: list) -> dict:
                 lost = [r for r in runs if r not in edges]
                 if lost:
                     fail(f"{edges_path}: expected the run {lost[0]}, found none")
-                t = [seqs[n]["t_rel_percent"] for n in names if seqs[n]["t_rel_percent"] is not None]
-                groups[g] = {"t_rel_percent_mean": sum(t) / len(t) if t else None,
+                groups[g] = {"t_rel_percent_mean": mean(seqs[n]["t_rel_percent"] for n in names),
                              "edges": pooled_edges(edges, runs)}
-            per_model[m] = {"sequences": seqs, "groups": groups}
+                if not out["oracle"].get(g):
+                    out["oracle"][g] = mean(seqs[n]["oracle_t_rel_percent"] for n in names)
+            (out["baselines"] if m in baselines else per_model)[m] = {"sequences": seqs, "groups": groups}
         out["sets"][name] = per_model
     return out
 
@@ -90,9 +101,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("sets", nargs="+", help="NAME=OUT_DIR: a weights set's tools/evaluate_validation.sh output")
     ap.add_argument("--models", nargs="+", required=True)
+    ap.add_argument("--baselines", nargs="*", default=[], help="rows independent of the weights (icp, icp_gated), "
+                    "read from the first set's folder")
     ap.add_argument("--json", required=True)
     a = ap.parse_args()
-    data = build(a.sets, a.models)
+    data = build(a.sets, a.models, tuple(a.baselines))
     json_file.save("wide_heads_table", a.json, data)
     print(doc_tables.wide_heads(data))
 

@@ -2,7 +2,7 @@
 # Paper heads against wide heads on the validation worlds (model selection: never a test or
 # development sequence). For each weights folder (fusion-v1-{fusion,laser,camera}.fwt), the Odometer's
 # default (fusion with both fallbacks and ICP refinement), the fusion network alone (--refine none)
-# and the laser network alone over:
+# and the laser network alone (and, once, the two scan-matching baselines: ICP and gated ICP) over:
 #   city     val-04, val-06, val-drive, val-highway (a city window despite its name; within the paper's heads)
 #   fast     val-04-fast-w0/w1 (up to 2.69 m/frame) and val-04-faster-w0/w1 (3.5 m/frame, beyond the
 #            paper's 2.7 m head)
@@ -30,17 +30,22 @@ done
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 names="val-04 val-06 val-drive val-highway val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 val-04-faster-w1 val-turns"
 models="fusion fusion_unrefined laser_unrefined"
-args=() bias=()
+baselines="icp icp_gated"   # scan matching does not depend on the weights: run with the first set only
+args=() bias=() first=1
 group() { local IFS=,; echo "$*"; }
 for spec in "${sets[@]}"; do
     name=${spec%%=*} dir=${spec#*=}
-    FUSION_VAL_MODELS=$models FUSION_VAL_NAMES=$names tools/evaluate_validation.sh "$dir" "$data" "$out/$name" > /dev/null
+    run_models=$models
+    [[ $first == 1 ]] && run_models="$models $baselines"
+    first=0
+    FUSION_VAL_MODELS=$run_models FUSION_VAL_NAMES=$names tools/evaluate_validation.sh "$dir" "$data" "$out/$name" > /dev/null
     runs=()
-    for m in $models; do for n in $names; do runs+=("$out/$name/$m/$n"); done; done
+    for m in $run_models; do for n in $names; do runs+=("$out/$name/$m/$n"); done; done
     PYTHONPATH=tools python3 tools/edge_report.py "${runs[@]}" --translation-top 2.7 --rotation-edge-deg 5.6 \
         --json "$out/$name/edges.json" > /dev/null
     args+=("$name=$out/$name")
     bias+=("$name, network alone=$(group "$out/$name"/fusion_unrefined/val-*/)" "$name, default=$(group "$out/$name"/fusion/val-*/)")
 done
-PYTHONPATH=tools python3 experiments/wide_heads_table.py "${args[@]}" --models $models --json "$out/wide_heads_validation.json"
+PYTHONPATH=tools python3 experiments/wide_heads_table.py "${args[@]}" --models $models --baselines $baselines \
+    --json "$out/wide_heads_validation.json"
 PYTHONPATH=tools python3 experiments/distance_bias.py "${bias[@]}" --json "$out/distance_bias_wide.json"

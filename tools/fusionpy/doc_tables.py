@@ -271,26 +271,31 @@ def contention(data: dict) -> str:
 # ---- wide_heads (experiments/wide_heads_table.py) ---------------------------------------------------
 
 def wide_heads(data: dict) -> str:
-    """Per weights set and model: mean t_rel of each group of validation worlds, and pooled over every
-    group the frames beyond the paper's heads that are flagged or within 10 %, the in-range frames
-    flagged, and the ±2σ coverage of Δd and Δθ on the estimated frames."""
+    """Per weights set and model, then the scan-matching baselines and the 2D oracle: mean t_rel of each
+    group of validation worlds, and pooled over every group the frames beyond the paper's heads that
+    are flagged or within 10 %, the in-range frames flagged, and the ±2σ coverage of Δd and Δθ on the
+    estimated frames."""
     groups = list(field(data, "groups"))
     lines = ["| heads | model | " + " | ".join(f"t_rel % {g}" for g in groups) +
              " | beyond 2.7 m / 5.6°: frames | flagged or within 10 % | in range: flagged | ±2σ Δd / Δθ |",
              "|---|---|" + "---|" * len(groups) + "---|---|---|---|"]
-    for name, models in field(data, "sets").items():
-        for model, m in models.items():
-            t = []
-            total = collections.Counter()
-            for g in groups:
-                gm = field(m, "groups", g)
-                t.append("–" if gm["t_rel_percent_mean"] is None else f"{gm['t_rel_percent_mean']:.2f}")
-                total.update(field(gm, "edges"))
-            lines.append(f"| {name} | {label(model)} | " + " | ".join(t) +
-                         f" | {total['beyond_frames']} | {share(total['beyond_flagged_or_within'], total['beyond_frames'])}"
-                         f" | {share(total['inside_flagged'], total['inside_frames'])}"
-                         f" | {share(total['d_within_2_spreads'], total['covered_frames'])} / "
-                         f"{share(total['theta_within_2_spreads'], total['covered_frames'])} |")
+    rows = [(name, model, m) for name, models in field(data, "sets").items() for model, m in models.items()]
+    rows += [("–", model, m) for model, m in data.get("baselines", {}).items()]
+    for name, model, m in rows:
+        t = []
+        total = collections.Counter()
+        for g in groups:
+            gm = field(m, "groups", g)
+            t.append("–" if gm["t_rel_percent_mean"] is None else f"{gm['t_rel_percent_mean']:.2f}")
+            total.update(field(gm, "edges"))
+        lines.append(f"| {name} | {label(model)} | " + " | ".join(t) +
+                     f" | {total['beyond_frames']} | {share(total['beyond_flagged_or_within'], total['beyond_frames'])}"
+                     f" | {share(total['inside_flagged'], total['inside_frames'])}"
+                     f" | {share(total['d_within_2_spreads'], total['covered_frames'])} / "
+                     f"{share(total['theta_within_2_spreads'], total['covered_frames'])} |")
+    if data.get("oracle"):
+        lines.append("| – | 2D oracle (the floor) | " + " | ".join(
+            "–" if data["oracle"].get(g) is None else f"{data['oracle'][g]:.2f}" for g in groups) + " | | | | |")
     return "\n".join(lines)
 
 
