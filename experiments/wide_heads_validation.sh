@@ -25,6 +25,7 @@ shift 2
 sets=()
 for spec in "$@"; do
     [[ $spec == *=* ]] || { echo "$0: $spec: expected NAME=WEIGHTS_DIR" >&2; exit 2; }
+    [[ ${spec%%=*} != *,* ]] || { echo "$0: $spec: expected a NAME without a comma (distance_bias.py separates runs by commas)" >&2; exit 2; }
     sets+=("${spec%%=*}=$(realpath -m -- "${spec#*=}")")
 done
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
