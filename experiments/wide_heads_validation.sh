@@ -10,8 +10,8 @@
 # by tools/evaluate_validation.sh (OUT/NAME/), then tools/edge_report.py at the paper's edges (2.7 m,
 # 5.6°) over every run (OUT/NAME/edges.json), experiments/wide_heads_table.py over both into
 # OUT/wide_heads_validation.json, and experiments/distance_bias.py over every set's network-alone and
-# default runs into OUT/distance_bias_wide.json (what docs/results.md's tables read). About 6 min on
-# 2 cores.
+# default runs into OUT/distance_bias_wide.json (what docs/results.md's tables read). About 1 min per
+# weights set on 2 cores.
 # Usage: experiments/wide_heads_validation.sh DATA_ROOT OUT NAME=WEIGHTS_DIR [NAME=WEIGHTS_DIR ...]
 #   DATA_ROOT as given to tools/make_kitti_split.sh (its val part)
 set -euo pipefail

@@ -26,8 +26,10 @@ import math
 import sys
 
 import numpy as np
+import torch
 
 import check_weight_file as cwf
+import train   # its configurations and head bins (importing it parses nothing)
 from fusionpy import errors
 from fusionpy.model import BATCHNORM_EPS, FusionV1, ModelConfig
 
@@ -109,7 +111,6 @@ def widen(w: np.ndarray, b: np.ndarray, lo: float, width: float, new_lo: float, 
 
 def state_dict(model: FusionV1, t: dict) -> dict:
     """The model's state_dict filled from the file's (folded, channel-innermost) tensors."""
-    import torch
     cfg, kind = model.cfg, model.kind
     sd = {k: v.clone() for k, v in model.state_dict().items()}
 
@@ -154,11 +155,9 @@ def main(argv=None) -> int:
     ap.add_argument("out", help="the checkpoint to write ({config, kind, state_dict}, train.py's format)")
     ap.add_argument("--config", default="quarter-camera",
                     help="train.py's --config the checkpoint is for (default quarter-camera, the shipped files')")
-    ap.add_argument("--heads", choices=("paper", "wide"), default="paper",
+    ap.add_argument("--heads", choices=train.HEADS, default="paper",
                     help="paper (default): the file's own heads; wide: widened to train.py --heads wide's bins")
     args = ap.parse_args(argv)
-    import torch
-    import train   # the configurations (importing it parses nothing)
     if args.config not in train.CONFIGS:
         fail(f"--config: expected one of {sorted(train.CONFIGS)}, found {args.config!r}")
     h, t = read_file(args.file)

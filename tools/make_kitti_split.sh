@@ -47,11 +47,11 @@
 #              windows' poses files): fast-camera-long-D, the camera part's long windows driven 1.5
 #              times faster (seeds 14800 + D: highway at 2.85-4.0 m/frame), and fast-camera-turns-D,
 #              FUSION_FAST_CAMERA_TURNS (3) turns drives of FUSION_TURN_CAMERA_FRAMES driven 1.5 times
-#              faster (seeds 14900 + D): what the fusion heads of train_shipped.sh's wide heads train
-#              on. The strides 1 and 2 of training (pairs across a dropped frame) double both again;
+#              faster (seeds 14900 + D): what the fusion heads of tools/train_wide.sh train on. The strides 1 and 2 of training (pairs across a dropped frame) double both again;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive
-#              (val-drive), a highway window of another (val-highway: 01's speeds) and 04 driven 1.65
+#              (val-drive), a window of another (val-highway: meant for 01's speeds, but that drive never leaves the
+#              city, at most 1.02 m/frame) and 04 driven 1.65
 #              times faster in two worlds (val-04-fast-wW: 01's speeds on a real road's grades),
 #              04 driven 2.4 times faster in two more (val-04-faster-wW: 3.5 m/frame on average, at
 #              most 3.9, beyond the paper's 2.7 m head) and a turns-style drive (val-turns);
@@ -278,8 +278,8 @@ for part in $parts; do
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done
             one "val-drive" 70 5100 "--frames=1000" network 1
             # val-highway: the 750-frame window with the most frames above 1.85 m of a 2500-frame
-            # procedural drive (poses seed 5200, world seed 5201), as the camera-long windows: the
-            # highway speeds of 01, which the three worlds above do not reach.
+            # procedural drive (poses seed 5200, world seed 5201), as the camera-long windows; this
+            # drive has no highway stretch, so the window stays at city speeds (at most 1.02 m/frame).
             seg="$root/poses_in/val-highway.txt"
             if [[ ! -f "$seg" ]]; then
                 rm -rf "$root/sim/val-highway-poses"
@@ -294,11 +294,7 @@ for part in $parts; do
             # val-04-fast-wW: KITTI 04 driven 1.65 times faster (tools/speed_up_trajectory.py, 2.40
             # m/frame on average, at most 2.69): 01's speeds on a real road's grades (the procedural
             # highway is flat, 01 descends 66 m), highway scenes, two worlds (seeds 5304 + 100 w).
-            seg="$root/poses_in/val-04-fast.txt"
-            if [[ ! -f "$seg" ]]; then
-                /usr/bin/python3 tools/speed_up_trajectory.py "$(trajectory 04)" 1.65 > "$seg.tmp"
-                mv "$seg.tmp" "$seg"
-            fi
+            seg=$(faster "$(trajectory 04)" 1.65 val-04-fast)
             for w in 0 1; do one "val-04-fast-w$w" 04 "$((5304 + 100 * w))" "$seg" network 1; done
             # val-04-faster-wW: 04 driven 2.4 times faster (3.5 m/frame on average, at most 3.9), beyond
             # the paper's 2.7 m head and inside the wide heads' 4 m (seeds 5504 + 100 w); val-turns: a
@@ -330,11 +326,7 @@ for part in $parts; do
                     one "holdout-$s-w$w" "$s" "$((13000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
                 done
             done
-            seg="$root/poses_in/holdout-01-fast.txt"
-            if [[ ! -f "$seg" ]]; then
-                /usr/bin/python3 tools/speed_up_trajectory.py "$(trajectory 01)" 1.5 > "$seg.tmp"
-                mv "$seg.tmp" "$seg"
-            fi
+            seg=$(faster "$(trajectory 01)" 1.5 holdout-01-fast)
             for w in 0 1; do one "holdout-01-fast-w$w" 01 "$((13501 + 100 * w))" "$seg" full 16; done ;;
         *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, gap, test or holdout, found '$part'" >&2; exit 2 ;;
     esac

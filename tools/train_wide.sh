@@ -24,8 +24,9 @@
 # Validation (model selection, train.py's best.pt): val-04, val-06, val-drive, and the wide heads'
 # domain: val-04-faster-w0/w1 (04 driven 2.4 times faster, 3.5 m/frame) and val-turns. 01 07 10 are
 # never read but for the golden inputs.
-# Data: FUSION_DATA_PARTS="laser camera turns worlds fast val test" tools/make_kitti_split.sh (about
-# 40 min on two cores; "fast" after "camera").
+# Data: FUSION_DATA_PARTS="laser camera turns worlds fast val test" tools/make_kitti_split.sh ("fast"
+# after "camera"; on two cores about 8 min for the laser-only caches and 45 min for the images,
+# measured beside a training run).
 # Usage: tools/train_wide.sh DATA_ROOT RUNS_DIR
 #   FUSION_WIDE_LASER_EPOCHS (40) FUSION_WIDE_LR (2.5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)
