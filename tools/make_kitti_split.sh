@@ -47,12 +47,13 @@
 #              windows' poses files): fast-camera-long-D, the camera part's long windows driven 1.5
 #              times faster (seeds 14800 + D: highway at 2.85-4.0 m/frame), and fast-camera-turns-D,
 #              FUSION_FAST_CAMERA_TURNS (3) turns drives of FUSION_TURN_CAMERA_FRAMES driven 1.5 times
-#              faster (seeds 14900 + D): what the fusion heads of tools/train_wide.sh train on. The strides 1 and 2 of training (pairs across a dropped frame) double both again;
+#              faster (seeds 14900 + D): what the fusion heads of tools/train_wide.sh train on.
+#              The strides 1 and 2 of training (pairs across a dropped frame) double both again;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive
-#              (val-drive), a window of another (val-highway: meant for 01's speeds, but that drive never leaves the
-#              city, at most 1.02 m/frame) and 04 driven 1.65
-#              times faster in two worlds (val-04-fast-wW: 01's speeds on a real road's grades),
+#              (val-drive), a window of another (val-highway: meant for 01's speeds, but that
+#              drive never leaves the city, at most 1.02 m/frame), 04 driven 1.65 times faster
+#              in two worlds (val-04-fast-wW: 01's speeds on a real road's grades),
 #              04 driven 2.4 times faster in two more (val-04-faster-wW: 3.5 m/frame on average, at
 #              most 3.9, beyond the paper's 2.7 m head) and a turns-style drive (val-turns);
 #   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for the
