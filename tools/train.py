@@ -6,7 +6,7 @@
         [--weight-decay 1e-4] [--laser-batchnorm on|off] [--laser-difference-gain 16] [--dropout 0.1] [--beta 10]
         [--augment [--strides 1 2]] [--max-pairs N] [--max-val-pairs N] [--seed S] [--threads 2] [--device auto]
         [--init-from LASER.pt CAMERA.pt [--heads-from laser|camera] [--freeze-branches]] [--resume [CKPT]]
-        [--warm-start CKPT]
+        [--warm-start CKPT [--freeze-branches]]
     /usr/bin/python3 tools/train.py --benchmark STEPS --kind K --config C [--batch-size B]
 
 Loss L = BCE_t + beta * BCE_r over the ordinal targets of docs/spec.md §6 (model.fusion_loss). The recipe
@@ -589,8 +589,9 @@ def parse_args(argv=None):
                     help="to go on training a model on more data: start from the weights of CKPT (same kind "
                          "and config) with a new optimiser and schedule; it is validated first, as epoch 0")
     ap.add_argument("--freeze-branches", action="store_true", default=None,
-                    help="with --init-from: train the heads only (branches and their BatchNorm fixed), when "
-                         "the fusion caches are too few to retrain the branches")
+                    help="with --init-from or --warm-start: train the heads only (branches and their BatchNorm "
+                         "fixed), when the fusion caches are too few to retrain the branches, or to change "
+                         "the heads of a model without moving its features")
     ap.add_argument("--resume", nargs="?", const="", default=None, metavar="CKPT",
                     help="after an interruption, or to extend --epochs: continue from CKPT (default "
                          "OUT/last.pt) exactly")
@@ -759,10 +760,9 @@ def train_main(argv=None) -> None:
         fail("--warm-start: expected without --init-from (it sets all the weights)")
     if args.init_from and run["kind"] != "fusion":
         fail(f"--init-from: expected --kind fusion, found --kind {run['kind']}")
-    if run["freeze_branches"] and not (args.init_from or ckpt):
-        fail("--freeze-branches: expected together with --init-from (frozen random branches are useless)")
-    if run["kind"] != "fusion" and run["freeze_branches"]:
-        fail(f"--freeze-branches: expected --kind fusion, found --kind {run['kind']}")
+    if run["freeze_branches"] and not (args.init_from or args.warm_start or ckpt):
+        fail("--freeze-branches: expected together with --init-from or --warm-start (frozen random branches "
+             "are useless)")
     real = lambda p: os.path.realpath(p)  # noqa: E731
     shared = sorted(set(map(real, run["train"])) & set(map(real, run["val"])))
     if shared:
@@ -814,8 +814,9 @@ def train_main(argv=None) -> None:
     model.to(device)
     if run["freeze_branches"]:
         for name in ("laser", "camera"):
-            for p in getattr(model, name).parameters():
-                p.requires_grad_(False)
+            if hasattr(model, name):
+                for p in getattr(model, name).parameters():
+                    p.requires_grad_(False)
     opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=run["lr"],
                             weight_decay=run["weight_decay"])
     start, best, history = 0, math.inf, []

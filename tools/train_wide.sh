@@ -13,7 +13,9 @@
 #                worlds and fast parts: the fast part's trajectories driven 1.5-1.7 times faster
 #                reach 4 m and 10° a frame, and strides 1 and 2 are pairs across a dropped frame),
 #                FUSION_WIDE_LASER_EPOCHS (40) epochs of 8000 pairs at FUSION_WIDE_LR (2.5e-4), two
-#                torch threads, --mirror off (the turn balance comes with the warm start);
+#                torch threads, --mirror off (the turn balance comes with the warm start); with
+#                FUSION_WIDE_LASER_BRANCH=frozen the convolutions and their fc keep the shipped file's
+#                weights and only the two heads train (--freeze-branches): the city features stay;
 #   fusion_wide: the fusion heads as train_shipped.sh trains them (branches frozen, heads from the
 #                laser model's), from laser_wide and the imported camera, on the camera, turns-camera
 #                and fast-camera caches, FUSION_FUSION_EPOCHS (8) epochs of 3000 pairs at lr 3e-4;
@@ -28,7 +30,8 @@
 # after "camera"; on two cores about 8 min for the laser-only caches and 45 min for the images,
 # measured beside a training run).
 # Usage: tools/train_wide.sh DATA_ROOT RUNS_DIR
-#   FUSION_WIDE_LASER_EPOCHS (40) FUSION_WIDE_LR (2.5e-4) FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_WIDE_LASER_EPOCHS (40) FUSION_WIDE_LR (2.5e-4) FUSION_WIDE_LASER_BRANCH (train | frozen)
+#   FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -61,6 +64,11 @@ export PYTHONPATH=tools
 [[ -f "$runs/v1-camera.pt" ]] || $py tools/import_weights.py weights/fusion-v1-camera.fwt "$runs/v1-camera.pt"
 warm=()
 [[ -f "$runs/laser_wide/last.pt" ]] || warm=(--warm-start "$runs/v1-laser-wide.pt")
+case "${FUSION_WIDE_LASER_BRANCH:-train}" in
+    train) ;;
+    frozen) warm+=(--freeze-branches) ;;
+    *) echo "$0: FUSION_WIDE_LASER_BRANCH: expected train or frozen, found ${FUSION_WIDE_LASER_BRANCH}" >&2; exit 2 ;;
+esac
 stage laser_wide "${FUSION_WIDE_LASER_EPOCHS:-40}" 2 --train $laser_train --lr "${FUSION_WIDE_LR:-2.5e-4}" \
     --epoch-pairs "${FUSION_EPOCH_PAIRS:-8000}" "${warm[@]}"
 echo "laser_wide: $(( $(date +%s) - start )) s"
