@@ -24,7 +24,8 @@ IcpResult icp_at(double d, double theta, bool ok = true) {
 
 // The gate as the header states it, written out again.
 bool naive_accepts(double dn, double tn, double st, double sr, double di, double ti, const ScanRefinementOptions& o) {
-  const double zd = (di - dn) / std::sqrt(st * st + o.translation_floor_m * o.translation_floor_m);
+  const double rel = o.translation_floor_fraction * dn;
+  const double zd = (di - dn) / std::sqrt(st * st + o.translation_floor_m * o.translation_floor_m + rel * rel);
   const double zr = (ti - tn) / std::sqrt(sr * sr + o.rotation_floor_rad * o.rotation_floor_rad);
   return zd * zd + zr * zr < o.gate;
 }
@@ -32,23 +33,47 @@ bool naive_accepts(double dn, double tn, double st, double sr, double di, double
 }  // namespace
 
 TEST_CASE("odometer/scan refinement gate against its formula") {
-  const ScanRefinementOptions o;
-  const PlanarMotion net{1.20, 0.010};
-  int accepted = 0, rejected = 0;
-  for (double dd : {-0.3, -0.1, -0.05, -0.01, 0.0, 0.02, 0.08, 0.2})
-    for (double dt : {-0.01, -0.003, -0.001, 0.0, 0.0005, 0.002, 0.02})
-      for (double st : {0.0, 0.02, 0.1})
-        for (double sr : {0.0, 0.0005, 0.003}) {
-          const RefinedMotion r = refine_motion(net, st, sr, icp_at(net.delta_d + dd, net.delta_theta + dt), o);
-          const bool expect = naive_accepts(net.delta_d, net.delta_theta, st, sr, net.delta_d + dd, net.delta_theta + dt, o);
-          INFO("dd ", dd, " dt ", dt, " spreads ", st, " ", sr);
-          CHECK(r.refined == expect);
-          CHECK(r.motion.delta_d == (expect ? net.delta_d + dd : net.delta_d));
-          CHECK(r.motion.delta_theta == (expect ? net.delta_theta + dt : net.delta_theta));
-          (expect ? accepted : rejected)++;
-        }
-  CHECK(accepted > 20);  // the sweep covers both sides of the gate
-  CHECK(rejected > 20);
+  for (double fraction : {0.0, 0.05, 0.2})
+    for (double distance : {0.3, 1.2, 3.5}) {
+      ScanRefinementOptions o;
+      o.translation_floor_fraction = fraction;
+      const PlanarMotion net{distance, 0.010};
+      int accepted = 0, rejected = 0;
+      for (double dd : {-0.8, -0.3, -0.1, -0.05, -0.01, 0.0, 0.02, 0.08, 0.2, 0.5})
+        for (double dt : {-0.01, -0.003, -0.001, 0.0, 0.0005, 0.002, 0.02})
+          for (double st : {0.0, 0.02, 0.1})
+            for (double sr : {0.0, 0.0005, 0.003}) {
+              const RefinedMotion r = refine_motion(net, st, sr, icp_at(net.delta_d + dd, net.delta_theta + dt), o);
+              const bool expect =
+                  naive_accepts(net.delta_d, net.delta_theta, st, sr, net.delta_d + dd, net.delta_theta + dt, o);
+              INFO("fraction ", fraction, " distance ", distance, " dd ", dd, " dt ", dt, " spreads ", st, " ", sr);
+              CHECK(r.refined == expect);
+              CHECK(r.motion.delta_d == (expect ? net.delta_d + dd : net.delta_d));
+              CHECK(r.motion.delta_theta == (expect ? net.delta_theta + dt : net.delta_theta));
+              (expect ? accepted : rejected)++;
+            }
+      INFO("fraction ", fraction, " distance ", distance);
+      CHECK(accepted > 20);  // the sweep covers both sides of the gate
+      CHECK(rejected > 20);
+    }
+}
+
+TEST_CASE("odometer/scan refinement: the translation floor grows with the network's distance") {
+  // A confident network (spread 2 cm) reading a 3.5 m frame 0.3 m long: the fixed floors alone call
+  // ICP's correct motion a 9-sigma outlier; the default share of the distance (5 %) lets it in, and
+  // still refuses an ICP motion a metre away (a wrong minimum along a featureless road).
+  ScanRefinementOptions fixed;
+  fixed.translation_floor_fraction = 0.0;
+  const ScanRefinementOptions relative;
+  CHECK(relative.translation_floor_fraction == doctest::Approx(0.05));
+  const PlanarMotion net{3.8, 0.0};
+  CHECK_FALSE(refine_motion(net, 0.02, 0.001, icp_at(3.5, 0.0), fixed).refined);
+  const RefinedMotion r = refine_motion(net, 0.02, 0.001, icp_at(3.5, 0.0), relative);
+  CHECK(r.refined);
+  CHECK(r.motion.delta_d == 3.5);
+  CHECK_FALSE(refine_motion(net, 0.02, 0.001, icp_at(2.8, 0.0), relative).refined);
+  // In the city the share is small: at 0.5 m it adds 2.5 cm to the 3 cm floor.
+  CHECK(refinement_translation_variance(relative, 0.0, 0.5) == doctest::Approx(0.03 * 0.03 + 0.025 * 0.025));
 }
 
 TEST_CASE("odometer/scan refinement keeps the network's motion when ICP failed") {

@@ -402,7 +402,7 @@ bool plausible_beyond_edge(const IcpResult& m, const HeadEdges& edges, const Mod
   if (edges.rotation < 0 && th > edge_value(c.rotation, -1) + slack_r) return false;
   if (edges.translation == 0) {
     const double diff = d - network.delta_d;
-    if (!(diff * diff < g.gate * (spread_t_m * spread_t_m + g.translation_floor_m * g.translation_floor_m))) return false;
+    if (!(diff * diff < g.gate * refinement_translation_variance(g, spread_t_m, network.delta_d))) return false;
   }
   if (edges.rotation == 0) {
     const double diff = th - network.delta_theta;

@@ -21,7 +21,7 @@ RefinedMotion refine_motion(const PlanarMotion& network, double spread_t_m, doub
   r.motion = network;
   r.distance2 = std::numeric_limits<double>::infinity();
   if (!icp.ok || !std::isfinite(icp.motion.delta_d) || !std::isfinite(icp.motion.delta_theta)) return r;
-  const double var_net_d = spread_t_m * spread_t_m + options.translation_floor_m * options.translation_floor_m;
+  const double var_net_d = refinement_translation_variance(options, spread_t_m, network.delta_d);
   const double var_net_r = spread_r_rad * spread_r_rad + options.rotation_floor_rad * options.rotation_floor_rad;
   const double diff_d = icp.motion.delta_d - network.delta_d, diff_r = icp.motion.delta_theta - network.delta_theta;
   r.distance2 = diff_d * diff_d / var_net_d + diff_r * diff_r / var_net_r;

@@ -38,8 +38,18 @@ struct IcpOptions {
 // The gate of the ICP refinement (scan_refinement.hpp).
 struct ScanRefinementOptions {
   double translation_floor_m = 0.03;
+  // A share of the network's distance added to the translation floor (in quadrature): the network's
+  // error grows with speed, faster than its ordinal spread says beyond the speeds it saw most.
+  double translation_floor_fraction = 0.05;
   double rotation_floor_rad = 0.001;
   double gate = 9.0;  // on z_d² + z_theta²
 };
+
+// The variance that the gate divides a translation difference by (scan_refinement.hpp).
+inline double refinement_translation_variance(const ScanRefinementOptions& o, double spread_t_m,
+                                              double network_delta_d_m) noexcept {
+  const double relative = o.translation_floor_fraction * network_delta_d_m;
+  return spread_t_m * spread_t_m + o.translation_floor_m * o.translation_floor_m + relative * relative;
+}
 
 }  // namespace fusion

@@ -4,7 +4,8 @@
 //   guess   phi = -delta_theta, (tx, ty) = delta_d (cos(phi / 2), sin(phi / 2)): the network's
 //           motion along its chord, in the previous velodyne frame
 //   match   Icp2d::match(previous layer, current layer, guess)
-//   gate    z_d = (delta_d_icp - delta_d_net) / hypot(spread_t, translation_floor_m)
+//   gate    z_d = (delta_d_icp - delta_d_net) / hypot(spread_t, translation_floor_m,
+//                                                     translation_floor_fraction * delta_d_net)
 //           z_theta = (delta_theta_icp - delta_theta_net) / hypot(spread_r, rotation_floor_rad)
 //           the ICP motion replaces the network's when ICP converged (ok) and z_d² + z_theta² < gate;
 //           otherwise the network's motion stands (ICP lost or in a wrong minimum: a highway with
