@@ -9,6 +9,8 @@ spread in its unit (frames.csv translation_ordinal_spread_m, rotation_ordinal_sp
 the distance integrated. For each b of a grid, a is the smallest factor with which +-2 sigma covers
 95 % of all the frames; the b kept is the one whose worst world is best covered (errors grow with
 speed, which the spread alone misses on the highway worlds), the smaller mean sigma among equals.
+A b that covers 95 % on its own (a = 0) is no candidate: sigma would be 0 for a standing car, which
+the Odometer refuses (it needs a > 0).
 Frames that are held or motion_out_of_range are left out (their deviation is a fixed share of the
 motion). Prints the fit, each world's coverage, and the C++ defaults. Standard library only.
 """
@@ -74,6 +76,8 @@ def main() -> None:
             best = None
             for b in GRIDS[coord]:
                 k = smallest_factor(rows, coord, b)
+                if k <= 0.0 or coverage(rows, coord, 0.0, b) >= 0.95:
+                    continue                     # b alone covers: a = 0, sigma 0 at a standstill
                 worlds = {}
                 for w in sorted({r[0] for r in rows}):
                     sub = [r for r in rows if r[0] == w]
@@ -84,6 +88,9 @@ def main() -> None:
                 if best is None or key > best[0]:
                     best = (key, {"a": k, "b": b, "frames": len(rows), "pooled_coverage": coverage(rows, coord, k, b),
                                   "mean_sigma": mean_sigma, "coverage_by_world": worlds})
+            if best is None:
+                fail(f"{origin} {coord}: every b of the grid covers 95 % of the frames alone; expected one that "
+                     "needs a > 0 (extend the grid downwards)")
             fit[f"{origin}_{coord}"] = best[1]
             f = best[1]
             print(f"{origin:8} {coord:5} a {f['a']:.3f} b {f['b']:g}: pooled {100 * f['pooled_coverage']:.1f} % of "
