@@ -11,7 +11,8 @@
 # (default: both fallbacks, ICP refinement; "alone": --refine none), of ICP (plain; "icpgated":
 # --icp-gate, the strong baseline; "icpgated-allrings": the same on every ring), and, with
 # FUSION_BASE_BIN (a `fusion` built at another commit), of that build's default ("base"), and
-# tools/edge_report.py over all of them into OUT_ROOT/edges_development.json.
+# tools/edge_report.py over all of them into OUT_ROOT/edges_development.json. Without FUSION_BASE_BIN
+# the base runs of an earlier call in OUT_ROOT are reported again (they do not depend on this build).
 # About 3 min of generation and 2 min of runs on 2 cores.
 # Usage: experiments/edges_development.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 set -euo pipefail
@@ -39,6 +40,8 @@ for s in 01-fast turns-fast 07 07-drop5; do
     if [[ -n ${FUSION_BASE_BIN:-} ]]; then
         "$FUSION_BASE_BIN" run "$w/fusion-v1-fusion.fwt" "$seq" --out "base-$s-fusion" \
             --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
+        runs+=("base-$s-fusion")
+    elif [[ -f base-$s-fusion/frames.csv ]]; then
         runs+=("base-$s-fusion")
     fi
     "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "run-$s-fusion" \

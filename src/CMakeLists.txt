@@ -25,7 +25,6 @@ set(FUSION_KERNEL_SOURCES
   kernels/winograd_conv.cpp
   kernels/winograd_bf16_conv.cpp
   kernels/linear.cpp
-  kernels/linear_bf16.cpp
   kernels/avg_pool.cpp
   kernels/worker_pool.cpp
 )

@@ -7,7 +7,7 @@
 //     every edge, channel counts with vector tails, Cout over several NR panels, every m <= MR of its
 //     GEMM, bf16 and fp32 outputs, within its measured accuracy, with thread-count independence and
 //     nothing written outside the output;
-//   LinearBf16: within fp32 rounding of the reference on the rounded operands (end of the file).
+//   Linear in bf16: within fp32 rounding of the reference on the rounded operands (end of the file).
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/linear_bf16.hpp"
+#include "fusion/kernels/linear.hpp"
 #include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
@@ -273,7 +273,7 @@ TEST_CASE("conv bf16 winograd: refuses shapes and sizes it was not planned for")
   CHECK_THROWS_AS(conv.run(in.view, out.view, 1), std::invalid_argument);
 }
 
-// LinearBf16 (linear_bf16.hpp): fp32 sums of exact bf16 products, so within fp32 rounding of the
+// Linear with ElementType::bf16 (linear.hpp): fp32 sums of exact bf16 products, so within fp32 rounding of the
 // naive double reference on the rounded operands, for every row-group remainder (out mod 4), every
 // vector tail of in (mod 32), thread-count independent.
 TEST_CASE("linear bf16: matches the naive reference on the rounded operands; results independent of threads") {
@@ -289,7 +289,9 @@ TEST_CASE("linear bf16: matches the naive reference on the rounded operands; res
       const auto x = random_floats(in, seed++);
       const auto b = random_floats(out, seed++);
       for (Activation act : {Activation::none, Activation::relu}) {
-        const LinearBf16 lin(*kt, out, in, w.data(), b.data(), act);
+        const Linear lin(kernel_table(Isa::avx512), out, in, w.data(), b.data(), act, 0.0f, ElementType::bf16);
+        CHECK(lin.element() == ElementType::bf16);
+        CHECK(std::string(lin.kernel_name()) == kt->linear_name);
         const auto wr = rounded_to_bf16(w), xr = rounded_to_bf16(x);
         std::vector<float> y1(out), y2(out);
         lin.run(x.data(), y1.data(), 1);
@@ -304,9 +306,23 @@ TEST_CASE("linear bf16: matches the naive reference on the rounded operands; res
           const double ref = act == Activation::relu ? std::max(sum, 0.0) : sum;
           bad += std::fabs(y1[r] - ref) > 1e-6 * mag + 1e-7;
         }
-        INFO(kt->linear_name, " out=", out, " in=", in);
+        INFO(lin.kernel_name(), " out=", out, " in=", in);
         CHECK(bad == 0);
         CHECK(std::memcmp(y1.data(), y2.data(), out * 4) == 0);
       }
     }
+}
+
+TEST_CASE("linear: bf16 refused on a path without AVX512_BF16, int8 refused everywhere") {
+  const std::vector<float> w(4 * 8, 0.5f);
+  for (Isa isa : runnable_isas()) {
+    const KernelTable& table = kernel_table(isa);
+    const bool has_bf16 = table.bf16 != nullptr && table.bf16() != nullptr;
+    INFO(isa_name(isa));
+    if (!has_bf16)
+      CHECK_THROWS_WITH_AS(Linear(table, 4, 8, w.data(), nullptr, Activation::none, 0.0f, ElementType::bf16),
+                           doctest::Contains("expected a CPU with AVX512_BF16"), std::invalid_argument);
+    CHECK_THROWS_WITH_AS(Linear(table, 4, 8, w.data(), nullptr, Activation::none, 0.0f, ElementType::int8),
+                         doctest::Contains("expected f32 or bf16"), std::invalid_argument);
+  }
 }

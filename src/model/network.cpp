@@ -207,12 +207,8 @@ void Network::build_laser(const WeightFile& weights) {
     laser_stages_.push_back(std::move(st));
   }
   laser_flat_ = input;
-  if (precision_ == Precision::bf16)
-    laser_fc_bf16_ = LinearBf16(*kernels_->bf16(), config_.laser_features, length * channels,
-                                weights.values("laser.fc.weight").data(), weights.values("laser.fc.bias").data(), Activation::relu);
-  else
-    laser_fc_ = Linear(*kernels_, config_.laser_features, length * channels, weights.values("laser.fc.weight").data(),
-                       weights.values("laser.fc.bias").data(), Activation::relu);
+  laser_fc_ = Linear(*kernels_, config_.laser_features, length * channels, weights.values("laser.fc.weight").data(),
+                     weights.values("laser.fc.bias").data(), Activation::relu, 0.0f, fc_element());
 }
 
 void Network::build_camera(const WeightFile& weights, ConvSelection selection, bool amx) {
@@ -322,12 +318,8 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection, b
     camera_stages_.push_back(std::move(st));
   }
   camera_flat_ = input;
-  if (bf16)
-    camera_fc_bf16_ = LinearBf16(*kernels_->bf16(), config_.camera_features, h * w * channels,
-                                 weights.values("camera.fc.weight").data(), weights.values("camera.fc.bias").data(), Activation::relu);
-  else
-    camera_fc_ = Linear(*kernels_, config_.camera_features, h * w * channels, weights.values("camera.fc.weight").data(),
-                        weights.values("camera.fc.bias").data(), Activation::relu);
+  camera_fc_ = Linear(*kernels_, config_.camera_features, h * w * channels, weights.values("camera.fc.weight").data(),
+                      weights.values("camera.fc.bias").data(), Activation::relu, 0.0f, fc_element());
 }
 
 void Network::mark(const char* name, std::chrono::steady_clock::time_point& since) {
@@ -406,8 +398,7 @@ const FrameOutput& Network::run(const FrameInput& in) {
     }
     mark("camera.input", since);
     run_stages(camera_stages_, since);
-    if (precision_ == Precision::bf16) camera_fc_bf16_.run(camera_flat_.data, features_.data(), threads_);
-    else camera_fc_.run(camera_flat_.data, features_.data(), threads_);
+    camera_fc_.run(camera_flat_.data, features_.data(), threads_);
     mark("camera.fc", since);
     feature_offset = config_.camera_features;
   }
@@ -423,8 +414,7 @@ const FrameOutput& Network::run(const FrameInput& in) {
     }
     mark("laser.input", since);
     run_stages(laser_stages_, since);
-    if (precision_ == Precision::bf16) laser_fc_bf16_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
-    else laser_fc_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
+    laser_fc_.run(laser_flat_.data, features_.data() + feature_offset, threads_);
     mark("laser.fc", since);
   }
   run_head(rotation_, config_.rotation, output_.rotation);
@@ -445,15 +435,11 @@ std::vector<LayerInfo> Network::layers() const {
       out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels,
                      algorithm});
     }
-  const bool fc_bf16 = precision_ == Precision::bf16;
+  const char* fc_algorithm = fc_element() == ElementType::bf16 ? "bf16" : "direct";
   if (config_.has_camera())
-    out.push_back({"camera.fc", fc_bf16 ? 2 * camera_fc_bf16_.in_features() * camera_fc_bf16_.out_features()
-                                        : 2 * camera_fc_.in_features() * camera_fc_.out_features(),
-                   fc_bf16 ? "bf16" : "direct"});
+    out.push_back({"camera.fc", 2 * camera_fc_.in_features() * camera_fc_.out_features(), fc_algorithm});
   if (config_.has_laser())
-    out.push_back({"laser.fc", fc_bf16 ? 2 * laser_fc_bf16_.in_features() * laser_fc_bf16_.out_features()
-                                       : 2 * laser_fc_.in_features() * laser_fc_.out_features(),
-                   fc_bf16 ? "bf16" : "direct"});
+    out.push_back({"laser.fc", 2 * laser_fc_.in_features() * laser_fc_.out_features(), fc_algorithm});
   for (const auto& [name, head] : {std::pair{"head_rotation", &rotation_}, std::pair{"head_translation", &translation_}}) {
     out.push_back({std::string(name) + ".fc1", 2 * head->fc1.in_features() * head->fc1.out_features()});
     out.push_back({std::string(name) + ".fc2", 2 * head->fc2.in_features() * head->fc2.out_features()});

@@ -156,7 +156,7 @@ struct Bf16WinogradOutputArgs {
 };
 using Bf16WinogradOutputFn = void (*)(const Bf16WinogradOutputArgs&);
 
-// The bf16 Linear rows (linear_bf16.hpp): y[r] = act(Σ_k w[r][k] x[k] + b[r]) for r in [row_begin,
+// The bf16 Linear rows (linear.hpp, ElementType::bf16): y[r] = act(Σ_k w[r][k] x[k] + b[r]) for r in [row_begin,
 // row_end), bf16 weights (rows of row_stride elements, zero past `in`) and input, fp32 accumulation.
 struct Bf16LinearArgs {
   const std::uint16_t* weight;

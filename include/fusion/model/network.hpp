@@ -26,7 +26,6 @@
 #include "fusion/kernels/image_view.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 #include "fusion/kernels/linear.hpp"
-#include "fusion/kernels/linear_bf16.hpp"
 #include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/model_config.hpp"
@@ -137,12 +136,13 @@ class Network {
   const KernelTable* kernels_ = nullptr;
   int threads_ = 2;
   Precision precision_ = Precision::f32;
+  // The element type of camera.fc and laser.fc: bf16 for the bf16 precision, else fp32 (int8
+  // quantises the convolutions only).
+  ElementType fc_element() const { return precision_ == Precision::bf16 ? ElementType::bf16 : ElementType::f32; }
 
   std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
   std::vector<ConvStage> laser_stages_, camera_stages_;
-  Linear laser_fc_, camera_fc_;
-  // bf16 precision: camera.fc and laser.fc in bf16 instead (the fp32 ones stay empty).
-  LinearBf16 laser_fc_bf16_, camera_fc_bf16_;
+  Linear laser_fc_, camera_fc_;  // in bf16 for the bf16 precision, else fp32
   ImageView laser_flat_, camera_flat_;
   AlignedFloats features_;  // [camera_features | laser_features]
   Head rotation_, translation_;

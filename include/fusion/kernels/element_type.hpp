@@ -1,0 +1,17 @@
+// The element type an operator computes in (a parameter of Conv2d's and Linear's plans):
+//   f32   fp32 activations and weights
+//   bf16  bf16 activations and weights, fp32 accumulation (AVX512_BF16)
+//   int8  u8 activations and s8 weights, exact s32 accumulation (AVX512-VNNI, AVX-VNNI or AVX2)
+#pragma once
+
+#include <string_view>
+
+namespace fusion {
+
+enum class ElementType { f32 = 0, bf16 = 1, int8 = 2 };
+
+constexpr std::string_view element_type_name(ElementType e) {
+  return e == ElementType::bf16 ? "bf16" : e == ElementType::int8 ? "int8" : "f32";
+}
+
+}  // namespace fusion
