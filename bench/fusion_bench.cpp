@@ -53,6 +53,7 @@
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
 #include "fusion/kernels/winograd_conv.hpp"
+#include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/weight_file.hpp"

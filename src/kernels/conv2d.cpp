@@ -2,9 +2,13 @@
 #include "fusion/kernels/conv2d.hpp"
 
 #include "conv_tiles.hpp"
+#include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/conv2d_int8.hpp"
+#include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "fusion/kernels/winograd_conv.hpp"
 
 #include <stdexcept>
+#include <string>
 
 namespace fusion {
 std::size_t conv_output_size(std::size_t in, std::size_t kernel, std::size_t stride, std::size_t pad) {
@@ -19,7 +23,31 @@ Conv2d::~Conv2d() = default;
 
 Conv2d::Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
                Activation activation, float slope, const ConvPlan& plan)
-    : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope) {
+    : kernels_(&kernels), shape_(shape), activation_(activation), slope_(slope), element_(plan.element) {
+  if (plan.element == ElementType::bf16) {
+    const Bf16KernelTable* bf16 = kernels.bf16 ? kernels.bf16() : nullptr;
+    if (bf16 == nullptr)
+      throw std::invalid_argument("Conv2d bf16: expected a CPU with AVX512_BF16 on the avx512 path, found the " +
+                                  std::string(isa_name(kernels.isa)) + " path without it");
+    if (plan.algorithm == ConvAlgorithm::winograd)
+      winograd_bf16_ = std::make_unique<WinogradBf16Conv>(*bf16, shape, weight, bias, activation, slope, plan.height,
+                                                          plan.width);
+    else
+      bf16_ = std::make_unique<Conv2dBf16>(*bf16, shape, weight, bias, activation, slope,
+                                           plan.amx ? bf16_amx_kernels() : nullptr);
+    return;
+  }
+  if (plan.element == ElementType::int8) {
+    const Int8KernelTable* int8 = int8_kernels(kernels.isa);
+    if (int8 == nullptr)
+      throw std::invalid_argument("Conv2d int8: expected the avx512 or avx2 kernel path, found the " +
+                                  std::string(isa_name(kernels.isa)) + " path");
+    if (plan.algorithm == ConvAlgorithm::winograd)
+      throw std::invalid_argument("Conv2d int8: expected the direct algorithm, found winograd");
+    int8_ = std::make_unique<Conv2dInt8>(*int8, shape, weight, bias, activation, slope, plan.input,
+                                         plan.amx && kernels.isa == Isa::avx512 ? int8_amx_kernels() : nullptr);
+    return;
+  }
   if (plan.algorithm == ConvAlgorithm::winograd) {
     winograd_ = std::make_unique<WinogradConv>(kernels, shape, weight, bias, activation, slope, plan.height, plan.width);
     return;
@@ -35,7 +63,54 @@ Conv2d::Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float
                                  [](float v) { return v; });
 }
 
+bool Conv2d::uses_amx() const { return (bf16_ && bf16_->uses_amx()) || (int8_ && int8_->uses_amx()); }
+
+const char* Conv2d::algorithm_name() const {
+  switch (element_) {
+    case ElementType::bf16: return winograd_bf16_ ? "winograd_f2x2_bf16" : "bf16";
+    case ElementType::int8: return "int8";
+    case ElementType::f32: break;
+  }
+  return winograd_ ? "winograd_f4x4" : "direct";
+}
+
+namespace {
+
+[[noreturn]] void wrong_element(const char* which, ElementType expected, ElementType found) {
+  throw std::invalid_argument(std::string("Conv2d run: ") + which + ": expected " +
+                              std::string(element_type_name(expected)) + ", found " +
+                              std::string(element_type_name(found)));
+}
+
+}  // namespace
+
+void Conv2d::run(const TensorView& input, const TensorView& output, int threads) const {
+  if (input.element != element_) wrong_element("input", element_, input.element);
+  if (output.element != element_ && output.element != ElementType::f32)
+    wrong_element("output", element_, output.element);
+  const bool f32_out = output.element == ElementType::f32;
+  switch (element_) {
+    case ElementType::f32:
+      run(input.f32(), output.f32(), threads);
+      return;
+    case ElementType::bf16:
+      if (winograd_bf16_) {
+        if (f32_out) winograd_bf16_->run(input.bf16(), output.f32(), threads);
+        else winograd_bf16_->run(input.bf16(), output.bf16(), threads);
+      } else {
+        if (f32_out) bf16_->run(input.bf16(), output.f32(), threads);
+        else bf16_->run(input.bf16(), output.bf16(), threads);
+      }
+      return;
+    case ElementType::int8:
+      if (f32_out) int8_->run(input.u8(), output.f32(), threads);
+      else int8_->run(input.u8(), output.u8(), output.quant, threads);
+      return;
+  }
+}
+
 void Conv2d::run(const ImageView& input, const ImageView& output, int threads) const {
+  if (element_ != ElementType::f32) wrong_element("input", element_, ElementType::f32);
   if (winograd_) {
     winograd_->run(input, output, threads);
     return;

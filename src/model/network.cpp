@@ -5,7 +5,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "fusion/kernels/conv2d_bf16.hpp"
+#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/parallel_blocks.hpp"
+#include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "fusion/kernels/winograd_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/ordinal.hpp"
@@ -81,6 +84,19 @@ U8ImageView padded_view_u8(std::vector<AlignedFloats>& buffers, std::size_t h, s
   auto* base = reinterpret_cast<std::uint8_t*>(buffers.back().data());
   std::fill(base, base + bytes, zero_point);
   return U8ImageView{base + pad_h * row_stride + pad_w * c, h, w, c, row_stride};
+}
+
+// A padded activation buffer of any element type (int8: on grid q, every byte of the border its
+// zero point).
+TensorView padded_tensor(std::vector<AlignedFloats>& buffers, ElementType element, std::size_t h, std::size_t w,
+                         std::size_t c, std::size_t pad, QuantParams q = {}) {
+  switch (element) {
+    case ElementType::bf16: return padded_view_bf16(buffers, h, w, c, pad, pad);
+    case ElementType::int8:
+      return TensorView(padded_view_u8(buffers, h, w, c, pad, pad, static_cast<std::uint8_t>(q.zero_point)), q);
+    case ElementType::f32: break;
+  }
+  return padded_view(buffers, h, w, c, pad, pad);
 }
 
 }  // namespace
@@ -161,7 +177,7 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
         camera_lut_[c][v] = static_cast<float>((v / 255.0 - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
         camera_lut_bf16_[c][v] = float_to_bf16(camera_lut_[c][v]);
         if (precision_ == Precision::int8)
-          camera_lut_u8_[c][v] = camera_stages_.front().conv_int8.input().quantize(camera_lut_[c][v]);
+          camera_lut_u8_[c][v] = camera_stages_.front().input.quant.quantize(camera_lut_[c][v]);
       }
   }
 }
@@ -200,7 +216,7 @@ void Network::build_laser(const WeightFile& weights) {
       input = st.pooled_output;
     } else {
       st.output = padded_view(buffers_, 1, conv_length, s.out_channels, 0, next_pad);
-      input = st.output;
+      input = st.output.f32();
     }
     length = sizes[i].width;
     channels = s.out_channels;
@@ -231,12 +247,10 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection, b
                                     std::to_string(config_.camera_convs[i - 1].out_channels) +
                                     " input channels; expected a multiple of 4");
   const std::size_t pad0 = config_.camera_convs[0].padding;
-  ImageView input = bf16 || int8 ? ImageView{} : padded_view(buffers_, h, w, channels, pad0, pad0);
-  Bf16ImageView input_bf16 = bf16 ? padded_view_bf16(buffers_, h, w, channels, pad0, pad0) : Bf16ImageView{};
+  const ElementType element = int8 ? ElementType::int8 : bf16 ? ElementType::bf16 : ElementType::f32;
   // int8: conv1's input grid spans the normalised value of every 8-bit level of every channel,
   // and its 6 channels are padded to 8 (zero weights) so that each kernel row is whole quads.
   QuantParams input_q;
-  U8ImageView input_u8;
   if (int8) {
     float lo = 0.0f, hi = 0.0f;
     for (std::size_t c = 0; c < 3; ++c)
@@ -246,78 +260,60 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection, b
         hi = std::max(hi, x);
       }
     input_q = QuantParams::from_range(lo, hi);
-    input_u8 = padded_view_u8(buffers_, h, w, (channels + 3) / 4 * 4, pad0, pad0, static_cast<std::uint8_t>(input_q.zero_point));
   }
+  TensorView input = padded_tensor(buffers_, element, h, w, int8 ? (channels + 3) / 4 * 4 : channels, pad0, input_q);
   std::vector<float> padded_weight;
   for (std::size_t i = 0; i < kCameraConvCount; ++i) {
     const CameraConvSpec& s = config_.camera_convs[i];
     ConvStage st;
     st.name = "camera." + std::string(kCameraConvNames[i]);
-    const Conv2dShape shape{channels, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding};
+    Conv2dShape shape{channels, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding};
     const float* weight = weights.values(st.name + ".weight").data();
     const float* bias = weights.values(st.name + ".bias").data();
     const bool last = i + 1 == kCameraConvCount;
     const std::size_t in_h = h, in_w = w;
     h = conv_output_size(h, s.kernel, s.stride, s.padding);
     w = conv_output_size(w, s.kernel, s.stride, s.padding);
-    const bool winograd = WinogradConv::applies(shape, in_h, in_w) && !bf16 &&
-                          (selection == ConvSelection::winograd ||
-                           (selection == ConvSelection::automatic && WinogradConv::tile_count(h, w) >= kWinogradMinTiles));
-    const ConvPlan plan{winograd ? ConvAlgorithm::winograd : ConvAlgorithm::direct, in_h, in_w};
-    const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
-    if (int8) {
-      st.int8 = true;
-      const float* w8 = weight;
-      Conv2dShape shape8 = shape;
-      if (i == 0 && channels % 4 != 0) {  // conv1: [Cout][6][KH][KW] -> [Cout][8][KH][KW], zero weights for 6, 7
-        const std::size_t cin8 = (channels + 3) / 4 * 4, taps = shape.kernel_h * shape.kernel_w;
-        padded_weight.assign(shape.out_channels * cin8 * taps, 0.0f);
-        for (std::size_t n = 0; n < shape.out_channels; ++n)
-          for (std::size_t ci = 0; ci < channels; ++ci)
-            std::copy_n(weight + (n * channels + ci) * taps, taps, padded_weight.data() + (n * cin8 + ci) * taps);
-        shape8.in_channels = cin8;
-        w8 = padded_weight.data();
-      }
-      st.conv_int8 = Conv2dInt8(*int8_kernels(kernels_->isa), shape8, w8, bias, Activation::leaky_relu, kCameraLeakySlope,
-                                input_q, amx && kernels_->isa == Isa::avx512 ? int8_amx_kernels() : nullptr);
-      st.input_u8 = input_u8;
-      if (last) {
-        st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
-      } else {
-        st.output_q = QuantParams::from_range(config_.camera_activation_ranges[2 * i], config_.camera_activation_ranges[2 * i + 1]);
-        st.output_u8 = input_u8 = padded_view_u8(buffers_, h, w, s.out_channels, next_pad, next_pad,
-                                                 static_cast<std::uint8_t>(st.output_q.zero_point));
-        input_q = st.output_q;
-      }
-      st.output.height = h;
-      st.output.width = w;
-      input = st.output;
-    } else if (bf16) {
-      st.bf16 = true;
-      st.conv_bf16 = Conv2dBf16(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope,
-                                amx ? bf16_amx_kernels() : nullptr);
-      st.winograd_bf16 = WinogradBf16Conv::applies(shape, in_h, in_w) &&
-                         (selection == ConvSelection::winograd ||
-                          (selection == ConvSelection::automatic && !st.conv_bf16.uses_amx() && winograd_bf16_pays(shape)));
-      if (st.winograd_bf16)
-        st.conv_winograd_bf16 = WinogradBf16Conv(*kernels_->bf16(), shape, weight, bias, Activation::leaky_relu,
-                                                 kCameraLeakySlope, in_h, in_w);
-      st.input_bf16 = input_bf16;
-      if (last) st.output = padded_view(buffers_, h, w, s.out_channels, 0, 0);
-      else st.output_bf16 = input_bf16 = padded_view_bf16(buffers_, h, w, s.out_channels, next_pad, next_pad);
-      st.output.height = h;
-      st.output.width = w;
-      input = st.output;
-    } else {
-      st.conv = Conv2d(*kernels_, shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope, plan);
-      st.input = input;
-      st.output = padded_view(buffers_, h, w, s.out_channels, next_pad, next_pad);
-      input = st.output;
+    // The plan: the element type, the algorithm (Winograd where it applies and pays: fp32 F(4x4) on
+    // enough tiles; bf16 F(2x2) where the direct convolution does not run on AMX and
+    // winograd_bf16_pays; int8 direct), and AMX where asked.
+    ConvPlan plan{ConvAlgorithm::direct, in_h, in_w, element, amx, input_q};
+    bool winograd = false;
+    if (element == ElementType::f32)
+      winograd = WinogradConv::applies(shape, in_h, in_w) &&
+                 (selection == ConvSelection::winograd ||
+                  (selection == ConvSelection::automatic && WinogradConv::tile_count(h, w) >= kWinogradMinTiles));
+    if (element == ElementType::bf16) {
+      const bool direct_on_amx = amx && bf16_amx_kernels() != nullptr && Conv2dBf16::amx_applies(shape);
+      winograd = WinogradBf16Conv::applies(shape, in_h, in_w) &&
+                 (selection == ConvSelection::winograd ||
+                  (selection == ConvSelection::automatic && !direct_on_amx && winograd_bf16_pays(shape)));
     }
+    if (winograd) plan.algorithm = ConvAlgorithm::winograd;
+    if (int8 && i == 0 && channels % 4 != 0) {  // conv1: [Cout][6][KH][KW] -> [Cout][8][KH][KW], zero weights for 6, 7
+      const std::size_t cin8 = (channels + 3) / 4 * 4, taps = shape.kernel_h * shape.kernel_w;
+      padded_weight.assign(shape.out_channels * cin8 * taps, 0.0f);
+      for (std::size_t n = 0; n < shape.out_channels; ++n)
+        for (std::size_t ci = 0; ci < channels; ++ci)
+          std::copy_n(weight + (n * channels + ci) * taps, taps, padded_weight.data() + (n * cin8 + ci) * taps);
+      shape.in_channels = cin8;
+      weight = padded_weight.data();
+    }
+    st.conv = Conv2d(*kernels_, shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope, plan);
+    st.input = input;
+    const std::size_t next_pad = last ? 0 : config_.camera_convs[i + 1].padding;
+    if (last) {
+      st.output = padded_tensor(buffers_, ElementType::f32, h, w, s.out_channels, 0);
+    } else {
+      if (int8)
+        input_q = QuantParams::from_range(config_.camera_activation_ranges[2 * i], config_.camera_activation_ranges[2 * i + 1]);
+      st.output = padded_tensor(buffers_, element, h, w, s.out_channels, next_pad, input_q);
+    }
+    input = st.output;
     channels = s.out_channels;
     camera_stages_.push_back(std::move(st));
   }
-  camera_flat_ = input;
+  camera_flat_ = input.f32();
   camera_fc_ = Linear(*kernels_, config_.camera_features, h * w * channels, weights.values("camera.fc.weight").data(),
                       weights.values("camera.fc.bias").data(), Activation::relu, 0.0f, fc_element());
 }
@@ -336,28 +332,24 @@ std::vector<Network::LayerTiming> Network::last_timings() const {
   return out;
 }
 
+void Network::write_camera_input(const std::uint8_t* prev, const std::uint8_t* curr, const TensorView& x) const {
+  const std::size_t h = config_.camera_height, w = config_.camera_width;
+  switch (x.element) {
+    case ElementType::int8:
+      normalise_images(prev, curr, h, w, camera_lut_u8_, x.u8().data, x.row_stride, threads_, x.channels);
+      return;
+    case ElementType::bf16:
+      normalise_images(prev, curr, h, w, camera_lut_bf16_, x.bf16().data, x.row_stride, threads_);
+      return;
+    case ElementType::f32: break;
+  }
+  normalise_images(prev, curr, h, w, camera_lut_, x.f32().data, x.row_stride, threads_);
+}
+
 void Network::run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since) {
   for (ConvStage& st : stages) {
-    if (st.int8) {
-      if (st.output_u8.data) st.conv_int8.run(st.input_u8, st.output_u8, st.output_q, threads_);
-      else st.conv_int8.run(st.input_u8, st.output, threads_);
-      mark(st.name.c_str(), since);
-      continue;
-    }
-    if (st.bf16 && st.winograd_bf16) {
-      if (st.output_bf16.data) st.conv_winograd_bf16.run(st.input_bf16, st.output_bf16, threads_);
-      else st.conv_winograd_bf16.run(st.input_bf16, st.output, threads_);
-      mark(st.name.c_str(), since);
-      continue;
-    }
-    if (st.bf16) {
-      if (st.output_bf16.data) st.conv_bf16.run(st.input_bf16, st.output_bf16, threads_);
-      else st.conv_bf16.run(st.input_bf16, st.output, threads_);
-      mark(st.name.c_str(), since);
-      continue;
-    }
     st.conv.run(st.input, st.output, threads_);
-    if (st.pooled) avg_pool(*kernels_, st.pool, st.output, st.pooled_output);
+    if (st.pooled) avg_pool(*kernels_, st.pool, st.output.f32(), st.pooled_output);
     mark(st.name.c_str(), since);
   }
 }
@@ -386,16 +378,7 @@ const FrameOutput& Network::run(const FrameInput& in) {
     const std::size_t h = config_.camera_height, w = config_.camera_width;
     check_image(in.image_prev, h, w, "image_prev");
     check_image(in.image_curr, h, w, "image_curr");
-    if (precision_ == Precision::int8) {
-      const U8ImageView& x = camera_stages_.front().input_u8;
-      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_u8_, x.data, x.row_stride, threads_, x.channels);
-    } else if (precision_ == Precision::bf16) {
-      const Bf16ImageView& x = camera_stages_.front().input_bf16;
-      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_bf16_, x.data, x.row_stride, threads_);
-    } else {
-      const ImageView& x = camera_stages_.front().input;
-      normalise_images(in.image_prev.data(), in.image_curr.data(), h, w, camera_lut_, x.data, x.row_stride, threads_);
-    }
+    write_camera_input(in.image_prev.data(), in.image_curr.data(), camera_stages_.front().input);
     mark("camera.input", since);
     run_stages(camera_stages_, since);
     camera_fc_.run(camera_flat_.data, features_.data(), threads_);
@@ -406,7 +389,7 @@ const FrameOutput& Network::run(const FrameInput& in) {
     const std::size_t length = config_.laser_length;
     check_scan(in.scan_prev, length, "scan_prev");
     check_scan(in.scan_curr, length, "scan_curr");
-    const ImageView& x = laser_stages_.front().input;
+    const ImageView x = laser_stages_.front().input.f32();
     const float scale = config_.laser_scale;
     for (std::size_t i = 0; i < length; ++i) {
       x.data[2 * i] = in.scan_prev[i] * scale;
@@ -427,11 +410,9 @@ std::vector<LayerInfo> Network::layers() const {
   std::vector<LayerInfo> out;
   for (const auto* stages : {&camera_stages_, &laser_stages_})
     for (const ConvStage& st : *stages) {
-      Conv2dShape sh = st.int8 ? st.conv_int8.shape() : st.bf16 ? st.conv_bf16.shape() : st.conv.shape();
-      if (st.int8 && &st == &camera_stages_.front()) sh.in_channels = config_.camera_channels;  // the padding adds no FLOPs
-      const char* algorithm = st.int8 ? "int8"
-                              : st.bf16 ? (st.winograd_bf16 ? "winograd_f2x2_bf16" : "bf16")
-                              : st.conv.algorithm() == ConvAlgorithm::winograd ? "winograd_f4x4" : "direct";
+      Conv2dShape sh = st.conv.shape();
+      if (&st == &camera_stages_.front()) sh.in_channels = config_.camera_channels;  // int8's padding adds no FLOPs
+      const char* algorithm = st.conv.algorithm_name();
       out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels,
                      algorithm});
     }

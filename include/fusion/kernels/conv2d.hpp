@@ -8,8 +8,14 @@
 //   zero border around it. Bias and activation are fused into the store.
 //   Work is split over threads as (N tile, M tile) pairs, N-major, in chunks claimed dynamically
 //   (parallel_blocks.hpp).
-// A 3x3 stride-1 or 5x5 stride-2 layer may instead be computed by Winograd F(4x4, 3x3) (winograd_conv.hpp),
-// chosen at construction with a ConvPlan; `run` is the same call either way.
+// The plan (ConvPlan) chooses the element type and the algorithm at construction; `run` is the same
+// call for all of them, on TensorViews of the plan's element type:
+//   f32   direct (above), or Winograd F(4x4, 3x3) for a 3x3 stride-1 or 5x5 stride-2 layer
+//         (winograd_conv.hpp)
+//   bf16  direct (conv2d_bf16.hpp; on Intel AMX tiles where the plan asks and the CPU and shape
+//         allow), or Winograd F(2x2, 3x3) (winograd_bf16_conv.hpp); output bf16 or fp32
+//   int8  direct (conv2d_int8.hpp; AMX likewise) on the plan's input grid; output u8 on the output
+//         view's grid, or fp32
 #pragma once
 
 #include <cstddef>
@@ -32,6 +38,9 @@ struct Conv2dShape {
 std::size_t conv_output_size(std::size_t in, std::size_t kernel, std::size_t stride, std::size_t pad);
 
 class WinogradConv;
+class Conv2dBf16;
+class WinogradBf16Conv;
+class Conv2dInt8;
 
 // How a Conv2d computes. winograd: only where WinogradConv::applies(shape, height, width), for an input of
 // height x width (its buffers are sized at construction).
@@ -39,24 +48,37 @@ enum class ConvAlgorithm { direct = 0, winograd = 1 };
 struct ConvPlan {
   ConvAlgorithm algorithm = ConvAlgorithm::direct;
   std::size_t height = 0, width = 0;
+  ElementType element = ElementType::f32;
+  bool amx = false;   // bf16, int8 direct: Intel AMX tiles where the CPU grants them and the shape applies
+  QuantParams input;  // int8: the input's grid
 };
 
 class Conv2d {
  public:
   Conv2d();
   // weight: PyTorch layout [Cout][Cin][KH][KW]; bias: [Cout] or nullptr for zero.
-  // Throws std::invalid_argument for a Winograd plan on a shape it does not apply to.
+  // Throws std::invalid_argument for a Winograd plan on a shape it does not apply to, and for an
+  // element type the kernel path cannot run (bf16 without AVX512_BF16, int8 on sse2).
   Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
          Activation activation, float slope = 0.0f, const ConvPlan& plan = {});
   Conv2d(Conv2d&&) noexcept;
   Conv2d& operator=(Conv2d&&) noexcept;
   ~Conv2d();
 
-  // input: [H][W][Cin] with the border described above; output: [Ho][Wo][Cout].
-  void run(const ImageView& input, const ImageView& output, int threads) const;
+  // input: [H][W][Cin] of the plan's element type with the border described above; output:
+  // [Ho][Wo][Cout], fp32 or the plan's element type. Throws std::invalid_argument for views of
+  // other element types.
+  void run(const TensorView& input, const TensorView& output, int threads) const;
+  void run(const ImageView& input, const ImageView& output, int threads) const;  // f32
 
   const Conv2dShape& shape() const { return shape_; }
-  ConvAlgorithm algorithm() const { return winograd_ ? ConvAlgorithm::winograd : ConvAlgorithm::direct; }
+  ElementType element() const { return element_; }
+  ConvAlgorithm algorithm() const {
+    return winograd_ || winograd_bf16_ ? ConvAlgorithm::winograd : ConvAlgorithm::direct;
+  }
+  bool uses_amx() const;
+  // "direct", "winograd_f4x4", "bf16", "winograd_f2x2_bf16" or "int8" (fusion info's names).
+  const char* algorithm_name() const;
   // The FLOPs of the direct convolution (what GFLOP/s figures count, whichever algorithm runs).
   std::size_t flops(std::size_t out_height, std::size_t out_width) const {
     return 2 * out_height * out_width * shape_.out_channels * shape_.kernel_h * shape_.kernel_w * shape_.in_channels;
@@ -68,8 +90,12 @@ class Conv2d {
   Activation activation_ = Activation::none;
   float slope_ = 0.0f;
   std::size_t panel_floats_ = 0;  // NR + K * NR
-  AlignedFloats packed_;                  // direct only
-  std::unique_ptr<WinogradConv> winograd_;  // ConvAlgorithm::winograd only
+  ElementType element_ = ElementType::f32;
+  AlignedFloats packed_;                    // f32 direct only
+  std::unique_ptr<WinogradConv> winograd_;  // f32 Winograd only
+  std::unique_ptr<Conv2dBf16> bf16_;                // bf16 direct only
+  std::unique_ptr<WinogradBf16Conv> winograd_bf16_;  // bf16 Winograd only
+  std::unique_ptr<Conv2dInt8> int8_;                // int8 only
 };
 
 }  // namespace fusion

@@ -23,12 +23,6 @@
 
 namespace fusion {
 
-// A channels-innermost activation of bf16 values (raw bits), as ImageView.
-struct Bf16ImageView {
-  std::uint16_t* data = nullptr;
-  std::size_t height = 0, width = 0, channels = 0, row_stride = 0;  // row_stride in elements
-};
-
 // CPUID leaf 7 subleaf 1, EAX bit 5, on top of the AVX-512 path.
 bool cpu_has_avx512_bf16();
 

@@ -26,25 +26,7 @@
 
 namespace fusion {
 
-// A channels-innermost activation of u8 values, as ImageView (row_stride in bytes).
-struct U8ImageView {
-  std::uint8_t* data = nullptr;
-  std::size_t height = 0, width = 0, channels = 0, row_stride = 0;
-
-  std::uint8_t* pixel(std::size_t h, std::size_t w) const { return data + h * row_stride + w * channels; }
-};
-
-// x = scale * (q - zero_point).
-struct QuantParams {
-  float scale = 1.0f;
-  std::int32_t zero_point = 0;  // 0..255
-
-  // The u8 grid over [min(lo, 0), max(hi, 0)] with 0 exactly on it (zero padding stays exact).
-  // Refuses non-finite bounds; an all-zero range gets scale 1.
-  static QuantParams from_range(float lo, float hi);
-  std::uint8_t quantize(float x) const;  // round to nearest, clamped to 0..255
-  float dequantize(std::uint8_t q) const { return scale * (static_cast<float>(q) - static_cast<float>(zero_point)); }
-};
+// U8ImageView and QuantParams: image_view.hpp.
 
 // CPUID leaf 7 subleaf 0, ECX bit 11, on top of the AVX-512 path.
 bool cpu_has_avx512_vnni();

@@ -20,13 +20,10 @@
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/avg_pool.hpp"
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/image_view.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 #include "fusion/kernels/linear.hpp"
-#include "fusion/kernels/winograd_bf16_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/model_config.hpp"
 #include "fusion/model/network_options.hpp"
@@ -104,20 +101,13 @@ class Network {
   std::size_t flops_per_frame() const;
 
  private:
+  // One convolution of the graph, in the element type of its plan: its input and output views
+  // are of that type (the last camera stage's output is fp32, for the Linear after it).
   struct ConvStage {
     std::string name;
     Conv2d conv;
-    ImageView input, output;  // output: conv result (pool source when pooled)
-    bool bf16 = false;        // Precision::bf16 camera stage: the views below instead
-    Conv2dBf16 conv_bf16;
-    bool winograd_bf16 = false;             // bf16 through WinogradBf16Conv instead of conv_bf16
-    WinogradBf16Conv conv_winograd_bf16;
-    Bf16ImageView input_bf16, output_bf16;  // output_bf16 unused by the last stage (fp32 output)
-    bool int8 = false;                      // Precision::int8 camera stage: the views below instead
-    Conv2dInt8 conv_int8;
-    U8ImageView input_u8, output_u8;  // output_u8 unused by the last stage (fp32 output)
-    QuantParams output_q;             // output_u8's grid (the next stage's input)
-    bool pooled = false;
+    TensorView input, output;  // output: conv result (pool source when pooled)
+    bool pooled = false;       // the laser's fp32 stages only
     AvgPoolShape pool;
     ImageView pooled_output;
   };
@@ -129,6 +119,8 @@ class Network {
 
   void build_laser(const WeightFile& weights);
   void build_camera(const WeightFile& weights, ConvSelection selection, bool amx);
+  // The two images normalised into conv1's input, in its element type (through that type's table).
+  void write_camera_input(const std::uint8_t* prev, const std::uint8_t* curr, const TensorView& x) const;
   void run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since);
   void run_head(Head& head, const OrdinalBins& bins, HeadOutput& out);
 
