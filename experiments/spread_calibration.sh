@@ -27,4 +27,6 @@ done
 py calibrate_spreads.py "${runs[@]}" --json spread_calibration.json
 # The distance bias per true speed on the same runs (docs/results.md "Distance bias").
 group() { local IFS=,; echo "$*"; }
-py distance_bias.py "network alone=$(group cal-none-*)" "default=$(group cal-icp-*)" --json distance_bias_validation.json
+none=() icp=()   # this script's runs only (VAL_ROOT may hold others)
+for r in "${runs[@]}"; do [[ $r == cal-none-* ]] && none+=("$r") || icp+=("$r"); done
+py distance_bias.py "network alone=$(group "${none[@]}")" "default=$(group "${icp[@]}")" --json distance_bias_validation.json
