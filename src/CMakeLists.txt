@@ -19,6 +19,7 @@ set(FUSION_PUBLIC_INCLUDE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INS
 set(FUSION_KERNEL_SOURCES
   kernels/cpu_features.cpp
   kernels/kernel_table.cpp
+  kernels/kernel_registry.cpp
   kernels/conv2d_bf16.cpp
   kernels/conv2d_int8.cpp
   kernels/conv2d.cpp

@@ -23,6 +23,7 @@ add_executable(fusion_tests
   test_conv2d.cpp
   test_winograd_conv.cpp
   test_conv2d_bf16.cpp
+  test_kernel_sweep.cpp
   test_worker_pool.cpp
   test_linear_pool_sigmoid.cpp
   test_ordinal.cpp
@@ -42,7 +43,7 @@ target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest nlohma
 # ctest runs each through CMAKE_CROSSCOMPILING_EMULATOR when cross-built (the whole binary takes
 # about 15 s under qemu-aarch64, the corruption sweeps included). A filter with a space must be one
 # quoted argument: unquoted, CMake splits it and the suite runs only the cases before the space.
-add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*)
+add_test(NAME kernels COMMAND fusion_tests --test-case=*conv*,*micro-kernel*,*registry*,*linear*,*pooling*,*sigmoid*,*FUSION_ISA*,*tables*)
 add_test(NAME worker_pool COMMAND fusion_tests "--test-case=worker pool*,parallel_blocks*")
 add_test(NAME weight_file COMMAND fusion_tests "--test-case=*crc32*,*half*,*valid file*,*truncation*,*flip*,*corruption*")
 add_test(NAME golden COMMAND fusion_tests "--test-case=*golden*,*bit-identical*,*bf16 precision*,*bf16 conversion*,*int8 precision*")
