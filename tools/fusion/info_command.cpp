@@ -11,6 +11,7 @@
 #include "fusion/kernels/conv2d_bf16.hpp"
 #include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/kernel_registry.hpp"
 #include "fusion/kernels/kernel_table.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/weight_file.hpp"
@@ -27,6 +28,7 @@ std::string conv_names(const KernelTable& kt) {
 struct InfoOptions {
   std::string weights;
   bool json = false;
+  bool kernels = false;
 };
 
 long peak_rss_kib() {
@@ -108,6 +110,17 @@ void run_info(const InfoOptions& o) {
   for (const LayerInfo& l : net.layers())
     if (l.algorithm == "winograd_f4x4") winograd_layers += (winograd_layers.empty() ? "" : ", ") + l.name;
   j["winograd_layers"] = winograd_layers;
+  // The plan of this file at the default options (fp32, --conv auto): layer, element type, algorithm.
+  nlohmann::json plan = nlohmann::json::array();
+  for (const LayerInfo& l : net.layers())
+    plan.push_back({{"layer", l.name}, {"algorithm", l.algorithm}, {"gflop", double(l.flops) * 1e-9}});
+  j["plan"] = plan;
+  nlohmann::json registry = nlohmann::json::array();
+  for (const KernelEntry& e : kernel_registry())
+    registry.push_back({{"op", std::string(kernel_op_name(e.op))}, {"element", std::string(element_type_name(e.element))},
+                        {"path", std::string(isa_name(e.path))}, {"isa", std::string(e.isa)}, {"mr", e.mr}, {"nr", e.nr},
+                        {"name", e.name}, {"runnable", e.runnable}});
+  j["kernels"] = registry;
   j["kernel_path"] = {{"isa", std::string(isa_name(isa))},
                       {"detected", std::string(isa_name(detect_isa()))},
                       {"conv", conv_names(kt)},
@@ -171,6 +184,14 @@ void run_info(const InfoOptions& o) {
               std::string(isa_name(detect_isa())).c_str(), conv_names(kt).c_str(), kt.linear_name);
   std::printf("  Winograd F(4x4, 3x3) in fp32 (--conv auto): %s (%s)\n", winograd_layers.empty() ? "none" : winograd_layers.c_str(),
               kt.winograd.input_name);
+  if (!o.kernels) return;
+  std::printf("  kernels of this build (the registry; * = runs on this CPU):\n");
+  for (const KernelEntry& e : kernel_registry()) {
+    const std::string tile = e.mr ? std::to_string(e.mr) + "x" + std::to_string(e.nr) : "";
+    std::printf("    %c %-15s %-4s %-7s %-11s %-6s %s\n", e.runnable ? '*' : ' ', std::string(kernel_op_name(e.op)).c_str(),
+                std::string(element_type_name(e.element)).c_str(), std::string(isa_name(e.path)).c_str(),
+                std::string(e.isa).c_str(), tile.c_str(), e.name);
+  }
 }
 
 }  // namespace
@@ -179,7 +200,8 @@ void add_info_command(CLI::App& app) {
   auto opts = std::make_shared<InfoOptions>();
   CLI::App* cmd = app.add_subcommand("info", "Print a weight file's kind, sizes, dtype, checksum and the kernel path");
   cmd->add_option("weights", opts->weights, "weight file (.fwt)")->required();
-  cmd->add_flag("--json", opts->json, "print JSON");
+  cmd->add_flag("--json", opts->json, "print JSON (with the layer plan and the kernel registry)");
+  cmd->add_flag("--kernels", opts->kernels, "also list every kernel of this build (the registry) and whether this CPU runs it");
   cmd->callback([opts] { run_info(*opts); });
 }
 
