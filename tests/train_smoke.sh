@@ -36,6 +36,12 @@ train --kind fusion --epochs 1 --out "$work/fusion_heads" --init-from "$work/las
       "$work/camera/last.pt" --heads-from laser --freeze-branches 2>/dev/null
 echo "== camera warm-started from the 1-epoch camera run (--warm-start): its weights are epoch 0"
 train --kind camera --epochs 1 --out "$work/camera_warm" --warm-start "$work/camera/last.pt" 2>/dev/null
+echo "== laser warm-started with its branch frozen (--warm-start --freeze-branches): only the heads train"
+train --kind laser --epochs 1 --out "$work/laser_heads" --warm-start "$work/laser/last.pt" --freeze-branches 2>/dev/null
+if train --kind laser --epochs 1 --out "$work/freeze_bad" --freeze-branches 2>"$work/freeze_bad.err"; then
+  echo "FAIL: --freeze-branches without a starting model was accepted"; exit 1
+fi
+grep -q "freeze-branches: expected together with --init-from or --warm-start" "$work/freeze_bad.err" || { cat "$work/freeze_bad.err"; exit 1; }
 if train --kind laser --epochs 1 --out "$work/warm_bad" --warm-start "$work/camera/last.pt" 2>"$work/warm_bad.err"; then
   echo "FAIL: --warm-start with a camera checkpoint for --kind laser was accepted"; exit 1
 fi
@@ -76,6 +82,12 @@ if best["epoch"] == 0:   # the warm start itself won on validation: best.pt hold
 assert warm["epoch"] == 1 and any(not torch.equal(warm["state_dict"][k], v)
                                   for k, v in start["state_dict"].items())
 print(f"warm start: epoch 0 is the starting weights (best.pt epoch {best['epoch']}), then it trains")
+heads = safe_checkpoint.load(f"{work}/laser_heads/last.pt")["state_dict"]
+start = safe_checkpoint.load(f"{work}/laser/last.pt")["state_dict"]
+frozen = [k for k in start if k.startswith("laser.")]
+assert frozen and all(torch.equal(heads[k], start[k]) for k in frozen), "the frozen laser branch moved"
+assert any(not torch.equal(heads[k], start[k]) for k in start if k.startswith("head_")), "the heads did not train"
+print(f"laser heads only: {len(frozen)} branch tensors unchanged, the heads trained")
 EOF3
 # (strides against the integrated poses and mirroring: tests/python/test_training_data.py)
 train --kind laser --epochs 1 --out "$work/laser_aug" --augment --strides 1 2 2>/dev/null
