@@ -48,6 +48,10 @@
 #              times faster (seeds 14800 + D: highway at 2.85-4.0 m/frame), and fast-camera-turns-D,
 #              FUSION_FAST_CAMERA_TURNS (3) turns drives of FUSION_TURN_CAMERA_FRAMES driven 1.5 times
 #              faster (seeds 14900 + D): what the fusion heads of tools/train_wide.sh train on.
+#              Each has its turn-balancing mirror image, as the mirrored part's (tools/mirror_trajectory.py
+#              of the sped-up poses, a world of its own): fast-mirrored-laser-NN-wW (seeds 15000 + 100 w
+#              + NN), fast-mirrored-drive-D (15600 + D), fast-mirrored-turns-D (15700 + D),
+#              fast-mirrored-camera-long-D (15800 + D) and fast-mirrored-camera-turns-D (15900 + D).
 #              The strides 1 and 2 of training (pairs across a dropped frame) double both again;
 #   val        model selection: 04 and 06 whole (trajectories neither trained nor tested), one
 #              world each (seeds 5000 + NN), images at network size, plus a procedural drive
@@ -76,6 +80,8 @@
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout" is never in the default)
+#   FUSION_SKIP_IMAGES  1: make only the laser-only sequences of those parts (a first pass, so that laser
+#                       training can start while a second pass without it makes the ones with images)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 #   OUT_ROOT/sim/NAME/{sequences/NN,poses/NN.txt}   the generated sequences
 #   OUT_ROOT/cache/NAME                             their training caches
@@ -83,6 +89,8 @@
 #          mirrored-laser-NN-wW, mirrored-laser-drive-D, mirrored-camera-NN-sK, mirrored-camera-long-D,
 #          turns-laser-D, turns-camera-D, worlds-laser-NN-wW, worlds-drive-D, worlds-turns-D,
 #          fast-laser-NN-wW, fast-drive-D, fast-turns-D, fast-camera-long-D, fast-camera-turns-D,
+#          fast-mirrored-laser-NN-wW, fast-mirrored-drive-D, fast-mirrored-turns-D,
+#          fast-mirrored-camera-long-D, fast-mirrored-camera-turns-D,
 #          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val16-*, gap-NN,
 #          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW
 set -euo pipefail
@@ -121,6 +129,7 @@ mkdir -p "$root/poses_in" "$root/sim" "$root/cache"
 one() {
     local name=$1 seq=$2 seed=$3 drive=$4 camera=$5 rings=$6
     [[ -f "$root/cache/$name/meta.json" ]] && return 0
+    [[ $camera != none && ${FUSION_SKIP_IMAGES:-0} == 1 ]] && return 0
     local start traj=()
     start=$(date +%s)
     case $drive in
@@ -156,6 +165,17 @@ faster() {
     local out="$root/poses_in/$3.txt"
     if [[ ! -f "$out" ]]; then
         /usr/bin/python3 tools/speed_up_trajectory.py "$1" "$2" > "$out.tmp"
+        mv "$out.tmp" "$out"
+    fi
+    echo "$out"
+}
+
+# mirrored POSES_FILE NAME: the left-right mirror image of a poses file (tools/mirror_trajectory.py),
+# made once into poses_in/NAME.txt; prints its path.
+mirrored() {
+    local out="$root/poses_in/$2.txt"
+    if [[ ! -f "$out" ]]; then
+        /usr/bin/python3 tools/mirror_trajectory.py "$1" > "$out.tmp"
         mv "$out.tmp" "$out"
     fi
     echo "$out"
@@ -274,6 +294,26 @@ for part in $parts; do
             for ((d = 0; d < fast_camera_turns; d++)); do
                 src=$(faster "$(drive_poses "fast-camera-turns-$d-poses" 62 "$((14900 + d))" turns "$turn_camera_frames")" 1.5 "fast-camera-turns-$d")
                 one "fast-camera-turns-$d" 62 "$((14900 + d))" "$src" network 1
+            done
+            # The mirror images (the turn balance), laser-only ones first.
+            for s in "${train_seqs[@]}"; do
+                src=$(mirrored "$root/poses_in/fast-$s.txt" "fast-mirrored-$s")
+                for ((w = 0; w < fast_worlds; w++)); do
+                    one "fast-mirrored-laser-$s-w$w" "$s" "$((15000 + 100 * w + 10#$s))" "$src" none 1
+                done
+            done
+            for ((d = 0; d < fast_drives; d++)); do
+                one "fast-mirrored-drive-$d" 55 "$((15600 + d))" "$(mirrored "$root/poses_in/fast-drive-$d.txt" "fast-mirrored-drive-$d")" none 1
+                one "fast-mirrored-turns-$d" 56 "$((15700 + d))" "$(mirrored "$root/poses_in/fast-turns-$d.txt" "fast-mirrored-turns-$d")" none 1
+            done
+            for ((d = 0; d < camera_long_drives; d++)); do
+                [[ -f "$root/poses_in/fast-camera-long-$d.txt" ]] || continue   # made above unless images are skipped
+                one "fast-mirrored-camera-long-$d" 61 "$((15800 + d))" \
+                    "$(mirrored "$root/poses_in/fast-camera-long-$d.txt" "fast-mirrored-camera-long-$d")" network 1
+            done
+            for ((d = 0; d < fast_camera_turns; d++)); do
+                one "fast-mirrored-camera-turns-$d" 62 "$((15900 + d))" \
+                    "$(mirrored "$root/poses_in/fast-camera-turns-$d.txt" "fast-mirrored-camera-turns-$d")" network 1
             done ;;
         val)
             for s in 04 06; do one "val-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 1; done

@@ -9,16 +9,18 @@
 #                files hold the folded network, so the laser trains without BatchNorm and without
 #                the difference input (--laser-batchnorm off --laser-difference-gain 0: the same
 #                function class);
-#   laser_wide:  CNN-Laser warm-started from the import on every laser-only cache (laser, turns,
-#                worlds and fast parts: the fast part's trajectories driven 1.5-1.7 times faster
-#                reach 4 m and 10° a frame, and strides 1 and 2 are pairs across a dropped frame),
+#   laser_wide:  CNN-Laser warm-started from the import on every laser-only cache (laser, mirrored,
+#                turns, worlds and fast parts: the fast part's trajectories driven 1.5-1.7 times faster
+#                reach 4 m and 10° a frame, and strides 1 and 2 are pairs across a dropped frame; the
+#                mirrored caches and the fast part's mirror images balance left and right turns, as
+#                --mirror off needs: the training trajectories turn more one way than the other),
 #                FUSION_WIDE_LASER_EPOCHS (40) epochs of 8000 pairs at FUSION_WIDE_LR (2.5e-4), two
 #                torch threads, --mirror off (the turn balance comes with the warm start); with
 #                FUSION_WIDE_LASER_BRANCH=frozen the convolutions and their fc keep the shipped file's
 #                weights and only the two heads train (--freeze-branches): the city features stay;
 #   fusion_wide: the fusion heads as train_shipped.sh trains them (branches frozen, heads from the
-#                laser model's), from laser_wide and the imported camera, on the camera, turns-camera
-#                and fast-camera caches, FUSION_FUSION_EPOCHS (8) epochs of 3000 pairs at lr 3e-4;
+#                laser model's), from laser_wide and the imported camera, on the camera,
+#                mirrored-camera, turns-camera and fast-camera caches (with their mirror images), FUSION_FUSION_EPOCHS (8) epochs of 3000 pairs at lr 3e-4;
 #   export:      RUNS_DIR/fusion-v1-{fusion,laser}.fwt in f16 with their translation priors, golden
 #                frames from test-07-w0 and (fusion) the int8 calibration, as train_shipped.sh's.
 #                The camera model stays weights/fusion-v1-camera.fwt (the paper's heads): as a fallback
@@ -26,12 +28,14 @@
 # Validation (model selection, train.py's best.pt): val-04, val-06, val-drive, and the wide heads'
 # domain: val-04-faster-w0/w1 (04 driven 2.4 times faster, 3.5 m/frame) and val-turns. 01 07 10 are
 # never read but for the golden inputs.
-# Data: FUSION_DATA_PARTS="laser camera turns worlds fast val test" tools/make_kitti_split.sh ("fast"
-# after "camera"; on two cores about 8 min for the laser-only caches and 45 min for the images,
-# measured beside a training run).
+# Data: FUSION_DATA_PARTS="laser camera mirrored turns worlds fast val test" tools/make_kitti_split.sh
+# ("mirrored" and "fast" after "laser" and "camera"; on two cores about 8 min for the fast part's
+# laser-only caches and 45 min for its images, measured beside a training run).
 # Usage: tools/train_wide.sh DATA_ROOT RUNS_DIR
 #   FUSION_WIDE_LASER_EPOCHS (40) FUSION_WIDE_LR (2.5e-4) FUSION_WIDE_LASER_BRANCH (train | frozen)
 #   FUSION_FUSION_EPOCHS (8) FUSION_EPOCH_PAIRS (8000)
+#   FUSION_WIDE_STAGES ("laser fusion export": the steps to run now; e.g. "laser" while the caches with
+#   images are still being made, then "fusion export")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -43,7 +47,10 @@ runs=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 py=/usr/bin/python3
 source tools/cache_folders.sh   # caches PATTERN -> the cache folders matching it
-laser_train="$(caches 'laser-*') $(caches 'turns-laser-*') $(caches 'worlds-*') $(caches 'fast-laser-*') $(caches 'fast-drive-*') $(caches 'fast-turns-*')"
+laser_train="$(caches 'laser-*') $(caches 'mirrored-laser-*') $(caches 'turns-laser-*') $(caches 'worlds-*')
+ $(caches 'fast-laser-*') $(caches 'fast-drive-*') $(caches 'fast-turns-*')
+ $(caches 'fast-mirrored-laser-*') $(caches 'fast-mirrored-drive-*') $(caches 'fast-mirrored-turns-*')"
+stages=" ${FUSION_WIDE_STAGES:-laser fusion export} "
 val="$(caches 'val-0[46]') $(caches 'val-drive') $(caches 'val-04-faster-w*') $(caches 'val-turns')"
 wide=(--config quarter-camera --heads wide --laser-batchnorm off --laser-difference-gain 0 --val $val
       --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0 --augment --mirror off)
@@ -69,13 +76,19 @@ case "${FUSION_WIDE_LASER_BRANCH:-train}" in
     frozen) warm+=(--freeze-branches) ;;
     *) echo "$0: FUSION_WIDE_LASER_BRANCH: expected train or frozen, found ${FUSION_WIDE_LASER_BRANCH}" >&2; exit 2 ;;
 esac
-stage laser_wide "${FUSION_WIDE_LASER_EPOCHS:-40}" 2 --train $laser_train --lr "${FUSION_WIDE_LR:-2.5e-4}" \
-    --epoch-pairs "${FUSION_EPOCH_PAIRS:-8000}" "${warm[@]}"
-echo "laser_wide: $(( $(date +%s) - start )) s"
-camera_train="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*') $(caches 'camera-long-*') $(caches 'turns-camera-*') $(caches 'fast-camera-*')"
-stage fusion_wide "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
-    --init-from "$runs/laser_wide/best.pt" "$runs/v1-camera.pt" --heads-from laser --freeze-branches
-echo "fusion_wide: $(( $(date +%s) - start )) s in all"
+if [[ $stages == *" laser "* ]]; then
+    stage laser_wide "${FUSION_WIDE_LASER_EPOCHS:-40}" 2 --train $laser_train --lr "${FUSION_WIDE_LR:-2.5e-4}" \
+        --epoch-pairs "${FUSION_EPOCH_PAIRS:-8000}" "${warm[@]}"
+    echo "laser_wide: $(( $(date +%s) - start )) s"
+fi
+if [[ $stages == *" fusion "* ]]; then
+    camera_train="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*') $(caches 'camera-long-*') $(caches 'mirrored-camera-*')
+     $(caches 'turns-camera-*') $(caches 'fast-camera-*') $(caches 'fast-mirrored-camera-*')"
+    stage fusion_wide "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
+        --init-from "$runs/laser_wide/best.pt" "$runs/v1-camera.pt" --heads-from laser --freeze-branches
+    echo "fusion_wide: $(( $(date +%s) - start )) s in all"
+fi
+[[ $stages == *" export "* ]] || exit 0
 
 calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
 for kind in fusion laser; do
