@@ -2,7 +2,7 @@
 # (with the data library) the sensor pre-processing and the end-to-end frame from PNG and points.
 find_package(benchmark REQUIRED)
 add_executable(fusion_bench fusion_bench.cpp)
-target_link_libraries(fusion_bench PRIVATE fusion_engine benchmark::benchmark)
+target_link_libraries(fusion_bench PRIVATE fusion_engine fusion_kernels_internal benchmark::benchmark)
 if(TARGET fusion_data)
   target_sources(fusion_bench PRIVATE preprocessing_bench.cpp)
   target_link_libraries(fusion_bench PRIVATE fusion_data fusion_opencv_imgcodecs)

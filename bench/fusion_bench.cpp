@@ -48,12 +48,12 @@
 #include <vector>
 
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
+#include "kernels/conv2d_bf16.hpp"
+#include "kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
-#include "fusion/kernels/winograd_conv.hpp"
-#include "fusion/kernels/winograd_bf16_conv.hpp"
+#include "kernels/winograd_conv.hpp"
+#include "kernels/winograd_bf16_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/weight_file.hpp"

@@ -101,6 +101,13 @@ add_library(fusion_odometer
 target_include_directories(fusion_odometer PUBLIC ${FUSION_PUBLIC_INCLUDE})
 target_link_libraries(fusion_odometer PUBLIC fusion_model)
 
+# The kernels library's internal headers (src/kernels: the kernel tables and their argument structs,
+# the registry, the per-element-type implementations behind Conv2d), for the white-box users in this
+# tree: the tests, the benchmark and `fusion info`. Not installed.
+add_library(fusion_kernels_internal INTERFACE)
+target_include_directories(fusion_kernels_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fusion_kernels_internal INTERFACE fusion_kernels)
+
 add_library(fusion_engine INTERFACE)
 target_link_libraries(fusion_engine INTERFACE fusion_odometer fusion_model fusion_kernels)
 foreach(lib kernels model odometer engine)

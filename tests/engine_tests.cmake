@@ -38,7 +38,7 @@ add_executable(fusion_tests
 target_include_directories(fusion_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(fusion_tests PRIVATE FUSION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                            FUSION_TEST_CONFIGS="${FUSION_TEST_CONFIGS}")
-target_link_libraries(fusion_tests PRIVATE fusion_engine doctest::doctest nlohmann_json::nlohmann_json)
+target_link_libraries(fusion_tests PRIVATE fusion_engine fusion_kernels_internal doctest::doctest nlohmann_json::nlohmann_json)
 
 # ctest runs each through CMAKE_CROSSCOMPILING_EMULATOR when cross-built (the whole binary takes
 # about 15 s under qemu-aarch64, the corruption sweeps included). A filter with a space must be one

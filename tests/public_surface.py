@@ -1,5 +1,5 @@
 """The public surface stays small: `#include "fusion/odometer.hpp"` reaches no header of
-include/fusion/kernels/ (the kernel tables, the worker pool and its <pthread.h>) and at most LIMIT
+include/fusion/kernels/ (the operators, the worker pool and its <pthread.h>) and at most LIMIT
 lines of project headers in all, and the check is not blind: a copy of the headers with odometer.hpp
 including the network again must fail, naming the kernel headers it reaches.
 
@@ -78,7 +78,7 @@ def main() -> int:
         with open(os.path.join(copy, "fusion", "odometer.hpp"), "a", encoding="utf-8") as fh:
             fh.write('\n#include "fusion/model/network.hpp"\n')
         planted, _ = problems_of(cxx, copy)
-        if not any("kernels/kernel_table.hpp" in p for p in planted):
+        if not any("kernels/conv2d.hpp" in p for p in planted):
             print("FAIL: odometer.hpp including fusion/model/network.hpp passed the check", file=sys.stderr)
             return 1
         print("OK: odometer.hpp including the network again was caught:")

@@ -15,9 +15,9 @@
 #include <cstring>
 #include <vector>
 
-#include "fusion/kernels/conv2d_bf16.hpp"
+#include "kernels/conv2d_bf16.hpp"
 #include "fusion/kernels/linear.hpp"
-#include "fusion/kernels/winograd_bf16_conv.hpp"
+#include "kernels/winograd_bf16_conv.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 

@@ -11,7 +11,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "fusion/kernels/conv2d_int8.hpp"
+#include "kernels/conv2d_int8.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 

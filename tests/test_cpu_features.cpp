@@ -6,8 +6,8 @@
 #include <string>
 
 #include "fusion/kernels/cpu_features.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/conv2d_int8.hpp"
+#include "kernels/kernel_table.hpp"
 
 using namespace fusion;
 

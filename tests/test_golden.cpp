@@ -8,9 +8,9 @@
 #include <cstring>
 #include <filesystem>
 
-#include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
-#include "fusion/kernels/winograd_bf16_conv.hpp"
+#include "kernels/conv2d_bf16.hpp"
+#include "kernels/conv2d_int8.hpp"
+#include "kernels/winograd_bf16_conv.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/golden_file.hpp"
 #include "fusion/model/weight_file.hpp"

@@ -22,9 +22,9 @@
 #include <vector>
 
 #include "fusion/kernels/aligned_buffer.hpp"
-#include "fusion/kernels/conv2d_bf16.hpp"  // float_to_bf16, bf16_to_float
+#include "kernels/conv2d_bf16.hpp"  // float_to_bf16, bf16_to_float
 #include "fusion/kernels/cpu_features.hpp"
-#include "fusion/kernels/kernel_registry.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "support/test_support.hpp"
 
 using namespace fusion;

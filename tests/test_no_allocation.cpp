@@ -128,10 +128,12 @@ int main() {
       for (int threads : {1, 2})
       for (fusion::Precision precision : {fusion::Precision::f32, fusion::Precision::bf16, fusion::Precision::int8})
       for (fusion::ConvSelection conv : {fusion::ConvSelection::automatic, fusion::ConvSelection::winograd}) {
-        if (precision == fusion::Precision::bf16 && (isa != fusion::Isa::avx512 || !fusion::bf16_kernels() ||
-                                                     !wf.config().has_camera()))
+        const fusion::KernelTable& path = fusion::kernel_table(isa);
+        if (precision == fusion::Precision::bf16 &&
+            (!fusion::kernel_path_runs(path, fusion::ElementType::bf16) || !wf.config().has_camera()))
           continue;
-        if (precision == fusion::Precision::int8 && (!fusion::int8_kernels(isa) || !wf.config().has_camera()))
+        if (precision == fusion::Precision::int8 &&
+            (!fusion::kernel_path_runs(path, fusion::ElementType::int8) || !wf.config().has_camera()))
           continue;
         if (conv == fusion::ConvSelection::winograd && (precision != fusion::Precision::f32 || !wf.config().has_camera()))
           continue;  // Winograd: fp32 camera layers only

@@ -10,7 +10,7 @@
 #include <cstring>
 
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/winograd_conv.hpp"
+#include "kernels/winograd_conv.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 

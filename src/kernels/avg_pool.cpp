@@ -1,6 +1,8 @@
 // Average pooling operator (see avg_pool.hpp): shape arithmetic around the per-ISA kernel.
 #include "fusion/kernels/avg_pool.hpp"
 
+#include "kernels/kernel_table.hpp"
+
 namespace fusion {
 
 std::size_t pool_output_size(std::size_t in, std::size_t kernel, std::size_t stride) {

@@ -2,10 +2,10 @@
 #include "fusion/kernels/conv2d.hpp"
 
 #include "conv_tiles.hpp"
-#include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
-#include "fusion/kernels/winograd_bf16_conv.hpp"
-#include "fusion/kernels/winograd_conv.hpp"
+#include "kernels/conv2d_bf16.hpp"
+#include "kernels/conv2d_int8.hpp"
+#include "kernels/winograd_bf16_conv.hpp"
+#include "kernels/winograd_conv.hpp"
 
 #include <stdexcept>
 #include <string>
@@ -61,6 +61,24 @@ Conv2d::Conv2d(const KernelTable& kernels, const Conv2dShape& shape, const float
   packed_ = AlignedFloats(panels * panel_floats_);
   conv_tiles::pack_panels<float>(shape, nr, weight, bias, reinterpret_cast<unsigned char*>(packed_.data()),
                                  [](float v) { return v; });
+}
+
+bool Conv2d::winograd_applies(const Conv2dShape& shape, ElementType e, std::size_t height, std::size_t width) {
+  if (e == ElementType::f32) return WinogradConv::applies(shape, height, width);
+  if (e == ElementType::bf16) return WinogradBf16Conv::applies(shape, height, width);
+  return false;
+}
+
+std::size_t Conv2d::winograd_tiles(ElementType e, std::size_t out_height, std::size_t out_width) {
+  if (e == ElementType::f32) return WinogradConv::tile_count(out_height, out_width);
+  if (e == ElementType::bf16) return WinogradBf16Conv::tile_count(out_height, out_width);
+  return 0;
+}
+
+bool Conv2d::direct_runs_on_amx(const Conv2dShape& shape, ElementType e) {
+  if (e == ElementType::bf16) return bf16_amx_kernels() != nullptr && Conv2dBf16::amx_applies(shape);
+  if (e == ElementType::int8) return int8_amx_kernels() != nullptr && Conv2dInt8::amx_applies(shape);
+  return false;
 }
 
 bool Conv2d::uses_amx() const { return (bf16_ && bf16_->uses_amx()) || (int8_ && int8_->uses_amx()); }

@@ -1,6 +1,6 @@
 // Conv2dBf16: bf16 weight packing, the threaded tile loop, and the bf16 conversions (see
 // conv2d_bf16.hpp). Portable code: only the micro-kernels need AVX512_BF16.
-#include "fusion/kernels/conv2d_bf16.hpp"
+#include "kernels/conv2d_bf16.hpp"
 
 #include "conv_tiles.hpp"
 

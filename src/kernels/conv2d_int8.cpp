@@ -1,6 +1,6 @@
 // Conv2dInt8: weight quantisation and packing, the epilogue constants, the threaded tile loop (see
 // conv2d_int8.hpp). Portable code: only the micro-kernels need AVX512-VNNI.
-#include "fusion/kernels/conv2d_int8.hpp"
+#include "kernels/conv2d_int8.hpp"
 
 #include <algorithm>
 #include <cmath>

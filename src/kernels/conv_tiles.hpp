@@ -21,7 +21,7 @@
 #include <cstdint>
 
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 #include "fusion/kernels/parallel_blocks.hpp"
 
 namespace fusion::conv_tiles {

@@ -7,7 +7,7 @@
 
 #include <immintrin.h>
 
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 namespace {

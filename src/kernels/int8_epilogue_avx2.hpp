@@ -9,7 +9,7 @@
 
 #include <cstdint>
 
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 namespace {

@@ -1,10 +1,10 @@
 // The list of every micro-kernel of this build, from the per-path tables (see kernel_registry.hpp).
-#include "fusion/kernels/kernel_registry.hpp"
+#include "kernels/kernel_registry.hpp"
 
 #include <algorithm>
 
-#include "fusion/kernels/conv2d_bf16.hpp"  // cpu_has_avx512_bf16, bf16_amx_kernels
-#include "fusion/kernels/conv2d_int8.hpp"  // cpu_has_avx512_vnni, cpu_has_avx_vnni, int8_amx_kernels
+#include "kernels/conv2d_bf16.hpp"  // cpu_has_avx512_bf16, bf16_amx_kernels
+#include "kernels/conv2d_int8.hpp"  // cpu_has_avx512_vnni, cpu_has_avx_vnni, int8_amx_kernels
 #include "fusion/kernels/cpu_features.hpp"
 
 namespace fusion {

@@ -1,6 +1,7 @@
-// Maps a kernel path to its table (the tables live in the per-ISA files). An x86-64 build carries
-// the sse2, avx2 and avx512 tables, an aarch64 build the neon64 one.
-#include "fusion/kernels/kernel_table.hpp"
+// Maps a kernel path to its table (the tables live in the per-ISA files), and answers for the path
+// what kernel_path.hpp asks. An x86-64 build carries the sse2, avx2 and avx512 tables, an aarch64
+// build the neon64 one.
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 
@@ -18,5 +19,18 @@ const KernelTable& kernel_table(Isa isa) {
   return kernel_table_sse2();
 #endif
 }
+
+Isa kernel_path_isa(const KernelTable& path) { return path.isa; }
+
+bool kernel_path_runs(const KernelTable& path, ElementType e) {
+  switch (e) {
+    case ElementType::bf16: return path.bf16 != nullptr && path.bf16() != nullptr;
+    case ElementType::int8: return int8_kernels(path.isa) != nullptr;
+    case ElementType::f32: break;
+  }
+  return true;
+}
+
+void sigmoid(const KernelTable& path, const float* x, float* y, std::size_t n) { path.sigmoid(x, y, n); }
 
 }  // namespace fusion

@@ -16,7 +16,7 @@
 
 #include "amx_tiles.hpp"
 #include "epilogue_avx512.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 namespace {

@@ -18,7 +18,7 @@
 #include <cstring>
 
 #include "epilogue_avx512.hpp"
-#include "fusion/kernels/conv2d_bf16.hpp"
+#include "kernels/conv2d_bf16.hpp"
 #include "winograd_common.hpp"
 
 namespace fusion {

@@ -11,7 +11,7 @@
 #include <cstring>
 
 #include "epilogue_avx512.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
+#include "kernels/conv2d_int8.hpp"
 
 namespace fusion {
 namespace {

@@ -12,7 +12,7 @@
 
 #include <cstring>
 
-#include "fusion/kernels/conv2d_int8.hpp"
+#include "kernels/conv2d_int8.hpp"
 #include "int8_epilogue_avx2.hpp"
 
 namespace fusion {

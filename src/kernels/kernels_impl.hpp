@@ -16,7 +16,7 @@
 #include <cstddef>
 #include <cstring>
 
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 namespace {

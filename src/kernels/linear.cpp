@@ -2,12 +2,14 @@
 // bf16, and splits rows over threads (see linear.hpp).
 #include "fusion/kernels/linear.hpp"
 
+#include "kernels/kernel_table.hpp"
+
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
-#include "fusion/kernels/conv2d_bf16.hpp"  // float_to_bf16
+#include "kernels/conv2d_bf16.hpp"  // float_to_bf16
 #include "fusion/kernels/parallel_blocks.hpp"
 
 namespace fusion {

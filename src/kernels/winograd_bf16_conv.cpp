@@ -1,7 +1,7 @@
 // WinogradBf16Conv: the weight transform (and polyphase remapping) and bf16 packing at
 // construction, and the three threaded phases of a run (see winograd_bf16_conv.hpp). Portable code:
 // only the table's transforms and GEMM tile need AVX512_BF16.
-#include "fusion/kernels/winograd_bf16_conv.hpp"
+#include "kernels/winograd_bf16_conv.hpp"
 
 #include <cstring>
 #include <stdexcept>
@@ -10,7 +10,7 @@
 
 #include "conv_tiles.hpp"
 #include "fusion/kernels/parallel_blocks.hpp"
-#include "fusion/kernels/winograd_conv.hpp"
+#include "kernels/winograd_conv.hpp"
 #include "winograd_common.hpp"
 
 namespace fusion {

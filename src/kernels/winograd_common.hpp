@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/winograd_conv.hpp"
+#include "kernels/winograd_conv.hpp"
 
 namespace fusion::winograd {
 

@@ -1,6 +1,6 @@
 // WinogradConv: the weight transform (and polyphase remapping) and packing at construction, and the
 // three threaded phases of a run (see winograd_conv.hpp).
-#include "fusion/kernels/winograd_conv.hpp"
+#include "kernels/winograd_conv.hpp"
 
 #include <stdexcept>
 #include <string>

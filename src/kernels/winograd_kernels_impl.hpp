@@ -15,7 +15,7 @@
 
 #include <cstddef>
 
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 #include "winograd_common.hpp"
 
 namespace fusion {

@@ -5,11 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
 #include "fusion/kernels/parallel_blocks.hpp"
-#include "fusion/kernels/winograd_bf16_conv.hpp"
-#include "fusion/kernels/winograd_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/ordinal.hpp"
 #include "fusion/model/weight_file.hpp"
@@ -141,13 +137,14 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
   kernels_ = &kernel_table(options.force_isa ? options.isa : selected_isa());
   set_threads(options.threads);
   precision_ = options.precision;
-  if (precision_ == Precision::bf16 && (kernels_->bf16 == nullptr || kernels_->bf16() == nullptr))
+  const std::string path_name(isa_name(kernel_path_isa(*kernels_)));
+  if (precision_ == Precision::bf16 && !kernel_path_runs(*kernels_, ElementType::bf16))
     throw std::invalid_argument(std::string("precision bf16: expected a CPU with AVX512_BF16 on the avx512 path, found ") +
-                                (cpu_has_avx512_bf16() ? "the " + std::string(isa_name(kernels_->isa)) + " path" : "no AVX512_BF16"));
+                                (cpu_has_avx512_bf16() ? "the " + path_name + " path" : "no AVX512_BF16"));
   if (precision_ == Precision::int8 && config_.has_camera()) {
-    if (int8_kernels(kernels_->isa) == nullptr)
-      throw std::invalid_argument("precision int8: expected the avx512 or avx2 kernel path, found the " +
-                                  std::string(isa_name(kernels_->isa)) + " path");
+    if (!kernel_path_runs(*kernels_, ElementType::int8))
+      throw std::invalid_argument("precision int8: expected the avx512 or avx2 kernel path, found the " + path_name +
+                                  " path");
     if (!config_.int8_calibrated())
       throw std::invalid_argument(weights.source() +
                                   ": camera_activation_ranges: expected the calibrated ranges that precision int8 "
@@ -280,12 +277,12 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection, b
     ConvPlan plan{ConvAlgorithm::direct, in_h, in_w, element, amx, input_q};
     bool winograd = false;
     if (element == ElementType::f32)
-      winograd = WinogradConv::applies(shape, in_h, in_w) &&
+      winograd = Conv2d::winograd_applies(shape, element, in_h, in_w) &&
                  (selection == ConvSelection::winograd ||
-                  (selection == ConvSelection::automatic && WinogradConv::tile_count(h, w) >= kWinogradMinTiles));
+                  (selection == ConvSelection::automatic && Conv2d::winograd_tiles(element, h, w) >= kWinogradMinTiles));
     if (element == ElementType::bf16) {
-      const bool direct_on_amx = amx && bf16_amx_kernels() != nullptr && Conv2dBf16::amx_applies(shape);
-      winograd = WinogradBf16Conv::applies(shape, in_h, in_w) &&
+      const bool direct_on_amx = amx && Conv2d::direct_runs_on_amx(shape, element);
+      winograd = Conv2d::winograd_applies(shape, element, in_h, in_w) &&
                  (selection == ConvSelection::winograd ||
                   (selection == ConvSelection::automatic && !direct_on_amx && winograd_bf16_pays(shape)));
     }
@@ -358,7 +355,7 @@ void Network::run_head(Head& head, const OrdinalBins& bins, HeadOutput& out) {
   head.fc1.run(features_.data(), head.hidden.data(), threads_);
   head.fc2.run(head.hidden.data(), head.logits.data(), threads_);
   const std::size_t n = head.logits.size();
-  kernels_->sigmoid(head.logits.data(), head.probabilities.data(), n);
+  sigmoid(*kernels_, head.logits.data(), head.probabilities.data(), n);
   out.logits = std::span<const float>(head.logits.data(), n);
   out.probabilities = std::span<const float>(head.probabilities.data(), n);
   out.rank = hard_rank(out.logits);

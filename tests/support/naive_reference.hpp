@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion::test {
 

@@ -8,11 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/conv2d_int8.hpp"
+#include "kernels/conv2d_bf16.hpp"
+#include "kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
-#include "fusion/kernels/kernel_registry.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_registry.hpp"
+#include "kernels/kernel_table.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/weight_file.hpp"
 

@@ -40,7 +40,7 @@ class NetworkMotionSource final : public MotionSource {
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);
     config_ = probe.config();
-    isa_ = std::string(isa_name(probe.kernels().isa));
+    isa_ = std::string(isa_name(kernel_path_isa(probe.kernels())));
     if (config_.has_laser() && config_.laser_length != kLaserBins)
       throw std::invalid_argument(o.weights + ": laser_length: expected " + std::to_string(kLaserBins) +
                                   " (the pre-processing's bins) to run on a sequence, found " +

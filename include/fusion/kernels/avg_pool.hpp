@@ -4,7 +4,7 @@
 #include <cstddef>
 
 #include "fusion/kernels/image_view.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/kernel_path.hpp"
 
 namespace fusion {
 

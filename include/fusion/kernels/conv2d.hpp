@@ -23,7 +23,7 @@
 
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/image_view.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/kernel_path.hpp"
 
 namespace fusion {
 
@@ -77,6 +77,13 @@ class Conv2d {
     return winograd_ || winograd_bf16_ ? ConvAlgorithm::winograd : ConvAlgorithm::direct;
   }
   bool uses_amx() const;
+  // What a plan can ask, before a Conv2d is made: whether the Winograd algorithm of element type e
+  // (f32: F(4x4, 3x3); bf16: F(2x2, 3x3); int8: none) computes this shape on an input of height x
+  // width, over how many tiles of an out_height x out_width output, and whether the direct
+  // algorithm of e runs on Intel AMX here (the CPU grants the tiles and the shape's Cin fits).
+  static bool winograd_applies(const Conv2dShape& shape, ElementType e, std::size_t height, std::size_t width);
+  static std::size_t winograd_tiles(ElementType e, std::size_t out_height, std::size_t out_width);
+  static bool direct_runs_on_amx(const Conv2dShape& shape, ElementType e);
   // "direct", "winograd_f4x4", "bf16", "winograd_f2x2_bf16" or "int8" (fusion info's names).
   const char* algorithm_name() const;
   // The FLOPs of the direct convolution (what GFLOP/s figures count, whichever algorithm runs).

@@ -33,6 +33,13 @@ bool cpuid_leaf7_bit(unsigned subleaf, unsigned reg, unsigned bit);
 // The AMX-BF16 and AMX-INT8 instructions are checked on top (bits 22 and 25).
 bool amx_tiles_usable();
 
+// The instruction-set extensions of the bf16 and int8 element types, on top of a path:
+// AVX512_BF16 (CPUID 7.1 EAX bit 5) and AVX512-VNNI (7.0 ECX bit 11) on the avx512 path, AVX-VNNI
+// (7.1 EAX bit 4, the VEX-encoded vpdpbusd) on top of AVX2. False on other architectures.
+bool cpu_has_avx512_bf16();
+bool cpu_has_avx512_vnni();
+bool cpu_has_avx_vnni();
+
 // Every path this machine can run, best first.
 std::vector<Isa> runnable_isas();
 

@@ -13,7 +13,7 @@
 
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/element_type.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/kernel_path.hpp"
 
 namespace fusion {
 

@@ -22,7 +22,7 @@
 #include "fusion/kernels/conv2d.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/image_view.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "fusion/kernels/kernel_path.hpp"
 #include "fusion/kernels/linear.hpp"
 #include "fusion/kernels/worker_pool.hpp"
 #include "fusion/model/model_config.hpp"

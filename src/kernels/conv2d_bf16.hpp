@@ -19,16 +19,11 @@
 
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 
-// CPUID leaf 7 subleaf 1, EAX bit 5, on top of the AVX-512 path.
-bool cpu_has_avx512_bf16();
-
-// Round-to-nearest-even float -> bf16 bits (finite inputs), and back.
-std::uint16_t float_to_bf16(float f);
-float bf16_to_float(std::uint16_t b);
+// float_to_bf16, bf16_to_float, cpu_has_avx512_bf16: element_type.hpp, cpu_features.hpp.
 
 class Conv2dBf16 {
  public:

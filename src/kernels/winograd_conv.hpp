@@ -25,7 +25,7 @@
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/conv2d.hpp"
 #include "fusion/kernels/image_view.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 

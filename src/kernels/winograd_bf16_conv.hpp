@@ -26,9 +26,9 @@
 
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/conv2d_bf16.hpp"
-#include "fusion/kernels/kernel_table.hpp"
-#include "fusion/kernels/winograd_conv.hpp"
+#include "kernels/conv2d_bf16.hpp"
+#include "kernels/kernel_table.hpp"
+#include "kernels/winograd_conv.hpp"
 
 namespace fusion {
 

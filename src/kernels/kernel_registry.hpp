@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "fusion/kernels/element_type.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 

@@ -22,16 +22,11 @@
 
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/conv2d.hpp"
-#include "fusion/kernels/kernel_table.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 
-// U8ImageView and QuantParams: image_view.hpp.
-
-// CPUID leaf 7 subleaf 0, ECX bit 11, on top of the AVX-512 path.
-bool cpu_has_avx512_vnni();
-// CPUID leaf 7 subleaf 1, EAX bit 4 (the VEX-encoded vpdpbusd), on top of AVX2.
-bool cpu_has_avx_vnni();
+// U8ImageView and QuantParams: image_view.hpp; cpu_has_avx512_vnni, cpu_has_avx_vnni: cpu_features.hpp.
 
 // Per output channel symmetric weight quantisation: qw [Cout][K] with K = Cin * KH * KW in
 // PyTorch's order, scales [Cout] (max |w| / 127; 1 for an all-zero channel).

@@ -1,4 +1,5 @@
-// The per-ISA micro-kernels, reached through one table of function pointers per kernel path.
+// The per-ISA micro-kernels, reached through one table of function pointers per kernel path
+// (internal to the kernels library: kernel_path.hpp is what the operators' users see).
 //
 // Micro-kernels take pointers and sizes only: no allocation, no error paths, no threading. The
 // operators around them (conv2d.hpp, linear.hpp, avg_pool.hpp) check shapes, pack weights at
@@ -9,10 +10,9 @@
 #include <cstdint>
 
 #include "fusion/kernels/cpu_features.hpp"
+#include "fusion/kernels/kernel_path.hpp"  // Activation, kernel_table(Isa)
 
 namespace fusion {
-
-enum class Activation { none = 0, relu = 1, leaky_relu = 2 };
 
 // One MR x NR tile of an implicit-GEMM convolution, C[m][n] = act(bias[n] + sum_k A[m][k] B[k][n]).
 // Row m of A is the receptive field of one output pixel: `kernel_rows` runs of `row_run` contiguous
@@ -337,10 +337,6 @@ const Variant& least_waste_variant(const Variant* variants, std::size_t count, s
 inline const ConvVariant& conv_variant_for(const KernelTable& table, std::size_t m) {
   return least_waste_variant(table.conv, table.conv_count, m);
 }
-
-// The table of one path. Calling a path the CPU cannot run is the caller's error (check
-// runnable_isas() first).
-const KernelTable& kernel_table(Isa isa);
 
 // Each per-ISA file exports exactly one of these; an x86-64 build has the first three, an aarch64
 // build the last.
