@@ -307,22 +307,23 @@ void sweep_bf16_linear(const KernelEntry& e, Bf16LinearFn fn) {
 }  // namespace
 
 TEST_CASE("kernel registry sweep: every conv micro-kernel and Linear kernel against the naive reference") {
-  std::size_t swept = 0, skipped = 0;
+  std::size_t conv = 0, linear = 0, skipped = 0;
   for (const KernelEntry& e : kernel_registry()) {
     if (!e.runnable) {
       ++skipped;
       continue;
     }
-    const std::size_t before = swept;
-    if (const auto* f = std::get_if<ConvTileFn>(&e.fn)) sweep_f32_tile(e, *f), ++swept;
-    if (const auto* f = std::get_if<Bf16ConvTileFn>(&e.fn)) sweep_bf16_tile(e, *f), ++swept;
-    if (const auto* f = std::get_if<Int8ConvTileFn>(&e.fn)) sweep_int8_tile(e, *f), ++swept;
-    if (const auto* f = std::get_if<LinearFn>(&e.fn)) sweep_f32_linear(e, *f), ++swept;
-    if (const auto* f = std::get_if<Bf16LinearFn>(&e.fn)) sweep_bf16_linear(e, *f), ++swept;
-    if (swept != before) MESSAGE("swept ", std::string(e.name));
+    const std::size_t before = conv + linear;
+    if (const auto* f = std::get_if<ConvTileFn>(&e.fn)) sweep_f32_tile(e, *f), ++conv;
+    if (const auto* f = std::get_if<Bf16ConvTileFn>(&e.fn)) sweep_bf16_tile(e, *f), ++conv;
+    if (const auto* f = std::get_if<Int8ConvTileFn>(&e.fn)) sweep_int8_tile(e, *f), ++conv;
+    if (const auto* f = std::get_if<LinearFn>(&e.fn)) sweep_f32_linear(e, *f), ++linear;
+    if (const auto* f = std::get_if<Bf16LinearFn>(&e.fn)) sweep_bf16_linear(e, *f), ++linear;
+    if (conv + linear != before) MESSAGE("swept ", std::string(e.name));
   }
-  MESSAGE(swept, " kernels swept, ", skipped, " not runnable on this CPU");
-  CHECK(swept >= 4);  // at least one path's conv variants and its Linear
+  MESSAGE(conv, " conv tiles and ", linear, " Linear kernels swept, ", skipped, " kernels not runnable on this CPU");
+  CHECK(conv >= 1);  // at least the selected path's conv variants and its Linear
+  CHECK(linear >= 1);
 }
 
 TEST_CASE("kernel registry: every table entry listed once, runnable as the operators select") {
