@@ -1,5 +1,9 @@
 // fusion_bench: per-frame latency of the fusion-v1 engine, in tiers (style notes):
 //   fma_peak/<isa>/threads:T       register-only FMA loop: the ceiling the other figures are read against
+//   kernel/<name>                  each conv micro-kernel of the registry (kernel_registry.hpp) this CPU
+//                                  runs, f32, bf16 and int8 alike: one full MR x NR tile over K = 3 x 384
+//                                  (a 3x3 kernel over 128 channels), one thread, GFLOP/s and share of
+//                                  the measured 1-thread peak of its path
 //   layer/<name>/<isa>             each conv and linear layer of the paper network, 2 threads, GFLOP/s
 //                                  and share of the measured 2-thread peak
 //   layer_winograd/<name>/<isa>    the conv layers Winograd F(4x4, 3x3) applies to (direct FLOPs)
@@ -50,6 +54,7 @@
 #include "fusion/kernels/conv2d.hpp"
 #include "kernels/conv2d_bf16.hpp"
 #include "kernels/conv2d_int8.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
 #include "kernels/winograd_conv.hpp"
@@ -357,7 +362,46 @@ void bm_linear_layer(benchmark::State& state, Isa isa, std::size_t out, std::siz
   state.counters["GB/s"] = benchmark::Counter(4.0 * double(out * in) * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
 }
 
+// One registered conv tile, repeated: operands in L1/L2 as inside a layer's N-major sweep.
+void bm_kernel_tile(benchmark::State& state, const KernelEntry* e) {
+  const std::size_t kernel_rows = 3, row_run = 384, stride = row_run + 64, k_total = kernel_rows * row_run;
+  const std::size_t mr = e->mr, nr = e->nr, a_elems = (kernel_rows - 1) * stride + row_run;
+  AlignedFloats a(mr * a_elems), panel(nr + k_total * nr), c(mr * nr), multiplier(nr);
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = 0.25f;      // reinterpreted as bf16 / u8 below: any bits do
+  for (std::size_t i = 0; i < panel.size(); ++i) panel[i] = 0.125f;
+  for (std::size_t i = 0; i < nr; ++i) multiplier[i] = 1e-3f;
+  const float* af[kMaxMr];
+  const std::uint16_t* ab[kMaxMr];
+  const std::uint8_t* a8[kMaxMr];
+  float* cf[kMaxMr];
+  void* cv[kMaxMr];
+  for (std::size_t i = 0; i < mr; ++i) {
+    af[i] = a.data() + i * a_elems;
+    ab[i] = reinterpret_cast<const std::uint16_t*>(a.data()) + i * a_elems;
+    a8[i] = reinterpret_cast<const std::uint8_t*>(a.data()) + i * a_elems;
+    cf[i] = c.data() + i * nr;
+    cv[i] = cf[i];
+  }
+  for (auto _ : state) {
+    if (const auto* f = std::get_if<ConvTileFn>(&e->fn))
+      (*f)({af, kernel_rows, row_run, stride, panel.data(), cf, mr, nr, Activation::relu, 0.0f});
+    else if (const auto* f = std::get_if<Bf16ConvTileFn>(&e->fn))
+      (*f)({ab, kernel_rows, row_run, stride, panel.data(), cv, false, mr, nr, Activation::relu, 0.0f});
+    else if (const auto* f = std::get_if<Int8ConvTileFn>(&e->fn))
+      (*f)({a8, kernel_rows, row_run, stride, panel.data(), multiplier.data(), cv, false, 1.0f, 0.0f, mr, nr,
+            Activation::relu, 0.0f});
+    benchmark::ClobberMemory();
+  }
+  const double flops = 2.0 * double(mr * nr * k_total);
+  state.counters["GFLOP/s"] = benchmark::Counter(flops * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
+  state.SetLabel(std::string(e->isa) + ", " + std::to_string(mr) + "x" + std::to_string(nr) + " tile; path peak " +
+                 std::to_string(int(measured_peak_gflops(e->path, 1))) + " GFLOP/s fp32");
+}
+
 void register_all() {
+  for (const KernelEntry& e : kernel_registry())
+    if (e.op == KernelOp::conv_tile && e.runnable && (e.path != Isa::sse2 || std::getenv("FUSION_BENCH_SSE2")))
+      benchmark::RegisterBenchmark(("kernel/" + std::string(e.name)).c_str(), bm_kernel_tile, &e)->Unit(benchmark::kMicrosecond);
   const ModelConfig c = bench_weights().config();
   for (Isa isa : runnable_isas()) {
     if (isa == Isa::sse2 && !std::getenv("FUSION_BENCH_SSE2")) continue;  // the fallback is not a product path
