@@ -34,8 +34,7 @@ namespace {
 
 constexpr float kSlope = 0.1f;
 constexpr float kSentinelF32 = -777.0f;
-constexpr std::uint16_t kSentinelBf16 = 0x7f7f;
-constexpr std::uint8_t kSentinelU8 = 0xa5;
+constexpr unsigned kSentinelNarrow = 0xa5;  // a bf16 or u8 store's sentinel (bf16 0x00a5: a denormal)
 
 double activate(double x, Activation a) {
   if (a == Activation::relu) return std::max(x, 0.0);
@@ -64,163 +63,135 @@ AlignedFloats make_panel(const std::vector<Elem>& b, const std::vector<float>& b
   return panel;
 }
 
-// The f32 tile: fp32 products in some order, so within fp32 rounding of the double sum.
-void sweep_f32_tile(const KernelEntry& e, ConvTileFn tile) {
-  std::uint32_t seed = 10;
-  for (std::size_t kernel_rows : {1, 3})
-    for (std::size_t row_run : {1, 2, 7, 15, 16, 17, 33}) {
-      const std::size_t mr = e.mr, nr = e.nr, k_total = kernel_rows * row_run, stride = row_run + 3;
-      const std::size_t a_floats = (kernel_rows - 1) * stride + row_run;
-      const auto a = random_floats(mr * a_floats, seed++);
-      const auto b = random_floats(k_total * nr, seed++);
-      const auto bias = random_floats(nr, seed++);
-      const AlignedFloats panel = make_panel<float>(b, bias, nr, k_total);
-      for (Activation act : {Activation::none, Activation::relu, Activation::leaky_relu})
-        for (std::size_t m_valid = 1; m_valid <= mr; ++m_valid)
-          for (std::size_t n_valid = 1; n_valid <= nr; ++n_valid) {
-            std::vector<float> c(mr * (nr + 2), kSentinelF32);
-            const float* a_rows[kMaxMr];
-            float* c_rows[kMaxMr];
-            for (std::size_t i = 0; i < mr; ++i) {
-              a_rows[i] = a.data() + std::min(i, m_valid - 1) * a_floats;
-              c_rows[i] = c.data() + i * (nr + 2);
-            }
-            tile({a_rows, kernel_rows, row_run, stride, panel.data(), c_rows, m_valid, n_valid, act, kSlope});
-            std::size_t bad = 0;
-            for (std::size_t i = 0; i < mr; ++i)
-              for (std::size_t j = 0; j < nr + 2; ++j) {
-                const float got = c[i * (nr + 2) + j];
-                if (i >= m_valid || j >= n_valid) {
-                  bad += got != kSentinelF32;
-                  continue;
-                }
-                double sum = bias[j], mag = std::fabs(bias[j]);
-                for (std::size_t r = 0; r < kernel_rows; ++r)
-                  for (std::size_t q = 0; q < row_run; ++q) {
-                    const double p = double(a[i * a_floats + r * stride + q]) * b[(r * row_run + q) * nr + j];
-                    sum += p;
-                    mag += std::fabs(p);
-                  }
-                bad += std::fabs(got - activate(sum, act)) > 2e-6 * mag + 1e-7;
-              }
-            INFO(std::string(e.name), " m=", m_valid, " n=", n_valid, " kernel_rows=", kernel_rows, " row_run=", row_run,
-                 " act=", int(act));
-            REQUIRE(bad == 0);
-          }
-    }
-}
+// One element type's side of the tile sweep: its operands (A and the panel's B, as stored, and as
+// the doubles the reference multiplies), its call, its epilogue and the tolerance of each store.
+//   f32   fp32 products in some order: within fp32 rounding of the double sum
+//   bf16  exact products of bf16 operands summed in fp32: the same, or one bf16 rounding when stored
+//         as bf16
+//   int8  exact integer sums, then y = multiplier * acc + offset in fp32 and the activation: within
+//         fp32 rounding as fp32, within one step of clamp(round(y / scale) + zero point) as u8
+struct F32Tile {
+  using A = float;
+  using B = float;
+  using Narrow = float;  // no narrow store
+  std::vector<std::size_t> row_runs{1, 2, 7, 15, 16, 17, 33};
+  std::vector<bool> narrow_stores{false};
+  std::vector<Activation> activations{Activation::none, Activation::relu, Activation::leaky_relu};
+  static A a_of(float v) { return v; }
+  static B b_of(float v) { return v; }
+  static double value(float v) { return v; }
+  double pre_activation(double sum, std::size_t, double bias) const { return sum + bias; }
+  bool close(double got, double want, double mag, bool) const { return std::fabs(got - want) <= 2e-6 * mag + 1e-7; }
+  static double narrow_value(Narrow v) { return v; }
+  void call(ConvTileFn tile, const A* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
+            const AlignedFloats& panel, void* const* c, bool, std::size_t m, std::size_t n, Activation act) const {
+    tile({a, kernel_rows, row_run, stride, panel.data(), reinterpret_cast<float* const*>(c), m, n, act, kSlope});
+  }
+};
 
-// The bf16 tile: exact products of bf16 operands summed in fp32; an fp32 store within fp32 rounding
-// of the double sum, a bf16 store within one bf16 rounding of it.
-void sweep_bf16_tile(const KernelEntry& e, Bf16ConvTileFn tile) {
-  std::uint32_t seed = 20;
+struct Bf16Tile {
+  using A = std::uint16_t;
+  using B = std::uint16_t;
+  using Narrow = std::uint16_t;
+  std::vector<std::size_t> row_runs{2, 14, 30, 32, 34, 66};  // K in pairs
+  std::vector<bool> narrow_stores{false, true};
+  std::vector<Activation> activations{Activation::none, Activation::leaky_relu};
+  static A a_of(float v) { return float_to_bf16(v); }
+  static B b_of(float v) { return float_to_bf16(v); }
+  static double value(std::uint16_t v) { return bf16_to_float(v); }
+  double pre_activation(double sum, std::size_t, double bias) const { return sum + bias; }
+  bool close(double got, double want, double mag, bool narrow) const {
+    return std::fabs(got - want) <= (narrow ? std::fabs(want) / 128.0 : 0.0) + 2e-6 * mag + 1e-7;
+  }
+  static double narrow_value(Narrow v) { return bf16_to_float(v); }
+  void call(Bf16ConvTileFn tile, const A* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
+            const AlignedFloats& panel, void* const* c, bool narrow, std::size_t m, std::size_t n, Activation act) const {
+    tile({a, kernel_rows, row_run, stride, panel.data(), c, narrow, m, n, act, kSlope});
+  }
+};
+
+struct Int8Tile {
+  using A = std::uint8_t;
+  using B = std::int8_t;
+  using Narrow = std::uint8_t;
+  std::vector<std::size_t> row_runs{4, 28, 32, 36, 64, 68};  // K in quads
+  std::vector<bool> narrow_stores{false, true};
+  std::vector<Activation> activations{Activation::none, Activation::leaky_relu};
+  std::vector<float> multiplier = random_floats(64, 31, 1e-4f, 2e-3f);  // [NR <= 64]
+  float inv_scale = 0.5f, zero_point = 128.0f;  // most u8 stores inside 0..255, a few clamped
+  static A a_of(float v) { return static_cast<std::uint8_t>(128.0f * (v + 1.0f) - 0.01f); }  // 0..255
+  static B b_of(float v) { return static_cast<std::int8_t>(127.0f * v); }                     // -127..127
+  static double value(double v) { return v; }
+  double pre_activation(double acc, std::size_t j, double offset) const { return multiplier[j] * acc + offset; }
+  bool close(double got, double want, double, bool narrow) const {
+    if (narrow) return std::fabs(got - std::clamp(std::nearbyint(want * inv_scale) + zero_point, 0.0, 255.0)) <= 1.0;
+    return std::fabs(got - want) <= 1e-5 * std::fabs(want) + 1e-4;
+  }
+  static double narrow_value(Narrow v) { return v; }
+  void call(Int8ConvTileFn tile, const A* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
+            const AlignedFloats& panel, void* const* c, bool narrow, std::size_t m, std::size_t n, Activation act) const {
+    tile({a, kernel_rows, row_run, stride, panel.data(), multiplier.data(), c, narrow, inv_scale, zero_point, m, n, act,
+          kSlope});
+  }
+};
+
+// The sweep, once for every element type: every m in 1..MR and n in 1..NR, kernel rows 1 and 3
+// (kernel rows not contiguous with each other), each K, store and activation; the panel's f32 row is
+// the bias (the offset in int8, added after the multiplier: y = multiplier * acc + offset).
+template <class Traits, class Fn>
+void sweep_tile(const KernelEntry& e, Fn tile, const Traits& t, std::uint32_t seed) {
+  using A = typename Traits::A;
+  using B = typename Traits::B;
+  using Narrow = typename Traits::Narrow;
+  const std::size_t mr = e.mr, nr = e.nr;
+  REQUIRE(nr <= 64);
   for (std::size_t kernel_rows : {1, 3})
-    for (std::size_t row_run : {2, 14, 30, 32, 34, 66}) {
-      const std::size_t mr = e.mr, nr = e.nr, k_total = kernel_rows * row_run, stride = row_run + 4;
+    for (std::size_t row_run : t.row_runs) {
+      const std::size_t k_total = kernel_rows * row_run, stride = row_run + 8;
       const std::size_t a_elems = (kernel_rows - 1) * stride + row_run;
-      const auto af = random_floats(mr * a_elems, seed++);
-      const auto bf = random_floats(k_total * nr, seed++);
+      const auto af = random_floats(mr * a_elems, seed++), bf = random_floats(k_total * nr, seed++);
       const auto bias = random_floats(nr, seed++);
-      std::vector<std::uint16_t> a(af.size()), b(bf.size());
-      std::transform(af.begin(), af.end(), a.begin(), float_to_bf16);
-      std::transform(bf.begin(), bf.end(), b.begin(), float_to_bf16);
-      const AlignedFloats panel = make_panel<std::uint16_t>(b, bias, nr, k_total);
-      for (bool narrow : {false, true})
-        for (Activation act : {Activation::none, Activation::leaky_relu})
+      std::vector<A> a(af.size());
+      std::vector<B> b(bf.size());
+      std::transform(af.begin(), af.end(), a.begin(), Traits::a_of);
+      std::transform(bf.begin(), bf.end(), b.begin(), Traits::b_of);
+      const AlignedFloats panel = make_panel<B>(b, bias, nr, k_total);
+      for (bool narrow : t.narrow_stores)
+        for (Activation act : t.activations)
           for (std::size_t m_valid = 1; m_valid <= mr; ++m_valid)
             for (std::size_t n_valid = 1; n_valid <= nr; ++n_valid) {
-              std::vector<float> c32(mr * (nr + 2), kSentinelF32);
-              std::vector<std::uint16_t> c16(mr * (nr + 2), kSentinelBf16);
-              const std::uint16_t* a_rows[kMaxMr];
+              const std::size_t row = nr + 2;  // two sentinel columns past NR
+              std::vector<float> c32(mr * row, kSentinelF32);
+              std::vector<Narrow> cn(mr * row, Narrow(kSentinelNarrow));
+              const A* a_rows[kMaxMr];
               void* c_rows[kMaxMr];
               for (std::size_t i = 0; i < mr; ++i) {
-                a_rows[i] = a.data() + std::min(i, m_valid - 1) * a_elems;
-                c_rows[i] = narrow ? static_cast<void*>(c16.data() + i * (nr + 2)) : c32.data() + i * (nr + 2);
+                a_rows[i] = a.data() + std::min(i, m_valid - 1) * a_elems;  // rows past m alias the last
+                c_rows[i] = narrow ? static_cast<void*>(cn.data() + i * row) : c32.data() + i * row;
               }
-              tile({a_rows, kernel_rows, row_run, stride, panel.data(), c_rows, narrow, m_valid, n_valid, act, kSlope});
+              t.call(tile, a_rows, kernel_rows, row_run, stride, panel, c_rows, narrow, m_valid, n_valid, act);
               std::size_t bad = 0;
               for (std::size_t i = 0; i < mr; ++i)
-                for (std::size_t j = 0; j < nr + 2; ++j) {
-                  const std::size_t o = i * (nr + 2) + j;
+                for (std::size_t j = 0; j < row; ++j) {
+                  const std::size_t o = i * row + j;
                   if (i >= m_valid || j >= n_valid) {
-                    bad += narrow ? c16[o] != kSentinelBf16 : c32[o] != kSentinelF32;
+                    bad += narrow ? cn[o] != Narrow(kSentinelNarrow) : c32[o] != kSentinelF32;
                     continue;
                   }
-                  double sum = bias[j], mag = std::fabs(bias[j]);
+                  double sum = 0.0, mag = std::fabs(bias[j]);
                   for (std::size_t r = 0; r < kernel_rows; ++r)
                     for (std::size_t q = 0; q < row_run; ++q) {
-                      const double p = double(bf16_to_float(a[i * a_elems + r * stride + q])) *
-                                       bf16_to_float(b[(r * row_run + q) * nr + j]);
+                      const double p = Traits::value(a[i * a_elems + r * stride + q]) *
+                                       Traits::value(b[(r * row_run + q) * nr + j]);
                       sum += p;
                       mag += std::fabs(p);
                     }
-                  const double want = activate(sum, act);
-                  const double got = narrow ? bf16_to_float(c16[o]) : c32[o];
-                  const double tol = narrow ? std::fabs(want) / 128.0 + 2e-6 * mag + 1e-7 : 2e-6 * mag + 1e-7;
-                  bad += std::fabs(got - want) > tol;
+                  const double want = activate(t.pre_activation(sum, j, bias[j]), act);
+                  const double got = narrow ? Traits::narrow_value(cn[o]) : c32[o];
+                  bad += !t.close(got, want, mag, narrow);
                 }
               INFO(std::string(e.name), " m=", m_valid, " n=", n_valid, " kernel_rows=", kernel_rows, " row_run=", row_run,
-                   " bf16 store=", narrow, " act=", int(act));
-              REQUIRE(bad == 0);
-            }
-    }
-}
-
-// The int8 tile: exact integer sums, then y = multiplier * acc + offset in fp32 and the activation;
-// an fp32 store within fp32 rounding of the double y, a u8 store within one step of
-// clamp(round(y / scale) + zero point).
-void sweep_int8_tile(const KernelEntry& e, Int8ConvTileFn tile) {
-  std::uint32_t seed = 30;
-  for (std::size_t kernel_rows : {1, 3})
-    for (std::size_t row_run : {4, 28, 32, 36, 64, 68}) {
-      const std::size_t mr = e.mr, nr = e.nr, k_total = kernel_rows * row_run, stride = row_run + 8;
-      const std::size_t a_bytes = (kernel_rows - 1) * stride + row_run;
-      const auto ar = random_floats(mr * a_bytes, seed++, 0.0f, 255.99f);
-      const auto br = random_floats(k_total * nr, seed++, -127.99f, 127.99f);
-      const auto offset = random_floats(nr, seed++, -50.0f, 50.0f);
-      const auto multiplier = random_floats(nr, seed++, 1e-4f, 2e-3f);
-      std::vector<std::uint8_t> a(ar.size());
-      std::vector<std::int8_t> b(br.size());
-      std::transform(ar.begin(), ar.end(), a.begin(), [](float v) { return static_cast<std::uint8_t>(v); });
-      std::transform(br.begin(), br.end(), b.begin(), [](float v) { return static_cast<std::int8_t>(v); });
-      const AlignedFloats panel = make_panel<std::int8_t>(b, offset, nr, k_total);
-      const float inv_scale = 0.5f, zero_point = 128.0f;  // most stores inside 0..255, a few clamped
-      for (bool narrow : {false, true})
-        for (Activation act : {Activation::none, Activation::leaky_relu})
-          for (std::size_t m_valid = 1; m_valid <= mr; ++m_valid)
-            for (std::size_t n_valid = 1; n_valid <= nr; ++n_valid) {
-              std::vector<float> c32(mr * (nr + 2), kSentinelF32);
-              std::vector<std::uint8_t> c8(mr * (nr + 2), kSentinelU8);
-              const std::uint8_t* a_rows[kMaxMr];
-              void* c_rows[kMaxMr];
-              for (std::size_t i = 0; i < mr; ++i) {
-                a_rows[i] = a.data() + std::min(i, m_valid - 1) * a_bytes;
-                c_rows[i] = narrow ? static_cast<void*>(c8.data() + i * (nr + 2)) : c32.data() + i * (nr + 2);
-              }
-              tile({a_rows, kernel_rows, row_run, stride, panel.data(), multiplier.data(), c_rows, narrow, inv_scale,
-                    zero_point, m_valid, n_valid, act, kSlope});
-              std::size_t bad = 0;
-              for (std::size_t i = 0; i < mr; ++i)
-                for (std::size_t j = 0; j < nr + 2; ++j) {
-                  const std::size_t o = i * (nr + 2) + j;
-                  if (i >= m_valid || j >= n_valid) {
-                    bad += narrow ? c8[o] != kSentinelU8 : c32[o] != kSentinelF32;
-                    continue;
-                  }
-                  std::int64_t acc = 0;
-                  for (std::size_t r = 0; r < kernel_rows; ++r)
-                    for (std::size_t q = 0; q < row_run; ++q)
-                      acc += std::int64_t(a[i * a_bytes + r * stride + q]) * b[(r * row_run + q) * nr + j];
-                  const double y = activate(double(multiplier[j]) * double(acc) + offset[j], act);
-                  if (narrow) {
-                    const double q = std::clamp(std::nearbyint(y * inv_scale) + zero_point, 0.0, 255.0);
-                    bad += std::fabs(double(c8[o]) - q) > 1.0;
-                  } else {
-                    bad += std::fabs(c32[o] - y) > 1e-5 * (std::fabs(y) + std::fabs(offset[j])) + 1e-5;
-                  }
-                }
-              INFO(std::string(e.name), " m=", m_valid, " n=", n_valid, " kernel_rows=", kernel_rows, " row_run=", row_run,
-                   " u8 store=", narrow, " act=", int(act));
+                   " narrow store=", narrow, " act=", int(act));
               REQUIRE(bad == 0);
             }
     }
@@ -314,9 +285,9 @@ TEST_CASE("kernel registry sweep: every conv micro-kernel and Linear kernel agai
       continue;
     }
     const std::size_t before = conv + linear;
-    if (const auto* f = std::get_if<ConvTileFn>(&e.fn)) sweep_f32_tile(e, *f), ++conv;
-    if (const auto* f = std::get_if<Bf16ConvTileFn>(&e.fn)) sweep_bf16_tile(e, *f), ++conv;
-    if (const auto* f = std::get_if<Int8ConvTileFn>(&e.fn)) sweep_int8_tile(e, *f), ++conv;
+    if (const auto* f = std::get_if<ConvTileFn>(&e.fn)) sweep_tile(e, *f, F32Tile{}, 10), ++conv;
+    if (const auto* f = std::get_if<Bf16ConvTileFn>(&e.fn)) sweep_tile(e, *f, Bf16Tile{}, 20), ++conv;
+    if (const auto* f = std::get_if<Int8ConvTileFn>(&e.fn)) sweep_tile(e, *f, Int8Tile{}, 30), ++conv;
     if (const auto* f = std::get_if<LinearFn>(&e.fn)) sweep_f32_linear(e, *f), ++linear;
     if (const auto* f = std::get_if<Bf16LinearFn>(&e.fn)) sweep_bf16_linear(e, *f), ++linear;
     if (conv + linear != before) MESSAGE("swept ", std::string(e.name));
