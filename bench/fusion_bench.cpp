@@ -271,7 +271,7 @@ void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::siz
   std::uniform_real_distribution<float> dist(-0.1f, 0.1f);
   std::vector<float> weight(shape.out_channels * shape.in_channels * shape.kernel_h * shape.kernel_w), bias(shape.out_channels);
   for (float& x : weight) x = dist(rng);
-  const Conv2d conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, ConvPlan{algorithm, h, w});
+  const Conv2d conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, ConvPlan{.algorithm = algorithm, .height = h, .width = w});
   const std::size_t ho = conv_output_size(h, shape.kernel_h, shape.stride_h, shape.pad_h);
   const std::size_t wo = conv_output_size(w, shape.kernel_w, shape.stride_w, shape.pad_w);
   const std::size_t in_stride = (w + 2 * shape.pad_w) * shape.in_channels;

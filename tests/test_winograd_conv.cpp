@@ -44,7 +44,7 @@ void check_winograd(const KernelTable& kt, const WinoCase& c, std::uint32_t seed
   // by the sanitizers' build of this test.
   PaddedImage in(c.h, c.w, c.cin, 0, 0, &input);
   const Conv2d conv(kt, {c.cin, c.cout, k, k, s, s, p, p}, weight.data(), bias.data(), c.act, 0.1f,
-                    ConvPlan{ConvAlgorithm::winograd, c.h, c.w});
+                    ConvPlan{.algorithm = ConvAlgorithm::winograd, .height = c.h, .width = c.w});
   REQUIRE(conv.algorithm() == ConvAlgorithm::winograd);
   PaddedImage one(ho, wo, c.cout, 1, 1), two(ho, wo, c.cout, 1, 1);
   for (std::size_t i = 0; i < one.storage.size(); ++i) one.storage[i] = two.storage[i] = 12345.0f;
@@ -147,19 +147,19 @@ TEST_CASE("winograd conv refuses shapes and sizes it was not planned for") {
   const KernelTable& kt = kernel_table(Isa::sse2);
   const auto weight = random_floats(4 * 4 * 49, 1);
   CHECK_THROWS_AS(Conv2d(kt, {4, 4, 5, 5, 1, 1, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f,
-                         ConvPlan{ConvAlgorithm::winograd, 8, 8}),
+                         ConvPlan{.algorithm = ConvAlgorithm::winograd, .height = 8, .width = 8}),
                   std::invalid_argument);
   CHECK_THROWS_AS(Conv2d(kt, {4, 4, 5, 5, 2, 2, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f,
-                         ConvPlan{ConvAlgorithm::winograd, 8, 9}),  // odd width: no polyphase view
+                         ConvPlan{.algorithm = ConvAlgorithm::winograd, .height = 8, .width = 9}),  // odd width: no polyphase view
                   std::invalid_argument);
   CHECK_THROWS_AS(Conv2d(kt, {4, 4, 7, 7, 2, 2, 3, 3}, weight.data(), nullptr, Activation::none, 0.0f,
-                         ConvPlan{ConvAlgorithm::winograd, 8, 8}),
+                         ConvPlan{.algorithm = ConvAlgorithm::winograd, .height = 8, .width = 8}),
                   std::invalid_argument);
   CHECK_THROWS_AS(Conv2d(kt, {4, 4, 3, 3, 2, 2, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f,
-                         ConvPlan{ConvAlgorithm::winograd, 8, 8}),
+                         ConvPlan{.algorithm = ConvAlgorithm::winograd, .height = 8, .width = 8}),
                   std::invalid_argument);
   const Conv2d conv(kt, {4, 4, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f,
-                    ConvPlan{ConvAlgorithm::winograd, 8, 8});
+                    ConvPlan{.algorithm = ConvAlgorithm::winograd, .height = 8, .width = 8});
   PaddedImage in(8, 9, 4, 0, 0), out(8, 9, 4, 0, 0);
   CHECK_THROWS_AS(conv.run(in.view, out.view, 1), std::invalid_argument);
 }

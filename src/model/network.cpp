@@ -173,8 +173,7 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
       for (int v = 0; v < 256; ++v) {
         camera_lut_[c][v] = static_cast<float>((v / 255.0 - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
         camera_lut_bf16_[c][v] = float_to_bf16(camera_lut_[c][v]);
-        if (precision_ == Precision::int8)
-          camera_lut_u8_[c][v] = camera_stages_.front().input.quant.quantize(camera_lut_[c][v]);
+        camera_lut_u8_[c][v] = camera_stages_.front().input.quant.quantize(camera_lut_[c][v]);
       }
   }
 }
@@ -182,6 +181,15 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
 bool winograd_bf16_pays(const Conv2dShape& shape) {
   if (shape.kernel_h == 3 && shape.stride_h == 1) return true;
   return shape.kernel_h == 5 && shape.stride_h == 2 && shape.out_channels >= 256;  // the transforms amortised over Cout
+}
+
+bool winograd_pays(const Conv2dShape& shape, ElementType element, std::size_t out_h, std::size_t out_w, bool amx) {
+  switch (element) {
+    case ElementType::f32: return Conv2d::winograd_tiles(element, out_h, out_w) >= kWinogradMinTiles;
+    case ElementType::bf16: return !(amx && Conv2d::direct_runs_on_amx(shape, element)) && winograd_bf16_pays(shape);
+    case ElementType::int8: break;
+  }
+  return false;
 }
 
 void Network::set_threads(int threads) {
@@ -225,40 +233,28 @@ void Network::build_laser(const WeightFile& weights) {
 }
 
 void Network::build_camera(const WeightFile& weights, ConvSelection selection, bool amx) {
-  const bool bf16 = precision_ == Precision::bf16;
+  const ElementType element = conv_element();
+  const std::size_t group = Conv2d::channel_group(element);
   std::size_t h = config_.camera_height, w = config_.camera_width, channels = config_.camera_channels;
-  if (bf16) {
-    std::size_t cin = channels;
-    for (std::size_t i = 0; i < kCameraConvCount; ++i) {
-      if (cin % 2 != 0)
-        throw std::invalid_argument("precision bf16: camera." + std::string(kCameraConvNames[i]) +
-                                    " has " + std::to_string(cin) + " input channels; expected an even count");
-      cin = config_.camera_convs[i].out_channels;
-    }
-  }
-  const bool int8 = precision_ == Precision::int8;
-  if (int8)  // conv1's input is padded to 8 channels below; every other conv reads whole quads of its input
-    for (std::size_t i = 1; i < kCameraConvCount; ++i)
-      if (config_.camera_convs[i - 1].out_channels % 4 != 0)
-        throw std::invalid_argument("precision int8: camera." + std::string(kCameraConvNames[i]) + " has " +
-                                    std::to_string(config_.camera_convs[i - 1].out_channels) +
-                                    " input channels; expected a multiple of 4");
+  // conv1's input is written here, padded to whole groups (zero weights for the extra channels);
+  // every other conv reads its input as the layer before wrote it, in whole groups.
+  for (std::size_t i = 1; i < kCameraConvCount; ++i)
+    if (config_.camera_convs[i - 1].out_channels % group != 0)
+      throw std::invalid_argument("precision " + std::string(precision_name(precision_)) + ": camera." +
+                                  std::string(kCameraConvNames[i]) + " has " +
+                                  std::to_string(config_.camera_convs[i - 1].out_channels) +
+                                  " input channels; expected a multiple of " + std::to_string(group));
   const std::size_t pad0 = config_.camera_convs[0].padding;
-  const ElementType element = int8 ? ElementType::int8 : bf16 ? ElementType::bf16 : ElementType::f32;
-  // int8: conv1's input grid spans the normalised value of every 8-bit level of every channel,
-  // and its 6 channels are padded to 8 (zero weights) so that each kernel row is whole quads.
-  QuantParams input_q;
-  if (int8) {
-    float lo = 0.0f, hi = 0.0f;
-    for (std::size_t c = 0; c < 3; ++c)
-      for (double v : {0.0, 1.0}) {
-        const float x = static_cast<float>((v - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-      }
-    input_q = QuantParams::from_range(lo, hi);
-  }
-  TensorView input = padded_tensor(buffers_, element, h, w, int8 ? (channels + 3) / 4 * 4 : channels, pad0, input_q);
+  // conv1's input grid (the int8 plan's): the normalised value of every 8-bit level of every channel.
+  float lo = 0.0f, hi = 0.0f;
+  for (std::size_t c = 0; c < 3; ++c)
+    for (double v : {0.0, 1.0}) {
+      const float x = static_cast<float>((v - double(config_.camera_mean[c])) / double(config_.camera_std[c]));
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  QuantParams input_q = QuantParams::from_range(lo, hi);
+  TensorView input = padded_tensor(buffers_, element, h, w, (channels + group - 1) / group * group, pad0, input_q);
   std::vector<float> padded_weight;
   for (std::size_t i = 0; i < kCameraConvCount; ++i) {
     const CameraConvSpec& s = config_.camera_convs[i];
@@ -271,29 +267,18 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection, b
     const std::size_t in_h = h, in_w = w;
     h = conv_output_size(h, s.kernel, s.stride, s.padding);
     w = conv_output_size(w, s.kernel, s.stride, s.padding);
-    // The plan: the element type, the algorithm (Winograd where it applies and pays: fp32 F(4x4) on
-    // enough tiles; bf16 F(2x2) where the direct convolution does not run on AMX and
-    // winograd_bf16_pays; int8 direct), and AMX where asked.
     ConvPlan plan{ConvAlgorithm::direct, in_h, in_w, element, amx, input_q};
-    bool winograd = false;
-    if (element == ElementType::f32)
-      winograd = Conv2d::winograd_applies(shape, element, in_h, in_w) &&
-                 (selection == ConvSelection::winograd ||
-                  (selection == ConvSelection::automatic && Conv2d::winograd_tiles(element, h, w) >= kWinogradMinTiles));
-    if (element == ElementType::bf16) {
-      const bool direct_on_amx = amx && Conv2d::direct_runs_on_amx(shape, element);
-      winograd = Conv2d::winograd_applies(shape, element, in_h, in_w) &&
-                 (selection == ConvSelection::winograd ||
-                  (selection == ConvSelection::automatic && !direct_on_amx && winograd_bf16_pays(shape)));
-    }
-    if (winograd) plan.algorithm = ConvAlgorithm::winograd;
-    if (int8 && i == 0 && channels % 4 != 0) {  // conv1: [Cout][6][KH][KW] -> [Cout][8][KH][KW], zero weights for 6, 7
-      const std::size_t cin8 = (channels + 3) / 4 * 4, taps = shape.kernel_h * shape.kernel_w;
-      padded_weight.assign(shape.out_channels * cin8 * taps, 0.0f);
+    if (Conv2d::winograd_applies(shape, element, in_h, in_w) &&
+        (selection == ConvSelection::winograd ||
+         (selection == ConvSelection::automatic && winograd_pays(shape, element, h, w, amx))))
+      plan.algorithm = ConvAlgorithm::winograd;
+    if (i == 0 && channels % group != 0) {  // conv1: [Cout][6][KH][KW] -> [Cout][8][KH][KW] in int8, zero weights past 6
+      const std::size_t cin_padded = (channels + group - 1) / group * group, taps = shape.kernel_h * shape.kernel_w;
+      padded_weight.assign(shape.out_channels * cin_padded * taps, 0.0f);
       for (std::size_t n = 0; n < shape.out_channels; ++n)
         for (std::size_t ci = 0; ci < channels; ++ci)
-          std::copy_n(weight + (n * channels + ci) * taps, taps, padded_weight.data() + (n * cin8 + ci) * taps);
-      shape.in_channels = cin8;
+          std::copy_n(weight + (n * channels + ci) * taps, taps, padded_weight.data() + (n * cin_padded + ci) * taps);
+      shape.in_channels = cin_padded;
       weight = padded_weight.data();
     }
     st.conv = Conv2d(*kernels_, shape, weight, bias, Activation::leaky_relu, kCameraLeakySlope, plan);
@@ -302,8 +287,8 @@ void Network::build_camera(const WeightFile& weights, ConvSelection selection, b
     if (last) {
       st.output = padded_tensor(buffers_, ElementType::f32, h, w, s.out_channels, 0);
     } else {
-      if (int8)
-        input_q = QuantParams::from_range(config_.camera_activation_ranges[2 * i], config_.camera_activation_ranges[2 * i + 1]);
+      // This output's grid, the next layer's input (the calibrated ranges; the int8 plan's, unused otherwise).
+      input_q = QuantParams::from_range(config_.camera_activation_ranges[2 * i], config_.camera_activation_ranges[2 * i + 1]);
       st.output = padded_tensor(buffers_, element, h, w, s.out_channels, next_pad, input_q);
     }
     input = st.output;

@@ -50,7 +50,7 @@ struct ConvPlan {
   std::size_t height = 0, width = 0;
   ElementType element = ElementType::f32;
   bool amx = false;   // bf16, int8 direct: Intel AMX tiles where the CPU grants them and the shape applies
-  QuantParams input;  // int8: the input's grid
+  QuantParams input = {};  // int8: the input's grid
 };
 
 class Conv2d {
@@ -84,6 +84,11 @@ class Conv2d {
   static bool winograd_applies(const Conv2dShape& shape, ElementType e, std::size_t height, std::size_t width);
   static std::size_t winograd_tiles(ElementType e, std::size_t out_height, std::size_t out_width);
   static bool direct_runs_on_amx(const Conv2dShape& shape, ElementType e);
+  // The input channels a layer of element type e reads in one group (K is taken in groups of 4 bytes:
+  // f32 1, bf16 2, int8 4): its Cin must be a multiple of it.
+  static constexpr std::size_t channel_group(ElementType e) {
+    return e == ElementType::int8 ? 4 : e == ElementType::bf16 ? 2 : 1;
+  }
   // "direct", "winograd_f4x4", "bf16", "winograd_f2x2_bf16" or "int8" (fusion info's names).
   const char* algorithm_name() const;
   // The FLOPs of the direct convolution (what GFLOP/s figures count, whichever algorithm runs).

@@ -41,6 +41,11 @@ class WeightFile;
 // against layer_bf16/, the GEMM and the output transform fused per block: docs/performance.md).
 bool winograd_bf16_pays(const Conv2dShape& shape);
 
+// ConvSelection::automatic's rule for a layer whose Winograd algorithm applies: fp32 F(4x4) on at
+// least kWinogradMinTiles tiles of its out_h x out_w output; bf16 F(2x2) where the direct
+// convolution does not run on AMX (with amx asked) and winograd_bf16_pays; int8 never.
+bool winograd_pays(const Conv2dShape& shape, ElementType element, std::size_t out_h, std::size_t out_w, bool amx);
+
 // One frame's inputs; the sensors the model does not use may be left empty.
 struct FrameInput {
   std::span<const float> scan_prev, scan_curr;            // [laser_length] mean ranges in m
@@ -131,6 +136,11 @@ class Network {
   // The element type of camera.fc and laser.fc: bf16 for the bf16 precision, else fp32 (int8
   // quantises the convolutions only).
   ElementType fc_element() const { return precision_ == Precision::bf16 ? ElementType::bf16 : ElementType::f32; }
+  // The element type of the camera convolutions: the precision's (the laser stays fp32).
+  ElementType conv_element() const {
+    return precision_ == Precision::int8 ? ElementType::int8
+           : precision_ == Precision::bf16 ? ElementType::bf16 : ElementType::f32;
+  }
 
   std::vector<AlignedFloats> buffers_;  // every activation buffer, owned here
   std::vector<ConvStage> laser_stages_, camera_stages_;
