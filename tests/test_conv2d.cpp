@@ -169,3 +169,41 @@ TEST_CASE("conv_output_size follows PyTorch's floor arithmetic") {
   CHECK(conv_output_size(3601, 3, 2, 1) == 1801);
   CHECK(conv_output_size(2, 5, 1, 1) == 0);
 }
+
+TEST_CASE("conv2d plan: element types a path cannot run, and views of another element type, are refused") {
+  const Conv2dShape shape{4, 8, 3, 3, 1, 1, 1, 1};
+  const std::vector<float> weight(8 * 4 * 9, 0.25f);
+  for (Isa isa : runnable_isas()) {
+    const KernelTable& path = kernel_table(isa);
+    INFO(isa_name(isa));
+    ConvPlan bf16_plan;
+    bf16_plan.element = ElementType::bf16;
+    if (!kernel_path_runs(path, ElementType::bf16))
+      CHECK_THROWS_WITH_AS(Conv2d(path, shape, weight.data(), nullptr, Activation::none, 0.0f, bf16_plan),
+                           doctest::Contains("Conv2d bf16: expected a CPU with AVX512_BF16"), std::invalid_argument);
+    ConvPlan int8_plan;
+    int8_plan.element = ElementType::int8;
+    int8_plan.input = QuantParams::from_range(-1.0f, 1.0f);
+    if (!kernel_path_runs(path, ElementType::int8)) {
+      CHECK_THROWS_WITH_AS(Conv2d(path, shape, weight.data(), nullptr, Activation::none, 0.0f, int8_plan),
+                           doctest::Contains("Conv2d int8: expected the avx512 or avx2 kernel path"), std::invalid_argument);
+    } else {
+      ConvPlan int8_winograd = int8_plan;
+      int8_winograd.algorithm = ConvAlgorithm::winograd;
+      CHECK_THROWS_WITH_AS(Conv2d(path, shape, weight.data(), nullptr, Activation::none, 0.0f, int8_winograd),
+                           doctest::Contains("expected the direct algorithm, found winograd"), std::invalid_argument);
+    }
+    // An fp32 convolution handed a bf16 input, and a bf16 output: refused, naming the element types.
+    const Conv2d conv(path, shape, weight.data(), nullptr, Activation::none);
+    CHECK(conv.element() == ElementType::f32);
+    CHECK(std::string(conv.algorithm_name()) == "direct");
+    PaddedImage in(5, 5, 4, 1, 1), out(5, 5, 8, 0, 0);
+    std::vector<std::uint16_t> bf16_storage(7 * 7 * 8, 0);
+    const Bf16ImageView bf16_in{bf16_storage.data() + 7 * 4 + 4, 5, 5, 4, 7 * 4};
+    CHECK_THROWS_WITH_AS(conv.run(TensorView(bf16_in), TensorView(out.view), 1),
+                         doctest::Contains("Conv2d run: input: expected f32, found bf16"), std::invalid_argument);
+    CHECK_THROWS_WITH_AS(conv.run(TensorView(in.view), TensorView(Bf16ImageView{bf16_storage.data(), 5, 5, 8, 40}), 1),
+                         doctest::Contains("Conv2d run: output: expected f32, found bf16"), std::invalid_argument);
+    CHECK_NOTHROW(conv.run(TensorView(in.view), TensorView(out.view), 1));
+  }
+}
