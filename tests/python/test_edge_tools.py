@@ -124,6 +124,37 @@ def test_calibrate_spreads_recovers_the_factor_and_names_a_bad_file(tmp_path):
     assert r.returncode != 0 and "frames.csv" in r.stderr and "ordinal spreads" in r.stderr
 
 
+def write_calibration_run(run, errors_d, spreads):
+    run.mkdir()
+    cols = ["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "origin",
+            "translation_ordinal_spread_m", "rotation_ordinal_spread_rad"]
+    with open(run / "frames.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for i, ((d, e), s) in enumerate(zip(errors_d, spreads)):
+            w.writerow([i, d + e, 1e-4 * ((i % 7) - 3), d, 0.0, "fusion", "none", "icp", s, 0.001])
+
+
+def test_calibrate_spreads_never_fits_a_zero_factor(tmp_path):
+    """Errors that grow with the distance alone: a b that covers 95 % by itself would give a = 0 (sigma 0
+    for a standing car), so the fit keeps a smaller b with a > 0; errors of 0 leave no candidate at all,
+    which is refused naming the grid."""
+    import json
+    import random
+    rng = random.Random(2)
+    frames = [(d, 0.03 * d * rng.gauss(0, 1)) for d in (rng.uniform(0.5, 3.0) for _ in range(3000))]
+    spreads = [rng.uniform(0.01, 0.1) for _ in frames]
+    write_calibration_run(tmp_path / "run", frames, spreads)
+    r = run_tool("calibrate_spreads.py", tmp_path / "run", "--json", tmp_path / "fit.json")
+    assert r.returncode == 0, r.stderr
+    fit = json.loads((tmp_path / "fit.json").read_text())["icp_d"]
+    assert fit["a"] > 0.0 and fit["b"] <= 0.02, fit
+    assert fit["pooled_coverage"] >= 0.95
+    write_calibration_run(tmp_path / "exact", [(1.0, 0.0)] * 50, [0.02] * 50)
+    r = run_tool("calibrate_spreads.py", tmp_path / "exact")
+    assert r.returncode != 0 and "covers 95 % of the frames alone" in r.stderr, r.stderr
+
+
 def test_distance_bias_bins_by_true_distance_and_skips_held_frames(tmp_path):
     import distance_bias
     run = tmp_path / "run"
