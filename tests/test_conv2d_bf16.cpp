@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "kernels/conv2d_bf16.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "fusion/kernels/linear.hpp"
 #include "kernels/winograd_bf16_conv.hpp"
 #include "support/naive_reference.hpp"
@@ -169,13 +170,18 @@ TEST_CASE("conv bf16 on AMX tiles: matches the naive reference on the rounded op
   CHECK_FALSE(Conv2dBf16(*kt, {6, 16, 3, 3, 1, 1, 1, 1}, w.data(), b.data(), Activation::none, 0.1f, amx).uses_amx());
 }
 
-TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T M A") {
-  const Bf16KernelTable* kt = bf16_kernels();
-  if (!kt) {
-    MESSAGE("this CPU has no AVX512_BF16: skipped");
-    return;
-  }
-  INFO(kt->winograd_input_name, " ", kt->winograd_output_name);
+TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T M A, every registered kernel") {
+  std::size_t swept = 0;
+  for (const KernelEntry& e : kernel_registry()) {
+  const auto* input = std::get_if<Bf16WinogradInputFn>(&e.fn);
+  if (input == nullptr || !e.runnable) continue;
+  const KernelEntry* out_entry = nullptr;  // the output transform of the same path
+  for (const KernelEntry& o : kernel_registry())
+    if (o.path == e.path && std::holds_alternative<Bf16WinogradOutputFn>(o.fn)) out_entry = &o;
+  REQUIRE(out_entry != nullptr);
+  const Bf16WinogradOutputFn output = std::get<Bf16WinogradOutputFn>(out_entry->fn);
+  ++swept;
+  INFO(std::string(e.name), " ", std::string(out_entry->name));
   for (std::size_t channels : {1, 2, 16, 35}) {
     const auto d = rounded_to_bf16(random_floats(16 * channels, 11 + std::uint32_t(channels)));
     std::vector<std::uint16_t> d16(d.size());
@@ -183,7 +189,7 @@ TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T 
     const std::uint16_t* patch[16];
     for (std::size_t p = 0; p < 16; ++p) patch[p] = d16.data() + p * channels;
     std::vector<std::uint16_t> v(16 * (channels + 5), kCanary);  // v_stride = channels + 5: gaps untouched
-    kt->winograd_input(Bf16WinogradInputArgs{patch, channels, v.data(), channels + 5});
+    (*input)(Bf16WinogradInputArgs{patch, channels, v.data(), channels + 5});
     const auto m = random_floats(16 * channels, 31 + std::uint32_t(channels));
     const auto bias = random_floats(channels, 41);
     std::vector<std::uint16_t> y16(4 * channels, 0);
@@ -194,10 +200,8 @@ TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T 
       out16[p] = p == 1 ? nullptr : y16.data() + p * channels;  // pixel 1: skipped
       out32[p] = p == 1 ? nullptr : y32.data() + p * channels;
     }
-    kt->winograd_output(Bf16WinogradOutputArgs{m.data(), channels, bias.data(), out16, true, channels,
-                                               Activation::leaky_relu, 0.1f});
-    kt->winograd_output(Bf16WinogradOutputArgs{m.data(), channels, bias.data(), out32, false, channels,
-                                               Activation::leaky_relu, 0.1f});
+    output(Bf16WinogradOutputArgs{m.data(), channels, bias.data(), out16, true, channels, Activation::leaky_relu, 0.1f});
+    output(Bf16WinogradOutputArgs{m.data(), channels, bias.data(), out32, false, channels, Activation::leaky_relu, 0.1f});
     for (std::size_t c = 0; c < channels; ++c) {
       for (std::size_t a = 0; a < 4; ++a)
         for (std::size_t b = 0; b < 4; ++b) {
@@ -228,6 +232,8 @@ TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T 
         }
     }
   }
+  }
+  if (swept == 0) MESSAGE("this CPU has no AVX512_BF16: no bf16 Winograd transform runs here");
 }
 
 TEST_CASE("conv bf16 winograd F(2x2, 3x3): matches the naive reference at every tile edge") {

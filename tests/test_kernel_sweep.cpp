@@ -8,9 +8,10 @@
 //   linear_rows  f32 and bf16: every row-group remainder, K tails, relu and none, against the naive
 //                reference; rows outside [row_begin, row_end) untouched
 // The registry's own consistency (every table entry listed once, `runnable` as the operators
-// select) is checked at the end. Winograd transforms, AMX blocks, pooling and the sigmoid are held
-// to their references by the operator tests (test_winograd_conv, test_conv2d_bf16,
-// test_conv2d_int8, test_linear_pool_sigmoid).
+// select) is checked at the end. The registry's Winograd transforms (test_winograd_conv: f32,
+// test_conv2d_bf16: bf16) and sigmoids (test_linear_pool_sigmoid) are swept from it in their own
+// files; the AMX blocks and pooling are held to their references through their operators
+// (test_conv2d_bf16, test_conv2d_int8, test_linear_pool_sigmoid).
 #include <doctest/doctest.h>
 
 #include <algorithm>

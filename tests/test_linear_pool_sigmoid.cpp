@@ -7,6 +7,7 @@
 
 #include "fusion/kernels/avg_pool.hpp"
 #include "fusion/kernels/linear.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 
@@ -63,18 +64,19 @@ TEST_CASE("average pooling 1D and 2D matches the naive reference") {
   }
 }
 
-TEST_CASE("sigmoid matches the reference, tails and extremes included") {
-  for (Isa isa : runnable_isas()) {
-    const KernelTable& kt = kernel_table(isa);
+TEST_CASE("sigmoid matches the reference, tails and extremes included, every registered kernel") {
+  for (const KernelEntry& e : kernel_registry()) {
+    const auto* sigmoid_fn = std::get_if<SigmoidFn>(&e.fn);
+    if (sigmoid_fn == nullptr || !e.runnable) continue;
     for (std::size_t n : {1, 3, 15, 16, 17, 111, 269}) {
       auto x = random_floats(n, std::uint32_t(n), -30.0f, 30.0f);
       x[0] = -100.0f;
       if (n > 1) x[1] = 100.0f;
       std::vector<float> y(n);
-      kt.sigmoid(x.data(), y.data(), n);
+      (*sigmoid_fn)(x.data(), y.data(), n);
       std::size_t bad = 0;
       for (std::size_t i = 0; i < n; ++i) bad += !(std::fabs(y[i] - sigmoid_reference(x[i])) <= 2e-7);
-      INFO(kt.sigmoid_name, " n=", n);
+      INFO(std::string(e.name), " n=", n);
       CHECK(bad == 0);
     }
   }

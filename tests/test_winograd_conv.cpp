@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "fusion/kernels/conv2d.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "kernels/winograd_conv.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
@@ -71,22 +72,28 @@ void check_winograd(const KernelTable& kt, const WinoCase& c, std::uint32_t seed
 
 }  // namespace
 
-TEST_CASE("winograd conv tile transforms match B^T d B and A^T M A, every path") {
-  for (Isa isa : runnable_isas()) {
-    const KernelTable& kt = kernel_table(isa);
-    INFO(kt.winograd.input_name, " ", kt.winograd.output_name);
+TEST_CASE("winograd conv tile transforms match B^T d B and A^T M A, every registered kernel") {
+  for (const KernelEntry& e : kernel_registry()) {
+    const auto* input = std::get_if<WinogradInputFn>(&e.fn);
+    if (input == nullptr || !e.runnable) continue;
+    const KernelEntry* out_entry = nullptr;  // the output transform of the same path
+    for (const KernelEntry& o : kernel_registry())
+      if (o.path == e.path && std::holds_alternative<WinogradOutputFn>(o.fn)) out_entry = &o;
+    REQUIRE(out_entry != nullptr);
+    const WinogradOutputFn output = std::get<WinogradOutputFn>(out_entry->fn);
+    INFO(std::string(e.name), " ", std::string(out_entry->name));
     for (std::size_t channels : {1, 3, 16, 35}) {
       const auto d = random_floats(36 * channels, 11 + std::uint32_t(channels));
       const float* patch[36];
       for (std::size_t p = 0; p < 36; ++p) patch[p] = d.data() + p * channels;
       std::vector<float> v(36 * (channels + 5), -7.0f);  // v_stride = channels + 5: gaps untouched
-      kt.winograd.input(WinogradInputArgs{patch, channels, v.data(), channels + 5});
+      (*input)(WinogradInputArgs{patch, channels, v.data(), channels + 5});
       const auto m = random_floats(36 * channels, 31 + std::uint32_t(channels));
       const auto bias = random_floats(channels, 41);
       std::vector<float> y(16 * channels, 0.0f);
       float* out[16];
       for (std::size_t p = 0; p < 16; ++p) out[p] = p == 5 ? nullptr : y.data() + p * channels;  // pixel 5: skipped
-      kt.winograd.output(WinogradOutputArgs{m.data(), channels, bias.data(), out, channels, Activation::none, 0.0f});
+      output(WinogradOutputArgs{m.data(), channels, bias.data(), out, channels, Activation::none, 0.0f});
       for (std::size_t c = 0; c < channels; ++c) {
         for (std::size_t a = 0; a < 6; ++a)
           for (std::size_t b = 0; b < 6; ++b) {
