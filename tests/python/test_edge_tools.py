@@ -96,23 +96,30 @@ def test_edge_report_names_a_bad_file(tmp_path):
     assert r.returncode != 0 and "missing" in r.stderr
 
 
-def test_calibrate_spreads_recovers_the_factor_and_names_a_bad_file(tmp_path):
-    """Errors drawn as 0.5 x the spread times a normal deviate: the fitted a is near 0.5 with b 0."""
-    import random
-    import calibrate_spreads
-    rng = random.Random(1)
-    run = tmp_path / "run"
+def write_calibration_run(run, frames):
+    """RUN/frames.csv of estimated icp-origin frames, each (delta_d, delta_theta, delta_d_gt,
+    delta_theta_gt, translation spread, rotation spread)."""
     run.mkdir()
     cols = ["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "origin",
             "translation_ordinal_spread_m", "rotation_ordinal_spread_rad"]
     with open(run / "frames.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(cols)
-        for i in range(4000):
-            s_d, s_t = rng.uniform(0.01, 0.1), rng.uniform(0.0005, 0.002)
-            w.writerow([i, 1.0 + 0.5 * s_d * rng.gauss(0, 1), 0.5 * s_t * rng.gauss(0, 1), 1.0, 0.0,
-                        "fusion", "none", "icp", s_d, s_t])
-    data = calibrate_spreads.read([str(run)])
+        for i, (d, t, d_gt, t_gt, s_d, s_t) in enumerate(frames):
+            w.writerow([i, d, t, d_gt, t_gt, "fusion", "none", "icp", s_d, s_t])
+
+
+def test_calibrate_spreads_recovers_the_factor_and_names_a_bad_file(tmp_path):
+    """Errors drawn as 0.5 x the spread times a normal deviate: the fitted a is near 0.5 with b 0."""
+    import random
+    import calibrate_spreads
+    rng = random.Random(1)
+    frames = []
+    for _ in range(4000):
+        s_d, s_t = rng.uniform(0.01, 0.1), rng.uniform(0.0005, 0.002)
+        frames.append((1.0 + 0.5 * s_d * rng.gauss(0, 1), 0.5 * s_t * rng.gauss(0, 1), 1.0, 0.0, s_d, s_t))
+    write_calibration_run(tmp_path / "run", frames)
+    data = calibrate_spreads.read([str(tmp_path / "run")])
     rows = data["icp"]
     a = calibrate_spreads.smallest_factor(rows, "d", 0.0)
     assert 0.45 < a < 0.55, a
@@ -124,17 +131,6 @@ def test_calibrate_spreads_recovers_the_factor_and_names_a_bad_file(tmp_path):
     assert r.returncode != 0 and "frames.csv" in r.stderr and "ordinal spreads" in r.stderr
 
 
-def write_calibration_run(run, errors_d, spreads):
-    run.mkdir()
-    cols = ["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "origin",
-            "translation_ordinal_spread_m", "rotation_ordinal_spread_rad"]
-    with open(run / "frames.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(cols)
-        for i, ((d, e), s) in enumerate(zip(errors_d, spreads)):
-            w.writerow([i, d + e, 1e-4 * ((i % 7) - 3), d, 0.0, "fusion", "none", "icp", s, 0.001])
-
-
 def test_calibrate_spreads_never_fits_a_zero_factor(tmp_path):
     """Errors that grow with the distance alone: a b that covers 95 % by itself would give a = 0 (sigma 0
     for a standing car), so the fit keeps a smaller b with a > 0; errors of 0 leave no candidate at all,
@@ -142,15 +138,15 @@ def test_calibrate_spreads_never_fits_a_zero_factor(tmp_path):
     import json
     import random
     rng = random.Random(2)
-    frames = [(d, 0.03 * d * rng.gauss(0, 1)) for d in (rng.uniform(0.5, 3.0) for _ in range(3000))]
-    spreads = [rng.uniform(0.01, 0.1) for _ in frames]
-    write_calibration_run(tmp_path / "run", frames, spreads)
+    frames = [(d + 0.03 * d * rng.gauss(0, 1), 1e-4 * ((i % 7) - 3), d, 0.0, rng.uniform(0.01, 0.1), 0.001)
+              for i, d in enumerate(rng.uniform(0.5, 3.0) for _ in range(3000))]
+    write_calibration_run(tmp_path / "run", frames)
     r = run_tool("calibrate_spreads.py", tmp_path / "run", "--json", tmp_path / "fit.json")
     assert r.returncode == 0, r.stderr
     fit = json.loads((tmp_path / "fit.json").read_text())["icp_d"]
     assert fit["a"] > 0.0 and fit["b"] <= 0.02, fit
     assert fit["pooled_coverage"] >= 0.95
-    write_calibration_run(tmp_path / "exact", [(1.0, 0.0)] * 50, [0.02] * 50)
+    write_calibration_run(tmp_path / "exact", [(1.0, 1e-4 * ((i % 7) - 3), 1.0, 0.0, 0.02, 0.001) for i in range(50)])
     r = run_tool("calibrate_spreads.py", tmp_path / "exact")
     assert r.returncode != 0 and "covers 95 % of the frames alone" in r.stderr, r.stderr
 
