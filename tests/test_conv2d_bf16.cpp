@@ -175,9 +175,7 @@ TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T 
   for (const KernelEntry& e : kernel_registry()) {
   const auto* input = std::get_if<Bf16WinogradInputFn>(&e.fn);
   if (input == nullptr || !e.runnable) continue;
-  const KernelEntry* out_entry = nullptr;  // the output transform of the same path
-  for (const KernelEntry& o : kernel_registry())
-    if (o.path == e.path && std::holds_alternative<Bf16WinogradOutputFn>(o.fn)) out_entry = &o;
+  const KernelEntry* out_entry = registry_kernel(e.path, KernelOp::winograd_output, ElementType::bf16);
   REQUIRE(out_entry != nullptr);
   const Bf16WinogradOutputFn output = std::get<Bf16WinogradOutputFn>(out_entry->fn);
   ++swept;

@@ -76,9 +76,7 @@ TEST_CASE("winograd conv tile transforms match B^T d B and A^T M A, every regist
   for (const KernelEntry& e : kernel_registry()) {
     const auto* input = std::get_if<WinogradInputFn>(&e.fn);
     if (input == nullptr || !e.runnable) continue;
-    const KernelEntry* out_entry = nullptr;  // the output transform of the same path
-    for (const KernelEntry& o : kernel_registry())
-      if (o.path == e.path && std::holds_alternative<WinogradOutputFn>(o.fn)) out_entry = &o;
+    const KernelEntry* out_entry = registry_kernel(e.path, KernelOp::winograd_output, ElementType::f32);
     REQUIRE(out_entry != nullptr);
     const WinogradOutputFn output = std::get<WinogradOutputFn>(out_entry->fn);
     INFO(std::string(e.name), " ", std::string(out_entry->name));

@@ -124,4 +124,11 @@ const std::vector<KernelEntry>& kernel_registry() {
   return registry;
 }
 
+const KernelEntry* registry_kernel(Isa path, KernelOp op, ElementType element) {
+  const KernelEntry* found = nullptr;
+  for (const KernelEntry& e : kernel_registry())
+    if (e.path == path && e.op == op && e.element == element) found = &e;
+  return found;
+}
+
 }  // namespace fusion

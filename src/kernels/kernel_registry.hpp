@@ -45,4 +45,8 @@ struct KernelEntry {
 // operation, largest MR first).
 const std::vector<KernelEntry>& kernel_registry();
 
+// The registry's kernel of one operation and element type on a path (the last one listed: there is
+// one per path but for conv tiles), or nullptr.
+const KernelEntry* registry_kernel(Isa path, KernelOp op, ElementType element);
+
 }  // namespace fusion
