@@ -7,12 +7,12 @@
 //   layer/<name>/<isa>             each conv and linear layer of the paper network, 2 threads, GFLOP/s
 //                                  and share of the measured 2-thread peak
 //   layer_winograd/<name>/<isa>    the conv layers Winograd F(4x4, 3x3) applies to (direct FLOPs)
-//   layer_bf16/<name>/avx512bf16   the camera conv layers in bf16 (conv2d_bf16.hpp), 2 threads
+//   layer_bf16/<name>/avx512bf16   the camera conv layers in bf16 (direct_conv.hpp), 2 threads
 //   layer_winograd_bf16/<name>/avx512bf16  the camera conv layers Winograd F(2x2, 3x3) in bf16
-//                                  applies to (winograd_bf16_conv.hpp; GFLOP/s counts the direct FLOPs)
+//                                  applies to (winograd_conv.hpp; GFLOP/s counts the direct FLOPs)
 //   layer_bf16/<name>/amxbf16     the same on Intel AMX tiles, the layers with Cin % 32 == 0 (AMX CPUs)
-//   layer_int8/<name>/<table>      the camera conv layers with Cin % 4 == 0 in int8 (conv2d_int8.hpp),
-//                                  u8 in and out, 2 threads, on every int8 table this CPU can run
+//   layer_int8/<name>/<set>        the camera conv layers with Cin % 4 == 0 in int8 (direct_conv.hpp),
+//                                  u8 in and out, 2 threads, on every int8 instruction set this CPU runs
 //                                  (avx512vnni, avxvnni, avx2; amxint8: on AMX tiles, Cin % 64 == 0);
 //                                  GFLOP/s counts the same FLOPs as fp32
 //   frame/<isa>/threads:T          the whole frame (both CNNs, linears, heads, decoding), warm weights
@@ -44,6 +44,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <random>
@@ -52,14 +53,13 @@
 #include <vector>
 
 #include "fusion/kernels/conv2d.hpp"
-#include "kernels/conv2d_bf16.hpp"
-#include "kernels/conv2d_int8.hpp"
-#include "kernels/kernel_registry.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "fusion/kernels/linear.hpp"
-#include "kernels/winograd_conv.hpp"
-#include "kernels/winograd_bf16_conv.hpp"
 #include "fusion/kernels/worker_pool.hpp"
+#include "kernels/direct_conv.hpp"
+#include "kernels/kernel_registry.hpp"
+#include "kernels/kernel_table.hpp"
+#include "kernels/winograd_conv.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/weight_file.hpp"
 #include "fusion/model/weight_writer.hpp"
@@ -79,7 +79,7 @@ const WeightFile& bench_weights() {
   return wf;
 }
 
-bool int8_frames(Isa isa) { return int8_kernels(isa) && bench_weights().config().has_camera() && bench_weights().config().int8_calibrated(); }
+bool int8_frames(Isa isa) { return kernel_table(isa).of(ElementType::int8).runs && bench_weights().config().has_camera() && bench_weights().config().int8_calibrated(); }
 
 struct FrameData {
   std::vector<float> scan_prev, scan_curr;
@@ -113,7 +113,7 @@ double measured_peak_gflops(Isa isa, int threads) {
     const auto t0 = std::chrono::steady_clock::now();
     float sink = 0.0f;
 #pragma omp parallel num_threads(threads) reduction(+ : sink)
-    sink += kt.fma_peak(iterations);
+    sink += kt.fma_peak.fn(iterations);
     benchmark::DoNotOptimize(sink);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     best = std::max(best, double(iterations) * double(kt.fma_peak_flops_per_iteration) * threads / s * 1e-9);
@@ -127,7 +127,7 @@ void bm_fma_peak(benchmark::State& state, Isa isa, int threads) {
   for (auto _ : state) {
     float sink = 0.0f;
 #pragma omp parallel num_threads(threads) reduction(+ : sink)
-    sink += kt.fma_peak(iterations);
+    sink += kt.fma_peak.fn(iterations);
     benchmark::DoNotOptimize(sink);
   }
   state.counters["GFLOP/s"] = benchmark::Counter(double(iterations) * double(kt.fma_peak_flops_per_iteration) * threads *
@@ -152,7 +152,7 @@ void bm_frame(benchmark::State& state, Isa isa, int threads, Precision precision
   net.run(frame.input());
   for (auto _ : state) benchmark::DoNotOptimize(net.run(frame.input()).translation.soft);
   set_frame_counters(state, net);
-  state.SetLabel(kernel_table(isa).conv[0].name);
+  state.SetLabel(kernel_table(isa).of(ElementType::f32).conv[0].name);
 }
 
 // The frame with per-layer timing on: each layer's mean ms inside the real frame, as counters.
@@ -262,92 +262,58 @@ void bm_frame_tail(benchmark::State& state, Isa isa, int threads, Precision prec
   state.counters["caller_moves"] = threads > 1 ? double(WorkerPool::for_this_thread(threads).caller_moves() - moves_before) : 0.0;
 }
 
-// One conv layer of the paper network with its real shape, random weights, 2 threads; direct, or
-// Winograd F(4x4, 3x3) (layer_winograd/: 3x3 stride 1 and 5x5 stride 2; GFLOP/s counts the direct FLOPs).
-void bm_conv_layer(benchmark::State& state, Isa isa, Conv2dShape shape, std::size_t h, std::size_t w, int threads,
-                   ConvAlgorithm algorithm) {
-  const KernelTable& kt = kernel_table(isa);
+// One conv layer of the paper network with its real shape, random weights and inputs, 2 threads, in
+// the element type of `kernels` (a path's selection, or one instruction set's: element_kernels_of);
+// direct (on AMX where `amx` and the shape allow), or Winograd (layer_winograd/: f32 F(4x4), bf16
+// F(2x2), 3x3 stride 1 and 5x5 stride 2). GFLOP/s counts the direct FLOPs.
+void bm_conv_layer(benchmark::State& state, Isa isa, ElementKernels kernels, Conv2dShape shape, std::size_t h,
+                   std::size_t w, int threads, ConvAlgorithm algorithm, bool amx) {
+  const ElementType e = kernels.element;
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> dist(-0.1f, 0.1f);
   std::vector<float> weight(shape.out_channels * shape.in_channels * shape.kernel_h * shape.kernel_w), bias(shape.out_channels);
   for (float& x : weight) x = dist(rng);
-  const Conv2d conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, ConvPlan{.algorithm = algorithm, .height = h, .width = w});
-  const std::size_t ho = conv_output_size(h, shape.kernel_h, shape.stride_h, shape.pad_h);
-  const std::size_t wo = conv_output_size(w, shape.kernel_w, shape.stride_w, shape.pad_w);
-  const std::size_t in_stride = (w + 2 * shape.pad_w) * shape.in_channels;
-  AlignedFloats in((h + 2 * shape.pad_h) * in_stride), out(ho * wo * shape.out_channels);
-  for (std::size_t i = 0; i < in.size(); ++i) in[i] = dist(rng);
-  const ImageView iv{in.data() + shape.pad_h * in_stride + shape.pad_w * shape.in_channels, h, w, shape.in_channels, in_stride};
-  const ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
-  for (auto _ : state) {
-    conv.run(iv, ov, threads);
-    benchmark::ClobberMemory();
-  }
-  const double flops = double(conv.flops(ho, wo));
-  const double gflops_rate = flops * double(state.iterations()) * 1e-9;
-  state.counters["GFLOP/s"] = benchmark::Counter(gflops_rate, benchmark::Counter::kIsRate);
-  state.counters["GFLOP"] = flops * 1e-9;
-  state.counters["peak_GFLOP/s"] = measured_peak_gflops(isa, threads);
-  state.counters["share_of_peak"] =
-      benchmark::Counter(flops * double(state.iterations()) * 1e-9 / measured_peak_gflops(isa, threads), benchmark::Counter::kIsRate);
-  state.SetLabel(algorithm == ConvAlgorithm::winograd ? kt.winograd.input_name : conv_variant_for(kt, ho * wo).name);
-}
-
-// One camera conv layer in a reduced precision, real shape, random weights and inputs.
-enum class LowPrecision { bf16, bf16_amx, bf16_winograd, int8, int8_amx };
-void bm_low_precision_layer(benchmark::State& state, LowPrecision precision, Conv2dShape shape, std::size_t h,
-                            std::size_t w, int threads, const Int8KernelTable* int8_table) {
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> dist(-0.1f, 0.1f);
-  std::vector<float> weight(shape.out_channels * shape.in_channels * shape.kernel_h * shape.kernel_w), bias(shape.out_channels);
-  for (float& x : weight) x = dist(rng);
+  const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
+  std::unique_ptr<DirectConv> direct;
+  std::unique_ptr<WinogradConv> winograd;
+  if (algorithm == ConvAlgorithm::winograd)
+    winograd = std::make_unique<WinogradConv>(kernels, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, h, w);
+  else
+    direct = std::make_unique<DirectConv>(kernels, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q, amx);
   const std::size_t ho = conv_output_size(h, shape.kernel_h, shape.stride_h, shape.pad_h);
   const std::size_t wo = conv_output_size(w, shape.kernel_w, shape.stride_w, shape.pad_w);
   const std::size_t in_stride = (w + 2 * shape.pad_w) * shape.in_channels;
   const std::size_t in_size = (h + 2 * shape.pad_h) * in_stride, out_size = ho * wo * shape.out_channels;
-  const std::size_t offset = shape.pad_h * in_stride + shape.pad_w * shape.in_channels;
-  if (precision == LowPrecision::bf16_winograd) {
-    const WinogradBf16Conv conv(*bf16_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, h, w);
-    std::vector<std::uint16_t> in(in_size), out(out_size);
-    for (auto& x : in) x = float_to_bf16(dist(rng));
-    const Bf16ImageView iv{in.data() + offset, h, w, shape.in_channels, in_stride};
-    const Bf16ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
-    for (auto _ : state) {
-      conv.run(iv, ov, threads);
-      benchmark::ClobberMemory();
-    }
-    state.SetLabel(bf16_kernels()->winograd_input_name);
-  } else if (precision == LowPrecision::bf16 || precision == LowPrecision::bf16_amx) {
-    const Conv2dBf16 conv(*bf16_kernels(), shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f,
-                          precision == LowPrecision::bf16_amx ? bf16_amx_kernels() : nullptr);
-    std::vector<std::uint16_t> in(in_size), out(out_size);
-    for (auto& x : in) x = float_to_bf16(dist(rng));
-    const Bf16ImageView iv{in.data() + offset, h, w, shape.in_channels, in_stride};
-    const Bf16ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
-    for (auto _ : state) {
-      conv.run(iv, ov, threads);
-      benchmark::ClobberMemory();
-    }
-    state.SetLabel(conv.uses_amx() ? bf16_amx_kernels()->conv_name
-                                   : least_waste_variant(bf16_kernels()->conv, bf16_kernels()->conv_count, ho * wo).name);
-  } else {
-    const QuantParams q = QuantParams::from_range(-0.1f, 1.0f);
-    const Int8KernelTable& kt = *int8_table;
-    const Conv2dInt8 conv(kt, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q,
-                          precision == LowPrecision::int8_amx ? int8_amx_kernels() : nullptr);
-    std::vector<std::uint8_t> in(in_size, static_cast<std::uint8_t>(q.zero_point)), out(out_size);
-    std::uniform_int_distribution<int> bytes(0, 255);
-    for (std::size_t i = 0; i < in_size; ++i) in[i] = static_cast<std::uint8_t>(bytes(rng));
-    const U8ImageView iv{in.data() + offset, h, w, shape.in_channels, in_stride};
-    const U8ImageView ov{out.data(), ho, wo, shape.out_channels, wo * shape.out_channels};
-    for (auto _ : state) {
-      conv.run(iv, ov, q, threads);
-      benchmark::ClobberMemory();
-    }
-    state.SetLabel(conv.uses_amx() ? int8_amx_kernels()->conv_name : least_waste_variant(kt.conv, kt.conv_count, ho * wo).name);
+  const std::size_t offset = shape.pad_h * in_stride + shape.pad_w * shape.in_channels, elem = element_size(e);
+  AlignedFloats in((in_size * elem + 3) / 4 + 1), out((out_size * elem + 3) / 4 + 1);
+  auto* in_bytes = reinterpret_cast<unsigned char*>(in.data());
+  std::uniform_int_distribution<int> bytes(0, 255);
+  for (std::size_t i = 0; i < in_size; ++i) {  // values of the element type (int8: any byte is a value)
+    const float x = dist(rng);
+    if (e == ElementType::f32) std::memcpy(in_bytes + 4 * i, &x, 4);
+    else if (e == ElementType::bf16) reinterpret_cast<std::uint16_t*>(in_bytes)[i] = float_to_bf16(x);
+    else in_bytes[i] = static_cast<std::uint8_t>(bytes(rng));
+  }
+  TensorView iv, ov;
+  iv.data = in_bytes + offset * elem;
+  iv.element = ov.element = e;
+  iv.height = h, iv.width = w, iv.channels = shape.in_channels, iv.row_stride = in_stride, iv.quant = q;
+  ov.data = out.data();
+  ov.height = ho, ov.width = wo, ov.channels = shape.out_channels, ov.row_stride = wo * shape.out_channels, ov.quant = q;
+  for (auto _ : state) {
+    if (winograd) winograd->run(iv, ov, threads);
+    else direct->run(iv, ov, threads);
+    benchmark::ClobberMemory();
   }
   const double flops = 2.0 * double(ho * wo * shape.out_channels) * double(shape.in_channels * shape.kernel_h * shape.kernel_w);
   state.counters["GFLOP/s"] = benchmark::Counter(flops * double(state.iterations()) * 1e-9, benchmark::Counter::kIsRate);
+  if (e == ElementType::f32) {
+    state.counters["GFLOP"] = flops * 1e-9;
+    state.counters["peak_GFLOP/s"] = measured_peak_gflops(isa, threads);
+    state.counters["share_of_peak"] = benchmark::Counter(
+        flops * double(state.iterations()) * 1e-9 / measured_peak_gflops(isa, threads), benchmark::Counter::kIsRate);
+  }
+  state.SetLabel(winograd ? winograd->kernel_name() : direct->kernel_name(ho * wo));
 }
 
 void bm_linear_layer(benchmark::State& state, Isa isa, std::size_t out, std::size_t in, int threads) {
@@ -367,29 +333,22 @@ void bm_kernel_tile(benchmark::State& state, const KernelEntry* e) {
   const std::size_t kernel_rows = 3, row_run = 384, stride = row_run + 64, k_total = kernel_rows * row_run;
   const std::size_t mr = e->mr, nr = e->nr, a_elems = (kernel_rows - 1) * stride + row_run;
   AlignedFloats a(mr * a_elems), panel(nr + k_total * nr), c(mr * nr), multiplier(nr);
-  for (std::size_t i = 0; i < a.size(); ++i) a[i] = 0.25f;      // reinterpreted as bf16 / u8 below: any bits do
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = 0.25f;      // reinterpreted as bf16 / u8: any bits do
   for (std::size_t i = 0; i < panel.size(); ++i) panel[i] = 0.125f;
   for (std::size_t i = 0; i < nr; ++i) multiplier[i] = 1e-3f;
-  const float* af[kMaxMr];
-  const std::uint16_t* ab[kMaxMr];
-  const std::uint8_t* a8[kMaxMr];
-  float* cf[kMaxMr];
-  void* cv[kMaxMr];
+  const std::size_t elem = element_size(e->element);
+  const void* a_rows[kMaxMr];
+  void* c_rows[kMaxMr];
   for (std::size_t i = 0; i < mr; ++i) {
-    af[i] = a.data() + i * a_elems;
-    ab[i] = reinterpret_cast<const std::uint16_t*>(a.data()) + i * a_elems;
-    a8[i] = reinterpret_cast<const std::uint8_t*>(a.data()) + i * a_elems;
-    cf[i] = c.data() + i * nr;
-    cv[i] = cf[i];
+    a_rows[i] = reinterpret_cast<const unsigned char*>(a.data()) + i * a_elems * elem;
+    c_rows[i] = c.data() + i * nr;
   }
+  const ConvTileFn tile = std::get<ConvTileFn>(e->fn);
+  const ConvTileArgs args{a_rows, kernel_rows, row_run, stride, panel.data(),
+                          e->element == ElementType::int8 ? multiplier.data() : nullptr, c_rows, ElementType::f32, 1.0f,
+                          0.0f, mr, nr, Activation::relu, 0.0f};
   for (auto _ : state) {
-    if (const auto* f = std::get_if<ConvTileFn>(&e->fn))
-      (*f)({af, kernel_rows, row_run, stride, panel.data(), cf, mr, nr, Activation::relu, 0.0f});
-    else if (const auto* f = std::get_if<Bf16ConvTileFn>(&e->fn))
-      (*f)({ab, kernel_rows, row_run, stride, panel.data(), cv, false, mr, nr, Activation::relu, 0.0f});
-    else if (const auto* f = std::get_if<Int8ConvTileFn>(&e->fn))
-      (*f)({a8, kernel_rows, row_run, stride, panel.data(), multiplier.data(), cv, false, 1.0f, 0.0f, mr, nr,
-            Activation::relu, 0.0f});
+    tile(args);
     benchmark::ClobberMemory();
   }
   const double flops = 2.0 * double(mr * nr * k_total);
@@ -416,11 +375,11 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_direct/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                    Precision::f32, ConvSelection::direct)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-      if (isa == Isa::avx512 && bf16_kernels() && c.has_camera()) {
+      if (isa == Isa::avx512 && kernel_table(isa).of(ElementType::bf16).runs && c.has_camera()) {
         benchmark::RegisterBenchmark(("frame_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa, t,
                                      Precision::bf16, ConvSelection::automatic)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-        // bf16 without Winograd F(2x2) (--conv direct): what winograd_bf16_conv.hpp saves, side by side.
+        // bf16 without Winograd F(2x2) (--conv direct): what winograd_conv.hpp saves, side by side.
         benchmark::RegisterBenchmark(("frame_bf16_direct/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame, isa,
                                      t, Precision::bf16, ConvSelection::direct)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -435,7 +394,7 @@ void register_all() {
     benchmark::RegisterBenchmark(("frame_profile/" + n + "/threads:2").c_str(), bm_frame_profile, isa, 2, Precision::f32,
                                  ConvSelection::automatic)
         ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-    if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
+    if (isa == Isa::avx512 && kernel_table(isa).of(ElementType::bf16).runs && c.has_camera())
       for (ConvSelection conv : {ConvSelection::automatic, ConvSelection::direct, ConvSelection::winograd})
         for (int t : {1, 2}) {
           if (t == 1 && conv != ConvSelection::automatic) continue;  // threads:1 only for the shipped selection
@@ -453,7 +412,7 @@ void register_all() {
       benchmark::RegisterBenchmark(("frame_tail/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail, isa, t,
                                    Precision::f32)
           ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
-      if (isa == Isa::avx512 && bf16_kernels() && c.has_camera())
+      if (isa == Isa::avx512 && kernel_table(isa).of(ElementType::bf16).runs && c.has_camera())
         benchmark::RegisterBenchmark(("frame_tail_bf16/" + n + "/threads:" + std::to_string(t)).c_str(), bm_frame_tail,
                                      isa, t, Precision::bf16)
             ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
@@ -467,40 +426,37 @@ void register_all() {
       for (std::size_t i = 0; i < kCameraConvCount; ++i) {
         const CameraConvSpec& s = c.camera_convs[i];
         const Conv2dShape shape{cin, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding};
-        benchmark::RegisterBenchmark(("layer/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(), bm_conv_layer,
-                                     isa, shape, h, w, 2, ConvAlgorithm::direct)
-            ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (isa == Isa::avx512 && bf16_kernels() && cin % 2 == 0)
-          benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
-                                       bm_low_precision_layer, LowPrecision::bf16, shape, h, w, 2, nullptr)
+        const std::string layer = "camera." + std::string(kCameraConvNames[i]);
+        auto add = [&](const std::string& name, const ElementKernels& k, ConvAlgorithm algorithm, bool amx) {
+          benchmark::RegisterBenchmark(name.c_str(), bm_conv_layer, isa, k, shape, h, w, 2, algorithm, amx)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (isa == Isa::avx512 && bf16_kernels() && bf16_amx_kernels() && Conv2dBf16::amx_applies(shape))
-          benchmark::RegisterBenchmark(("layer_bf16/camera." + std::string(kCameraConvNames[i]) + "/amxbf16").c_str(),
-                                       bm_low_precision_layer, LowPrecision::bf16_amx, shape, h, w, 2, nullptr)
-              ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (isa == Isa::avx512 && int8_amx_kernels() && Conv2dInt8::amx_applies(shape))
-          benchmark::RegisterBenchmark(("layer_int8/camera." + std::string(kCameraConvNames[i]) + "/amxint8").c_str(),
-                                       bm_low_precision_layer, LowPrecision::int8_amx, shape, h, w, 2,
-                                       &int8_kernel_table_avx512vnni())
-              ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (isa == Isa::avx512 && bf16_kernels() && WinogradBf16Conv::applies(shape, h, w))
-          benchmark::RegisterBenchmark(("layer_winograd_bf16/camera." + std::string(kCameraConvNames[i]) + "/avx512bf16").c_str(),
-                                       bm_low_precision_layer, LowPrecision::bf16_winograd, shape, h, w, 2, nullptr)
-              ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        // Every int8 table this CPU can run, whichever a path would pick (the AVX2 one is the
-        // fallback of CPUs without VNNI; here it can only be timed this way).
-        if (isa == Isa::avx512 && cin % 4 == 0)
-          for (const Int8KernelTable* t : {cpu_has_avx512_vnni() ? &int8_kernel_table_avx512vnni() : nullptr,
-                                           cpu_has_avx_vnni() ? &int8_kernel_table_avxvnni() : nullptr,
-                                           &int8_kernel_table_avx2()})
-            if (t)
-              benchmark::RegisterBenchmark(("layer_int8/camera." + std::string(kCameraConvNames[i]) + "/" + t->isa_name).c_str(),
-                                           bm_low_precision_layer, LowPrecision::int8, shape, h, w, 2, t)
-                  ->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (WinogradConv::applies(shape, h, w))
-          benchmark::RegisterBenchmark(("layer_winograd/camera." + std::string(kCameraConvNames[i]) + "/" + n).c_str(),
-                                       bm_conv_layer, isa, shape, h, w, 2, ConvAlgorithm::winograd)
-              ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        };
+        const ElementKernels& f32 = kernel_table(isa).of(ElementType::f32);
+        add("layer/" + layer + "/" + n, f32, ConvAlgorithm::direct, false);
+        if (WinogradConv::applies(shape, ElementType::f32, h, w))
+          add("layer_winograd/" + layer + "/" + n, f32, ConvAlgorithm::winograd, false);
+        if (isa == Isa::avx512) {
+          const ElementKernels& bf16 = kernel_table(isa).of(ElementType::bf16);
+          if (bf16.runs && cin % 2 == 0) add("layer_bf16/" + layer + "/avx512bf16", bf16, ConvAlgorithm::direct, false);
+          if (bf16.amx && DirectConv::amx_applies(shape, ElementType::bf16))
+            add("layer_bf16/" + layer + "/amxbf16", bf16, ConvAlgorithm::direct, true);
+          if (bf16.runs && WinogradConv::applies(shape, ElementType::bf16, h, w))
+            add("layer_winograd_bf16/" + layer + "/avx512bf16", bf16, ConvAlgorithm::winograd, false);
+          // Every int8 instruction set this CPU can run, whichever a path would pick (the AVX2 one
+          // is the fallback of CPUs without VNNI; here it can only be timed this way).
+          std::vector<std::string_view> sets;  // the registry's runnable int8 instruction sets, each once
+          for (const KernelEntry& e : kernel_registry())
+            if (e.op == KernelOp::conv_tile && e.element == ElementType::int8 && e.runnable &&
+                std::find(sets.begin(), sets.end(), e.isa) == sets.end())
+              sets.push_back(e.isa);
+          for (std::string_view set : sets) {
+            const ElementKernels int8 = element_kernels_of(isa, ElementType::int8, set);  // copied into each benchmark
+            if (!int8.runs || cin % 4 != 0) continue;
+            add("layer_int8/" + layer + "/" + std::string(set), int8, ConvAlgorithm::direct, false);
+            if (int8.amx && DirectConv::amx_applies(shape, ElementType::int8))
+              add("layer_int8/" + layer + "/amxint8", int8, ConvAlgorithm::direct, true);
+          }
+        }
         h = conv_output_size(h, s.kernel, s.stride, s.padding);
         w = conv_output_size(w, s.kernel, s.stride, s.padding);
         cin = s.out_channels;
@@ -516,7 +472,8 @@ void register_all() {
         const LaserConvSpec& s = c.laser_convs[i];
         const Conv2dShape shape{cin, s.out_channels, 1, s.kernel, 1, s.stride, 0, s.padding};
         benchmark::RegisterBenchmark(("layer/laser.conv" + std::to_string(i + 1) + "/" + n).c_str(), bm_conv_layer, isa,
-                                     shape, std::size_t(1), length, 2, ConvAlgorithm::direct)
+                                     kernel_table(isa).of(ElementType::f32), shape, std::size_t(1), length, 2,
+                                     ConvAlgorithm::direct, false)
             ->Unit(benchmark::kMicrosecond)->UseRealTime();
         length = sizes[i].width;
         cin = s.out_channels;

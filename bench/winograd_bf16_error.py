@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # The accuracy cost of Winograd with bf16 operands, against the bf16 direct convolution: F(4x4, 3x3)
-# (fp32's algorithm, winograd_conv.hpp) and F(2x2, 3x3) (the bf16 one, winograd_bf16_conv.hpp), with
+# (fp32's algorithm, winograd_conv.hpp) and F(2x2, 3x3) (the bf16 one, the same file), with
 # the transformed operands V and U rounded to bf16 and exact accumulation, as a vdpbf16ps GEMM does
 # it; the direct convolution with its weights rounded to bf16 (its inputs, like every operator's,
 # are bf16 activations already). One 4x4 output tile (four 2x2 tiles for F(2x2)), post-ReLU inputs,

@@ -20,11 +20,10 @@ set(FUSION_KERNEL_SOURCES
   kernels/cpu_features.cpp
   kernels/kernel_table.cpp
   kernels/kernel_registry.cpp
-  kernels/conv2d_bf16.cpp
-  kernels/conv2d_int8.cpp
+  kernels/element_type.cpp
   kernels/conv2d.cpp
+  kernels/direct_conv.cpp
   kernels/winograd_conv.cpp
-  kernels/winograd_bf16_conv.cpp
   kernels/linear.cpp
   kernels/avg_pool.cpp
   kernels/worker_pool.cpp
@@ -39,8 +38,7 @@ elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
     kernels/kernels_avx2.cpp
     kernels/kernels_avx512.cpp
     kernels/kernels_avx512_bf16.cpp
-    kernels/kernels_amx_bf16.cpp
-    kernels/kernels_amx_int8.cpp
+    kernels/kernels_amx.cpp
     kernels/kernels_avx512_vnni.cpp
     kernels/kernels_avx2_int8.cpp
     kernels/kernels_avxvnni_int8.cpp
@@ -59,10 +57,8 @@ if(FUSION_ARCH STREQUAL "x86_64")
   set_source_files_properties(kernels/kernels_avxvnni_int8.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavxvnni")
   set_source_files_properties(kernels/kernels_avx512_bf16.cpp PROPERTIES
     COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mfma")
-  set_source_files_properties(kernels/kernels_amx_bf16.cpp PROPERTIES
-    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mamx-tile;-mamx-bf16")
-  set_source_files_properties(kernels/kernels_amx_int8.cpp PROPERTIES
-    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mamx-tile;-mamx-int8")
+  set_source_files_properties(kernels/kernels_amx.cpp PROPERTIES
+    COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mavx512vnni;-mamx-tile;-mamx-bf16;-mamx-int8")
   set_source_files_properties(kernels/kernels_avx512_vnni.cpp PROPERTIES
     COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>;-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vnni;-mfma")
   set_source_files_properties(kernels/kernels_avx512.cpp PROPERTIES

@@ -1,11 +1,12 @@
-// Conv2d (implicit GEMM, packed weights) against the naive double reference, on every kernel path
-// this machine can run: odd shapes, every kernel size and stride of fusion-v1, tails in M and N,
-// and the micro-kernel alone on power-of-two operands (exact).
+// Conv2d (implicit GEMM, packed weights) in fp32 against the naive double reference, on every kernel
+// path this machine can run: odd shapes, every kernel size and stride of fusion-v1, tails in M and
+// N; and the plan's refusals. (The micro-kernels alone: test_kernel_sweep.cpp.)
 #include <doctest/doctest.h>
 
 #include <cmath>
 
 #include "fusion/kernels/conv2d.hpp"
+#include "kernels/kernel_table.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 
@@ -71,7 +72,7 @@ TEST_CASE("conv2d matches the naive reference on odd shapes, every path") {
         for (std::size_t s : {1, 2})
           check_conv(kt, {cin, 37, 1, 101, 1, 3, 1, s, 0, 1, Activation::relu}, 2, seed++);
       // Wider than one N panel and many M tiles.
-      check_conv(kt, {16, 2 * kt.nr + 3, 17, 19, 3, 3, 1, 1, 1, 1, Activation::leaky_relu}, 2, seed++);
+      check_conv(kt, {16, 2 * kt.nr() + 3, 17, 19, 3, 3, 1, 1, 1, 1, Activation::leaky_relu}, 2, seed++);
     }
   }
 }
@@ -92,57 +93,6 @@ TEST_CASE("conv2d results do not depend on the thread count") {
     INFO(isa_name(isa));
     CHECK(std::memcmp(one.storage.data(), two.storage.data(), one.storage.size() * 4) == 0);
     CHECK(std::memcmp(one.storage.data(), three.storage.data(), one.storage.size() * 4) == 0);
-  }
-}
-
-TEST_CASE("conv micro-kernel: every m in 1..MR, n in 1..NR, several K, exact on powers of two") {
-  for (Isa isa : runnable_isas()) {
-    const KernelTable& kt = kernel_table(isa);
-    for (std::size_t vi = 0; vi < kt.conv_count; ++vi) {
-    const ConvVariant& variant = kt.conv[vi];
-    const std::size_t mr = variant.mr, nr = kt.nr;
-    for (std::size_t kernel_rows : {1, 3})
-      for (std::size_t row_run : {1, 2, 7, 16, 33}) {
-        const std::size_t k_total = kernel_rows * row_run;
-        const std::size_t row_stride = row_run + 5;  // kernel rows are not contiguous with each other
-        // A: MR distinct rows, each kernel_rows runs of row_run floats, row_stride apart.
-        const std::size_t a_row_floats = (kernel_rows - 1) * row_stride + row_run;
-        const auto a = power_of_two_floats(mr * a_row_floats, std::uint32_t(k_total));
-        const auto bvals = power_of_two_floats(nr * k_total, std::uint32_t(k_total + 100));
-        const auto bias = power_of_two_floats(nr, std::uint32_t(k_total + 200));
-        AlignedFloats panel(nr + k_total * nr);
-        for (std::size_t j = 0; j < nr; ++j) panel[j] = bias[j];
-        for (std::size_t k = 0; k < k_total; ++k)
-          for (std::size_t j = 0; j < nr; ++j) panel[nr + k * nr + j] = bvals[k * nr + j];
-        for (std::size_t m_valid = 1; m_valid <= mr; ++m_valid)
-          for (std::size_t n_valid = 1; n_valid <= nr; ++n_valid) {
-            std::vector<float> c(mr * (nr + 1), -7.0f);  // one sentinel column past NR per row
-            const float* a_rows[16];
-            float* c_rows[16];
-            for (std::size_t i = 0; i < mr; ++i) {
-              const std::size_t src = i < m_valid ? i : m_valid - 1;
-              a_rows[i] = a.data() + src * a_row_floats;
-              c_rows[i] = c.data() + i * (nr + 1);
-            }
-            variant.tile({a_rows, kernel_rows, row_run, row_stride, panel.data(), c_rows, m_valid, n_valid,
-                          Activation::none, 0.0f});
-            std::size_t bad = 0;
-            for (std::size_t i = 0; i < mr; ++i)
-              for (std::size_t j = 0; j <= nr; ++j) {
-                double want = -7.0;
-                if (i < m_valid && j < n_valid) {
-                  want = bias[j];
-                  for (std::size_t r = 0; r < kernel_rows; ++r)
-                    for (std::size_t q = 0; q < row_run; ++q)
-                      want += double(a[i * a_row_floats + r * row_stride + q]) * double(bvals[(r * row_run + q) * nr + j]);
-                }
-                bad += double(c[i * (nr + 1) + j]) != want;
-              }
-            INFO(variant.name, " m=", m_valid, " n=", n_valid, " kernel_rows=", kernel_rows, " row_run=", row_run);
-            REQUIRE(bad == 0);
-          }
-      }
-    }
   }
 }
 

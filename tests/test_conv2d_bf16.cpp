@@ -1,8 +1,9 @@
 // The bf16 convolutions against the naive double reference on the bf16-rounded operands (where the
 // CPU has AVX512_BF16; elsewhere a message says they were skipped):
-//   Conv2dBf16 (the direct implicit GEMM): fp32 accumulation of exact bf16 products, so within fp32
-//     rounding of the reference (fp32 output) or one bf16 rounding (bf16 output);
-//   WinogradBf16Conv F(2x2, 3x3): its two transforms alone against B^T d B and A^T M A written out,
+//   Conv2d's direct bf16 plan (the implicit GEMM, on AVX512_BF16 or AMX tiles): fp32 accumulation of
+//     exact bf16 products, so within fp32 rounding of the reference (fp32 output) or one bf16
+//     rounding (bf16 output);
+//   Conv2d's bf16 Winograd plan, F(2x2, 3x3): its two transforms alone against B^T d B and A^T M A written out,
 //     then the whole operator, 3x3 stride 1 and 5x5 stride 2 (polyphase), on sizes that cut tiles at
 //     every edge, channel counts with vector tails, Cout over several NR panels, every m <= MR of its
 //     GEMM, bf16 and fp32 outputs, within its measured accuracy, with thread-count independence and
@@ -15,10 +16,10 @@
 #include <cstring>
 #include <vector>
 
-#include "kernels/conv2d_bf16.hpp"
-#include "kernels/kernel_registry.hpp"
+#include "fusion/kernels/conv2d.hpp"
 #include "fusion/kernels/linear.hpp"
-#include "kernels/winograd_bf16_conv.hpp"
+#include "kernels/kernel_registry.hpp"
+#include "kernels/kernel_table.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 
@@ -30,7 +31,7 @@ namespace {
 constexpr double kBT[4][4] = {{1, 0, -1, 0}, {0, 1, 1, 0}, {0, -1, 1, 0}, {0, 1, 0, -1}};
 constexpr double kAT[2][4] = {{1, 1, 1, 0}, {0, 1, -1, -1}};
 constexpr std::uint16_t kCanary = 0x7fc1;  // a bf16 NaN no kernel writes
-// WinogradBf16Conv's error bound, as a fraction of sum |w x| per output: rounding V and U to bf16
+// The bf16 Winograd plan's error bound, as a fraction of sum |w x| per output: rounding V and U to bf16
 // (2^-9 each) grows through the transforms; measured worst over this file's cases 6.9e-3.
 constexpr double kWinogradTolerance = 2e-2;
 
@@ -107,51 +108,57 @@ void check_case(const Op& op, const Case& c, const std::vector<float>& input, co
   CHECK(one.storage == two.storage);
 }
 
-// amx: nullptr runs the AVX512_BF16 micro-kernels; the AMX kernels run shapes with Cin % 32 == 0.
-void check_direct(const Bf16KernelTable& kt, const Case& c, std::uint32_t seed, const Bf16AmxKernels* amx = nullptr) {
+const KernelTable& avx512() { return kernel_table(Isa::avx512); }
+bool has_bf16() { return kernel_path_runs(avx512(), ElementType::bf16); }
+bool has_amx_bf16() { return has_bf16() && avx512().of(ElementType::bf16).amx; }
+std::size_t bf16_nr() { return avx512().of(ElementType::bf16).nr; }
+
+// amx: the plan asks for AMX tiles (where the CPU has them: shapes with Cin % 32 == 0 take them).
+void check_direct(const Case& c, std::uint32_t seed, bool amx = false) {
   const auto input = rounded_to_bf16(random_floats(c.h * c.w * c.cin, seed));
   const std::size_t k = c.kernel;
   const auto weight = rounded_to_bf16(random_floats(c.cout * c.cin * k * k, seed + 1));
   const auto bias = random_floats(c.cout, seed + 2);
-  const Conv2dBf16 conv(kt, {c.cin, c.cout, k, k, c.stride, c.stride, k / 2, k / 2}, weight.data(), bias.data(), c.act,
-                        0.1f, amx);
-  REQUIRE(conv.uses_amx() == (amx != nullptr));
+  ConvPlan plan;
+  plan.element = ElementType::bf16;
+  plan.amx = amx;
+  const Conv2d conv(avx512(), {c.cin, c.cout, k, k, c.stride, c.stride, k / 2, k / 2}, weight.data(), bias.data(), c.act,
+                    0.1f, plan);
+  REQUIRE(conv.uses_amx() == amx);
   check_case(conv, c, input, weight, bias, k / 2, 1e-5);
 }
 
-void check_winograd(const Bf16KernelTable& kt, const Case& c, std::uint32_t seed) {
+void check_winograd(const Case& c, std::uint32_t seed) {
   const auto input = rounded_to_bf16(random_floats(c.h * c.w * c.cin, seed));
   const std::size_t k = c.kernel, s = c.stride;
   const auto weight = random_floats(c.cout * c.cin * k * k, seed + 1);  // rounded after the transform
   const auto bias = random_floats(c.cout, seed + 2);
-  const WinogradBf16Conv conv(kt, {c.cin, c.cout, k, k, s, s, k / 2, k / 2}, weight.data(), bias.data(), c.act, 0.1f,
-                              c.h, c.w);
+  const ConvPlan plan{ConvAlgorithm::winograd, c.h, c.w, ElementType::bf16};
+  const Conv2d conv(avx512(), {c.cin, c.cout, k, k, s, s, k / 2, k / 2}, weight.data(), bias.data(), c.act, 0.1f, plan);
+  REQUIRE(std::string(conv.algorithm_name()) == "winograd_f2x2_bf16");
   check_case(conv, c, input, weight, bias, 0, kWinogradTolerance);  // no border: Winograd reads none
 }
 
 }  // namespace
 
 TEST_CASE("conv bf16 direct: matches the naive reference on the rounded operands") {
-  const Bf16KernelTable* kt = bf16_kernels();
-  if (!kt) {
+  if (!has_bf16()) {
     MESSAGE("this CPU has no AVX512_BF16: the bf16 convolutions are not run (and the engine refuses bf16)");
     return;
   }
   std::uint32_t seed = 500;
   for (std::size_t h : {1, 3, 8})
-    for (std::size_t w : {1, 5, 13}) check_direct(*kt, {6, 7, h, w, Activation::leaky_relu}, seed++);
-  for (std::size_t cout : {std::size_t{1}, std::size_t{31}, std::size_t{33}, 2 * kt->nr + 3})
-    check_direct(*kt, {16, cout, 5, 9, Activation::relu}, seed++);
+    for (std::size_t w : {1, 5, 13}) check_direct({6, 7, h, w, Activation::leaky_relu}, seed++);
+  for (std::size_t cout : {std::size_t{1}, std::size_t{31}, std::size_t{33}, 2 * bf16_nr() + 3})
+    check_direct({16, cout, 5, 9, Activation::relu}, seed++);
   for (std::size_t pixels = 1; pixels <= 2 * kMaxMr + 1; ++pixels)  // every m_valid of every variant
-    check_direct(*kt, {4, 8, 1, pixels, Activation::none}, seed++);
-  check_direct(*kt, {6, 16, 12, 20, Activation::leaky_relu, 7, 2}, seed++);  // conv1's shape
-  check_direct(*kt, {8, 16, 10, 14, Activation::leaky_relu, 5, 2}, seed++);
+    check_direct({4, 8, 1, pixels, Activation::none}, seed++);
+  check_direct({6, 16, 12, 20, Activation::leaky_relu, 7, 2}, seed++);  // conv1's shape
+  check_direct({8, 16, 10, 14, Activation::leaky_relu, 5, 2}, seed++);
 }
 
 TEST_CASE("conv bf16 on AMX tiles: matches the naive reference on the rounded operands") {
-  const Bf16KernelTable* kt = bf16_kernels();
-  const Bf16AmxKernels* amx = bf16_amx_kernels();
-  if (!kt || !amx) {
+  if (!has_amx_bf16()) {
     MESSAGE("this CPU (or OS) has no AMX-BF16: the AMX convolution is not run (the engine uses AVX512_BF16)");
     return;
   }
@@ -159,35 +166,38 @@ TEST_CASE("conv bf16 on AMX tiles: matches the naive reference on the rounded op
   // Output widths below, at and past one run of 16 (the last run shifted left), one and several rows
   // (an odd run count leaves a block of one run), channel counts that end mid-panel.
   for (std::size_t h : {1, 2, 3})
-    for (std::size_t w : {1, 7, 15, 16, 17, 31, 33, 40}) check_direct(*kt, {32, 40, h, w, Activation::leaky_relu}, seed++, amx);
-  for (std::size_t cout : {std::size_t{1}, std::size_t{16}, std::size_t{17}, std::size_t{31}, 2 * kt->nr + 3})
-    check_direct(*kt, {64, cout, 3, 18, Activation::relu}, seed++, amx);
-  check_direct(*kt, {32, 64, 12, 36, Activation::leaky_relu, 5, 2}, seed++, amx);  // conv2's kind: 5x5 stride 2
-  check_direct(*kt, {64, 32, 9, 27, Activation::none, 3, 2}, seed++, amx);         // 3x3 stride 2
-  check_direct(*kt, {96, 48, 4, 13, Activation::leaky_relu, 1, 1}, seed++, amx);   // 1x1
+    for (std::size_t w : {1, 7, 15, 16, 17, 31, 33, 40}) check_direct({32, 40, h, w, Activation::leaky_relu}, seed++, true);
+  for (std::size_t cout : {std::size_t{1}, std::size_t{16}, std::size_t{17}, std::size_t{31}, 2 * bf16_nr() + 3})
+    check_direct({64, cout, 3, 18, Activation::relu}, seed++, true);
+  check_direct({32, 64, 12, 36, Activation::leaky_relu, 5, 2}, seed++, true);  // conv2's kind: 5x5 stride 2
+  check_direct({64, 32, 9, 27, Activation::none, 3, 2}, seed++, true);         // 3x3 stride 2
+  check_direct({96, 48, 4, 13, Activation::leaky_relu, 1, 1}, seed++, true);   // 1x1
   // A shape AMX does not take runs on AVX512_BF16 whatever is asked for.
   const std::vector<float> w(16 * 6 * 9, 0.5f), b(16, 0.0f);
-  CHECK_FALSE(Conv2dBf16(*kt, {6, 16, 3, 3, 1, 1, 1, 1}, w.data(), b.data(), Activation::none, 0.1f, amx).uses_amx());
+  ConvPlan plan;
+  plan.element = ElementType::bf16;
+  plan.amx = true;
+  CHECK_FALSE(Conv2d(avx512(), {6, 16, 3, 3, 1, 1, 1, 1}, w.data(), b.data(), Activation::none, 0.1f, plan).uses_amx());
 }
 
 TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T M A, every registered kernel") {
   std::size_t swept = 0;
   for (const KernelEntry& e : kernel_registry()) {
-  const auto* input = std::get_if<Bf16WinogradInputFn>(&e.fn);
-  if (input == nullptr || !e.runnable) continue;
+  if (e.op != KernelOp::winograd_input || e.element != ElementType::bf16 || !e.runnable) continue;
+  const WinogradInputFn input = std::get<WinogradInputFn>(e.fn);
   const KernelEntry* out_entry = registry_kernel(e.path, KernelOp::winograd_output, ElementType::bf16);
   REQUIRE(out_entry != nullptr);
-  const Bf16WinogradOutputFn output = std::get<Bf16WinogradOutputFn>(out_entry->fn);
+  const WinogradOutputFn output = std::get<WinogradOutputFn>(out_entry->fn);
   ++swept;
   INFO(std::string(e.name), " ", std::string(out_entry->name));
   for (std::size_t channels : {1, 2, 16, 35}) {
     const auto d = rounded_to_bf16(random_floats(16 * channels, 11 + std::uint32_t(channels)));
     std::vector<std::uint16_t> d16(d.size());
     for (std::size_t i = 0; i < d.size(); ++i) d16[i] = float_to_bf16(d[i]);
-    const std::uint16_t* patch[16];
+    const void* patch[16];
     for (std::size_t p = 0; p < 16; ++p) patch[p] = d16.data() + p * channels;
     std::vector<std::uint16_t> v(16 * (channels + 5), kCanary);  // v_stride = channels + 5: gaps untouched
-    (*input)(Bf16WinogradInputArgs{patch, channels, v.data(), channels + 5});
+    input(WinogradInputArgs{patch, channels, v.data(), channels + 5});
     const auto m = random_floats(16 * channels, 31 + std::uint32_t(channels));
     const auto bias = random_floats(channels, 41);
     std::vector<std::uint16_t> y16(4 * channels, 0);
@@ -198,8 +208,10 @@ TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T 
       out16[p] = p == 1 ? nullptr : y16.data() + p * channels;  // pixel 1: skipped
       out32[p] = p == 1 ? nullptr : y32.data() + p * channels;
     }
-    output(Bf16WinogradOutputArgs{m.data(), channels, bias.data(), out16, true, channels, Activation::leaky_relu, 0.1f});
-    output(Bf16WinogradOutputArgs{m.data(), channels, bias.data(), out32, false, channels, Activation::leaky_relu, 0.1f});
+    output(WinogradOutputArgs{m.data(), channels, bias.data(), out16, ElementType::bf16, channels, Activation::leaky_relu,
+                              0.1f});
+    output(WinogradOutputArgs{m.data(), channels, bias.data(), out32, ElementType::f32, channels, Activation::leaky_relu,
+                              0.1f});
     for (std::size_t c = 0; c < channels; ++c) {
       for (std::size_t a = 0; a < 4; ++a)
         for (std::size_t b = 0; b < 4; ++b) {
@@ -235,44 +247,44 @@ TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T 
 }
 
 TEST_CASE("conv bf16 winograd F(2x2, 3x3): matches the naive reference at every tile edge") {
-  const Bf16KernelTable* kt = bf16_kernels();
-  if (!kt) {
+  if (!has_bf16()) {
     MESSAGE("this CPU has no AVX512_BF16: skipped");
     return;
   }
+  const std::size_t nr = bf16_nr();
   std::uint32_t seed = 900;
   for (std::size_t h : {1, 2, 3, 4, 5, 8, 9})
-    for (std::size_t w : {1, 3, 4, 6, 7, 13}) check_winograd(*kt, {6, 7, h, w, Activation::leaky_relu}, seed++);
+    for (std::size_t w : {1, 3, 4, 6, 7, 13}) check_winograd({6, 7, h, w, Activation::leaky_relu}, seed++);
   for (std::size_t cin : {2, 16, 18, 34})
-    for (std::size_t cout : {std::size_t{1}, std::size_t{5}, std::size_t{17}, kt->nr, 2 * kt->nr + 3})
-      check_winograd(*kt, {cin, cout, 7, 10, Activation::leaky_relu}, seed++);
+    for (std::size_t cout : {std::size_t{1}, std::size_t{5}, std::size_t{17}, nr, 2 * nr + 3})
+      check_winograd({cin, cout, 7, 10, Activation::leaky_relu}, seed++);
   // Tile counts 1 .. 2 MR + 1: every m_valid of the GEMM's M tiles.
   for (std::size_t tiles = 1; tiles <= 2 * kMaxMr + 1; ++tiles)
-    check_winograd(*kt, {8, 12, 2, 2 * tiles - 1, Activation::relu}, seed++);
-  check_winograd(*kt, {64, 64, 16, 52, Activation::none}, seed++);  // conv3_1's spatial size
+    check_winograd({8, 12, 2, 2 * tiles - 1, Activation::relu}, seed++);
+  check_winograd({64, 64, 16, 52, Activation::none}, seed++);  // conv3_1's spatial size
   // 5x5 stride 2 through the polyphase view: even sizes 2 .. 18 (output 1 .. 9), channel tails.
   for (std::size_t h : {2, 4, 6, 10, 18})
-    for (std::size_t w : {2, 8, 14, 26}) check_winograd(*kt, {6, 7, h, w, Activation::leaky_relu, 5, 2}, seed++);
+    for (std::size_t w : {2, 8, 14, 26}) check_winograd({6, 7, h, w, Activation::leaky_relu, 5, 2}, seed++);
   for (std::size_t cin : {2, 16, 18})
-    for (std::size_t cout : {std::size_t{1}, std::size_t{17}, 2 * kt->nr + 3})
-      check_winograd(*kt, {cin, cout, 14, 20, Activation::leaky_relu, 5, 2}, seed++);
-  check_winograd(*kt, {32, 64, 32, 104, Activation::none, 5, 2}, seed++);  // conv3's input size
+    for (std::size_t cout : {std::size_t{1}, std::size_t{17}, 2 * nr + 3})
+      check_winograd({cin, cout, 14, 20, Activation::leaky_relu, 5, 2}, seed++);
+  check_winograd({32, 64, 32, 104, Activation::none, 5, 2}, seed++);  // conv3's input size
 }
 
 TEST_CASE("conv bf16 winograd: refuses shapes and sizes it was not planned for") {
-  const Bf16KernelTable* kt = bf16_kernels();
-  if (!kt) {
+  if (!has_bf16()) {
     MESSAGE("this CPU has no AVX512_BF16: skipped");
     return;
   }
   const auto weight = random_floats(4 * 4 * 49, 1);
-  CHECK_THROWS_AS(WinogradBf16Conv(*kt, {4, 4, 5, 5, 1, 1, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f, 8, 8),
+  auto plan = [](std::size_t h, std::size_t w) { return ConvPlan{ConvAlgorithm::winograd, h, w, ElementType::bf16}; };
+  CHECK_THROWS_AS(Conv2d(avx512(), {4, 4, 5, 5, 1, 1, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f, plan(8, 8)),
                   std::invalid_argument);
-  CHECK_THROWS_AS(WinogradBf16Conv(*kt, {4, 4, 5, 5, 2, 2, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f, 8, 9),
+  CHECK_THROWS_AS(Conv2d(avx512(), {4, 4, 5, 5, 2, 2, 2, 2}, weight.data(), nullptr, Activation::none, 0.0f, plan(8, 9)),
                   std::invalid_argument);  // odd width: no polyphase view
-  CHECK_THROWS_WITH_AS(WinogradBf16Conv(*kt, {3, 4, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f, 8, 8),
+  CHECK_THROWS_WITH_AS(Conv2d(avx512(), {3, 4, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f, plan(8, 8)),
                        doctest::Contains("an even number of input channels"), std::invalid_argument);
-  const WinogradBf16Conv conv(*kt, {4, 4, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f, 8, 8);
+  const Conv2d conv(avx512(), {4, 4, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.0f, plan(8, 8));
   Bf16Image in(8, 9, 4, 0), out(8, 9, 4, 0);
   CHECK_THROWS_AS(conv.run(in.view, out.view, 1), std::invalid_argument);
 }
@@ -281,8 +293,7 @@ TEST_CASE("conv bf16 winograd: refuses shapes and sizes it was not planned for")
 // naive double reference on the rounded operands, for every row-group remainder (out mod 4), every
 // vector tail of in (mod 32), thread-count independent.
 TEST_CASE("linear bf16: matches the naive reference on the rounded operands; results independent of threads") {
-  const Bf16KernelTable* kt = bf16_kernels();
-  if (!kt) {
+  if (!has_bf16()) {
     MESSAGE("this CPU has no AVX512_BF16: the bf16 Linear is not run (and the engine refuses bf16)");
     return;
   }
@@ -295,7 +306,7 @@ TEST_CASE("linear bf16: matches the naive reference on the rounded operands; res
       for (Activation act : {Activation::none, Activation::relu}) {
         const Linear lin(kernel_table(Isa::avx512), out, in, w.data(), b.data(), act, 0.0f, ElementType::bf16);
         CHECK(lin.element() == ElementType::bf16);
-        CHECK(std::string(lin.kernel_name()) == kt->linear_name);
+        CHECK(std::string(lin.kernel_name()) == avx512().of(ElementType::bf16).linear.name);
         const auto wr = rounded_to_bf16(w), xr = rounded_to_bf16(x);
         std::vector<float> y1(out), y2(out);
         lin.run(x.data(), y1.data(), 1);
@@ -321,9 +332,8 @@ TEST_CASE("linear: bf16 refused on a path without AVX512_BF16, int8 refused ever
   const std::vector<float> w(4 * 8, 0.5f);
   for (Isa isa : runnable_isas()) {
     const KernelTable& table = kernel_table(isa);
-    const bool has_bf16 = table.bf16 != nullptr && table.bf16() != nullptr;
     INFO(isa_name(isa));
-    if (!has_bf16)
+    if (!kernel_path_runs(table, ElementType::bf16))
       CHECK_THROWS_WITH_AS(Linear(table, 4, 8, w.data(), nullptr, Activation::none, 0.0f, ElementType::bf16),
                            doctest::Contains("expected a CPU with AVX512_BF16"), std::invalid_argument);
     CHECK_THROWS_WITH_AS(Linear(table, 4, 8, w.data(), nullptr, Activation::none, 0.0f, ElementType::int8),

@@ -1,17 +1,20 @@
-// Conv2dInt8 against the naive double reference run on the dequantised operands: the kernel's
+// The int8 direct convolution (direct_conv.hpp) against the naive double reference run on the
+// dequantised operands: the kernel's
 // integer arithmetic must be exact, so its fp32 output equals the reference to rounding and its u8
 // output to one step (a rounding tie). Shapes of every camera layer (kernels 3, 5, 7, strides 1
 // and 2, padding), tails in M for each MR and in N past each NR panel, 1 and 2 threads, every
 // activation, nothing written outside the output; then the approximation the scheme buys against
-// the unquantised convolution, the quantisation helpers and the refusals. On every int8 table this
-// CPU can run (AVX512-VNNI, AVX-VNNI, AVX2; the qemu Haswell run has only the last), which must
-// also agree with each other bit for bit.
+// the unquantised convolution, the quantisation helpers and the refusals. On every int8 instruction
+// set this CPU can run (AVX512-VNNI, AVX-VNNI, AVX2; the qemu Haswell run has only the last), whose
+// kernels must also agree with each other bit for bit.
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "kernels/conv2d_int8.hpp"
+#include "kernels/direct_conv.hpp"
+#include "kernels/kernel_registry.hpp"
+#include "kernels/kernel_table.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
 
@@ -36,7 +39,7 @@ struct PaddedU8 {
   }
 };
 
-// The test's own quantisation, written from the definitions in conv2d_int8.hpp.
+// The test's own quantisation, written from the definitions in direct_conv.hpp.
 std::uint8_t quantize_u8(double x, double scale, int zero_point) {
   return static_cast<std::uint8_t>(std::clamp(std::nearbyint(x / scale) + zero_point, 0.0, 255.0));
 }
@@ -52,9 +55,24 @@ std::vector<float> dequantized_weights(const std::vector<float>& w, std::size_t 
   return out;
 }
 
-// amx: nullptr runs `kt`'s micro-kernels; the AMX kernels run shapes with Cin % 64 == 0.
-void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, std::uint32_t seed,
-                     const Int8AmxKernels* amx = nullptr) {
+// The int8 DirectConv of one instruction set's kernels, run on the u8 views the tests hold.
+struct Int8Conv {
+  DirectConv conv;
+  QuantParams input;
+  Int8Conv(const ElementKernels& kernels, const Conv2dShape& shape, const float* weight, const float* bias,
+           Activation act, float slope, QuantParams in, bool amx = false)
+      : conv(kernels, shape, weight, bias, act, slope, in, amx), input(in) {}
+  void run(const U8ImageView& in, const U8ImageView& out, QuantParams out_q, int threads) const {
+    conv.run(TensorView(in, input), TensorView(out, out_q), threads);
+  }
+  void run(const U8ImageView& in, const ImageView& out, int threads) const {
+    conv.run(TensorView(in, input), TensorView(out), threads);
+  }
+  bool uses_amx() const { return conv.uses_amx(); }
+};
+
+// amx: run on the AMX kernel (shapes with Cin % 64 == 0); else on `kt`'s conv tiles.
+void check_int8_conv(const ElementKernels& kt, const Int8Case& c, int threads, std::uint32_t seed, bool amx = false) {
   // Inputs like a LeakyReLU output: mostly positive, a tenth as far below 0.
   const auto input = random_floats(c.h * c.w * c.cin, seed, -0.12f, 1.2f);
   const auto weight = random_floats(c.cout * c.cin * c.kh * c.kw, seed + 1, -0.3f, 0.3f);
@@ -78,9 +96,9 @@ void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, 
                                     c.pw, c.act, 0.1, ho, wo, &magnitude);
   const auto exact = conv2d_reference(input, c.h, c.w, c.cin, weight, bias, c.cout, c.kh, c.kw, c.sh, c.sw, c.ph, c.pw,
                                       c.act, 0.1, ho, wo);
-  const Conv2dInt8 conv(kt, {c.cin, c.cout, c.kh, c.kw, c.sh, c.sw, c.ph, c.pw}, weight.data(), bias.data(), c.act, 0.1f,
-                        in_q, amx);
-  REQUIRE(conv.uses_amx() == (amx != nullptr));
+  const Int8Conv conv(kt, {c.cin, c.cout, c.kh, c.kw, c.sh, c.sw, c.ph, c.pw}, weight.data(), bias.data(), c.act, 0.1f,
+                      in_q, amx);
+  REQUIRE(conv.uses_amx() == amx);
 
   // fp32 output, with a sentinel border.
   PaddedImage out(ho, wo, c.cout, 1, 1);
@@ -146,21 +164,28 @@ void check_int8_conv(const Int8KernelTable& kt, const Int8Case& c, int threads, 
   CHECK(border_touched == 0);
 }
 
-// Every int8 table this CPU can run, whichever the kernel paths would pick.
-std::vector<const Int8KernelTable*> int8_tables() {
-  std::vector<const Int8KernelTable*> out;
-  if (cpu_has_avx512_vnni()) out.push_back(&int8_kernel_table_avx512vnni());
-  if (cpu_has_avx_vnni()) out.push_back(&int8_kernel_table_avxvnni());
-  if (detect_isa() != Isa::sse2) out.push_back(&int8_kernel_table_avx2());
-  return out;
+// The int8 kernels of every instruction set of the registry this CPU can run, whichever the kernel
+// paths would pick.
+const std::vector<ElementKernels>& int8_tables() {
+  static const std::vector<ElementKernels> sets = [] {
+    std::vector<ElementKernels> out;
+    for (const KernelEntry& e : kernel_registry()) {
+      if (e.op != KernelOp::conv_tile || e.element != ElementType::int8 || !e.runnable) continue;
+      if (std::any_of(out.begin(), out.end(), [&](const ElementKernels& k) { return e.isa == k.isa; })) continue;
+      ElementKernels k = element_kernels_of(e.path, ElementType::int8, e.isa);
+      if (k.runs) out.push_back(k);
+    }
+    return out;
+  }();
+  return sets;
 }
 
 }  // namespace
 
 TEST_CASE("int8 conv: every camera-layer shape and tail against the dequantised double reference") {
   REQUIRE_FALSE(int8_tables().empty());
-  for (const Int8KernelTable* kt : int8_tables()) {
-  CAPTURE(kt->isa_name);
+  for (const ElementKernels& kt : int8_tables()) {
+  CAPTURE(std::string(kt.isa));
   const Int8Case cases[] = {
       {8, 16, 9, 11, 7, 7, 2, 2, 3, 3, Activation::leaky_relu},   // conv1-like (Cin padded to 8)
       {16, 32, 10, 13, 5, 5, 2, 2, 2, 2, Activation::leaky_relu},  // conv2, conv3
@@ -173,12 +198,12 @@ TEST_CASE("int8 conv: every camera-layer shape and tail against the dequantised 
   for (const Int8Case& c : cases)
     for (int threads : {1, 2}) {
       INFO("cin ", c.cin, " cout ", c.cout, " ", c.h, "x", c.w, " k", c.kh, " s", c.sh, " threads ", threads);
-      check_int8_conv(*kt, c, threads, seed += 3);
+      check_int8_conv(kt, c, threads, seed += 3);
     }
   // M = 1..2*13+1 output pixels: every m_valid of every variant.
   for (std::size_t wdt = 1; wdt <= 27; ++wdt) {
     INFO("M tail ", wdt);
-    check_int8_conv(*kt, {8, 40, 1, wdt, 3, 3, 1, 1, 1, 1, Activation::leaky_relu}, 2, seed += 3);
+    check_int8_conv(kt, {8, 40, 1, wdt, 3, 3, 1, 1, 1, 1, Activation::leaky_relu}, 2, seed += 3);
   }
   }
 }
@@ -195,8 +220,8 @@ TEST_CASE("int8 conv: every table gives the same bytes (integer sums, the same f
   const QuantParams out_q = QuantParams::from_range(-3.0f, 12.0f);
   std::vector<std::vector<std::uint8_t>> u8;
   std::vector<std::vector<float>> f32;
-  for (const Int8KernelTable* kt : tables) {
-    const Conv2dInt8 conv(*kt, {16, 37, 5, 5, 2, 2, 2, 2}, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
+  for (const ElementKernels& kt : tables) {
+    const Int8Conv conv(kt, {16, 37, 5, 5, 2, 2, 2, 2}, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
     PaddedU8 o(5, 6, 37, 0, 0, 0);
     conv.run(in.view, o.view, out_q, 2);
     u8.push_back(o.storage);
@@ -205,21 +230,21 @@ TEST_CASE("int8 conv: every table gives the same bytes (integer sums, the same f
     f32.emplace_back(of.storage.data(), of.storage.data() + of.storage.size());
   }
   for (std::size_t t = 1; t < tables.size(); ++t) {
-    CAPTURE(tables[t]->isa_name);
+    CAPTURE(std::string(tables[t].isa));
     CHECK(u8[t] == u8[0]);
     CHECK(f32[t] == f32[0]);
   }
 }
 
 TEST_CASE("int8 conv: 1 and 2 threads give the same bytes") {
-  for (const Int8KernelTable* kt : int8_tables()) {
+  for (const ElementKernels& kt : int8_tables()) {
   const auto input = random_floats(12 * 14 * 32, 7, 0.0f, 1.0f);
   const auto weight = random_floats(48 * 32 * 9, 8);
   const QuantParams q = QuantParams::from_range(0.0f, 1.0f);
   PaddedU8 in(12, 14, 32, 1, 1, 0);
   for (std::size_t i = 0; i < 12 * 14; ++i)
     for (std::size_t ch = 0; ch < 32; ++ch) in.view.pixel(i / 14, i % 14)[ch] = q.quantize(input[i * 32 + ch]);
-  const Conv2dInt8 conv(*kt, {32, 48, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::leaky_relu, 0.1f, q);
+  const Int8Conv conv(kt, {32, 48, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::leaky_relu, 0.1f, q);
   const QuantParams out_q = QuantParams::from_range(-2.0f, 20.0f);
   PaddedU8 a(12, 14, 48, 1, 1, 0), b(12, 14, 48, 1, 1, 0);
   conv.run(in.view, a.view, out_q, 1);
@@ -229,12 +254,12 @@ TEST_CASE("int8 conv: 1 and 2 threads give the same bytes") {
 }
 
 TEST_CASE("int8 conv on AMX tiles: the dequantised reference, and the same bytes as AVX512-VNNI") {
-  const Int8AmxKernels* amx = int8_amx_kernels();
-  if (!amx) {
+  const ElementKernels vnni = element_kernels_of(Isa::avx512, ElementType::int8, "avx512vnni");
+  if (!vnni.runs || !vnni.amx) {
     MESSAGE("this CPU (or OS) has no AMX-INT8: the AMX convolution is not run (the engine uses AVX512-VNNI)");
     return;
   }
-  const Int8KernelTable& vnni = int8_kernel_table_avx512vnni();
+  const bool amx = true;
   std::uint32_t seed = 700;
   // Output widths below, at and past one run of 16 (the last run shifted left), one and several
   // rows (an odd run count leaves a block of one run), channel counts that end mid-panel.
@@ -265,8 +290,8 @@ TEST_CASE("int8 conv on AMX tiles: the dequantised reference, and the same bytes
     for (std::size_t ch = 0; ch < 64; ++ch) in.view.pixel(i / 21, i % 21)[ch] = q.quantize(input[i * 64 + ch]);
   const QuantParams out_q = QuantParams::from_range(-3.0f, 12.0f);
   const Conv2dShape shape{64, 45, 3, 3, 1, 1, 1, 1};
-  const Conv2dInt8 on_amx(vnni, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q, amx);
-  const Conv2dInt8 on_vnni(vnni, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
+  const Int8Conv on_amx(vnni, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q, amx);
+  const Int8Conv on_vnni(vnni, shape, weight.data(), bias.data(), Activation::leaky_relu, 0.1f, q);
   REQUIRE(on_amx.uses_amx());
   PaddedU8 a(10, 21, 45, 0, 0, 0), b(10, 21, 45, 0, 0, 0);
   on_amx.run(in.view, a.view, out_q, 2);
@@ -277,7 +302,7 @@ TEST_CASE("int8 conv on AMX tiles: the dequantised reference, and the same bytes
   on_vnni.run(in.view, bf.view, 2);
   CHECK(std::equal(af.storage.data(), af.storage.data() + af.storage.size(), bf.storage.data()));
   // A shape AMX does not take runs on the table's kernels whatever is asked for.
-  CHECK_FALSE(Conv2dInt8(vnni, {32, 16, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.1f, q, amx).uses_amx());
+  CHECK_FALSE(Int8Conv(vnni, {32, 16, 3, 3, 1, 1, 1, 1}, weight.data(), nullptr, Activation::none, 0.1f, q, amx).uses_amx());
 }
 
 TEST_CASE("int8 conv quantisation: the grid holds 0 exactly, rounds to nearest and clamps") {
@@ -310,11 +335,12 @@ TEST_CASE("int8 conv quantisation: the grid holds 0 exactly, rounds to nearest a
 }
 
 TEST_CASE("int8 conv refusals name what was expected") {
-  const Int8KernelTable* kt = int8_tables().front();
+  REQUIRE_FALSE(int8_tables().empty());
+  const ElementKernels& kt = int8_tables().front();
   const std::vector<float> w(4 * 6 * 9, 0.1f);
-  CHECK_THROWS_WITH_AS(Conv2dInt8(*kt, {6, 4, 3, 3, 1, 1, 1, 1}, w.data(), nullptr, Activation::none, 0.0f, QuantParams{}),
+  CHECK_THROWS_WITH_AS(Int8Conv(kt, {6, 4, 3, 3, 1, 1, 1, 1}, w.data(), nullptr, Activation::none, 0.0f, QuantParams{}),
                        doctest::Contains("expected a multiple of 4 input channels, found 6"), std::invalid_argument);
   CHECK_THROWS_WITH_AS(
-      Conv2dInt8(*kt, {4, 6, 3, 3, 1, 1, 1, 1}, w.data(), nullptr, Activation::none, 0.0f, QuantParams{0.0f, 0}),
+      Int8Conv(kt, {4, 6, 3, 3, 1, 1, 1, 1}, w.data(), nullptr, Activation::none, 0.0f, QuantParams{0.0f, 0}),
       doctest::Contains("expected an input scale > 0"), std::invalid_argument);
 }

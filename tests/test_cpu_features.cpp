@@ -6,7 +6,6 @@
 #include <string>
 
 #include "fusion/kernels/cpu_features.hpp"
-#include "kernels/conv2d_int8.hpp"
 #include "kernels/kernel_table.hpp"
 
 using namespace fusion;
@@ -46,9 +45,10 @@ TEST_CASE("FUSION_ISA selects, lowers and refuses") {
 TEST_CASE("kernel tables name their paths") {
   REQUIRE(runnable_isas().size() == 1);
   CHECK(runnable_isas().front() == Isa::neon64);
-  const KernelTable& kt = kernel_table(Isa::neon64);
-  CHECK(kt.isa == Isa::neon64);
-  CHECK(std::string(isa_name(kt.isa)) == "neon64");
+  const KernelTable& table = kernel_table(Isa::neon64);
+  const ElementKernels& kt = table.of(ElementType::f32);
+  CHECK(table.isa == Isa::neon64);
+  CHECK(std::string(isa_name(table.isa)) == "neon64");
   REQUIRE(kt.conv_count >= 1);
   REQUIRE(kt.conv_count <= kMaxConvVariants);
   for (std::size_t i = 0; i < kt.conv_count; ++i) {
@@ -58,8 +58,8 @@ TEST_CASE("kernel tables name their paths") {
     if (i > 0) CHECK(kt.conv[i].mr < kt.conv[i - 1].mr);
   }
   CHECK(kt.nr % 4 == 0);
-  CHECK(int8_kernels(Isa::neon64) == nullptr);
-  CHECK(int8_kernels() == nullptr);
+  CHECK_FALSE(table.of(ElementType::int8).runs);
+  CHECK_FALSE(table.of(ElementType::bf16).runs);
   CHECK_FALSE(amx_tiles_usable());
 }
 #else
@@ -79,8 +79,9 @@ TEST_CASE("FUSION_ISA selects, lowers and refuses") {
 
 TEST_CASE("kernel tables name their paths") {
   for (Isa isa : runnable_isas()) {
-    const KernelTable& kt = kernel_table(isa);
-    CHECK(kt.isa == isa);
+    const KernelTable& table = kernel_table(isa);
+    const ElementKernels& kt = table.of(ElementType::f32);
+    CHECK(table.isa == isa);
     REQUIRE(kt.conv_count >= 1);
     REQUIRE(kt.conv_count <= kMaxConvVariants);
     for (std::size_t i = 0; i < kt.conv_count; ++i) {
@@ -93,22 +94,22 @@ TEST_CASE("kernel tables name their paths") {
   CHECK(runnable_isas().back() == Isa::sse2);
   // The int8 tables: AVX512-VNNI where the avx512 path has it, else AVX-VNNI where the CPU has it,
   // else AVX2; none on sse2; each named after its instruction set.
-  CHECK(int8_kernels(Isa::sse2) == nullptr);
+  CHECK_FALSE(kernel_table(Isa::sse2).of(ElementType::int8).runs);
   for (Isa isa : runnable_isas()) {
-    const Int8KernelTable* i8 = int8_kernels(isa);
+    const ElementKernels& i8 = kernel_table(isa).of(ElementType::int8);
     if (isa == Isa::sse2) continue;
-    REQUIRE(i8 != nullptr);
+    REQUIRE(i8.runs);
     const std::string want = isa == Isa::avx512 && cpu_has_avx512_vnni() ? "avx512vnni"
                              : cpu_has_avx_vnni()                         ? "avxvnni"
                                                                           : "avx2";
-    CHECK(std::string(i8->isa_name) == want);
-    CHECK(i8->nr == (want == "avx512vnni" ? 32u : 8u));
-    REQUIRE(i8->conv_count >= 1);
-    for (std::size_t i = 0; i < i8->conv_count; ++i) {
-      CHECK(std::string(i8->conv[i].name).find("int8_conv_") == 0);
-      CHECK(std::string(i8->conv[i].name).find("__" + want) != std::string::npos);
-      CHECK(i8->conv[i].mr <= kMaxMr);
-      if (i > 0) CHECK(i8->conv[i].mr < i8->conv[i - 1].mr);
+    CHECK(std::string(i8.isa) == want);
+    CHECK(i8.nr == (want == "avx512vnni" ? 32u : 8u));
+    REQUIRE(i8.conv_count >= 1);
+    for (std::size_t i = 0; i < i8.conv_count; ++i) {
+      CHECK(std::string(i8.conv[i].name).find("int8_conv_") == 0);
+      CHECK(std::string(i8.conv[i].name).find("__" + want) != std::string::npos);
+      CHECK(i8.conv[i].mr <= kMaxMr);
+      if (i > 0) CHECK(i8.conv[i].mr < i8.conv[i - 1].mr);
     }
   }
 }

@@ -8,9 +8,7 @@
 #include <cstring>
 #include <filesystem>
 
-#include "kernels/conv2d_bf16.hpp"
-#include "kernels/conv2d_int8.hpp"
-#include "kernels/winograd_bf16_conv.hpp"
+#include "kernels/kernel_table.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/golden_file.hpp"
 #include "fusion/model/weight_file.hpp"
@@ -105,7 +103,7 @@ TEST_CASE("bf16 precision: close to PyTorch where AVX512_BF16 exists, a clear re
   const std::string dir = test_data_dir() + "/golden/";
   const WeightFile wf = WeightFile::load(dir + "tiny_fusion.fwt");
   const GoldenFile golden = load_golden_file(dir + "tiny_fusion_golden.bin");
-  if (bf16_kernels() == nullptr) {
+  if (!kernel_path_runs(kernel_table(Isa::avx512), ElementType::bf16)) {
     CHECK_THROWS_WITH_AS(Network(wf, NetworkOptions{2, true, detect_isa(), Precision::bf16}),
                          doctest::Contains("precision bf16: expected a CPU with AVX512_BF16"), std::invalid_argument);
     return;
@@ -115,7 +113,8 @@ TEST_CASE("bf16 precision: close to PyTorch where AVX512_BF16 exists, a clear re
   // conv3_1, conv4_1, conv5_1, and the tiny fixture's stride-1 conv6); automatic picks by tile count.
   std::size_t applicable = 0, h = wf.config().camera_height, w = wf.config().camera_width, cin = wf.config().camera_channels;
   for (const CameraConvSpec& s : wf.config().camera_convs) {
-    applicable += WinogradBf16Conv::applies({cin, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding}, h, w);
+    applicable += Conv2d::winograd_applies({cin, s.out_channels, s.kernel, s.kernel, s.stride, s.stride, s.padding, s.padding},
+                                           ElementType::bf16, h, w);
     h = conv_output_size(h, s.kernel, s.stride, s.padding);
     w = conv_output_size(w, s.kernel, s.stride, s.padding);
     cin = s.out_channels;

@@ -7,8 +7,8 @@
 //                m >= m_valid)
 //   linear_rows  f32 and bf16: every row-group remainder, K tails, relu and none, against the naive
 //                reference; rows outside [row_begin, row_end) untouched
-// The registry's own consistency (every table entry listed once, `runnable` as the operators
-// select) is checked at the end. The registry's Winograd transforms (test_winograd_conv: f32,
+// The registry's own consistency (every entry listed once, each path's selection taken from its
+// runnable entries) is checked at the end. The registry's Winograd transforms (test_winograd_conv: f32,
 // test_conv2d_bf16: bf16) and sigmoids (test_linear_pool_sigmoid) are swept from it in their own
 // files; the AMX blocks and pooling are held to their references through their operators
 // (test_conv2d_bf16, test_conv2d_int8, test_linear_pool_sigmoid).
@@ -23,9 +23,9 @@
 #include <vector>
 
 #include "fusion/kernels/aligned_buffer.hpp"
-#include "kernels/conv2d_bf16.hpp"  // float_to_bf16, bf16_to_float
 #include "fusion/kernels/cpu_features.hpp"
 #include "kernels/kernel_registry.hpp"
+#include "kernels/kernel_table.hpp"
 #include "support/test_support.hpp"
 
 using namespace fusion;
@@ -84,9 +84,9 @@ struct F32Tile {
   double pre_activation(double sum, std::size_t, double bias) const { return sum + bias; }
   bool close(double got, double want, double mag, bool) const { return std::fabs(got - want) <= 2e-6 * mag + 1e-7; }
   static double narrow_value(Narrow v) { return v; }
-  void call(ConvTileFn tile, const A* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
+  void call(ConvTileFn tile, const void* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
             const AlignedFloats& panel, void* const* c, bool, std::size_t m, std::size_t n, Activation act) const {
-    tile({a, kernel_rows, row_run, stride, panel.data(), reinterpret_cast<float* const*>(c), m, n, act, kSlope});
+    tile({a, kernel_rows, row_run, stride, panel.data(), nullptr, c, ElementType::f32, 1.0f, 0.0f, m, n, act, kSlope});
   }
 };
 
@@ -105,9 +105,10 @@ struct Bf16Tile {
     return std::fabs(got - want) <= (narrow ? std::fabs(want) / 128.0 : 0.0) + 2e-6 * mag + 1e-7;
   }
   static double narrow_value(Narrow v) { return bf16_to_float(v); }
-  void call(Bf16ConvTileFn tile, const A* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
+  void call(ConvTileFn tile, const void* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
             const AlignedFloats& panel, void* const* c, bool narrow, std::size_t m, std::size_t n, Activation act) const {
-    tile({a, kernel_rows, row_run, stride, panel.data(), c, narrow, m, n, act, kSlope});
+    tile({a, kernel_rows, row_run, stride, panel.data(), nullptr, c, narrow ? ElementType::bf16 : ElementType::f32, 1.0f,
+          0.0f, m, n, act, kSlope});
   }
 };
 
@@ -129,18 +130,18 @@ struct Int8Tile {
     return std::fabs(got - want) <= 1e-5 * std::fabs(want) + 1e-4;
   }
   static double narrow_value(Narrow v) { return v; }
-  void call(Int8ConvTileFn tile, const A* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
+  void call(ConvTileFn tile, const void* const* a, std::size_t kernel_rows, std::size_t row_run, std::size_t stride,
             const AlignedFloats& panel, void* const* c, bool narrow, std::size_t m, std::size_t n, Activation act) const {
-    tile({a, kernel_rows, row_run, stride, panel.data(), multiplier.data(), c, narrow, inv_scale, zero_point, m, n, act,
-          kSlope});
+    tile({a, kernel_rows, row_run, stride, panel.data(), multiplier.data(), c, narrow ? ElementType::int8 : ElementType::f32,
+          inv_scale, zero_point, m, n, act, kSlope});
   }
 };
 
 // The sweep, once for every element type: every m in 1..MR and n in 1..NR, kernel rows 1 and 3
 // (kernel rows not contiguous with each other), each K, store and activation; the panel's f32 row is
 // the bias (the offset in int8, added after the multiplier: y = multiplier * acc + offset).
-template <class Traits, class Fn>
-void sweep_tile(const KernelEntry& e, Fn tile, const Traits& t, std::uint32_t seed) {
+template <class Traits>
+void sweep_tile(const KernelEntry& e, ConvTileFn tile, const Traits& t, std::uint32_t seed) {
   using A = typename Traits::A;
   using B = typename Traits::B;
   using Narrow = typename Traits::Narrow;
@@ -164,7 +165,7 @@ void sweep_tile(const KernelEntry& e, Fn tile, const Traits& t, std::uint32_t se
               const std::size_t row = nr + 2;  // two sentinel columns past NR
               std::vector<float> c32(mr * row, kSentinelF32);
               std::vector<Narrow> cn(mr * row, Narrow(kSentinelNarrow));
-              const A* a_rows[kMaxMr];
+              const void* a_rows[kMaxMr];
               void* c_rows[kMaxMr];
               for (std::size_t i = 0; i < mr; ++i) {
                 a_rows[i] = a.data() + std::min(i, m_valid - 1) * a_elems;  // rows past m alias the last
@@ -248,7 +249,7 @@ void sweep_f32_linear(const KernelEntry& e, LinearFn fn) {
   });
 }
 
-void sweep_bf16_linear(const KernelEntry& e, Bf16LinearFn fn) {
+void sweep_bf16_linear(const KernelEntry& e, LinearFn fn) {
   sweep_linear(e, [&](const std::vector<float>& w, const std::vector<float>& x, const std::vector<float>& bias,
                       std::size_t out, std::size_t in, std::size_t begin, std::size_t end, Activation act,
                       std::vector<float>& y, std::vector<double>& want, std::vector<double>& mag) {
@@ -286,11 +287,21 @@ TEST_CASE("kernel registry sweep: every conv micro-kernel and Linear kernel agai
       continue;
     }
     const std::size_t before = conv + linear;
-    if (const auto* f = std::get_if<ConvTileFn>(&e.fn)) sweep_tile(e, *f, F32Tile{}, 10), ++conv;
-    if (const auto* f = std::get_if<Bf16ConvTileFn>(&e.fn)) sweep_tile(e, *f, Bf16Tile{}, 20), ++conv;
-    if (const auto* f = std::get_if<Int8ConvTileFn>(&e.fn)) sweep_tile(e, *f, Int8Tile{}, 30), ++conv;
-    if (const auto* f = std::get_if<LinearFn>(&e.fn)) sweep_f32_linear(e, *f), ++linear;
-    if (const auto* f = std::get_if<Bf16LinearFn>(&e.fn)) sweep_bf16_linear(e, *f), ++linear;
+    if (e.op == KernelOp::conv_tile) {
+      const ConvTileFn f = std::get<ConvTileFn>(e.fn);
+      switch (e.element) {
+        case ElementType::f32: sweep_tile(e, f, F32Tile{}, 10); break;
+        case ElementType::bf16: sweep_tile(e, f, Bf16Tile{}, 20); break;
+        case ElementType::int8: sweep_tile(e, f, Int8Tile{}, 30); break;
+      }
+      ++conv;
+    }
+    if (e.op == KernelOp::linear_rows) {
+      const LinearFn f = std::get<LinearFn>(e.fn);
+      if (e.element == ElementType::bf16) sweep_bf16_linear(e, f);
+      else sweep_f32_linear(e, f);
+      ++linear;
+    }
     if (conv + linear != before) MESSAGE("swept ", std::string(e.name));
   }
   MESSAGE(conv, " conv tiles and ", linear, " Linear kernels swept, ", skipped, " kernels not runnable on this CPU");
@@ -298,7 +309,7 @@ TEST_CASE("kernel registry sweep: every conv micro-kernel and Linear kernel agai
   CHECK(linear >= 1);
 }
 
-TEST_CASE("kernel registry: every table entry listed once, runnable as the operators select") {
+TEST_CASE("kernel registry: every entry listed once, of its operation's type, and each path's selection taken from it") {
   const std::vector<KernelEntry>& reg = kernel_registry();
   std::set<std::string> names;
   for (const KernelEntry& e : reg) {
@@ -317,23 +328,49 @@ TEST_CASE("kernel registry: every table entry listed once, runnable as the opera
       if (std::string(e.name) == name) return e.runnable ? 1 : 0;
     return -1;  // not listed
   };
+  // Each entry's function is of its operation's type, and its element type is one the operation has.
+  for (const KernelEntry& e : reg) {
+    INFO(std::string(e.name));
+    CHECK(e.fn.index() == static_cast<std::size_t>(e.op));
+    if (e.op == KernelOp::amx_conv) CHECK(e.element != ElementType::f32);
+    if (e.op == KernelOp::avg_pool || e.op == KernelOp::sigmoid || e.op == KernelOp::fma_peak)
+      CHECK(e.element == ElementType::f32);
+  }
+  // What the operators of each path select comes from the registry, runnable, of the path's
+  // element type; f32 always runs, and an element type runs where the registry has runnable tiles.
   for (Isa isa : runnable_isas()) {
     const KernelTable& t = kernel_table(isa);
     INFO(isa_name(isa));
-    for (std::size_t i = 0; i < t.conv_count; ++i) CHECK(listed_runnable(t.conv[i].name) == 1);
-    CHECK(listed_runnable(t.linear_name) == 1);
-    CHECK(listed_runnable(t.avg_pool_name) == 1);
-    CHECK(listed_runnable(t.sigmoid_name) == 1);
-    if (t.winograd.input) CHECK(listed_runnable(t.winograd.input_name) == 1);
-    if (const Int8KernelTable* q = int8_kernels(isa))
-      for (std::size_t i = 0; i < q->conv_count; ++i) CHECK(listed_runnable(q->conv[i].name) == 1);
+    for (ElementType el : {ElementType::f32, ElementType::bf16, ElementType::int8}) {
+      const ElementKernels& k = t.of(el);
+      INFO(std::string(element_type_name(el)));
+      CHECK(k.element == el);
+      bool registry_has = false;
+      for (const KernelEntry& e : reg)
+        registry_has |= e.op == KernelOp::conv_tile && e.element == el && e.runnable &&
+                        (e.path == isa || (isa == Isa::avx512 && el == ElementType::int8 && e.path == Isa::avx2));
+      CHECK(k.runs == registry_has);
+      if (el == ElementType::f32) CHECK(k.runs);
+      for (std::size_t i = 0; i < k.conv_count; ++i) {
+        CHECK(listed_runnable(k.conv[i].name) == 1);
+        CHECK(k.conv[i].mr <= kMaxMr);
+        if (i > 0) CHECK(k.conv[i].mr < k.conv[i - 1].mr);
+      }
+      for (const char* name : {k.amx.name, k.winograd_input.name, k.winograd_output.name, k.linear.name})
+        if (name) CHECK(listed_runnable(name) == 1);
+      const KernelEntry* first = registry_kernel(isa, KernelOp::conv_tile, el);
+      CHECK((first != nullptr) == k.runs);
+      if (first) CHECK(std::string(first->name) == k.conv[0].name);
+    }
+    CHECK(listed_runnable(t.avg_pool.name) == 1);
+    CHECK(listed_runnable(t.sigmoid.name) == 1);
+    CHECK(listed_runnable(t.fma_peak.name) == 1);
+    CHECK(t.of(ElementType::f32).linear);
+    CHECK(t.of(ElementType::f32).winograd_input);
   }
-  if (const Bf16KernelTable* b = bf16_kernels()) {
-    for (std::size_t i = 0; i < b->conv_count; ++i) CHECK(listed_runnable(b->conv[i].name) == 1);
-    CHECK(listed_runnable(b->linear_name) == 1);
-  } else {
-    for (const KernelEntry& e : reg) CHECK_FALSE((e.element == ElementType::bf16 && e.runnable));
-  }
-  if (const Bf16AmxKernels* amx = bf16_amx_kernels()) CHECK(listed_runnable(amx->conv_name) == 1);
-  if (const Int8AmxKernels* amx = int8_amx_kernels()) CHECK(listed_runnable(amx->conv_name) == 1);
+  // The preferred instruction set first: on the avx512 path int8 takes AVX512-VNNI where it runs.
+  if (cpu_has_avx512_vnni())
+    CHECK(std::string(kernel_table(Isa::avx512).of(ElementType::int8).isa) == "avx512vnni");
+  for (const KernelEntry& e : reg)
+    if (e.element == ElementType::bf16 && e.runnable) CHECK(cpu_has_avx512_bf16());
 }

@@ -31,7 +31,7 @@ TEST_CASE("linear matches the naive reference; results independent of threads") 
           lin.run(x.data(), y2.data(), 2);
           std::size_t bad = 0;
           for (std::size_t r = 0; r < out; ++r) bad += std::fabs(y1[r] - ref[r]) > 1e-5 * std::sqrt(double(in)) + 1e-6;
-          INFO(kt.linear_name, " out=", out, " in=", in);
+          INFO(kt.of(ElementType::f32).linear.name, " out=", out, " in=", in);
           CHECK(bad == 0);
           CHECK(std::memcmp(y1.data(), y2.data(), out * 4) == 0);
         }
@@ -58,7 +58,7 @@ TEST_CASE("average pooling 1D and 2D matches the naive reference") {
       for (std::size_t y = 0; y < ho; ++y)
         for (std::size_t x = 0; x < wo; ++x)
           for (std::size_t ch = 0; ch < c.c; ++ch) bad += std::fabs(out.view.pixel(y, x)[ch] - ref[(y * wo + x) * c.c + ch]) > 1e-6;
-      INFO(kt.avg_pool_name, " ", c.h, "x", c.w, "x", c.c, " k=", c.kh, "x", c.kw);
+      INFO(kt.avg_pool.name, " ", c.h, "x", c.w, "x", c.c, " k=", c.kh, "x", c.kw);
       CHECK(bad == 0);
     }
   }

@@ -11,6 +11,7 @@
 
 #include "fusion/kernels/conv2d.hpp"
 #include "kernels/kernel_registry.hpp"
+#include "kernels/kernel_table.hpp"
 #include "kernels/winograd_conv.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
@@ -64,7 +65,7 @@ void check_winograd(const KernelTable& kt, const WinoCase& c, std::uint32_t seed
   std::size_t touched = 0;
   for (std::size_t i = 0; i < one.storage.size(); ++i) touched += one.storage[i] != 12345.0f;
   INFO(isa_name(kt.isa), " k=", k, " s=", s, " cin=", c.cin, " cout=", c.cout, " h=", c.h, " w=", c.w, " tiles=",
-       WinogradConv::tile_count(ho, wo), " worst error / magnitude=", worst);
+       WinogradConv::tile_count(ElementType::f32, ho, wo), " worst error / magnitude=", worst);
   CHECK(bad == 0);
   CHECK(touched == ho * wo * c.cout);
   CHECK(std::memcmp(one.storage.data(), two.storage.data(), one.storage.size() * sizeof(float)) == 0);
@@ -74,24 +75,24 @@ void check_winograd(const KernelTable& kt, const WinoCase& c, std::uint32_t seed
 
 TEST_CASE("winograd conv tile transforms match B^T d B and A^T M A, every registered kernel") {
   for (const KernelEntry& e : kernel_registry()) {
-    const auto* input = std::get_if<WinogradInputFn>(&e.fn);
-    if (input == nullptr || !e.runnable) continue;
+    if (e.op != KernelOp::winograd_input || e.element != ElementType::f32 || !e.runnable) continue;
+    const WinogradInputFn input = std::get<WinogradInputFn>(e.fn);
     const KernelEntry* out_entry = registry_kernel(e.path, KernelOp::winograd_output, ElementType::f32);
     REQUIRE(out_entry != nullptr);
     const WinogradOutputFn output = std::get<WinogradOutputFn>(out_entry->fn);
     INFO(std::string(e.name), " ", std::string(out_entry->name));
     for (std::size_t channels : {1, 3, 16, 35}) {
       const auto d = random_floats(36 * channels, 11 + std::uint32_t(channels));
-      const float* patch[36];
+      const void* patch[36];
       for (std::size_t p = 0; p < 36; ++p) patch[p] = d.data() + p * channels;
       std::vector<float> v(36 * (channels + 5), -7.0f);  // v_stride = channels + 5: gaps untouched
-      (*input)(WinogradInputArgs{patch, channels, v.data(), channels + 5});
+      input(WinogradInputArgs{patch, channels, v.data(), channels + 5});
       const auto m = random_floats(36 * channels, 31 + std::uint32_t(channels));
       const auto bias = random_floats(channels, 41);
       std::vector<float> y(16 * channels, 0.0f);
-      float* out[16];
+      void* out[16];
       for (std::size_t p = 0; p < 16; ++p) out[p] = p == 5 ? nullptr : y.data() + p * channels;  // pixel 5: skipped
-      output(WinogradOutputArgs{m.data(), channels, bias.data(), out, channels, Activation::none, 0.0f});
+      output(WinogradOutputArgs{m.data(), channels, bias.data(), out, ElementType::f32, channels, Activation::none, 0.0f});
       for (std::size_t c = 0; c < channels; ++c) {
         for (std::size_t a = 0; a < 6; ++a)
           for (std::size_t b = 0; b < 6; ++b) {
@@ -130,7 +131,7 @@ TEST_CASE("winograd conv matches the naive reference at every tile edge, every p
         for (std::size_t w : {1, 3, 4, 6, 7, 13})
           check_winograd(kt, {5, 7, h, w, Activation::leaky_relu}, seed++);
       for (std::size_t cin : {1, 3, 16, 17, 33})
-        for (std::size_t cout : {std::size_t{1}, std::size_t{5}, std::size_t{17}, kt.nr, 2 * kt.nr + 3})
+        for (std::size_t cout : {std::size_t{1}, std::size_t{5}, std::size_t{17}, kt.nr(), 2 * kt.nr() + 3})
           check_winograd(kt, {cin, cout, 7, 10, Activation::leaky_relu}, seed++);
       // Tile counts 1 .. 2 MR + 1: every m_valid of the GEMM's M tiles.
       for (std::size_t tiles = 1; tiles <= 2 * kMaxMr + 1; ++tiles)
@@ -141,7 +142,7 @@ TEST_CASE("winograd conv matches the naive reference at every tile edge, every p
         for (std::size_t w : {2, 8, 14, 26})
           check_winograd(kt, {5, 7, h, w, Activation::leaky_relu, 5, 2}, seed++);
       for (std::size_t cin : {1, 3, 16, 17})
-        for (std::size_t cout : {std::size_t{1}, std::size_t{17}, 2 * kt.nr + 3})
+        for (std::size_t cout : {std::size_t{1}, std::size_t{17}, 2 * kt.nr() + 3})
           check_winograd(kt, {cin, cout, 14, 20, Activation::leaky_relu, 5, 2}, seed++);
       check_winograd(kt, {32, 64, 32, 104, Activation::none, 5, 2}, seed++);  // conv3's input size
     }

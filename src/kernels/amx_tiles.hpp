@@ -1,4 +1,4 @@
-// The tile configuration both AMX conv kernels use (kernels_amx_bf16.cpp, kernels_amx_int8.cpp):
+// The tile configuration of the AMX conv kernels (kernels_amx.cpp):
 // palette 1 with C0-C3 and A4-A5 of `rows` rows x 64 bytes (the accumulators and the pixel runs)
 // and B6-B7 of 16 rows x 64 bytes (the panel's two channel halves). Included by AMX-compiled
 // kernel files only (internal linkage, as epilogue_avx512.hpp).

@@ -14,7 +14,7 @@ void avg_pool(const KernelTable& kernels, const AvgPoolShape& shape, const Image
   AvgPoolArgs args{input.data,     input.row_stride, output.data,    output.row_stride, output.height,
                    output.width,   input.channels,   shape.kernel_h, shape.kernel_w,    shape.stride_h,
                    shape.stride_w};
-  kernels.avg_pool(args);
+  kernels.avg_pool.fn(args);
 }
 
 }  // namespace fusion

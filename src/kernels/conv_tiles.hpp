@@ -1,5 +1,5 @@
-// What every element type of the convolution shares (conv2d.cpp: f32, conv2d_bf16.cpp: bf16; an
-// int8 variant would be a third user): the weight packing and the threaded loop over tiles.
+// The direct convolution's weight packing and threaded loops over tiles (direct_conv.cpp, and the
+// GEMMs of winograd_conv.cpp), the same for every element type.
 //
 // Packing. A panel of NR output channels is [NR f32 bias][K / G][NR][G] values of the element
 // type, G = 4 bytes / sizeof(element) (f32: 1, bf16: 2 — the pairs `vdpbf16ps` multiplies, int8: 4),
@@ -21,7 +21,7 @@
 #include <cstdint>
 
 #include "fusion/kernels/conv2d.hpp"
-#include "kernels/kernel_table.hpp"
+#include "kernels/kernel_args.hpp"
 #include "fusion/kernels/parallel_blocks.hpp"
 
 namespace fusion::conv_tiles {
@@ -60,28 +60,30 @@ void pack_panels(const Conv2dShape& shape, std::size_t nr, const float* weight, 
 }
 
 // One tile as the loop hands it over: a_rows[MR], and the output pixel (oh, ow) of each row.
-template <class AElem>
 struct Tile {
-  const AElem* const* a_rows;
+  const void* const* a_rows;
   const std::size_t* out_row;  // [MR] oh
   const std::size_t* out_col;  // [MR] ow
   std::size_t panel;           // N tile index
   std::size_t n0, m_valid, n_valid;
 };
 
-// input_origin: the input pixel (0, 0) of the padded view (pad rows and columns before the data).
-template <class AElem, class TileFn>
+// input_origin: the input pixel (0, 0) of the padded view (pad rows and columns before the data);
+// input_row_stride in elements of elem_bytes bytes.
+template <class TileFn>
 void for_each_tile(const Conv2dShape& shape, std::size_t out_h, std::size_t out_w, std::size_t mr, std::size_t nr,
-                   const AElem* input_origin, std::size_t input_row_stride, int threads, TileFn&& tile_fn) {
+                   const void* input_origin, std::size_t input_row_stride, std::size_t elem_bytes, int threads,
+                   TileFn&& tile_fn) {
   const std::size_t m_total = out_h * out_w;
   const std::size_t m_tiles = (m_total + mr - 1) / mr;
   const std::size_t n_tiles = (shape.out_channels + nr - 1) / nr;
-  const std::size_t cin = shape.in_channels;
+  const std::size_t row_bytes = input_row_stride * elem_bytes, pixel_bytes = shape.in_channels * elem_bytes;
   const std::size_t sh = shape.stride_h, sw = shape.stride_w;
-  const std::size_t weight_bytes = shape.kernel_h * shape.kernel_w * cin * shape.out_channels * sizeof(AElem);
+  const auto* origin = static_cast<const unsigned char*>(input_origin);
+  const std::size_t weight_bytes = shape.kernel_h * shape.kernel_w * shape.in_channels * shape.out_channels * elem_bytes;
   const PartedBlocks order{m_tiles, n_tiles, region_parts(threads, weight_bytes, kRegionFirstMaxWeightBytes)};
   auto run_tiles = [&](std::size_t begin, std::size_t end) {
-    const AElem* a_rows[kMaxMr];
+    const void* a_rows[kMaxMr];
     std::size_t out_row[kMaxMr], out_col[kMaxMr];
     for (std::size_t t = begin; t < end; ++t) {
       std::size_t nt, mt;
@@ -94,9 +96,9 @@ void for_each_tile(const Conv2dShape& shape, std::size_t out_h, std::size_t out_
         const std::size_t m = m0 + (i < m_valid ? i : m_valid - 1);
         out_row[i] = m / out_w;
         out_col[i] = m % out_w;
-        a_rows[i] = input_origin + out_row[i] * sh * input_row_stride + out_col[i] * sw * cin;
+        a_rows[i] = origin + out_row[i] * sh * row_bytes + out_col[i] * sw * pixel_bytes;
       }
-      tile_fn(Tile<AElem>{a_rows, out_row, out_col, nt, n0, m_valid, n_valid});
+      tile_fn(Tile{a_rows, out_row, out_col, nt, n0, m_valid, n_valid});
     }
   };
   parallel_blocks(threads, m_tiles * n_tiles, run_tiles);

@@ -46,6 +46,12 @@ bool cpuid_leaf7_bit(unsigned, unsigned, unsigned) { return false; }
 
 bool amx_tiles_usable() { return false; }
 
+bool cpu_has_avx512_bf16() { return false; }
+bool cpu_has_avx512_vnni() { return false; }
+bool cpu_has_avx_vnni() { return false; }
+bool cpu_has_amx_bf16() { return false; }
+bool cpu_has_amx_int8() { return false; }
+
 std::vector<Isa> runnable_isas() { return {Isa::neon64}; }
 
 #else  // x86-64
@@ -125,6 +131,12 @@ bool amx_tiles_usable() {
   }();
   return usable;
 }
+
+bool cpu_has_avx512_bf16() { return detect_isa() == Isa::avx512 && cpuid_leaf7_bit(1, 0, 5); }
+bool cpu_has_avx512_vnni() { return detect_isa() == Isa::avx512 && cpuid_leaf7_bit(0, 2, 11); }
+bool cpu_has_avx_vnni() { return detect_isa() != Isa::sse2 && cpuid_leaf7_bit(1, 0, 4); }
+bool cpu_has_amx_bf16() { return cpuid_leaf7_bit(0, 3, 22) && amx_tiles_usable(); }
+bool cpu_has_amx_int8() { return cpuid_leaf7_bit(0, 3, 25) && amx_tiles_usable(); }
 
 std::vector<Isa> runnable_isas() {
   std::vector<Isa> out;

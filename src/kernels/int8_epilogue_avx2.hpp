@@ -9,7 +9,7 @@
 
 #include <cstdint>
 
-#include "kernels/kernel_table.hpp"
+#include "kernels/kernel_args.hpp"
 
 namespace fusion {
 namespace {
@@ -24,10 +24,10 @@ inline __m256 activate_int8_epilogue(__m256 x, Activation act, float slope) {
 }
 
 // sums: the 8 channel sums of row i, in channel order; multiplier, offset: this panel's [8].
-inline void store_int8_row(const Int8ConvTileArgs& a, std::size_t i, __m256i sums, __m256 multiplier, __m256 offset) {
+inline void store_int8_row(const ConvTileArgs& a, std::size_t i, __m256i sums, __m256 multiplier, __m256 offset) {
   const __m256 y = activate_int8_epilogue(_mm256_fmadd_ps(_mm256_cvtepi32_ps(sums), multiplier, offset), a.activation,
                                           a.slope);
-  if (a.output_u8) {
+  if (a.output == ElementType::int8) {
     const __m256 scaled = _mm256_fmadd_ps(y, _mm256_set1_ps(a.output_inv_scale), _mm256_set1_ps(a.output_zero_point));
     const __m256i q = _mm256_min_epi32(_mm256_max_epi32(_mm256_cvtps_epi32(scaled), _mm256_setzero_si256()),
                                        _mm256_set1_epi32(255));

@@ -1,11 +1,11 @@
-// The list of every micro-kernel of this build, from the per-path tables (see kernel_registry.hpp).
+// The list of every micro-kernel of this build, joined from the per-ISA files' lists (see
+// kernel_registry.hpp).
 #include "kernels/kernel_registry.hpp"
 
 #include <algorithm>
 
-#include "kernels/conv2d_bf16.hpp"  // cpu_has_avx512_bf16, bf16_amx_kernels
-#include "kernels/conv2d_int8.hpp"  // cpu_has_avx512_vnni, cpu_has_avx_vnni, int8_amx_kernels
 #include "fusion/kernels/cpu_features.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 
@@ -30,90 +30,38 @@ bool path_runs(Isa isa) {
   return std::find(paths.begin(), paths.end(), isa) != paths.end();
 }
 
-std::string_view base_isa(Isa isa) {
-  switch (isa) {
-    case Isa::avx512: return "avx512f";
-    case Isa::avx2: return "avx2";
-    case Isa::neon64: return "neon64";
-    case Isa::sse2: break;
-  }
-  return "sse2";
+}  // namespace
+
+bool instruction_set_runs(std::string_view isa) {
+  if (isa == "neon64") return path_runs(Isa::neon64);
+  if (isa == "sse2") return path_runs(Isa::sse2);
+  if (isa == "avx2") return path_runs(Isa::avx2);
+  if (isa == "avxvnni") return path_runs(Isa::avx2) && cpu_has_avx_vnni();
+  if (isa == "avx512f") return path_runs(Isa::avx512);
+  if (isa == "avx512bf16") return path_runs(Isa::avx512) && cpu_has_avx512_bf16();
+  if (isa == "avx512vnni") return path_runs(Isa::avx512) && cpu_has_avx512_vnni();
+  if (isa == "amx-bf16") return path_runs(Isa::avx512) && cpu_has_avx512_bf16() && cpu_has_amx_bf16();
+  if (isa == "amx-int8") return path_runs(Isa::avx512) && cpu_has_avx512_vnni() && cpu_has_amx_int8();
+  return false;
 }
 
-const char* fma_peak_name(Isa isa) {
-  switch (isa) {
-    case Isa::avx512: return "f32_fma_peak__avx512f";
-    case Isa::avx2: return "f32_fma_peak__avx2";
-    case Isa::neon64: return "f32_fma_peak__neon64";
-    case Isa::sse2: break;
-  }
-  return "f32_fma_peak__sse2";
-}
-
-void add_path(std::vector<KernelEntry>& out, Isa isa) {
-  const KernelTable& t = kernel_table(isa);
-  const bool runs = path_runs(isa);
-  const std::string_view set = base_isa(isa);
-  const ElementType f32 = ElementType::f32;
-  for (std::size_t i = 0; i < t.conv_count; ++i)
-    out.push_back({KernelOp::conv_tile, f32, isa, set, t.conv[i].mr, t.nr, t.conv[i].name, t.conv[i].tile, runs});
-  if (t.winograd.input) {
-    out.push_back({KernelOp::winograd_input, f32, isa, set, 0, 0, t.winograd.input_name, t.winograd.input, runs});
-    out.push_back({KernelOp::winograd_output, f32, isa, set, 0, 0, t.winograd.output_name, t.winograd.output, runs});
-  }
-  out.push_back({KernelOp::linear_rows, f32, isa, set, 0, 0, t.linear_name, t.linear, runs});
-  out.push_back({KernelOp::avg_pool, f32, isa, set, 0, 0, t.avg_pool_name, t.avg_pool, runs});
-  out.push_back({KernelOp::sigmoid, f32, isa, set, 0, 0, t.sigmoid_name, t.sigmoid, runs});
-  if (t.fma_peak) out.push_back({KernelOp::fma_peak, f32, isa, set, 0, 0, fma_peak_name(isa), t.fma_peak, runs});
-}
-
-#if defined(__x86_64__)
-void add_bf16(std::vector<KernelEntry>& out) {
-  const Bf16KernelTable& t = bf16_kernel_table_avx512();
-  const bool runs = path_runs(Isa::avx512) && cpu_has_avx512_bf16();
-  const ElementType e = ElementType::bf16;
-  for (std::size_t i = 0; i < t.conv_count; ++i)
-    out.push_back({KernelOp::conv_tile, e, Isa::avx512, "avx512bf16", t.conv[i].mr, t.nr, t.conv[i].name, t.conv[i].tile,
-                   runs});
-  out.push_back({KernelOp::winograd_input, e, Isa::avx512, "avx512bf16", 0, 0, t.winograd_input_name, t.winograd_input,
-                 runs});
-  out.push_back({KernelOp::winograd_output, e, Isa::avx512, "avx512bf16", 0, 0, t.winograd_output_name,
-                 t.winograd_output, runs});
-  out.push_back({KernelOp::linear_rows, e, Isa::avx512, "avx512bf16", 0, 0, t.linear_name, t.linear, runs});
-  const Bf16AmxKernels& amx = bf16_amx_kernels_avx512();
-  out.push_back({KernelOp::amx_conv, e, Isa::avx512, "amx-bf16", 0, 32, amx.conv_name, amx.conv,
-                 runs && bf16_amx_kernels() != nullptr});
-}
-
-void add_int8(std::vector<KernelEntry>& out) {
-  struct Source {
-    const Int8KernelTable& table;
-    Isa path;
-    bool runs;
-  };
-  const bool avx512 = path_runs(Isa::avx512), avx2 = path_runs(Isa::avx2);
-  const Source sources[] = {{int8_kernel_table_avx512vnni(), Isa::avx512, avx512 && cpu_has_avx512_vnni()},
-                            {int8_kernel_table_avxvnni(), Isa::avx2, avx2 && cpu_has_avx_vnni()},
-                            {int8_kernel_table_avx2(), Isa::avx2, avx2}};
-  for (const Source& s : sources)
-    for (std::size_t i = 0; i < s.table.conv_count; ++i)
-      out.push_back({KernelOp::conv_tile, ElementType::int8, s.path, s.table.isa_name, s.table.conv[i].mr, s.table.nr,
-                     s.table.conv[i].name, s.table.conv[i].tile, s.runs});
-  const Int8AmxKernels& amx = int8_amx_kernels_avx512();
-  out.push_back({KernelOp::amx_conv, ElementType::int8, Isa::avx512, "amx-int8", 0, 32, amx.conv_name, amx.conv,
-                 avx512 && int8_amx_kernels() != nullptr});
-}
-#endif
+namespace {
 
 std::vector<KernelEntry> build_registry() {
-  std::vector<KernelEntry> out;
 #if defined(__aarch64__)
-  add_path(out, Isa::neon64);
+  const KernelList lists[] = {kernels_neon64()};
 #else
-  for (Isa isa : {Isa::avx512, Isa::avx2, Isa::sse2}) add_path(out, isa);
-  add_bf16(out);
-  add_int8(out);
+  const KernelList lists[] = {kernels_avx512(),       kernels_avx512_bf16(), kernels_avx512_vnni(), kernels_amx(),
+                              kernels_avx2(),        kernels_avxvnni_int8(), kernels_avx2_int8(),
+                              kernels_sse2()};
 #endif
+  std::vector<KernelEntry> out;
+  for (const KernelList& list : lists)
+    for (std::size_t i = 0; i < list.count; ++i) {
+      KernelEntry e = list.entries[i];
+      e.runnable = instruction_set_runs(e.isa);
+      out.push_back(e);
+    }
   return out;
 }
 
@@ -125,10 +73,23 @@ const std::vector<KernelEntry>& kernel_registry() {
 }
 
 const KernelEntry* registry_kernel(Isa path, KernelOp op, ElementType element) {
-  const KernelEntry* found = nullptr;
+  const KernelTable& t = kernel_table(path);
+  const ElementKernels& k = t.of(element);
+  const char* name = nullptr;
+  switch (op) {
+    case KernelOp::conv_tile: name = k.conv_count ? k.conv[0].name : nullptr; break;
+    case KernelOp::amx_conv: name = k.amx.name; break;
+    case KernelOp::winograd_input: name = k.winograd_input.name; break;
+    case KernelOp::winograd_output: name = k.winograd_output.name; break;
+    case KernelOp::linear_rows: name = k.linear.name; break;
+    case KernelOp::avg_pool: name = element == ElementType::f32 ? t.avg_pool.name : nullptr; break;
+    case KernelOp::sigmoid: name = element == ElementType::f32 ? t.sigmoid.name : nullptr; break;
+    case KernelOp::fma_peak: name = element == ElementType::f32 ? t.fma_peak.name : nullptr; break;
+  }
+  if (name == nullptr) return nullptr;
   for (const KernelEntry& e : kernel_registry())
-    if (e.path == path && e.op == op && e.element == element) found = &e;
-  return found;
+    if (e.name == name || std::string_view(e.name) == name) return &e;
+  return nullptr;
 }
 
 }  // namespace fusion

@@ -3,7 +3,7 @@
 // widened to 16 bits (`vpmaddubsw` would saturate: 2 x 255 x 127 > 32767): a little faster than the
 // direct fp32 convolution, slower than fp32 Winograd (docs/performance.md); it makes --precision
 // int8 run, bit for bit as on AVX512-VNNI, on every AVX2 machine.
-// Compiled with -mavx2 -mfma; exports only int8_kernel_table_avx2().
+// Compiled with -mavx2 -mfma; exports only kernels_avx2_int8(), its registry entries.
 //
 //   acc[MR][2] (s32, 8 lanes: channel c's two half-sums in lanes 2c, 2c+1 of its half) <- 0
 //   for each kernel row r, for each quad q of its run:
@@ -14,14 +14,14 @@
 
 #include <cstring>
 
-#include "kernels/conv2d_int8.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "int8_epilogue_avx2.hpp"
 
 namespace fusion {
 namespace {
 
 template <std::size_t MR>
-[[gnu::noinline]] void int8_conv_tile(const Int8ConvTileArgs& a) {
+[[gnu::noinline]] void int8_conv_tile(const ConvTileArgs& a) {
   __m256i acc[MR][2];
 #pragma GCC unroll 8
   for (std::size_t i = 0; i < MR; ++i) {
@@ -34,7 +34,7 @@ template <std::size_t MR>
   for (std::size_t r = 0; r < a.kernel_rows; ++r) {
     const std::uint8_t* ap[MR];
 #pragma GCC unroll 8
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = a.a_rows[i] + r * a.input_row_stride;
+    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const std::uint8_t*>(a.a_rows[i]) + r * a.input_row_stride;
     for (std::size_t q = 0; q < quads; ++q) {
       const __m256i w = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp));
       const __m256i w_lo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(w));
@@ -59,19 +59,14 @@ template <std::size_t MR>
   }
 }
 
-const Int8KernelTable table = {
-    "avx2",
-    8,
-    {
-        {"int8_conv_gemm_bias_act_6x8__avx2", 6, &int8_conv_tile<6>},
-        {"int8_conv_gemm_bias_act_4x8__avx2", 4, &int8_conv_tile<4>},
-        {"int8_conv_gemm_bias_act_3x8__avx2", 3, &int8_conv_tile<3>},
-    },
-    3,
+constexpr KernelEntry entries[] = {  // constant-initialised: no start-up code compiled with this file's flags
+    FUSION_CONV_TILE_ENTRY(int8, Isa::avx2, "avx2", "avx2", 6, 8, &int8_conv_tile<6>),
+    FUSION_CONV_TILE_ENTRY(int8, Isa::avx2, "avx2", "avx2", 4, 8, &int8_conv_tile<4>),
+    FUSION_CONV_TILE_ENTRY(int8, Isa::avx2, "avx2", "avx2", 3, 8, &int8_conv_tile<3>),
 };
 
 }  // namespace
 
-const Int8KernelTable& int8_kernel_table_avx2() { return table; }
+KernelList kernels_avx2_int8() { return {entries, sizeof(entries) / sizeof(entries[0])}; }
 
 }  // namespace fusion

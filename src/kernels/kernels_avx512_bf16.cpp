@@ -1,12 +1,13 @@
 // The bf16 conv micro-kernels (AVX-512 BF16 intrinsics; xsimd 8.1 does not wrap vdpbf16ps).
-// Compiled with -mavx512bf16 on top of the AVX-512 flags; exports only bf16_kernel_table_avx512().
+// Compiled with -mavx512bf16 on top of the AVX-512 flags; exports only kernels_avx512_bf16(), its
+// registry entries.
 //
 //   acc[MR][2] (fp32, 16 channels each) <- bias
 //   for each kernel row r, for each pair p of its run:
 //     w0, w1 = panel[(r * run/2 + p)][32 channels][2]          (two zmm of bf16 pairs)
 //     acc[i][v] = vdpbf16ps(acc[i][v], broadcast32(A_i[2p, 2p+1]), w_v)
 //   activation in fp32, masked store as bf16 or fp32
-// and the Winograd F(2x2, 3x3) tile transforms of winograd_bf16_conv.hpp, 16 channels at a time
+// and the Winograd F(2x2, 3x3) tile transforms of winograd_conv.hpp, 16 channels at a time
 // (a scalar loop for the tail), with
 //   B^T = [1  0 -1  0]      A^T = [1  1  1  0]
 //         [0  1  1  0]            [0  1 -1 -1]
@@ -18,14 +19,14 @@
 #include <cstring>
 
 #include "epilogue_avx512.hpp"
-#include "kernels/conv2d_bf16.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "winograd_common.hpp"
 
 namespace fusion {
 namespace {
 
 template <std::size_t MR>
-[[gnu::noinline]] void bf16_conv_tile(const Bf16ConvTileArgs& a) {
+[[gnu::noinline]] void bf16_conv_tile(const ConvTileArgs& a) {
   __m512 acc[MR][2];
   const float* bias = static_cast<const float*>(a.panel);
   const __m512 bias0 = _mm512_load_ps(bias), bias1 = _mm512_load_ps(bias + 16);
@@ -39,7 +40,7 @@ template <std::size_t MR>
   for (std::size_t r = 0; r < a.kernel_rows; ++r) {
     const std::uint16_t* ap[MR];
 #pragma GCC unroll 16
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = a.a_rows[i] + r * a.input_row_stride;
+    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const std::uint16_t*>(a.a_rows[i]) + r * a.input_row_stride;
     for (std::size_t p = 0; p < pairs; ++p) {
       const __m512bh w0 = (__m512bh)_mm512_load_si512(bp);
       const __m512bh w1 = (__m512bh)_mm512_load_si512(bp + 32);
@@ -54,23 +55,10 @@ template <std::size_t MR>
       bp += 64;
     }
   }
-  const std::size_t n0 = a.n_valid < 16 ? a.n_valid : 16;
-  const std::size_t n1 = a.n_valid > 16 ? a.n_valid - 16 : 0;
-  const __mmask16 mask0 = static_cast<__mmask16>((1u << n0) - 1u);
-  const __mmask16 mask1 = static_cast<__mmask16>((1u << n1) - 1u);
+  const RowStore out(a.n_valid, a.output, a.output_inv_scale, a.output_zero_point);
   for (std::size_t i = 0; i < MR; ++i) {
     if (i >= a.m_valid) break;
-    const __m512 y0 = activate(acc[i][0], a.activation, a.slope);
-    const __m512 y1 = activate(acc[i][1], a.activation, a.slope);
-    if (a.output_bf16) {
-      auto* c = static_cast<std::uint16_t*>(a.c_rows[i]);
-      _mm256_mask_storeu_epi16(c, mask0, (__m256i)_mm512_cvtneps_pbh(y0));
-      if (n1) _mm256_mask_storeu_epi16(c + 16, mask1, (__m256i)_mm512_cvtneps_pbh(y1));
-    } else {
-      auto* c = static_cast<float*>(a.c_rows[i]);
-      _mm512_mask_storeu_ps(c, mask0, y0);
-      if (n1) _mm512_mask_storeu_ps(c + 16, mask1, y1);
-    }
+    out.store(a.c_rows[i], activate(acc[i][0], a.activation, a.slope), activate(acc[i][1], a.activation, a.slope));
   }
 }
 
@@ -99,15 +87,17 @@ inline void output_1d(const T (&m)[4], T (&y)[2]) {
   y[1] = m[1] - m[2] - m[3];
 }
 
-void bf16_winograd_input(const Bf16WinogradInputArgs& a) {
+void bf16_winograd_input(const WinogradInputArgs& a) {
   auto one_d = [](const auto (&d)[4], auto (&r)[4]) { input_1d(d, r); };
+  auto patch = [&](std::size_t p) { return static_cast<const std::uint16_t*>(a.patch[p]); };
+  auto* v_out = static_cast<std::uint16_t*>(a.v);
   std::size_t c = 0;
   for (; c + 16 <= a.channels; c += 16)
-    winograd::transform_2d<4, 4, __m512>([&](std::size_t p) { return load16_bf16(a.patch[p] + c); },
-                            [&](std::size_t xi, __m512 v) { store16_bf16(a.v + xi * a.v_stride + c, v); }, one_d);
+    winograd::transform_2d<4, 4, __m512>([&](std::size_t p) { return load16_bf16(patch(p) + c); },
+                            [&](std::size_t xi, __m512 v) { store16_bf16(v_out + xi * a.v_stride + c, v); }, one_d);
   for (; c < a.channels; ++c)
-    winograd::transform_2d<4, 4, float>([&](std::size_t p) { return bf16_to_float(a.patch[p][c]); },
-                           [&](std::size_t xi, float v) { a.v[xi * a.v_stride + c] = float_to_bf16(v); }, one_d);
+    winograd::transform_2d<4, 4, float>([&](std::size_t p) { return bf16_to_float(patch(p)[c]); },
+                           [&](std::size_t xi, float v) { v_out[xi * a.v_stride + c] = float_to_bf16(v); }, one_d);
 }
 
 inline float activate_scalar(float x, Activation act, float slope) {
@@ -116,7 +106,8 @@ inline float activate_scalar(float x, Activation act, float slope) {
   return x;
 }
 
-void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
+void bf16_winograd_output(const WinogradOutputArgs& a) {
+  const bool output_bf16 = a.output == ElementType::bf16;
   auto one_d = [](const auto (&m)[4], auto (&y)[2]) { output_1d(m, y); };
   std::size_t c = 0;
   for (; c + 16 <= a.channels; c += 16) {
@@ -125,7 +116,7 @@ void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
                             [&](std::size_t p, __m512 y) {
                               if (!a.out[p]) return;
                               const __m512 v = activate(_mm512_add_ps(y, bias), a.activation, a.slope);
-                              if (a.output_bf16) store16_bf16(static_cast<std::uint16_t*>(a.out[p]) + c, v);
+                              if (output_bf16) store16_bf16(static_cast<std::uint16_t*>(a.out[p]) + c, v);
                               else _mm512_storeu_ps(static_cast<float*>(a.out[p]) + c, v);
                             },
                             one_d);
@@ -135,7 +126,7 @@ void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
                            [&](std::size_t p, float y) {
                              if (!a.out[p]) return;
                              const float v = activate_scalar(y + a.bias[c], a.activation, a.slope);
-                             if (a.output_bf16) static_cast<std::uint16_t*>(a.out[p])[c] = float_to_bf16(v);
+                             if (output_bf16) static_cast<std::uint16_t*>(a.out[p])[c] = float_to_bf16(v);
                              else static_cast<float*>(a.out[p])[c] = v;
                            },
                            one_d);
@@ -143,26 +134,28 @@ void bf16_winograd_output(const Bf16WinogradOutputArgs& a) {
 
 // Linear rows, four at a time: 32 bf16 weights of each row against 32 bf16 inputs per vdpbf16ps,
 // the tail of `in` through a masked load of the input (the weight rows are zero past `in`).
-inline float finish_row(__m512 acc, const Bf16LinearArgs& a, std::size_t r) {
+inline float finish_row(__m512 acc, const LinearArgs& a, std::size_t r) {
   return activate_scalar(_mm512_reduce_add_ps(acc) + a.bias[r], a.activation, a.slope);
 }
 
-void bf16_linear_rows(const Bf16LinearArgs& a) {
+void bf16_linear_rows(const LinearArgs& a) {
+  const auto* weight = static_cast<const std::uint16_t*>(a.weight);
+  const auto* input = static_cast<const std::uint16_t*>(a.input);
   const std::size_t full = a.in / 32 * 32, tail = a.in - full;
   const __mmask32 tail_mask = static_cast<__mmask32>(tail ? (1u << tail) - 1u : 0u);
   std::size_t r = a.row_begin;
   for (; r + 4 <= a.row_end; r += 4) {
-    const std::uint16_t* w = a.weight + r * a.row_stride;
+    const std::uint16_t* w = weight + r * a.row_stride;
     __m512 acc0 = _mm512_setzero_ps(), acc1 = _mm512_setzero_ps(), acc2 = _mm512_setzero_ps(), acc3 = _mm512_setzero_ps();
     for (std::size_t k = 0; k < full; k += 32) {
-      const __m512bh x = (__m512bh)_mm512_loadu_si512(a.input + k);
+      const __m512bh x = (__m512bh)_mm512_loadu_si512(input + k);
       acc0 = _mm512_dpbf16_ps(acc0, x, (__m512bh)_mm512_load_si512(w + k));
       acc1 = _mm512_dpbf16_ps(acc1, x, (__m512bh)_mm512_load_si512(w + a.row_stride + k));
       acc2 = _mm512_dpbf16_ps(acc2, x, (__m512bh)_mm512_load_si512(w + 2 * a.row_stride + k));
       acc3 = _mm512_dpbf16_ps(acc3, x, (__m512bh)_mm512_load_si512(w + 3 * a.row_stride + k));
     }
     if (tail) {
-      const __m512bh x = (__m512bh)_mm512_maskz_loadu_epi16(tail_mask, a.input + full);
+      const __m512bh x = (__m512bh)_mm512_maskz_loadu_epi16(tail_mask, input + full);
       acc0 = _mm512_dpbf16_ps(acc0, x, (__m512bh)_mm512_load_si512(w + full));
       acc1 = _mm512_dpbf16_ps(acc1, x, (__m512bh)_mm512_load_si512(w + a.row_stride + full));
       acc2 = _mm512_dpbf16_ps(acc2, x, (__m512bh)_mm512_load_si512(w + 2 * a.row_stride + full));
@@ -174,35 +167,30 @@ void bf16_linear_rows(const Bf16LinearArgs& a) {
     a.output[r + 3] = finish_row(acc3, a, r + 3);
   }
   for (; r < a.row_end; ++r) {
-    const std::uint16_t* w = a.weight + r * a.row_stride;
+    const std::uint16_t* w = weight + r * a.row_stride;
     __m512 acc = _mm512_setzero_ps();
     for (std::size_t k = 0; k < full; k += 32)
-      acc = _mm512_dpbf16_ps(acc, (__m512bh)_mm512_loadu_si512(a.input + k), (__m512bh)_mm512_load_si512(w + k));
+      acc = _mm512_dpbf16_ps(acc, (__m512bh)_mm512_loadu_si512(input + k), (__m512bh)_mm512_load_si512(w + k));
     if (tail)
-      acc = _mm512_dpbf16_ps(acc, (__m512bh)_mm512_maskz_loadu_epi16(tail_mask, a.input + full),
+      acc = _mm512_dpbf16_ps(acc, (__m512bh)_mm512_maskz_loadu_epi16(tail_mask, input + full),
                              (__m512bh)_mm512_load_si512(w + full));
     a.output[r] = finish_row(acc, a, r);
   }
 }
 
-const Bf16KernelTable table = {
-    32,
-    {
-        {"bf16_conv_gemm_bias_act_13x32__avx512bf16", 13, &bf16_conv_tile<13>},
-        {"bf16_conv_gemm_bias_act_12x32__avx512bf16", 12, &bf16_conv_tile<12>},
-        {"bf16_conv_gemm_bias_act_7x32__avx512bf16", 7, &bf16_conv_tile<7>},
-    },
-    3,
-    "bf16_winograd_f2x2_input__avx512bf16",
-    &bf16_winograd_input,
-    "bf16_winograd_f2x2_output_bias_act__avx512bf16",
-    &bf16_winograd_output,
-    "bf16_linear_rows_4__avx512bf16",
-    &bf16_linear_rows,
+constexpr KernelEntry entries[] = {  // constant-initialised: no start-up code compiled with this file's flags
+    FUSION_CONV_TILE_ENTRY(bf16, Isa::avx512, "avx512bf16", "avx512bf16", 13, 32, &bf16_conv_tile<13>),
+    FUSION_CONV_TILE_ENTRY(bf16, Isa::avx512, "avx512bf16", "avx512bf16", 12, 32, &bf16_conv_tile<12>),
+    FUSION_CONV_TILE_ENTRY(bf16, Isa::avx512, "avx512bf16", "avx512bf16", 7, 32, &bf16_conv_tile<7>),
+    {KernelOp::winograd_input, ElementType::bf16, Isa::avx512, "avx512bf16", 0, 0, "bf16_winograd_f2x2_input__avx512bf16",
+     &bf16_winograd_input},
+    {KernelOp::winograd_output, ElementType::bf16, Isa::avx512, "avx512bf16", 0, 0, "bf16_winograd_f2x2_output_bias_act__avx512bf16",
+     &bf16_winograd_output},
+    {KernelOp::linear_rows, ElementType::bf16, Isa::avx512, "avx512bf16", 0, 0, "bf16_linear_rows_4__avx512bf16", &bf16_linear_rows},
 };
 
 }  // namespace
 
-const Bf16KernelTable& bf16_kernel_table_avx512() { return table; }
+KernelList kernels_avx512_bf16() { return {entries, sizeof(entries) / sizeof(entries[0])}; }
 
 }  // namespace fusion

@@ -1,7 +1,8 @@
 // The int8 conv micro-kernels of CPUs with AVX-VNNI but not AVX512-VNNI (Alder Lake and later
 // client and Atom cores): the AVX2 kernels' panels (8 channels) and epilogue, with the four
 // multiply-adds of each lane in one 256-bit `vpdpbusd` (VEX) instead of widening to 16 bits.
-// Compiled with -mavx2 -mfma -mavxvnni; exports only int8_kernel_table_avxvnni().
+// Compiled with -mavx2 -mfma -mavxvnni; exports only kernels_avxvnni_int8(),
+// its registry entries.
 //
 //   acc[MR] (s32, 8 channels) <- 0
 //   for each kernel row r, for each quad q of its run:
@@ -12,14 +13,14 @@
 
 #include <cstring>
 
-#include "kernels/conv2d_int8.hpp"
+#include "kernels/kernel_registry.hpp"
 #include "int8_epilogue_avx2.hpp"
 
 namespace fusion {
 namespace {
 
 template <std::size_t MR>
-[[gnu::noinline]] void int8_conv_tile(const Int8ConvTileArgs& a) {
+[[gnu::noinline]] void int8_conv_tile(const ConvTileArgs& a) {
   __m256i acc[MR];
 #pragma GCC unroll 16
   for (std::size_t i = 0; i < MR; ++i) acc[i] = _mm256_setzero_si256();
@@ -29,7 +30,7 @@ template <std::size_t MR>
   for (std::size_t r = 0; r < a.kernel_rows; ++r) {
     const std::uint8_t* ap[MR];
 #pragma GCC unroll 16
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = a.a_rows[i] + r * a.input_row_stride;
+    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const std::uint8_t*>(a.a_rows[i]) + r * a.input_row_stride;
     for (std::size_t q = 0; q < quads; ++q) {
       const __m256i w = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp));
 #pragma GCC unroll 16
@@ -48,19 +49,14 @@ template <std::size_t MR>
   }
 }
 
-const Int8KernelTable table = {
-    "avxvnni",
-    8,
-    {
-        {"int8_conv_gemm_bias_act_13x8__avxvnni", 13, &int8_conv_tile<13>},
-        {"int8_conv_gemm_bias_act_12x8__avxvnni", 12, &int8_conv_tile<12>},
-        {"int8_conv_gemm_bias_act_7x8__avxvnni", 7, &int8_conv_tile<7>},
-    },
-    3,
+constexpr KernelEntry entries[] = {  // constant-initialised: no start-up code compiled with this file's flags
+    FUSION_CONV_TILE_ENTRY(int8, Isa::avx2, "avxvnni", "avxvnni", 13, 8, &int8_conv_tile<13>),
+    FUSION_CONV_TILE_ENTRY(int8, Isa::avx2, "avxvnni", "avxvnni", 12, 8, &int8_conv_tile<12>),
+    FUSION_CONV_TILE_ENTRY(int8, Isa::avx2, "avxvnni", "avxvnni", 7, 8, &int8_conv_tile<7>),
 };
 
 }  // namespace
 
-const Int8KernelTable& int8_kernel_table_avxvnni() { return table; }
+KernelList kernels_avxvnni_int8() { return {entries, sizeof(entries) / sizeof(entries[0])}; }
 
 }  // namespace fusion

@@ -16,7 +16,8 @@
 #include <cstddef>
 #include <cstring>
 
-#include "kernels/kernel_table.hpp"
+#include "kernels/kernel_args.hpp"
+#include "kernels/kernel_registry.hpp"
 
 namespace fusion {
 namespace {
@@ -43,7 +44,7 @@ template <class Arch, std::size_t MR, std::size_t NV>
   constexpr std::size_t NR = W * NV;
 
   batch acc[MR][NV];
-  const float* bp = args.panel;
+  const float* bp = static_cast<const float*>(args.panel);
 #pragma GCC unroll 4
   for (std::size_t v = 0; v < NV; ++v) {
     const batch bias = batch::load_aligned(bp + v * W);
@@ -56,7 +57,7 @@ template <class Arch, std::size_t MR, std::size_t NV>
   for (std::size_t r = 0; r < args.kernel_rows; ++r) {
     const float* ap[MR];
 #pragma GCC unroll 16
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = args.a_rows[i] + r * args.input_row_stride;
+    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const float*>(args.a_rows[i]) + r * args.input_row_stride;
     for (std::size_t k = 0; k < run; ++k) {
       batch b[NV];
 #pragma GCC unroll 4
@@ -76,7 +77,7 @@ template <class Arch, std::size_t MR, std::size_t NV>
   const std::size_t n_valid = args.n_valid;
   for (std::size_t i = 0; i < MR; ++i) {
     if (i >= args.m_valid) break;
-    float* c = args.c_rows[i];
+    float* c = static_cast<float*>(args.c_rows[i]);
 #pragma GCC unroll 4
     for (std::size_t v = 0; v < NV; ++v) {
       const batch y = apply_activation<Arch>(acc[i][v], act, slope);
@@ -110,16 +111,18 @@ void linear_rows(const LinearArgs& a) {
   using batch = xsimd::batch<float, Arch>;
   constexpr std::size_t W = batch::size;
   const std::size_t in = a.in;
+  const float* weight = static_cast<const float*>(a.weight);
+  const float* input = static_cast<const float*>(a.input);
   std::size_t r = a.row_begin;
   for (; r + 4 <= a.row_end; r += 4) {
-    const float* w0 = a.weight + r * a.row_stride;
+    const float* w0 = weight + r * a.row_stride;
     const float* w1 = w0 + a.row_stride;
     const float* w2 = w1 + a.row_stride;
     const float* w3 = w2 + a.row_stride;
     batch s0(0.0f), s1(0.0f), s2(0.0f), s3(0.0f);
     std::size_t k = 0;
     for (; k + W <= in; k += W) {
-      const batch x = batch::load_unaligned(a.input + k);
+      const batch x = batch::load_unaligned(input + k);
       s0 = xsimd::fma(batch::load_unaligned(w0 + k), x, s0);
       s1 = xsimd::fma(batch::load_unaligned(w1 + k), x, s1);
       s2 = xsimd::fma(batch::load_unaligned(w2 + k), x, s2);
@@ -127,16 +130,16 @@ void linear_rows(const LinearArgs& a) {
     }
     float t[4] = {xsimd::hadd(s0), xsimd::hadd(s1), xsimd::hadd(s2), xsimd::hadd(s3)};
     for (; k < in; ++k) {
-      t[0] += w0[k] * a.input[k];
-      t[1] += w1[k] * a.input[k];
-      t[2] += w2[k] * a.input[k];
-      t[3] += w3[k] * a.input[k];
+      t[0] += w0[k] * input[k];
+      t[1] += w1[k] * input[k];
+      t[2] += w2[k] * input[k];
+      t[3] += w3[k] * input[k];
     }
     for (std::size_t j = 0; j < 4; ++j)
       a.output[r + j] = apply_activation_scalar(t[j] + a.bias[r + j], a.activation, a.slope);
   }
   for (; r < a.row_end; ++r) {
-    const float t = linear_dot<Arch>(a.weight + r * a.row_stride, a.input, in);
+    const float t = linear_dot<Arch>(weight + r * a.row_stride, input, in);
     a.output[r] = apply_activation_scalar(t + a.bias[r], a.activation, a.slope);
   }
 }
@@ -206,3 +209,22 @@ template <class Arch>
 
 }  // namespace
 }  // namespace fusion
+
+// The registry entries of an f32 path (kernel_registry.hpp), in each per-ISA file after `using
+// Arch = ...`: FUSION_F32_CONV_ENTRY per conv tile (MR and NR as literals, NR a multiple of the
+// batch width), then FUSION_F32_PATH_ENTRIES for the rest. SUFFIX is the name's `__<isa>` part.
+#define FUSION_F32_CONV_ENTRY(PATH, ISA, SUFFIX, MR, NR) \
+  FUSION_CONV_TILE_ENTRY(f32, PATH, ISA, SUFFIX, MR, NR, (&conv_tile<Arch, MR, NR / xsimd::batch<float, Arch>::size>))
+#define FUSION_F32_PATH_ENTRIES(PATH, ISA, SUFFIX)                                                                   \
+  KernelEntry{KernelOp::winograd_input, ElementType::f32, PATH, ISA, 0, 0, "f32_winograd_f4x4_input__" SUFFIX,         \
+              KernelFn{&winograd_input<Arch>}},                                                                      \
+      KernelEntry{KernelOp::winograd_output, ElementType::f32, PATH, ISA, 0, 0,                                      \
+                  "f32_winograd_f4x4_output_bias_act__" SUFFIX, KernelFn{&winograd_output<Arch>}},                   \
+      KernelEntry{KernelOp::linear_rows, ElementType::f32, PATH, ISA, 0, 0, "f32_linear_bias_act_4rows__" SUFFIX,     \
+                  KernelFn{&linear_rows<Arch>}},                                                                     \
+      KernelEntry{KernelOp::avg_pool, ElementType::f32, PATH, ISA, 0, 0, "f32_avg_pool__" SUFFIX, KernelFn{&avg_pool<Arch>}}, \
+      KernelEntry{KernelOp::sigmoid, ElementType::f32, PATH, ISA, 0, 0, "f32_sigmoid__" SUFFIX, KernelFn{&sigmoid<Arch>}},    \
+      KernelEntry {                                                                                                  \
+    KernelOp::fma_peak, ElementType::f32, PATH, ISA, 0, 0, "f32_fma_peak__" SUFFIX, KernelFn{&fma_peak<Arch>},         \
+        12 * 2 * xsimd::batch<float, Arch>::size                                                                     \
+  }

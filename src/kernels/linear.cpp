@@ -2,15 +2,13 @@
 // bf16, and splits rows over threads (see linear.hpp).
 #include "fusion/kernels/linear.hpp"
 
-#include "kernels/kernel_table.hpp"
-
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
-#include "kernels/conv2d_bf16.hpp"  // float_to_bf16
 #include "fusion/kernels/parallel_blocks.hpp"
+#include "kernels/kernel_table.hpp"
 
 namespace fusion {
 namespace {
@@ -27,7 +25,17 @@ inline std::uint16_t round_to_bf16(float f) {
 
 Linear::Linear(const KernelTable& kernels, std::size_t out, std::size_t in, const float* weight, const float* bias,
                Activation activation, float slope, ElementType element)
-    : kernels_(&kernels), element_(element), out_(out), in_(in), activation_(activation), slope_(slope), bias_(out) {
+    : element_(element), out_(out), in_(in), activation_(activation), slope_(slope), bias_(out) {
+  if (element == ElementType::int8)
+    throw std::invalid_argument("Linear: element type int8: expected f32 or bf16 (the int8 precision keeps its Linear "
+                                "layers in fp32)");
+  const ElementKernels& k = kernels.of(element);
+  if (!k.runs || !k.linear)
+    throw std::invalid_argument("Linear " + std::string(element_type_name(element)) +
+                                ": expected a CPU with AVX512_BF16 on the avx512 path, found the " +
+                                std::string(isa_name(kernels.isa)) + " path without it");
+  kernel_ = k.linear.fn;
+  kernel_name_ = k.linear.name;
   if (bias && out) std::memcpy(bias_.data(), bias, out * sizeof(float));
   switch (element) {
     case ElementType::f32:
@@ -36,10 +44,6 @@ Linear::Linear(const KernelTable& kernels, std::size_t out, std::size_t in, cons
       if (out != 0 && in != 0) std::memcpy(weight_.data(), weight, out * in * sizeof(float));
       return;
     case ElementType::bf16: {
-      bf16_ = kernels.bf16 ? kernels.bf16() : nullptr;
-      if (bf16_ == nullptr || bf16_->linear == nullptr)
-        throw std::invalid_argument("Linear bf16: expected a CPU with AVX512_BF16 on the avx512 path, found the " +
-                                    std::string(isa_name(kernels.isa)) + " path without it");
       row_stride_ = (in + 31) / 32 * 32;
       weight_ = AlignedFloats((out * row_stride_ + 1) / 2);
       input_ = AlignedFloats((row_stride_ + 1) / 2);
@@ -52,32 +56,20 @@ Linear::Linear(const KernelTable& kernels, std::size_t out, std::size_t in, cons
     }
     case ElementType::int8: break;
   }
-  throw std::invalid_argument("Linear: element type int8: expected f32 or bf16 (the int8 precision keeps its Linear "
-                              "layers in fp32)");
-}
-
-const char* Linear::kernel_name() const {
-  if (kernels_ == nullptr) return "";
-  return element_ == ElementType::bf16 ? bf16_->linear_name : kernels_->linear_name;
 }
 
 void Linear::run(const float* x, float* y, int threads) const {
-  const std::uint16_t* xb = nullptr;
+  const void* input = x;
   if (element_ == ElementType::bf16) {
     auto* scratch = reinterpret_cast<std::uint16_t*>(input_.data());
     for (std::size_t k = 0; k < in_; ++k) scratch[k] = round_to_bf16(x[k]);
-    xb = scratch;
+    input = scratch;
   }
   const std::size_t groups = (out_ + 3) / 4;
   auto run_groups = [&](std::size_t g0, std::size_t g1) {
     const std::size_t r0 = g0 * 4, r1 = g1 * 4 < out_ ? g1 * 4 : out_;
     if (r0 >= r1) return;
-    if (element_ == ElementType::bf16) {
-      bf16_->linear(Bf16LinearArgs{reinterpret_cast<const std::uint16_t*>(weight_.data()), row_stride_, xb, in_,
-                                   bias_.data(), y, r0, r1, activation_, slope_});
-    } else {
-      kernels_->linear(LinearArgs{weight_.data(), in_, x, in_, bias_.data(), y, r0, r1, activation_, slope_});
-    }
+    kernel_(LinearArgs{weight_.data(), row_stride_, input, in_, bias_.data(), y, r0, r1, activation_, slope_});
   };
   parallel_blocks(threads, groups, run_groups);
 }

@@ -1,14 +1,13 @@
-// What the two Winograd convolutions share (winograd_conv.hpp: F(4x4, 3x3) in fp32;
-// winograd_bf16_conv.hpp: F(2x2, 3x3) in bf16): the separable 2D tile transform, the geometry of
-// the (polyphase) virtual input and its tiles, the transformed and remapped weights, and the patch
-// of a tile. Portable code, no ISA; the transforms' 1D steps stay with each algorithm's kernels.
+// The Winograd convolution's pieces that are not the run (winograd_conv.hpp: F(4x4, 3x3) in fp32,
+// F(2x2, 3x3) in bf16): the separable 2D tile transform the kernels apply, the geometry of the
+// (polyphase) virtual input and its tiles, and the transformed and remapped weights. Portable code,
+// no ISA; the transforms' 1D steps stay with each element type's kernels.
 #pragma once
 
 #include <cstddef>
 #include <vector>
 
 #include "fusion/kernels/conv2d.hpp"
-#include "kernels/winograd_conv.hpp"
 
 namespace fusion::winograd {
 
@@ -31,8 +30,17 @@ inline void transform_2d(Load load, Store store, OneD one_d) {
   }
 }
 
-// WinogradGeometry (winograd_conv.hpp) of an input of height x width in tiles of tile x tile outputs.
-using Geometry = WinogradGeometry;
+// The virtual input of a Winograd convolution: a 3x3 stride-1 convolution's input (phases 1), or a
+// 5x5 stride-2 one's polyphase view (phases 2: channel (dy, dx, ci) of virtual pixel (y, x) is
+// input pixel (2y + dy, 2x + dx)), cut into square tiles of output pixels.
+struct Geometry {
+  std::size_t phases = 1;
+  std::size_t out_h = 0, out_w = 0;  // = the virtual input's size
+  std::size_t channels = 0;          // phases^2 Cin
+  std::size_t tiles_w = 0, tiles = 0;
+};
+
+// The geometry of an input of height x width in tiles of tile x tile outputs.
 inline Geometry geometry(const Conv2dShape& shape, std::size_t height, std::size_t width, std::size_t tile) {
   Geometry g;
   g.phases = shape.stride_h;
@@ -74,18 +82,19 @@ std::vector<float> transformed_weights(const Conv2dShape& shape, const float* we
   return u_all;
 }
 
-// The N x N patch of tile t for polyphase row dy: pointers to the virtual pixels from (tile ty * T - 1,
-// tx * T - 1), each the `phases * Cin` contiguous values of input pixel (phases y + dy, phases x);
-// those outside the image point at `zeros`. Elem: float or bf16 bits; row_stride in elements.
-template <std::size_t N, class Elem>
-inline void tile_patch(const Geometry& g, std::size_t tile, std::size_t t, std::size_t dy, const Elem* input,
-                       std::size_t row_stride, std::size_t cin, const Elem* zeros, const Elem* (&patch)[N * N]) {
+// The n x n patch (n = tile + 2) of tile t for polyphase row dy: pointers to the virtual pixels
+// from (ty * tile - 1, tx * tile - 1), each the `phases * Cin` contiguous elements of input pixel
+// (phases y + dy, phases x); those outside the image point at `zeros`. Strides in bytes.
+inline void tile_patch(const Geometry& g, std::size_t tile, std::size_t t, std::size_t dy, const unsigned char* input,
+                       std::size_t row_bytes, std::size_t pixel_bytes, const void* zeros, const void** patch) {
+  const std::size_t n = tile + 2;
   const std::size_t y0 = (t / g.tiles_w) * tile, x0 = (t % g.tiles_w) * tile;
-  for (std::size_t r = 0; r < N; ++r)
-    for (std::size_t c = 0; c < N; ++c) {
+  for (std::size_t r = 0; r < n; ++r)
+    for (std::size_t c = 0; c < n; ++c) {
       const std::size_t y = y0 + r - 1, x = x0 + c - 1;  // unsigned: -1 wraps and fails the test
-      patch[r * N + c] = (y < g.out_h && x < g.out_w) ? input + (g.phases * y + dy) * row_stride + g.phases * x * cin
-                                                       : zeros;
+      patch[r * n + c] = (y < g.out_h && x < g.out_w)
+                             ? input + (g.phases * y + dy) * row_bytes + g.phases * x * pixel_bytes
+                             : zeros;
     }
 }
 

@@ -15,7 +15,7 @@
 
 #include <cstddef>
 
-#include "kernels/kernel_table.hpp"
+#include "kernels/kernel_args.hpp"
 #include "winograd_common.hpp"
 
 namespace fusion {
@@ -59,13 +59,15 @@ template <class Arch>
 void winograd_input(const WinogradInputArgs& a) {
   using batch = xsimd::batch<float, Arch>;
   constexpr std::size_t W = batch::size;
+  auto patch = [&](std::size_t p) { return static_cast<const float*>(a.patch[p]); };
+  float* out = static_cast<float*>(a.v);
   std::size_t c = 0;
   for (; c + W <= a.channels; c += W)
-    winograd_input_block<batch>([&](std::size_t p) { return batch::load_unaligned(a.patch[p] + c); },
-                                [&](std::size_t xi, batch v) { v.store_unaligned(a.v + xi * a.v_stride + c); });
+    winograd_input_block<batch>([&](std::size_t p) { return batch::load_unaligned(patch(p) + c); },
+                                [&](std::size_t xi, batch v) { v.store_unaligned(out + xi * a.v_stride + c); });
   for (; c < a.channels; ++c)
-    winograd_input_block<float>([&](std::size_t p) { return a.patch[p][c]; },
-                                [&](std::size_t xi, float v) { a.v[xi * a.v_stride + c] = v; });
+    winograd_input_block<float>([&](std::size_t p) { return patch(p)[c]; },
+                                [&](std::size_t xi, float v) { out[xi * a.v_stride + c] = v; });
 }
 
 template <class Arch>
@@ -74,18 +76,19 @@ void winograd_output(const WinogradOutputArgs& a) {
   constexpr std::size_t W = batch::size;
   const Activation act = a.activation;
   const float slope = a.slope;
+  auto out = [&](std::size_t p) { return static_cast<float*>(a.out[p]); };  // f32 output only
   std::size_t c = 0;
   for (; c + W <= a.channels; c += W) {
     const batch bias = batch::load_unaligned(a.bias + c);
     winograd_output_block<batch>([&](std::size_t xi) { return batch::load_unaligned(a.m + xi * a.m_stride + c); },
                                  [&](std::size_t p, batch y) {
-                                   if (a.out[p]) apply_activation<Arch>(y + bias, act, slope).store_unaligned(a.out[p] + c);
+                                   if (out(p)) apply_activation<Arch>(y + bias, act, slope).store_unaligned(out(p) + c);
                                  });
   }
   for (; c < a.channels; ++c)
     winograd_output_block<float>([&](std::size_t xi) { return a.m[xi * a.m_stride + c]; },
                                  [&](std::size_t p, float y) {
-                                   if (a.out[p]) a.out[p][c] = apply_activation_scalar(y + a.bias[c], act, slope);
+                                   if (out(p)) out(p)[c] = apply_activation_scalar(y + a.bias[c], act, slope);
                                  });
 }
 

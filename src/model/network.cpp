@@ -175,6 +175,10 @@ Network::Network(const WeightFile& weights, const NetworkOptions& options) : con
         camera_lut_bf16_[c][v] = float_to_bf16(camera_lut_[c][v]);
         camera_lut_u8_[c][v] = camera_stages_.front().input.quant.quantize(camera_lut_[c][v]);
       }
+    const ElementType conv1 = camera_stages_.front().input.element;
+    camera_input_ = conv1 == ElementType::int8   ? &write_camera_input<ElementType::int8>
+                    : conv1 == ElementType::bf16 ? &write_camera_input<ElementType::bf16>
+                                                 : &write_camera_input<ElementType::f32>;
   }
 }
 
@@ -314,18 +318,16 @@ std::vector<Network::LayerTiming> Network::last_timings() const {
   return out;
 }
 
-void Network::write_camera_input(const std::uint8_t* prev, const std::uint8_t* curr, const TensorView& x) const {
-  const std::size_t h = config_.camera_height, w = config_.camera_width;
-  switch (x.element) {
-    case ElementType::int8:
-      normalise_images(prev, curr, h, w, camera_lut_u8_, x.u8().data, x.row_stride, threads_, x.channels);
-      return;
-    case ElementType::bf16:
-      normalise_images(prev, curr, h, w, camera_lut_bf16_, x.bf16().data, x.row_stride, threads_);
-      return;
-    case ElementType::f32: break;
-  }
-  normalise_images(prev, curr, h, w, camera_lut_, x.f32().data, x.row_stride, threads_);
+template <ElementType E>
+void Network::write_camera_input(const Network& net, const std::uint8_t* prev, const std::uint8_t* curr,
+                                 const TensorView& x) {
+  const std::size_t h = net.config_.camera_height, w = net.config_.camera_width;
+  if constexpr (E == ElementType::int8)
+    normalise_images(prev, curr, h, w, net.camera_lut_u8_, x.u8().data, x.row_stride, net.threads_, x.channels);
+  else if constexpr (E == ElementType::bf16)
+    normalise_images(prev, curr, h, w, net.camera_lut_bf16_, x.bf16().data, x.row_stride, net.threads_);
+  else
+    normalise_images(prev, curr, h, w, net.camera_lut_, x.f32().data, x.row_stride, net.threads_);
 }
 
 void Network::run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since) {
@@ -360,7 +362,7 @@ const FrameOutput& Network::run(const FrameInput& in) {
     const std::size_t h = config_.camera_height, w = config_.camera_width;
     check_image(in.image_prev, h, w, "image_prev");
     check_image(in.image_curr, h, w, "image_curr");
-    write_camera_input(in.image_prev.data(), in.image_curr.data(), camera_stages_.front().input);
+    camera_input_(*this, in.image_prev.data(), in.image_curr.data(), camera_stages_.front().input);
     mark("camera.input", since);
     run_stages(camera_stages_, since);
     camera_fc_.run(camera_flat_.data, features_.data(), threads_);
@@ -394,18 +396,18 @@ std::vector<LayerInfo> Network::layers() const {
     for (const ConvStage& st : *stages) {
       Conv2dShape sh = st.conv.shape();
       if (&st == &camera_stages_.front()) sh.in_channels = config_.camera_channels;  // int8's padding adds no FLOPs
-      const char* algorithm = st.conv.algorithm_name();
       out.push_back({st.name, 2 * st.output.height * st.output.width * sh.out_channels * sh.kernel_h * sh.kernel_w * sh.in_channels,
-                     algorithm});
+                     st.conv.algorithm_name(), st.conv.element(), st.conv.kernel_name(st.output.height, st.output.width)});
     }
-  const char* fc_algorithm = fc_element() == ElementType::bf16 ? "bf16" : "direct";
-  if (config_.has_camera())
-    out.push_back({"camera.fc", 2 * camera_fc_.in_features() * camera_fc_.out_features(), fc_algorithm});
-  if (config_.has_laser())
-    out.push_back({"laser.fc", 2 * laser_fc_.in_features() * laser_fc_.out_features(), fc_algorithm});
+  auto linear = [](const std::string& name, const Linear& l) {
+    return LayerInfo{name, 2 * l.in_features() * l.out_features(), l.element() == ElementType::bf16 ? "bf16" : "direct",
+                     l.element(), l.kernel_name()};
+  };
+  if (config_.has_camera()) out.push_back(linear("camera.fc", camera_fc_));
+  if (config_.has_laser()) out.push_back(linear("laser.fc", laser_fc_));
   for (const auto& [name, head] : {std::pair{"head_rotation", &rotation_}, std::pair{"head_translation", &translation_}}) {
-    out.push_back({std::string(name) + ".fc1", 2 * head->fc1.in_features() * head->fc1.out_features()});
-    out.push_back({std::string(name) + ".fc2", 2 * head->fc2.in_features() * head->fc2.out_features()});
+    out.push_back(linear(std::string(name) + ".fc1", head->fc1));
+    out.push_back(linear(std::string(name) + ".fc2", head->fc2));
   }
   return out;
 }

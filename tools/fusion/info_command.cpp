@@ -1,4 +1,5 @@
-// fusion info WEIGHTS [--json]: what a weight file holds and which kernel path this machine uses.
+// fusion info WEIGHTS [--json] [--kernels] [--precision f32|bf16|int8]: what a weight file holds, which
+// kernel path this machine uses, and the layer plan (element type, algorithm, kernel per layer).
 #include <sys/resource.h>
 
 #include <chrono>
@@ -8,8 +9,6 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "kernels/conv2d_bf16.hpp"
-#include "kernels/conv2d_int8.hpp"
 #include "fusion/kernels/cpu_features.hpp"
 #include "kernels/kernel_registry.hpp"
 #include "kernels/kernel_table.hpp"
@@ -19,9 +18,9 @@
 namespace fusion::cli {
 namespace {
 
-std::string conv_names(const KernelTable& kt) {
+std::string conv_names(const ElementKernels& k) {
   std::string names;
-  for (std::size_t i = 0; i < kt.conv_count; ++i) names += (i ? ", " : "") + std::string(kt.conv[i].name);
+  for (std::size_t i = 0; i < k.conv_count; ++i) names += (i ? ", " : "") + std::string(k.conv[i].name);
   return names;
 }
 
@@ -29,6 +28,7 @@ struct InfoOptions {
   std::string weights;
   bool json = false;
   bool kernels = false;
+  std::string precision = "f32";  // the plan's
 };
 
 long peak_rss_kib() {
@@ -45,7 +45,10 @@ void run_info(const InfoOptions& o) {
   const ModelConfig& c = wf.config();
   const Isa isa = selected_isa();
   const KernelTable& kt = kernel_table(isa);
+  const Precision precision = parse_precision(o.precision);
   const Network net(wf, NetworkOptions{1, true, isa});
+  // The plan at --precision (the file's other figures are the fp32 network's).
+  const Network planned(wf, NetworkOptions{1, true, isa, precision});
   const auto t2 = clock::now();
   const double load_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
   const double pack_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
@@ -94,8 +97,11 @@ void run_info(const InfoOptions& o) {
   j["translation"] = {{"classes", c.translation.classes}, {"lo_m", c.translation.lo}, {"width_m", c.translation.width}};
   j["gflop_per_frame"] = double(net.flops_per_frame()) * 1e-9;
   j["startup"] = {{"load_ms", load_ms}, {"pack_ms", pack_ms}, {"peak_rss_mib", rss_mib}};
-  j["bf16_available"] = bf16_kernels() != nullptr;
-  j["int8_kernels"] = int8_kernels(isa) ? int8_kernels(isa)->isa_name : "none";
+  const ElementKernels& f32 = kt.of(ElementType::f32);
+  const ElementKernels& bf16 = kt.of(ElementType::bf16);
+  const ElementKernels& int8 = kt.of(ElementType::int8);
+  j["bf16_available"] = bf16.runs;
+  j["int8_kernels"] = int8.runs ? int8.isa : "none";
   j["int8_calibrated"] = c.int8_calibrated();
   // The translation prior (weight format 3): its mean Δd, the mean of the training pairs' labels.
   double prior_mean_m = 0.0;
@@ -110,11 +116,13 @@ void run_info(const InfoOptions& o) {
   for (const LayerInfo& l : net.layers())
     if (l.algorithm == "winograd_f4x4") winograd_layers += (winograd_layers.empty() ? "" : ", ") + l.name;
   j["winograd_layers"] = winograd_layers;
-  // The plan of this file at the default options (fp32, --conv auto): layer, element type, algorithm.
+  // The plan of this file at --precision and --conv auto: layer, element type, algorithm, kernel.
   nlohmann::json plan = nlohmann::json::array();
-  for (const LayerInfo& l : net.layers())
-    plan.push_back({{"layer", l.name}, {"algorithm", l.algorithm}, {"gflop", double(l.flops) * 1e-9}});
+  for (const LayerInfo& l : planned.layers())
+    plan.push_back({{"layer", l.name}, {"element", std::string(element_type_name(l.element))}, {"algorithm", l.algorithm},
+                    {"kernel", l.kernel}, {"gflop", double(l.flops) * 1e-9}});
   j["plan"] = plan;
+  j["plan_precision"] = o.precision;
   nlohmann::json registry = nlohmann::json::array();
   for (const KernelEntry& e : kernel_registry())
     registry.push_back({{"op", std::string(kernel_op_name(e.op))}, {"element", std::string(element_type_name(e.element))},
@@ -123,10 +131,10 @@ void run_info(const InfoOptions& o) {
   j["kernels"] = registry;
   j["kernel_path"] = {{"isa", std::string(isa_name(isa))},
                       {"detected", std::string(isa_name(detect_isa()))},
-                      {"conv", conv_names(kt)},
-                      {"linear", kt.linear_name},
-                      {"avg_pool", kt.avg_pool_name},
-                      {"sigmoid", kt.sigmoid_name}};
+                      {"conv", conv_names(f32)},
+                      {"linear", f32.linear.name},
+                      {"avg_pool", kt.avg_pool.name},
+                      {"sigmoid", kt.sigmoid.name}};
 
   if (o.json) {
     std::cout << j.dump(2) << "\n";
@@ -165,14 +173,13 @@ void run_info(const InfoOptions& o) {
   std::printf("  %.3f GFLOP per frame\n", double(net.flops_per_frame()) * 1e-9);
   std::printf("  start-up: load + checks %.1f ms, packing %.1f ms; peak RSS of this process %.1f MiB\n", load_ms, pack_ms,
               rss_mib);
-  std::printf("  bf16 precision (AVX512_BF16): %s\n", bf16_kernels() ? "available" : "not on this CPU");
-  std::printf("  int8 precision: %s kernels; this file %s\n", int8_kernels(isa) ? int8_kernels(isa)->isa_name : "no",
+  std::printf("  bf16 precision (AVX512_BF16): %s\n", bf16.runs ? "available" : "not on this CPU");
+  std::printf("  int8 precision: %s kernels; this file %s\n", int8.runs ? int8.isa : "no",
               c.has_camera() ? (c.int8_calibrated() ? "is calibrated" : "is not calibrated (export_weights.py --calibrate)")
                              : "has no camera (int8 changes nothing)");
-  if (isa == Isa::avx512 && (bf16_amx_kernels() || int8_amx_kernels()))
+  if (bf16.amx || int8.amx)
     std::printf("  Intel AMX (--amx on, the default): bf16 layers with Cin %% 32 == 0 on %s, int8 layers with Cin %% 64 == 0 on %s\n",
-                bf16_amx_kernels() ? bf16_amx_kernels()->conv_name : "none (no AMX-BF16)",
-                int8_amx_kernels() ? int8_amx_kernels()->conv_name : "none (no AMX-INT8)");
+                bf16.amx ? bf16.amx.name : "none (no AMX-BF16)", int8.amx ? int8.amx.name : "none (no AMX-INT8)");
   else
     std::printf("  Intel AMX: %s\n", amx_tiles_usable() ? "not on this kernel path" : "not on this CPU (or not granted by Linux)");
   if (c.translation_prior)
@@ -181,9 +188,13 @@ void run_info(const InfoOptions& o) {
   else
     std::printf("  decoding: soft (no translation prior in the file: export_weights.py --translation-prior)\n");
   std::printf("  kernel path: %s (detected %s; FUSION_ISA lowers it): %s, %s\n", std::string(isa_name(isa)).c_str(),
-              std::string(isa_name(detect_isa())).c_str(), conv_names(kt).c_str(), kt.linear_name);
+              std::string(isa_name(detect_isa())).c_str(), conv_names(f32).c_str(), f32.linear.name);
   std::printf("  Winograd F(4x4, 3x3) in fp32 (--conv auto): %s (%s)\n", winograd_layers.empty() ? "none" : winograd_layers.c_str(),
-              kt.winograd.input_name);
+              f32.winograd_input.name);
+  std::printf("  plan (%s, --conv auto): layer, element type, algorithm, kernel\n", o.precision.c_str());
+  for (const LayerInfo& l : planned.layers())
+    std::printf("    %-22s %-4s %-18s %s\n", l.name.c_str(), std::string(element_type_name(l.element)).c_str(),
+                l.algorithm.c_str(), l.kernel.c_str());
   if (!o.kernels) return;
   std::printf("  kernels of this build (the registry; * = runs on this CPU):\n");
   for (const KernelEntry& e : kernel_registry()) {
@@ -202,6 +213,8 @@ void add_info_command(CLI::App& app) {
   cmd->add_option("weights", opts->weights, "weight file (.fwt)")->required();
   cmd->add_flag("--json", opts->json, "print JSON (with the layer plan and the kernel registry)");
   cmd->add_flag("--kernels", opts->kernels, "also list every kernel of this build (the registry) and whether this CPU runs it");
+  cmd->add_option("--precision", opts->precision, "the plan's precision: f32, bf16 (AVX512_BF16 CPUs) or int8 (a calibrated file)")
+      ->check(CLI::IsMember({"f32", "bf16", "int8"}));
   cmd->callback([opts] { run_info(*opts); });
 }
 

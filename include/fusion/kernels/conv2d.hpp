@@ -10,18 +10,17 @@
 //   (parallel_blocks.hpp).
 // The plan (ConvPlan) chooses the element type and the algorithm at construction; `run` is the same
 // call for all of them, on TensorViews of the plan's element type:
-//   f32   direct (above), or Winograd F(4x4, 3x3) for a 3x3 stride-1 or 5x5 stride-2 layer
-//         (winograd_conv.hpp)
-//   bf16  direct (conv2d_bf16.hpp; on Intel AMX tiles where the plan asks and the CPU and shape
-//         allow), or Winograd F(2x2, 3x3) (winograd_bf16_conv.hpp); output bf16 or fp32
-//   int8  direct (conv2d_int8.hpp; AMX likewise) on the plan's input grid; output u8 on the output
-//         view's grid, or fp32
+//   direct    every element type (src/kernels/direct_conv.hpp): f32; bf16 with fp32 accumulation
+//             (on Intel AMX tiles where the plan asks and the CPU and shape allow); int8 on the
+//             plan's input grid (AMX likewise)
+//   winograd  f32 F(4x4, 3x3) and bf16 F(2x2, 3x3) (src/kernels/winograd_conv.hpp) for a 3x3
+//             stride-1 or 5x5 stride-2 layer
+// Outputs are fp32 or the element type (bf16; int8: u8 on the output view's grid).
 #pragma once
 
 #include <cstddef>
 #include <memory>
 
-#include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/image_view.hpp"
 #include "fusion/kernels/kernel_path.hpp"
 
@@ -37,13 +36,11 @@ struct Conv2dShape {
 // (in + 2 pad - kernel) / stride + 1, or 0 when the kernel does not fit.
 std::size_t conv_output_size(std::size_t in, std::size_t kernel, std::size_t stride, std::size_t pad);
 
+class DirectConv;
 class WinogradConv;
-class Conv2dBf16;
-class WinogradBf16Conv;
-class Conv2dInt8;
 
-// How a Conv2d computes. winograd: only where WinogradConv::applies(shape, height, width), for an input of
-// height x width (its buffers are sized at construction).
+// How a Conv2d computes. winograd: only where winograd_applies(shape, element, height, width), for
+// an input of height x width (its buffers are sized at construction).
 enum class ConvAlgorithm { direct = 0, winograd = 1 };
 struct ConvPlan {
   ConvAlgorithm algorithm = ConvAlgorithm::direct;
@@ -73,9 +70,7 @@ class Conv2d {
 
   const Conv2dShape& shape() const { return shape_; }
   ElementType element() const { return element_; }
-  ConvAlgorithm algorithm() const {
-    return winograd_ || winograd_bf16_ ? ConvAlgorithm::winograd : ConvAlgorithm::direct;
-  }
+  ConvAlgorithm algorithm() const { return winograd_ ? ConvAlgorithm::winograd : ConvAlgorithm::direct; }
   bool uses_amx() const;
   // What a plan can ask, before a Conv2d is made: whether the Winograd algorithm of element type e
   // (f32: F(4x4, 3x3); bf16: F(2x2, 3x3); int8: none) computes this shape on an input of height x
@@ -91,23 +86,19 @@ class Conv2d {
   }
   // "direct", "winograd_f4x4", "bf16", "winograd_f2x2_bf16" or "int8" (fusion info's names).
   const char* algorithm_name() const;
+  // The micro-kernel that runs an output of out_height x out_width (the registry's name; for
+  // Winograd its input transform).
+  const char* kernel_name(std::size_t out_height, std::size_t out_width) const;
   // The FLOPs of the direct convolution (what GFLOP/s figures count, whichever algorithm runs).
   std::size_t flops(std::size_t out_height, std::size_t out_width) const {
     return 2 * out_height * out_width * shape_.out_channels * shape_.kernel_h * shape_.kernel_w * shape_.in_channels;
   }
 
  private:
-  const KernelTable* kernels_ = nullptr;
   Conv2dShape shape_;
-  Activation activation_ = Activation::none;
-  float slope_ = 0.0f;
-  std::size_t panel_floats_ = 0;  // NR + K * NR
   ElementType element_ = ElementType::f32;
-  AlignedFloats packed_;                    // f32 direct only
-  std::unique_ptr<WinogradConv> winograd_;  // f32 Winograd only
-  std::unique_ptr<Conv2dBf16> bf16_;                // bf16 direct only
-  std::unique_ptr<WinogradBf16Conv> winograd_bf16_;  // bf16 Winograd only
-  std::unique_ptr<Conv2dInt8> int8_;                // int8 only
+  std::unique_ptr<DirectConv> direct_;      // the direct algorithm, or
+  std::unique_ptr<WinogradConv> winograd_;  // the Winograd one
 };
 
 }  // namespace fusion

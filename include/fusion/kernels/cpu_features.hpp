@@ -39,6 +39,9 @@ bool amx_tiles_usable();
 bool cpu_has_avx512_bf16();
 bool cpu_has_avx512_vnni();
 bool cpu_has_avx_vnni();
+// AMX-BF16 (CPUID 7.0 EDX bit 22) and AMX-INT8 (bit 25) with amx_tiles_usable().
+bool cpu_has_amx_bf16();
+bool cpu_has_amx_int8();
 
 // Every path this machine can run, best first.
 std::vector<Isa> runnable_isas();

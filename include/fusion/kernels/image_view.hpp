@@ -30,7 +30,7 @@ struct Bf16ImageView {
   std::size_t height = 0, width = 0, channels = 0, row_stride = 0;  // row_stride in elements
 };
 
-// x = scale * (q - zero_point) (conv2d_int8.hpp).
+// x = scale * (q - zero_point) (src/kernels/direct_conv.hpp).
 struct QuantParams {
   float scale = 1.0f;
   std::int32_t zero_point = 0;  // 0..255

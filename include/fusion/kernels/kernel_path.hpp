@@ -13,8 +13,7 @@ namespace fusion {
 
 enum class Activation { none = 0, relu = 1, leaky_relu = 2 };
 
-struct KernelTable;      // src/kernels/kernel_table.hpp
-struct Bf16KernelTable;  // the bf16 kernels of the avx512 path (the same header)
+struct KernelTable;  // src/kernels/kernel_table.hpp: the path's kernels, selected from the registry
 
 // The table of one path. Calling a path the CPU cannot run is the caller's error (check
 // runnable_isas() first).

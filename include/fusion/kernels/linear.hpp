@@ -3,7 +3,7 @@
 // element type is a parameter:
 //   f32   weights copied as they are: weight_ [out][in] floats
 //   bf16  weights rounded to bf16 once at construction, x rounded to bf16 per call, products summed
-//         in fp32 by `vdpbf16ps` (AVX512_BF16 only: KernelTable::bf16() is null elsewhere); half the
+//         in fp32 by `vdpbf16ps` (AVX512_BF16 only); half the
 //         weight bytes. weight_ [out][row_stride] bf16 with row_stride = in rounded up to 32, zero
 //         past in; input_ [row_stride] bf16, the call's x rounded (the object's scratch)
 // Input and output are fp32 either way.
@@ -14,6 +14,11 @@
 #include "fusion/kernels/aligned_buffer.hpp"
 #include "fusion/kernels/element_type.hpp"
 #include "fusion/kernels/kernel_path.hpp"
+
+namespace fusion {
+struct LinearArgs;
+using LinearFn = void (*)(const LinearArgs&);
+}  // namespace fusion
 
 namespace fusion {
 
@@ -32,11 +37,11 @@ class Linear {
   std::size_t out_features() const { return out_; }
   std::size_t in_features() const { return in_; }
   ElementType element() const { return element_; }
-  const char* kernel_name() const;
+  const char* kernel_name() const { return kernel_name_; }
 
  private:
-  const KernelTable* kernels_ = nullptr;
-  const Bf16KernelTable* bf16_ = nullptr;  // bf16 only
+  LinearFn kernel_ = nullptr;  // the path's linear_rows kernel of the element type
+  const char* kernel_name_ = "";
   ElementType element_ = ElementType::f32;
   std::size_t out_ = 0, in_ = 0, row_stride_ = 0;  // row_stride_: elements of one weight row
   Activation activation_ = Activation::none;

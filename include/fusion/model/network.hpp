@@ -32,8 +32,8 @@ namespace fusion {
 
 class WeightFile;
 
-// The choice of ConvSelection (network_options.hpp) for Precision::bf16, with WinogradBf16Conv
-// (F(2x2, 3x3), winograd_bf16_conv.hpp) against the bf16 direct convolution: automatic takes the
+// The choice of ConvSelection (network_options.hpp) for Precision::bf16, with the bf16 Winograd
+// algorithm (F(2x2, 3x3), src/kernels/winograd_conv.hpp) against the bf16 direct convolution: automatic takes the
 // 3x3 stride-1 layers, and the 5x5 stride-2 ones (through the polyphase view: 36 / 25 more taps,
 // then 2.25x fewer multiplications) only with at least 256 output channels, where the transforms of
 // the 4 Cin virtual channels are spread over enough of the GEMM: conv3_1, conv4_1, conv5_1 and
@@ -73,6 +73,8 @@ struct LayerInfo {
   std::string name;
   std::size_t flops = 0;  // per frame (of the direct convolution, whichever algorithm runs)
   std::string algorithm = "direct";  // "direct", "winograd_f4x4", "winograd_f2x2_bf16", "bf16" or "int8"
+  ElementType element = ElementType::f32;
+  std::string kernel;  // the registry name of the micro-kernel it runs (Winograd: the input transform)
 };
 
 class Network {
@@ -124,8 +126,13 @@ class Network {
 
   void build_laser(const WeightFile& weights);
   void build_camera(const WeightFile& weights, ConvSelection selection, bool amx);
-  // The two images normalised into conv1's input, in its element type (through that type's table).
-  void write_camera_input(const std::uint8_t* prev, const std::uint8_t* curr, const TensorView& x) const;
+  // The two images normalised into conv1's input, in its element type E (through that type's
+  // table); camera_input_ is the one of conv1's element type, chosen when the camera is built.
+  template <ElementType E>
+  static void write_camera_input(const Network& net, const std::uint8_t* prev, const std::uint8_t* curr,
+                                 const TensorView& x);
+  using CameraInputFn = void (*)(const Network&, const std::uint8_t*, const std::uint8_t*, const TensorView&);
+  CameraInputFn camera_input_ = nullptr;
   void run_stages(std::vector<ConvStage>& stages, std::chrono::steady_clock::time_point& since);
   void run_head(Head& head, const OrdinalBins& bins, HeadOutput& out);
 

@@ -13,7 +13,7 @@ namespace fusion {
 // f32: every layer in fp32 (the reference). bf16: the camera convolutions with bf16 activations
 // and weights and fp32 accumulation (AVX512_BF16 only; twice the multiply rate; the accuracy cost
 // is measured: docs/results.md), everything else fp32. int8: the camera convolutions with u8
-// activations and s8 per-channel weights (conv2d_int8.hpp: AVX512-VNNI, or AVX2 at fp32 speed with
+// activations and s8 per-channel weights (src/kernels/direct_conv.hpp: AVX512-VNNI, or AVX2 at fp32 speed with
 // the same results; a weight file calibrated by tools/export_weights.py --calibrate): conv1's input quantised from the exact range
 // of the normalised pixels (its 6 channels padded to 8), every other conv's input from the file's
 // camera_activation_ranges; conv6 writes fp32 for camera.fc. Everything else fp32.
@@ -44,8 +44,8 @@ struct NetworkOptions {
   // the calling thread is on; a team thread whose CPU time stops while another has nothing left
   // (preempted by a neighbour) moved to that one's CPU, the caller only until its parallel step
   // ends and only to a CPU its affinity allows.
-  // precision bf16 and int8: the camera convolutions that fit (Conv2dBf16::amx_applies,
-  // Conv2dInt8::amx_applies) on Intel AMX tiles where the CPU and Linux allow it (amx_tiles_usable();
+  // precision bf16 and int8: the camera convolutions that fit (Conv2d::direct_runs_on_amx: Cin
+  // % 32 in bf16, % 64 in int8) on Intel AMX tiles where the CPU and Linux allow it (amx_tiles_usable();
   // bf16 direct under --conv auto: AMX direct runs faster than the AVX512_BF16 Winograd layers,
   // docs/performance.md; there is no Winograd on AMX tiles), else AVX512_BF16 and AVX512-VNNI.
   // false: those only (to compare them).
