@@ -1,5 +1,5 @@
 // One sweep for every registered micro-kernel (kernel_registry.hpp), whatever its element type or
-// instruction set: a kernel added to a table is covered here without a test of its own.
+// instruction set: a kernel added to the registry is covered here without a test of its own.
 //   conv_tile    f32, bf16 and int8: every m in 1..MR, every n in 1..NR, kernel rows 1 and 3, K
 //                tails around the vector widths, each activation, fp32 and (bf16, int8) narrow
 //                stores, against the naive double reference on the kernel's own operands; nothing
@@ -7,11 +7,15 @@
 //                m >= m_valid)
 //   linear_rows  f32 and bf16: every row-group remainder, K tails, relu and none, against the naive
 //                reference; rows outside [row_begin, row_end) untouched
+//   amx_conv     bf16 and int8 (where the CPU and Linux grant AMX): one and two runs, 1..16 pixels,
+//                first_store, 1..32 channels, fp32 and narrow stores, against a scalar form of the
+//                block; two wrong forms of it show that the sweep catches a kernel that stores too
+//                much or sums too little on every CPU
 // The registry's own consistency (every entry listed once, each path's selection taken from its
 // runnable entries) is checked at the end. The registry's Winograd transforms (test_winograd_conv: f32,
 // test_conv2d_bf16: bf16) and sigmoids (test_linear_pool_sigmoid) are swept from it in their own
-// files; the AMX blocks and pooling are held to their references through their operators
-// (test_conv2d_bf16, test_conv2d_int8, test_linear_pool_sigmoid).
+// files; pooling is held to its reference through its operator on every path
+// (test_linear_pool_sigmoid), and the AMX blocks through theirs too (test_conv2d_bf16, test_conv2d_int8).
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -20,6 +24,7 @@
 #include <cstring>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "fusion/kernels/aligned_buffer.hpp"
@@ -277,6 +282,153 @@ void sweep_bf16_linear(const KernelEntry& e, LinearFn fn) {
   });
 }
 
+
+// The AMX block (AmxConvArgs, kernel_args.hpp) of element type E, written out in scalar code: what
+// the sweep below holds the registered AMX kernels to, and run through the same sweep on every CPU
+// so that the sweep itself is exercised where no AMX kernel runs.
+template <ElementType E>
+void scalar_amx_conv(const AmxConvArgs& a) {
+  using Elem = std::conditional_t<E == ElementType::bf16, std::uint16_t, std::uint8_t>;
+  constexpr std::size_t group = E == ElementType::bf16 ? 2 : 4;
+  const float* bias = static_cast<const float*>(a.panel);
+  const auto* b = reinterpret_cast<const unsigned char*>(bias + 32);
+  const std::size_t k_total = a.kernel_rows * a.row_run, out_elem = element_size(a.output);
+  for (std::size_t r = 0; r < 2 && a.a[r]; ++r)
+    for (std::size_t i = a.first_store[r]; i < a.rows; ++i)
+      for (std::size_t n = 0; n < a.n_valid; ++n) {
+        double acc = 0.0;
+        for (std::size_t k = 0; k < k_total; ++k) {
+          const auto* px = static_cast<const unsigned char*>(a.a[r]) + i * a.a_pixel_stride +
+                           ((k / a.row_run) * a.input_row_stride + k % a.row_run) * sizeof(Elem);
+          const std::size_t at = ((k / group) * 32 + n) * group + k % group;
+          Elem x;
+          std::memcpy(&x, px, sizeof x);
+          if constexpr (E == ElementType::bf16) {
+            std::uint16_t w;
+            std::memcpy(&w, b + at * 2, 2);
+            acc += double(bf16_to_float(x)) * bf16_to_float(w);
+          } else {
+            acc += double(x) * double(static_cast<std::int8_t>(b[at]));
+          }
+        }
+        const double y = activate(E == ElementType::bf16 ? acc + bias[n] : a.multiplier[n] * acc + bias[n], a.activation);
+        void* c = static_cast<unsigned char*>(a.c[r]) + (i * a.c_pixel_stride + n) * out_elem;
+        if (a.output == ElementType::f32) {
+          *static_cast<float*>(c) = float(y);
+        } else if (a.output == ElementType::bf16) {
+          *static_cast<std::uint16_t*>(c) = float_to_bf16(float(y));
+        } else {
+          const double q = std::nearbyint(y * a.output_inv_scale) + a.output_zero_point;
+          *static_cast<std::uint8_t*>(c) = static_cast<std::uint8_t>(std::clamp(q, 0.0, 255.0));
+        }
+      }
+}
+
+// Two wrong forms of it, which the sweep must catch: one stores a channel past n_valid, one drops the
+// last kernel row from its sums.
+template <ElementType E>
+void amx_storing_one_channel_more(const AmxConvArgs& a) {
+  AmxConvArgs wider = a;
+  wider.n_valid = a.n_valid + 1;  // channel 32 lands in the sentinel channels past the panel
+  scalar_amx_conv<E>(wider);
+}
+template <ElementType E>
+void amx_dropping_a_kernel_row(const AmxConvArgs& a) {
+  AmxConvArgs shorter = a;
+  shorter.kernel_rows = a.kernel_rows > 1 ? a.kernel_rows - 1 : 1;
+  scalar_amx_conv<E>(shorter);
+}
+
+// One AMX block kernel: one and two runs of 1..16 pixels, the first pixels of a run left to the
+// previous one (first_store), 1..32 channels stored, kernel rows 1 and 3 of one and two 64-byte K
+// steps, fp32 and narrow stores, against the double reference on the kernel's own operands (bf16:
+// fp32 sums in another order; int8: exact sums, the tile kernels' epilogue); nothing written
+// outside the stored pixels and channels. Returns the number of cases that fail (the first one's
+// parameters as a message).
+template <ElementType E>
+std::size_t sweep_amx(const std::string& name, AmxConvFn fn, std::uint32_t seed) {
+  std::size_t failed = 0;
+  using Elem = std::conditional_t<E == ElementType::bf16, std::uint16_t, std::uint8_t>;
+  constexpr std::size_t group = E == ElementType::bf16 ? 2 : 4, step = 64 / sizeof(Elem);
+  const float inv_scale = 0.5f, zero_point = 128.0f;
+  const std::vector<float> multiplier = random_floats(32, 77, 1e-4f, 2e-3f);
+  for (std::size_t kernel_rows : {1, 3})
+    for (std::size_t row_run : {step, 2 * step}) {
+      const std::size_t k_total = kernel_rows * row_run, row_stride = row_run + step;  // elements
+      const std::size_t pixel_bytes = (kernel_rows * row_stride) * sizeof(Elem) + 64;  // runs of pixels apart
+      std::vector<Elem> input(2 * 16 * pixel_bytes / sizeof(Elem));
+      const auto af = random_floats(input.size(), seed++);
+      for (std::size_t i = 0; i < input.size(); ++i)
+        input[i] = E == ElementType::bf16 ? Elem(float_to_bf16(af[i])) : Elem(128.0f * (af[i] + 1.0f) - 0.01f);
+      // Panel [32 f32 bias][K / G][32][G], 64-byte aligned.
+      AlignedFloats panel(32 + (k_total * 32 * sizeof(Elem) + 3) / 4);
+      const auto bias = random_floats(32, seed++), bf = random_floats(k_total * 32, seed++);
+      std::copy(bias.begin(), bias.end(), panel.data());
+      auto* values = reinterpret_cast<unsigned char*>(panel.data() + 32);
+      for (std::size_t k = 0; k < k_total; ++k)
+        for (std::size_t n = 0; n < 32; ++n) {
+          const std::size_t at = ((k / group) * 32 + n) * group + k % group;
+          if constexpr (E == ElementType::bf16) {
+            const std::uint16_t w = float_to_bf16(bf[k * 32 + n]);
+            std::memcpy(values + at * 2, &w, 2);
+          } else {
+            values[at] = static_cast<unsigned char>(static_cast<std::int8_t>(127.0f * bf[k * 32 + n]));
+          }
+        }
+      for (ElementType out : {ElementType::f32, E})
+        for (bool two : {false, true})
+          for (std::size_t rows : {1, 5, 16})
+            for (std::size_t first : {std::size_t{0}, std::size_t{3}}) {
+              if (first >= rows) continue;
+              for (std::size_t n_valid : {1, 16, 17, 32})
+                for (Activation act : {Activation::none, Activation::leaky_relu}) {
+                  const std::size_t out_elem = element_size(out), c_stride = 35;  // 3 sentinel channels a pixel
+                  const std::size_t run_elems = 16 * c_stride;
+                  std::vector<unsigned char> c(2 * run_elems * out_elem, 0xa5), want_c = c;
+                  const std::size_t second_first = first == 0 ? std::min<std::size_t>(2, rows - 1) : 0;
+                  const void* a1 = reinterpret_cast<const unsigned char*>(input.data()) + 16 * pixel_bytes;
+                  AmxConvArgs args{{input.data(), two ? a1 : nullptr}, pixel_bytes, kernel_rows, row_run, row_stride,
+                                   panel.data(), E == ElementType::int8 ? multiplier.data() : nullptr,
+                                   {c.data(), c.data() + run_elems * out_elem}, c_stride, rows, {first, second_first},
+                                   out, inv_scale, zero_point, n_valid, act, kSlope};
+                  fn(args);
+                  AmxConvArgs ref = args;
+                  ref.c[0] = want_c.data();
+                  ref.c[1] = want_c.data() + run_elems * out_elem;
+                  scalar_amx_conv<E>(ref);
+                  std::size_t bad = 0;
+                  for (std::size_t o = 0; o < 2 * run_elems; ++o) {
+                    const std::size_t run = o / run_elems, pixel = (o % run_elems) / c_stride, ch = o % c_stride;
+                    const bool stored = (run == 0 || two) && pixel < rows && pixel >= args.first_store[run] && ch < n_valid;
+                    const unsigned char* g = c.data() + o * out_elem;
+                    const unsigned char* w = want_c.data() + o * out_elem;
+                    if (!stored) {
+                      bad += std::any_of(g, g + out_elem, [](unsigned char v) { return v != 0xa5; });
+                    } else if (out == ElementType::f32) {
+                      float gf, wf;
+                      std::memcpy(&gf, g, 4);
+                      std::memcpy(&wf, w, 4);
+                      bad += !(std::fabs(double(gf) - wf) <= 1e-5 * std::fabs(wf) + 1e-4);
+                    } else if (out == ElementType::bf16) {
+                      std::uint16_t gb, wb;
+                      std::memcpy(&gb, g, 2);
+                      std::memcpy(&wb, w, 2);
+                      const double wv = bf16_to_float(wb);
+                      bad += !(std::fabs(bf16_to_float(gb) - wv) <= std::fabs(wv) / 64.0 + 1e-4);
+                    } else {
+                      bad += std::abs(int(*g) - int(*w)) > 1;
+                    }
+                  }
+                  if (bad != 0 && failed++ == 0)
+                    MESSAGE(name, " fails: kernel_rows=", kernel_rows, " row_run=", row_run,
+                            " out=", std::string(element_type_name(out)), " two=", two, " rows=", rows, " first=", first,
+                            " n_valid=", n_valid, " act=", int(act), ": ", bad, " values");
+                }
+            }
+    }
+  return failed;
+}
+
 }  // namespace
 
 TEST_CASE("kernel registry sweep: every conv micro-kernel and Linear kernel against the naive reference") {
@@ -307,6 +459,24 @@ TEST_CASE("kernel registry sweep: every conv micro-kernel and Linear kernel agai
   MESSAGE(conv, " conv tiles and ", linear, " Linear kernels swept, ", skipped, " kernels not runnable on this CPU");
   CHECK(conv >= 1);  // at least the selected path's conv variants and its Linear
   CHECK(linear >= 1);
+}
+
+TEST_CASE("kernel registry sweep: every AMX block kernel against the naive reference; the sweep catches wrong ones") {
+  // The sweep catches a kernel that stores too much or sums too little, in both element types.
+  CHECK(sweep_amx<ElementType::bf16>("(wrong on purpose) one channel more", &amx_storing_one_channel_more<ElementType::bf16>, 50) > 0);
+  CHECK(sweep_amx<ElementType::bf16>("(wrong on purpose) a kernel row less", &amx_dropping_a_kernel_row<ElementType::bf16>, 50) > 0);
+  CHECK(sweep_amx<ElementType::int8>("(wrong on purpose) one channel more", &amx_storing_one_channel_more<ElementType::int8>, 60) > 0);
+  CHECK(sweep_amx<ElementType::int8>("(wrong on purpose) a kernel row less", &amx_dropping_a_kernel_row<ElementType::int8>, 60) > 0);
+  std::size_t swept = 0;
+  for (const KernelEntry& e : kernel_registry()) {
+    if (e.op != KernelOp::amx_conv || !e.runnable) continue;
+    const AmxConvFn fn = std::get<AmxConvFn>(e.fn);
+    const std::size_t failed = e.element == ElementType::bf16 ? sweep_amx<ElementType::bf16>(e.name, fn, 50)
+                                                               : sweep_amx<ElementType::int8>(e.name, fn, 60);
+    CHECK(failed == 0);
+    ++swept;
+  }
+  if (swept == 0) MESSAGE("this CPU (or OS) has no AMX: only the wrong forms of the AMX block were swept");
 }
 
 TEST_CASE("kernel registry: every entry listed once, of its operation's type, and each path's selection taken from it") {
