@@ -15,6 +15,7 @@
 #include <cstring>
 
 #include "kernels/kernel_registry.hpp"
+#include "tile_rows.hpp"
 #include "int8_epilogue_avx2.hpp"
 
 namespace fusion {
@@ -33,8 +34,7 @@ template <std::size_t MR>
   const std::size_t quads = a.row_run / 4;
   for (std::size_t r = 0; r < a.kernel_rows; ++r) {
     const std::uint8_t* ap[MR];
-#pragma GCC unroll 8
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const std::uint8_t*>(a.a_rows[i]) + r * a.input_row_stride;
+    tile_rows(a, r, ap);
     for (std::size_t q = 0; q < quads; ++q) {
       const __m256i w = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp));
       const __m256i w_lo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(w));

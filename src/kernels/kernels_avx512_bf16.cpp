@@ -2,11 +2,8 @@
 // Compiled with -mavx512bf16 on top of the AVX-512 flags; exports only kernels_avx512_bf16(), its
 // registry entries.
 //
-//   acc[MR][2] (fp32, 16 channels each) <- bias
-//   for each kernel row r, for each pair p of its run:
-//     w0, w1 = panel[(r * run/2 + p)][32 channels][2]          (two zmm of bf16 pairs)
-//     acc[i][v] = vdpbf16ps(acc[i][v], broadcast32(A_i[2p, 2p+1]), w_v)
-//   activation in fp32, masked store as bf16 or fp32
+//   the MR x 32 tile of conv_tile_avx512.hpp with vdpbf16ps on bf16 pairs, fp32 accumulators
+//   starting at the bias
 // and the Winograd F(2x2, 3x3) tile transforms of winograd_conv.hpp, 16 channels at a time
 // (a scalar loop for the tail), with
 //   B^T = [1  0 -1  0]      A^T = [1  1  1  0]
@@ -18,48 +15,30 @@
 
 #include <cstring>
 
+#include "conv_tile_avx512.hpp"
 #include "epilogue_avx512.hpp"
 #include "kernels/kernel_registry.hpp"
+#include "tile_rows.hpp"
 #include "winograd_common.hpp"
 
 namespace fusion {
 namespace {
 
+// The bf16 dot of the shared AVX-512 tile (conv_tile_avx512.hpp): fp32 accumulators that start at
+// the bias, vdpbf16ps on bf16 pairs.
+struct Bf16Dot {
+  using Acc = __m512;
+  using A = std::uint16_t;
+  __m512 bias[2];
+  Bf16Dot(const ConvTileArgs&, const float* b) : bias{_mm512_load_ps(b), _mm512_load_ps(b + 16)} {}
+  __m512 start(std::size_t v) const { return bias[v]; }
+  static __m512 dot(__m512 acc, __m512i x, __m512i w) { return _mm512_dpbf16_ps(acc, (__m512bh)x, (__m512bh)w); }
+  __m512 finish(__m512 acc, std::size_t) const { return acc; }
+};
+
 template <std::size_t MR>
-[[gnu::noinline]] void bf16_conv_tile(const ConvTileArgs& a) {
-  __m512 acc[MR][2];
-  const float* bias = static_cast<const float*>(a.panel);
-  const __m512 bias0 = _mm512_load_ps(bias), bias1 = _mm512_load_ps(bias + 16);
-#pragma GCC unroll 16
-  for (std::size_t i = 0; i < MR; ++i) {
-    acc[i][0] = bias0;
-    acc[i][1] = bias1;
-  }
-  const std::uint16_t* bp = reinterpret_cast<const std::uint16_t*>(bias + 32);
-  const std::size_t pairs = a.row_run / 2;
-  for (std::size_t r = 0; r < a.kernel_rows; ++r) {
-    const std::uint16_t* ap[MR];
-#pragma GCC unroll 16
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const std::uint16_t*>(a.a_rows[i]) + r * a.input_row_stride;
-    for (std::size_t p = 0; p < pairs; ++p) {
-      const __m512bh w0 = (__m512bh)_mm512_load_si512(bp);
-      const __m512bh w1 = (__m512bh)_mm512_load_si512(bp + 32);
-#pragma GCC unroll 16
-      for (std::size_t i = 0; i < MR; ++i) {
-        std::int32_t pair;
-        std::memcpy(&pair, ap[i] + 2 * p, 4);
-        const __m512bh x = (__m512bh)_mm512_set1_epi32(pair);
-        acc[i][0] = _mm512_dpbf16_ps(acc[i][0], x, w0);
-        acc[i][1] = _mm512_dpbf16_ps(acc[i][1], x, w1);
-      }
-      bp += 64;
-    }
-  }
-  const RowStore out(a.n_valid, a.output, a.output_inv_scale, a.output_zero_point);
-  for (std::size_t i = 0; i < MR; ++i) {
-    if (i >= a.m_valid) break;
-    out.store(a.c_rows[i], activate(acc[i][0], a.activation, a.slope), activate(acc[i][1], a.activation, a.slope));
-  }
+void bf16_conv_tile(const ConvTileArgs& a) {
+  lowp_conv_tile_avx512<Bf16Dot, MR>(a);
 }
 
 // bf16 <-> fp32 for 16 channels; the store rounds to nearest even (vcvtneps2bf16).

@@ -2,59 +2,38 @@
 // Compiled with -mavx512vnni on top of the AVX-512 flags; exports only kernels_avx512_vnni(), its
 // registry entries.
 //
-//   acc[MR][2] (s32, 16 channels each) <- 0
-//   for each kernel row r, for each quad q of its run:
-//     w0, w1 = panel[(r * run/4 + q)][32 channels][4]        (two zmm of s8 quads)
-//     acc[i][v] = vpdpbusd(acc[i][v], broadcast32(A_i[4q .. 4q+3]) (u8), w_v (s8))
-//   y = multiplier * float(acc) + offset, activation, masked store as requantised u8 or fp32
+//   the MR x 32 tile of conv_tile_avx512.hpp with vpdpbusd on u8 x s8 quads, exact s32 accumulators
+//   from 0, then y = multiplier * float(acc) + offset, the activation, a requantised u8 or fp32 store
 #include <immintrin.h>
 
 #include <cstring>
 
-#include "epilogue_avx512.hpp"
+#include "conv_tile_avx512.hpp"
 #include "kernels/kernel_registry.hpp"
+#include "tile_rows.hpp"
 
 namespace fusion {
 namespace {
 
+// The int8 dot of the shared AVX-512 tile (conv_tile_avx512.hpp): exact s32 accumulators from 0,
+// vpdpbusd on u8 x s8 quads, then multiplier * float(acc) + offset.
+struct Int8Dot {
+  using Acc = __m512i;
+  using A = std::uint8_t;
+  __m512 multiplier[2], offset[2];
+  Int8Dot(const ConvTileArgs& a, const float* off)
+      : multiplier{_mm512_loadu_ps(a.multiplier), _mm512_loadu_ps(a.multiplier + 16)},
+        offset{_mm512_load_ps(off), _mm512_load_ps(off + 16)} {}
+  static __m512i start(std::size_t) { return _mm512_setzero_si512(); }
+  static __m512i dot(__m512i acc, __m512i x, __m512i w) { return _mm512_dpbusd_epi32(acc, x, w); }
+  __m512 finish(__m512i acc, std::size_t v) const {
+    return _mm512_fmadd_ps(_mm512_cvtepi32_ps(acc), multiplier[v], offset[v]);
+  }
+};
+
 template <std::size_t MR>
-[[gnu::noinline]] void int8_conv_tile(const ConvTileArgs& a) {
-  __m512i acc[MR][2];
-#pragma GCC unroll 16
-  for (std::size_t i = 0; i < MR; ++i) {
-    acc[i][0] = _mm512_setzero_si512();
-    acc[i][1] = _mm512_setzero_si512();
-  }
-  const float* offset = static_cast<const float*>(a.panel);
-  const std::int8_t* bp = reinterpret_cast<const std::int8_t*>(offset + 32);
-  const std::size_t quads = a.row_run / 4;
-  for (std::size_t r = 0; r < a.kernel_rows; ++r) {
-    const std::uint8_t* ap[MR];
-#pragma GCC unroll 16
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const std::uint8_t*>(a.a_rows[i]) + r * a.input_row_stride;
-    for (std::size_t q = 0; q < quads; ++q) {
-      const __m512i w0 = _mm512_load_si512(bp);
-      const __m512i w1 = _mm512_load_si512(bp + 64);
-#pragma GCC unroll 16
-      for (std::size_t i = 0; i < MR; ++i) {
-        std::int32_t quad;
-        std::memcpy(&quad, ap[i] + 4 * q, 4);
-        const __m512i x = _mm512_set1_epi32(quad);
-        acc[i][0] = _mm512_dpbusd_epi32(acc[i][0], x, w0);
-        acc[i][1] = _mm512_dpbusd_epi32(acc[i][1], x, w1);
-      }
-      bp += 128;
-    }
-  }
-  const __m512 mult0 = _mm512_loadu_ps(a.multiplier), mult1 = _mm512_loadu_ps(a.multiplier + 16);
-  const __m512 off0 = _mm512_load_ps(offset), off1 = _mm512_load_ps(offset + 16);
-  const RowStore out(a.n_valid, a.output, a.output_inv_scale, a.output_zero_point);
-  for (std::size_t i = 0; i < MR; ++i) {
-    if (i >= a.m_valid) break;
-    const __m512 y0 = activate(_mm512_fmadd_ps(_mm512_cvtepi32_ps(acc[i][0]), mult0, off0), a.activation, a.slope);
-    const __m512 y1 = activate(_mm512_fmadd_ps(_mm512_cvtepi32_ps(acc[i][1]), mult1, off1), a.activation, a.slope);
-    out.store(a.c_rows[i], y0, y1);
-  }
+void int8_conv_tile(const ConvTileArgs& a) {
+  lowp_conv_tile_avx512<Int8Dot, MR>(a);
 }
 
 constexpr KernelEntry entries[] = {  // constant-initialised: no start-up code compiled with this file's flags

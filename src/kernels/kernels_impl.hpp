@@ -18,6 +18,7 @@
 
 #include "kernels/kernel_args.hpp"
 #include "kernels/kernel_registry.hpp"
+#include "kernels/tile_rows.hpp"
 
 namespace fusion {
 namespace {
@@ -56,8 +57,7 @@ template <class Arch, std::size_t MR, std::size_t NV>
   const std::size_t run = args.row_run;
   for (std::size_t r = 0; r < args.kernel_rows; ++r) {
     const float* ap[MR];
-#pragma GCC unroll 16
-    for (std::size_t i = 0; i < MR; ++i) ap[i] = static_cast<const float*>(args.a_rows[i]) + r * args.input_row_stride;
+    tile_rows(args, r, ap);
     for (std::size_t k = 0; k < run; ++k) {
       batch b[NV];
 #pragma GCC unroll 4
