@@ -328,9 +328,11 @@ void scalar_amx_conv(const AmxConvArgs& a) {
 // last kernel row from its sums.
 template <ElementType E>
 void amx_storing_one_channel_more(const AmxConvArgs& a) {
-  AmxConvArgs wider = a;
-  wider.n_valid = a.n_valid + 1;  // channel 32 lands in the sentinel channels past the panel
-  scalar_amx_conv<E>(wider);
+  scalar_amx_conv<E>(a);
+  const std::size_t out_elem = element_size(a.output);
+  for (std::size_t r = 0; r < 2 && a.a[r]; ++r)  // channel n_valid of every stored pixel (32: past the panel)
+    for (std::size_t i = a.first_store[r]; i < a.rows; ++i)
+      std::memset(static_cast<unsigned char*>(a.c[r]) + (i * a.c_pixel_stride + a.n_valid) * out_elem, 0, out_elem);
 }
 template <ElementType E>
 void amx_dropping_a_kernel_row(const AmxConvArgs& a) {
