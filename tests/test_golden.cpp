@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "kernels/kernel_registry.hpp"
 #include "kernels/kernel_table.hpp"
 #include "fusion/model/network.hpp"
 #include "fusion/model/golden_file.hpp"
@@ -21,6 +22,28 @@ using namespace fusion;
 using namespace fusion::test;
 
 namespace {
+
+// The layer plan (Network::layers(), what `fusion info` prints): each layer names a runnable kernel of
+// the registry whose element type is the layer's; the camera convolutions in `camera`, the rest
+// (laser convolutions, every Linear but the bf16 camera.fc and laser.fc) as the precision keeps them.
+void check_plan(const Network& net, ElementType camera) {
+  for (const LayerInfo& l : net.layers()) {
+    INFO(l.name, " ", std::string(element_type_name(l.element)), " ", l.algorithm, " ", l.kernel);
+    const bool camera_conv = l.name.rfind("camera.conv", 0) == 0;
+    if (camera_conv) CHECK(l.element == camera);
+    if (l.name.rfind("laser.conv", 0) == 0 || l.name.rfind("head_", 0) == 0) CHECK(l.element == ElementType::f32);
+    const KernelEntry* entry = nullptr;
+    for (const KernelEntry& e : kernel_registry())
+      if (l.kernel == e.name) entry = &e;
+    REQUIRE(entry != nullptr);
+    CHECK(entry->runnable);
+    CHECK(entry->element == l.element);
+    const bool winograd = l.algorithm.rfind("winograd", 0) == 0;
+    CHECK(entry->op == (winograd ? KernelOp::winograd_input : camera_conv || l.name.rfind("laser.conv", 0) == 0
+                                                                   ? KernelOp::conv_tile
+                                                                   : KernelOp::linear_rows));
+  }
+}
 constexpr double kParityTolerance = 1e-4;
 }
 
@@ -62,6 +85,7 @@ TEST_CASE("golden parity with PyTorch with Winograd on every layer it applies to
         Network net(wf, options);
         std::size_t winograd_layers = 0, three_by_three = 0;  // layers Winograd applies to
         for (const LayerInfo& l : net.layers()) winograd_layers += l.algorithm == "winograd_f4x4";
+        check_plan(net, ElementType::f32);
         std::size_t h = wf.config().camera_height, w = wf.config().camera_width;
         for (const CameraConvSpec& s : wf.config().camera_convs) {
           const std::size_t st = s.stride, k = s.kernel, p = s.padding;
@@ -124,6 +148,7 @@ TEST_CASE("bf16 precision: close to PyTorch where AVX512_BF16 exists, a clear re
     Network net(wf, NetworkOptions{2, true, Isa::avx512, Precision::bf16, conv});
     std::size_t winograd_layers = 0;
     for (const LayerInfo& l : net.layers()) winograd_layers += l.algorithm == "winograd_f2x2_bf16";
+    check_plan(net, ElementType::bf16);
     CHECK(winograd_layers == (conv == ConvSelection::winograd ? applicable : 0u));
     for (const auto& r : compare_golden(net, golden)) {
       INFO("bf16 parity, conv ", conv_selection_name(conv), ": rotation ", r.rotation_error, ", translation ",
@@ -210,6 +235,7 @@ TEST_CASE("int8 precision: close to PyTorch on the avx512 and avx2 paths, clear 
       Network net(calibrated, NetworkOptions{2, true, isa, Precision::int8});
       std::size_t int8_layers = 0;
       for (const LayerInfo& l : net.layers()) int8_layers += l.algorithm == "int8";
+      check_plan(net, ElementType::int8);
       CHECK(int8_layers == kCameraConvCount);
       for (const auto& r : compare_golden(net, golden)) {
         INFO("int8 parity: rotation ", r.rotation_error, ", translation ", r.translation_error);
