@@ -22,6 +22,7 @@
 #include "kernels/kernel_table.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
+#include "support/winograd_transforms.hpp"
 
 using namespace fusion;
 using namespace fusion::test;
@@ -182,14 +183,12 @@ TEST_CASE("conv bf16 on AMX tiles: matches the naive reference on the rounded op
 
 TEST_CASE("conv bf16 winograd F(2x2, 3x3): the transforms match B^T d B and A^T M A, every registered kernel") {
   std::size_t swept = 0;
-  for (const KernelEntry& e : kernel_registry()) {
-  if (e.op != KernelOp::winograd_input || e.element != ElementType::bf16 || !e.runnable) continue;
-  const WinogradInputFn input = std::get<WinogradInputFn>(e.fn);
-  const KernelEntry* out_entry = registry_kernel(e.path, KernelOp::winograd_output, ElementType::bf16);
-  REQUIRE(out_entry != nullptr);
-  const WinogradOutputFn output = std::get<WinogradOutputFn>(out_entry->fn);
+  for (const WinogradTransforms& t : registered_winograd_transforms(ElementType::bf16)) {
+  REQUIRE(t.output_entry != nullptr);
+  const WinogradInputFn input = t.input;
+  const WinogradOutputFn output = t.output;
   ++swept;
-  INFO(std::string(e.name), " ", std::string(out_entry->name));
+  INFO(std::string(t.input_entry->name), " ", std::string(t.output_entry->name));
   for (std::size_t channels : {1, 2, 16, 35}) {
     const auto d = rounded_to_bf16(random_floats(16 * channels, 11 + std::uint32_t(channels)));
     std::vector<std::uint16_t> d16(d.size());

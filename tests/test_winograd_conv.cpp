@@ -15,6 +15,7 @@
 #include "kernels/winograd_conv.hpp"
 #include "support/naive_reference.hpp"
 #include "support/test_support.hpp"
+#include "support/winograd_transforms.hpp"
 
 using namespace fusion;
 using namespace fusion::test;
@@ -74,13 +75,11 @@ void check_winograd(const KernelTable& kt, const WinoCase& c, std::uint32_t seed
 }  // namespace
 
 TEST_CASE("winograd conv tile transforms match B^T d B and A^T M A, every registered kernel") {
-  for (const KernelEntry& e : kernel_registry()) {
-    if (e.op != KernelOp::winograd_input || e.element != ElementType::f32 || !e.runnable) continue;
-    const WinogradInputFn input = std::get<WinogradInputFn>(e.fn);
-    const KernelEntry* out_entry = registry_kernel(e.path, KernelOp::winograd_output, ElementType::f32);
-    REQUIRE(out_entry != nullptr);
-    const WinogradOutputFn output = std::get<WinogradOutputFn>(out_entry->fn);
-    INFO(std::string(e.name), " ", std::string(out_entry->name));
+  for (const WinogradTransforms& t : registered_winograd_transforms(ElementType::f32)) {
+    REQUIRE(t.output_entry != nullptr);
+    const WinogradInputFn input = t.input;
+    const WinogradOutputFn output = t.output;
+    INFO(std::string(t.input_entry->name), " ", std::string(t.output_entry->name));
     for (std::size_t channels : {1, 3, 16, 35}) {
       const auto d = random_floats(36 * channels, 11 + std::uint32_t(channels));
       const void* patch[36];

@@ -88,7 +88,7 @@ const KernelEntry* registry_kernel(Isa path, KernelOp op, ElementType element) {
   }
   if (name == nullptr) return nullptr;
   for (const KernelEntry& e : kernel_registry())
-    if (e.name == name || std::string_view(e.name) == name) return &e;
+    if (std::string_view(e.name) == name) return &e;
   return nullptr;
 }
 

@@ -81,9 +81,7 @@ class Conv2d {
   static bool direct_runs_on_amx(const Conv2dShape& shape, ElementType e);
   // The input channels a layer of element type e reads in one group (K is taken in groups of 4 bytes:
   // f32 1, bf16 2, int8 4): its Cin must be a multiple of it.
-  static constexpr std::size_t channel_group(ElementType e) {
-    return e == ElementType::int8 ? 4 : e == ElementType::bf16 ? 2 : 1;
-  }
+  static constexpr std::size_t channel_group(ElementType e) { return 4 / element_size(e); }
   // "direct", "winograd_f4x4", "bf16", "winograd_f2x2_bf16" or "int8" (fusion info's names).
   const char* algorithm_name() const;
   // The micro-kernel that runs an output of out_height x out_width (the registry's name; for
