@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# docs/results.md's development table: the shipped models and the ICP baseline on the test worlds of
-# tools/make_kitti_split.sh (01, 07, 10 whole, each in FUSION_TEST_WORLDS worlds no training or
-# tuning saw), scored by `fusion eval`; the 2D oracle of the same ground truth beside them.
+# docs/results.md's development and held-out tables: the shipped models and the scan-matching
+# baselines on the test worlds of tools/make_kitti_split.sh (FUSION_EVAL_SPLIT=test, the default: 01,
+# 07, 10 whole, each in FUSION_TEST_WORLDS worlds no training saw; a development set) or on its
+# held-out worlds (FUSION_EVAL_SPLIT=holdout: the same three and 01-fast, 01 driven 1.5x faster),
+# scored by `fusion eval`; the 2D oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
-#   OUT/development.json      every model's figures per sequence and world (tools/collect_runs.py)
+#   OUT/development.json      every model's figures per sequence and world (tools/collect_runs.py; holdout.json)
 #   OUT/results.md            its table (fusionpy.doc_tables.runs: mean and range over the worlds)
 #   OUT/plots/                the figures (tools/plot.py) of world 0
 # Models: fusion (with the laser and camera models as fallbacks: on 01 the laser layer sees too
@@ -15,6 +17,7 @@
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
+#   FUSION_EVAL_SPLIT: test (default) or holdout (the result file is then OUT/holdout.json).
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
     echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights data out/results)" >&2
@@ -33,17 +36,32 @@ grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion
 grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
 table=("${models[@]}")
 [[ -n ${FUSION_EVAL_MODELS:-} ]] && models=($FUSION_EVAL_MODELS)
-sequence() { echo "$data/sim/test-$1-w$2/sequences/$1"; }   # SEQ WORLD
-poses() { echo "$data/sim/test-$1-w$2/poses/$1.txt"; }
+split=${FUSION_EVAL_SPLIT:-test}
+case $split in
+    test) names="01 07 10" result=development ;;
+    holdout) names="01 07 10 01-fast" result=holdout ;;
+    *) echo "$0: FUSION_EVAL_SPLIT: expected test or holdout, found '$split'" >&2; exit 2 ;;
+esac
+# NAME is a KITTI sequence, or one with a suffix (01-fast: KITTI 01's trajectory sped up): its
+# folder is $split-NAME-wW, its sequence and ground truth are the KITTI number's.
+sequence() { echo "$data/sim/$split-$1-w$2/sequences/${1%%-*}"; }   # NAME WORLD
+truth() { echo "$data/sim/$split-$1-w$2/poses/${1%%-*}.txt"; }
+poses() {   # the ground truth under NAME.txt: `fusion eval` names a sequence after its file
+    if [[ $1 == *-* ]]; then
+        mkdir -p "$out/truth/w$2" && cp "$(truth "$1" "$2")" "$out/truth/w$2/$1.txt" && echo "$out/truth/w$2/$1.txt"
+    else
+        truth "$1" "$2"
+    fi
+}
 for ((k = 0; k < worlds; k++)); do
-    for s in 01 07 10; do
-        [[ -d "$(sequence $s $k)" ]] || { echo "$0: $(sequence $s $k): expected a test sequence of tools/make_kitti_split.sh, found nothing" >&2; exit 1; }
+    for s in $names; do
+        [[ -d "$(sequence $s $k)" ]] || { echo "$0: $(sequence $s $k): expected a $split sequence of tools/make_kitti_split.sh, found nothing" >&2; exit 1; }
     done
 done
 for m in "${models[@]}"; do
     for ((k = 0; k < worlds; k++)); do
         pairs=()
-        for s in 01 07 10; do
+        for s in $names; do
             seq=$(sequence $s $k)
             run="$out/$m/$s-w$k"
             mkdir -p "$out/$m"
@@ -76,9 +94,11 @@ collected=()
 for m in "${rows[@]}"; do
     for ((k = 0; k < worlds; k++)); do collected+=("$m=$out/eval_${m}_w$k.json"); done
 done
-/usr/bin/python3 tools/collect_runs.py "$out/development.json" --command "tools/evaluate_shipped.sh weights DATA_ROOT OUT" "${collected[@]}"
+command="tools/evaluate_shipped.sh weights DATA_ROOT OUT"
+[[ $split == test ]] || command="FUSION_EVAL_SPLIT=$split $command"
+/usr/bin/python3 tools/collect_runs.py "$out/$result.json" --command "$command" "${collected[@]}"
 (cd tools && /usr/bin/python3 -c 'import json, sys; from fusionpy import doc_tables; print(doc_tables.runs(json.load(open(sys.argv[1]))))' \
-    "$out/development.json") | tee "$out/results.md"
+    "$out/$result.json") | tee "$out/results.md"
 
 # Kernel paths: the fusion model on 07 (world 0) again on the AVX2 path, against the default path
 # (only when this run made the default path's frames: FUSION_EVAL_MODELS may leave fusion out).

@@ -23,7 +23,8 @@ same float64 forward as the golden reference; without it those 16 header floats 
 label_prior.py) as head_translation.log_prior, with the header's translation_prior = 1, for the
 engine's flat-prior decoding; without it the file decodes soft. With no CACHE, the caches and strides
 the checkpoint records it trained on (train.py's run record; through a BatchNorm re-estimation to
-the checkpoint it came from); --prior-strides overrides the strides.
+the checkpoint it came from); --prior-strides overrides the strides. A checkpoint that carries its own
+"translation_log_prior" (tools/extend_heads.py's extended heads) stores that one when no CACHE is named.
 
 --golden writes fixed random inputs (seeded numpy PCG64: scans uniform in [0, 80) m with ~10 % of
 bins zeroed, images uniform random uint8 HWC RGB) and the reference logits, stored as f32. The
@@ -43,7 +44,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fusionpy import errors, label_prior, training_data as td, weight_layout
+from fusionpy import errors, label_prior, safe_checkpoint, training_data as td, weight_layout
 from fusionpy.weight_layout import ENTRY, HEADER
 from fusionpy.model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, MODEL_KIND_CODES, FusionV1,
                             ModelConfig, load_checkpoint)
@@ -419,7 +420,16 @@ def main() -> None:
         print("  int8 calibration on " + str(len(images)) + " pairs: " +
               ", ".join(f"{n} [{ranges[2 * i]:.3g}, {ranges[2 * i + 1]:.3g}]"
                         for i, n in enumerate(CAMERA_LAYER_NAMES[:len(ranges) // 2])))
-    if args.translation_prior is not None:
+    carried = (safe_checkpoint.load(args.checkpoint).get("translation_log_prior")
+               if args.translation_prior == [] else None)
+    if carried is not None:
+        log_p = np.asarray(carried, np.float64)
+        if log_p.shape != (cfg.translation_classes,) or not np.isfinite(log_p).all():
+            fail(f"{args.checkpoint}: translation_log_prior: expected {cfg.translation_classes} finite values, "
+                 f"found {log_p.shape[0] if log_p.ndim == 1 else log_p.shape}")
+        tensors.append((LOG_PRIOR, log_p.astype(np_dtype)))
+        print("  translation prior: the checkpoint's translation_log_prior (tools/extend_heads.py)")
+    elif args.translation_prior is not None:
         try:
             paths, strides = ((args.translation_prior, [1, 2]) if args.translation_prior
                               else label_prior.training_record(args.checkpoint))
