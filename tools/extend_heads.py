@@ -2,7 +2,8 @@
 
     /usr/bin/python3 tools/extend_heads.py MODEL.fwt OUT_DIR --train CACHE ... --val CACHE ...
         [--hidden 64] [--epochs 30] [--lr 1e-3] [--batch-size 256] [--max-pairs 240000]
-        [--strides 1 2] [--beta 10] [--dropout 0.1] [--seed 0] [--threads 2] [--config quarter-camera]
+        [--strides 1 2] [--tail-margin 0.1] [--beta 10] [--dropout 0.1] [--seed 0] [--threads 2]
+        [--config quarter-camera]
 
 The wide heads (train.py --heads wide: Δd over [0, 4.0) m, Δθ over ±10°, at the paper's 1 cm and 0.1°
 bins) hold every threshold of the paper heads plus new ones beyond each edge (docs/spec.md §6: head
@@ -22,6 +23,12 @@ Steps, each resumable (run the same command again):
   features  the head input f of the frozen network for every pair (pairs (i, i + s) at --strides of
             the caches' poses, no mirroring; at most --max-pairs training pairs drawn with --seed),
             OUT_DIR/features/{train,val}-NNNNN.npz in chunks of 4096 pairs;
+  tail      pairs far beyond the wide heads (Δd above 4.0 m, or |Δθ| above 10°, by more than
+            --tail-margin of the edge) are left out of training and validation. The wide top class
+            holds every motion beyond 4.0 m; the stride-2 pairs of the fast trajectories (6-8 m)
+            outnumbered the 3-4 m pairs there, and a first run without the margin read 3.3-3.9 m
+            validation frames into the top class (flagged out of range, 39 of 224 frames). Pairs
+            just beyond the edge still teach the top class;
   train     the new thresholds' BCE (Δd + beta Δθ, train.py's loss restricted to them) by AdamW at
             --lr with a cosine decay over --epochs, dropout --dropout on f and on the new hidden
             units; OUT_DIR/last.pt after every epoch (resume exact: the shuffle depends on seed and
@@ -286,6 +293,9 @@ def main(argv=None) -> int:
     ap.add_argument("--max-pairs", type=int, default=240000, help="training pairs drawn (0: all)")
     ap.add_argument("--max-val-pairs", type=int, default=20000)
     ap.add_argument("--strides", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--tail-margin", type=float, default=0.1,
+                    help="leave out pairs beyond the wide heads' edges by more than this fraction of the edge "
+                         "(default 0.1: Δd above 4.4 m, |Δθ| above 11°); -1 keeps every pair")
     ap.add_argument("--beta", type=float, default=10.0, help="loss = BCE_t + beta BCE_r (train.py's 10)")
     ap.add_argument("--dropout", type=float, default=0.1)
     ap.add_argument("--seed", type=int, default=0)
@@ -326,6 +336,14 @@ def main(argv=None) -> int:
     folder = os.path.join(args.out, "features")
     data = {"train": features(model, pair_set(model, args.train, args.strides, args.max_pairs, args.seed), folder, "train", log),
             "val": features(model, pair_set(model, args.val, args.strides, args.max_val_pairs, args.seed), folder, "val", log)}
+    if args.tail_margin >= 0:
+        top_d = wide["translation_lo"] + wide["translation_classes"] * wide["translation_width"]
+        edge_r = max(abs(wide["rotation_lo"]), abs(wide["rotation_lo"] + wide["rotation_classes"] * wide["rotation_width"]))
+        for split, d in data.items():
+            keep = (d["delta_d"] <= top_d * (1 + args.tail_margin)) & \
+                (np.abs(d["delta_theta"]) <= edge_r * (1 + args.tail_margin))
+            log(f"{split}: {int((~keep).sum())} of {len(keep)} pairs beyond the tail margin left out")
+            data[split] = {k: v[keep] for k, v in d.items()}
     targets = {}
     for split, d in data.items():
         targets[split] = {

@@ -78,7 +78,7 @@
 #              worlds (seeds 13501 + 100 w);
 #              full-size images, 16 rings. Evaluated once, at the end of a training recipe.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
-#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds val val16 gap test"; "test" alone reproduces the
+#   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout" is never in the default)
 #   FUSION_SKIP_IMAGES  1: make only the laser-only sequences of those parts (a first pass, so that laser
 #                       training can start while a second pass without it makes the ones with images)
@@ -102,7 +102,7 @@ trajectories=$(realpath -m -- "$1")   # paths are the caller's, resolved before 
 root=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
-parts=${FUSION_DATA_PARTS:-laser camera mirrored turns worlds val val16 gap test}
+parts=${FUSION_DATA_PARTS:-laser camera mirrored turns worlds fast val val16 gap test}
 laser_worlds=${FUSION_LASER_WORLDS:-4}
 drives=${FUSION_DRIVES:-6}
 drive_frames=${FUSION_DRIVE_FRAMES:-2500}

@@ -56,7 +56,12 @@
 #            heads on it (fusion_worlds). FUSION_WORLDS=off skips it;
 #   export:  the best validation checkpoint of each, f16, with golden vectors on two frame pairs of
 #            the first world along 07 (inputs only: the golden test checks the engine against PyTorch);
-#            the fusion and camera files calibrated for --precision int8 on training frames.
+#            the fusion and camera files calibrated for --precision int8 on training frames; into
+#            RUNS_DIR/paper/ (the paper's heads);
+#   extended heads: tools/train_extended.sh from RUNS_DIR/paper into RUNS_DIR: the fusion and laser
+#            files' heads extended to Δd over [0, 4.0) m and Δθ over ±10°, beyond the paper's edges,
+#            with the networks frozen (tools/extend_heads.py); the camera file is copied as it is.
+#            RUNS_DIR/fusion-v1-*.fwt are the shipped files. FUSION_EXTEND=off ships the paper heads.
 # Validation (model selection): 04 and 06 whole and a procedural drive, in worlds of their own.
 # 01 07 10 are the test sequences and are never read here. The recipe (tools/train.py defaults):
 # Kaiming initialisation, BatchNorm on the laser convs (folded at export), AdamW lr 1e-3 (fusion
@@ -71,7 +76,7 @@
 #   FUSION_WARM_MIRROR (on; off: camera_warm, laser_warm and fusion train without mirrored pairs — train.py --mirror)
 #   FUSION_BALANCED (on) FUSION_BALANCED_LASER_EPOCHS (30) FUSION_BALANCED_CAMERA_EPOCHS (6)
 #   FUSION_BALANCED_LR (5e-4) FUSION_TURNS (on) FUSION_TURNS_LASER_EPOCHS (40) FUSION_TURNS_LR (2.5e-4)
-#   FUSION_WORLDS (on) FUSION_WORLDS_LASER_EPOCHS (45)
+#   FUSION_WORLDS (on) FUSION_WORLDS_LASER_EPOCHS (45) FUSION_EXTEND (on)
 #   FUSION_CAMERA_STOP_AFTER (0: none; N: the first camera run stops after epoch N, as an interruption
 #   would, its schedule still spanning FUSION_CAMERA_EPOCHS; docs/results.md gives the shipped model's N)
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)  FUSION_TRAIN_CONFIG (quarter-camera; paper for the full size)
@@ -224,11 +229,22 @@ fi
 # The camera models are calibrated for --precision int8 (export_weights.py --calibrate: the ranges
 # of their activations on 64 pairs spread over five training caches: town, a drive, highway, turns).
 calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
+mkdir -p "$runs/paper"
 for kind in fusion laser camera; do
     run_dir=${shipped[$kind]}
     calibrate=()
     [[ $kind != laser ]] && calibrate=(--calibrate $calibration)
-    $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
+    $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/paper/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
         --translation-prior \
-        --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
+        --golden "$runs/paper/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
 done
+echo "paper heads exported to $runs/paper: $(( $(date +%s) - start )) s in all"
+# The extended heads (tools/train_extended.sh): the fusion and laser files' heads extended to 4.0 m
+# and ±10° a frame, their networks and in-range thresholds kept; chosen on validation (docs/results.md,
+# "Wide heads"). FUSION_EXTEND=off ships the paper heads.
+case ${FUSION_EXTEND:-on} in
+    on)  FUSION_EXTEND_FROM="$runs/paper" tools/train_extended.sh "$data" "$runs" ;;
+    off) cp "$runs"/paper/fusion-v1-* "$runs/" ;;
+    *) echo "$0: FUSION_EXTEND: expected on or off, found ${FUSION_EXTEND}" >&2; exit 2 ;;
+esac
+echo "shipped files in $runs: $(( $(date +%s) - start )) s in all"

@@ -178,11 +178,11 @@ enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 // motion integrated.
 struct SpreadCalibration {
   // origin network: a (dimensionless), b (m per m of delta_d; rad per m)
-  double network_translation = 0.847, network_translation_per_m = 0.02;
-  double network_rotation = 0.650, network_rotation_per_m = 0.0002;
+  double network_translation = 0.930, network_translation_per_m = 0.01;
+  double network_rotation = 0.625, network_rotation_per_m = 0.0002;
   // origin icp: the refinement
-  double icp_translation = 0.033, icp_translation_per_m = 0.04;
-  double icp_rotation = 0.118, icp_rotation_per_m = 0.0005;
+  double icp_translation = 0.372, icp_translation_per_m = 0.02;
+  double icp_rotation = 0.478, icp_rotation_per_m = 0.0004;
   double out_of_range_fraction = 0.25;
   // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
   double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;

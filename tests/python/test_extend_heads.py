@@ -1,6 +1,7 @@
 """tools/extend_heads.py: the extended network reads every pair exactly as the file's thresholds do,
-learns only the new thresholds beyond the edges, carries the file's translation prior to the wide
-classes, resumes from its run folder, and refuses a run folder started with other options.
+learns only the new thresholds beyond the edges (leaving out pairs far beyond them), carries the
+file's translation prior to the wide classes, resumes from its run folder, and refuses a run folder
+started with other options.
 Run: /usr/bin/python3 -m pytest tests/python
 """
 import dataclasses
@@ -56,6 +57,9 @@ def head_logits(model, f):
 def test_the_extended_heads_keep_the_files_thresholds_and_learn_the_new_ones(shipped):
     r = extend(shipped, shipped / "run")
     assert r.returncode == 0, r.stderr
+    # Stride-2 pairs of up to 5.4 m: those above 4.4 m (the tail margin) are left out.
+    left_out = [line for line in r.stdout.splitlines() if "train:" in line and "tail margin" in line]
+    assert left_out and int(left_out[0].split("train: ")[1].split()[0]) > 0, r.stdout
     blob = safe_checkpoint.load(str(shipped / "run" / "extended.pt"))
     wide = load_checkpoint(str(shipped / "run" / "extended.pt")).eval()
     paper = load_checkpoint(str(shipped / "m.pt")).eval()
