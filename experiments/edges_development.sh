@@ -11,8 +11,12 @@
 # (default: both fallbacks, ICP refinement; "alone": --refine none), of ICP (plain; "icpgated":
 # --icp-gate, the strong baseline; "icpgated-allrings": the same on every ring), and, with
 # FUSION_BASE_BIN (a `fusion` built at another commit), of that build's default ("base"), and
-# tools/edge_report.py over all of them into OUT_ROOT/edges_development.json. Without FUSION_BASE_BIN
+# tools/edge_report.py over all of them into OUT_ROOT/edges_development.json (at the paper's edges)
+# and over this build's runs into OUT_ROOT/edges_development_shipped.json (at the shipped files' edges,
+# 4.0 m and 10°). Without FUSION_BASE_BIN
 # the base runs of an earlier call in OUT_ROOT are reported again (they do not depend on this build).
+# With FUSION_PAPER_WEIGHTS (a folder of paper-head files: tools/train_shipped.sh's RUNS_DIR/paper)
+# this build also runs those ("paper": default and alone), for the edges of the paper's heads.
 # About 3 min of generation and 2 min of runs on 2 cores.
 # Usage: experiments/edges_development.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
 set -euo pipefail
@@ -44,6 +48,13 @@ for s in 01-fast turns-fast 07 07-drop5; do
     elif [[ -f base-$s-fusion/frames.csv ]]; then
         runs+=("base-$s-fusion")
     fi
+    if [[ -n ${FUSION_PAPER_WEIGHTS:-} ]]; then   # the paper-head files, by this build
+        p=$(realpath -m -- "$FUSION_PAPER_WEIGHTS")
+        "$f" run "$p/fusion-v1-fusion.fwt" "$seq" --out "paper-$s-fusion" \
+            --laser-fallback "$p/fusion-v1-laser.fwt" --camera-fallback "$p/fusion-v1-camera.fwt" > /dev/null 2>&1
+        "$f" run "$p/fusion-v1-fusion.fwt" "$seq" --out "paper-$s-alone" --refine none > /dev/null 2>&1
+        runs+=("paper-$s-fusion" "paper-$s-alone")
+    fi
     "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "run-$s-fusion" \
         --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
     "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "run-$s-alone" --refine none > /dev/null 2>&1
@@ -60,5 +71,11 @@ for kind in base run; do
         --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > /dev/null 2>&1
     py damage_scans.py report "$kind-07-damaged-fusion" sim-07-damaged/damage.json --json "damaged_development_$kind.json"
 done
-py edge_report.py "${runs[@]}" --json edges_development.json
+# At the paper's edges (2.7 m, 5.6°) for every run, and at the shipped files' (4.0 m, 10°) for this
+# build's runs of them.
+py edge_report.py "${runs[@]}" --translation-top 2.7 --rotation-edge-deg 5.6 --json edges_development.json
+shipped=()
+for r in "${runs[@]}"; do [[ $r == run-* ]] && shipped+=("$r"); done
+py edge_report.py "${shipped[@]}" --translation-top 4.0 --rotation-edge-deg 10 --json edges_development_shipped.json
 py edge_report.py --markdown edges_development.json
+py edge_report.py --markdown edges_development_shipped.json

@@ -39,7 +39,7 @@ heads=$("$fusion" info "$weights/fusion-v1-fusion.fwt" --json | python3 -c "impo
 d = json.load(sys.stdin); t, r = d['translation'], d['rotation']
 print(f\"{t['lo_m'] + t['classes'] * t['width_m']:.1f} {abs(r['lo_deg']):.1f}\")")
 read -r top edge <<< "$heads"
-echo "the drive reaches 108 km/h (3 m a frame; the shipped heads reach $top m and ±$edge° a frame): a frame"
+echo "the drive reaches 108 km/h (3 m a frame, beyond the paper's 2.7 m head; the shipped heads reach $top m and ±$edge° a frame): a frame"
 echo "beyond a head is flagged motion_out_of_range and integrates ICP beyond the edge or the constant"
 echo "velocity; the pair across the dropped frame is estimated as one motion (frames_missing); the run"
 echo "footers count both"
@@ -108,7 +108,11 @@ for r in f32 bf16 int8 unrefined laser camera icp icp_gated; do
   collected+=("$name=$out/run_$r/eval.json")
 done
 python3 tools/collect_runs.py "$out/demo_results.json" --command "tools/demo.sh" "${collected[@]}" > /dev/null
-python3 tools/edge_report.py "$out/run_f32" "$out/run_unrefined" "$out/run_icp_gated" --json "$out/demo_edges.json" > /dev/null
+python3 tools/edge_report.py "$out/run_f32" "$out/run_unrefined" "$out/run_icp_gated" --translation-top 2.7 \
+    --rotation-edge-deg 5.6 --json "$out/demo_edges.json" > /dev/null
+echo
+echo "=== the frames beyond the paper's heads (2.7 m, 5.6° a frame), and how each run handled them ==="
+python3 tools/edge_report.py --markdown "$out/demo_edges.json"
 echo "result files: $out/demo_results.json, $out/demo_edges.json"
 echo
 echo "=== plots ==="

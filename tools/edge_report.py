@@ -1,6 +1,6 @@
 """How a `fusion run` treats the frames at and beyond the edges of its heads' range.
 
-    python3 tools/edge_report.py RUN_DIR [RUN_DIR ...] [--translation-top 2.7] [--rotation-edge-deg 5.6] [--json OUT]
+    python3 tools/edge_report.py RUN_DIR [RUN_DIR ...] [--translation-top 4.0] [--rotation-edge-deg 10] [--json OUT]
     python3 tools/edge_report.py --markdown REPORT.json    # its table (as docs/results.md shows it)
 
 Reads each RUN_DIR/frames.csv (a run over a sequence with ground truth) and sorts its frames by the
@@ -79,7 +79,8 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
     for o in by_origin.values():
         o["abs_d_err"] /= o["frames"]
         o["abs_theta_err_deg"] /= o["frames"]
-    return {"beyond": beyond, "inside": inside, "flagged_by_origin": by_origin, "two_spread_coverage": covered}
+    return {"edges": {"translation_top_m": translation_top, "rotation_edge_deg": math.degrees(rotation_edge)},
+            "beyond": beyond, "inside": inside, "flagged_by_origin": by_origin, "two_spread_coverage": covered}
 
 
 def t_rel(run_dir: str):
@@ -94,8 +95,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="*", help="`fusion run` output folders")
     ap.add_argument("--markdown", metavar="REPORT_JSON", help="print a --json report as a markdown table, and nothing else")
-    ap.add_argument("--translation-top", type=float, default=2.7, help="the translation head's top, m")
-    ap.add_argument("--rotation-edge-deg", type=float, default=5.6, help="the rotation head's edge, degrees")
+    ap.add_argument("--translation-top", type=float, default=4.0,
+                    help="the translation head's top, m (default: the shipped files'; the paper's is 2.7)")
+    ap.add_argument("--rotation-edge-deg", type=float, default=10.0,
+                    help="the rotation head's edge, degrees (default: the shipped files'; the paper's is 5.6)")
     ap.add_argument("--json", help="write the reports here as JSON")
     a = ap.parse_args()
     if a.markdown:

@@ -116,7 +116,12 @@ def runs_headline(data: dict) -> str:
 # ---- edges (tools/edge_report.py --json) ------------------------------------------------------
 
 def edges(reports: dict) -> str:
-    lines = ["| run | frames beyond the heads | flagged | flagged or within 10 % | in-range frames flagged | "
+    """One row per run; the header names the edges when the reports carry them (edge_report.py's
+    "edges": the same for every run of one report)."""
+    first = next(iter(reports.values()), {}).get("edges")
+    beyond = (f"frames beyond {first['translation_top_m']:g} m / {first['rotation_edge_deg']:.3g}°" if first
+              else "frames beyond the heads")
+    lines = [f"| run | {beyond} | flagged | flagged or within 10 % | in-range frames flagged | "
              "Δd / Δθ within 2 spreads | t_rel % |",
              "|---|---|---|---|---|---|---|"]
     for run, r in reports.items():
