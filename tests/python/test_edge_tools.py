@@ -86,6 +86,10 @@ def test_edge_report_counts_beyond_and_inside(tmp_path):
     assert r["inside"] == {"frames": 2, "flagged": 1}
     assert r["flagged_by_origin"]["icp/fusion"]["frames"] == 2
     assert abs(r["flagged_by_origin"]["icp/fusion"]["abs_d_err"] - 0.05) < 1e-12
+    assert r["edges"]["translation_top_m"] == 2.7 and abs(r["edges"]["rotation_edge_deg"] - 5.6) < 1e-9
+    # The same frames at the shipped heads' edges (4.0 m, 10°): nothing lies beyond them.
+    wide = edge_report.report(edge_report.read_frames(str(tmp_path / "run")), 4.0, 10 * rad)
+    assert wide["beyond"]["frames"] == 0 and wide["inside"] == {"frames": 6, "flagged": 3}
 
 
 def test_edge_report_names_a_bad_file(tmp_path):

@@ -14,6 +14,7 @@ marker to its function. The result files:
   peers          bench/compare_peers.sh (FUSION_PEER_JSON): raw rounds of each runtime
   contention     bench/contention.sh (FUSION_CONTENTION_JSON): raw rounds beside each neighbour
   wide_heads     experiments/wide_heads_table.py: paper against wide heads on the validation worlds
+  criteria       experiments/holdout_criteria.py --json: each acceptance criterion, its figures, met or not
 """
 import collections
 import math
@@ -121,6 +122,12 @@ def edges(reports: dict) -> str:
     first = next(iter(reports.values()), {}).get("edges")
     beyond = (f"frames beyond {first['translation_top_m']:g} m / {first['rotation_edge_deg']:.3g}°" if first
               else "frames beyond the heads")
+    # A run is named by its folder, or by its last two path components where two runs share a folder
+    # name (the same sequence run by two models: fusion/07-w0, fusion_unrefined/07-w0).
+    base = {run: os.path.basename(os.path.normpath(run)) for run in reports}
+    shared = {n for n in base.values() if list(base.values()).count(n) > 1}
+    names = {run: (os.path.join(*os.path.normpath(run).split(os.sep)[-2:]) if n in shared else n)
+             for run, n in base.items()}
     lines = [f"| run | {beyond} | flagged | flagged or within 10 % | in-range frames flagged | "
              "Δd / Δθ within 2 spreads | t_rel % |",
              "|---|---|---|---|---|---|---|"]
@@ -130,7 +137,8 @@ def edges(reports: dict) -> str:
         c = r.get("two_spread_coverage", {"frames": 0})
         cover = (f"{share(c['delta_d_within_2_spreads'], c['frames'])} / {share(c['delta_theta_within_2_spreads'], c['frames'])}"
                  if c["frames"] else "")
-        lines.append(f"| {os.path.basename(os.path.normpath(run))} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
+        name = names[run]
+        lines.append(f"| {name} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
                      f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {cover} | {t} |")
     return "\n".join(lines)
 
@@ -304,6 +312,17 @@ def wide_heads(data: dict) -> str:
     return "\n".join(lines)
 
 
+# ---- criteria (experiments/holdout_criteria.py) -----------------------------------------------------
+
+def criteria(data: dict) -> str:
+    lines = ["| criterion | measured | met |", "|---|---|---|"]
+    checks = field(data, "checks")
+    for c in checks:
+        lines.append(f"| {c['criterion']} | {c['detail']} | {'yes' if c['pass'] else '**no**'} |")
+    lines.append(f"| all | {sum(c['pass'] for c in checks)} of {len(checks)} met | |")
+    return "\n".join(lines)
+
+
 TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "damaged": damaged,
           "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention,
-          "wide_heads": wide_heads}
+          "wide_heads": wide_heads, "criteria": criteria}
