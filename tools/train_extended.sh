@@ -19,8 +19,8 @@
 # Validation (best epoch): val-04, val-06, val-drive, val-04-faster-w0/w1 and val-turns, as
 # tools/train_wide.sh's. 01 07 10 are never read but for the golden inputs.
 # Data: FUSION_DATA_PARTS="laser camera mirrored turns fast val test" tools/make_kitti_split.sh ...
-# Wall time on the 2-core machine: about 17 min of laser features and 14 of fusion features (the
-# frozen forward passes), a few minutes of training.
+# Wall time on the 2-core machine: about 20 min of laser features and 14 of fusion features (the
+# frozen forward passes) and 15 of training, 49 min in all.
 # Usage: tools/train_extended.sh DATA_ROOT RUNS_DIR
 #   FUSION_EXTEND_EPOCHS (30) FUSION_EXTEND_HIDDEN (64 new hidden units per head) FUSION_EXTEND_PAIRS (200000)
 #   FUSION_EXTEND_STAGES ("laser fusion export") FUSION_EXTEND_FROM (weights)
@@ -59,14 +59,7 @@ if [[ $stages == *" fusion "* ]]; then
 fi
 [[ $stages == *" export "* ]] || exit 0
 
-calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
-for kind in fusion laser; do
-    calibrate=()
-    [[ $kind == fusion ]] && calibrate=(--calibrate $calibration)
-    $py tools/export_weights.py "$runs/${kind}_extended/extended.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 \
-        "${calibrate[@]}" --translation-prior \
-        --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
-done
+for kind in fusion laser; do export_model "$kind" "$runs/${kind}_extended/extended.pt" "$runs"; done
 if [[ $from != "$runs" ]]; then
     cp "$from/fusion-v1-camera.fwt" "$runs/fusion-v1-camera.fwt"
     cp "$from/fusion-v1-camera_golden.bin" "$runs/fusion-v1-camera_golden.bin"

@@ -228,16 +228,7 @@ fi
 # of the pairs the checkpoint trained on, at its strides) for flat-prior decoding (docs/results.md).
 # The camera models are calibrated for --precision int8 (export_weights.py --calibrate: the ranges
 # of their activations on 64 pairs spread over five training caches: town, a drive, highway, turns).
-calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
-mkdir -p "$runs/paper"
-for kind in fusion laser camera; do
-    run_dir=${shipped[$kind]}
-    calibrate=()
-    [[ $kind != laser ]] && calibrate=(--calibrate $calibration)
-    $py tools/export_weights.py "$runs/$run_dir/best.pt" "$runs/paper/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
-        --translation-prior \
-        --golden "$runs/paper/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
-done
+for kind in fusion laser camera; do export_model "$kind" "$runs/${shipped[$kind]}/best.pt" "$runs/paper"; done
 echo "paper heads exported to $runs/paper: $(( $(date +%s) - start )) s in all"
 # The extended heads (tools/train_extended.sh): the fusion and laser files' heads extended to 4.0 m
 # and ±10° a frame, their networks and in-range thresholds kept; chosen on validation (docs/results.md,

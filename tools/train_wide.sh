@@ -90,12 +90,5 @@ if [[ $stages == *" fusion "* ]]; then
 fi
 [[ $stages == *" export "* ]] || exit 0
 
-calibration="$(caches 'camera-00-s0') $(caches 'camera-05-s1') $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0')"
-for kind in fusion laser; do
-    calibrate=()
-    [[ $kind == fusion ]] && calibrate=(--calibrate $calibration)
-    $py tools/export_weights.py "$runs/${kind}_wide/best.pt" "$runs/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
-        --translation-prior \
-        --golden "$runs/fusion-v1-${kind}_golden.bin" --golden-cases 2 --golden-cache "$data/cache/test-07-w0"
-done
+for kind in fusion laser; do export_model "$kind" "$runs/${kind}_wide/best.pt" "$runs"; done
 echo "exported $runs/fusion-v1-{fusion,laser}.fwt: $(( $(date +%s) - start )) s in all"
