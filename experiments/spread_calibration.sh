@@ -5,7 +5,8 @@
 # built here under VAL_ROOT if absent), each run by the shipped fusion model with both fallbacks, with ICP
 # refinement and with --refine none, then experiments/calibrate_spreads.py over all 18 runs into
 # VAL_ROOT/spread_calibration.json, and experiments/distance_bias.py over them into
-# VAL_ROOT/distance_bias_validation.json. About 10 min of generation and 1 min of runs on 2 cores.
+# VAL_ROOT/distance_bias_validation.json. On 2 cores: about 10 min of generation for the five worlds
+# of 04, 06, the drive and 04 at 1.65x (the four others not timed), 41 s of runs.
 # Usage: experiments/spread_calibration.sh KITTI_TRAJECTORIES_DIR VAL_ROOT
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"

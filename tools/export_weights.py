@@ -47,7 +47,7 @@ import torch.nn.functional as F
 from fusionpy import errors, label_prior, safe_checkpoint, training_data as td, weight_layout
 from fusionpy.weight_layout import ENTRY, HEADER
 from fusionpy.model import (CAMERA_LAYER_NAMES, LASER_LAYER_NAMES, LEAKY_SLOPE, MODEL_KIND_CODES, FusionV1,
-                            ModelConfig, load_checkpoint)
+                            ModelConfig, model_from_checkpoint)
 
 MAGIC = b"FUSIONWT"
 FORMAT_VERSION = weight_layout.CONSTANTS["format_version"]   # the layout: include/fusion/model/weight_layout.def
@@ -391,7 +391,8 @@ def main() -> None:
     torch.set_num_threads(1)
 
     try:
-        model = load_checkpoint(args.checkpoint).eval()
+        checkpoint = safe_checkpoint.load(args.checkpoint)
+        model = model_from_checkpoint(checkpoint, args.checkpoint).eval()
     except ValueError as e:              # safe_checkpoint.CheckpointError, or a bad config/state dict
         sys.exit(f"export_weights: {e}")
     cfg, kind = model.cfg, model.kind
@@ -420,8 +421,7 @@ def main() -> None:
         print("  int8 calibration on " + str(len(images)) + " pairs: " +
               ", ".join(f"{n} [{ranges[2 * i]:.3g}, {ranges[2 * i + 1]:.3g}]"
                         for i, n in enumerate(CAMERA_LAYER_NAMES[:len(ranges) // 2])))
-    carried = (safe_checkpoint.load(args.checkpoint).get("translation_log_prior")
-               if args.translation_prior == [] else None)
+    carried = checkpoint.get("translation_log_prior") if args.translation_prior == [] else None
     if carried is not None:
         log_p = np.asarray(carried, np.float64)
         if log_p.shape != (cfg.translation_classes,) or not np.isfinite(log_p).all():

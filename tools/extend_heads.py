@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import glob
+import hashlib
 import json
 import math
 import os
@@ -62,7 +62,7 @@ import torch.nn.functional as F  # noqa: E402
 import import_weights  # noqa: E402  (the file back into a checkpoint)
 import train  # noqa: E402  (its configurations and head bins)
 from fusionpy import errors, safe_checkpoint, training_data as td  # noqa: E402
-from fusionpy.model import FusionV1, ordinal_targets  # noqa: E402
+from fusionpy.model import FusionV1  # noqa: E402
 from fusionpy.ordinal import classes_from_values  # noqa: E402
 
 CHUNK = 4096
@@ -91,12 +91,7 @@ class Extension:
 def extension_of(cfg, wide: dict, head: str, where: str) -> Extension:
     lo, width, k = getattr(cfg, f"{head}_lo"), getattr(cfg, f"{head}_width"), getattr(cfg, f"{head}_classes")
     wlo, wwidth, wk = wide[f"{head}_lo"], wide[f"{head}_width"], wide[f"{head}_classes"]
-    shift = (lo - wlo) / wwidth
-    offset = int(round(shift))
-    if not math.isclose(width, wwidth, rel_tol=1e-6) or abs(shift - offset) > 1e-6 or offset < 0 \
-            or offset + k > wk:
-        fail(f"{where}: {head} head: expected bins inside the wide head's ({wk} classes of {wwidth:.6g} "
-             f"from {wlo:.6g}), found {k} classes of {width:.6g} from {lo:.6g}")
+    offset = import_weights.threshold_offset(lo, width, k, wlo, wwidth, wk, f"{where}: {head} head")
     if k == wk:
         fail(f"{where}: {head} head: expected fewer classes than the wide head's {wk}, found {k}: "
              f"nothing to extend")
@@ -186,7 +181,7 @@ class HeadExtension(torch.nn.Module):
 def new_targets(values: np.ndarray, ext: Extension, lo: float, width: float, classes: int) -> torch.Tensor:
     """[N, new thresholds] 0/1 targets of the wide head's classes at its new thresholds."""
     cls = torch.from_numpy(classes_from_values(values, lo, width, classes).astype(np.int64))
-    return ordinal_targets(cls, classes)[:, torch.from_numpy(ext.new_index)]
+    return (cls.unsqueeze(-1) > torch.from_numpy(ext.new_index)).to(torch.float32)   # docs/spec.md §6
 
 
 def loss_of(exts, data, rows, targets, beta: float) -> torch.Tensor:
@@ -322,7 +317,9 @@ def main(argv=None) -> int:
     wide = train.head_bins("wide")
     exts_of = {h: extension_of(model.cfg, wide, h, args.file) for h in ("rotation", "translation")}
     options = {k: v for k, v in vars(args).items() if k not in ("out", "threads")}
-    options["file"] = os.path.abspath(args.file)
+    # The file by its content: the cached features are the frozen network's, wherever the file lies.
+    with open(args.file, "rb") as fh:
+        options["file"] = hashlib.sha256(fh.read()).hexdigest()
     opt_path = os.path.join(args.out, "options.json")
     if os.path.exists(opt_path):
         before = json.load(open(opt_path))

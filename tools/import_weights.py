@@ -85,14 +85,24 @@ def file_config(h: dict, base: ModelConfig, path: str) -> ModelConfig:
     return dataclasses.replace(base, laser_batchnorm=False, laser_difference_gain=0.0, **heads)
 
 
+def threshold_offset(lo: float, width: float, k: int, new_lo: float, new_width: float, new_k: int,
+                     where: str) -> int:
+    """Where a head of k classes from lo sits among the thresholds of a wider one at the same bin
+    width: new threshold j is old threshold j - offset. Stops naming `where` unless the old bins are
+    the new ones' (same width, aligned, inside)."""
+    shift = (lo - new_lo) / new_width
+    offset = int(round(shift))
+    if not math.isclose(width, new_width, rel_tol=1e-6) or abs(shift - offset) > 1e-6 or offset < 0 \
+            or offset + k > new_k:
+        fail(f"{where}: expected bins inside the wide head's ({new_k} classes of {new_width:.6g} from "
+             f"{new_lo:.6g}), found {k} classes of {width:.6g} from {lo:.6g}")
+    return offset
+
+
 def widen(w: np.ndarray, b: np.ndarray, lo: float, width: float, new_lo: float, new_k: int, where: str):
     """fc2 of one head ([K-1, hidden], [K-1]) -> [new_k - 1, hidden], [new_k - 1] at the same width."""
-    shift = (lo - new_lo) / width                 # new threshold j is old threshold j - shift
-    offset = int(round(shift))
     old = b.shape[0]
-    if abs(shift - offset) > 1e-6 or offset < 0 or offset + old > new_k - 1:
-        fail(f"{where}: expected bins inside the wide head's (lo {new_lo}, {new_k} classes of {width}), "
-             f"found lo {lo} with {old + 1} classes")
+    offset = threshold_offset(lo, width, old + 1, new_lo, width, new_k, where)
     n = min(EDGE_THRESHOLDS, old - 1)
     step_lo = max(float(np.mean(b[:n] - b[1:n + 1])), MIN_BIAS_STEP)     # biases fall along the thresholds
     step_hi = max(float(np.mean(b[old - n - 1:old - 1] - b[old - n:old])), MIN_BIAS_STEP)

@@ -125,7 +125,7 @@ def edges(reports: dict) -> str:
     # A run is named by its folder, or by its last two path components where two runs share a folder
     # name (the same sequence run by two models: fusion/07-w0, fusion_unrefined/07-w0).
     base = {run: os.path.basename(os.path.normpath(run)) for run in reports}
-    shared = {n for n in base.values() if list(base.values()).count(n) > 1}
+    shared = {n for n, count in collections.Counter(base.values()).items() if count > 1}
     names = {run: (os.path.join(*os.path.normpath(run).split(os.sep)[-2:]) if n in shared else n)
              for run, n in base.items()}
     lines = [f"| run | {beyond} | flagged | flagged or within 10 % | in-range frames flagged | "

@@ -378,7 +378,11 @@ def save_checkpoint(model: FusionV1, path: str) -> None:
 def load_checkpoint(path: str) -> FusionV1:
     """A FusionV1 from a checkpoint, read with safe_checkpoint (no code in the file runs); ValueError
     (safe_checkpoint.CheckpointError) naming the file when it is not one."""
-    ckpt = safe_checkpoint.load(path)
+    return model_from_checkpoint(safe_checkpoint.load(path), path)
+
+
+def model_from_checkpoint(ckpt: dict, path: str) -> FusionV1:
+    """The FusionV1 of a checkpoint already read (safe_checkpoint.load); ValueError naming `path`."""
     for key in ("config", "kind", "state_dict"):
         if key not in ckpt:
             raise ValueError(f"{path}: checkpoint lacks the key {key!r} "
