@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # docs/results.md's development and held-out tables: the shipped models and the scan-matching
 # baselines on the test worlds of tools/make_kitti_split.sh (FUSION_EVAL_SPLIT=test, the default: 01,
-# 07, 10 whole, each in FUSION_TEST_WORLDS worlds no training saw; a development set) or on its
-# held-out worlds (FUSION_EVAL_SPLIT=holdout: the same three and 01-fast, 01 driven 1.5x faster),
-# scored by `fusion eval`; the 2D oracle of the same ground truth beside them.
+# 07, 10 whole, each in FUSION_TEST_WORLDS worlds no training saw; a development set), on its first
+# held-out worlds (FUSION_EVAL_SPLIT=holdout: the same three and 01-fast, 01 driven 1.5x faster;
+# read once, a development set since) or on its held-out test worlds (FUSION_EVAL_SPLIT=fresh: the
+# same design in new worlds, to be read once at the end of a recipe), scored by `fusion eval`; the 2D
+# oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
 #   OUT/development.json      every model's figures per sequence and world (tools/collect_runs.py; holdout.json)
@@ -17,7 +19,8 @@
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
-#   FUSION_EVAL_SPLIT: test (default) or holdout (the result file is then OUT/holdout.json).
+#   FUSION_EVAL_SPLIT: test (default), holdout or fresh (the result file is then OUT/holdout.json or
+#   OUT/fresh.json).
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
     echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights data out/results)" >&2
@@ -40,7 +43,8 @@ split=${FUSION_EVAL_SPLIT:-test}
 case $split in
     test) names="01 07 10" result=development ;;
     holdout) names="01 07 10 01-fast" result=holdout ;;
-    *) echo "$0: FUSION_EVAL_SPLIT: expected test or holdout, found '$split'" >&2; exit 2 ;;
+    fresh) names="01 07 10 01-fast" result=fresh ;;
+    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout or fresh, found '$split'" >&2; exit 2 ;;
 esac
 # NAME is a KITTI sequence, or one with a suffix (01-fast: KITTI 01's trajectory sped up): its
 # folder is $split-NAME-wW, its sequence and ground truth are the KITTI number's.

@@ -71,15 +71,20 @@
 #              images, 16 rings, as a user's recording. These worlds have informed decisions (the
 #              refinement, the layer threshold, the edges-of-the-domain measurements) and are a
 #              DEVELOPMENT set: report them as such, never as a held-out test;
-#   holdout    the held-out test split, defined before any run on it and used for no decision:
-#              holdout-NN-wW, 01 07 10 whole in two worlds each (seeds 13000 + 100 w + NN), and
-#              holdout-01-fast-wW, 01 driven 1.5 times faster (tools/speed_up_trajectory.py: 3.35 m/frame
-#              on average, at most 4.1; 72 % of the frames above the paper's 2.7 m head) in two
-#              worlds (seeds 13501 + 100 w);
-#              full-size images, 16 rings. Evaluated once, at the end of a training recipe.
+#   holdout    the first held-out split: holdout-NN-wW, 01 07 10 whole in two worlds each (seeds
+#              13000 + 100 w + NN), and holdout-01-fast-wW, 01 driven 1.5 times faster
+#              (tools/speed_up_trajectory.py: 3.35 m/frame on average, at most 4.1; 72 % of the frames
+#              above the paper's 2.7 m head) in two worlds (seeds 13501 + 100 w); full-size images, 16
+#              rings. It was evaluated once, at the end of the extended-heads recipe, and its figures
+#              have informed decisions since: a DEVELOPMENT set from then on, reported as such;
+#   fresh      the held-out test split, defined before any run on it and used for no decision: the
+#              same design in new worlds, fresh-NN-wW (seeds 16000 + 100 w + NN) and fresh-01-fast-wW
+#              (seeds 16501 + 100 w); full-size images, 16 rings. Evaluated once, at the end of a
+#              training recipe (FUSION_EVAL_SPLIT=fresh tools/evaluate_shipped.sh).
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
-#                       docs/results.md's development table with the shipped weights; "holdout" is never in the default)
+#                       docs/results.md's development table with the shipped weights; "holdout" and "fresh" are never in
+#                       the default)
 #   FUSION_SKIP_IMAGES  1: make only the laser-only sequences of those parts (a first pass, so that laser
 #                       training can start while a second pass without it makes the ones with images)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
@@ -92,7 +97,7 @@
 #          fast-mirrored-laser-NN-wW, fast-mirrored-drive-D, fast-mirrored-turns-D,
 #          fast-mirrored-camera-long-D, fast-mirrored-camera-turns-D,
 #          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val16-*, gap-NN,
-#          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW
+#          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW, fresh-NN-wW, fresh-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses data)" >&2
@@ -369,7 +374,15 @@ for part in $parts; do
             done
             seg=$(faster "$(trajectory 01)" 1.5 holdout-01-fast)
             for w in 0 1; do one "holdout-01-fast-w$w" 01 "$((13501 + 100 * w))" "$seg" full 16; done ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, gap, test or holdout, found '$part'" >&2; exit 2 ;;
+        fresh)
+            for s in 01 07 10; do
+                for w in 0 1; do
+                    one "fresh-$s-w$w" "$s" "$((16000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
+                done
+            done
+            seg=$(faster "$(trajectory 01)" 1.5 fresh-01-fast)
+            for w in 0 1; do one "fresh-01-fast-w$w" 01 "$((16501 + 100 * w))" "$seg" full 16; done ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, gap, test, holdout or fresh, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"
