@@ -1,6 +1,7 @@
 """Fit the Odometer's spread calibration (OdometerConfig::spread_calibration) on validation runs.
 
     PYTHONPATH=tools python3 experiments/calibrate_spreads.py RUN_DIR [RUN_DIR ...] [--json OUT]
+    PYTHONPATH=tools python3 experiments/calibrate_spreads.py RUN_DIR [RUN_DIR ...] --check FIT_JSON [--json OUT]
 
 Each RUN_DIR is a `fusion run` over a validation world with ground truth (with and without
 --refine none, so that both origins have frames). For each origin (network, icp) and coordinate
@@ -12,7 +13,10 @@ speed, which the spread alone misses on the highway worlds), the smaller mean si
 A b that covers 95 % on its own (a = 0) is no candidate: sigma would be 0 for a standing car, which
 the Odometer refuses (it needs a > 0).
 Frames that are held or motion_out_of_range are left out (their deviation is a fixed share of the
-motion). Prints the fit, each world's coverage, and the C++ defaults. Standard library only.
+motion). Prints the fit, each world's coverage, and the C++ defaults. With --check, nothing is
+fitted: the coverage of FIT_JSON's factors (an earlier --json) on these runs, pooled and per world,
+is printed (and written with --json, in the fit's own form): how a fit holds on worlds it never saw.
+Standard library only.
 """
 import argparse
 import math
@@ -64,12 +68,72 @@ def smallest_factor(rows, coord, b) -> float:
     return hi
 
 
+def describe(rows, coord, a, b) -> dict:
+    names = short_names({r[0] for r in rows})
+    worlds = {names[w]: coverage([r for r in rows if r[0] == w], coord, a, b) for w in sorted({r[0] for r in rows})}
+    return {"a": a, "b": b, "frames": len(rows), "pooled_coverage": coverage(rows, coord, a, b),
+            "mean_sigma": sum(math.hypot(a * f[coord][1], b * d) for _, f, d in rows) / len(rows),
+            "coverage_by_world": worlds}
+
+
+def short_names(runs) -> dict:
+    """Each run folder's name: its last path component, or as many of the last ones as make the names
+    unique (fusion/01-w0 beside fusion_unrefined/01-w0); never the caller's absolute path."""
+    parts = {w: os.path.normpath(w).split(os.sep) for w in runs}
+    for k in range(1, max((len(p) for p in parts.values()), default=1) + 1):
+        names = {w: "/".join(p[-k:]) for w, p in parts.items()}
+        if len(set(names.values())) == len(names):
+            return names
+    return {w: os.path.normpath(w) for w in runs}
+
+
+def show(origin: str, coord: str, f: dict) -> None:
+    print(f"{origin:8} {coord:5} a {f['a']:.3f} b {f['b']:g}: pooled {100 * f['pooled_coverage']:.1f} % of "
+          f"{f['frames']} frames; by world " +
+          ", ".join(f"{w} {100 * c:.0f} %" for w, c in f["coverage_by_world"].items()))
+
+
+def check(data: dict, fit_path: str) -> dict:
+    """The coverage of an earlier fit's factors on these runs."""
+    fit = json_file.load("calibrate_spreads", fit_path, "a spread fit (calibrate_spreads.py --json)")
+    out = {}
+    for origin, rows in sorted(data.items()):
+        for coord in ("d", "theta"):
+            key = f"{origin}_{coord}"
+            entry = fit.get(key)
+            if not isinstance(entry, dict) or not all(isinstance(entry.get(k), (int, float)) for k in ("a", "b")):
+                fail(f"{fit_path}: {key}: expected an object with numbers a and b, found {entry!r}")
+            out[key] = describe(rows, coord, float(entry["a"]), float(entry["b"]))
+            show(origin, coord, out[key])
+    # Every estimated frame of a run, whatever its origin, each with its origin's factors: what a
+    # user of that configuration sees (a refined run mixes network and icp frames).
+    for coord in ("d", "theta"):
+        hits, frames = {}, {}
+        for origin, rows in data.items():
+            e = out[f"{origin}_{coord}"]
+            for w, f, d in rows:
+                hits[w] = hits.get(w, 0) + (f[coord][0] <= 2 * math.hypot(e["a"] * f[coord][1], e["b"] * d))
+                frames[w] = frames.get(w, 0) + 1
+        names = short_names(frames)
+        out[f"all_{coord}"] = {"frames": sum(frames.values()), "pooled_coverage": sum(hits.values()) / sum(frames.values()),
+                               "coverage_by_world": {names[w]: hits[w] / frames[w] for w in sorted(frames)}}
+        print(f"all      {coord:5} every origin: pooled {100 * out[f'all_{coord}']['pooled_coverage']:.1f} %; by world " +
+              ", ".join(f"{w} {100 * c:.1f} %" for w, c in out[f"all_{coord}"]["coverage_by_world"].items()))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+", help="`fusion run` folders over validation worlds")
-    ap.add_argument("--json", help="write the fit here")
+    ap.add_argument("--json", help="write the fit (or, with --check, the coverage) here")
+    ap.add_argument("--check", metavar="FIT_JSON", help="fit nothing: the coverage of this fit on the runs")
     a = ap.parse_args()
     data = read(a.runs)
+    if a.check:
+        out = check(data, a.check)
+        if a.json:
+            json_file.save("calibrate_spreads", a.json, out)
+        return
     fit = {}
     for origin, rows in sorted(data.items()):
         for coord in ("d", "theta"):
@@ -78,24 +142,15 @@ def main() -> None:
                 k = smallest_factor(rows, coord, b)
                 if k <= 0.0 or coverage(rows, coord, 0.0, b) >= 0.95:
                     continue                     # b alone covers: a = 0, sigma 0 at a standstill
-                worlds = {}
-                for w in sorted({r[0] for r in rows}):
-                    sub = [r for r in rows if r[0] == w]
-                    worlds[w] = coverage(sub, coord, k, b)
-                worst = min(worlds.values())
-                mean_sigma = sum(math.hypot(k * f[coord][1], b * d) for _, f, d in rows) / len(rows)
-                key = (round(worst, 3), -mean_sigma)
+                candidate = describe(rows, coord, k, b)
+                key = (round(min(candidate["coverage_by_world"].values()), 3), -candidate["mean_sigma"])
                 if best is None or key > best[0]:
-                    best = (key, {"a": k, "b": b, "frames": len(rows), "pooled_coverage": coverage(rows, coord, k, b),
-                                  "mean_sigma": mean_sigma, "coverage_by_world": worlds})
+                    best = (key, candidate)
             if best is None:
                 fail(f"{origin} {coord}: every b of the grid covers 95 % of the frames alone; expected one that "
                      "needs a > 0 (extend the grid downwards)")
             fit[f"{origin}_{coord}"] = best[1]
-            f = best[1]
-            print(f"{origin:8} {coord:5} a {f['a']:.3f} b {f['b']:g}: pooled {100 * f['pooled_coverage']:.1f} % of "
-                  f"{f['frames']} frames; by world " +
-                  ", ".join(f"{os.path.basename(os.path.normpath(w))} {100 * c:.0f} %" for w, c in f["coverage_by_world"].items()))
+            show(origin, coord, best[1])
     names = {"network_d": "network_translation", "network_theta": "network_rotation",
              "icp_d": "icp_translation", "icp_theta": "icp_rotation"}
     print("C++ defaults (SpreadCalibration):")

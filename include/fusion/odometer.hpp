@@ -171,18 +171,19 @@ enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 // The predicted standard deviations (Estimate::translation_spread_m, rotation_spread_rad), per
 // coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
 // (ordinal_spread x bin width), delta_d the distance integrated (errors grow with speed), with a
-// pair (a, b) for where the motion came from, fitted on the validation worlds by
-// experiments/calibrate_spreads.py so that +-2 sigma covers 90-98 % of the frames of each and 95 % of
-// all (docs/embedding.md). A coordinate at an edge of its head
+// pair (a, b) for where the motion came from, fitted on the validation and development worlds by
+// experiments/calibrate_spreads.py (experiments/spread_calibration.sh) so that +-2 sigma covers 95 %
+// of all their frames, the b kept being the one whose worst world is best covered
+// (docs/embedding.md). A coordinate at an edge of its head
 // (motion_out_of_range) has no spread to scale: its deviation is out_of_range_fraction of the
 // motion integrated.
 struct SpreadCalibration {
   // origin network: a (dimensionless), b (m per m of delta_d; rad per m)
-  double network_translation = 0.930, network_translation_per_m = 0.01;
-  double network_rotation = 0.625, network_rotation_per_m = 0.0002;
+  double network_translation = 0.926, network_translation_per_m = 0.01;
+  double network_rotation = 0.724, network_rotation_per_m = 0.0003;
   // origin icp: the refinement
-  double icp_translation = 0.372, icp_translation_per_m = 0.02;
-  double icp_rotation = 0.478, icp_rotation_per_m = 0.0004;
+  double icp_translation = 0.509, icp_translation_per_m = 0.01;
+  double icp_rotation = 0.782, icp_rotation_per_m = 0.0006;
   double out_of_range_fraction = 0.25;
   // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
   double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;

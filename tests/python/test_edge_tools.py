@@ -5,6 +5,7 @@ flagged and accurate ones; the calibration recovers a known factor; bad files ar
 Run: /usr/bin/python3 -m pytest tests/python
 """
 import csv
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -153,6 +154,36 @@ def test_calibrate_spreads_never_fits_a_zero_factor(tmp_path):
     write_calibration_run(tmp_path / "exact", [(1.0, 1e-4 * ((i % 7) - 3), 1.0, 0.0, 0.02, 0.001) for i in range(50)])
     r = run_tool("calibrate_spreads.py", tmp_path / "exact")
     assert r.returncode != 0 and "covers 95 % of the frames alone" in r.stderr, r.stderr
+
+
+def test_calibrate_spreads_checks_a_fit_on_other_runs(tmp_path):
+    """--check fits nothing: a fit's factors applied to runs it never saw give their coverage, the same
+    as the fit's own on its runs, and doubling the errors lowers it; a fit file without a and b is
+    refused naming the entry."""
+    import json
+    import random
+    rng = random.Random(3)
+
+    def frames(scale):
+        out = []
+        for _ in range(2000):
+            s_d, s_t = rng.uniform(0.01, 0.1), rng.uniform(0.0005, 0.002)
+            out.append((1.0 + scale * s_d * rng.gauss(0, 1), scale * s_t * rng.gauss(0, 1), 1.0, 0.0, s_d, s_t))
+        return out
+    write_calibration_run(tmp_path / "fit_run", frames(0.5))
+    write_calibration_run(tmp_path / "same", frames(0.5))
+    write_calibration_run(tmp_path / "worse", frames(1.0))
+    assert run_tool("calibrate_spreads.py", tmp_path / "fit_run", "--json", tmp_path / "fit.json").returncode == 0
+    r = run_tool("calibrate_spreads.py", tmp_path / "same", tmp_path / "worse", "--check", tmp_path / "fit.json",
+                 "--json", tmp_path / "check.json")
+    assert r.returncode == 0, r.stderr
+    check = json.loads((tmp_path / "check.json").read_text())["icp_d"]
+    by_world = {os.path.basename(k): v for k, v in check["coverage_by_world"].items()}
+    assert abs(by_world["same"] - 0.95) < 0.02, by_world
+    assert by_world["worse"] < 0.8, by_world
+    (tmp_path / "broken.json").write_text(json.dumps({"icp_d": {"a": 0.5}}))
+    r = run_tool("calibrate_spreads.py", tmp_path / "same", "--check", tmp_path / "broken.json")
+    assert r.returncode != 0 and "icp_d" in r.stderr and "a and b" in r.stderr, r.stderr
 
 
 def test_distance_bias_bins_by_true_distance_and_skips_held_frames(tmp_path):

@@ -76,6 +76,21 @@ def test_distance_bias_rows_are_bins_and_columns_groups():
     assert t[3] == "| 0.50– | 0 | – | – | 0 | – | – |"
 
 
+def test_spread_check_gives_coverage_per_configuration_and_sequence():
+    """Worlds of one sequence pool into mean (min-max); 01 sorts before 01-fast; a result without the
+    all-origins entries is refused naming the field."""
+    check = {"all_d": {"coverage_by_world": {"fusion/01-fast-w0": 0.7, "fusion/01-w0": 0.9, "fusion/01-w1": 0.95,
+                                             "fusion_unrefined/01-w0": 0.96}},
+             "all_theta": {"coverage_by_world": {"fusion/01-w0": 0.8}}}
+    table = doc_tables.spread_check({"shipped": check})
+    assert table.splitlines()[0] == "| fit | configuration | coordinate | 01 | 01-fast |"
+    assert "| shipped | fusion + ICP refinement (the default) | Δd | 92.5 (90.0–95.0) % | 70.0 % |" in table
+    assert "| shipped | fusion network alone | Δd | 96.0 % | – |" in table
+    assert "| shipped | fusion + ICP refinement (the default) | Δθ | 80.0 % | – |" in table
+    with pytest.raises(doc_tables.TableError, match="all_theta"):
+        doc_tables.spread_check({"all_d": check["all_d"]})
+
+
 def test_missing_field_names_it():
     with pytest.raises(doc_tables.TableError, match="'models'"):
         doc_tables.runs({})

@@ -15,6 +15,7 @@ marker to its function. The result files:
   contention     bench/contention.sh (FUSION_CONTENTION_JSON): raw rounds beside each neighbour
   wide_heads     experiments/wide_heads_table.py: paper against wide heads on the validation worlds
   criteria       experiments/holdout_criteria.py --json: each acceptance criterion, its figures, met or not
+  spread_check   experiments/calibrate_spreads.py --check --json (one or several fits): ±2σ coverage per configuration and sequence
 """
 import collections
 import math
@@ -155,6 +156,35 @@ def spreads(data: dict) -> str:
         lines.append(f"| {key.replace('_', ', ')} | {field(f, 'a'):.3f} | {field(f, 'b'):g} | {field(f, 'frames')} | "
                      f"{100 * field(f, 'pooled_coverage'):.1f} % | "
                      f"{100 * min(per_world):.1f}–{100 * max(per_world):.1f} % |")
+    return "\n".join(lines)
+
+
+# ---- spread_check (experiments/calibrate_spreads.py --check --json) ---------------------------------
+
+CHECK_CONFIGURATIONS = {"fusion": "fusion + ICP refinement (the default)", "fusion_unrefined": "fusion network alone"}
+
+
+def spread_check(data: dict) -> str:
+    """data: {fit name: a --check result}, or one result. The ±2σ coverage of every estimated frame
+    (all_d, all_theta) per configuration (the run folder's parent: fusion, fusion_unrefined) and
+    sequence (the folder's name less its -wW), mean (min–max) over the worlds."""
+    if "all_d" in data:
+        data = {"": data}
+    seqs, lines = [], []
+    cells = {}
+    for fit, check in data.items():
+        for coord, label in (("d", "Δd"), ("theta", "Δθ")):
+            for world, c in field(check, f"all_{coord}", "coverage_by_world").items():
+                parent, _, name = world.rpartition("/")
+                seq = name.rsplit("-w", 1)[0]
+                if seq not in seqs:
+                    seqs.append(seq)
+                cells.setdefault((fit, parent, label), {}).setdefault(seq, []).append(100 * c)
+    seqs.sort(key=lambda s: (s.split("-")[0], s))
+    lines = ["| fit | configuration | coordinate | " + " | ".join(seqs) + " |", "|---" * (3 + len(seqs)) + "|"]
+    for (fit, parent, label), by_seq in cells.items():
+        lines.append(f"| {fit} | {CHECK_CONFIGURATIONS.get(parent, parent)} | {label} | " +
+                     " | ".join(spread(by_seq.get(s, []), 1) + (" %" if by_seq.get(s) else "") for s in seqs) + " |")
     return "\n".join(lines)
 
 
@@ -323,6 +353,6 @@ def criteria(data: dict) -> str:
     return "\n".join(lines)
 
 
-TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "damaged": damaged,
+TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "spread_check": spread_check, "damaged": damaged,
           "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention,
           "wide_heads": wide_heads, "criteria": criteria}
