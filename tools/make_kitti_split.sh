@@ -175,6 +175,20 @@ faster() {
     echo "$out"
 }
 
+# held_out_split NAME SEED FAST_SEED: NAME-NN-wW, 01 07 10 whole in two worlds each (seeds SEED + 100 w
+# + NN), and NAME-01-fast-wW, 01 driven 1.5 times faster in two worlds (seeds FAST_SEED + 100 w);
+# full-size images, 16 rings, as a user's recording.
+held_out_split() {
+    local name=$1 seed=$2 fast_seed=$3 s w seg
+    for s in 01 07 10; do
+        for w in 0 1; do
+            one "$name-$s-w$w" "$s" "$((seed + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
+        done
+    done
+    seg=$(faster "$(trajectory 01)" 1.5 "$name-01-fast")
+    for w in 0 1; do one "$name-01-fast-w$w" 01 "$((fast_seed + 100 * w))" "$seg" full 16; done
+}
+
 # mirrored POSES_FILE NAME: the left-right mirror image of a poses file (tools/mirror_trajectory.py),
 # made once into poses_in/NAME.txt; prints its path.
 mirrored() {
@@ -366,22 +380,8 @@ for part in $parts; do
                     one "test-$s-w$w" "$s" "$((7000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
                 done
             done ;;
-        holdout)
-            for s in 01 07 10; do
-                for w in 0 1; do
-                    one "holdout-$s-w$w" "$s" "$((13000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
-                done
-            done
-            seg=$(faster "$(trajectory 01)" 1.5 holdout-01-fast)
-            for w in 0 1; do one "holdout-01-fast-w$w" 01 "$((13501 + 100 * w))" "$seg" full 16; done ;;
-        fresh)
-            for s in 01 07 10; do
-                for w in 0 1; do
-                    one "fresh-$s-w$w" "$s" "$((16000 + 100 * w + 10#$s))" "$(trajectory "$s")" full 16
-                done
-            done
-            seg=$(faster "$(trajectory 01)" 1.5 fresh-01-fast)
-            for w in 0 1; do one "fresh-01-fast-w$w" 01 "$((16501 + 100 * w))" "$seg" full 16; done ;;
+        holdout) held_out_split holdout 13000 13501 ;;
+        fresh) held_out_split fresh 16000 16501 ;;
         *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, gap, test, holdout or fresh, found '$part'" >&2; exit 2 ;;
     esac
 done
