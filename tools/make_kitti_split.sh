@@ -59,7 +59,12 @@
 #              drive never leaves the city, at most 1.02 m/frame), 04 driven 1.65 times faster
 #              in two worlds (val-04-fast-wW: 01's speeds on a real road's grades),
 #              04 driven 2.4 times faster in two more (val-04-faster-wW: 3.5 m/frame on average, at
-#              most 3.9, beyond the paper's 2.7 m head) and a turns-style drive (val-turns);
+#              most 3.9, beyond the paper's 2.7 m head) and a turns-style drive (val-turns), and
+#              val-relief-wW: a procedural highway window driven 1.5 times faster and given a road
+#              relief (tools/add_relief.py), two worlds: the fast highway's crests and dips;
+#   relief     the highway's relief at speed, for the extended heads (not in the default parts):
+#              relief-laser-D, procedural drives driven 1.5 times faster and given a relief, laser
+#              only; relief-camera-D, the fast part's camera windows given a relief, with images;
 #   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for the
 #              ICP baseline on every ring (fusion run icp --icp-scan all-rings);
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
@@ -96,7 +101,8 @@
 #          fast-laser-NN-wW, fast-drive-D, fast-turns-D, fast-camera-long-D, fast-camera-turns-D,
 #          fast-mirrored-laser-NN-wW, fast-mirrored-drive-D, fast-mirrored-turns-D,
 #          fast-mirrored-camera-long-D, fast-mirrored-camera-turns-D,
-#          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val16-*, gap-NN,
+#          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val-relief-wW,
+#          relief-laser-D, relief-camera-D, val16-*, gap-NN,
 #          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW, fresh-NN-wW, fresh-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
@@ -170,6 +176,17 @@ faster() {
     local out="$root/poses_in/$3.txt"
     if [[ ! -f "$out" ]]; then
         /usr/bin/python3 tools/speed_up_trajectory.py "$1" "$2" > "$out.tmp"
+        mv "$out.tmp" "$out"
+    fi
+    echo "$out"
+}
+
+# hilly POSES_FILE SEED NAME: the poses given a road relief (tools/add_relief.py, profile seed SEED,
+# grades up to 5 %), made once into poses_in/NAME.txt; prints its path.
+hilly() {
+    local out="$root/poses_in/$3.txt"
+    if [[ ! -f "$out" ]]; then
+        PYTHONPATH=tools /usr/bin/python3 tools/add_relief.py "$1" --seed "$2" > "$out.tmp"
         mv "$out.tmp" "$out"
     fi
     echo "$out"
@@ -361,7 +378,35 @@ for part in $parts; do
             # 500-frame drive of the turns style (seed 5600), the sharp turns of the wide rotation head.
             seg=$(faster "$(trajectory 04)" 2.4 val-04-faster)
             for w in 0 1; do one "val-04-faster-w$w" 04 "$((5504 + 100 * w))" "$seg" network 1; done
-            one "val-turns" 72 5600 "--turns=500" network 1 ;;
+            one "val-turns" 72 5600 "--turns=500" network 1
+            # val-relief-wW: the highway's relief at speed. The 750-frame window with the most fast
+            # frames of a 2500-frame procedural drive (poses seed 5802: 1187 frames above 1.85 m),
+            # driven 1.5 times faster (up to 4.0 m/frame) and given a relief (tools/add_relief.py,
+            # profile seed 5810, grades up to 5 %), in two worlds (seeds 5820 + 100 w).
+            seg="$root/poses_in/val-relief-window.txt"
+            if [[ ! -f "$seg" ]]; then
+                /usr/bin/python3 tools/drive_window.py "$(drive_poses val-relief-poses 73 5802 mixed 2500)" \
+                    "$camera_long_frames" > "$seg.tmp"
+                mv "$seg.tmp" "$seg"
+            fi
+            seg=$(hilly "$(faster "$seg" 1.5 val-relief-fast)" 5810 val-relief)
+            for w in 0 1; do one "val-relief-w$w" 73 "$((5820 + 100 * w))" "$seg" network 1; done ;;
+        relief)
+            # The highway's relief at speed, for the extended heads: relief-laser-D, FUSION_DRIVES (6)
+            # procedural drives of FUSION_DRIVE_FRAMES (poses seeds 17000 + D) driven 1.5 times
+            # faster and given a relief (tools/add_relief.py, profile seeds 17100 + D), laser only,
+            # 1 ring (world seeds 17200 + D); relief-camera-D, the fast part's camera-long windows
+            # (after it: its poses_in files) given a relief (profile seeds 17300 + D), images at
+            # network size (world seeds 17400 + D).
+            for ((d = 0; d < drives; d++)); do
+                src=$(faster "$(drive_poses "relief-drive-$d-poses" 57 "$((17000 + d))" mixed "$drive_frames")" 1.5 "relief-drive-$d-fast")
+                one "relief-laser-$d" 57 "$((17200 + d))" "$(hilly "$src" "$((17100 + d))" "relief-drive-$d")" none 1
+            done
+            for ((d = 0; d < camera_long_drives; d++)); do
+                src="$root/poses_in/fast-camera-long-$d.txt"
+                [[ -f "$src" ]] || { echo "$0: $src: expected the fast part's camera window (run the camera and fast parts first), found nothing" >&2; exit 1; }
+                one "relief-camera-$d" 63 "$((17400 + d))" "$(hilly "$src" "$((17300 + d))" "relief-camera-$d")" network 1
+            done ;;
         val16)
             # The validation worlds again with 16 rings (same seeds: the same worlds and the same layer
             # nearest 0°, so the same network outputs), for the obstacle scan of the refinement, which
@@ -382,7 +427,7 @@ for part in $parts; do
             done ;;
         holdout) held_out_split holdout 13000 13501 ;;
         fresh) held_out_split fresh 16000 16501 ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, gap, test, holdout or fresh, found '$part'" >&2; exit 2 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout or fresh, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"
