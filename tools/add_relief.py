@@ -10,8 +10,10 @@ procedural drives of the simulator are flat, so no training pair shows a highway
 this gives them one.
 
 The profile is a sum of four sines of the planar arc length s, wavelengths 300-1500 m drawn from the
-seed with random phases, scaled so that the steepest grade is G (default 0.05, 5 %): h(s) =
-A sum_k a_k sin(2 pi s / L_k + phi_k), h(0) shifted to 0. Each pose is first laid flat
+seed with random phases, scaled so that the steepest grade over the first 3 km is G (default 0.07:
+KITTI 01's highway climbs and descends 3.2 % on average, steepest 9 %): h(s) = A sum_k a_k
+sin(2 pi s / L_k + phi_k), h(0) shifted to 0. Beyond 3 km a grade may exceed G, up to the four
+terms' sum, about twice it. Each pose is first laid flat
 (tools/flatten_trajectory.py: yaw kept, pitch and roll dropped) and then becomes
 [R_y(yaw) R_x(theta) | (t_x, -h(s), t_z)] (camera frame: x right, y down, z forward), theta =
 atan(dh/ds) the road's pitch (nose up when climbing). Standard library only.
@@ -34,11 +36,11 @@ def fail(msg: str) -> None:
 
 
 def profile(seed: int, max_grade: float):
-    """(h, dh/ds) as functions of the arc length, the steepest |dh/ds| over a long road = max_grade."""
+    """(h, dh/ds) as functions of the arc length, the steepest |dh/ds| over the first 3 km = max_grade."""
     rng = random.Random(seed)
     terms = [(rng.uniform(0.5, 1.0), rng.uniform(*WAVELENGTHS_M), rng.uniform(0.0, 2.0 * math.pi)) for _ in range(TERMS)]
     slope = lambda s: sum(a * 2.0 * math.pi / w * math.cos(2.0 * math.pi * s / w + p) for a, w, p in terms)
-    steepest = max(abs(slope(float(s))) for s in range(0, 20000, 5))
+    steepest = max(abs(slope(float(s))) for s in range(0, 3000, 5))
     scale = max_grade / steepest
     h0 = sum(a * math.sin(p) for a, _, p in terms)
     height = lambda s: scale * (sum(a * math.sin(2.0 * math.pi * s / w + p) for a, w, p in terms) - h0)
@@ -69,7 +71,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("poses", help="a KITTI poses file")
     ap.add_argument("--seed", type=int, required=True, help="the profile's seed")
-    ap.add_argument("--max-grade", default="0.05", help="the steepest grade, 0 < G <= 0.15 (default 0.05)")
+    ap.add_argument("--max-grade", default="0.07", help="the steepest grade over the first 3 km, 0 < G <= 0.15 (default 0.07)")
     args = ap.parse_args()
     try:
         max_grade = float(args.max_grade)

@@ -182,7 +182,7 @@ faster() {
 }
 
 # hilly POSES_FILE SEED NAME: the poses given a road relief (tools/add_relief.py, profile seed SEED,
-# grades up to 5 %), made once into poses_in/NAME.txt; prints its path.
+# the steepest grade 7 % over the first 3 km: KITTI 01 averages 3.2 %), made once into poses_in/NAME.txt; prints its path.
 hilly() {
     local out="$root/poses_in/$3.txt"
     if [[ ! -f "$out" ]]; then
@@ -382,7 +382,7 @@ for part in $parts; do
             # val-relief-wW: the highway's relief at speed. The 750-frame window with the most fast
             # frames of a 2500-frame procedural drive (poses seed 5802: 1187 frames above 1.85 m),
             # driven 1.5 times faster (up to 4.0 m/frame) and given a relief (tools/add_relief.py,
-            # profile seed 5810, grades up to 5 %), in two worlds (seeds 5820 + 100 w).
+            # profile seed 5810, the steepest grade 7 %), in two worlds (seeds 5820 + 100 w).
             seg="$root/poses_in/val-relief-window.txt"
             if [[ ! -f "$seg" ]]; then
                 /usr/bin/python3 tools/drive_window.py "$(drive_poses val-relief-poses 73 5802 mixed 2500)" \

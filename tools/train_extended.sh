@@ -18,12 +18,16 @@
 #                     not asked about a pair it reads at its edge, docs/embedding.md).
 # Validation (best epoch): val-04, val-06, val-drive, val-04-faster-w0/w1 and val-turns, as
 # tools/train_wide.sh's. 01 07 10 are never read but for the golden inputs.
+# FUSION_EXTEND_RELIEF=on adds make_kitti_split.sh's relief part (the highway's relief at speed:
+# relief-laser-* to the laser's pairs, relief-camera-* to the fusion model's) and val-relief-w0/w1
+# to validation: a candidate recipe, in a RUNS_DIR of its own (docs/results.md, "The fast highway's
+# relief"); the shipped files are made without it.
 # Data: FUSION_DATA_PARTS="laser camera mirrored turns fast val test" tools/make_kitti_split.sh ...
 # Wall time on the 2-core machine: about 20 min of laser features and 14 of fusion features (the
 # frozen forward passes) and 15 of training, 49 min in all.
 # Usage: tools/train_extended.sh DATA_ROOT RUNS_DIR
 #   FUSION_EXTEND_EPOCHS (30) FUSION_EXTEND_HIDDEN (64 new hidden units per head) FUSION_EXTEND_PAIRS (200000)
-#   FUSION_EXTEND_STAGES ("laser fusion export") FUSION_EXTEND_FROM (weights)
+#   FUSION_EXTEND_STAGES ("laser fusion export") FUSION_EXTEND_FROM (weights) FUSION_EXTEND_RELIEF (off)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 DATA_ROOT RUNS_DIR   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
@@ -37,6 +41,14 @@ py=/usr/bin/python3
 source tools/cache_folders.sh   # caches PATTERN -> the cache folders matching it
 stages=" ${FUSION_EXTEND_STAGES:-laser fusion export} "
 val="$(caches 'val-0[46]') $(caches 'val-drive') $(caches 'val-04-faster-w*') $(caches 'val-turns')"
+relief_laser="" relief_camera=""
+case ${FUSION_EXTEND_RELIEF:-off} in
+    off) ;;
+    on) val="$val $(caches 'val-relief-w*')"
+        relief_laser=$(caches 'relief-laser-*')
+        relief_camera=$(caches 'relief-camera-*') ;;
+    *) echo "$0: FUSION_EXTEND_RELIEF: expected on or off, found '$FUSION_EXTEND_RELIEF'" >&2; exit 2 ;;
+esac
 common=(--val $val --epochs "${FUSION_EXTEND_EPOCHS:-30}" --hidden "${FUSION_EXTEND_HIDDEN:-64}" --seed 0 --threads 2)
 mkdir -p "$runs"
 export PYTHONPATH=tools
@@ -45,14 +57,15 @@ start=$(date +%s)
 if [[ $stages == *" laser "* ]]; then
     laser_train="$(caches 'laser-*') $(caches 'mirrored-laser-*') $(caches 'turns-laser-*')
      $(caches 'fast-laser-*') $(caches 'fast-drive-*') $(caches 'fast-turns-*')
-     $(caches 'fast-mirrored-laser-*') $(caches 'fast-mirrored-drive-*') $(caches 'fast-mirrored-turns-*')"
+     $(caches 'fast-mirrored-laser-*') $(caches 'fast-mirrored-drive-*') $(caches 'fast-mirrored-turns-*')
+     $relief_laser"
     $py tools/extend_heads.py "$from/fusion-v1-laser.fwt" "$runs/laser_extended" --train $laser_train \
         --max-pairs "${FUSION_EXTEND_PAIRS:-200000}" "${common[@]}" >> "$runs/laser_extended.log" 2>&1
     echo "laser_extended: $(( $(date +%s) - start )) s"
 fi
 if [[ $stages == *" fusion "* ]]; then
     camera_train="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*') $(caches 'camera-long-*') $(caches 'mirrored-camera-*')
-     $(caches 'turns-camera-*') $(caches 'fast-camera-*')"
+     $(caches 'turns-camera-*') $(caches 'fast-camera-*') $relief_camera"
     $py tools/extend_heads.py "$from/fusion-v1-fusion.fwt" "$runs/fusion_extended" --train $camera_train \
         --max-pairs 0 "${common[@]}" >> "$runs/fusion_extended.log" 2>&1
     echo "fusion_extended: $(( $(date +%s) - start )) s in all"
