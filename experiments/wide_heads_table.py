@@ -17,7 +17,9 @@ from fusionpy import doc_tables, errors, json_file
 
 GROUPS = {"city": ("val-04", "val-06", "val-drive", "val-highway"),     # val-highway: a city window (docs/results.md)
           "fast": ("val-04-fast-w0", "val-04-fast-w1", "val-04-faster-w0", "val-04-faster-w1"),
-          "turns": ("val-turns",)}
+          "turns": ("val-turns",),
+          "relief": ("val-relief-w0", "val-relief-w1")}   # --groups: only with the val part's relief worlds
+DEFAULT_GROUPS = ("city", "fast", "turns")
 
 
 def fail(msg: str) -> None:
@@ -65,10 +67,15 @@ def mean(values):
     return sum(values) / len(values) if values else None
 
 
-def build(sets: list, models: list, baselines: tuple = ()) -> dict:
+def build(sets: list, models: list, baselines: tuple = (), groups_wanted: tuple = DEFAULT_GROUPS) -> dict:
     """sets: NAME=OUT_DIR; models: the rows run per set; baselines: rows that do not depend on the
-    weights (scan matching), read from the first set's folder. The 2D oracle comes with every run."""
-    out = {"groups": {k: list(v) for k, v in GROUPS.items()}, "sets": {}, "baselines": {}, "oracle": {}}
+    weights (scan matching), read from the first set's folder; groups_wanted: which of GROUPS. The 2D
+    oracle comes with every run."""
+    unknown = [g for g in groups_wanted if g not in GROUPS]
+    if unknown:
+        fail(f"--groups: expected some of {', '.join(GROUPS)}, found '{unknown[0]}'")
+    chosen = {g: GROUPS[g] for g in groups_wanted}
+    out = {"groups": {k: list(v) for k, v in chosen.items()}, "sets": {}, "baselines": {}, "oracle": {}}
     for n, spec in enumerate(sets):
         if "=" not in spec:
             fail(f"{spec}: expected NAME=OUT_DIR")
@@ -80,7 +87,7 @@ def build(sets: list, models: list, baselines: tuple = ()) -> dict:
             path = os.path.join(d, f"eval_{m}.json")
             seqs = sequences(json_file.load("wide_heads_table", path, "`fusion eval --json`"), m, path)
             groups = {}
-            for g, names in GROUPS.items():
+            for g, names in chosen.items():
                 missing = [n for n in names if n not in seqs]
                 if missing:
                     fail(f"{path}: expected the validation sequence {missing[0]} (group {g}), found none")
@@ -103,9 +110,11 @@ def main() -> None:
     ap.add_argument("--models", nargs="+", required=True)
     ap.add_argument("--baselines", nargs="*", default=[], help="rows independent of the weights (icp, icp_gated), "
                     "read from the first set's folder")
+    ap.add_argument("--groups", nargs="+", default=list(DEFAULT_GROUPS),
+                    help=f"the groups of validation worlds (default {' '.join(DEFAULT_GROUPS)}; of {', '.join(GROUPS)})")
     ap.add_argument("--json", required=True)
     a = ap.parse_args()
-    data = build(a.sets, a.models, tuple(a.baselines))
+    data = build(a.sets, a.models, tuple(a.baselines), tuple(a.groups))
     json_file.save("wide_heads_table", a.json, data)
     print(doc_tables.wide_heads(data))
 

@@ -7,6 +7,8 @@
 #   fast     val-04-fast-w0/w1 (up to 2.69 m/frame) and val-04-faster-w0/w1 (3.5 m/frame, beyond the
 #            paper's 2.7 m head)
 #   turns    val-turns (the turns style: sharp corners and U-turns)
+#   relief   val-relief-w0/w1 (a procedural highway window at 1.5x with a road relief), with
+#            FUSION_WIDE_RELIEF=on only (the val part's newer worlds)
 # by tools/evaluate_validation.sh (OUT/NAME/), then tools/edge_report.py at the paper's edges (2.7 m,
 # 5.6°) over every run (OUT/NAME/edges.json), experiments/wide_heads_table.py over both into
 # OUT/wide_heads_validation.json, and experiments/distance_bias.py over every set's network-alone and
@@ -30,6 +32,12 @@ for spec in "$@"; do
 done
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 names="val-04 val-06 val-drive val-highway val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 val-04-faster-w1 val-turns"
+groups="city fast turns"
+case ${FUSION_WIDE_RELIEF:-off} in
+    off) ;;
+    on) names="$names val-relief-w0 val-relief-w1" groups="$groups relief" ;;
+    *) echo "$0: FUSION_WIDE_RELIEF: expected on or off, found '$FUSION_WIDE_RELIEF'" >&2; exit 2 ;;
+esac
 models="fusion fusion_unrefined laser_unrefined"
 baselines="icp icp_gated"   # scan matching does not depend on the weights: run with the first set only
 args=() bias=() first=1
@@ -48,5 +56,5 @@ for spec in "${sets[@]}"; do
     bias+=("$name, network alone=$(group "$out/$name"/fusion_unrefined/val-*/)" "$name, default=$(group "$out/$name"/fusion/val-*/)")
 done
 PYTHONPATH=tools python3 experiments/wide_heads_table.py "${args[@]}" --models $models --baselines $baselines \
-    --json "$out/wide_heads_validation.json"
+    --groups $groups --json "$out/wide_heads_validation.json"
 PYTHONPATH=tools python3 experiments/distance_bias.py "${bias[@]}" --json "$out/distance_bias_wide.json"

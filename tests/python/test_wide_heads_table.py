@@ -68,3 +68,16 @@ def test_a_missing_sequence_or_run_is_named(tmp_path):
     with pytest.raises(SystemExit) as e:
         wht.build([f"paper={tmp_path / 'paper'}"], ["fusion"])
     assert "edges.json: expected the run" in str(e.value.code) and "val-turns" in str(e.value.code)
+
+
+def test_relief_group_only_when_asked_and_unknown_groups_named(tmp_path):
+    """The relief worlds join as a fourth group with --groups; by default the three groups stay."""
+    write_set(str(tmp_path / "paper"))
+    data = wht.build([f"paper={tmp_path / 'paper'}"], ["fusion"], (), ("city", "fast", "turns", "relief"))
+    g = data["sets"]["paper"]["fusion"]["groups"]
+    assert g["relief"]["t_rel_percent_mean"] == pytest.approx(11.5)      # the relief worlds: 11 and 12
+    assert doc_tables.wide_heads(data).splitlines()[0].count("t_rel %") == 4
+    assert "relief" not in wht.build([f"paper={tmp_path / 'paper'}"], ["fusion"])["groups"]
+    with pytest.raises(SystemExit) as e:
+        wht.build([f"paper={tmp_path / 'paper'}"], ["fusion"], (), ("city", "hills"))
+    assert "--groups" in str(e.value.code) and "hills" in str(e.value.code)
