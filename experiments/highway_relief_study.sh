@@ -18,10 +18,11 @@ source "$(dirname "${BASH_SOURCE[0]}")/measurement_env.sh"
 measurement_env "$1" "$2" 01
 [[ -f 01-fast.txt ]] || { py speed_up_trajectory.py "$trajectories/01.txt" 1.5 > 01-fast.txt.tmp && mv 01-fast.txt.tmp 01-fast.txt; }
 [[ -f 01-fast-flat.txt ]] || { py flatten_trajectory.py 01-fast.txt > 01-fast-flat.txt.tmp && mv 01-fast-flat.txt.tmp 01-fast-flat.txt; }
-sim() {   # FOLDER POSES
+sim() {   # FOLDER POSES: generated under FOLDER.tmp and renamed when whole, so a killed run is not reused
     [[ -d $1/sequences/01 ]] && return 0
-    rm -rf "$1"
-    "$f" sim --out "$1" --sequence 1 --seed 13501 --poses "$2" --rings 16 --camera full --noise 0 --threads 2 --quiet > /dev/null
+    rm -rf "$1" "$1.tmp"
+    "$f" sim --out "$1.tmp" --sequence 1 --seed 13501 --poses "$2" --rings 16 --camera full --noise 0 --threads 2 --quiet > /dev/null
+    mv "$1.tmp" "$1"
 }
 if [[ -n ${FUSION_RELIEF_WORLD:-} ]]; then
     relief=$(realpath -m -- "$FUSION_RELIEF_WORLD")

@@ -21,7 +21,6 @@ atan(dh/ds) the road's pitch (nose up when climbing). Standard library only.
 import argparse
 import math
 import random
-import sys
 
 from fusionpy import errors, kitti_poses
 
@@ -80,8 +79,7 @@ def main() -> None:
     if not (math.isfinite(max_grade) and 0.0 < max_grade <= 0.15):
         fail(f"--max-grade: expected a number in (0, 0.15], found {args.max_grade!r}")
     _, poses = kitti_poses.read_poses("add_relief", args.poses)
-    for v in add_relief(poses, args.seed, max_grade):
-        sys.stdout.write(" ".join(f"{x:.9e}" for x in v) + "\n")
+    kitti_poses.write_poses(add_relief(poses, args.seed, max_grade))
 
 
 if __name__ == "__main__":

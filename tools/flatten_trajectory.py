@@ -17,7 +17,6 @@ part (under 0.1 % on a 4 % grade). Standard library only.
 """
 import argparse
 import math
-import sys
 
 from fusionpy import errors, kitti_poses
 
@@ -40,8 +39,7 @@ def main() -> None:
     ap.add_argument("poses", help="a KITTI poses file")
     args = ap.parse_args()
     _, poses = kitti_poses.read_poses("flatten_trajectory", args.poses)
-    for v in poses:
-        sys.stdout.write(" ".join(f"{x:.9e}" for x in flatten_pose(v)) + "\n")
+    kitti_poses.write_poses(flatten_pose(v) for v in poses)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ The mirror is the reflection M = diag(-1, 1, 1) of the camera frame's x axis (ri
 negated and its length kept. Standard library only.
 """
 import argparse
-import sys
 
 from fusionpy import kitti_poses
 
@@ -38,8 +37,7 @@ def main() -> None:
     ap.add_argument("poses", help="a KITTI poses file")
     args = ap.parse_args()
     _, poses = kitti_poses.read_poses("mirror_trajectory", args.poses)
-    for v in poses:
-        sys.stdout.write(" ".join(f"{x:.9e}" for x in mirror_pose(v)) + "\n")
+    kitti_poses.write_poses(mirror_pose(v) for v in poses)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,6 @@ python3 first on PATH has no numpy).
 """
 import argparse
 import math
-import sys
 
 from fusionpy import errors, kitti_poses
 
@@ -108,8 +107,7 @@ def main() -> None:
     faster = speed_up(poses, factor)
     if len(faster) < 2:
         fail(f"{args.poses}: expected at least 2 poses after speeding {len(poses)} poses up {factor}x, found {len(faster)}")
-    for v in faster:
-        sys.stdout.write(" ".join(f"{x:.9e}" for x in v) + "\n")
+    kitti_poses.write_poses(faster)
 
 
 if __name__ == "__main__":

@@ -1,10 +1,12 @@
-"""Reading a KITTI poses file: one 3x4 pose a line (12 numbers, row-major [R | t], camera axes:
-x right, y down, z forward), as the tools that cut and mirror trajectories need it.
+"""Reading and writing a KITTI poses file: one 3x4 pose a line (12 numbers, row-major [R | t], camera
+axes: x right, y down, z forward), as the tools that cut, mirror, speed up and reshape trajectories
+need it.
 
 Standard library only (the python3 first on PATH has no numpy).
 """
 import math
-from typing import List, Tuple
+import sys
+from typing import Iterable, List, Sequence, TextIO, Tuple
 
 from fusionpy import errors
 
@@ -32,3 +34,9 @@ def read_poses(tool: str, path: str) -> Tuple[List[str], List[List[float]]]:
             errors.fail(tool, f"{path}: line {i}: expected finite numbers, found {ln.strip()[:60]!r}")
         poses.append(v)
     return lines, poses
+
+
+def write_poses(poses: Iterable[Sequence[float]], out: TextIO = sys.stdout) -> None:
+    """One pose a line, its 12 numbers in %.9e (what `fusion sim --poses` and `fusion eval` read)."""
+    for v in poses:
+        out.write(" ".join(f"{x:.9e}" for x in v) + "\n")
