@@ -9,8 +9,9 @@ true motion: beyond the heads' range (true Δd above --translation-top, or |Δθ
 share that is flagged motion_out_of_range or integrated within 10 % of the truth (per coordinate
 beyond the edge: Δd for a fast frame, Δθ for a sharp turn); for the frames inside, the share
 flagged. Then the integrated motion's error by origin (network, icp, constant_velocity) on the
-flagged frames, and the run's t_rel (its summary.json). --markdown turns a --json report into one
-table row per run. Standard library only (the python3 first on PATH has no numpy).
+flagged frames, and the run's t_rel (its summary.json). Then the frames of a standing car (true Δd
+below STANDING_M a frame): how many, and the distance the run integrated over them (the truth's is
+at most STANDING_M each). --markdown turns a --json report into one table row per run. Standard library only (the python3 first on PATH has no numpy).
 """
 import argparse
 import math
@@ -18,6 +19,10 @@ import os
 import sys
 
 from fusionpy import doc_tables, errors, json_file, run_files
+
+
+# A frame whose true Δd is below this (m) is a standing car's: 0.72 km/h at 10 Hz.
+STANDING_M = 0.02
 
 
 def fail(msg: str) -> None:
@@ -46,6 +51,7 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
     beyond = {"frames": 0, "flagged": 0, "within_10_percent": 0, "flagged_or_within": 0}
     inside = {"frames": 0, "flagged": 0}
     by_origin = {}
+    standing = {"frames": 0, "integrated_m": 0.0, "true_m": 0.0}
     # The spreads as standard deviations: the share of the estimated, unflagged frames whose error
     # lies within two spreads (what a well-calibrated spread gives for ~95 %).
     covered = {"frames": 0, "delta_d_within_2_spreads": 0, "delta_theta_within_2_spreads": 0}
@@ -55,6 +61,10 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
             covered["frames"] += 1
             covered["delta_d_within_2_spreads"] += abs(f["delta_d"] - f["delta_d_gt"]) <= 2 * f["translation_spread_m"]
             covered["delta_theta_within_2_spreads"] += abs(f["delta_theta"] - f["delta_theta_gt"]) <= 2 * f["rotation_spread_rad"]
+        if f["delta_d_gt"] < STANDING_M:
+            standing["frames"] += 1
+            standing["integrated_m"] += abs(f["delta_d"])
+            standing["true_m"] += abs(f["delta_d_gt"])
         flagged = "motion_out_of_range" in f["faults"].split("|")
         fast = f["delta_d_gt"] > translation_top
         sharp = abs(f["delta_theta_gt"]) > rotation_edge
@@ -80,7 +90,8 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
         o["abs_d_err"] /= o["frames"]
         o["abs_theta_err_deg"] /= o["frames"]
     return {"edges": {"translation_top_m": translation_top, "rotation_edge_deg": math.degrees(rotation_edge)},
-            "beyond": beyond, "inside": inside, "flagged_by_origin": by_origin, "two_spread_coverage": covered}
+            "beyond": beyond, "inside": inside, "flagged_by_origin": by_origin, "two_spread_coverage": covered,
+            "standing": standing}
 
 
 def t_rel(run_dir: str):
@@ -124,6 +135,10 @@ def main() -> None:
         if c["frames"]:
             print(f"  within two spreads ({c['frames']} estimated unflagged frames): Δd {doc_tables.share(c['delta_d_within_2_spreads'], c['frames'])}, "
                   f"Δθ {doc_tables.share(c['delta_theta_within_2_spreads'], c['frames'])}")
+        st = r["standing"]
+        if st["frames"]:
+            print(f"  standing ({st['frames']} frames with a true Δd below {STANDING_M} m): {st['integrated_m']:.2f} m "
+                  f"integrated, {st['true_m']:.2f} m true")
         for k, o in sorted(r["flagged_by_origin"].items()):
             print(f"  flagged, {k}: {o['frames']} frames, mean |Δd error| {o['abs_d_err']:.3f} m, "
                   f"mean |Δθ error| {o['abs_theta_err_deg']:.3f}°")

@@ -3,8 +3,8 @@
 # baselines on the test worlds of tools/make_kitti_split.sh (FUSION_EVAL_SPLIT=test, the default: 01,
 # 07, 10 whole, each in FUSION_TEST_WORLDS worlds no training saw; a development set), on its first
 # held-out worlds (FUSION_EVAL_SPLIT=holdout: the same three and 01-fast, 01 driven 1.5x faster;
-# read once, a development set since) or on its held-out test worlds (FUSION_EVAL_SPLIT=fresh: the
-# same design in new worlds, to be read once at the end of a recipe), scored by `fusion eval`; the 2D
+# read once, a development set since) or on its second held-out worlds (FUSION_EVAL_SPLIT=fresh: the
+# same design in new worlds; read once with the shipped files), scored by `fusion eval`; the 2D
 # oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W

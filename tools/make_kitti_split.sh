@@ -82,10 +82,12 @@
 #              above the paper's 2.7 m head) in two worlds (seeds 13501 + 100 w); full-size images, 16
 #              rings. It was evaluated once, at the end of the extended-heads recipe, and its figures
 #              have informed decisions since: a DEVELOPMENT set from then on, reported as such;
-#   fresh      the held-out test split, defined before any run on it and used for no decision: the
-#              same design in new worlds, fresh-NN-wW (seeds 16000 + 100 w + NN) and fresh-01-fast-wW
-#              (seeds 16501 + 100 w); full-size images, 16 rings. Evaluated once, at the end of a
-#              training recipe (FUSION_EVAL_SPLIT=fresh tools/evaluate_shipped.sh).
+#   fresh      the second held-out split, defined before any run on it: the same design in new
+#              worlds, fresh-NN-wW (seeds 16000 + 100 w + NN) and fresh-01-fast-wW (seeds 16501 +
+#              100 w); full-size images, 16 rings. Evaluated once with the shipped files
+#              (FUSION_EVAL_SPLIT=fresh tools/evaluate_shipped.sh; docs/results.md, "The held-out
+#              test"); what its runs showed may guide the next work, so it is a DEVELOPMENT set from
+#              then on, and a held-out test of a later recipe needs new worlds again;
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout" and "fresh" are never in

@@ -81,16 +81,20 @@ def test_edge_report_counts_beyond_and_inside(tmp_path):
         (1.0, 8 * rad, 1.0, 8.2 * rad, "fusion", "motion_out_of_range", "constant_velocity"),  # a sharp turn
         (1.0, 0.0, 1.0, 0.0, "fusion", "none", "network"),              # inside
         (2.0, 0.0, 2.0, 0.0, "fusion", "frames_missing|motion_out_of_range", "icp"),  # inside, flagged
+        (0.75, 0.0, 0.01, 0.0, "fusion", "none", "network"),            # a standing car read moving
+        (0.0, 0.0, 0.0, 0.0, "held", "timestamp_gap", "unknown"),        # a standing car, held
     ])
     r = edge_report.report(edge_report.read_frames(str(tmp_path / "run")), 2.7, 5.6 * rad)
     assert r["beyond"] == {"frames": 4, "flagged": 2, "within_10_percent": 3, "flagged_or_within": 3}
-    assert r["inside"] == {"frames": 2, "flagged": 1}
+    assert r["inside"] == {"frames": 4, "flagged": 1}
+    assert r["standing"]["frames"] == 2 and abs(r["standing"]["integrated_m"] - 0.75) < 1e-12
+    assert abs(r["standing"]["true_m"] - 0.01) < 1e-12
     assert r["flagged_by_origin"]["icp/fusion"]["frames"] == 2
     assert abs(r["flagged_by_origin"]["icp/fusion"]["abs_d_err"] - 0.05) < 1e-12
     assert r["edges"]["translation_top_m"] == 2.7 and abs(r["edges"]["rotation_edge_deg"] - 5.6) < 1e-9
     # The same frames at the shipped heads' edges (4.0 m, 10°): nothing lies beyond them.
     wide = edge_report.report(edge_report.read_frames(str(tmp_path / "run")), 4.0, 10 * rad)
-    assert wide["beyond"]["frames"] == 0 and wide["inside"] == {"frames": 6, "flagged": 3}
+    assert wide["beyond"]["frames"] == 0 and wide["inside"] == {"frames": 8, "flagged": 3}
 
 
 def test_edge_report_names_a_bad_file(tmp_path):
