@@ -175,6 +175,48 @@ TEST_CASE("odometer/spreads: the calibrated deviations scale with their origin's
   CHECK(error.find("spread_calibration") != std::string::npos);
 }
 
+TEST_CASE("odometer/spreads: a contested frame's spreads reach the ICP motion the gate refused") {
+  // The yard driven 1.0 m straight ahead; a laser model that reads 1.8 m and 1° of turn on every
+  // pair, confidently: ICP converges to the true motion, and the gate keeps the network's.
+  const auto reads_long = model_with_heads(ModelKind::laser, {Head::value, 1.0 * kDeg}, {Head::value, 1.8});
+  auto second_frame = [&](double share, double gate) {
+    OdometerConfig oc;
+    oc.model_bytes = reads_long;
+    oc.decoding = Decoding::soft;
+    oc.icp.max_correspondence_m = 3.0;
+    oc.scan_refinement.gate = gate;
+    oc.spread_calibration.contested_share = share;
+    Odometer odo(oc);
+    REQUIRE(odo.refines());
+    push_ranges(odo, 0.0, yard_at(0.0));
+    const Estimate e = push_ranges(odo, 0.1, yard_at(1.0));
+    REQUIRE(e.status == FrameStatus::laser_only);
+    CHECK(e.delta_d_icp == doctest::Approx(1.0).epsilon(0.01));
+    CHECK(std::fabs(e.delta_theta_icp) < 0.002);
+    return e;
+  };
+  const Estimate contested = second_frame(0.5, 9.0), plain = second_frame(0.0, 9.0);
+  CHECK(contested.origin == MotionOrigin::network);
+  CHECK_FALSE(contested.refined);
+  CHECK(contested.delta_d == doctest::Approx(1.8).epsilon(0.01));   // the network's motion is integrated
+  CHECK(contested.delta_d == plain.delta_d);                         // the share changes no motion
+  CHECK(plain.translation_spread_m < 0.1);                           // a confident head
+  CHECK(contested.translation_spread_m == doctest::Approx(0.5 * std::fabs(contested.delta_d - contested.delta_d_icp)));
+  CHECK(contested.rotation_spread_rad ==
+        doctest::Approx(0.5 * std::fabs(contested.delta_theta - contested.delta_theta_icp)));
+  CHECK(std::fabs(contested.delta_d - contested.delta_d_icp) <= 2.0 * contested.translation_spread_m + 1e-12);
+  CHECK(contested.confidence < plain.confidence);
+  // Where the gate takes ICP's motion, nothing is contested: ICP's own calibrated spread.
+  const Estimate refined = second_frame(0.5, 1e300);
+  CHECK(refined.origin == MotionOrigin::icp);
+  CHECK(refined.translation_spread_m < 0.1);
+  OdometerConfig bad = laser_config(reads_long);
+  bad.spread_calibration.contested_share = -0.1;
+  std::string error;
+  CHECK(Odometer::create(bad, error) == nullptr);
+  CHECK(error.find("contested_share") != std::string::npos);
+}
+
 TEST_CASE("odometer/edges: the threshold is the mass in the outermost class") {
   const ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
   // A translation head whose top class holds 40 %: in range at 0.5, out of range at 0.4.

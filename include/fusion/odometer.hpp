@@ -185,6 +185,10 @@ struct SpreadCalibration {
   double icp_translation = 0.509, icp_translation_per_m = 0.01;
   double icp_rotation = 0.782, icp_rotation_per_m = 0.0006;
   double out_of_range_fraction = 0.25;
+  // A contested frame: ICP converged but the refinement's gate kept the network's motion. Neither
+  // motion is known to be the right one, so each spread is at least this share of the distance
+  // between the two (0.5: +-2 sigma reaches the other motion; 0: off).
+  double contested_share = 0.5;
   // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
   double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;
 };

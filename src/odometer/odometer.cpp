@@ -199,6 +199,9 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     if (!(v >= 0.0) || !std::isfinite(v))
       throw std::invalid_argument("OdometerConfig: spread_calibration: expected finite per-metre terms >= 0, found " +
                                   std::to_string(v));
+  if (!(k.contested_share >= 0.0) || !std::isfinite(k.contested_share))
+    throw std::invalid_argument("OdometerConfig: spread_calibration.contested_share: expected a finite share >= 0, found " +
+                                std::to_string(k.contested_share));
   if (config.timestamp_restart_after < 1 || config.timestamp_restart_after > 1000)
     throw std::invalid_argument("OdometerConfig: timestamp_restart_after: expected 1..1000, found " +
                                 std::to_string(config.timestamp_restart_after));
@@ -550,13 +553,15 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
           return m;
         };
         const HeadEdges edges = head_edges(r, nc, s.config.edge_probability);
+        bool contested = false;  // ICP converged elsewhere and the gate kept the network's motion
         if (!edges.any()) {
           if (can_match) {
-            const RefinedMotion refined = refine_motion(network, spread_t, spread_r,
-                                                        match(network), s.config.scan_refinement);
+            const IcpResult m = match(network);
+            const RefinedMotion refined = refine_motion(network, spread_t, spread_r, m, s.config.scan_refinement);
             e.refined = refined.refined;
             motion = refined.motion;
             if (e.refined) e.origin = MotionOrigin::icp;
+            contested = !refined.refined && m.ok && std::isfinite(m.motion.delta_d) && std::isfinite(m.motion.delta_theta);
           }
         } else {
           // Out of range: the network's value is a clipped one. ICP started from the constant-velocity
@@ -591,6 +596,11 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
             edges.rotation != 0 ? k.out_of_range_fraction * std::abs(motion.delta_theta)
             : by_icp ? std::hypot(k.icp_rotation * spread_r, k.icp_rotation_per_m * d)
                      : std::hypot(k.network_rotation * spread_r, k.network_rotation_per_m * d);
+        if (contested) {
+          e.translation_spread_m = std::max(e.translation_spread_m, k.contested_share * std::abs(e.delta_d_icp - motion.delta_d));
+          e.rotation_spread_rad =
+              std::max(e.rotation_spread_rad, k.contested_share * std::abs(e.delta_theta_icp - motion.delta_theta));
+        }
         e.confidence = edges.any() ? 0.0
                                    : spread_confidence(e.translation_spread_m, e.rotation_spread_rad, k.confidence_scale_m,
                                                        k.confidence_scale_rad);

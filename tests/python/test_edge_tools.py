@@ -214,3 +214,25 @@ def test_distance_calibration_inverts_a_shrinkage_common_to_all_worlds():
     g = study.fit(frames)
     for gt in (0.3, 1.0, 2.0, 2.5):
         assert abs(study.calibrate(g, 0.2 + 0.8 * gt) - gt) < 0.01, gt
+
+
+def test_contested_coverage_sums_per_group_and_names_a_bad_run(tmp_path):
+    def report(d_within):
+        return {f"validation/val-0{i}": {"two_spread_coverage": {"frames": 10, "delta_d_within_2_spreads": d_within,
+                                                                   "delta_theta_within_2_spreads": 9}} for i in (4, 6)} | {
+            "fresh/fresh-07-w1": {"two_spread_coverage": {"frames": 20, "delta_d_within_2_spreads": 15,
+                                                          "delta_theta_within_2_spreads": 18}},
+            "fresh/fresh-01-fast-w0": {"two_spread_coverage": {"frames": 5, "delta_d_within_2_spreads": 2,
+                                                               "delta_theta_within_2_spreads": 5}}}
+    import json
+    (tmp_path / "off.json").write_text(json.dumps(report(8)))
+    (tmp_path / "on.json").write_text(json.dumps(report(10)))
+    r = run_tool("contested_coverage.py", tmp_path / "off.json", tmp_path / "on.json", "--json", tmp_path / "out.json")
+    assert r.returncode == 0, r.stderr
+    groups = {g["group"]: g for g in json.loads((tmp_path / "out.json").read_text())["groups"]}
+    fit = groups["validation, the spread fit's worlds"]
+    assert fit["runs"] == 2 and fit["frames"] == 20 and fit["off"]["d"] == 0.8 and fit["on"]["d"] == 1.0
+    assert groups["fresh, city (07, 10)"]["frames"] == 20 and groups["fresh, highway (01, 01-fast)"]["off"]["d"] == 0.4
+    (tmp_path / "bad.json").write_text(json.dumps({"fresh/other-07": {"two_spread_coverage": {"frames": 1}}}))
+    r = run_tool("contested_coverage.py", tmp_path / "bad.json", tmp_path / "bad.json")
+    assert r.returncode == 1 and "fresh/other-07" in r.stderr and "fresh-NN-wW" in r.stderr

@@ -27,6 +27,7 @@ struct RunOptions {
   int layer = -1;
   int min_laser_bins = 30;                      // OdometerConfig::min_laser_bins (its default)
   double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
+  double contested_share = 0.5;                 // SpreadCalibration::contested_share (its default)
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
   bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)

@@ -36,6 +36,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     oc_.frame_period_s = o.frame_period;
+    oc_.spread_calibration.contested_share = o.contested_share;
     strict_ = o.strict;
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);

@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
+//            [--refine icp|none] [--contested-share S] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -278,6 +278,11 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "the sensors' period in s, when they do not run at 10 Hz (OdometerConfig::frame_period_s); a "
                   "sequence whose median timestamp step is not within 0.5-1.5 periods is refused")
       ->check(finite_positive & CLI::Range(1e-3, 10.0))->capture_default_str();
+  cmd->add_option("--contested-share", opts->contested_share,
+                  "a frame whose ICP motion the refinement's gate refused has spreads of at least this share of the "
+                  "distance between the two motions (SpreadCalibration::contested_share); 0 to see the calibrated "
+                  "spreads alone")
+      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
   cmd->add_option("--laser-fallback", opts->laser_fallback,
                   "with a fusion model: the laser-only model to run on frames whose camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback,

@@ -16,6 +16,7 @@ marker to its function. The result files:
   wide_heads     experiments/wide_heads_table.py: paper against wide heads on the validation worlds
   criteria       experiments/holdout_criteria.py --json: each acceptance criterion, its figures, met or not
   spread_check   experiments/calibrate_spreads.py --check --json (one or several fits): ±2σ coverage per configuration and sequence
+  contested      experiments/contested_coverage.py --json: ±2σ coverage without and with the contested frames' share
 """
 import collections
 import math
@@ -353,6 +354,19 @@ def criteria(data: dict) -> str:
     return "\n".join(lines)
 
 
+# ---- contested (experiments/contested_coverage.py) -------------------------------------------------
+
+def contested(data: dict) -> str:
+    lines = ["| worlds | runs | frames | Δd within ±2σ: calibrated → contested share 0.5 | Δθ: calibrated → 0.5 |",
+             "|---|---|---|---|---|"]
+    for g in field(data, "groups"):
+        if not g["frames"]:
+            continue
+        lines.append(f"| {g['group']} | {g['runs']} | {g['frames']} | {100 * g['off']['d']:.1f} % → {100 * g['on']['d']:.1f} % | "
+                     f"{100 * g['off']['theta']:.1f} % → {100 * g['on']['theta']:.1f} % |")
+    return "\n".join(lines)
+
+
 TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "spread_check": spread_check, "damaged": damaged,
           "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention,
-          "wide_heads": wide_heads, "criteria": criteria}
+          "wide_heads": wide_heads, "criteria": criteria, "contested": contested}
