@@ -10,8 +10,9 @@ share that is flagged motion_out_of_range or integrated within 10 % of the truth
 beyond the edge: Δd for a fast frame, Δθ for a sharp turn); for the frames inside, the share
 flagged. Then the integrated motion's error by origin (network, icp, constant_velocity) on the
 flagged frames, and the run's t_rel (its summary.json). Then the frames of a standing car (true Δd
-below STANDING_M a frame): how many, and the distance the run integrated over them (the truth's is
-at most STANDING_M each). --markdown turns a --json report into one table row per run. Standard library only (the python3 first on PATH has no numpy).
+below STANDING_M a frame): how many, the distance the run integrated over them (the truth's is
+at most STANDING_M each), and the mean confidence of the estimated ones beside that of the
+estimated frames in motion. --markdown turns a --json report into one table row per run. Standard library only (the python3 first on PATH has no numpy).
 """
 import argparse
 import math
@@ -40,7 +41,7 @@ def read_frames(run_dir: str) -> list:
             fail(f"{path}: line {n}: delta_d_gt: expected the ground truth (a sequence with poses), found it empty")
         try:
             frames.append({k: float(r[k]) for k in ("delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt")}
-                          | {k: float(r.get(k) or "nan") for k in ("translation_spread_m", "rotation_spread_rad")}
+                          | {k: float(r.get(k) or "nan") for k in ("translation_spread_m", "rotation_spread_rad", "confidence")}
                           | {"faults": r["faults"], "status": r["status"], "origin": r.get("origin") or "unknown"})
         except ValueError:
             fail(f"{path}: line {n}: expected numbers in delta_d, delta_theta, delta_d_gt, delta_theta_gt")
@@ -52,6 +53,8 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
     inside = {"frames": 0, "flagged": 0}
     by_origin = {}
     standing = {"frames": 0, "integrated_m": 0.0, "true_m": 0.0}
+    # Mean confidence of the estimated (not held) frames, standing and moving: [sum, count].
+    confidence = {"standing": [0.0, 0], "moving": [0.0, 0]}
     # The spreads as standard deviations: the share of the estimated, unflagged frames whose error
     # lies within two spreads (what a well-calibrated spread gives for ~95 %).
     covered = {"frames": 0, "delta_d_within_2_spreads": 0, "delta_theta_within_2_spreads": 0}
@@ -65,6 +68,10 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
             standing["frames"] += 1
             standing["integrated_m"] += abs(f["delta_d"])
             standing["true_m"] += abs(f["delta_d_gt"])
+        if f["status"] != "held" and math.isfinite(f["confidence"]):
+            c = confidence["standing" if f["delta_d_gt"] < STANDING_M else "moving"]
+            c[0] += f["confidence"]
+            c[1] += 1
         flagged = "motion_out_of_range" in f["faults"].split("|")
         fast = f["delta_d_gt"] > translation_top
         sharp = abs(f["delta_theta_gt"]) > rotation_edge
@@ -86,6 +93,8 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
             o["frames"] += 1
             o["abs_d_err"] += abs(f["delta_d"] - f["delta_d_gt"])
             o["abs_theta_err_deg"] += math.degrees(abs(f["delta_theta"] - f["delta_theta_gt"]))
+    for key, (total, n) in confidence.items():
+        standing[f"mean_confidence_{key}"] = total / n if n else None
     for o in by_origin.values():
         o["abs_d_err"] /= o["frames"]
         o["abs_theta_err_deg"] /= o["frames"]
@@ -137,8 +146,10 @@ def main() -> None:
                   f"Δθ {doc_tables.share(c['delta_theta_within_2_spreads'], c['frames'])}")
         st = r["standing"]
         if st["frames"]:
+            conf = "" if st["mean_confidence_standing"] is None or st["mean_confidence_moving"] is None else \
+                f"; mean confidence {st['mean_confidence_standing']:.2f} (moving: {st['mean_confidence_moving']:.2f})"
             print(f"  standing ({st['frames']} frames with a true Δd below {STANDING_M} m): {st['integrated_m']:.2f} m "
-                  f"integrated, {st['true_m']:.2f} m true")
+                  f"integrated, {st['true_m']:.2f} m true{conf}")
         for k, o in sorted(r["flagged_by_origin"].items()):
             print(f"  flagged, {k}: {o['frames']} frames, mean |Δd error| {o['abs_d_err']:.3f} m, "
                   f"mean |Δθ error| {o['abs_theta_err_deg']:.3f}°")

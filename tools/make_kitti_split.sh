@@ -87,7 +87,7 @@
 #              100 w); full-size images, 16 rings. Evaluated once with the shipped files
 #              (FUSION_EVAL_SPLIT=fresh tools/evaluate_shipped.sh; docs/results.md, "The held-out
 #              test"); what its runs showed may guide the next work, so it is a DEVELOPMENT set from
-#              then on, and a held-out test of a later recipe needs new worlds again;
+#              then on, and a held-out test of a later recipe needs new worlds again.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout" and "fresh" are never in

@@ -236,3 +236,22 @@ def test_contested_coverage_sums_per_group_and_names_a_bad_run(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps({"fresh/other-07": {"two_spread_coverage": {"frames": 1}}}))
     r = run_tool("contested_coverage.py", tmp_path / "bad.json", tmp_path / "bad.json")
     assert r.returncode == 1 and "fresh/other-07" in r.stderr and "fresh-NN-wW" in r.stderr
+
+
+def test_edge_report_mean_confidence_standing_and_moving(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    with open(run / "frames.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "confidence"])
+        w.writerows([[1, 0.9, 0.0, 0.01, 0.0, "fusion", "none", 0.4],    # standing, read moving
+                     [2, 0.0, 0.0, 0.0, 0.0, "held", "timestamp_gap", 0.0],  # standing, held: no confidence counted
+                     [3, 1.0, 0.0, 1.0, 0.0, "fusion", "none", 0.5],
+                     [4, 1.1, 0.0, 1.0, 0.0, "fusion", "none", 0.7]])
+    st = edge_report.report(edge_report.read_frames(str(run)), 4.0, 0.17)["standing"]
+    assert st["frames"] == 2 and abs(st["integrated_m"] - 0.9) < 1e-12
+    assert abs(st["mean_confidence_standing"] - 0.4) < 1e-12 and abs(st["mean_confidence_moving"] - 0.6) < 1e-12
+    # Without a confidence column (an older run): no means, the counts stay.
+    write_frames(tmp_path / "old", [(0.9, 0.0, 0.01, 0.0, "fusion", "none", "network")])
+    old = edge_report.report(edge_report.read_frames(str(tmp_path / "old")), 4.0, 0.17)["standing"]
+    assert old["frames"] == 1 and old["mean_confidence_standing"] is None
