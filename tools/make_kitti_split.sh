@@ -87,11 +87,16 @@
 #              100 w); full-size images, 16 rings. Evaluated once with the shipped files
 #              (FUSION_EVAL_SPLIT=fresh tools/evaluate_shipped.sh; docs/results.md, "The held-out
 #              test"); what its runs showed may guide the next work, so it is a DEVELOPMENT set from
-#              then on, and a held-out test of a later recipe needs new worlds again.
+#              then on, and a held-out test of a later recipe needs new worlds again;
+#   blind      the third held-out split, defined before any run on it, for the spreads of contested
+#              frames and what came after the second: the same design in new worlds, blind-NN-wW
+#              (seeds 18000 + 100 w + NN) and blind-01-fast-wW (seeds 18501 + 100 w); full-size
+#              images, 16 rings. To be evaluated once with the shipped files
+#              (FUSION_EVAL_SPLIT=blind tools/evaluate_shipped.sh) and used for no decision.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
-#                       docs/results.md's development table with the shipped weights; "holdout" and "fresh" are never in
-#                       the default)
+#                       docs/results.md's development table with the shipped weights; "holdout", "fresh" and "blind" are never
+#                       in the default)
 #   FUSION_SKIP_IMAGES  1: make only the laser-only sequences of those parts (a first pass, so that laser
 #                       training can start while a second pass without it makes the ones with images)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
@@ -105,7 +110,8 @@
 #          fast-mirrored-camera-long-D, fast-mirrored-camera-turns-D,
 #          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val-relief-wW,
 #          relief-laser-D, relief-camera-D, val16-*, gap-NN,
-#          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW, fresh-NN-wW, fresh-01-fast-wW
+#          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW, fresh-NN-wW, fresh-01-fast-wW,
+#          blind-NN-wW, blind-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses data)" >&2
@@ -429,7 +435,8 @@ for part in $parts; do
             done ;;
         holdout) held_out_split holdout 13000 13501 ;;
         fresh) held_out_split fresh 16000 16501 ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout or fresh, found '$part'" >&2; exit 2 ;;
+        blind) held_out_split blind 18000 18501 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh or blind, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"
