@@ -1,19 +1,24 @@
-"""±2σ coverage of the Odometer's spreads without and with the contested frames' share, per group of
-worlds, from two tools/edge_report.py reports over the same runs (experiments/contested_spreads.sh).
+"""±2σ coverage of the Odometer's spreads without and with a widening of them (the contested frames'
+share, experiments/contested_spreads.sh; the cross-check's, experiments/cross_check_spreads.sh), per
+group of worlds, from two tools/edge_report.py reports over the same runs.
 
-    python3 experiments/contested_coverage.py EDGES_OFF_JSON EDGES_ON_JSON [--command CMD] [--json OUT]
+    python3 experiments/contested_coverage.py EDGES_OFF_JSON EDGES_ON_JSON [--widening LABEL] [--command CMD] [--json OUT]
 
 Each report's keys are runs named SPLIT/NAME (validation/val-04, fresh/fresh-07-w1, ...). The
 groups: the validation worlds of the spread fit, the validation relief worlds, and per development
 split its city (07, 10) and highway (01, 01-fast) worlds. A frame counts where edge_report.py
-counts it (estimated, not held, not motion_out_of_range). Prints one line per group; --json writes
-{"command", "groups": [{"group", "runs", "frames", "off": {"d", "theta"}, "on": {"d", "theta"}}]}.
+counts it (estimated, not held, not motion_out_of_range). Beside the coverage, the pooled AUROC of
+the confidence for the group's wrong frames (edge_report.py's confidence_of_wrong_frames; None for a
+report without it). Prints one line per group; --json writes {"command", "widening", "groups":
+[{"group", "runs", "frames", "wrong_frames", "off": {"d", "theta", "auroc"}, "on": {...}}]}, the
+widening named by --widening (default "contested share 0.5").
 Standard library only.
 """
 import argparse
 import re
 
 from fusionpy import errors, json_file
+from fusionpy.confidence_rank import confidence_auroc
 
 TOOL = "contested_coverage"
 
@@ -36,18 +41,27 @@ def sums(report: dict, path: str) -> dict:
         c = r.get("two_spread_coverage")
         if c is None:
             errors.fail(TOOL, f"{path}: {run}: two_spread_coverage: expected an edge_report.py entry, found none")
-        g = out.setdefault(group_of(run), {"runs": 0, "frames": 0, "d": 0, "theta": 0})
+        g = out.setdefault(group_of(run), {"runs": 0, "frames": 0, "d": 0, "theta": 0, "wrong": None, "right": None})
         g["runs"] += 1
         g["frames"] += c["frames"]
         g["d"] += c.get("delta_d_within_2_spreads", 0)
         g["theta"] += c.get("delta_theta_within_2_spreads", 0)
+        rk = r.get("confidence_of_wrong_frames")
+        if rk is not None:
+            for k in ("wrong", "right"):
+                g[k] = [a + b for a, b in zip(g[k], rk[k])] if g[k] is not None else list(rk[k])
     return out
+
+
+def auroc(g: dict):
+    return None if g["wrong"] is None else confidence_auroc(g["wrong"], g["right"])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("off", help="edge_report.py --json over the runs with --contested-share 0")
-    ap.add_argument("on", help="the same over the runs with the default share")
+    ap.add_argument("off", help="edge_report.py --json over the runs without the widening (its share at 0)")
+    ap.add_argument("on", help="the same over the runs with it")
+    ap.add_argument("--widening", default="contested share 0.5", help="what ON adds, as the table names it")
     ap.add_argument("--command", default="", help="the command that made the runs, recorded in --json")
     ap.add_argument("--json")
     a = ap.parse_args()
@@ -59,14 +73,17 @@ def main() -> None:
     for g in sorted(off, key=lambda k: (not k.startswith("validation"), k)):
         n = off[g]["frames"]
         row = {"group": g, "runs": off[g]["runs"], "frames": n,
-               "off": {"d": off[g]["d"] / n, "theta": off[g]["theta"] / n} if n else None,
-               "on": {"d": on[g]["d"] / n, "theta": on[g]["theta"] / n} if n else None}
+               "wrong_frames": None if off[g]["wrong"] is None else sum(off[g]["wrong"]),
+               "off": {"d": off[g]["d"] / n, "theta": off[g]["theta"] / n, "auroc": auroc(off[g])} if n else None,
+               "on": {"d": on[g]["d"] / n, "theta": on[g]["theta"] / n, "auroc": auroc(on[g])} if n else None}
         groups.append(row)
         if n:
             print(f"{g}: {n} frames, Δd {100 * row['off']['d']:.1f} -> {100 * row['on']['d']:.1f} %, "
-                  f"Δθ {100 * row['off']['theta']:.1f} -> {100 * row['on']['theta']:.1f} %")
+                  f"Δθ {100 * row['off']['theta']:.1f} -> {100 * row['on']['theta']:.1f} %" +
+                  ("" if row["off"]["auroc"] is None or row["on"]["auroc"] is None else
+                   f", wrong frames' confidence AUROC {row['off']['auroc']:.3f} -> {row['on']['auroc']:.3f}"))
     if a.json:
-        json_file.save(TOOL, a.json, {"command": a.command, "groups": groups})
+        json_file.save(TOOL, a.json, {"command": a.command, "widening": a.widening, "groups": groups})
 
 
 if __name__ == "__main__":

@@ -2,13 +2,14 @@
 result file of `FUSION_EVAL_SPLIT=holdout tools/evaluate_shipped.sh` and tools/edge_report.py's
 reports over its runs.
 
-    python3 experiments/holdout_criteria.py HOLDOUT_JSON EDGES_SHIPPED_JSON EDGES_PAPER_JSON [--json OUT]
+    python3 experiments/holdout_criteria.py HOLDOUT_JSON EDGES_SHIPPED_JSON [EDGES_PAPER_JSON] [--json OUT]
 
 HOLDOUT_JSON: OUT/holdout.json (tools/collect_runs.py, one entry per world). EDGES_SHIPPED_JSON:
 tools/edge_report.py over the shipped files' default and network-alone runs (OUT/fusion/*,
 OUT/fusion_unrefined/*) at their heads' edges (4.0 m, 10°); EDGES_PAPER_JSON: the same two models
 with the paper-head files (`FUSION_EVAL_MODELS="fusion fusion_unrefined"` into another OUT) at the
-paper's edges (2.7 m, 5.6°). Each criterion is checked on the means over worlds (or on the frames
+paper's edges (2.7 m, 5.6°); without it (no paper-head files at hand) those two criteria are
+listed as not measured, and not met. Each criterion is checked on the means over worlds (or on the frames
 pooled over them) and printed with its figures, PASS or FAIL; nothing is chosen here. Standard
 library only.
 """
@@ -61,12 +62,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("holdout")
     ap.add_argument("edges_shipped")
-    ap.add_argument("edges_paper")
+    ap.add_argument("edges_paper", nargs="?")
     ap.add_argument("--json")
     a = ap.parse_args()
     models = json_file.load(TOOL, a.holdout, "the holdout result file")["models"]
     shipped = json_file.load(TOOL, a.edges_shipped, "an edge_report.py report")
-    paper = json_file.load(TOOL, a.edges_paper, "an edge_report.py report")
+    paper = json_file.load(TOOL, a.edges_paper, "an edge_report.py report") if a.edges_paper else None
     checks = []
 
     def check(name, ok, detail):
@@ -102,6 +103,10 @@ def main() -> None:
                   f"{low:.3f} % against {f32:.3f} %")
     for label, reports, edges in (("shipped heads (4.0 m, 10°)", shipped, "shipped"), ("paper's heads (2.7 m, 5.6°)", paper, "paper")):
         for model_dir in ("fusion", "fusion_unrefined"):
+            if reports is None:
+                check(f"{model_dir}: frames beyond the {label} flagged or within 10 % >= 95 %", False,
+                      "not measured: no report of the paper-head files' runs")
+                continue
             t = pooled_edges(reports, model_dir, ("01", "07", "10", "01-fast"))
             s = share(t["flagged_or_within"], t["beyond"])
             check(f"{model_dir}: frames beyond the {label} flagged or within 10 % >= 95 %",

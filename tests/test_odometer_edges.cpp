@@ -217,6 +217,86 @@ TEST_CASE("odometer/spreads: a contested frame's spreads reach the ICP motion th
   CHECK(error.find("contested_share") != std::string::npos);
 }
 
+TEST_CASE("odometer/spreads: a cross-checked frame's spreads reach the laser model's motion, each by its share") {
+  // A fusion model that reads 1.0 m and 0.2° on every pair, a laser fallback that reads 1.6 m and
+  // 1.2°, both confidently; no refinement, so nothing else widens the spreads.
+  const auto fusion_reads = model_with_heads(ModelKind::fusion, {Head::value, 0.2 * kDeg}, {Head::value, 1.0});
+  const auto laser_reads = model_with_heads(ModelKind::laser, {Head::value, 1.2 * kDeg}, {Head::value, 1.6});
+  const auto fusion_top = model_with_heads(ModelKind::fusion, {Head::value, 0.0}, {Head::above});
+  std::vector<std::uint8_t> image(416 * 128 * 3);
+  auto second_frame = [&](const std::vector<std::uint8_t>& main, bool fallback, bool cross_check, double share,
+                          double translation_share = -1.0) {
+    OdometerConfig oc;
+    oc.model_bytes = main;
+    if (fallback) oc.laser_fallback_bytes = laser_reads;
+    oc.refinement = Refinement::none;
+    oc.decoding = Decoding::soft;
+    oc.cross_check = cross_check;
+    oc.spread_calibration.cross_check_rotation_share = share;
+    oc.spread_calibration.cross_check_translation_share = translation_share < 0.0 ? share : translation_share;
+    Odometer odo(oc);
+    auto push = [&](double t, double x) {
+      for (std::size_t i = 0; i < image.size(); ++i) image[i] = std::uint8_t((i * 7 + std::size_t(x * 10)) % 251);
+      const std::vector<float> ranges = yard_at(x);
+      SensorFrame f;
+      f.timestamp_s = t;
+      f.laser = LaserScanView::ranges(ranges);
+      f.camera = CameraImageView{image.data(), 416, 128, 0};
+      return odo.push(f);
+    };
+    push(0.0, 0.0);
+    const Estimate e = push(0.1, 1.0);
+    REQUIRE(e.status == FrameStatus::fusion);
+    return e;
+  };
+  const Estimate checked = second_frame(fusion_reads, true, true, 0.5);
+  const Estimate plain = second_frame(fusion_reads, true, false, 0.5);
+  REQUIRE(checked.cross_checked);
+  CHECK(checked.delta_d_cross_check == doctest::Approx(1.6).epsilon(0.01));
+  CHECK(checked.delta_theta_cross_check == doctest::Approx(1.2 * kDeg).epsilon(0.01));
+  CHECK(checked.delta_d == doctest::Approx(1.0).epsilon(0.01));  // the fusion model's motion is integrated
+  CHECK(checked.delta_d == plain.delta_d);                       // the cross-check changes no motion
+  CHECK(checked.delta_theta == plain.delta_theta);
+  CHECK(plain.translation_spread_m < 0.1);                       // confident heads
+  CHECK(checked.translation_spread_m == doctest::Approx(0.5 * std::fabs(checked.delta_d_cross_check - checked.delta_d)));
+  CHECK(checked.rotation_spread_rad ==
+        doctest::Approx(0.5 * std::fabs(checked.delta_theta_cross_check - checked.delta_theta)));
+  CHECK(std::fabs(checked.delta_d - checked.delta_d_cross_check) <= 2.0 * checked.translation_spread_m + 1e-12);
+  CHECK(checked.confidence < plain.confidence);
+  // Off, or without a laser fallback, or at share 0: the calibrated spreads alone.
+  CHECK_FALSE(plain.cross_checked);
+  CHECK(plain.delta_d_cross_check == 0.0);
+  const Estimate alone = second_frame(fusion_reads, false, true, 0.5);
+  CHECK_FALSE(alone.cross_checked);
+  CHECK(alone.translation_spread_m == plain.translation_spread_m);
+  const Estimate share0 = second_frame(fusion_reads, true, true, 0.0);
+  CHECK(share0.cross_checked);
+  CHECK(share0.translation_spread_m == plain.translation_spread_m);
+  CHECK(share0.confidence == plain.confidence);
+  // The default shares: the rotation's 0.5, the translation's 0.
+  const SpreadCalibration defaults;
+  const Estimate heading = second_frame(fusion_reads, true, true, defaults.cross_check_rotation_share,
+                                        defaults.cross_check_translation_share);
+  CHECK(defaults.cross_check_translation_share == 0.0);
+  CHECK(heading.translation_spread_m == plain.translation_spread_m);
+  CHECK(heading.rotation_spread_rad == doctest::Approx(0.5 * std::fabs(heading.delta_theta_cross_check - heading.delta_theta)));
+  // A frame out of range is not cross-checked: its spreads are the edge's, its confidence 0.
+  const Estimate top = second_frame(fusion_top, true, true, 0.5);
+  CHECK((top.faults & fault::motion_out_of_range) != 0);
+  CHECK_FALSE(top.cross_checked);
+  CHECK(top.confidence == 0.0);
+  OdometerConfig bad;
+  bad.model_bytes = fusion_reads;
+  bad.spread_calibration.cross_check_rotation_share = std::nan("");
+  std::string error;
+  CHECK(Odometer::create(bad, error) == nullptr);
+  CHECK(error.find("cross_check_rotation_share") != std::string::npos);
+  bad.spread_calibration.cross_check_rotation_share = 0.5;
+  bad.spread_calibration.cross_check_translation_share = -1.0;
+  CHECK(Odometer::create(bad, error) == nullptr);
+  CHECK(error.find("-1.0") != std::string::npos);
+}
+
 TEST_CASE("odometer/edges: the threshold is the mass in the outermost class") {
   const ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
   // A translation head whose top class holds 40 %: in range at 0.5, out of range at 0.4.

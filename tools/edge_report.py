@@ -12,7 +12,10 @@ flagged. Then the integrated motion's error by origin (network, icp, constant_ve
 flagged frames, and the run's t_rel (its summary.json). Then the frames of a standing car (true Δd
 below STANDING_M a frame): how many, the distance the run integrated over them (the truth's is
 at most STANDING_M each), and the mean confidence of the estimated ones beside that of the
-estimated frames in motion. --markdown turns a --json report into one table row per run. Standard library only (the python3 first on PATH has no numpy).
+estimated frames in motion. Then how the confidence ranks the wrong frames (is_wrong: Δd off by more
+than 5 cm + 10 % of the truth, or Δθ by more than 0.1° + 10 %): the estimated frames' confidences
+in CONFIDENCE_BINS bins, wrong and right apart (sums over runs give a pooled AUROC,
+confidence_auroc). --markdown turns a --json report into one table row per run. Standard library only (the python3 first on PATH has no numpy).
 """
 import argparse
 import math
@@ -20,12 +23,11 @@ import os
 import sys
 
 from fusionpy import doc_tables, errors, json_file, run_files
+from fusionpy.confidence_rank import CONFIDENCE_BINS, confidence_auroc, is_wrong
 
 
 # A frame whose true Δd is below this (m) is a standing car's: 0.72 km/h at 10 Hz.
 STANDING_M = 0.02
-
-
 def fail(msg: str) -> None:
     errors.fail("edge_report", msg)
 
@@ -55,6 +57,7 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
     standing = {"frames": 0, "integrated_m": 0.0, "true_m": 0.0}
     # Mean confidence of the estimated (not held) frames, standing and moving: [sum, count].
     confidence = {"standing": [0.0, 0], "moving": [0.0, 0]}
+    ranked = {"bins": CONFIDENCE_BINS, "wrong": [0] * CONFIDENCE_BINS, "right": [0] * CONFIDENCE_BINS}
     # The spreads as standard deviations: the share of the estimated, unflagged frames whose error
     # lies within two spreads (what a well-calibrated spread gives for ~95 %).
     covered = {"frames": 0, "delta_d_within_2_spreads": 0, "delta_theta_within_2_spreads": 0}
@@ -72,6 +75,8 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
             c = confidence["standing" if f["delta_d_gt"] < STANDING_M else "moving"]
             c[0] += f["confidence"]
             c[1] += 1
+            b = min(max(int(f["confidence"] * CONFIDENCE_BINS), 0), CONFIDENCE_BINS - 1)
+            ranked["wrong" if is_wrong(f) else "right"][b] += 1
         flagged = "motion_out_of_range" in f["faults"].split("|")
         fast = f["delta_d_gt"] > translation_top
         sharp = abs(f["delta_theta_gt"]) > rotation_edge
@@ -100,7 +105,7 @@ def report(frames: list, translation_top: float, rotation_edge: float) -> dict:
         o["abs_theta_err_deg"] /= o["frames"]
     return {"edges": {"translation_top_m": translation_top, "rotation_edge_deg": math.degrees(rotation_edge)},
             "beyond": beyond, "inside": inside, "flagged_by_origin": by_origin, "two_spread_coverage": covered,
-            "standing": standing}
+            "standing": standing, "confidence_of_wrong_frames": ranked}
 
 
 def t_rel(run_dir: str):
@@ -150,6 +155,11 @@ def main() -> None:
                 f"; mean confidence {st['mean_confidence_standing']:.2f} (moving: {st['mean_confidence_moving']:.2f})"
             print(f"  standing ({st['frames']} frames with a true Δd below {STANDING_M} m): {st['integrated_m']:.2f} m "
                   f"integrated, {st['true_m']:.2f} m true{conf}")
+        rk = r["confidence_of_wrong_frames"]
+        auc = confidence_auroc(rk["wrong"], rk["right"])
+        if auc is not None:
+            print(f"  wrong frames {sum(rk['wrong'])} of {sum(rk['wrong']) + sum(rk['right'])}: "
+                  f"P(a wrong frame's confidence below a right one's) {auc:.3f}")
         for k, o in sorted(r["flagged_by_origin"].items()):
             print(f"  flagged, {k}: {o['frames']} frames, mean |Δd error| {o['abs_d_err']:.3f} m, "
                   f"mean |Δθ error| {o['abs_theta_err_deg']:.3f}°")

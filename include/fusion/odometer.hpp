@@ -142,6 +142,10 @@ struct Estimate {
   double delta_d_icp = 0.0, delta_theta_icp = 0.0;
   double sigma_d_icp = 0.0, sigma_theta_icp = 0.0;  // ICP's Gauss-Newton σ (unscaled; IcpResult::covariance)
   bool refined = false;
+  // The cross-check (OdometerConfig::cross_check): on a fusion frame, the laser fallback model's
+  // motion of the same pair, in the configured decoding; `cross_checked` says it ran (0 otherwise).
+  double delta_d_cross_check = 0.0, delta_theta_cross_check = 0.0;
+  bool cross_checked = false;
   // Predicted standard deviations of delta_d and delta_theta as integrated (SpreadCalibration);
   // 0 when held.
   double translation_spread_m = 0.0;
@@ -189,6 +193,12 @@ struct SpreadCalibration {
   // motion is known to be the right one, so each spread is at least this share of the distance
   // between the two (0.5: +-2 sigma reaches the other motion; 0: off).
   double contested_share = 0.5;
+  // A cross-checked frame (OdometerConfig::cross_check): each spread is at least its share of the
+  // distance between the laser model's motion and the one integrated (0.5: +-2 sigma reaches the
+  // laser model's reading; 0: off). Rotation only by default: on the validation worlds the laser
+  // model's heading widened the spreads where the heading was wrong, its distance where the
+  // distance was right (docs/results.md, "The cross-check").
+  double cross_check_translation_share = 0.0, cross_check_rotation_share = 0.5;
   // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
   double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;
 };
@@ -240,8 +250,14 @@ struct OdometerConfig {
   // worlds; docs/embedding.md).
   // Without a usable laser pair a frozen camera cannot be told from a still scene: not flagged.
   double frozen_camera_max_difference = 0.005;
-  SpreadCalibration spread_calibration;
   double frozen_camera_min_laser_change_m = 0.06;
+  SpreadCalibration spread_calibration;
+  // On a fusion frame, the laser fallback model (when one is loaded) reads the same laser pair too:
+  // a second opinion from a network that does not see the camera. Its motion is not integrated;
+  // where its heading differs from the one integrated, the rotation spread widens to reach it
+  // (SpreadCalibration::cross_check_rotation_share) and the confidence drops. Costs the laser model's
+  // inference on every fusion frame (docs/embedding.md, "Cross-check").
+  bool cross_check = true;
 };
 
 class Odometer {

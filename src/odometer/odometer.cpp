@@ -202,6 +202,12 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
   if (!(k.contested_share >= 0.0) || !std::isfinite(k.contested_share))
     throw std::invalid_argument("OdometerConfig: spread_calibration.contested_share: expected a finite share >= 0, found " +
                                 std::to_string(k.contested_share));
+  if (!(k.cross_check_translation_share >= 0.0) || !std::isfinite(k.cross_check_translation_share) ||
+      !(k.cross_check_rotation_share >= 0.0) || !std::isfinite(k.cross_check_rotation_share))
+    throw std::invalid_argument(
+        "OdometerConfig: spread_calibration.cross_check_translation_share / cross_check_rotation_share: expected finite "
+        "shares >= 0, found " + std::to_string(k.cross_check_translation_share) + " / " +
+        std::to_string(k.cross_check_rotation_share));
   if (config.timestamp_restart_after < 1 || config.timestamp_restart_after > 1000)
     throw std::invalid_argument("OdometerConfig: timestamp_restart_after: expected 1..1000, found " +
                                 std::to_string(config.timestamp_restart_after));
@@ -583,6 +589,16 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         }
         e.delta_d = motion.delta_d;
         e.delta_theta = motion.delta_theta;
+        // The cross-check: the laser model's reading of the same pair (not integrated). A frame out
+        // of range has no spread to widen.
+        if (s.config.cross_check && status == FrameStatus::fusion && s.laser_fallback && !edges.any()) {
+          PlanarMotion second;
+          if (decoded_motion(run(*s.laser_fallback), s.config.decoding, second)) {
+            e.cross_checked = true;
+            e.delta_d_cross_check = second.delta_d;
+            e.delta_theta_cross_check = second.delta_theta;
+          }
+        }
         const SpreadCalibration& k = s.config.spread_calibration;
         const bool by_icp = e.origin == MotionOrigin::icp;
         const double d = std::abs(motion.delta_d);
@@ -600,6 +616,12 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
           e.translation_spread_m = std::max(e.translation_spread_m, k.contested_share * std::abs(e.delta_d_icp - motion.delta_d));
           e.rotation_spread_rad =
               std::max(e.rotation_spread_rad, k.contested_share * std::abs(e.delta_theta_icp - motion.delta_theta));
+        }
+        if (e.cross_checked) {
+          e.translation_spread_m =
+              std::max(e.translation_spread_m, k.cross_check_translation_share * std::abs(e.delta_d_cross_check - motion.delta_d));
+          e.rotation_spread_rad = std::max(
+              e.rotation_spread_rad, k.cross_check_rotation_share * std::abs(e.delta_theta_cross_check - motion.delta_theta));
         }
         e.confidence = edges.any() ? 0.0
                                    : spread_confidence(e.translation_spread_m, e.rotation_spread_rad, k.confidence_scale_m,

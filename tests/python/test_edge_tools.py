@@ -227,12 +227,24 @@ def test_contested_coverage_sums_per_group_and_names_a_bad_run(tmp_path):
     import json
     (tmp_path / "off.json").write_text(json.dumps(report(8)))
     (tmp_path / "on.json").write_text(json.dumps(report(10)))
-    r = run_tool("contested_coverage.py", tmp_path / "off.json", tmp_path / "on.json", "--json", tmp_path / "out.json")
+    r = run_tool("contested_coverage.py", tmp_path / "off.json", tmp_path / "on.json", "--json", tmp_path / "out.json",
+                 "--widening", "cross-check share 0.5")
     assert r.returncode == 0, r.stderr
-    groups = {g["group"]: g for g in json.loads((tmp_path / "out.json").read_text())["groups"]}
+    out = json.loads((tmp_path / "out.json").read_text())
+    assert out["widening"] == "cross-check share 0.5"
+    groups = {g["group"]: g for g in out["groups"]}
     fit = groups["validation, the spread fit's worlds"]
     assert fit["runs"] == 2 and fit["frames"] == 20 and fit["off"]["d"] == 0.8 and fit["on"]["d"] == 1.0
     assert groups["fresh, city (07, 10)"]["frames"] == 20 and groups["fresh, highway (01, 01-fast)"]["off"]["d"] == 0.4
+    assert fit["wrong_frames"] is None and fit["on"]["auroc"] is None   # reports without the histograms
+    ranked = {k: v | {"confidence_of_wrong_frames": {"bins": 2, "wrong": [1, 0], "right": [1, 2]}}
+              for k, v in report(10).items()}
+    (tmp_path / "ranked.json").write_text(json.dumps(ranked))
+    r = run_tool("contested_coverage.py", tmp_path / "ranked.json", tmp_path / "ranked.json", "--json", tmp_path / "out.json")
+    assert r.returncode == 0, r.stderr
+    fit = {g["group"]: g for g in json.loads((tmp_path / "out.json").read_text())["groups"]}["validation, the spread fit's worlds"]
+    # two runs pooled: 2 wrong frames in the low bin, 2 + 4 right ones: (2 * (4 + 0.5 * 2)) / (2 * 6)
+    assert fit["wrong_frames"] == 2 and abs(fit["on"]["auroc"] - 10 / 12) < 1e-12
     (tmp_path / "bad.json").write_text(json.dumps({"fresh/other-07": {"two_spread_coverage": {"frames": 1}}}))
     r = run_tool("contested_coverage.py", tmp_path / "bad.json", tmp_path / "bad.json")
     assert r.returncode == 1 and "fresh/other-07" in r.stderr and "fresh-NN-wW" in r.stderr
@@ -255,3 +267,34 @@ def test_edge_report_mean_confidence_standing_and_moving(tmp_path):
     write_frames(tmp_path / "old", [(0.9, 0.0, 0.01, 0.0, "fusion", "none", "network")])
     old = edge_report.report(edge_report.read_frames(str(tmp_path / "old")), 4.0, 0.17)["standing"]
     assert old["frames"] == 1 and old["mean_confidence_standing"] is None
+
+
+def test_confidence_auroc_ranks_wrong_frames_below_right_ones():
+    from fusionpy.confidence_rank import confidence_auroc, is_wrong
+    assert confidence_auroc([3, 0, 0], [0, 0, 5]) == 1.0      # every wrong frame below every right one
+    assert confidence_auroc([0, 0, 3], [5, 0, 0]) == 0.0      # the reverse
+    assert confidence_auroc([0, 2, 0], [0, 4, 0]) == 0.5      # one bin: all ties
+    assert abs(confidence_auroc([1, 1], [1, 1]) - 0.5) < 1e-12
+    assert confidence_auroc([0, 0], [1, 1]) is None            # no wrong frame: nothing to rank
+    right = {"delta_d": 1.04, "delta_d_gt": 1.0, "delta_theta": 0.0, "delta_theta_gt": 0.0}
+    assert not is_wrong(right)
+    assert is_wrong(right | {"delta_d": 1.2})                     # 0.2 m off a 1 m frame
+    assert is_wrong(right | {"delta_theta": 0.003})               # 0.17° off a straight frame
+    assert not is_wrong(right | {"delta_theta": 0.101, "delta_theta_gt": 0.1})   # 1 % off a sharp turn
+
+
+def test_edge_report_histograms_the_confidence_of_wrong_and_right_frames(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    with open(run / "frames.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "confidence"])
+        w.writerows([[1, 1.5, 0.0, 1.0, 0.0, "fusion", "none", 0.1],    # wrong, low confidence
+                     [2, 1.0, 0.0, 1.0, 0.0, "fusion", "none", 0.9],    # right, high
+                     [3, 1.0, 0.0, 1.0, 0.0, "fusion", "none", 1.0],    # right, the top bin
+                     [4, 0.0, 0.0, 1.0, 0.0, "held", "timestamp_gap", 0.0]])  # held: not ranked
+    rk = edge_report.report(edge_report.read_frames(str(run)), 4.0, 0.17)["confidence_of_wrong_frames"]
+    assert sum(rk["wrong"]) == 1 and sum(rk["right"]) == 2
+    assert rk["wrong"][5] == 1 and rk["right"][45] == 1 and rk["right"][rk["bins"] - 1] == 1
+    from fusionpy.confidence_rank import confidence_auroc
+    assert confidence_auroc(rk["wrong"], rk["right"]) == 1.0

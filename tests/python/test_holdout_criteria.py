@@ -46,7 +46,8 @@ def run(tmp_path, hold, shipped, paper):
     for name, data in (("h.json", hold), ("s.json", shipped), ("p.json", paper)):
         (tmp_path / name).write_text(json.dumps(data))
     env = dict(os.environ, PYTHONPATH=os.path.join(HERE, "..", "..", "tools"))
-    r = subprocess.run([sys.executable, SCRIPT, tmp_path / "h.json", tmp_path / "s.json", tmp_path / "p.json",
+    paper_arg = [] if paper is None else [tmp_path / "p.json"]
+    r = subprocess.run([sys.executable, SCRIPT, tmp_path / "h.json", tmp_path / "s.json", *paper_arg,
                         "--json", tmp_path / "out.json"], capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     return {c["criterion"]: c for c in json.loads((tmp_path / "out.json").read_text())["checks"]}, r.stdout
@@ -72,3 +73,11 @@ def test_the_table_marks_what_is_not_met(tmp_path):
     table = doc_tables.criteria({"checks": list(checks.values())})
     assert "| highway 01: default <= 1.5x oracle | 3.50 % against 1.5 x 2.00 % | **no** |" in table
     assert table.splitlines()[-1].startswith(f"| all | {sum(c['pass'] for c in checks.values())} of {len(checks)} met")
+
+
+def test_without_the_paper_heads_report_their_criteria_are_not_measured_nor_met(tmp_path):
+    checks, out = run(tmp_path, holdout(), edges(10, 10, 100, 0), None)
+    paper = [c for name, c in checks.items() if "paper's heads" in name]
+    assert len(paper) == 2 and not any(c["pass"] for c in paper)
+    assert all("not measured" in c["detail"] for c in paper)
+    assert checks["fusion: frames beyond the shipped heads (4.0 m, 10°) flagged or within 10 % >= 95 %"]["pass"]

@@ -152,3 +152,6 @@ def test_contested_table_gives_coverage_without_and_with_the_share():
     table = doc_tables.contested(data)
     assert "| validation, the spread fit's worlds | 9 | 200 | 90.0 % → 95.0 % | 80.0 % → 85.0 % |" in table
     assert "fresh" not in table   # a group without frames has no row
+    assert "without → contested share 0.5" in table   # a file of before the widening was named
+    table = doc_tables.contested(data | {"widening": "cross-check share 0.5"})
+    assert "Δd within ±2σ: without → cross-check share 0.5" in table

@@ -28,6 +28,9 @@ struct RunOptions {
   int min_laser_bins = 30;                      // OdometerConfig::min_laser_bins (its default)
   double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
   double contested_share = 0.5;                 // SpreadCalibration::contested_share (its default)
+  std::string cross_check = "on";               // OdometerConfig::cross_check: on (its default) or off
+  double cross_check_translation_share = 0.0;   // SpreadCalibration's (its defaults)
+  double cross_check_rotation_share = 0.5;
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
   bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)
@@ -44,6 +47,9 @@ struct PairResult {
   // A network source: its motion before refinement, ICP's started from it, and which one d / theta is.
   bool network = false, refined = false;
   double d_network = 0, theta_network = 0, d_icp = 0, theta_icp = 0, sigma_d_icp = 0, sigma_theta_icp = 0;
+  // A network source's cross-check (OdometerConfig::cross_check): the laser model's motion of the pair.
+  bool cross_checked = false;
+  double d_cross_check = 0, theta_cross_check = 0;
   std::string status = "icp", faults = "none", origin = "icp";
   double push_ms = 0;  // pre-processing + inference (network) or matching (ICP)
   std::size_t laser_bins = 0;  // the frame's layer: bins with a return (a network source; 0 otherwise)

@@ -37,6 +37,9 @@ class NetworkMotionSource final : public MotionSource {
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     oc_.frame_period_s = o.frame_period;
     oc_.spread_calibration.contested_share = o.contested_share;
+    oc_.spread_calibration.cross_check_translation_share = o.cross_check_translation_share;
+    oc_.spread_calibration.cross_check_rotation_share = o.cross_check_rotation_share;
+    oc_.cross_check = o.cross_check == "on";
     strict_ = o.strict;
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);
@@ -92,6 +95,9 @@ class NetworkMotionSource final : public MotionSource {
     r.theta_icp = e.delta_theta_icp;
     r.sigma_d_icp = e.sigma_d_icp;
     r.sigma_theta_icp = e.sigma_theta_icp;
+    r.cross_checked = e.cross_checked;
+    r.d_cross_check = e.delta_d_cross_check;
+    r.theta_cross_check = e.delta_theta_cross_check;
     r.spread_t = e.translation_spread_m;
     r.spread_r = e.rotation_spread_rad;
     r.ordinal_spread_t = e.translation_ordinal_spread_m;
@@ -108,6 +114,7 @@ class NetworkMotionSource final : public MotionSource {
     ++status_count_[int(e.status)];
     ++origin_count_[int(e.origin)];
     if (e.refined) ++refined_count_;
+    if (e.cross_checked) ++cross_checked_count_;
     if (e.faults & fault::motion_out_of_range) {
       ++out_of_range_count_;
       if (e.origin == MotionOrigin::icp) ++out_of_range_icp_;
@@ -123,6 +130,7 @@ class NetworkMotionSource final : public MotionSource {
                              {"camera_only", status_count_[2]}, {"held", status_count_[3]}};
     j["refinement"] = odometer_ && odometer_->refines() ? "icp" : "none";
     j["frames_refined"] = refined_count_;
+    j["frames_cross_checked"] = cross_checked_count_;
     j["frames_by_origin"] = {{"none", origin_count_[0]}, {"network", origin_count_[1]}, {"icp", origin_count_[2]},
                              {"constant_velocity", origin_count_[3]}};
     j["frames_out_of_range"] = out_of_range_count_;
@@ -138,7 +146,7 @@ class NetworkMotionSource final : public MotionSource {
   std::string footer() const override {
     return "frames by status: fusion " + std::to_string(status_count_[0]) + ", laser_only " + std::to_string(status_count_[1]) +
            ", camera_only " + std::to_string(status_count_[2]) + ", held " + std::to_string(status_count_[3]) +
-           "; refined by ICP " + std::to_string(refined_count_) + "; out of range " + std::to_string(out_of_range_count_) +
+           "; refined by ICP " + std::to_string(refined_count_) + "; cross-checked " + std::to_string(cross_checked_count_) + "; out of range " + std::to_string(out_of_range_count_) +
            " (ICP " + std::to_string(out_of_range_icp_) +
            ", constant velocity " + std::to_string(origin_count_[3]) + "); across a missing frame " +
            std::to_string(frames_missing_count_) + ", after a gap (held) " + std::to_string(gap_count_) +
@@ -210,6 +218,7 @@ class NetworkMotionSource final : public MotionSource {
 
   std::string sequence_, poses_path_, precision_, decode_;
   std::size_t refined_count_ = 0;
+  std::size_t cross_checked_count_ = 0;
   int threads_;
   OdometerConfig oc_;
   ModelConfig config_;

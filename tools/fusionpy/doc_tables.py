@@ -357,13 +357,19 @@ def criteria(data: dict) -> str:
 # ---- contested (experiments/contested_coverage.py) -------------------------------------------------
 
 def contested(data: dict) -> str:
-    lines = ["| worlds | runs | frames | Δd within ±2σ: calibrated → contested share 0.5 | Δθ: calibrated → 0.5 |",
-             "|---|---|---|---|---|"]
-    for g in field(data, "groups"):
-        if not g["frames"]:
-            continue
-        lines.append(f"| {g['group']} | {g['runs']} | {g['frames']} | {100 * g['off']['d']:.1f} % → {100 * g['on']['d']:.1f} % | "
-                     f"{100 * g['off']['theta']:.1f} % → {100 * g['on']['theta']:.1f} % |")
+    widening = data.get("widening", "contested share 0.5")
+    groups = [g for g in field(data, "groups") if g["frames"]]
+    ranked = any(g["off"].get("auroc") is not None for g in groups)   # files of before the AUROC have none
+    lines = [f"| worlds | runs | frames | Δd within ±2σ: without → {widening} | Δθ: without → with |" +
+             (" wrong frames | their confidence's AUROC: without → with |" if ranked else ""),
+             "|---|---|---|---|---|" + ("---|---|" if ranked else "")]
+    for g in groups:
+        row = (f"| {g['group']} | {g['runs']} | {g['frames']} | {100 * g['off']['d']:.1f} % → {100 * g['on']['d']:.1f} % | "
+               f"{100 * g['off']['theta']:.1f} % → {100 * g['on']['theta']:.1f} % |")
+        if ranked:
+            a, b = g["off"].get("auroc"), g["on"].get("auroc")
+            row += f" {g.get('wrong_frames')} | " + ("—" if a is None or b is None else f"{a:.3f} → {b:.3f}") + " |"
+        lines.append(row)
     return "\n".join(lines)
 
 

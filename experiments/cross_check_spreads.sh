@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# The cross-check's spreads (OdometerConfig::cross_check, SpreadCalibration::cross_check_*_share,
+# docs/embedding.md): the Odometer's default (the fusion model, both fallbacks, ICP refinement, the
+# contested frames' share), the laser model reading every fusion frame, with three pairs of shares
+# (translation, rotation): none (0,0: its motion recorded, the spreads not widened), the default
+# (0,0.5) and both (0.5,0.5); on the validation worlds of tools/make_kitti_split.sh's val part and
+# on the worlds of any of its test, holdout, fresh and blind parts under DATA_ROOT. Each run's ±2σ
+# coverage and the confidence of its wrong frames by tools/edge_report.py, summed per group by
+# experiments/contested_coverage.py: none against the default into OUT_ROOT/cross_check_spreads.json,
+# none against both into OUT_ROOT/cross_check_spreads_both.json. The shares change no motion: the
+# script checks that the runs of a world wrote the same poses.
+#   OUT_ROOT/cross-<none|default|both>/<split>/<name>/   `fusion run` outputs
+# On 2 cores: about 10 s a validation world and setting, a minute for a full KITTI one.
+# Usage: experiments/cross_check_spreads.sh DATA_ROOT OUT_ROOT
+#   FUSION_CROSS_SPLITS: which of validation test holdout fresh blind to run (default: validation)
+set -euo pipefail
+if [[ $# -ne 2 ]]; then
+    echo "usage: $0 DATA_ROOT OUT_ROOT   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
+    exit 2
+fi
+data=$(realpath -m -- "$1")
+root=$(realpath -m -- "$2")
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
+w=$repo/weights
+splits=${FUSION_CROSS_SPLITS:-validation}
+mkdir -p "$root"
+cd "$root"
+worlds=()   # split/name
+for split in $splits; do
+    case $split in
+        validation)
+            for v in val-04 val-06 val-drive val-highway val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 \
+                     val-04-faster-w1 val-turns val-relief-w0 val-relief-w1; do
+                [[ -d $data/sim/$v ]] && worlds+=("validation/$v")
+            done ;;
+        test|holdout|fresh|blind)
+            for d in "$data"/sim/"$split"-*-w?; do [[ -d $d ]] && worlds+=("$split/$(basename "$d")"); done ;;
+        *) echo "$0: FUSION_CROSS_SPLITS: expected validation, test, holdout, fresh or blind, found '$split'" >&2; exit 2 ;;
+    esac
+done
+[[ ${#worlds[@]} -gt 0 ]] || { echo "$0: $data/sim: expected the worlds of $splits (tools/make_kitti_split.sh), found none" >&2; exit 1; }
+shares() {   # SETTING -> the run's option
+    case $1 in none) echo "--cross-check-shares 0,0" ;; default) echo "" ;; both) echo "--cross-check-shares 0.5,0.5" ;; esac
+}
+for setting in none default both; do
+    for x in "${worlds[@]}"; do
+        run=cross-$setting/$x
+        [[ -f $run/summary.json ]] && continue
+        seq=$(echo "$data/sim/${x#*/}/sequences/"*)
+        mkdir -p "$(dirname "$run")"
+        # shellcheck disable=SC2046
+        "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" $(shares $setting) \
+            --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > "$run.log" 2>&1 ||
+            { cat "$run.log"; exit 1; }
+    done
+    (cd "cross-$setting" && PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/edge_report.py" "${worlds[@]}" \
+        --json "$root/edges_cross_$setting.json" > /dev/null)
+done
+for x in "${worlds[@]}"; do
+    for setting in default both; do
+        cmp -s "cross-none/$x/poses.txt" "cross-$setting/$x/poses.txt" ||
+            { echo "$0: $x: expected the same poses with the shares none and $setting, found them different" >&2; exit 1; }
+    done
+done
+command="FUSION_CROSS_SPLITS=\"$splits\" experiments/cross_check_spreads.sh DATA_ROOT OUT_ROOT"
+PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/contested_coverage.py" edges_cross_none.json edges_cross_default.json \
+    --widening "the cross-check (rotation share 0.5)" --command "$command" --json cross_check_spreads.json
+PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/contested_coverage.py" edges_cross_none.json edges_cross_both.json \
+    --widening "the cross-check, both shares 0.5" --command "$command" --json cross_check_spreads_both.json
