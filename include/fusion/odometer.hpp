@@ -8,6 +8,8 @@
 //        left, or nothing (pose held)
 //     -> ICP refinement of the motion where it agrees with the network (frames that use the laser);
 //        a head at an edge of its range: ICP beyond the edge or the constant velocity, flagged
+//     -> the cross-check: the laser fallback model reads a fusion frame's laser pair too, and the
+//        rotation spread widens to reach its heading (nothing of it is integrated)
 //     -> Estimate {status, origin, faults, delta_d, delta_theta, spreads, confidence, pose}
 //
 // `push` is noexcept, allocates nothing, does no I/O and never returns NaN: every buffer (networks,

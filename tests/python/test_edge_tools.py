@@ -1,7 +1,8 @@
 """tools/drop_frames.py, tools/edge_report.py and experiments/calibrate_spreads.py, the tools of the
 edges-of-the-domain measurements: dropping keeps the kept frames' files, times and poses in order
 and refuses to overwrite; the report sorts frames beyond and inside the heads' range and counts
-flagged and accurate ones; the calibration recovers a known factor; bad files are named.
+flagged and accurate ones, and histograms the confidence of wrong and right frames (whose AUROC
+fusionpy.confidence_rank computes); the calibration recovers a known factor; bad files are named.
 Run: /usr/bin/python3 -m pytest tests/python
 """
 import csv
