@@ -26,43 +26,19 @@ w=$repo/weights
 splits=${FUSION_CROSS_SPLITS:-validation}
 mkdir -p "$root"
 cd "$root"
-worlds=()   # split/name
-for split in $splits; do
-    case $split in
-        validation)
-            for v in val-04 val-06 val-drive val-highway val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 \
-                     val-04-faster-w1 val-turns val-relief-w0 val-relief-w1; do
-                [[ -d $data/sim/$v ]] && worlds+=("validation/$v")
-            done ;;
-        test|holdout|fresh|blind)
-            for d in "$data"/sim/"$split"-*-w?; do [[ -d $d ]] && worlds+=("$split/$(basename "$d")"); done ;;
-        *) echo "$0: FUSION_CROSS_SPLITS: expected validation, test, holdout, fresh or blind, found '$split'" >&2; exit 2 ;;
-    esac
-done
-[[ ${#worlds[@]} -gt 0 ]] || { echo "$0: $data/sim: expected the worlds of $splits (tools/make_kitti_split.sh), found none" >&2; exit 1; }
-shares() {   # SETTING -> the run's option
-    case $1 in none) echo "--cross-check-shares 0,0" ;; default) echo "" ;; both) echo "--cross-check-shares 0.5,0.5" ;; esac
-}
+# shellcheck source=experiments/spread_study.sh
+source "$repo/experiments/spread_study.sh"
+# shellcheck disable=SC2086
+study_worlds $splits
+study_runs cross-none --cross-check-shares 0,0
+study_runs cross-default
+study_runs cross-both --cross-check-shares 0.5,0.5
 for setting in none default both; do
-    for x in "${worlds[@]}"; do
-        run=cross-$setting/$x
-        [[ -f $run/summary.json ]] && continue
-        seq=$(echo "$data/sim/${x#*/}/sequences/"*)
-        mkdir -p "$(dirname "$run")"
-        # shellcheck disable=SC2046
-        "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" $(shares $setting) \
-            --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > "$run.log" 2>&1 ||
-            { cat "$run.log"; exit 1; }
-    done
     (cd "cross-$setting" && PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/edge_report.py" "${worlds[@]}" \
         --json "$root/edges_cross_$setting.json" > /dev/null)
 done
-for x in "${worlds[@]}"; do
-    for setting in default both; do
-        cmp -s "cross-none/$x/poses.txt" "cross-$setting/$x/poses.txt" ||
-            { echo "$0: $x: expected the same poses with the shares none and $setting, found them different" >&2; exit 1; }
-    done
-done
+study_same_poses cross-none cross-default
+study_same_poses cross-none cross-both
 command="FUSION_CROSS_SPLITS=\"$splits\" experiments/cross_check_spreads.sh DATA_ROOT OUT_ROOT"
 PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/contested_coverage.py" edges_cross_none.json edges_cross_default.json \
     --widening "the cross-check (rotation share 0.5)" --command "$command" --json cross_check_spreads.json

@@ -155,3 +155,16 @@ def test_contested_table_gives_coverage_without_and_with_the_share():
     assert "without → contested share 0.5" in table   # a file of before the widening was named
     table = doc_tables.contested(data | {"widening": "cross-check share 0.5"})
     assert "Δd within ±2σ: without → cross-check share 0.5" in table
+
+
+def test_edges_table_adds_the_standing_frames_and_the_ranking_where_the_reports_have_them():
+    run = {"beyond": {"frames": 10, "flagged": 1, "within_10_percent": 2, "flagged_or_within": 3},
+           "inside": {"frames": 100, "flagged": 0}, "two_spread_coverage": {"frames": 0}, "t_rel_percent": 2.5}
+    old = doc_tables.edges({"fusion/07-w0": run})
+    assert "AUROC" not in old and old.splitlines()[2].endswith("| 2.50 |")
+    ranked = run | {"standing": {"frames": 62, "integrated_m": 0.94, "true_m": 0.18},
+                    "confidence_of_wrong_frames": {"bins": 2, "wrong": [1, 0], "right": [0, 3]}}
+    table = doc_tables.edges({"fusion/07-w0": ranked, "fusion/10-w0": run})
+    assert "| standing frames: m integrated | wrong frames: confidence AUROC |" in table.splitlines()[0]
+    assert table.splitlines()[2].endswith("| 2.50 | 62: 0.94 | 1 of 4: 1.000 |")
+    assert table.splitlines()[3].endswith("| 2.50 | – | – |")   # a run of an older report

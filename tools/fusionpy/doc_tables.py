@@ -23,6 +23,8 @@ import math
 import os
 import statistics
 
+from . import confidence_rank
+
 # The runs' model names and how a table names them.
 MODEL_LABELS = {
     "fusion": "fusion + ICP refinement (the Odometer's default)",
@@ -130,9 +132,13 @@ def edges(reports: dict) -> str:
     shared = {n for n, count in collections.Counter(base.values()).items() if count > 1}
     names = {run: (os.path.join(*os.path.normpath(run).split(os.sep)[-2:]) if n in shared else n)
              for run, n in base.items()}
+    # Reports of edge_report.py since it ranks the confidence of wrong frames get two more columns:
+    # the standing car's frames and that ranking's AUROC (fusionpy.confidence_rank).
+    ranked = any("confidence_of_wrong_frames" in r for r in reports.values())
     lines = [f"| run | {beyond} | flagged | flagged or within 10 % | in-range frames flagged | "
-             "Δd / Δθ within 2 spreads | t_rel % |",
-             "|---|---|---|---|---|---|---|"]
+             "Δd / Δθ within 2 spreads | t_rel % |" +
+             (" standing frames: m integrated | wrong frames: confidence AUROC |" if ranked else ""),
+             "|---|---|---|---|---|---|---|" + ("---|---|" if ranked else "")]
     for run, r in reports.items():
         b, i = field(r, "beyond"), field(r, "inside")
         t = "" if r.get("t_rel_percent") is None else f"{r['t_rel_percent']:.2f}"
@@ -140,8 +146,15 @@ def edges(reports: dict) -> str:
         cover = (f"{share(c['delta_d_within_2_spreads'], c['frames'])} / {share(c['delta_theta_within_2_spreads'], c['frames'])}"
                  if c["frames"] else "")
         name = names[run]
-        lines.append(f"| {name} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
-                     f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {cover} | {t} |")
+        row = (f"| {name} | {b['frames']} | {share(b['flagged'], b['frames'])} | "
+               f"{share(b['flagged_or_within'], b['frames'])} | {share(i['flagged'], i['frames'])} | {cover} | {t} |")
+        if ranked:
+            st = r.get("standing") or {"frames": 0}
+            rk = r.get("confidence_of_wrong_frames")
+            auc = None if rk is None else confidence_rank.confidence_auroc(rk["wrong"], rk["right"])
+            row += (f" {st['frames']}: {st['integrated_m']:.2f} |" if st["frames"] else " – |") + \
+                   (f" {sum(rk['wrong'])} of {sum(rk['wrong']) + sum(rk['right'])}: {auc:.3f} |" if auc is not None else " – |")
+        lines.append(row)
     return "\n".join(lines)
 
 

@@ -1,0 +1,49 @@
+# Sourced by the spread-widening studies (experiments/contested_spreads.sh, cross_check_spreads.sh):
+# the worlds they run and the runs themselves. Needs data, f (the fusion tool) and w (the weights
+# folder) set, and the current folder at the study's OUT_ROOT.
+#   study_worlds SPLIT...           sets worlds=(SPLIT/NAME ...): validation (the val part's worlds)
+#                                   or test, holdout, fresh, blind (every SPLIT-*-wW under $data/sim)
+#   study_runs DIR [OPTION...]      the Odometer's default (the fusion model, both fallbacks) with
+#                                   these options on every world, into DIR/SPLIT/NAME (unless done)
+#   study_same_poses DIR_A DIR_B    fails unless every world's poses are the same in both
+
+study_worlds() {
+    local split v d
+    worlds=()
+    for split in "$@"; do
+        case $split in
+            validation)
+                for v in val-04 val-06 val-drive val-highway val-04-fast-w0 val-04-fast-w1 val-04-faster-w0 \
+                         val-04-faster-w1 val-turns val-relief-w0 val-relief-w1; do
+                    [[ -d $data/sim/$v ]] && worlds+=("validation/$v")
+                done ;;
+            test|holdout|fresh|blind)
+                for d in "$data"/sim/"$split"-*-w?; do [[ -d $d ]] && worlds+=("$split/$(basename "$d")"); done ;;
+            *) echo "$0: expected the splits validation, test, holdout, fresh or blind, found '$split'" >&2; exit 2 ;;
+        esac
+    done
+    [[ ${#worlds[@]} -gt 0 ]] ||
+        { echo "$0: $data/sim: expected the worlds of $* (tools/make_kitti_split.sh), found none" >&2; exit 1; }
+}
+
+study_runs() {
+    local dir=$1 x run seq
+    shift
+    for x in "${worlds[@]}"; do
+        run=$dir/$x
+        [[ -f $run/summary.json ]] && continue
+        seq=$(echo "$data/sim/${x#*/}/sequences/"*)
+        mkdir -p "$(dirname "$run")"
+        "$f" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" "$@" \
+            --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" > "$run.log" 2>&1 ||
+            { cat "$run.log"; exit 1; }
+    done
+}
+
+study_same_poses() {
+    local x
+    for x in "${worlds[@]}"; do
+        cmp -s "$1/$x/poses.txt" "$2/$x/poses.txt" ||
+            { echo "$0: $x: expected the same poses in $1 and $2, found them different" >&2; exit 1; }
+    done
+}
