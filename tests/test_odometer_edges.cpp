@@ -297,60 +297,6 @@ TEST_CASE("odometer/spreads: a cross-checked frame's spreads reach the laser mod
   CHECK(error.find("-1.0") != std::string::npos);
 }
 
-TEST_CASE("odometer/spreads: ICP's second start widens the spreads where the scene does not pin the motion") {
-  // A fusion model that reads 1.0 m straight on, a laser fallback that reads 1.4 m; the car drives
-  // 1.0 m. In the yard both ICP starts land on the true motion; between two long parallel walls
-  // nothing fixes the motion along them, and each landing stays near its start.
-  const auto fusion_reads = model_with_heads(ModelKind::fusion, {Head::value, 0.0}, {Head::value, 1.0});
-  const auto laser_reads = model_with_heads(ModelKind::laser, {Head::value, 0.0}, {Head::value, 1.4});
-  const std::vector<test_support::Segment> corridor = {{-1000, -4, 1000, -4}, {-1000, 4, 1000, 4}};
-  std::vector<std::uint8_t> image(416 * 128 * 3);
-  auto second_frame = [&](bool in_corridor, double share) {
-    OdometerConfig oc;
-    oc.model_bytes = fusion_reads;
-    oc.laser_fallback_bytes = laser_reads;
-    oc.decoding = Decoding::soft;
-    oc.icp.max_correspondence_m = 3.0;
-    oc.scan_refinement.gate = 1e300;   // ICP's motion is taken wherever it converged
-    oc.spread_calibration.icp_second_start_share = share;
-    Odometer odo(oc);
-    auto push = [&](double t, double x) {
-      for (std::size_t i = 0; i < image.size(); ++i) image[i] = std::uint8_t((i * 7 + std::size_t(x * 10)) % 251);
-      const std::vector<float> ranges = in_corridor ? test_support::cast(corridor, x, 0.0, 0.0) : yard_at(x);
-      SensorFrame f;
-      f.timestamp_s = t;
-      f.laser = LaserScanView::ranges(ranges);
-      f.camera = CameraImageView{image.data(), 416, 128, 0};
-      return odo.push(f);
-    };
-    push(0.0, 0.0);
-    const Estimate e = push(0.1, 1.0);
-    REQUIRE(e.status == FrameStatus::fusion);
-    REQUIRE(e.refined);
-    REQUIRE(e.cross_checked);
-    return e;
-  };
-  const Estimate yard = second_frame(false, 0.5), yard_off = second_frame(false, 0.0);
-  REQUIRE(yard.icp_second_start);
-  CHECK(yard.delta_d == doctest::Approx(1.0).epsilon(0.01));
-  CHECK(yard.delta_d_icp_second_start == doctest::Approx(1.0).epsilon(0.01));   // the same landing
-  CHECK(yard.translation_spread_m == doctest::Approx(yard_off.translation_spread_m).epsilon(0.05));
-  const Estimate open = second_frame(true, 0.5), open_off = second_frame(true, 0.0);
-  REQUIRE(open.icp_second_start);
-  CHECK(open.delta_d == open_off.delta_d);                                      // no motion changes
-  CHECK(std::fabs(open.delta_d_icp_second_start - open.delta_d) > 0.2);        // two landings apart
-  CHECK(open.translation_spread_m ==
-        doctest::Approx(0.5 * std::fabs(open.delta_d_icp_second_start - open.delta_d)));
-  CHECK(open.translation_spread_m > open_off.translation_spread_m);
-  CHECK(open.confidence < open_off.confidence);
-  OdometerConfig bad;
-  bad.model_bytes = fusion_reads;
-  bad.spread_calibration.icp_second_start_share = -0.5;
-  std::string error;
-  CHECK(Odometer::create(bad, error) == nullptr);
-  CHECK(error.find("icp_second_start_share") != std::string::npos);
-}
-
 TEST_CASE("odometer/edges: the threshold is the mass in the outermost class") {
   const ModelConfig c = test::paper_inputs_tiny_config(ModelKind::laser);
   // A translation head whose top class holds 40 %: in range at 0.5, out of range at 0.4.

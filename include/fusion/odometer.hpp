@@ -148,10 +148,6 @@ struct Estimate {
   // motion of the same pair, in the configured decoding; `cross_checked` says it ran (0 otherwise).
   double delta_d_cross_check = 0.0, delta_theta_cross_check = 0.0;
   bool cross_checked = false;
-  // A refined, cross-checked frame's ICP started a second time, from the laser model's motion
-  // (`icp_second_start` says it converged; 0 otherwise).
-  double delta_d_icp_second_start = 0.0, delta_theta_icp_second_start = 0.0;
-  bool icp_second_start = false;
   // Predicted standard deviations of delta_d and delta_theta as integrated (SpreadCalibration);
   // 0 when held.
   double translation_spread_m = 0.0;
@@ -205,9 +201,6 @@ struct SpreadCalibration {
   // model's heading widened the spreads where the heading was wrong, its distance where the
   // distance was right (docs/results.md, "The cross-check").
   double cross_check_translation_share = 0.0, cross_check_rotation_share = 0.5;
-  // A frame with ICP's second start (Estimate::icp_second_start): each spread is at least this
-  // share of the distance between the two landings (0.5: +-2 sigma reaches the other; 0: off).
-  double icp_second_start_share = 0.5;
   // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
   double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;
 };

@@ -208,9 +208,6 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
         "OdometerConfig: spread_calibration.cross_check_translation_share / cross_check_rotation_share: expected finite "
         "shares >= 0, found " + std::to_string(k.cross_check_translation_share) + " / " +
         std::to_string(k.cross_check_rotation_share));
-  if (!(k.icp_second_start_share >= 0.0) || !std::isfinite(k.icp_second_start_share))
-    throw std::invalid_argument("OdometerConfig: spread_calibration.icp_second_start_share: expected a finite share >= 0, found " +
-                                std::to_string(k.icp_second_start_share));
   if (config.timestamp_restart_after < 1 || config.timestamp_restart_after > 1000)
     throw std::invalid_argument("OdometerConfig: timestamp_restart_after: expected 1..1000, found " +
                                 std::to_string(config.timestamp_restart_after));
@@ -594,23 +591,12 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         e.delta_theta = motion.delta_theta;
         // The cross-check: the laser model's reading of the same pair (not integrated). A frame out
         // of range has no spread to widen.
-        PlanarMotion second;
         if (s.config.cross_check && status == FrameStatus::fusion && s.laser_fallback && !edges.any()) {
+          PlanarMotion second;
           if (decoded_motion(run(*s.laser_fallback), s.config.decoding, second)) {
             e.cross_checked = true;
             e.delta_d_cross_check = second.delta_d;
             e.delta_theta_cross_check = second.delta_theta;
-          }
-        }
-        // A refined frame's second start: ICP again, from the laser model's motion. Where the scene
-        // pins the motion down both starts land on it; along a direction it barely constrains (open
-        // ground, a highway without walls) each landing stays near its start.
-        if (e.cross_checked && e.refined && !edges.any()) {
-          const IcpResult m2 = s.icp->match(s.scans[prev], s.scans[cur], refinement_guess(second));
-          if (m2.ok && std::isfinite(m2.motion.delta_d) && std::isfinite(m2.motion.delta_theta)) {
-            e.icp_second_start = true;
-            e.delta_d_icp_second_start = m2.motion.delta_d;
-            e.delta_theta_icp_second_start = m2.motion.delta_theta;
           }
         }
         const SpreadCalibration& k = s.config.spread_calibration;
@@ -636,12 +622,6 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
               std::max(e.translation_spread_m, k.cross_check_translation_share * std::abs(e.delta_d_cross_check - motion.delta_d));
           e.rotation_spread_rad = std::max(
               e.rotation_spread_rad, k.cross_check_rotation_share * std::abs(e.delta_theta_cross_check - motion.delta_theta));
-        }
-        if (e.icp_second_start) {
-          e.translation_spread_m =
-              std::max(e.translation_spread_m, k.icp_second_start_share * std::abs(e.delta_d_icp_second_start - motion.delta_d));
-          e.rotation_spread_rad = std::max(
-              e.rotation_spread_rad, k.icp_second_start_share * std::abs(e.delta_theta_icp_second_start - motion.delta_theta));
         }
         e.confidence = edges.any() ? 0.0
                                    : spread_confidence(e.translation_spread_m, e.rotation_spread_rad, k.confidence_scale_m,

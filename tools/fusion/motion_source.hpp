@@ -31,7 +31,6 @@ struct RunOptions {
   std::string cross_check = "on";               // OdometerConfig::cross_check: on (its default) or off
   double cross_check_translation_share = 0.0;   // SpreadCalibration's (its defaults)
   double cross_check_rotation_share = 0.5;
-  double icp_second_start_share = 0.5;          // SpreadCalibration::icp_second_start_share (its default)
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
   bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)
@@ -51,8 +50,6 @@ struct PairResult {
   // A network source's cross-check (OdometerConfig::cross_check): the laser model's motion of the pair.
   bool cross_checked = false;
   double d_cross_check = 0, theta_cross_check = 0;
-  bool icp_second_start = false;  // and ICP's second start, from the laser model's motion
-  double d_icp_second_start = 0, theta_icp_second_start = 0;
   std::string status = "icp", faults = "none", origin = "icp";
   double push_ms = 0;  // pre-processing + inference (network) or matching (ICP)
   std::size_t laser_bins = 0;  // the frame's layer: bins with a return (a network source; 0 otherwise)

@@ -39,7 +39,6 @@ class NetworkMotionSource final : public MotionSource {
     oc_.spread_calibration.contested_share = o.contested_share;
     oc_.spread_calibration.cross_check_translation_share = o.cross_check_translation_share;
     oc_.spread_calibration.cross_check_rotation_share = o.cross_check_rotation_share;
-    oc_.spread_calibration.icp_second_start_share = o.icp_second_start_share;
     oc_.cross_check = o.cross_check == "on";
     strict_ = o.strict;
     // Only the model's needs are read here; the Odometer is built once the image size is known.
@@ -99,9 +98,6 @@ class NetworkMotionSource final : public MotionSource {
     r.cross_checked = e.cross_checked;
     r.d_cross_check = e.delta_d_cross_check;
     r.theta_cross_check = e.delta_theta_cross_check;
-    r.icp_second_start = e.icp_second_start;
-    r.d_icp_second_start = e.delta_d_icp_second_start;
-    r.theta_icp_second_start = e.delta_theta_icp_second_start;
     r.spread_t = e.translation_spread_m;
     r.spread_r = e.rotation_spread_rad;
     r.ordinal_spread_t = e.translation_ordinal_spread_m;

@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--icp-second-start-share S] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
+//            [--refine icp|none] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -94,9 +94,7 @@ void write_row(std::ofstream& csv, const KittiSequence& seq, std::size_t i, cons
                 r.theta_soft)
       << gt << format(",%.6f,%.8f,%.5f,", r.spread_t, r.spread_r, r.confidence) << r.status << ',' << r.faults
       << format(",%.3f,%.3f,", r.push_ms, frame_ms) << network << ',' << r.origin << ',' << r.laser_bins << format(",%.6f,%.8f", r.ordinal_spread_t, r.ordinal_spread_r)
-      << (r.cross_checked ? format(",1,%.6f,%.8f", r.d_cross_check, r.theta_cross_check) : std::string(",0,,"))
-      << (r.icp_second_start ? format(",1,%.6f,%.8f", r.d_icp_second_start, r.theta_icp_second_start) : std::string(",0,,"))
-      << '\n';
+      << (r.cross_checked ? format(",1,%.6f,%.8f", r.d_cross_check, r.theta_cross_check) : std::string(",0,,")) << '\n';
 }
 
 nlohmann::json summary(const RunOptions& o, const MotionSource& source, const KittiSequence& seq,
@@ -201,8 +199,7 @@ void run_sequence(const RunOptions& o) {
          "delta_d_gt,delta_theta_gt,"
          "translation_spread_m,rotation_spread_rad,confidence,status,faults,push_ms,frame_ms,"
          "delta_d_network,delta_theta_network,delta_d_icp,delta_theta_icp,refined,sigma_d_icp,sigma_theta_icp,origin,laser_bins,"
-         "translation_ordinal_spread_m,rotation_ordinal_spread_rad,cross_checked,delta_d_cross_check,delta_theta_cross_check,"
-         "icp_second_start,delta_d_icp_second_start,delta_theta_icp_second_start\n";
+         "translation_ordinal_spread_m,rotation_ordinal_spread_rad,cross_checked,delta_d_cross_check,delta_theta_cross_check\n";
   source->start(seq);
   std::vector<Pose> poses{Pose{}};
   std::vector<double> push_ms, frame_ms;
@@ -302,11 +299,6 @@ void add_run_command(CLI::App& app, const CliContext& context) {
          "distance between the laser model's motion and the one integrated "
          "(SpreadCalibration::cross_check_translation_share, cross_check_rotation_share; default 0,0.5)")
       ->delimiter(',')->expected(2)->check(CLI::Range(0.0, 10.0));
-  cmd->add_option("--icp-second-start-share", opts->icp_second_start_share,
-                  "a refined, cross-checked frame's ICP runs again from the laser model's motion, and its spreads "
-                  "are at least this share of the distance between the two landings "
-                  "(SpreadCalibration::icp_second_start_share); 0 to leave them alone")
-      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
   cmd->add_option("--laser-fallback", opts->laser_fallback,
                   "with a fusion model: the laser-only model to run on frames whose camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback,
