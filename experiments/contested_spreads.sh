@@ -5,7 +5,7 @@
 # validation worlds of tools/make_kitti_split.sh's val part and on the development worlds of its
 # test, holdout and fresh parts (those under DATA_ROOT); each run's ±2σ coverage and the
 # confidence of its wrong frames by tools/edge_report.py, summed per group by
-# experiments/contested_coverage.py into OUT_ROOT/contested_spreads.json. The share changes no
+# experiments/widening_coverage.py into OUT_ROOT/contested_spreads.json. The share changes no
 # motion: the script checks that both runs of a world wrote the same poses.
 #   OUT_ROOT/share-<S>/<split>/<name>/   `fusion run` outputs
 # On 2 cores: about 10 s a world and share (31 worlds with every part).
@@ -32,5 +32,5 @@ for share in 0 0.5; do
         --json "$root/edges_share_$share.json" > /dev/null)
 done
 study_same_poses share-0 share-0.5
-PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/contested_coverage.py" edges_share_0.json edges_share_0.5.json \
+PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/widening_coverage.py" edges_share_0.json edges_share_0.5.json \
     --command "experiments/contested_spreads.sh DATA_ROOT OUT_ROOT" --json contested_spreads.json

@@ -6,7 +6,7 @@
 # (0,0.5) and both (0.5,0.5); on the validation worlds of tools/make_kitti_split.sh's val part and
 # on the worlds of any of its test, holdout, fresh and blind parts under DATA_ROOT. Each run's ±2σ
 # coverage and the confidence of its wrong frames by tools/edge_report.py, summed per group by
-# experiments/contested_coverage.py: none against the default into OUT_ROOT/cross_check_spreads.json,
+# experiments/widening_coverage.py: none against the default into OUT_ROOT/cross_check_spreads.json,
 # none against both into OUT_ROOT/cross_check_spreads_both.json. The shares change no motion: the
 # script checks that the runs of a world wrote the same poses.
 #   OUT_ROOT/cross-<none|default|both>/<split>/<name>/   `fusion run` outputs
@@ -40,7 +40,7 @@ done
 study_same_poses cross-none cross-default
 study_same_poses cross-none cross-both
 command="FUSION_CROSS_SPLITS=\"$splits\" experiments/cross_check_spreads.sh DATA_ROOT OUT_ROOT"
-PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/contested_coverage.py" edges_cross_none.json edges_cross_default.json \
+PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/widening_coverage.py" edges_cross_none.json edges_cross_default.json \
     --widening "the cross-check (rotation share 0.5)" --command "$command" --json cross_check_spreads.json
-PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/contested_coverage.py" edges_cross_none.json edges_cross_both.json \
+PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/widening_coverage.py" edges_cross_none.json edges_cross_both.json \
     --widening "the cross-check, both shares 0.5" --command "$command" --json cross_check_spreads_both.json

@@ -198,8 +198,8 @@ struct SpreadCalibration {
   // A cross-checked frame (OdometerConfig::cross_check): each spread is at least its share of the
   // distance between the laser model's motion and the one integrated (0.5: +-2 sigma reaches the
   // laser model's reading; 0: off). Rotation only by default: on the validation worlds the laser
-  // model's heading widened the spreads where the heading was wrong, its distance where the
-  // distance was right (docs/results.md, "The cross-check").
+  // model's heading made the confidence rank the wrong frames better, its distance made it rank
+  // them worse on the fast highway (docs/results.md, "The cross-check").
   double cross_check_translation_share = 0.0, cross_check_rotation_share = 0.5;
   // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
   double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;

@@ -217,7 +217,7 @@ def test_distance_calibration_inverts_a_shrinkage_common_to_all_worlds():
         assert abs(study.calibrate(g, 0.2 + 0.8 * gt) - gt) < 0.01, gt
 
 
-def test_contested_coverage_sums_per_group_and_names_a_bad_run(tmp_path):
+def test_widening_coverage_sums_per_group_and_names_a_bad_run(tmp_path):
     def report(d_within):
         return {f"validation/val-0{i}": {"two_spread_coverage": {"frames": 10, "delta_d_within_2_spreads": d_within,
                                                                    "delta_theta_within_2_spreads": 9}} for i in (4, 6)} | {
@@ -228,7 +228,7 @@ def test_contested_coverage_sums_per_group_and_names_a_bad_run(tmp_path):
     import json
     (tmp_path / "off.json").write_text(json.dumps(report(8)))
     (tmp_path / "on.json").write_text(json.dumps(report(10)))
-    r = run_tool("contested_coverage.py", tmp_path / "off.json", tmp_path / "on.json", "--json", tmp_path / "out.json",
+    r = run_tool("widening_coverage.py", tmp_path / "off.json", tmp_path / "on.json", "--json", tmp_path / "out.json",
                  "--widening", "cross-check share 0.5")
     assert r.returncode == 0, r.stderr
     out = json.loads((tmp_path / "out.json").read_text())
@@ -241,13 +241,13 @@ def test_contested_coverage_sums_per_group_and_names_a_bad_run(tmp_path):
     ranked = {k: v | {"confidence_of_wrong_frames": {"bins": 2, "wrong": [1, 0], "right": [1, 2]}}
               for k, v in report(10).items()}
     (tmp_path / "ranked.json").write_text(json.dumps(ranked))
-    r = run_tool("contested_coverage.py", tmp_path / "ranked.json", tmp_path / "ranked.json", "--json", tmp_path / "out.json")
+    r = run_tool("widening_coverage.py", tmp_path / "ranked.json", tmp_path / "ranked.json", "--json", tmp_path / "out.json")
     assert r.returncode == 0, r.stderr
     fit = {g["group"]: g for g in json.loads((tmp_path / "out.json").read_text())["groups"]}["validation, the spread fit's worlds"]
     # two runs pooled: 2 wrong frames in the low bin, 2 + 4 right ones: (2 * (4 + 0.5 * 2)) / (2 * 6)
     assert fit["wrong_frames"] == 2 and abs(fit["on"]["auroc"] - 10 / 12) < 1e-12
     (tmp_path / "bad.json").write_text(json.dumps({"fresh/other-07": {"two_spread_coverage": {"frames": 1}}}))
-    r = run_tool("contested_coverage.py", tmp_path / "bad.json", tmp_path / "bad.json")
+    r = run_tool("widening_coverage.py", tmp_path / "bad.json", tmp_path / "bad.json")
     assert r.returncode == 1 and "fresh/other-07" in r.stderr and "fresh-NN-wW" in r.stderr
 
 

@@ -144,16 +144,16 @@ def test_repository_docs_match_their_result_files():
     assert r.returncode == 0, r.stderr
 
 
-def test_contested_table_gives_coverage_without_and_with_the_share():
+def test_widening_table_gives_coverage_without_and_with_the_share():
     data = {"command": "c", "groups": [
         {"group": "validation, the spread fit's worlds", "runs": 9, "frames": 200,
          "off": {"d": 0.9, "theta": 0.8}, "on": {"d": 0.95, "theta": 0.85}},
         {"group": "fresh, city (07, 10)", "runs": 4, "frames": 0, "off": None, "on": None}]}
-    table = doc_tables.contested(data)
+    table = doc_tables.widening(data)
     assert "| validation, the spread fit's worlds | 9 | 200 | 90.0 % → 95.0 % | 80.0 % → 85.0 % |" in table
     assert "fresh" not in table   # a group without frames has no row
     assert "without → contested share 0.5" in table   # a file of before the widening was named
-    table = doc_tables.contested(data | {"widening": "cross-check share 0.5"})
+    table = doc_tables.widening(data | {"widening": "cross-check share 0.5"})
     assert "Δd within ±2σ: without → cross-check share 0.5" in table
 
 

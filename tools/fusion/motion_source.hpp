@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fusion/data/kitti_sequence.hpp"
+#include "fusion/odometer.hpp"  // SpreadCalibration: the options' defaults
 #include "fusion/odometer/pose.hpp"
 
 namespace fusion::cli {
@@ -27,10 +28,10 @@ struct RunOptions {
   int layer = -1;
   int min_laser_bins = 30;                      // OdometerConfig::min_laser_bins (its default)
   double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
-  double contested_share = 0.5;                 // SpreadCalibration::contested_share (its default)
+  double contested_share = SpreadCalibration{}.contested_share;
   std::string cross_check = "on";               // OdometerConfig::cross_check: on (its default) or off
-  double cross_check_translation_share = 0.0;   // SpreadCalibration's (its defaults)
-  double cross_check_rotation_share = 0.5;
+  double cross_check_translation_share = SpreadCalibration{}.cross_check_translation_share;
+  double cross_check_rotation_share = SpreadCalibration{}.cross_check_rotation_share;
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
   bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)

@@ -286,8 +286,8 @@ void add_run_command(CLI::App& app, const CliContext& context) {
       ->check(CLI::Range(0.0, 10.0))->capture_default_str();
   cmd->add_option("--cross-check", opts->cross_check,
                   "with a fusion model and --laser-fallback: on, the laser model reads every fusion frame's laser "
-                  "pair too and the spreads widen to reach its motion (OdometerConfig::cross_check); off, it "
-                  "runs only where the camera is unusable")
+                  "pair too and the spreads widen toward its motion by --cross-check-shares "
+                  "(OdometerConfig::cross_check); off, it runs only where the camera is unusable")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option_function<std::vector<double>>(
          "--cross-check-shares",
@@ -297,7 +297,8 @@ void add_run_command(CLI::App& app, const CliContext& context) {
          },
          "D,THETA: a cross-checked frame's translation and rotation spreads are at least these shares of the "
          "distance between the laser model's motion and the one integrated "
-         "(SpreadCalibration::cross_check_translation_share, cross_check_rotation_share; default 0,0.5)")
+         "(SpreadCalibration::cross_check_translation_share, cross_check_rotation_share; default " +
+             format("%g,%g", opts->cross_check_translation_share, opts->cross_check_rotation_share) + ")")
       ->delimiter(',')->expected(2)->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--laser-fallback", opts->laser_fallback,
                   "with a fusion model: the laser-only model to run on frames whose camera is unusable");

@@ -16,7 +16,8 @@ marker to its function. The result files:
   wide_heads     experiments/wide_heads_table.py: paper against wide heads on the validation worlds
   criteria       experiments/holdout_criteria.py --json: each acceptance criterion, its figures, met or not
   spread_check   experiments/calibrate_spreads.py --check --json (one or several fits): ±2σ coverage per configuration and sequence
-  contested      experiments/contested_coverage.py --json: ±2σ coverage without and with the contested frames' share
+  widening       experiments/widening_coverage.py --json: ±2σ coverage and the wrong frames' AUROC without and
+                 with a widening of the spreads (the contested frames' share, the cross-check)
 """
 import collections
 import math
@@ -367,13 +368,13 @@ def criteria(data: dict) -> str:
     return "\n".join(lines)
 
 
-# ---- contested (experiments/contested_coverage.py) -------------------------------------------------
+# ---- widening (experiments/widening_coverage.py) --------------------------------------------------
 
-def contested(data: dict) -> str:
-    widening = data.get("widening", "contested share 0.5")
+def widening(data: dict) -> str:
+    label = data.get("widening", "contested share 0.5")
     groups = [g for g in field(data, "groups") if g["frames"]]
     ranked = any(g["off"].get("auroc") is not None for g in groups)   # files of before the AUROC have none
-    lines = [f"| worlds | runs | frames | Δd within ±2σ: without → {widening} | Δθ: without → with |" +
+    lines = [f"| worlds | runs | frames | Δd within ±2σ: without → {label} | Δθ: without → with |" +
              (" wrong frames | their confidence's AUROC: without → with |" if ranked else ""),
              "|---|---|---|---|---|" + ("---|---|" if ranked else "")]
     for g in groups:
@@ -388,4 +389,4 @@ def contested(data: dict) -> str:
 
 TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "spread_check": spread_check, "damaged": damaged,
           "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention,
-          "wide_heads": wide_heads, "criteria": criteria, "contested": contested}
+          "wide_heads": wide_heads, "criteria": criteria, "widening": widening}

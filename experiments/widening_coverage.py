@@ -2,7 +2,7 @@
 share, experiments/contested_spreads.sh; the cross-check's, experiments/cross_check_spreads.sh), per
 group of worlds, from two tools/edge_report.py reports over the same runs.
 
-    python3 experiments/contested_coverage.py EDGES_OFF_JSON EDGES_ON_JSON [--widening LABEL] [--command CMD] [--json OUT]
+    python3 experiments/widening_coverage.py EDGES_OFF_JSON EDGES_ON_JSON [--widening LABEL] [--command CMD] [--json OUT]
 
 Each report's keys are runs named SPLIT/NAME (validation/val-04, fresh/fresh-07-w1, ...). The
 groups: the validation worlds of the spread fit, the validation relief worlds, and per development
@@ -20,7 +20,7 @@ import re
 from fusionpy import errors, json_file
 from fusionpy.confidence_rank import confidence_auroc
 
-TOOL = "contested_coverage"
+TOOL = "widening_coverage"
 
 
 def group_of(run: str) -> str:
