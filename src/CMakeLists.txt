@@ -86,6 +86,7 @@ endif()
 add_library(fusion_odometer
   odometer/laser_scan.cpp
   odometer/area_resize.cpp
+  odometer/image_change.cpp
   odometer/pose.cpp
   odometer/planar_motion.cpp
   odometer/icp_2d.cpp

@@ -8,12 +8,14 @@
 // whatever the input.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include "fusion/model/ordinal.hpp"
 #include "fusion/model/weight_writer.hpp"
+#include "fusion/odometer/image_change.hpp"
 #include "fusion/odometer.hpp"
 #include "support/tiny_config.hpp"
 #include "support/yard_scans.hpp"
@@ -486,4 +488,131 @@ TEST_CASE("odometer/frame timing: one missing frame is a motion, longer gaps are
       CHECK(error.find("edge_probability") != std::string::npos);
     }
   }
+}
+
+TEST_CASE("odometer/standstill: the block-mean image change against a naive reference") {
+  // Odd sizes, so that the edge blocks are partial; block 1 is the plain mean absolute difference.
+  const std::size_t w = 21, h = 13;
+  std::vector<std::uint8_t> a(w * h * 3), b(w * h * 3);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    a[i] = std::uint8_t((i * 37 + 11) % 256);
+    b[i] = std::uint8_t((i * 53 + 7) % 256);
+  }
+  for (std::size_t block : {std::size_t(1), std::size_t(4), std::size_t(8), std::size_t(32)}) {
+    double total = 0.0;
+    std::size_t count = 0;
+    for (std::size_t by = 0; by * block < h; ++by)
+      for (std::size_t bx = 0; bx * block < w; ++bx)
+        for (std::size_t c = 0; c < 3; ++c) {
+          double ma = 0.0, mb = 0.0, n = 0.0;
+          for (std::size_t y = by * block; y < std::min(h, (by + 1) * block); ++y)
+            for (std::size_t x = bx * block; x < std::min(w, (bx + 1) * block); ++x) {
+              ma += a[(y * w + x) * 3 + c];
+              mb += b[(y * w + x) * 3 + c];
+              n += 1.0;
+            }
+          total += std::fabs(mb / n - ma / n);
+          ++count;
+        }
+    CHECK(block_mean_change(a, b, w, h, block) == doctest::Approx(total / double(count)).epsilon(1e-12));
+  }
+  CHECK(block_mean_change(a, a, w, h) == 0.0);
+  CHECK(block_mean_change(a, b, 0, h) == 0.0);
+  // Pixel noise of +-1 level in a checkerboard averages out in each 8 x 8 block.
+  std::vector<std::uint8_t> noisy(a);
+  for (std::size_t y = 0; y < 8; ++y)
+    for (std::size_t x = 0; x < 8; ++x)
+      for (std::size_t c = 0; c < 3; ++c) {
+        std::uint8_t& p = noisy[(y * w + x) * 3 + c];
+        p = std::uint8_t(std::clamp(int(p) + ((x + y) % 2 ? 1 : -1), 0, 255));
+      }
+  CHECK(block_mean_change(a, noisy, w, h, 1) > 0.1);
+  CHECK(block_mean_change(a, noisy, w, h, 8) < 0.05);
+}
+
+TEST_CASE("odometer/standstill: zero is integrated only where the camera saw no change and the laser model no motion") {
+  // A fusion model that reads 1.0 m and 0.3° on every pair (as at the open-field stop: a standing
+  // car read moving); laser fallbacks that read 0.1 m (a stop) or 1.6 m (a moving car).
+  const auto fusion_reads = model_with_heads(ModelKind::fusion, {Head::value, 0.3 * kDeg}, {Head::value, 1.0});
+  const auto laser_stop = model_with_heads(ModelKind::laser, {Head::value, 0.1 * kDeg}, {Head::value, 0.1});
+  const auto laser_moves = model_with_heads(ModelKind::laser, {Head::value, 0.1 * kDeg}, {Head::value, 1.6});
+  struct Setting {
+    const std::vector<std::uint8_t>* laser = nullptr;
+    bool standstill = true, cross_check = true;
+    double max_image_change = OdometerConfig{}.standstill_max_image_change;
+    int image_step = 0;  // levels added to every pixel of the second image (0: the same image, noisy)
+  };
+  auto second_frame = [&](const Setting& st) {
+    OdometerConfig oc;
+    oc.model_bytes = fusion_reads;
+    if (st.laser) oc.laser_fallback_bytes = *st.laser;
+    oc.refinement = Refinement::none;
+    oc.decoding = Decoding::soft;
+    oc.standstill = st.standstill;
+    oc.cross_check = st.cross_check;
+    oc.standstill_max_image_change = st.max_image_change;
+    Odometer odo(oc);
+    std::vector<std::uint8_t> image(416 * 128 * 3);
+    auto push = [&](double t, int frame) {
+      // A textured image; in the second frame one pixel in three is a level brighter (noise: not
+      // byte-identical, so not a frozen camera), and every pixel image_step levels more.
+      for (std::size_t i = 0; i < image.size(); ++i)
+        image[i] = std::uint8_t(40 + (i * 7) % 151 + (frame == 1 ? st.image_step + int((i / 3) % 3 == 0) : 0));
+      const std::vector<float> ranges = yard_at(0.0);
+      SensorFrame f;
+      f.timestamp_s = t;
+      f.laser = LaserScanView::ranges(ranges);
+      f.camera = CameraImageView{image.data(), 416, 128, 0};
+      return odo.push(f);
+    };
+    const Estimate first = push(0.0, 0);
+    const Estimate e = push(0.1, 1);
+    REQUIRE(e.status == FrameStatus::fusion);
+    CHECK(first.x == 0.0);
+    return e;
+  };
+  const Estimate stop = second_frame({&laser_stop});
+  CHECK(stop.origin == MotionOrigin::standstill);
+  CHECK(stop.faults == fault::none);
+  CHECK(stop.delta_d == 0.0);
+  CHECK(stop.delta_theta == 0.0);
+  CHECK(stop.x == 0.0);
+  CHECK(stop.z == 0.0);
+  CHECK_FALSE(stop.refined);
+  CHECK(stop.delta_d_network == doctest::Approx(1.0).epsilon(0.01));  // what the fusion model read is kept
+  CHECK(stop.cross_checked);
+  CHECK(stop.translation_spread_m > 0.0);
+  CHECK(std::isfinite(stop.translation_spread_m));
+  // The rotation spread reaches the laser model's heading, by the cross-check's share.
+  CHECK(stop.rotation_spread_rad >= 0.5 * std::fabs(stop.delta_theta_cross_check) - 1e-12);
+  CHECK(stop.confidence > 0.0);
+  // Not a stop: the laser model reads motion (a still image from a moving car), the image changed,
+  // the standstill or the cross-check is off, or no laser model is loaded.
+  for (const Setting& moving : {Setting{&laser_moves}, Setting{&laser_stop, true, true, 0.4, 3}, Setting{&laser_stop, false},
+                                Setting{&laser_stop, true, false}, Setting{nullptr}}) {
+    const Estimate e = second_frame(moving);
+    CHECK(e.origin == MotionOrigin::network);
+    CHECK(e.delta_d == doctest::Approx(1.0).epsilon(0.01));
+  }
+  // The image threshold is inclusive, and just below the pair's change nothing stops.
+  std::vector<std::uint8_t> a(416 * 128 * 3), b(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    a[i] = std::uint8_t(40 + (i * 7) % 151);
+    b[i] = std::uint8_t(a[i] + int((i / 3) % 3 == 0));
+  }
+  const double change = block_mean_change(a, b, 416, 128);
+  CHECK(change > 0.0);
+  CHECK(second_frame({&laser_stop, true, true, change}).origin == MotionOrigin::standstill);
+  CHECK(second_frame({&laser_stop, true, true, change * 0.999}).origin == MotionOrigin::network);
+  CHECK(motion_origin_name(MotionOrigin::standstill) == "standstill");
+  OdometerConfig bad;
+  bad.model_bytes = fusion_reads;
+  bad.standstill_max_laser_m = std::nan("");
+  std::string error;
+  CHECK(Odometer::create(bad, error) == nullptr);
+  CHECK(error.find("standstill_max_laser_m") != std::string::npos);
+  bad.standstill_max_laser_m = 0.2;
+  bad.standstill_max_image_change = -1.0;
+  CHECK(Odometer::create(bad, error) == nullptr);
+  CHECK(error.find("standstill_max_image_change") != std::string::npos);
 }

@@ -59,12 +59,14 @@ runs=(fusion="$out/run_f32" fusion_alone="$out/run_unrefined")
 if "$fusion" info "$weights/fusion-v1-fusion.fwt" | grep -q "bf16 precision (AVX512_BF16): available"; then
   echo
   echo "=== the same in bf16 (AVX512_BF16) ==="
-  "$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_bf16" --precision bf16
+  "$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_bf16" --precision bf16 \
+      --laser-fallback "$weights/fusion-v1-laser.fwt" --camera-fallback "$weights/fusion-v1-camera.fwt"
 fi
 if "$fusion" info "$weights/fusion-v1-fusion.fwt" | grep -q "int8 precision: avx512vnni kernels; this file is calibrated"; then
   echo
   echo "=== the same in int8 (AVX512-VNNI; the file's calibrated ranges) ==="
-  "$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_int8" --precision int8
+  "$fusion" run "$weights/fusion-v1-fusion.fwt" "$seq" --out "$out/run_int8" --precision int8 \
+      --laser-fallback "$weights/fusion-v1-laser.fwt" --camera-fallback "$weights/fusion-v1-camera.fwt"
 fi
 
 echo

@@ -124,6 +124,7 @@ enum class MotionOrigin : std::uint8_t {
   network = 1,            // the network of `status`, as decoded
   icp = 2,                // ICP: the refinement (refined), or the fallback of a motion_out_of_range frame
   constant_velocity = 3,  // motion_out_of_range with nothing better: the previous frames' velocity, at least the edge
+  standstill = 4,         // both sensors saw no motion (OdometerConfig::standstill): zero integrated
 };
 std::string_view motion_origin_name(MotionOrigin origin);
 
@@ -260,6 +261,15 @@ struct OdometerConfig {
   // (SpreadCalibration::cross_check_rotation_share) and the confidence drops. Costs the laser model's
   // inference on every fusion frame (docs/embedding.md, "Cross-check").
   bool cross_check = true;
+  // Standstill (MotionOrigin::standstill): on a cross-checked frame whose camera image changed by at
+  // most standstill_max_image_change (block_mean_change: levels of 255 over 8 x 8 block means) and
+  // whose laser model reads at most standstill_max_laser_m, the car stands: zero motion is integrated
+  // whatever the fusion model read, with the network's spreads at zero distance. Both sensors must
+  // agree, so a still image from a moving car (a blocked lens) is not a stop. Needs the cross-check.
+  // Thresholds chosen on the validation worlds (docs/embedding.md, "Standstill").
+  bool standstill = true;
+  double standstill_max_image_change = 0.4;
+  double standstill_max_laser_m = 0.2;
 };
 
 class Odometer {

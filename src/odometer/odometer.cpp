@@ -17,6 +17,7 @@
 #include "fusion/odometer/area_resize.hpp"
 #include "fusion/odometer/icp_2d.hpp"
 #include "fusion/odometer/laser_scan.hpp"
+#include "fusion/odometer/image_change.hpp"
 #include "fusion/odometer/planar_motion.hpp"
 #include "fusion/odometer/scan_refinement.hpp"
 
@@ -38,6 +39,7 @@ std::string_view motion_origin_name(MotionOrigin origin) {
     case MotionOrigin::network: return "network";
     case MotionOrigin::icp: return "icp";
     case MotionOrigin::constant_velocity: return "constant_velocity";
+    case MotionOrigin::standstill: return "standstill";
   }
   return "unknown";
 }
@@ -169,6 +171,11 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     throw std::invalid_argument("OdometerConfig: frozen_camera_max_difference / frozen_camera_min_laser_change_m: expected >= 0, found " +
                                 std::to_string(config.frozen_camera_max_difference) + " / " +
                                 std::to_string(config.frozen_camera_min_laser_change_m));
+  if (!(config.standstill_max_image_change >= 0.0) || !std::isfinite(config.standstill_max_image_change) ||
+      !(config.standstill_max_laser_m >= 0.0) || !std::isfinite(config.standstill_max_laser_m))
+    throw std::invalid_argument("OdometerConfig: standstill_max_image_change / standstill_max_laser_m: expected finite values >= 0, found " +
+                                std::to_string(config.standstill_max_image_change) + " / " +
+                                std::to_string(config.standstill_max_laser_m));
   if (s.want_laser && (config.min_laser_bins < 1 || config.min_laser_bins > s.laser_length))
     throw std::invalid_argument("OdometerConfig: min_laser_bins: expected 1.." + std::to_string(s.laser_length) +
                                 " (the model's laser_length), found " + std::to_string(config.min_laser_bins));
@@ -598,6 +605,16 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
             e.delta_d_cross_check = second.delta_d;
             e.delta_theta_cross_check = second.delta_theta;
           }
+        }
+        // Standstill: the camera saw no change and the laser model no motion. Zero is integrated; the
+        // spreads below are the network's at zero distance, widened toward ICP and the laser model.
+        if (s.config.standstill && e.cross_checked && std::abs(e.delta_d_cross_check) <= s.config.standstill_max_laser_m &&
+            block_mean_change(s.images[prev], s.images[cur], s.image_width, s.image_height) <=
+                s.config.standstill_max_image_change) {
+          motion = PlanarMotion{};
+          e.delta_d = e.delta_theta = 0.0;
+          e.origin = MotionOrigin::standstill;
+          e.refined = false;
         }
         const SpreadCalibration& k = s.config.spread_calibration;
         const bool by_icp = e.origin == MotionOrigin::icp;

@@ -299,3 +299,35 @@ def test_edge_report_histograms_the_confidence_of_wrong_and_right_frames(tmp_pat
     assert rk["wrong"][5] == 1 and rk["right"][45] == 1 and rk["right"][rk["bins"] - 1] == 1
     from fusionpy.confidence_rank import confidence_auroc
     assert confidence_auroc(rk["wrong"], rk["right"]) == 1.0
+
+
+def test_widening_coverage_reports_drift_and_standing_distance_of_an_option_that_moves(tmp_path):
+    import json
+    from fusionpy import doc_tables
+
+    def report(t_rel, standing_m):
+        return {f"validation/val-0{i}": {"two_spread_coverage": {"frames": 10, "delta_d_within_2_spreads": 9,
+                                                                   "delta_theta_within_2_spreads": 9},
+                                         "t_rel_percent": t_rel + i, "standing": {"frames": 5, "integrated_m": standing_m}}
+                for i in (4, 6)}
+    (tmp_path / "off.json").write_text(json.dumps(report(2.0, 1.5)))
+    (tmp_path / "on.json").write_text(json.dumps(report(1.0, 0.25)))
+    r = run_tool("widening_coverage.py", tmp_path / "off.json", tmp_path / "on.json", "--json", tmp_path / "out.json",
+                 "--widening", "the standstill", "--changes-motion")
+    assert r.returncode == 0, r.stderr
+    out = json.loads((tmp_path / "out.json").read_text())
+    g = out["groups"][0]
+    assert out["motion"] is True and g["standing_frames"] == 10
+    assert abs(g["off"]["t_rel_mean"] - 7.0) < 1e-12 and abs(g["on"]["t_rel_mean"] - 6.0) < 1e-12
+    assert abs(g["off"]["standing_m"] - 3.0) < 1e-12 and abs(g["on"]["standing_m"] - 0.5) < 1e-12
+    table = doc_tables.widening(out)
+    assert "7.00 → 6.00" in table and "3.00 → 0.50" in table and "| 10 |" in table
+    # A spread widening (no --changes-motion) keeps the table of the coverage alone.
+    assert "t_rel" not in doc_tables.widening(out | {"motion": False})
+    # A report without t_rel gives None, not a mean of fewer runs.
+    partial = report(2.0, 1.5)
+    del partial["validation/val-04"]["t_rel_percent"]
+    (tmp_path / "partial.json").write_text(json.dumps(partial))
+    r = run_tool("widening_coverage.py", tmp_path / "partial.json", tmp_path / "on.json", "--json", tmp_path / "out.json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "out.json").read_text())["groups"][0]["off"]["t_rel_mean"] is None

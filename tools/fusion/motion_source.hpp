@@ -32,6 +32,9 @@ struct RunOptions {
   std::string cross_check = "on";               // OdometerConfig::cross_check: on (its default) or off
   double cross_check_translation_share = SpreadCalibration{}.cross_check_translation_share;
   double cross_check_rotation_share = SpreadCalibration{}.cross_check_rotation_share;
+  std::string standstill = "on";                // OdometerConfig::standstill: on (its default) or off
+  double standstill_max_image_change = OdometerConfig{}.standstill_max_image_change;
+  double standstill_max_laser_m = OdometerConfig{}.standstill_max_laser_m;
   std::string amx = "on";                                 // NetworkOptions::amx: on (its default) or off
   bool json = false;
   bool strict = false;  // an unreadable scan or image stops the run (default: that frame goes in without it)

@@ -40,6 +40,9 @@ class NetworkMotionSource final : public MotionSource {
     oc_.spread_calibration.cross_check_translation_share = o.cross_check_translation_share;
     oc_.spread_calibration.cross_check_rotation_share = o.cross_check_rotation_share;
     oc_.cross_check = o.cross_check == "on";
+    oc_.standstill = o.standstill == "on";
+    oc_.standstill_max_image_change = o.standstill_max_image_change;
+    oc_.standstill_max_laser_m = o.standstill_max_laser_m;
     strict_ = o.strict;
     // Only the model's needs are read here; the Odometer is built once the image size is known.
     const Network probe = Network::load(o.weights, oc_.network);
@@ -132,7 +135,7 @@ class NetworkMotionSource final : public MotionSource {
     j["frames_refined"] = refined_count_;
     j["frames_cross_checked"] = cross_checked_count_;
     j["frames_by_origin"] = {{"none", origin_count_[0]}, {"network", origin_count_[1]}, {"icp", origin_count_[2]},
-                             {"constant_velocity", origin_count_[3]}};
+                             {"constant_velocity", origin_count_[3]}, {"standstill", origin_count_[4]}};
     j["frames_out_of_range"] = out_of_range_count_;
     j["frames_across_missing_frames"] = frames_missing_count_;
     j["frames_after_timestamp_gap"] = gap_count_;
@@ -148,7 +151,8 @@ class NetworkMotionSource final : public MotionSource {
            ", camera_only " + std::to_string(status_count_[2]) + ", held " + std::to_string(status_count_[3]) +
            "; refined by ICP " + std::to_string(refined_count_) + "; cross-checked " + std::to_string(cross_checked_count_) + "; out of range " + std::to_string(out_of_range_count_) +
            " (ICP " + std::to_string(out_of_range_icp_) +
-           ", constant velocity " + std::to_string(origin_count_[3]) + "); across a missing frame " +
+           ", constant velocity " + std::to_string(origin_count_[3]) + "); standstill " + std::to_string(origin_count_[4]) +
+           "; across a missing frame " +
            std::to_string(frames_missing_count_) + ", after a gap (held) " + std::to_string(gap_count_) +
            (unreadable_scans_ + unreadable_images_ > 0 ? " (unreadable files: see summary.json)" : "");
   }
@@ -230,7 +234,7 @@ class NetworkMotionSource final : public MotionSource {
   std::vector<float> points_;
   RgbImage image_;
   std::size_t status_count_[4] = {};
-  std::size_t origin_count_[4] = {};
+  std::size_t origin_count_[5] = {};
   std::size_t out_of_range_count_ = 0, out_of_range_icp_ = 0, frames_missing_count_ = 0, gap_count_ = 0;
   std::size_t unreadable_scans_ = 0, unreadable_images_ = 0;
   std::string first_error_;

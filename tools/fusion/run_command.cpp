@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
+//            [--refine icp|none] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -300,6 +300,21 @@ void add_run_command(CLI::App& app, const CliContext& context) {
          "(SpreadCalibration::cross_check_translation_share, cross_check_rotation_share; default " +
              format("%g,%g", opts->cross_check_translation_share, opts->cross_check_rotation_share) + ")")
       ->delimiter(',')->expected(2)->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--standstill", opts->standstill,
+                  "with --cross-check on: on, a frame whose camera image did not change and whose laser model "
+                  "reads no motion integrates zero (origin standstill; OdometerConfig::standstill)")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  cmd->add_option_function<std::vector<double>>(
+         "--standstill-limits",
+         [opts](const std::vector<double>& v) {
+           opts->standstill_max_image_change = v[0];
+           opts->standstill_max_laser_m = v[1];
+         },
+         "IMAGE,LASER_M: the largest change of the image's 8 x 8 block means (levels of 255) and the largest "
+         "laser-model distance (m) of a standstill (OdometerConfig::standstill_max_image_change, "
+         "standstill_max_laser_m; default " +
+             format("%g,%g", opts->standstill_max_image_change, opts->standstill_max_laser_m) + ")")
+      ->delimiter(',')->expected(2)->check(CLI::Range(0.0, 1000.0));
   cmd->add_option("--laser-fallback", opts->laser_fallback,
                   "with a fusion model: the laser-only model to run on frames whose camera is unusable");
   cmd->add_option("--camera-fallback", opts->camera_fallback,

@@ -17,7 +17,9 @@ marker to its function. The result files:
   criteria       experiments/holdout_criteria.py --json: each acceptance criterion, its figures, met or not
   spread_check   experiments/calibrate_spreads.py --check --json (one or several fits): ±2σ coverage per configuration and sequence
   widening       experiments/widening_coverage.py --json: ±2σ coverage and the wrong frames' AUROC without and
-                 with a widening of the spreads (the contested frames' share, the cross-check)
+                 with a widening of the spreads (the contested frames' share, the cross-check), or
+                 with the standstill (its drift and standing distance too)
+  standstill_thresholds  experiments/standstill_thresholds.py --json: which frames each image threshold takes
 """
 import collections
 import math
@@ -374,19 +376,43 @@ def widening(data: dict) -> str:
     label = data.get("widening", "contested share 0.5")
     groups = [g for g in field(data, "groups") if g["frames"]]
     ranked = any(g["off"].get("auroc") is not None for g in groups)   # files of before the AUROC have none
+    # An option that changes the motion (the standstill): its drift and standing distance, when its
+    # file says it does (data["motion"]); the spread widenings leave both as they were.
+    moves = bool(data.get("motion")) and any(g["off"].get("t_rel_mean") is not None for g in groups)
     lines = [f"| worlds | runs | frames | Δd within ±2σ: without → {label} | Δθ: without → with |" +
-             (" wrong frames | their confidence's AUROC: without → with |" if ranked else ""),
-             "|---|---|---|---|---|" + ("---|---|" if ranked else "")]
+             (" wrong frames | their confidence's AUROC: without → with |" if ranked else "") +
+             (" t_rel % (mean of the runs): without → with | standing frames | m integrated over them: without → with |"
+              if moves else ""),
+             "|---|---|---|---|---|" + ("---|---|" if ranked else "") + ("---|---|---|" if moves else "")]
     for g in groups:
         row = (f"| {g['group']} | {g['runs']} | {g['frames']} | {100 * g['off']['d']:.1f} % → {100 * g['on']['d']:.1f} % | "
                f"{100 * g['off']['theta']:.1f} % → {100 * g['on']['theta']:.1f} % |")
         if ranked:
             a, b = g["off"].get("auroc"), g["on"].get("auroc")
             row += f" {g.get('wrong_frames')} | " + ("—" if a is None or b is None else f"{a:.3f} → {b:.3f}") + " |"
+        if moves:
+            a, b = g["off"].get("t_rel_mean"), g["on"].get("t_rel_mean")
+            row += " " + ("—" if a is None or b is None else f"{a:.2f} → {b:.2f}") + " |"
+            a, b = g["off"].get("standing_m"), g["on"].get("standing_m")
+            row += f" {g.get('standing_frames')} | " + ("—" if a is None or b is None else f"{a:.2f} → {b:.2f}") + " |"
         lines.append(row)
+    return "\n".join(lines)
+
+
+# ---- standstill_thresholds (experiments/standstill_thresholds.py) -------------------------------
+
+def standstill_thresholds(data: dict) -> str:
+    share = lambda v: "–" if v is None else f"{100 * v:.1f} %"
+    lines = [f"| image change ≤ (levels) | standing frames taken (of {field(data, 'standing')}) | "
+             f"crawling (of {field(data, 'crawling')}) | moving frames taken (of {field(data, 'moving')}) |",
+             "|---|---|---|---|"]
+    for r in field(data, "thresholds"):
+        lines.append(f"| {r['threshold']:.2f} | {share(r['standing_taken'])} | {share(r['crawling_taken'])} | "
+                     f"{r['moving_taken']} |")
     return "\n".join(lines)
 
 
 TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "spread_check": spread_check, "damaged": damaged,
           "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention,
-          "wide_heads": wide_heads, "criteria": criteria, "widening": widening}
+          "wide_heads": wide_heads, "criteria": criteria, "widening": widening,
+          "standstill_thresholds": standstill_thresholds}
