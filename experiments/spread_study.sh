@@ -2,7 +2,7 @@
 # the worlds they run and the runs themselves. Needs data, f (the fusion tool) and w (the weights
 # folder) set, and the current folder at the study's OUT_ROOT.
 #   study_worlds SPLIT...           sets worlds=(SPLIT/NAME ...): validation (the val part's worlds)
-#                                   or test, holdout, fresh, blind (every SPLIT-*-wW under $data/sim)
+#                                   or test, holdout, fresh, blind, sealed (every SPLIT-*-wW under $data/sim)
 #   study_runs DIR [OPTION...]      the Odometer's default (the fusion model, both fallbacks) with
 #                                   these options on every world, into DIR/SPLIT/NAME (unless done)
 #   study_same_poses DIR_A DIR_B    fails unless every world's poses are the same in both
@@ -17,9 +17,9 @@ study_worlds() {
                          val-04-faster-w1 val-turns val-relief-w0 val-relief-w1; do
                     [[ -d $data/sim/$v ]] && worlds+=("validation/$v")
                 done ;;
-            test|holdout|fresh|blind)
+            test|holdout|fresh|blind|sealed)
                 for d in "$data"/sim/"$split"-*-w?; do [[ -d $d ]] && worlds+=("$split/$(basename "$d")"); done ;;
-            *) echo "$0: expected the splits validation, test, holdout, fresh or blind, found '$split'" >&2; exit 2 ;;
+            *) echo "$0: expected the splits validation, test, holdout, fresh, blind or sealed, found '$split'" >&2; exit 2 ;;
         esac
     done
     [[ ${#worlds[@]} -gt 0 ]] ||

@@ -91,11 +91,17 @@
 #   blind      the third held-out split, defined before any run on it, for the spreads of contested
 #              frames and what came after the second: the same design in new worlds, blind-NN-wW
 #              (seeds 18000 + 100 w + NN) and blind-01-fast-wW (seeds 18501 + 100 w); full-size
-#              images, 16 rings. To be evaluated once with the shipped files
-#              (FUSION_EVAL_SPLIT=blind tools/evaluate_shipped.sh) and used for no decision.
+#              images, 16 rings. Evaluated once with the shipped files (docs/results.md, "The
+#              third held-out test"); the standstill was measured on it after, so it is a
+#              DEVELOPMENT set from then on;
+#   sealed     the fourth held-out split, defined before any run on it, for the standstill and what
+#              came after the third: the same design in new worlds, sealed-NN-wW (seeds 19000 +
+#              100 w + NN) and sealed-01-fast-wW (seeds 19501 + 100 w); full-size images, 16 rings.
+#              To be evaluated once with the shipped files (FUSION_EVAL_SPLIT=sealed
+#              tools/evaluate_shipped.sh) and used for no decision.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
-#                       docs/results.md's development table with the shipped weights; "holdout", "fresh" and "blind" are never
+#                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind" and "sealed" are never
 #                       in the default)
 #   FUSION_SKIP_IMAGES  1: make only the laser-only sequences of those parts (a first pass, so that laser
 #                       training can start while a second pass without it makes the ones with images)
@@ -111,7 +117,7 @@
 #          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val-relief-wW,
 #          relief-laser-D, relief-camera-D, val16-*, gap-NN,
 #          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW, fresh-NN-wW, fresh-01-fast-wW,
-#          blind-NN-wW, blind-01-fast-wW
+#          blind-NN-wW, blind-01-fast-wW, sealed-NN-wW, sealed-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses data)" >&2
@@ -436,7 +442,8 @@ for part in $parts; do
         holdout) held_out_split holdout 13000 13501 ;;
         fresh) held_out_split fresh 16000 16501 ;;
         blind) held_out_split blind 18000 18501 ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh or blind, found '$part'" >&2; exit 2 ;;
+        sealed) held_out_split sealed 19000 19501 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh, blind or sealed, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"
