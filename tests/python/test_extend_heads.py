@@ -1,7 +1,7 @@
 """tools/extend_heads.py: the extended network reads every pair exactly as the file's thresholds do,
 learns only the new thresholds beyond the edges (leaving out pairs far beyond them), carries the
 file's translation prior to the wide classes, resumes from its run folder, and refuses a run folder
-started with other options.
+started with other options; tools/paper_heads.py gives the extended file's paper-head file back.
 Run: /usr/bin/python3 -m pytest tests/python
 """
 import dataclasses
@@ -105,3 +105,40 @@ def test_a_file_with_wide_heads_has_nothing_to_extend(shipped):
             shipped / "c07", "--config", "tiny-channels")
     assert r.returncode == 1
     assert "nothing to extend" in r.stderr
+
+
+def test_paper_heads_gives_back_the_file_that_was_extended(shipped):
+    import check_weight_file as cwf
+    assert extend(shipped, shipped / "run").returncode == 0
+    r = run("export_weights.py", shipped / "run" / "extended.pt", shipped / "wide.fwt", "--dtype", "f32",
+            "--translation-prior")
+    assert r.returncode == 0, r.stderr
+    r = run("paper_heads.py", shipped / "wide.fwt", shipped / "back.fwt")
+    assert r.returncode == 0, r.stderr
+    assert "paper heads" in r.stdout
+
+    def read(path):
+        data = open(path, "rb").read()
+        ck = cwf.Checker(str(path))
+        h = cwf.parse_header(ck, data)
+        return h, cwf.parse_table(ck, data, h), ck
+    (h0, t0, _), (h1, t1, ck) = read(shipped / "m.fwt"), read(shipped / "back.fwt")
+    assert not ck.errors, ck.errors
+    for k in ("head_hidden", "rotation_classes", "rotation_lo", "rotation_width", "translation_classes",
+              "translation_lo", "translation_width", "translation_prior", "model_kind"):
+        assert h1[k] == h0[k], k
+    assert set(t1) == set(t0)
+    for name in t0:
+        if name == "head_translation.log_prior":
+            assert np.abs(t1[name] - t0[name]).max() < 1e-6, name
+        else:
+            assert np.array_equal(t1[name], t0[name]), name   # every weight exactly the file's
+    assert run("check_weight_file.py", shipped / "back.fwt").returncode == 0
+    # A file that is no extension (the paper file itself, or its heads read by every unit) is refused.
+    r = run("paper_heads.py", shipped / "m.fwt", shipped / "again.fwt")
+    assert r.returncode == 1 and "rotation_classes" in r.stderr and "an extended file" in r.stderr, r.stderr
+    r = run("import_weights.py", shipped / "m.fwt", shipped / "w.pt", "--config", "tiny-channels", "--heads", "wide")
+    assert r.returncode == 0, r.stderr
+    assert run("export_weights.py", shipped / "w.pt", shipped / "w.fwt", "--dtype", "f32").returncode == 0
+    r = run("paper_heads.py", shipped / "w.fwt", shipped / "again.fwt")
+    assert r.returncode == 1 and "fc2.weight" in r.stderr and "all" in r.stderr, r.stderr
