@@ -287,7 +287,8 @@ void add_run_command(CLI::App& app, const CliContext& context) {
   cmd->add_option("--cross-check", opts->cross_check,
                   "with a fusion model and --laser-fallback: on, the laser model reads every fusion frame's laser "
                   "pair too and the spreads widen toward its motion by --cross-check-shares "
-                  "(OdometerConfig::cross_check); off, it runs only where the camera is unusable")
+                  "(OdometerConfig::cross_check); off, it runs only where the camera is unusable, and the standstill "
+                  "is off too")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option_function<std::vector<double>>(
          "--cross-check-shares",
