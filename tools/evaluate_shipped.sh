@@ -129,7 +129,8 @@ fi
 plot_runs() {  # SEQ MODEL... -> NAME=DIR for each model run on SEQ in world 0
     local s=$1 m
     shift
-    for m in "$@"; do [[ -f "$out/$m/$s-w0/poses.txt" ]] && echo "$m=$out/$m/$s-w0"; done
+    # An if, not `[[ ]] &&`: a last model without a run must not make the function fail (set -e).
+    for m in "$@"; do if [[ -f "$out/$m/$s-w0/poses.txt" ]]; then echo "$m=$out/$m/$s-w0"; fi; done
 }
 for s in 07 10 01; do
     models_here=(fusion laser camera icp)
