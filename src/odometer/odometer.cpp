@@ -607,7 +607,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
           }
         }
         // Standstill: the camera saw no change and the laser model no motion. Zero is integrated; the
-        // spreads below are the network's at zero distance, widened toward ICP and the laser model.
+        // spreads below are the network's at zero distance, widened as on any frame (toward a
+        // contested ICP motion, toward the laser model's heading).
         if (s.config.standstill && e.cross_checked && std::abs(e.delta_d_cross_check) <= s.config.standstill_max_laser_m &&
             block_mean_change(s.images[prev], s.images[cur], s.image_width, s.image_height) <=
                 s.config.standstill_max_image_change) {
