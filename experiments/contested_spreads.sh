@@ -11,25 +11,15 @@
 # On 2 cores: about 10 s a world and share (31 worlds with every part).
 # Usage: experiments/contested_spreads.sh DATA_ROOT OUT_ROOT
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-    echo "usage: $0 DATA_ROOT OUT_ROOT   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
-    exit 2
-fi
-data=$(realpath -m -- "$1")
-root=$(realpath -m -- "$2")
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
-w=$repo/weights
-mkdir -p "$root"
-cd "$root"
 # shellcheck source=experiments/spread_study.sh
 source "$repo/experiments/spread_study.sh"
+study_begin "$@"
 study_worlds validation test holdout fresh
 for share in 0 0.5; do
     # The cross-check came after this study: off, so that its figures are the contested share's alone.
     study_runs "share-$share" --contested-share "$share" --cross-check off
-    (cd "share-$share" && PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/edge_report.py" "${worlds[@]}" \
-        --json "$root/edges_share_$share.json" > /dev/null)
+    study_edges "share-$share" "edges_share_$share.json"
 done
 study_same_poses share-0 share-0.5
 PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/widening_coverage.py" edges_share_0.json edges_share_0.5.json \

@@ -14,29 +14,17 @@
 # Usage: experiments/cross_check_spreads.sh DATA_ROOT OUT_ROOT
 #   FUSION_CROSS_SPLITS: which of validation test holdout fresh blind sealed to run (default: validation)
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-    echo "usage: $0 DATA_ROOT OUT_ROOT   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
-    exit 2
-fi
-data=$(realpath -m -- "$1")
-root=$(realpath -m -- "$2")
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
-w=$repo/weights
-splits=${FUSION_CROSS_SPLITS:-validation}
-mkdir -p "$root"
-cd "$root"
 # shellcheck source=experiments/spread_study.sh
 source "$repo/experiments/spread_study.sh"
+study_begin "$@"
+splits=${FUSION_CROSS_SPLITS:-validation}
 # shellcheck disable=SC2086
 study_worlds $splits
 study_runs cross-none --cross-check-shares 0,0
 study_runs cross-default
 study_runs cross-both --cross-check-shares 0.5,0.5
-for setting in none default both; do
-    (cd "cross-$setting" && PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/edge_report.py" "${worlds[@]}" \
-        --json "$root/edges_cross_$setting.json" > /dev/null)
-done
+for setting in none default both; do study_edges "cross-$setting" "edges_cross_$setting.json"; done
 study_same_poses cross-none cross-default
 study_same_poses cross-none cross-both
 command="FUSION_CROSS_SPLITS=\"$splits\" experiments/cross_check_spreads.sh DATA_ROOT OUT_ROOT"

@@ -1,11 +1,28 @@
-# Sourced by the spread-widening studies (experiments/contested_spreads.sh, cross_check_spreads.sh):
-# the worlds they run and the runs themselves. Needs data, f (the fusion tool) and w (the weights
-# folder) set, and the current folder at the study's OUT_ROOT.
+# Sourced by the studies of the Odometer's options (experiments/contested_spreads.sh,
+# cross_check_spreads.sh, standstill_study.sh), with repo set to the repository: their arguments,
+# the worlds they run and the runs themselves.
+#   study_begin DATA_ROOT OUT_ROOT  checks the two arguments; sets data, root, f (the fusion tool,
+#                                   FUSION_BIN) and w (the weights folder); makes OUT_ROOT the
+#                                   current folder
 #   study_worlds SPLIT...           sets worlds=(SPLIT/NAME ...): validation (the val part's worlds)
 #                                   or test, holdout, fresh, blind, sealed (every SPLIT-*-wW under $data/sim)
 #   study_runs DIR [OPTION...]      the Odometer's default (the fusion model, both fallbacks) with
 #                                   these options on every world, into DIR/SPLIT/NAME (unless done)
 #   study_same_poses DIR_A DIR_B    fails unless every world's poses are the same in both
+#   study_edges DIR OUT_JSON        tools/edge_report.py over every world's run in DIR
+
+study_begin() {
+    if [[ $# -ne 2 ]]; then
+        echo "usage: $0 DATA_ROOT OUT_ROOT   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
+        exit 2
+    fi
+    data=$(realpath -m -- "$1")
+    root=$(realpath -m -- "$2")
+    f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
+    w=$repo/weights
+    mkdir -p "$root"
+    cd "$root"
+}
 
 study_worlds() {
     local split v d
@@ -46,4 +63,9 @@ study_same_poses() {
         cmp -s "$1/$x/poses.txt" "$2/$x/poses.txt" ||
             { echo "$0: $x: expected the same poses in $1 and $2, found them different" >&2; exit 1; }
     done
+}
+
+study_edges() {
+    (cd "$1" && PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/edge_report.py" "${worlds[@]}" \
+        --json "$root/$2" > /dev/null)
 }

@@ -11,28 +11,16 @@
 # Usage: experiments/standstill_study.sh DATA_ROOT OUT_ROOT
 #   FUSION_STANDSTILL_SPLITS: which of validation test holdout fresh blind sealed to run (default: validation)
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-    echo "usage: $0 DATA_ROOT OUT_ROOT   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
-    exit 2
-fi
-data=$(realpath -m -- "$1")
-root=$(realpath -m -- "$2")
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-f=$(realpath -m -- "${FUSION_BIN:-$repo/build/tools/fusion}")
-w=$repo/weights
-splits=${FUSION_STANDSTILL_SPLITS:-validation}
-mkdir -p "$root"
-cd "$root"
 # shellcheck source=experiments/spread_study.sh
 source "$repo/experiments/spread_study.sh"
+study_begin "$@"
+splits=${FUSION_STANDSTILL_SPLITS:-validation}
 # shellcheck disable=SC2086
 study_worlds $splits
 study_runs standstill-off --standstill off
 study_runs standstill-on
-for setting in off on; do
-    (cd "standstill-$setting" && PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/tools/edge_report.py" "${worlds[@]}" \
-        --json "$root/edges_standstill_$setting.json" > /dev/null)
-done
+for setting in off on; do study_edges "standstill-$setting" "edges_standstill_$setting.json"; done
 command="FUSION_STANDSTILL_SPLITS=\"$splits\" experiments/standstill_study.sh DATA_ROOT OUT_ROOT"
 PYTHONPATH="$repo/tools" /usr/bin/python3 "$repo/experiments/widening_coverage.py" edges_standstill_off.json \
     edges_standstill_on.json --widening "the standstill" --changes-motion --command "$command" --json standstill_study.json
