@@ -44,9 +44,9 @@ val="$(caches 'val-0[46]') $(caches 'val-drive') $(caches 'val-04-faster-w*') $(
 relief_laser="" relief_camera=""
 case ${FUSION_EXTEND_RELIEF:-off} in
     off) ;;
-    on) val="$val $(caches 'val-relief-w*')"
-        relief_laser=$(caches 'relief-laser-*')
-        relief_camera=$(caches 'relief-camera-*') ;;
+    on) val="$val $(caches 'val-relief-w*')"   # each stage asks only for its own caches
+        [[ $stages != *" laser "* ]] || relief_laser=$(caches 'relief-laser-*')
+        [[ $stages != *" fusion "* ]] || relief_camera=$(caches 'relief-camera-*') ;;
     *) echo "$0: FUSION_EXTEND_RELIEF: expected on or off, found '$FUSION_EXTEND_RELIEF'" >&2; exit 2 ;;
 esac
 common=(--val $val --epochs "${FUSION_EXTEND_EPOCHS:-30}" --hidden "${FUSION_EXTEND_HIDDEN:-64}" --seed 0 --threads 2)
