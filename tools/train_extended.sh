@@ -20,8 +20,8 @@
 # tools/train_wide.sh's. 01 07 10 are never read but for the golden inputs.
 # FUSION_EXTEND_RELIEF=on adds make_kitti_split.sh's relief part (the highway's relief at speed:
 # relief-laser-* to the laser's pairs, relief-camera-* to the fusion model's) and val-relief-w0/w1
-# to validation: a candidate recipe (tried, not kept), in a RUNS_DIR of its own (docs/results.md, "The fast highway's
-# relief"); the shipped files are made without it.
+# to validation: a candidate recipe (tried, not kept), in a RUNS_DIR of its own (docs/results.md,
+# "The fast highway's relief"); the shipped files are made without it.
 # Data: FUSION_DATA_PARTS="laser camera mirrored turns fast val test" tools/make_kitti_split.sh ...
 # Wall time on the 2-core machine: about 20 min of laser features and 14 of fusion features (the
 # frozen forward passes) and 15 of training, 49 min in all.
