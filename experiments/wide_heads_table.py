@@ -67,14 +67,16 @@ def mean(values):
     return sum(values) / len(values) if values else None
 
 
-def build(sets: list, models: list, baselines: tuple = (), groups_wanted: tuple = DEFAULT_GROUPS) -> dict:
+def build(sets: list, models: list, baselines: tuple = (), groups_wanted: tuple = DEFAULT_GROUPS,
+          prefix: str = "val-") -> dict:
     """sets: NAME=OUT_DIR; models: the rows run per set; baselines: rows that do not depend on the
-    weights (scan matching), read from the first set's folder; groups_wanted: which of GROUPS. The 2D
+    weights (scan matching), read from the first set's folder; groups_wanted: which of GROUPS; prefix:
+    the worlds' names begin with it instead of "val-" (val16-: the same worlds with 16 rings). The 2D
     oracle comes with every run."""
     unknown = [g for g in groups_wanted if g not in GROUPS]
     if unknown:
         fail(f"--groups: expected some of {', '.join(GROUPS)}, found '{unknown[0]}'")
-    chosen = {g: GROUPS[g] for g in groups_wanted}
+    chosen = {g: [prefix + n[len("val-"):] for n in GROUPS[g]] for g in groups_wanted}
     out = {"groups": {k: list(v) for k, v in chosen.items()}, "sets": {}, "baselines": {}, "oracle": {}}
     for n, spec in enumerate(sets):
         if "=" not in spec:
@@ -112,9 +114,10 @@ def main() -> None:
                     "read from the first set's folder")
     ap.add_argument("--groups", nargs="+", default=list(DEFAULT_GROUPS),
                     help=f"the groups of validation worlds (default {' '.join(DEFAULT_GROUPS)}; of {', '.join(GROUPS)})")
+    ap.add_argument("--prefix", default="val-", help="the worlds' names begin with this (val16-: 16 rings)")
     ap.add_argument("--json", required=True)
     a = ap.parse_args()
-    data = build(a.sets, a.models, tuple(a.baselines), tuple(a.groups))
+    data = build(a.sets, a.models, tuple(a.baselines), tuple(a.groups), a.prefix)
     json_file.save("wide_heads_table", a.json, data)
     print(doc_tables.wide_heads(data))
 

@@ -16,6 +16,9 @@
 # weights set on 2 cores.
 # Usage: experiments/wide_heads_validation.sh DATA_ROOT OUT NAME=WEIGHTS_DIR [NAME=WEIGHTS_DIR ...]
 #   DATA_ROOT as given to tools/make_kitti_split.sh (its val part)
+#   FUSION_WIDE_RINGS (1): 16 runs the val16 part's worlds instead (the same worlds with 16 rings)
+#   FUSION_WIDE_MODELS, FUSION_WIDE_BASELINES: other rows of tools/evaluate_validation.sh (e.g.
+#   fusion_terrain_free, icp_gated_terrain_free: the refinement and the baselines on the terrain-free layer)
 set -euo pipefail
 if [[ $# -lt 3 ]]; then
     echo "usage: $0 DATA_ROOT OUT NAME=WEIGHTS_DIR [NAME=WEIGHTS_DIR ...]" >&2
@@ -38,8 +41,13 @@ case ${FUSION_WIDE_RELIEF:-off} in
     on) names="$names val-relief-w0 val-relief-w1" groups="$groups relief" ;;
     *) echo "$0: FUSION_WIDE_RELIEF: expected on or off, found '$FUSION_WIDE_RELIEF'" >&2; exit 2 ;;
 esac
-models="fusion fusion_unrefined laser_unrefined"
-baselines="icp icp_gated"   # scan matching does not depend on the weights: run with the first set only
+case ${FUSION_WIDE_RINGS:-1} in
+    1) prefix=val- ;;
+    16) prefix=val16- names=${names//val-/val16-} ;;
+    *) echo "$0: FUSION_WIDE_RINGS: expected 1 or 16, found '$FUSION_WIDE_RINGS'" >&2; exit 2 ;;
+esac
+models=${FUSION_WIDE_MODELS:-fusion fusion_unrefined laser_unrefined}
+baselines=${FUSION_WIDE_BASELINES:-icp icp_gated}   # scan matching does not depend on the weights: the first set only
 args=() bias=() first=1
 group() { local IFS=,; echo "$*"; }
 for spec in "${sets[@]}"; do
@@ -53,8 +61,8 @@ for spec in "${sets[@]}"; do
     PYTHONPATH=tools python3 tools/edge_report.py "${runs[@]}" --translation-top 2.7 --rotation-edge-deg 5.6 \
         --json "$out/$name/edges.json" > /dev/null
     args+=("$name=$out/$name")
-    bias+=("$name, network alone=$(group "$out/$name"/fusion_unrefined/val-*/)" "$name, default=$(group "$out/$name"/fusion/val-*/)")
+    bias+=("$name, network alone=$(group "$out/$name"/fusion_unrefined/$prefix*/)" "$name, default=$(group "$out/$name"/fusion/$prefix*/)")
 done
 PYTHONPATH=tools python3 experiments/wide_heads_table.py "${args[@]}" --models $models --baselines $baselines \
-    --groups $groups --json "$out/wide_heads_validation.json"
+    --groups $groups --prefix $prefix --json "$out/wide_heads_validation.json"
 PYTHONPATH=tools python3 experiments/distance_bias.py "${bias[@]}" --json "$out/distance_bias_wide.json"

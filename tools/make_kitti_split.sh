@@ -65,8 +65,9 @@
 #   relief     the highway's relief at speed, for the extended heads (not in the default parts):
 #              relief-laser-D, procedural drives driven 1.5 times faster and given a relief, laser
 #              only; relief-camera-D, the fast part's camera windows given a relief, with images;
-#   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for the
-#              ICP baseline on every ring (fusion run icp --icp-scan all-rings);
+#   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for what
+#              reads the rings beside the layer: the ICP baseline on every ring (fusion run icp
+#              --icp-scan all-rings) and the refinement's terrain test;
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
 #              trajectories 00 and 05 in one more world each (seeds 9000 + NN), laser only, 1 ring.
 #              A model's figures there against its figures on its own training worlds (laser-NN-w0)
@@ -430,7 +431,14 @@ for part in $parts; do
             [[ -f "$root/poses_in/val-highway.txt" && -f "$root/poses_in/val-04-fast.txt" ]] ||
                 { echo "$0: val16: expected the val part's poses_in files under $root, found none: run the val part first" >&2; exit 1; }
             one "val16-highway" 71 5201 "$root/poses_in/val-highway.txt" network 16
-            for w in 0 1; do one "val16-04-fast-w$w" 04 "$((5304 + 100 * w))" "$root/poses_in/val-04-fast.txt" network 16; done ;;
+            for w in 0 1; do one "val16-04-fast-w$w" 04 "$((5304 + 100 * w))" "$root/poses_in/val-04-fast.txt" network 16; done
+            # The edge and relief worlds too, for the refinement's terrain test (it reads the rings
+            # beside the layer): 04 at 2.4x, the turns drive and the relief windows.
+            [[ -f "$root/poses_in/val-04-faster.txt" && -f "$root/poses_in/val-relief.txt" ]] ||
+                { echo "$0: val16: expected the val part's val-04-faster and val-relief poses under $root/poses_in, found none: run the val part first" >&2; exit 1; }
+            for w in 0 1; do one "val16-04-faster-w$w" 04 "$((5504 + 100 * w))" "$root/poses_in/val-04-faster.txt" network 16; done
+            one "val16-turns" 72 5600 "--turns=500" network 16
+            for w in 0 1; do one "val16-relief-w$w" 73 "$((5820 + 100 * w))" "$root/poses_in/val-relief.txt" network 16; done ;;
         gap)
             for s in 00 05; do one "gap-$s" "$s" "$((9000 + 10#$s))" "$(trajectory "$s")" none 1; done ;;
         test)

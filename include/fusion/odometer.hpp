@@ -175,6 +175,13 @@ enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
 // (Odometer::refines() says which).
 enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 
+// What the refinement's ICP matches. layer: the networks' layer; terrain_free: the same layer
+// without the returns that the rings beside it show to be terrain (laser_scan.hpp, step 5: where
+// the road climbs or dips against the car the layer hits the ground and the banks, which move with
+// the car and pull ICP short). The networks always read the layer. A one-ring scan, or ranges
+// given pre-processed, has nothing to tell terrain by: its terrain-free layer is the layer.
+enum class RefinementScan : std::uint8_t { layer = 0, terrain_free = 1 };
+
 // The predicted standard deviations (Estimate::translation_spread_m, rotation_spread_rad), per
 // coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
 // (ordinal_spread x bin width), delta_d the distance integrated (errors grow with speed), with a
@@ -217,6 +224,7 @@ struct OdometerConfig {
   NetworkOptions network;            // threads, kernel path, precision (shared by every model)
   Decoding decoding = Decoding::flat_prior;  // = soft for a file without a prior
   Refinement refinement = Refinement::icp;
+  RefinementScan refinement_scan = RefinementScan::layer;
   ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
   IcpOptions icp;
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)

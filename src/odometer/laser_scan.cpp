@@ -118,9 +118,84 @@ std::size_t laser_bin(double azimuth_deg) {
   return b >= double(kLaserBins - 1) ? kLaserBins - 1 : static_cast<std::size_t>(b);
 }
 
+// The kept points of ring `ring` into 0.1° azimuth cells (the last point of a cell wins: rings are
+// about as dense as the cells, and the lookup searches the cells around anyway).
+void LaserPreprocessor::index_ring(std::size_t ring, std::vector<std::uint32_t>& cells) noexcept {
+  std::fill(cells.begin(), cells.end(), 0u);
+  for (std::size_t k = ring_start_[ring]; k < ring_start_[ring + 1]; ++k)
+    cells[laser_bin(kept_[k].azimuth_deg) % cells.size()] = static_cast<std::uint32_t>(k + 1);
+}
+
+// The kept index of the point of an indexed ring nearest in azimuth, within kTerrainSearchDeg;
+// kept_.size() when there is none.
+std::size_t LaserPreprocessor::nearest_in(const std::vector<std::uint32_t>& cells, double azimuth_deg) const noexcept {
+  const long n = static_cast<long>(cells.size());
+  const long centre = static_cast<long>(laser_bin(azimuth_deg) % cells.size());
+  const long reach = static_cast<long>(std::ceil(kTerrainSearchDeg / kLaserBinWidthDeg)) + 1;
+  std::size_t best = kept_.size();
+  double best_gap = kTerrainSearchDeg;
+  for (long c = centre - reach; c <= centre + reach; ++c) {
+    const std::uint32_t v = cells[static_cast<std::size_t>(((c % n) + n) % n)];
+    if (v == 0) continue;
+    const double gap = std::fabs(std::remainder(kept_[v - 1].azimuth_deg - azimuth_deg, 360.0));
+    if (gap <= best_gap) best_gap = gap, best = v - 1;
+  }
+  return best;
+}
+
+// Step 5: the layer's points [a, b) of kept_ binned as in step 4, less those the rings beside the
+// layer show to be terrain (laser_scan.hpp).
+void LaserPreprocessor::bin_terrain_free(std::size_t a, std::size_t b, std::span<float> out) noexcept {
+  LaserStats& st = stats_;
+  const double layer_elevation = st.layer_median_elevation_deg;
+  // The rings nearest the layer in median elevation, below and above it.
+  std::size_t below = st.rings.size(), above = st.rings.size();
+  for (std::size_t r = 0; r < st.rings.size(); ++r) {
+    const double e = st.rings[r].median_elevation_deg;
+    if (static_cast<int>(r) == st.layer) continue;
+    if (e < layer_elevation && (below == st.rings.size() || e > st.rings[below].median_elevation_deg)) below = r;
+    if (e > layer_elevation && (above == st.rings.size() || e < st.rings[above].median_elevation_deg)) above = r;
+  }
+  // Both rings are needed: without the one above, a wall far behind the road that the ring below
+  // hits would look like terrain.
+  const bool test = below < st.rings.size() && above < st.rings.size();
+  if (test) index_ring(below, cells_below_), index_ring(above, cells_above_);
+  const double max_slope = std::tan(kTerrainMaxSlopeDeg / kRadToDeg);
+  std::fill(sum_.begin(), sum_.end(), 0.0);
+  std::fill(count_.begin(), count_.end(), 0u);
+  for (std::size_t k = a; k < b; ++k) {
+    const KeptPoint& p = kept_[k];
+    bool terrain = false;
+    if (test) {
+      const std::size_t q = nearest_in(cells_below_, p.azimuth_deg);
+      if (q < kept_.size()) {
+        const double run = p.range - kept_[q].range;
+        const double rise = p.elevation_tan * p.range - kept_[q].elevation_tan * kept_[q].range;
+        if (run >= kTerrainMinRunM && rise <= max_slope * run) {
+          const std::size_t u = nearest_in(cells_above_, p.azimuth_deg);
+          terrain = u >= kept_.size() ||
+                    kept_[u].range - p.range > kTerrainClearanceM + kTerrainClearanceShare * p.range;
+        }
+      }
+    }
+    if (terrain) {
+      ++st.terrain_points;
+      continue;
+    }
+    const std::size_t bin = laser_bin(p.azimuth_deg);
+    sum_[bin] += p.range;
+    ++count_[bin];
+  }
+  for (std::size_t i = 0; i < kLaserBins; ++i)
+    if (count_[i] > 0) {
+      out[i] = static_cast<float>(sum_[i] / count_[i]);
+      ++st.terrain_free_bins;
+    }
+}
+
 LaserPreprocessor::LaserPreprocessor(std::size_t max_points, std::size_t max_rings)
     : max_points_(max_points), max_rings_(max_rings), sum_(kLaserBins, 0.0), count_(kLaserBins, 0),
-      occupied_(kLaserBins - 1, 0) {
+      occupied_(kLaserBins - 1, 0), cells_below_(kLaserBins - 1, 0), cells_above_(kLaserBins - 1, 0) {
   kept_.reserve(max_points);
   elevations_.reserve(max_points);
   ring_start_.reserve(max_rings + 2);
@@ -129,8 +204,10 @@ LaserPreprocessor::LaserPreprocessor(std::size_t max_points, std::size_t max_rin
 }
 
 LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, std::span<float> ranges,
-                                                 const LaserOptions& options) noexcept {
+                                                 const LaserOptions& options, std::span<float> terrain_free) noexcept {
   std::fill(ranges.begin(), ranges.end(), 0.0f);
+  std::fill(terrain_free.begin(), terrain_free.end(), 0.0f);
+  stats_.terrain_points = stats_.terrain_free_bins = 0;
   stats_.rings.clear();
   LaserStats& st = stats_;
   st.points_read = st.points_dropped = st.dropped_non_finite = st.dropped_at_origin = st.dropped_out_of_range = 0;
@@ -258,6 +335,8 @@ LaserPreprocessor::Result LaserPreprocessor::run(std::span<const float> points, 
       ranges[i] = static_cast<float>(sum_[i] / count_[i]);
       ++st.bins_filled;
     }
+  // 5. The terrain-free layer, when asked for.
+  if (terrain_free.size() == kLaserBins) bin_terrain_free(a, b, terrain_free);
   return Result::ok;
 }
 
@@ -267,7 +346,8 @@ LaserVector preprocess_scan(std::span<const float> points, const LaserOptions& o
   LaserPreprocessor preprocessor(n, n + 1);
   LaserVector out;
   out.ranges.assign(kLaserBins, 0.0f);
-  preprocessor.run(points, out.ranges, options);
+  out.terrain_free.assign(kLaserBins, 0.0f);
+  preprocessor.run(points, out.ranges, options, out.terrain_free);
   out.stats = preprocessor.stats();
   return out;
 }

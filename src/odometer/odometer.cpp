@@ -96,6 +96,10 @@ struct Odometer::State {
   LaserPreprocessor laser_pre;
   std::optional<AreaResizer> resizer;
   std::vector<float> scans[2];
+  // What the refinement's ICP matches: scans[] themselves, or their terrain-free layers
+  // (RefinementScan::terrain_free; filled by ingest_laser).
+  std::vector<float> match_scans[2];
+  bool terrain_free = false;
   std::vector<std::uint8_t> images[2];
   std::vector<float> range_changes;  // [laser_length] scratch of the frozen-camera check
   int current = 0;  // index of the buffers this frame is written to
@@ -157,6 +161,9 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     s.range_changes.assign(s.laser_length, 0.0f);
     s.refine = config.refinement == Refinement::icp && s.laser_length == kLaserBins;
     if (s.refine) s.icp.emplace(config.icp, s.laser_length);
+    s.terrain_free = s.refine && config.refinement_scan == RefinementScan::terrain_free;
+    if (s.terrain_free)
+      for (auto& b : s.match_scans) b.assign(s.laser_length, 0.0f);
   }
   if (s.want_camera) {
     s.image_width = m.camera_width;
@@ -249,6 +256,7 @@ bool Odometer::refines() const { return state_->refine; }
 std::size_t Odometer::memory_bytes() const {
   const State& s = *state_;
   return 2 * (s.laser_length * sizeof(float) + s.image_bytes) + s.range_changes.size() * sizeof(float) +
+         2 * s.match_scans[0].size() * sizeof(float) +
          s.laser_pre.max_points() * (sizeof(LaserPreprocessor::KeptPoint) + sizeof(double)) +
          (s.icp ? s.icp->memory_bytes() : 0);
 }
@@ -265,9 +273,10 @@ void Odometer::reset() noexcept {
 
 namespace {
 
-// Laser of this frame -> ranges [laser_length]; false (and the fault) when unusable.
+// Laser of this frame -> ranges [laser_length], and its terrain-free layer into `terrain_free` when
+// that is not empty (pre-processed ranges: a copy); false (and the fault) when unusable.
 bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const OdometerConfig& config, std::span<float> ranges,
-                  std::size_t& filled, std::uint32_t& faults) noexcept {
+                  std::span<float> terrain_free, std::size_t& filled, std::uint32_t& faults) noexcept {
   const LaserOptions& options = config.laser;
   const std::size_t min_bins = config.min_laser_bins;
   filled = 0;
@@ -277,7 +286,7 @@ bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const Odomete
     return false;
   }
   if (in.form == LaserScanView::Form::points) {
-    if (ranges.size() != kLaserBins || pre.run(in.values, ranges, options) != LaserPreprocessor::Result::ok) {
+    if (ranges.size() != kLaserBins || pre.run(in.values, ranges, options, terrain_free) != LaserPreprocessor::Result::ok) {
       faults |= fault::laser_invalid;
       return false;
     }
@@ -307,6 +316,7 @@ bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const Odomete
       ranges[i] = v;
       filled += v > 0.0f ? 1 : 0;
     }
+    if (terrain_free.size() == ranges.size()) std::copy(ranges.begin(), ranges.end(), terrain_free.begin());
   }
   if (filled < std::min(min_bins, ranges.size())) {
     faults |= fault::laser_invalid;
@@ -474,7 +484,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     const int cur = s.current, prev = 1 - s.current;
     bool laser_ok = false, camera_ok = false;
     if (s.want_laser)
-      laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config, s.scans[cur], e.laser_bins_filled, e.faults);
+      laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config, s.scans[cur], s.match_scans[cur], e.laser_bins_filled,
+                              e.faults);
     if (s.want_camera)
       camera_ok = ingest_camera(frame.camera, s.resizer, s.image_width, s.image_height, s.images[cur], e.faults);
 
@@ -558,7 +569,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         // ICP on the layers of a frame whose network read the laser.
         const bool can_match = s.refine && use_laser && nc.has_laser();
         auto match = [&](const PlanarMotion& start) {
-          const IcpResult m = s.icp->match(s.scans[prev], s.scans[cur], refinement_guess(start));
+          const std::vector<float>* scans = s.terrain_free ? s.match_scans : s.scans;
+          const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
           e.delta_d_icp = m.motion.delta_d;
           e.delta_theta_icp = m.motion.delta_theta;
           e.sigma_d_icp = std::sqrt(m.variance_d());

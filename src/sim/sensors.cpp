@@ -314,6 +314,7 @@ std::vector<LaserPoint> simulate_scan(const World& world, const Trajectory& traj
                     0.05 * byte_normal(h4, 0) - 0.03;
       if (unit_from(splitmix64(h4)) < b.zero_intensity + 0.3 * smoothstep(20.0, 80.0, r)) refl = 0.0;
       refl = std::clamp(refl, 0.0, 0.99);
+      if (laser.mark_ground && hit.prim == kGroundHit) refl = 1.0;
       const Eigen::Vector3d p = o + range * d;
       points.push_back({float(p.x()), float(p.y()), float(p.z()), float(std::round(refl * 100.0) / 100.0)});
       if (ring_of) ring_of->push_back(std::uint16_t(ring));

@@ -164,6 +164,7 @@ SimReport generate_sequence(const SimOptions& o, const std::function<void(const 
   camera.noise_sigma = o.noise;
   LaserModel laser = LaserModel::hdl64e_like(o.rings, o.laser_columns);
   laser.firing_jitter = o.firing_jitter;
+  laser.mark_ground = o.mark_ground;
   const bool with_camera = o.camera != CameraOutput::none;
   const bool network_size = o.camera == CameraOutput::network;
 

@@ -442,3 +442,99 @@ TEST_CASE("data/laser: LaserPreprocessor reuses its buffers and matches preproce
   std::vector<float> short_out(100);
   CHECK(pre.run(pts, short_out) == fusion::LaserPreprocessor::Result::wrong_output_size);
 }
+
+namespace {
+
+// Three lasers (-1.4°, +0.2°, +1.6°) 1.73 m above a road, over four sectors of azimuth:
+//   [0°, 90°)     a wall 30 m away (every ring stops on it): kept
+//   [90°, 180°]   a bank rising 2.5 % from 10 m, which the ring above passes over: terrain
+//   [-180°, -90°) a bank rising 6 % from 10 m, which the ring above hits far beyond: terrain
+//   [-90°, 0°)    a wall 90 m away behind a flat road that the ring below hits at 71 m: kept
+// with 2° without returns at each boundary.
+// Points are stored laser by laser, azimuth increasing. ring_of: 0 below, 1 layer, 2 above;
+// sector_of: 0..3 as listed.
+struct TerrainScene {
+  std::vector<float> points;
+  std::vector<int> ring_of, sector_of;
+};
+
+TerrainScene terrain_scene() {
+  const double height = 1.73, pi = 3.14159265358979323846;
+  const double elevations[3] = {-1.4, 0.2, 1.6};
+  TerrainScene s;
+  const int columns = 2000;
+  for (int ring = 0; ring < 3; ++ring) {
+    const double t = std::tan(elevations[ring] * pi / 180.0);
+    for (int k = 0; k < columns; ++k) {
+      const double az = -180.0 + (k + 0.5) * 360.0 / columns;
+      // 2° without returns at each sector boundary: the terrain test searches 0.5° around.
+      if (std::fabs(std::remainder(az, 90.0)) < 1.0) continue;
+      int sector = az >= 0.0 ? (az < 90.0 ? 0 : 1) : (az < -90.0 ? 2 : 3);
+      double r = 0.0;  // horizontal range of the hit; 0: no return
+      if (sector == 0) {
+        r = 30.0;
+      } else if (sector == 1 || sector == 2) {
+        const double grade = sector == 1 ? 0.025 : 0.06;  // ground z = -height + grade (r - 10)
+        if (t < grade) r = (-height - 10.0 * grade) / (t - grade);
+      } else {
+        const double road = t < 0.0 ? -height / t : 1e9;
+        r = std::min(road, 90.0);
+      }
+      if (r <= 0.0 || r > 120.0) continue;
+      const double a = az * pi / 180.0;
+      s.points.insert(s.points.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(r * t), 0.5f});
+      s.ring_of.push_back(ring);
+      s.sector_of.push_back(sector);
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("data/laser: the terrain-free layer drops the returns the rings beside it show to be terrain") {
+  const TerrainScene scene = terrain_scene();
+  const LaserVector v = preprocess_scan(scene.points);
+  REQUIRE(v.stats.rings.size() == 3);
+  REQUIRE(v.stats.layer == 1);
+  // The layer itself is untouched: every sector's returns, as the naive reference bins them.
+  check_bins_equal(v.ranges, naive_bins(scene.points, scene.ring_of, 1));
+  // The terrain-free layer: the walls' returns only (the banks' layer points moved to ring -1).
+  std::vector<int> walls_only = scene.ring_of;
+  std::size_t bank_points = 0;
+  for (std::size_t i = 0; i < walls_only.size(); ++i)
+    if (walls_only[i] == 1 && (scene.sector_of[i] == 1 || scene.sector_of[i] == 2)) walls_only[i] = -1, ++bank_points;
+  REQUIRE(bank_points > 500);
+  check_bins_equal(v.terrain_free, naive_bins(scene.points, walls_only, 1));
+  CHECK(v.stats.terrain_points == bank_points);
+  std::size_t filled = 0;
+  for (float r : v.terrain_free) filled += r > 0.0f ? 1 : 0;
+  CHECK(v.stats.terrain_free_bins == filled);
+  CHECK(filled > 0);
+
+  // The same through a LaserPreprocessor reused, and nothing written when no output is asked for.
+  LaserPreprocessor pre(scene.points.size() / 4, 8);
+  std::vector<float> ranges(kLaserBins), terrain_free(kLaserBins, -1.0f);
+  REQUIRE(pre.run(scene.points, ranges, LaserOptions{}, terrain_free) == LaserPreprocessor::Result::ok);
+  CHECK(ranges == v.ranges);
+  CHECK(terrain_free == v.terrain_free);
+  REQUIRE(pre.run(scene.points, ranges) == LaserPreprocessor::Result::ok);
+  CHECK(pre.stats().terrain_points == 0);
+
+  // One laser (the layer alone): nothing tells terrain, so the terrain-free layer is the layer.
+  std::vector<float> layer_only;
+  for (std::size_t i = 0; i < scene.ring_of.size(); ++i)
+    if (scene.ring_of[i] == 1) layer_only.insert(layer_only.end(), scene.points.begin() + 4 * i, scene.points.begin() + 4 * i + 4);
+  const LaserVector one = preprocess_scan(layer_only);
+  CHECK(one.terrain_free == one.ranges);
+  CHECK(one.stats.terrain_points == 0);
+
+  // Without the ring above nothing is terrain: the far wall's returns would look like a bank.
+  std::vector<float> no_above;
+  for (std::size_t i = 0; i < scene.ring_of.size(); ++i)
+    if (scene.ring_of[i] != 2) no_above.insert(no_above.end(), scene.points.begin() + 4 * i, scene.points.begin() + 4 * i + 4);
+  const LaserVector two = preprocess_scan(no_above);
+  REQUIRE(two.stats.layer == 1);
+  CHECK(two.stats.terrain_points == 0);
+  CHECK(two.terrain_free == two.ranges);
+}

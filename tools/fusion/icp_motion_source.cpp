@@ -4,6 +4,7 @@
 //   --icp-gate       the baseline an engineer would run (scan_odometry.hpp): the constant-velocity
 //                    prior over the pair's time, a plausibility gate that falls back to the prior,
 //                    re-initialisation after a run of rejected pairs
+//   --icp-scan terrain-free  ICP on the layer without its terrain returns (laser_scan.hpp, step 5)
 //   --icp-scan all-rings  ICP on the obstacle scan of every ring (obstacle_scan.hpp) instead of the
 //                    one layer the networks see
 // Integrated with the docs/spec.md §7 integrator. A scan that cannot be read is counted and its pairs take
@@ -26,7 +27,7 @@ namespace {
 class IcpMotionSource final : public MotionSource {
  public:
   explicit IcpMotionSource(const RunOptions& o)
-      : sequence_(o.sequence), poses_path_(o.poses), gated_(o.icp_gate), all_rings_(o.icp_scan == "all-rings"),
+      : sequence_(o.sequence), poses_path_(o.poses), gated_(o.icp_gate), all_rings_(o.icp_scan == "all-rings"), terrain_free_(o.icp_scan == "terrain-free"),
         strict_(o.strict), frame_period_(o.frame_period) {
     options_.layer = o.layer;
   }
@@ -80,14 +81,14 @@ class IcpMotionSource final : public MotionSource {
     j["model_kind"] = "icp";
     j["kernel_path"] = "none";
     j["icp_gate"] = gated_;
-    j["icp_scan"] = all_rings_ ? "all-rings" : "layer";
+    j["icp_scan"] = all_rings_ ? "all-rings" : terrain_free_ ? "terrain-free" : "layer";
     if (gated_)
       j["pairs_by_outcome"] = {{"matched", outcomes_[0]}, {"prior", outcomes_[1]}, {"reinitialised", outcomes_[2]}};
     j["unreadable_files"] = {{"scans", unreadable_}, {"images", 0}, {"first_error", first_error_}};
   }
   std::string header(const KittiSequence& seq) const override {
     return sequence_ + ": " + std::to_string(seq.size()) + " frames, ICP baseline (point-to-line, " +
-           (all_rings_ ? "obstacle scan of every ring" : "laser layer") +
+           (all_rings_ ? "obstacle scan of every ring" : terrain_free_ ? "terrain-free laser layer" : "laser layer") +
            (gated_ ? ", constant-velocity prior, plausibility gate, re-initialisation)" : ", from the previous motion)");
   }
   std::string footer() const override {
@@ -103,6 +104,8 @@ class IcpMotionSource final : public MotionSource {
       const PointCloud scan = seq_->read_scan(i);
       if (all_rings_)
         obstacle_scan(scan.xyzr, out, ObstacleScanOptions{});
+      else if (terrain_free_)
+        out = preprocess_scan(scan.xyzr, options_).terrain_free;
       else
         out = preprocess_scan(scan.xyzr, options_).ranges;
       return true;
@@ -115,7 +118,7 @@ class IcpMotionSource final : public MotionSource {
   }
 
   std::string sequence_, poses_path_;
-  bool gated_, all_rings_, strict_;
+  bool gated_, all_rings_, terrain_free_, strict_;
   double frame_period_;
   LaserOptions options_;
   const KittiSequence* seq_ = nullptr;

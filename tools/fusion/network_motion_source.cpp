@@ -25,7 +25,7 @@ namespace {
 class NetworkMotionSource final : public MotionSource {
  public:
   explicit NetworkMotionSource(const RunOptions& o) : sequence_(o.sequence), poses_path_(o.poses), precision_(o.precision),
-                                                      decode_(o.decode), threads_(o.threads) {
+                                                      decode_(o.decode), refine_scan_(o.refine_scan), threads_(o.threads) {
     oc_.model_path = o.weights;
     oc_.laser_fallback_path = o.laser_fallback;
     oc_.camera_fallback_path = o.camera_fallback;
@@ -34,6 +34,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
     oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;
+    oc_.refinement_scan = o.refine_scan == "terrain-free" ? RefinementScan::terrain_free : RefinementScan::layer;
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     oc_.frame_period_s = o.frame_period;
     oc_.spread_calibration.contested_share = o.contested_share;
@@ -132,6 +133,7 @@ class NetworkMotionSource final : public MotionSource {
     j["frames_by_status"] = {{"fusion", status_count_[0]}, {"laser_only", status_count_[1]},
                              {"camera_only", status_count_[2]}, {"held", status_count_[3]}};
     j["refinement"] = odometer_ && odometer_->refines() ? "icp" : "none";
+    j["refinement_scan"] = refine_scan_;
     j["frames_refined"] = refined_count_;
     j["frames_cross_checked"] = cross_checked_count_;
     j["frames_by_origin"] = {{"none", origin_count_[0]}, {"network", origin_count_[1]}, {"icp", origin_count_[2]},
@@ -220,7 +222,7 @@ class NetworkMotionSource final : public MotionSource {
     return f;
   }
 
-  std::string sequence_, poses_path_, precision_, decode_;
+  std::string sequence_, poses_path_, precision_, decode_, refine_scan_;
   std::size_t refined_count_ = 0;
   std::size_t cross_checked_count_ = 0;
   int threads_;

@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
+//            [--refine icp|none] [--refine-scan layer|terrain-free] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -260,6 +260,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "icp: refine each laser frame's motion by ICP started from the network's, where they agree "
                   "(OdometerConfig::refinement); none when the network's own motion is to be measured")
       ->check(CLI::IsMember({"icp", "none"}))->capture_default_str();
+  cmd->add_option("--refine-scan", opts->refine_scan,
+                  "what the refinement's ICP matches: layer (the networks' layer), or terrain-free (the layer "
+                  "without the returns that the rings beside it show to be terrain; OdometerConfig::refinement_scan)")
+      ->check(CLI::IsMember({"layer", "terrain-free"}))->capture_default_str();
   const CLI::Validator finite_positive(
       [](std::string& v) {
         const double x = std::strtod(v.c_str(), nullptr);
@@ -327,9 +331,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                 "with `icp`: to compare with the baseline an engineer would run: a constant-velocity prior, a "
                 "plausibility gate that falls back to it, re-initialisation after rejected pairs (scan_odometry.hpp)");
   cmd->add_option("--icp-scan", opts->icp_scan,
-                  "with `icp`: what ICP matches: layer (the one ring the networks see), or all-rings (every ring's "
+                  "with `icp`: what ICP matches: layer (the one ring the networks see), terrain-free (that layer "
+                  "without the returns the rings beside it show to be terrain), or all-rings (every ring's "
                   "returns above the road, projected) to compare with a matcher that reads the whole scan")
-      ->check(CLI::IsMember({"layer", "all-rings"}))->capture_default_str();
+      ->check(CLI::IsMember({"layer", "terrain-free", "all-rings"}))->capture_default_str();
   cmd->add_flag("--strict", opts->strict,
                 "stop at the first scan or image that cannot be read, when a damaged file must fail the run "
                 "(default: that frame goes in without the sensor, the Odometer falls back or holds it, and "

@@ -1,6 +1,6 @@
 // fusion sim --out DIR --sequence NN --seed S (--frames N | --poses FILE) [--rings N] [--threads N]
 //            [--drive mixed|turns] [--first F --count C] [--png-level L] [--noise SIGMA] [--camera full|network|none]
-//            [--no-firing-jitter] [--quiet]
+//            [--no-firing-jitter] [--mark-ground] [--quiet]
 // Writes a synthetic sequence in the KITTI odometry layout (include/fusion/sim/sequence.hpp),
 // with a progress bar on stderr, then what it wrote: frames per second, bytes per frame, the disk
 // use of the sequence, and what the paper's training split would cost at that rate.
@@ -21,6 +21,7 @@ struct SimCliOptions {
   std::string camera = "full";
   std::string drive = "mixed";
   bool no_firing_jitter = false;
+  bool mark_ground = false;
   bool quiet = false;
 };
 
@@ -45,6 +46,7 @@ void run_sim(SimCliOptions& c) {
   c.sim.sequence = std::stoi(c.sequence, nullptr, 10);
   c.sim.camera = sim::parse_camera_output(c.camera);
   c.sim.firing_jitter = !c.no_firing_jitter;
+  c.sim.mark_ground = c.mark_ground;
   c.sim.drive = sim::parse_drive_style(c.drive);
   const sim::SimOptions& o = c.sim;
   sim::validate_options(o);
@@ -121,6 +123,9 @@ void add_sim_command(CLI::App& app, const CliContext& context) {
       ->check(CLI::IsMember({"full", "network", "none"}));
   cmd->add_flag("--no-firing-jitter", opts->no_firing_jitter,
                 "fire the laser at the same azimuths every turn (default: a random phase per turn, as a real HDL-64E drifts)");
+  cmd->add_flag("--mark-ground", opts->mark_ground,
+                "diagnosis: ground returns report reflectance 1.0 (no other return does), to count the terrain "
+                "in a laser layer (experiments/terrain_share.py)");
   cmd->add_flag("--quiet", opts->quiet, "no progress bar or world summary");
   cmd->callback([opts, context] {
     if (!context.parse_only) run_sim(*opts);

@@ -39,6 +39,10 @@ MODEL_LABELS = {
     "camera": "camera model alone",
     "icp": "ICP (point-to-line)",
     "icp_gated": "ICP, gated (`--icp-gate`)",
+    "fusion_terrain_free": "fusion + ICP refinement on the terrain-free layer (`--refine-scan terrain-free`)",
+    "laser_terrain_free": "laser model + ICP refinement on the terrain-free layer",
+    "icp_terrain_free": "ICP (point-to-line) on the terrain-free layer (`--icp-scan terrain-free`)",
+    "icp_gated_terrain_free": "ICP, gated, on the terrain-free layer",
 }
 
 

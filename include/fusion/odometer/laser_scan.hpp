@@ -19,6 +19,18 @@
 //        is points of several lasers (rings not recoverable): refused (mixed_lasers, zeros)
 //     4. bins [3601]: azimuth in [0°, 360°), bin = round(azimuth / 0.1°) in 0..3600; value = mean
 //        horizontal range hypot(x, y) of the layer's points in the bin, 0 where empty
+//     5. optionally, the terrain-free layer [3601]: the same bins without the layer's returns that
+//        the rings beside it show to be terrain (below), for scan matching. Where the road climbs
+//        or dips against the car, the horizontal layer hits the ground and the banks beside the
+//        road, at ranges set by the grade, not by the motion: such returns move with the car and
+//        pull ICP towards a short motion. A return is terrain when the nearest return of the ring
+//        below (within kTerrainSearchDeg of azimuth) lies nearer by at least kTerrainMinRunM and
+//        the segment up to it rises at most kTerrainMaxSlopeDeg (a wall: ~90°), and the ring above
+//        has no return there or one farther by more than kTerrainClearanceM + kTerrainClearanceShare
+//        of the range (it passes over: a wall or a trunk would stop it at about the same range).
+//        Without a ring on either side (a one-laser scan, the lowest or the highest ring as the
+//        layer) nothing is terrain: a wall far behind a road that the ring below hits looks like
+//        a bank until the ring above shows it.
 //
 // Any input gives a result: an empty scan or a missing layer gives a vector of zeros (layer = -1);
 // so does a layer of mixed lasers (stats say why). A cropped scan gives its layer's bins, flagged
@@ -46,6 +58,12 @@ inline constexpr double kMinRingSweepDeg = 10.0;
 // A scan none of whose rings turned this far is cropped (KITTI's full rings turn ~359°; the object
 // benchmark's camera-field-of-view crop leaves ~80-90°; a ring with a gap still turns across it).
 inline constexpr double kFullTurnSweepDeg = 300.0;
+// The terrain test of step 5 (docs/results.md, "The fast highway's relief").
+inline constexpr double kTerrainSearchDeg = 0.5;
+inline constexpr double kTerrainMinRunM = 0.2;
+inline constexpr double kTerrainMaxSlopeDeg = 35.0;
+inline constexpr double kTerrainClearanceM = 1.0;
+inline constexpr double kTerrainClearanceShare = 0.03;
 // A scan of ONE laser (all its points within kMaxLayerElevationSpreadDeg of elevation) is one ring
 // whatever its azimuth steps, covering 360° less its widest empty sector, and is never judged
 // cropped: one laser cannot tell a crop from sectors with no returns (the horizontal laser on an
@@ -82,10 +100,14 @@ struct LaserStats {
   bool cropped = false;            // no ring turned kFullTurnSweepDeg (never for a one-laser scan)
   double coverage_deg = 0.0;       // the largest ring sweep: the azimuth the scan covers
   bool mixed_lasers = false;       // the layer's elevations spread beyond kMaxLayerElevationSpreadDeg: refused
+  // Step 5, when asked for: the layer's returns found to be terrain, and the bins left filled.
+  std::size_t terrain_points = 0;
+  std::size_t terrain_free_bins = 0;
 };
 
 struct LaserVector {
-  std::vector<float> ranges;  // [kLaserBins], mean horizontal range in m, 0 where empty
+  std::vector<float> ranges;        // [kLaserBins], mean horizontal range in m, 0 where empty
+  std::vector<float> terrain_free;  // [kLaserBins], step 5: ranges without the terrain returns
   LaserStats stats;
 };
 
@@ -101,8 +123,10 @@ class LaserPreprocessor {
   enum class Result { ok, too_many_points, too_many_rings, wrong_output_size, mixed_lasers };
   explicit LaserPreprocessor(std::size_t max_points = 262144, std::size_t max_rings = 256);
 
-  // points [N][4] -> ranges [kLaserBins] (any other size: wrong_output_size).
-  Result run(std::span<const float> points, std::span<float> ranges, const LaserOptions& options = {}) noexcept;
+  // points [N][4] -> ranges [kLaserBins] (any other size: wrong_output_size), and the terrain-free
+  // layer into `terrain_free` when it has kLaserBins entries (step 5; left alone when empty).
+  Result run(std::span<const float> points, std::span<float> ranges, const LaserOptions& options = {},
+             std::span<float> terrain_free = {}) noexcept;
   // Of the last run; `rings` holds at most max_rings + 1 entries.
   const LaserStats& stats() const { return stats_; }
   std::size_t max_points() const { return max_points_; }
@@ -119,6 +143,9 @@ class LaserPreprocessor {
   Result split_rings(bool cropped) noexcept;
   bool single_laser() noexcept;
   double occupied_azimuth_deg() noexcept;
+  void bin_terrain_free(std::size_t a, std::size_t b, std::span<float> out) noexcept;
+  void index_ring(std::size_t ring, std::vector<std::uint32_t>& cells) noexcept;
+  std::size_t nearest_in(const std::vector<std::uint32_t>& cells, double azimuth_deg) const noexcept;
 
   std::size_t max_points_, max_rings_;
   std::vector<KeptPoint> kept_;
@@ -128,6 +155,8 @@ class LaserPreprocessor {
   std::vector<double> sum_;
   std::vector<std::uint32_t> count_;
   std::vector<std::uint8_t> occupied_;  // [3600] 0.1° azimuth cells with a point (single-laser scans)
+  // [3600] 0.1° azimuth cells of the rings below and above the layer: kept index + 1, 0 empty (step 5)
+  std::vector<std::uint32_t> cells_below_, cells_above_;
   LaserStats stats_;
 };
 

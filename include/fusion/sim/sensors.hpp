@@ -68,6 +68,10 @@ struct LaserModel {
   // HDL-64E's firing azimuths drift from turn to turn, so which 0.1° bins are hit (and stay empty)
   // changes from scan to scan instead of being a fixed pattern.
   bool firing_jitter = true;
+  // Diagnosis: returns from the ground (the height field, roads and terrain) report reflectance
+  // 1.0, which no other return reaches (they stay within [0, 0.99]): the share of a layer that is
+  // terrain can then be counted (experiments/terrain_share.py).
+  bool mark_ground = false;
 
   // The 64-laser head (fixed calibration, like one physical sensor), keeping `rings` lasers:
   // evenly spaced in laser number and always including the laser nearest 0° elevation.

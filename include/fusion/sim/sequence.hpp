@@ -44,6 +44,7 @@ struct SimOptions {
   bool progress = true;      // progress bar on stderr
   CameraOutput camera = CameraOutput::full;
   bool firing_jitter = true;  // the laser's firing azimuths drift from turn to turn (a real HDL-64E)
+  bool mark_ground = false;   // ground returns report reflectance 1.0 (LaserModel::mark_ground)
   // Reduced sensors, for tests: image resolution divided by this, shots per laser revolution.
   int image_downscale = 1;
   std::size_t laser_columns = 2000;
