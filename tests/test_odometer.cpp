@@ -230,6 +230,55 @@ TEST_CASE("odometer/refinement: ICP started from the network's motion replaces i
   CHECK(std::fabs(plain.delta_d_network - 0.9) > 0.01);     // so the refinement did the work
 }
 
+TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's returns out of ICP, not out of the network") {
+  // Three lasers (-1.4°, +0.2°, +1.6°) in the walled yard: every ring stops on the walls, except
+  // behind the car (150°-210°), where the layer hits a bank 8 m away and the ring below 6 m away,
+  // 0.2 m lower, and the ring above passes over it. The bank is the same in both frames: it moves
+  // with the car, as the terrain does on a grade, and pulls ICP on the layer towards no motion.
+  const auto world = test_support::yard();
+  const double phi = 0.02, tx = 0.9 * std::cos(phi / 2), ty = 0.9 * std::sin(phi / 2);
+  auto scan = [&](double x, double y, double heading) {
+    const std::vector<float> walls = test_support::cast(world, x, y, heading);
+    const double elevations[3] = {-1.4, 0.2, 1.6};
+    std::vector<float> points;
+    for (int ring = 0; ring < 3; ++ring)
+      for (std::size_t b = 0; b < kLaserBins - 1; ++b) {
+        const double az = double(b) * 0.1, a = az * M_PI / 180.0;
+        const bool bank = az > 150.0 && az < 210.0;
+        double r = walls[b], z = r * std::tan(elevations[ring] * M_PI / 180.0);
+        if (bank && ring == 2) continue;
+        if (bank && ring == 1) r = 8.0, z = -1.5;
+        if (bank && ring == 0) r = 6.0, z = -1.7;
+        if (!(r > 0.0)) continue;
+        points.insert(points.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(z), 0.5f});
+      }
+    return points;
+  };
+  const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
+  auto run = [&](RefinementScan what) {
+    OdometerConfig oc;
+    oc.model_bytes = models().laser;
+    oc.refinement_scan = what;
+    oc.scan_refinement.gate = 1e300;
+    oc.icp.max_correspondence_m = 3.0;
+    Odometer odo(oc);
+    SensorFrame f;
+    f.laser = LaserScanView::points(prev);
+    odo.push(f);
+    f.timestamp_s = 0.1;
+    f.laser = LaserScanView::points(curr);
+    return odo.push(f);
+  };
+  const Estimate free = run(RefinementScan::terrain_free), layer = run(RefinementScan::layer);
+  REQUIRE(free.status == FrameStatus::laser_only);
+  REQUIRE(layer.status == FrameStatus::laser_only);
+  CHECK(free.delta_d_network == layer.delta_d_network);  // the network read the same layer
+  CHECK(free.refined);
+  CHECK(std::fabs(free.delta_d - 0.9) < 0.01);
+  CHECK(std::fabs(free.delta_theta + phi) < 0.001);
+  CHECK(std::fabs(layer.delta_d_icp - 0.9) > 0.05);  // the bank pulled ICP on the layer
+}
+
 TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-only frames") {
   const ModelConfig short_layer = test::tiny_config(ModelKind::laser);  // laser_length != 3601
   REQUIRE(short_layer.laser_length != kLaserBins);
