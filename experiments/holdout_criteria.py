@@ -75,9 +75,12 @@ def main() -> None:
 
     for seq in ("01", "01-fast"):
         alone, default = figures(models, "fusion_unrefined", seq), figures(models, "fusion", seq)
-        gated, plain = figures(models, "icp_gated", seq), figures(models, "icp", seq)
+        # The best scan-matching baseline: plain and gated ICP, on the layer and (when the result
+        # file has them: tools/evaluate_shipped.sh since the terrain-free layer) on the terrain-free layer.
+        baselines = [b for b in ("icp", "icp_gated", "icp_terrain_free", "icp_gated_terrain_free")
+                     if b in models or b in ("icp", "icp_gated")]
         oracle = alone["oracle_t_rel_percent"]
-        strong = min(gated["t_rel_percent"], plain["t_rel_percent"])
+        strong = min(figures(models, b, seq)["t_rel_percent"] for b in baselines)
         check(f"highway {seq}: network alone <= 2x oracle", alone["t_rel_percent"] <= 2 * oracle,
               f"{alone['t_rel_percent']:.2f} % against 2 x {oracle:.2f} %")
         check(f"highway {seq}: default <= 1.5x oracle", default["t_rel_percent"] <= 1.5 * oracle,

@@ -61,8 +61,9 @@ for spec in "${sets[@]}"; do
     PYTHONPATH=tools python3 tools/edge_report.py "${runs[@]}" --translation-top 2.7 --rotation-edge-deg 5.6 \
         --json "$out/$name/edges.json" > /dev/null
     args+=("$name=$out/$name")
-    bias+=("$name, network alone=$(group "$out/$name"/fusion_unrefined/$prefix*/)" "$name, default=$(group "$out/$name"/fusion/$prefix*/)")
+    [[ " $models " == *" fusion_unrefined "* && " $models " == *" fusion "* ]] &&
+        bias+=("$name, network alone=$(group "$out/$name"/fusion_unrefined/$prefix*/)" "$name, default=$(group "$out/$name"/fusion/$prefix*/)")
 done
 PYTHONPATH=tools python3 experiments/wide_heads_table.py "${args[@]}" --models $models --baselines $baselines \
     --groups $groups --prefix $prefix --json "$out/wide_heads_validation.json"
-PYTHONPATH=tools python3 experiments/distance_bias.py "${bias[@]}" --json "$out/distance_bias_wide.json"
+[[ ${#bias[@]} -eq 0 ]] || PYTHONPATH=tools python3 experiments/distance_bias.py "${bias[@]}" --json "$out/distance_bias_wide.json"

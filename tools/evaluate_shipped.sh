@@ -35,7 +35,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 worlds=${FUSION_TEST_WORLDS:-2}
 mkdir -p "$out"
-models=(fusion fusion_unrefined laser laser_unrefined camera icp icp_gated)
+models=(fusion fusion_unrefined laser laser_unrefined camera icp icp_gated icp_terrain_free icp_gated_terrain_free)
 info=$("$fusion" info "$w/fusion-v1-fusion.fwt")
 grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion_bf16)
 grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
@@ -86,7 +86,9 @@ for m in "${models[@]}"; do
                 laser_unrefined) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none ;;
                 icp)         "$fusion" run icp "$seq" --out "$run" ;;
                 icp_gated)   "$fusion" run icp "$seq" --out "$run" --icp-gate ;;
-                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, camera, icp, icp_gated, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
+                icp_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-scan terrain-free ;;
+                icp_gated_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-gate --icp-scan terrain-free ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, camera, icp, icp_gated, icp_terrain_free, icp_gated_terrain_free, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
             echo "$m $s-w$k: $(tail -n 4 "$run.log" | head -n 1)"
             pairs+=("$(poses $s $k)" "$run/poses.txt")
