@@ -232,7 +232,7 @@ TEST_CASE("odometer/refinement: ICP started from the network's motion replaces i
 
 TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's returns out of ICP, not out of the network") {
   // Three lasers (-1.4°, +0.2°, +1.6°) in the walled yard: every ring stops on the walls, except
-  // behind the car (150°-210°), where the layer hits a bank 8 m away and the ring below 6 m away,
+  // behind the car (150°-210°), where the layer hits a bank 12 m away and the ring below 9 m away,
   // 0.2 m lower, and the ring above passes over it. The bank is the same in both frames: it moves
   // with the car, as the terrain does on a grade, and pulls ICP on the layer towards no motion.
   const auto world = test_support::yard();
@@ -243,22 +243,25 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
     std::vector<float> points;
     for (int ring = 0; ring < 3; ++ring)
       for (std::size_t b = 0; b < kLaserBins - 1; ++b) {
-        const double az = double(b) * 0.1, a = az * M_PI / 180.0;
-        const bool bank = az > 150.0 && az < 210.0;
-        double r = walls[b], z = r * std::tan(elevations[ring] * M_PI / 180.0);
+        // Each laser sweeps once from -180° to 180° (one ring, as the pre-processing splits them).
+        const std::size_t k = (b + 1800) % (kLaserBins - 1);  // the bin at azimuth -180° + 0.1° b
+        const double az = -180.0 + double(b) * 0.1, a = az * M_PI / 180.0;
+        const bool bank = std::fabs(az) > 150.0;
+        double r = walls[k], z = r * std::tan(elevations[ring] * M_PI / 180.0);
         if (bank && ring == 2) continue;
-        if (bank && ring == 1) r = 8.0, z = -1.5;
-        if (bank && ring == 0) r = 6.0, z = -1.7;
+        if (bank && ring == 1) r = 12.0, z = -0.25;
+        if (bank && ring == 0) r = 9.0, z = -0.45;
         if (!(r > 0.0)) continue;
         points.insert(points.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(z), 0.5f});
       }
     return points;
   };
   const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
-  auto run = [&](RefinementScan what) {
+  auto run = [&](RefinementScan what, double min_share = 0.2) {
     OdometerConfig oc;
     oc.model_bytes = models().laser;
     oc.refinement_scan = what;
+    oc.terrain_free_min_share = min_share;
     oc.scan_refinement.gate = 1e300;
     oc.icp.max_correspondence_m = 3.0;
     Odometer odo(oc);
@@ -277,6 +280,14 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
   CHECK(std::fabs(free.delta_d - 0.9) < 0.01);
   CHECK(std::fabs(free.delta_theta + phi) < 0.001);
   CHECK(std::fabs(layer.delta_d_icp - 0.9) > 0.05);  // the bank pulled ICP on the layer
+  // Where there is terrain: the bank is 60° of the layer's 360° (a sixth of its returns), so a
+  // threshold below that matches the terrain-free layers and one above it the layers.
+  const Estimate where_low = run(RefinementScan::terrain_free_where_terrain, 0.1);
+  const Estimate where_high = run(RefinementScan::terrain_free_where_terrain, 0.3);
+  CHECK(where_low.delta_d_icp == free.delta_d_icp);
+  CHECK(where_high.delta_d_icp == layer.delta_d_icp);
+  CHECK_THROWS_AS(run(RefinementScan::terrain_free_where_terrain, 1.5), std::invalid_argument);
+  CHECK_THROWS_AS(run(RefinementScan::terrain_free_where_terrain, std::nan("")), std::invalid_argument);
 }
 
 TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-only frames") {

@@ -11,7 +11,7 @@
 #   the networks' own motion without the Odometer's ICP refinement;
 #   fusion_any_layer and laser_any_layer: --min-laser-bins 1; icp_gated: the gated baseline, --icp-gate;
 #   fusion_terrain_free, laser_terrain_free, icp_terrain_free, icp_gated_terrain_free: the same on the
-#   terrain-free layer, --refine-scan / --icp-scan terrain-free)  FUSION_VAL_NAMES (val-04 val-06 val-drive: the
+#   terrain-free layer, --refine-scan / --icp-scan terrain-free; fusion_where_terrain: --refine-scan where-terrain)  FUSION_VAL_NAMES (val-04 val-06 val-drive: the
 #   sequences, any names of make_kitti_split.sh; e.g. "laser-05-w0 gap-05 gap-00" measures a laser
 #   model's world-generalisation gap, a training world against new worlds of training trajectories)
 set -euo pipefail
@@ -49,9 +49,11 @@ for m in "${models[@]}"; do
             fusion_terrain_free) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-scan terrain-free \
                               --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
             laser_terrain_free) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine-scan terrain-free ;;
+            fusion_where_terrain) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-scan where-terrain \
+                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
             icp_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-scan terrain-free ;;
             icp_gated_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-gate --icp-scan terrain-free ;;
-            *) echo "$0: FUSION_VAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_any_layer, laser_any_layer, camera, icp, icp_gated, fusion_terrain_free, laser_terrain_free, icp_terrain_free or icp_gated_terrain_free, found '$m'" >&2; exit 2 ;;
+            *) echo "$0: FUSION_VAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_any_layer, laser_any_layer, camera, icp, icp_gated, fusion_terrain_free, laser_terrain_free, fusion_where_terrain, icp_terrain_free or icp_gated_terrain_free, found '$m'" >&2; exit 2 ;;
         esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
         pairs+=("$data/sim/$name/poses/$(basename "$seq").txt" "$run/poses.txt")
     done

@@ -180,7 +180,10 @@ enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 // the road climbs or dips against the car the layer hits the ground and the banks, which move with
 // the car and pull ICP short). The networks always read the layer. A one-ring scan, or ranges
 // given pre-processed, has nothing to tell terrain by: its terrain-free layer is the layer.
-enum class RefinementScan : std::uint8_t { layer = 0, terrain_free = 1 };
+// terrain_free_where_terrain: the terrain-free layers of a pair where the terrain holds at least
+// OdometerConfig::terrain_free_min_share of either frame's layer returns, the layers otherwise (the
+// test also takes some real returns for terrain, a loss where there is little terrain to remove).
+enum class RefinementScan : std::uint8_t { layer = 0, terrain_free = 1, terrain_free_where_terrain = 2 };
 
 // The predicted standard deviations (Estimate::translation_spread_m, rotation_spread_rad), per
 // coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
@@ -225,6 +228,7 @@ struct OdometerConfig {
   Decoding decoding = Decoding::flat_prior;  // = soft for a file without a prior
   Refinement refinement = Refinement::icp;
   RefinementScan refinement_scan = RefinementScan::layer;
+  double terrain_free_min_share = 0.2;  // RefinementScan::terrain_free_where_terrain
   ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
   IcpOptions icp;
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)

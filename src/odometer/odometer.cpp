@@ -99,6 +99,7 @@ struct Odometer::State {
   // What the refinement's ICP matches: scans[] themselves, or their terrain-free layers
   // (RefinementScan::terrain_free; filled by ingest_laser).
   std::vector<float> match_scans[2];
+  double terrain_share[2] = {0.0, 0.0};  // of each frame's layer returns, found to be terrain
   bool terrain_free = false;
   std::vector<std::uint8_t> images[2];
   std::vector<float> range_changes;  // [laser_length] scratch of the frozen-camera check
@@ -161,7 +162,7 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     s.range_changes.assign(s.laser_length, 0.0f);
     s.refine = config.refinement == Refinement::icp && s.laser_length == kLaserBins;
     if (s.refine) s.icp.emplace(config.icp, s.laser_length);
-    s.terrain_free = s.refine && config.refinement_scan == RefinementScan::terrain_free;
+    s.terrain_free = s.refine && config.refinement_scan != RefinementScan::layer;
     if (s.terrain_free)
       for (auto& b : s.match_scans) b.assign(s.laser_length, 0.0f);
   }
@@ -178,6 +179,9 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     throw std::invalid_argument("OdometerConfig: frozen_camera_max_difference / frozen_camera_min_laser_change_m: expected >= 0, found " +
                                 std::to_string(config.frozen_camera_max_difference) + " / " +
                                 std::to_string(config.frozen_camera_min_laser_change_m));
+  if (!(config.terrain_free_min_share >= 0.0 && config.terrain_free_min_share <= 1.0))
+    throw std::invalid_argument("OdometerConfig: terrain_free_min_share: expected a share in [0, 1], found " +
+                                std::to_string(config.terrain_free_min_share));
   if (!(config.standstill_max_image_change >= 0.0) || !std::isfinite(config.standstill_max_image_change) ||
       !(config.standstill_max_laser_m >= 0.0) || !std::isfinite(config.standstill_max_laser_m))
     throw std::invalid_argument("OdometerConfig: standstill_max_image_change / standstill_max_laser_m: expected finite values >= 0, found " +
@@ -276,10 +280,11 @@ namespace {
 // Laser of this frame -> ranges [laser_length], and its terrain-free layer into `terrain_free` when
 // that is not empty (pre-processed ranges: a copy); false (and the fault) when unusable.
 bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const OdometerConfig& config, std::span<float> ranges,
-                  std::span<float> terrain_free, std::size_t& filled, std::uint32_t& faults) noexcept {
+                  std::span<float> terrain_free, double& terrain_share, std::size_t& filled, std::uint32_t& faults) noexcept {
   const LaserOptions& options = config.laser;
   const std::size_t min_bins = config.min_laser_bins;
   filled = 0;
+  terrain_share = 0.0;
   if (in.form == LaserScanView::Form::absent || (in.form == LaserScanView::Form::points && in.values.size() % 4 != 0) ||
       (in.form == LaserScanView::Form::points && in.values.empty())) {  // a trailing partial point: a caller's bug
     faults |= in.form == LaserScanView::Form::absent ? fault::laser_absent : fault::laser_invalid;
@@ -292,6 +297,7 @@ bool ingest_laser(const LaserScanView& in, LaserPreprocessor& pre, const Odomete
     }
     filled = pre.stats().bins_filled;
     const LaserStats& st = pre.stats();
+    if (st.layer_points > 0) terrain_share = double(st.terrain_points) / double(st.layer_points);
     if (2 * st.dropped_out_of_range > st.points_read ||  // most returns impossible: units, mounting
         double(st.dropped_non_finite) > config.max_non_finite_fraction * double(st.points_read)) {
       faults |= fault::laser_implausible;
@@ -484,8 +490,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     const int cur = s.current, prev = 1 - s.current;
     bool laser_ok = false, camera_ok = false;
     if (s.want_laser)
-      laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config, s.scans[cur], s.match_scans[cur], e.laser_bins_filled,
-                              e.faults);
+      laser_ok = ingest_laser(frame.laser, s.laser_pre, s.config, s.scans[cur], s.match_scans[cur], s.terrain_share[cur],
+                              e.laser_bins_filled, e.faults);
     if (s.want_camera)
       camera_ok = ingest_camera(frame.camera, s.resizer, s.image_width, s.image_height, s.images[cur], e.faults);
 
@@ -569,7 +575,10 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         // ICP on the layers of a frame whose network read the laser.
         const bool can_match = s.refine && use_laser && nc.has_laser();
         auto match = [&](const PlanarMotion& start) {
-          const std::vector<float>* scans = s.terrain_free ? s.match_scans : s.scans;
+          const bool free = s.terrain_free && (s.config.refinement_scan == RefinementScan::terrain_free ||
+                                                std::max(s.terrain_share[prev], s.terrain_share[cur]) >=
+                                                    s.config.terrain_free_min_share);
+          const std::vector<float>* scans = free ? s.match_scans : s.scans;
           const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
           e.delta_d_icp = m.motion.delta_d;
           e.delta_theta_icp = m.motion.delta_theta;

@@ -34,7 +34,9 @@ class NetworkMotionSource final : public MotionSource {
     oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
     oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;
-    oc_.refinement_scan = o.refine_scan == "terrain-free" ? RefinementScan::terrain_free : RefinementScan::layer;
+    oc_.refinement_scan = o.refine_scan == "terrain-free"    ? RefinementScan::terrain_free
+                          : o.refine_scan == "where-terrain" ? RefinementScan::terrain_free_where_terrain
+                                                             : RefinementScan::layer;
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     oc_.frame_period_s = o.frame_period;
     oc_.spread_calibration.contested_share = o.contested_share;

@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--refine-scan layer|terrain-free] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
+//            [--refine icp|none] [--refine-scan layer|terrain-free|where-terrain] [--contested-share S] [--cross-check on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -261,9 +261,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "(OdometerConfig::refinement); none when the network's own motion is to be measured")
       ->check(CLI::IsMember({"icp", "none"}))->capture_default_str();
   cmd->add_option("--refine-scan", opts->refine_scan,
-                  "what the refinement's ICP matches: layer (the networks' layer), or terrain-free (the layer "
-                  "without the returns that the rings beside it show to be terrain; OdometerConfig::refinement_scan)")
-      ->check(CLI::IsMember({"layer", "terrain-free"}))->capture_default_str();
+                  "what the refinement's ICP matches: layer (the networks' layer), terrain-free (the layer "
+                  "without the returns that the rings beside it show to be terrain), or where-terrain (the "
+                  "terrain-free layers where terrain holds 20 % of a frame's layer; OdometerConfig::refinement_scan)")
+      ->check(CLI::IsMember({"layer", "terrain-free", "where-terrain"}))->capture_default_str();
   const CLI::Validator finite_positive(
       [](std::string& v) {
         const double x = std::strtod(v.c_str(), nullptr);

@@ -41,6 +41,7 @@ MODEL_LABELS = {
     "icp_gated": "ICP, gated (`--icp-gate`)",
     "fusion_terrain_free": "fusion + ICP refinement on the terrain-free layer (`--refine-scan terrain-free`)",
     "laser_terrain_free": "laser model + ICP refinement on the terrain-free layer",
+    "fusion_where_terrain": "fusion + ICP refinement on the terrain-free layer where there is terrain (`--refine-scan where-terrain`)",
     "icp_terrain_free": "ICP (point-to-line) on the terrain-free layer (`--icp-scan terrain-free`)",
     "icp_gated_terrain_free": "ICP, gated, on the terrain-free layer",
 }
