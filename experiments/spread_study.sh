@@ -4,7 +4,8 @@
 #   study_begin DATA_ROOT OUT_ROOT  checks the two arguments; sets data, root, f (the fusion tool,
 #                                   FUSION_BIN) and w (the weights folder); makes OUT_ROOT the
 #                                   current folder
-#   study_worlds SPLIT...           sets worlds=(SPLIT/NAME ...): validation (the val part's worlds)
+#   study_worlds SPLIT...           sets worlds=(SPLIT/NAME ...): validation (the val part's worlds),
+#                                   validation16 (the same with 16 rings: the val16 part's)
 #                                   or test, holdout, fresh, blind, sealed (every SPLIT-*-wW under $data/sim)
 #   study_runs DIR [OPTION...]      the Odometer's default (the fusion model, both fallbacks) with
 #                                   these options on every world, into DIR/SPLIT/NAME (unless done)
@@ -34,9 +35,14 @@ study_worlds() {
                          val-04-faster-w1 val-turns val-relief-w0 val-relief-w1; do
                     [[ -d $data/sim/$v ]] && worlds+=("validation/$v")
                 done ;;
+            validation16)
+                for v in val16-04 val16-06 val16-drive val16-highway val16-04-fast-w0 val16-04-fast-w1 val16-04-faster-w0 \
+                         val16-04-faster-w1 val16-turns val16-relief-w0 val16-relief-w1; do
+                    [[ -d $data/sim/$v ]] && worlds+=("validation16/$v")
+                done ;;
             test|holdout|fresh|blind|sealed)
                 for d in "$data"/sim/"$split"-*-w?; do [[ -d $d ]] && worlds+=("$split/$(basename "$d")"); done ;;
-            *) echo "$0: expected the splits validation, test, holdout, fresh, blind or sealed, found '$split'" >&2; exit 2 ;;
+            *) echo "$0: expected the splits validation, validation16, test, holdout, fresh, blind or sealed, found '$split'" >&2; exit 2 ;;
         esac
     done
     [[ ${#worlds[@]} -gt 0 ]] ||

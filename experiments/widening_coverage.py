@@ -34,6 +34,9 @@ def group_of(run: str) -> str:
         errors.fail(TOOL, f"{run}: expected a run named SPLIT/NAME (experiments/contested_spreads.sh), found no '/'")
     if split == "validation":
         return "validation, relief worlds" if name.startswith("val-relief") else "validation, the spread fit's worlds"
+    if split == "validation16":   # the same worlds with 16 rings (the val16 part)
+        return ("validation (16 rings), relief worlds" if name.startswith("val16-relief")
+                else "validation (16 rings), the spread fit's worlds")
     m = re.fullmatch(rf"{re.escape(split)}-(\d\d(?:-fast)?)-w\d+", name)
     if not m:
         errors.fail(TOOL, f"{run}: expected {split}-NN-wW or {split}-NN-fast-wW, found {name!r}")

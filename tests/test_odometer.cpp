@@ -257,11 +257,12 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
     return points;
   };
   const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
-  auto run = [&](RefinementScan what, double min_share = 0.2) {
+  auto run = [&](RefinementScan what, double min_share = 0.2, bool terrain_check = false) {
     OdometerConfig oc;
     oc.model_bytes = models().laser;
     oc.refinement_scan = what;
     oc.terrain_free_min_share = min_share;
+    oc.terrain_check = terrain_check;
     oc.scan_refinement.gate = 1e300;
     oc.icp.max_correspondence_m = 3.0;
     Odometer odo(oc);
@@ -288,6 +289,23 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
   CHECK(where_high.delta_d_icp == layer.delta_d_icp);
   CHECK_THROWS_AS(run(RefinementScan::terrain_free_where_terrain, 1.5), std::invalid_argument);
   CHECK_THROWS_AS(run(RefinementScan::terrain_free_where_terrain, std::nan("")), std::invalid_argument);
+  // The terrain check: the layers' match is integrated as without it, the terrain-free layers'
+  // motion is reported and the spreads reach it.
+  CHECK_FALSE(layer.terrain_checked);
+  const Estimate checked = run(RefinementScan::layer, 0.2, true);
+  REQUIRE(checked.terrain_checked);
+  CHECK(checked.delta_d == layer.delta_d);
+  CHECK(checked.delta_theta == layer.delta_theta);
+  CHECK(checked.delta_d_icp == layer.delta_d_icp);
+  CHECK(checked.delta_d_terrain_check == free.delta_d_icp);
+  CHECK(checked.delta_theta_terrain_check == free.delta_theta_icp);
+  const double share = SpreadCalibration{}.terrain_check_share;
+  CHECK(checked.translation_spread_m >= layer.translation_spread_m);
+  CHECK(checked.translation_spread_m >= share * std::fabs(checked.delta_d_terrain_check - checked.delta_d) - 1e-12);
+  CHECK(checked.rotation_spread_rad >= share * std::fabs(checked.delta_theta_terrain_check - checked.delta_theta) - 1e-12);
+  CHECK(checked.confidence <= layer.confidence);
+  // Not where the refinement already matches the terrain-free layers.
+  CHECK_FALSE(run(RefinementScan::terrain_free, 0.2, true).terrain_checked);
 }
 
 TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-only frames") {

@@ -149,6 +149,10 @@ struct Estimate {
   // motion of the same pair, in the configured decoding; `cross_checked` says it ran (0 otherwise).
   double delta_d_cross_check = 0.0, delta_theta_cross_check = 0.0;
   bool cross_checked = false;
+  // The terrain check (OdometerConfig::terrain_check): ICP's motion on the pair's terrain-free
+  // layers, started where the refinement's was; `terrain_checked` says it ran (0 otherwise).
+  double delta_d_terrain_check = 0.0, delta_theta_terrain_check = 0.0;
+  bool terrain_checked = false;
   // Predicted standard deviations of delta_d and delta_theta as integrated (SpreadCalibration);
   // 0 when held.
   double translation_spread_m = 0.0;
@@ -212,6 +216,9 @@ struct SpreadCalibration {
   // model's heading made the confidence rank the wrong frames better, its distance made it rank
   // them worse on the fast highway (docs/results.md, "The cross-check").
   double cross_check_translation_share = 0.0, cross_check_rotation_share = 0.5;
+  // A terrain-checked frame (OdometerConfig::terrain_check): each spread is at least this share of
+  // the distance between the terrain-free layers' ICP motion and the one integrated (0: off).
+  double terrain_check_share = 0.5;
   // Estimate::confidence = spread_confidence(sigma_d, sigma_theta, these): 0.5 at these deviations.
   double confidence_scale_m = 0.05, confidence_scale_rad = 0.001;
 };
@@ -273,6 +280,14 @@ struct OdometerConfig {
   // (SpreadCalibration::cross_check_rotation_share) and the confidence drops. Costs the laser model's
   // inference on every fusion frame (docs/embedding.md, "Cross-check").
   bool cross_check = true;
+  // Where the refinement matches the layers (RefinementScan::layer) and either frame of the pair has
+  // terrain returns (laser_scan.hpp, step 5), ICP matches the pair's terrain-free layers too, from
+  // the refinement's start. Its motion is not integrated; the spreads widen to reach it
+  // (SpreadCalibration::terrain_check_share): on a grade the terrain pulls the layers' match short,
+  // and the network's reading with it. Costs a second ICP on such frames (docs/embedding.md). On the
+  // 16-ring validation worlds it raised the relief worlds' Δd coverage from 85 % to 92 % and the
+  // confidence's ranking of their wrong frames, and moved no motion (docs/results.md).
+  bool terrain_check = true;
   // Standstill (MotionOrigin::standstill): on a cross-checked frame whose camera image changed by at
   // most standstill_max_image_change (block_mean_change: levels of 255 over 8 x 8 block means) and
   // whose laser model reads at most standstill_max_laser_m, the car stands: zero motion is integrated

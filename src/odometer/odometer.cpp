@@ -162,7 +162,7 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     s.range_changes.assign(s.laser_length, 0.0f);
     s.refine = config.refinement == Refinement::icp && s.laser_length == kLaserBins;
     if (s.refine) s.icp.emplace(config.icp, s.laser_length);
-    s.terrain_free = s.refine && config.refinement_scan != RefinementScan::layer;
+    s.terrain_free = s.refine && (config.refinement_scan != RefinementScan::layer || config.terrain_check);
     if (s.terrain_free)
       for (auto& b : s.match_scans) b.assign(s.laser_length, 0.0f);
   }
@@ -226,6 +226,9 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
         "OdometerConfig: spread_calibration.cross_check_translation_share / cross_check_rotation_share: expected finite "
         "shares >= 0, found " + std::to_string(k.cross_check_translation_share) + " / " +
         std::to_string(k.cross_check_rotation_share));
+  if (!(k.terrain_check_share >= 0.0) || !std::isfinite(k.terrain_check_share))
+    throw std::invalid_argument("OdometerConfig: spread_calibration.terrain_check_share: expected a finite share >= 0, found " +
+                                std::to_string(k.terrain_check_share));
   if (config.timestamp_restart_after < 1 || config.timestamp_restart_after > 1000)
     throw std::invalid_argument("OdometerConfig: timestamp_restart_after: expected 1..1000, found " +
                                 std::to_string(config.timestamp_restart_after));
@@ -575,9 +578,9 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         // ICP on the layers of a frame whose network read the laser.
         const bool can_match = s.refine && use_laser && nc.has_laser();
         auto match = [&](const PlanarMotion& start) {
-          const bool free = s.terrain_free && (s.config.refinement_scan == RefinementScan::terrain_free ||
-                                                std::max(s.terrain_share[prev], s.terrain_share[cur]) >=
-                                                    s.config.terrain_free_min_share);
+          const bool free = s.config.refinement_scan == RefinementScan::terrain_free ||
+                            (s.config.refinement_scan == RefinementScan::terrain_free_where_terrain &&
+                             std::max(s.terrain_share[prev], s.terrain_share[cur]) >= s.config.terrain_free_min_share);
           const std::vector<float>* scans = free ? s.match_scans : s.scans;
           const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
           e.delta_d_icp = m.motion.delta_d;
@@ -591,6 +594,16 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         if (!edges.any()) {
           if (can_match) {
             const IcpResult m = match(network);
+            // The terrain check: the same start on the terrain-free layers, where they differ.
+            if (s.config.terrain_check && s.config.refinement_scan == RefinementScan::layer &&
+                (s.terrain_share[prev] > 0.0 || s.terrain_share[cur] > 0.0)) {
+              const IcpResult t = s.icp->match(s.match_scans[prev], s.match_scans[cur], refinement_guess(network));
+              if (t.ok && std::isfinite(t.motion.delta_d) && std::isfinite(t.motion.delta_theta)) {
+                e.terrain_checked = true;
+                e.delta_d_terrain_check = t.motion.delta_d;
+                e.delta_theta_terrain_check = t.motion.delta_theta;
+              }
+            }
             const RefinedMotion refined = refine_motion(network, spread_t, spread_r, m, s.config.scan_refinement);
             e.refined = refined.refined;
             motion = refined.motion;
@@ -661,6 +674,12 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
               std::max(e.translation_spread_m, k.cross_check_translation_share * std::abs(e.delta_d_cross_check - motion.delta_d));
           e.rotation_spread_rad = std::max(
               e.rotation_spread_rad, k.cross_check_rotation_share * std::abs(e.delta_theta_cross_check - motion.delta_theta));
+        }
+        if (e.terrain_checked) {
+          e.translation_spread_m =
+              std::max(e.translation_spread_m, k.terrain_check_share * std::abs(e.delta_d_terrain_check - motion.delta_d));
+          e.rotation_spread_rad =
+              std::max(e.rotation_spread_rad, k.terrain_check_share * std::abs(e.delta_theta_terrain_check - motion.delta_theta));
         }
         e.confidence = edges.any() ? 0.0
                                    : spread_confidence(e.translation_spread_m, e.rotation_spread_rad, k.confidence_scale_m,

@@ -31,6 +31,7 @@ struct RunOptions {
   double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
   double contested_share = SpreadCalibration{}.contested_share;
   std::string cross_check = "on";               // OdometerConfig::cross_check: on (its default) or off
+  std::string terrain_check = "on";             // OdometerConfig::terrain_check: on (its default) or off
   double cross_check_translation_share = SpreadCalibration{}.cross_check_translation_share;
   double cross_check_rotation_share = SpreadCalibration{}.cross_check_rotation_share;
   std::string standstill = "on";                // OdometerConfig::standstill: on (its default) or off

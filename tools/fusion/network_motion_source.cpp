@@ -43,6 +43,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.spread_calibration.cross_check_translation_share = o.cross_check_translation_share;
     oc_.spread_calibration.cross_check_rotation_share = o.cross_check_rotation_share;
     oc_.cross_check = o.cross_check == "on";
+    oc_.terrain_check = o.terrain_check == "on";
     oc_.standstill = o.standstill == "on";
     oc_.standstill_max_image_change = o.standstill_max_image_change;
     oc_.standstill_max_laser_m = o.standstill_max_laser_m;
@@ -121,6 +122,7 @@ class NetworkMotionSource final : public MotionSource {
     ++origin_count_[int(e.origin)];
     if (e.refined) ++refined_count_;
     if (e.cross_checked) ++cross_checked_count_;
+    if (e.terrain_checked) ++terrain_checked_count_;
     if (e.faults & fault::motion_out_of_range) {
       ++out_of_range_count_;
       if (e.origin == MotionOrigin::icp) ++out_of_range_icp_;
@@ -138,6 +140,7 @@ class NetworkMotionSource final : public MotionSource {
     j["refinement_scan"] = refine_scan_;
     j["frames_refined"] = refined_count_;
     j["frames_cross_checked"] = cross_checked_count_;
+    j["frames_terrain_checked"] = terrain_checked_count_;
     j["frames_by_origin"] = {{"none", origin_count_[0]}, {"network", origin_count_[1]}, {"icp", origin_count_[2]},
                              {"constant_velocity", origin_count_[3]}, {"standstill", origin_count_[4]}};
     j["frames_out_of_range"] = out_of_range_count_;
@@ -153,7 +156,8 @@ class NetworkMotionSource final : public MotionSource {
   std::string footer() const override {
     return "frames by status: fusion " + std::to_string(status_count_[0]) + ", laser_only " + std::to_string(status_count_[1]) +
            ", camera_only " + std::to_string(status_count_[2]) + ", held " + std::to_string(status_count_[3]) +
-           "; refined by ICP " + std::to_string(refined_count_) + "; cross-checked " + std::to_string(cross_checked_count_) + "; out of range " + std::to_string(out_of_range_count_) +
+           "; refined by ICP " + std::to_string(refined_count_) + "; cross-checked " + std::to_string(cross_checked_count_) +
+           "; terrain-checked " + std::to_string(terrain_checked_count_) + "; out of range " + std::to_string(out_of_range_count_) +
            " (ICP " + std::to_string(out_of_range_icp_) +
            ", constant velocity " + std::to_string(origin_count_[3]) + "); standstill " + std::to_string(origin_count_[4]) +
            "; across a missing frame " +
@@ -227,6 +231,7 @@ class NetworkMotionSource final : public MotionSource {
   std::string sequence_, poses_path_, precision_, decode_, refine_scan_;
   std::size_t refined_count_ = 0;
   std::size_t cross_checked_count_ = 0;
+  std::size_t terrain_checked_count_ = 0;
   int threads_;
   OdometerConfig oc_;
   ModelConfig config_;
