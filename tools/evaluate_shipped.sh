@@ -6,7 +6,8 @@
 # read once, a development set since) or on its second held-out worlds (FUSION_EVAL_SPLIT=fresh: the
 # same design in new worlds; read once with the shipped files, a development set since) or on its
 # third (FUSION_EVAL_SPLIT=blind: new worlds again; read once, a development set since) or on its
-# fourth (FUSION_EVAL_SPLIT=sealed: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
+# fourth (FUSION_EVAL_SPLIT=sealed: new worlds again; read once, a development set since) or on its
+# fifth (FUSION_EVAL_SPLIT=unseen: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
 # oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
@@ -21,8 +22,8 @@
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
-#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind or sealed (the result file is then
-#   OUT/holdout.json, OUT/fresh.json, OUT/blind.json or OUT/sealed.json).
+#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind, sealed or unseen (the result file is
+#   then OUT/<split>.json).
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
     echo "usage: $0 WEIGHTS_DIR DATA_ROOT OUT   (e.g. weights data out/results)" >&2
@@ -48,7 +49,8 @@ case $split in
     fresh) names="01 07 10 01-fast" result=fresh ;;
     blind) names="01 07 10 01-fast" result=blind ;;
     sealed) names="01 07 10 01-fast" result=sealed ;;
-    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind or sealed, found '$split'" >&2; exit 2 ;;
+    unseen) names="01 07 10 01-fast" result=unseen ;;
+    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind, sealed or unseen, found '$split'" >&2; exit 2 ;;
 esac
 # NAME is a KITTI sequence, or one with a suffix (01-fast: KITTI 01's trajectory sped up): its
 # folder is $split-NAME-wW, its sequence and ground truth are the KITTI number's.
