@@ -81,9 +81,10 @@ echo "=== the shipped single-sensor models alone (what fusion is compared with; 
 runs+=(laser="$out/run_laser" camera="$out/run_camera")
 
 echo
-echo "=== the classical baselines: point-to-line ICP on the same laser layer, plain and gated ==="
+echo "=== the classical baselines: point-to-line ICP on the same laser layer, plain and gated, and gated on the terrain-free layer ==="
 "$fusion" run icp "$seq" --out "$out/run_icp"
 "$fusion" run icp "$seq" --out "$out/run_icp_gated" --icp-gate
+"$fusion" run icp "$seq" --out "$out/run_icp_gated_terrain_free" --icp-gate --icp-scan terrain-free
 runs+=(icp="$out/run_icp")
 
 echo
@@ -92,6 +93,8 @@ echo "=== fusion eval: the shipped fusion model, then ICP; the oracle column is 
 "$fusion" eval "$gt" "$out/run_icp/poses.txt"
 echo "--- ICP gated (--icp-gate) ---"
 "$fusion" eval "$gt" "$out/run_icp_gated/poses.txt"
+echo "--- ICP gated on the terrain-free layer (--icp-gate --icp-scan terrain-free) ---"
+"$fusion" eval "$gt" "$out/run_icp_gated_terrain_free/poses.txt"
 echo "--- the fusion network alone (--refine none) ---"
 "$fusion" eval "$gt" "$out/run_unrefined/poses.txt"
 for kind in laser camera; do
@@ -102,7 +105,7 @@ done
 # The result files of the docs' demo tables (docs/results/demo*.json are copies of these; then
 # tools/render_docs.py): every run's `fusion eval --json` gathered, and the frames beyond the heads.
 collected=()
-for r in f32 bf16 int8 unrefined laser camera icp icp_gated; do
+for r in f32 bf16 int8 unrefined laser camera icp icp_gated icp_gated_terrain_free; do
   [[ -f "$out/run_$r/poses.txt" ]] || continue
   "$fusion" eval "$gt" "$out/run_$r/poses.txt" --json > "$out/run_$r/eval.json"
   name=$r
