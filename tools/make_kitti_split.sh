@@ -429,9 +429,9 @@ for part in $parts; do
                 one "relief-camera-$d" 63 "$((17400 + d))" "$(hilly "$src" "$((17300 + d))" "relief-camera-$d")" network 1
             done ;;
         val16)
-            # The validation worlds again with 16 rings (same seeds: the same worlds and the same layer
-            # nearest 0°, so the same network outputs), for the obstacle scan of the refinement, which
-            # reads every ring. After the val part (its poses_in files).
+            # The validation worlds again with 16 rings (same seeds: the same worlds and, in most
+            # frames, the same layer nearest 0°, so the same network outputs), for what reads the
+            # rings beside the layer. After the val part (its poses_in files).
             for s in 04 06; do one "val16-$s" "$s" "$((5000 + 10#$s))" "$(trajectory "$s")" network 16; done
             one "val16-drive" 70 5100 "--frames=1000" network 16
             [[ -f "$root/poses_in/val-highway.txt" && -f "$root/poses_in/val-04-fast.txt" ]] ||
