@@ -96,8 +96,8 @@ struct Odometer::State {
   LaserPreprocessor laser_pre;
   std::optional<AreaResizer> resizer;
   std::vector<float> scans[2];
-  // What the refinement's ICP matches: scans[] themselves, or their terrain-free layers
-  // (RefinementScan::terrain_free; filled by ingest_laser).
+  // The terrain-free layers of scans[] (filled by ingest_laser when `terrain_free`: a refinement
+  // scan other than the layer, or the terrain check), what ICP matches instead of or beside them.
   std::vector<float> match_scans[2];
   double terrain_share[2] = {0.0, 0.0};  // of each frame's layer returns, found to be terrain
   bool terrain_free = false;

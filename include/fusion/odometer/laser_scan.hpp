@@ -58,7 +58,7 @@ inline constexpr double kMinRingSweepDeg = 10.0;
 // A scan none of whose rings turned this far is cropped (KITTI's full rings turn ~359°; the object
 // benchmark's camera-field-of-view crop leaves ~80-90°; a ring with a gap still turns across it).
 inline constexpr double kFullTurnSweepDeg = 300.0;
-// The terrain test of step 5 (docs/results.md, "The fast highway's relief").
+// The terrain test of step 5 (docs/results.md, "Terrain returns").
 inline constexpr double kTerrainSearchDeg = 0.5;
 inline constexpr double kTerrainMinRunM = 0.2;
 inline constexpr double kTerrainMaxSlopeDeg = 35.0;
