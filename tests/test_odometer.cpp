@@ -257,7 +257,7 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
     return points;
   };
   const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
-  auto run = [&](RefinementScan what, double min_share = 0.2, bool terrain_check = false) {
+  auto run = [&](LayerScan what, double min_share = 0.2, bool terrain_check = false) {
     OdometerConfig oc;
     oc.model_bytes = models().laser;
     oc.refinement_scan = what;
@@ -273,7 +273,7 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
     f.laser = LaserScanView::points(curr);
     return odo.push(f);
   };
-  const Estimate free = run(RefinementScan::terrain_free), layer = run(RefinementScan::layer);
+  const Estimate free = run(LayerScan::terrain_free), layer = run(LayerScan::layer);
   REQUIRE(free.status == FrameStatus::laser_only);
   REQUIRE(layer.status == FrameStatus::laser_only);
   CHECK(free.delta_d_network == layer.delta_d_network);  // the network read the same layer
@@ -283,16 +283,16 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
   CHECK(std::fabs(layer.delta_d_icp - 0.9) > 0.05);  // the bank pulled ICP on the layer
   // Where there is terrain: the bank is 60° of the layer's 360° (a sixth of its returns), so a
   // threshold below that matches the terrain-free layers and one above it the layers.
-  const Estimate where_low = run(RefinementScan::terrain_free_where_terrain, 0.1);
-  const Estimate where_high = run(RefinementScan::terrain_free_where_terrain, 0.3);
+  const Estimate where_low = run(LayerScan::terrain_free_where_terrain, 0.1);
+  const Estimate where_high = run(LayerScan::terrain_free_where_terrain, 0.3);
   CHECK(where_low.delta_d_icp == free.delta_d_icp);
   CHECK(where_high.delta_d_icp == layer.delta_d_icp);
-  CHECK_THROWS_AS(run(RefinementScan::terrain_free_where_terrain, 1.5), std::invalid_argument);
-  CHECK_THROWS_AS(run(RefinementScan::terrain_free_where_terrain, std::nan("")), std::invalid_argument);
+  CHECK_THROWS_AS(run(LayerScan::terrain_free_where_terrain, 1.5), std::invalid_argument);
+  CHECK_THROWS_AS(run(LayerScan::terrain_free_where_terrain, std::nan("")), std::invalid_argument);
   // The terrain check: the layers' match is integrated as without it, the terrain-free layers'
   // motion is reported and the spreads reach it.
   CHECK_FALSE(layer.terrain_checked);
-  const Estimate checked = run(RefinementScan::layer, 0.2, true);
+  const Estimate checked = run(LayerScan::layer, 0.2, true);
   REQUIRE(checked.terrain_checked);
   CHECK(checked.delta_d == layer.delta_d);
   CHECK(checked.delta_theta == layer.delta_theta);
@@ -305,7 +305,54 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
   CHECK(checked.rotation_spread_rad >= share * std::fabs(checked.delta_theta_terrain_check - checked.delta_theta) - 1e-12);
   CHECK(checked.confidence <= layer.confidence);
   // Not where the refinement already matches the terrain-free layers.
-  CHECK_FALSE(run(RefinementScan::terrain_free, 0.2, true).terrain_checked);
+  CHECK_FALSE(run(LayerScan::terrain_free, 0.2, true).terrain_checked);
+
+  // The networks' scan: the terrain-free layers are what the network reads, as if given them
+  // pre-processed; the refinement's choice is its own.
+  auto read = [&](LayerScan network, LayerScan refinement, double min_share = 0.2, std::span<const float> a = {},
+                  std::span<const float> b = {}) {
+    OdometerConfig oc;
+    oc.model_bytes = models().laser;
+    oc.network_scan = network;
+    oc.refinement_scan = refinement;
+    oc.terrain_free_min_share = min_share;
+    oc.scan_refinement.gate = 1e300;
+    oc.icp.max_correspondence_m = 3.0;
+    Odometer odo(oc);
+    SensorFrame f;
+    f.laser = a.empty() ? LaserScanView::points(prev) : LaserScanView::ranges(a);
+    odo.push(f);
+    f.timestamp_s = 0.1;
+    f.laser = b.empty() ? LaserScanView::points(curr) : LaserScanView::ranges(b);
+    return odo.push(f);
+  };
+  const std::vector<float> prev_free = preprocess_scan(prev).terrain_free, curr_free = preprocess_scan(curr).terrain_free;
+  const Estimate given = read(LayerScan::layer, LayerScan::layer, 0.2, prev_free, curr_free);
+  const Estimate net_free = read(LayerScan::terrain_free, LayerScan::layer);
+  REQUIRE(net_free.status == FrameStatus::laser_only);
+  CHECK(net_free.network_terrain_free);
+  CHECK_FALSE(net_free.refinement_terrain_free);
+  CHECK(net_free.delta_d_network == given.delta_d_network);
+  CHECK(net_free.delta_theta_network == given.delta_theta_network);
+  CHECK(net_free.delta_d_network != layer.delta_d_network);
+  CHECK(std::fabs(net_free.delta_d_icp - layer.delta_d_icp) < 1e-3);  // ICP matched the layers (the bank's pull)
+  CHECK(net_free.terrain_checked);                     // and the terrain check ran beside it
+  CHECK_FALSE(layer.network_terrain_free);
+  CHECK(free.refinement_terrain_free);
+  // Where there is terrain, per pair: a sixth of the returns against thresholds on either side.
+  const Estimate net_low = read(LayerScan::terrain_free_where_terrain, LayerScan::terrain_free_where_terrain, 0.1);
+  const Estimate net_high = read(LayerScan::terrain_free_where_terrain, LayerScan::terrain_free_where_terrain, 0.3);
+  CHECK(net_low.network_terrain_free);
+  CHECK(net_low.refinement_terrain_free);
+  CHECK_FALSE(net_low.terrain_checked);
+  CHECK(net_low.delta_d_network == given.delta_d_network);
+  CHECK_FALSE(net_high.network_terrain_free);
+  CHECK_FALSE(net_high.refinement_terrain_free);
+  CHECK(net_high.delta_d_network == layer.delta_d_network);
+  CHECK(net_high.terrain_checked);  // the layers were matched, and the pair has terrain
+  // Ranges given pre-processed have no rings to tell terrain by: the layer is read as given.
+  const Estimate ranges_free = read(LayerScan::terrain_free, LayerScan::layer, 0.2, prev_free, curr_free);
+  CHECK(ranges_free.delta_d_network == given.delta_d_network);
 }
 
 TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-only frames") {

@@ -153,6 +153,9 @@ struct Estimate {
   // layers, started where the refinement's was; `terrain_checked` says it ran (0 otherwise).
   double delta_d_terrain_check = 0.0, delta_theta_terrain_check = 0.0;
   bool terrain_checked = false;
+  // The networks read the pair's terrain-free layers (OdometerConfig::network_scan), and the
+  // refinement matched them (refinement_scan): what each chose for this pair.
+  bool network_terrain_free = false, refinement_terrain_free = false;
   // Predicted standard deviations of delta_d and delta_theta as integrated (SpreadCalibration);
   // 0 when held.
   double translation_spread_m = 0.0;
@@ -179,15 +182,16 @@ enum class Decoding : std::uint8_t { soft = 0, hard = 1, flat_prior = 2 };
 // (Odometer::refines() says which).
 enum class Refinement : std::uint8_t { none = 0, icp = 1 };
 
-// What the refinement's ICP matches. layer: the networks' layer; terrain_free: the same layer
-// without the returns that the rings beside it show to be terrain (laser_scan.hpp, step 5: where
-// the road climbs or dips against the car the layer hits the ground and the banks, which move with
-// the car and pull ICP short). The networks always read the layer. A one-ring scan, or ranges
-// given pre-processed, has nothing to tell terrain by: its terrain-free layer is the layer.
+// Which laser layer a reader takes: the refinement's ICP (OdometerConfig::refinement_scan) or the
+// networks (OdometerConfig::network_scan). layer: the pre-processed layer (laser_scan.hpp, steps
+// 1-4); terrain_free: the same layer without the returns that the rings beside it show to be
+// terrain (step 5: where the road climbs or dips against the car the layer hits the ground and the
+// banks, which move with the car and read as a shorter motion). A one-ring scan, or ranges given
+// pre-processed, has nothing to tell terrain by: its terrain-free layer is the layer.
 // terrain_free_where_terrain: the terrain-free layers of a pair where the terrain holds at least
 // OdometerConfig::terrain_free_min_share of either frame's layer returns, the layers otherwise (the
 // test also takes some real returns for terrain, a loss where there is little terrain to remove).
-enum class RefinementScan : std::uint8_t { layer = 0, terrain_free = 1, terrain_free_where_terrain = 2 };
+enum class LayerScan : std::uint8_t { layer = 0, terrain_free = 1, terrain_free_where_terrain = 2 };
 
 // The predicted standard deviations (Estimate::translation_spread_m, rotation_spread_rad), per
 // coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
@@ -234,8 +238,11 @@ struct OdometerConfig {
   NetworkOptions network;            // threads, kernel path, precision (shared by every model)
   Decoding decoding = Decoding::flat_prior;  // = soft for a file without a prior
   Refinement refinement = Refinement::icp;
-  RefinementScan refinement_scan = RefinementScan::layer;
-  double terrain_free_min_share = 0.2;  // RefinementScan::terrain_free_where_terrain
+  LayerScan refinement_scan = LayerScan::layer;  // what the refinement's ICP matches
+  // What the networks read (every model and fallback alike). The shipped models were trained on
+  // the layer (docs/embedding.md, "Terrain returns").
+  LayerScan network_scan = LayerScan::layer;
+  double terrain_free_min_share = 0.2;  // LayerScan::terrain_free_where_terrain
   ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
   IcpOptions icp;
   std::size_t camera_width = 1241, camera_height = 376;  // the raw image size (KITTI's image_2)
@@ -280,7 +287,7 @@ struct OdometerConfig {
   // (SpreadCalibration::cross_check_rotation_share) and the confidence drops. Costs the laser model's
   // inference on every fusion frame (docs/embedding.md, "Cross-check").
   bool cross_check = true;
-  // Where the refinement matches the layers (RefinementScan::layer) and either frame of the pair has
+  // Where the refinement matches a pair's layers (not their terrain-free layers) and either frame has
   // terrain returns (laser_scan.hpp, step 5), ICP matches the pair's terrain-free layers too, from
   // the refinement's start. Its motion is not integrated; the spreads widen to reach it
   // (SpreadCalibration::terrain_check_share): on a grade the terrain pulls the layers' match short,

@@ -96,8 +96,9 @@ struct Odometer::State {
   LaserPreprocessor laser_pre;
   std::optional<AreaResizer> resizer;
   std::vector<float> scans[2];
-  // The terrain-free layers of scans[] (filled by ingest_laser when `terrain_free`: a refinement
-  // scan other than the layer, or the terrain check), what ICP matches instead of or beside them.
+  // The terrain-free layers of scans[] (filled by ingest_laser when `terrain_free`: a refinement or
+  // network scan other than the layer, or the terrain check), what ICP matches or the networks read
+  // instead of or beside them.
   std::vector<float> match_scans[2];
   double terrain_share[2] = {0.0, 0.0};  // of each frame's layer returns, found to be terrain
   bool terrain_free = false;
@@ -162,7 +163,8 @@ Odometer::Odometer(const OdometerConfig& config) : state_(std::make_unique<State
     s.range_changes.assign(s.laser_length, 0.0f);
     s.refine = config.refinement == Refinement::icp && s.laser_length == kLaserBins;
     if (s.refine) s.icp.emplace(config.icp, s.laser_length);
-    s.terrain_free = s.refine && (config.refinement_scan != RefinementScan::layer || config.terrain_check);
+    s.terrain_free = s.laser_length == kLaserBins && ((s.refine && (config.refinement_scan != LayerScan::layer || config.terrain_check)) ||
+                                                      config.network_scan != LayerScan::layer);
     if (s.terrain_free)
       for (auto& b : s.match_scans) b.assign(s.laser_length, 0.0f);
   }
@@ -549,9 +551,17 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
     }
 
     if (net != nullptr) {
+      // Which layers this pair's readers take (LayerScan): one choice per pair, so both frames agree.
+      auto reads_terrain_free = [&](LayerScan choice) {
+        return s.terrain_free && (choice == LayerScan::terrain_free ||
+                                  (choice == LayerScan::terrain_free_where_terrain &&
+                                   std::max(s.terrain_share[prev], s.terrain_share[cur]) >= s.config.terrain_free_min_share));
+      };
+      e.network_terrain_free = reads_terrain_free(s.config.network_scan);
+      const std::vector<float>* network_scans = e.network_terrain_free ? s.match_scans : s.scans;
       auto run = [&](Network& n) -> const FrameOutput& {
         FrameInput in;
-        if (n.config().has_laser()) in.scan_prev = s.scans[prev], in.scan_curr = s.scans[cur];
+        if (n.config().has_laser()) in.scan_prev = network_scans[prev], in.scan_curr = network_scans[cur];
         if (n.config().has_camera()) in.image_prev = s.images[prev], in.image_curr = s.images[cur];
         return n.run(in);
       };
@@ -578,10 +588,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         // ICP on the layers of a frame whose network read the laser.
         const bool can_match = s.refine && use_laser && nc.has_laser();
         auto match = [&](const PlanarMotion& start) {
-          const bool free = s.config.refinement_scan == RefinementScan::terrain_free ||
-                            (s.config.refinement_scan == RefinementScan::terrain_free_where_terrain &&
-                             std::max(s.terrain_share[prev], s.terrain_share[cur]) >= s.config.terrain_free_min_share);
-          const std::vector<float>* scans = free ? s.match_scans : s.scans;
+          e.refinement_terrain_free = reads_terrain_free(s.config.refinement_scan);
+          const std::vector<float>* scans = e.refinement_terrain_free ? s.match_scans : s.scans;
           const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
           e.delta_d_icp = m.motion.delta_d;
           e.delta_theta_icp = m.motion.delta_theta;
@@ -595,7 +603,7 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
           if (can_match) {
             const IcpResult m = match(network);
             // The terrain check: the same start on the terrain-free layers, where they differ.
-            if (s.config.terrain_check && s.config.refinement_scan == RefinementScan::layer &&
+            if (s.config.terrain_check && !e.refinement_terrain_free &&
                 (s.terrain_share[prev] > 0.0 || s.terrain_share[cur] > 0.0)) {
               const IcpResult t = s.icp->match(s.match_scans[prev], s.match_scans[cur], refinement_guess(network));
               if (t.ok && std::isfinite(t.motion.delta_d) && std::isfinite(t.motion.delta_theta)) {

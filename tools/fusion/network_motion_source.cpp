@@ -22,10 +22,16 @@
 namespace fusion::cli {
 namespace {
 
+// --refine-scan / --network-scan (the CLI checked the spelling) -> OdometerConfig's choice.
+LayerScan layer_scan(const std::string& name) {
+  return name == "terrain-free" ? LayerScan::terrain_free : name == "where-terrain" ? LayerScan::terrain_free_where_terrain : LayerScan::layer;
+}
+
 class NetworkMotionSource final : public MotionSource {
  public:
   explicit NetworkMotionSource(const RunOptions& o) : sequence_(o.sequence), poses_path_(o.poses), precision_(o.precision),
-                                                      decode_(o.decode), refine_scan_(o.refine_scan), threads_(o.threads) {
+                                                      decode_(o.decode), refine_scan_(o.refine_scan), network_scan_(o.network_scan),
+                                                      threads_(o.threads) {
     oc_.model_path = o.weights;
     oc_.laser_fallback_path = o.laser_fallback;
     oc_.camera_fallback_path = o.camera_fallback;
@@ -34,9 +40,8 @@ class NetworkMotionSource final : public MotionSource {
     oc_.decoding = o.decode == "soft" ? Decoding::soft : o.decode == "hard" ? Decoding::hard : Decoding::flat_prior;
     oc_.laser.layer = o.layer;
     oc_.refinement = o.refine == "none" ? Refinement::none : Refinement::icp;
-    oc_.refinement_scan = o.refine_scan == "terrain-free"    ? RefinementScan::terrain_free
-                          : o.refine_scan == "where-terrain" ? RefinementScan::terrain_free_where_terrain
-                                                             : RefinementScan::layer;
+    oc_.refinement_scan = layer_scan(o.refine_scan);
+    oc_.network_scan = layer_scan(o.network_scan);
     oc_.min_laser_bins = std::size_t(o.min_laser_bins);
     oc_.frame_period_s = o.frame_period;
     oc_.spread_calibration.contested_share = o.contested_share;
@@ -123,6 +128,7 @@ class NetworkMotionSource final : public MotionSource {
     if (e.refined) ++refined_count_;
     if (e.cross_checked) ++cross_checked_count_;
     if (e.terrain_checked) ++terrain_checked_count_;
+    if (e.network_terrain_free) ++network_terrain_free_count_;
     if (e.faults & fault::motion_out_of_range) {
       ++out_of_range_count_;
       if (e.origin == MotionOrigin::icp) ++out_of_range_icp_;
@@ -138,6 +144,8 @@ class NetworkMotionSource final : public MotionSource {
                              {"camera_only", status_count_[2]}, {"held", status_count_[3]}};
     j["refinement"] = odometer_ && odometer_->refines() ? "icp" : "none";
     j["refinement_scan"] = refine_scan_;
+    j["network_scan"] = network_scan_;
+    j["frames_network_terrain_free"] = network_terrain_free_count_;
     j["frames_refined"] = refined_count_;
     j["frames_cross_checked"] = cross_checked_count_;
     j["frames_terrain_checked"] = terrain_checked_count_;
@@ -228,10 +236,11 @@ class NetworkMotionSource final : public MotionSource {
     return f;
   }
 
-  std::string sequence_, poses_path_, precision_, decode_, refine_scan_;
+  std::string sequence_, poses_path_, precision_, decode_, refine_scan_, network_scan_;
   std::size_t refined_count_ = 0;
   std::size_t cross_checked_count_ = 0;
   std::size_t terrain_checked_count_ = 0;
+  std::size_t network_terrain_free_count_ = 0;  // pairs whose networks read the terrain-free layers
   int threads_;
   OdometerConfig oc_;
   ModelConfig config_;

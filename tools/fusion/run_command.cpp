@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--refine-scan layer|terrain-free|where-terrain] [--contested-share S] [--cross-check on|off] [--terrain-check on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
+//            [--refine icp|none] [--refine-scan layer|terrain-free|where-terrain] [--network-scan layer|terrain-free|where-terrain] [--contested-share S] [--cross-check on|off] [--terrain-check on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -264,6 +264,10 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "what the refinement's ICP matches: layer (the networks' layer), terrain-free (the layer "
                   "without the returns that the rings beside it show to be terrain), or where-terrain (the "
                   "terrain-free layers where terrain holds 20 % of a frame's layer; OdometerConfig::refinement_scan)")
+      ->check(CLI::IsMember({"layer", "terrain-free", "where-terrain"}))->capture_default_str();
+  cmd->add_option("--network-scan", opts->network_scan,
+                  "what the networks read, the same choices as --refine-scan (OdometerConfig::network_scan; the "
+                  "shipped models were trained on the layer)")
       ->check(CLI::IsMember({"layer", "terrain-free", "where-terrain"}))->capture_default_str();
   const CLI::Validator finite_positive(
       [](std::string& v) {
