@@ -7,7 +7,8 @@
 # same design in new worlds; read once with the shipped files, a development set since) or on its
 # third (FUSION_EVAL_SPLIT=blind: new worlds again; read once, a development set since) or on its
 # fourth (FUSION_EVAL_SPLIT=sealed: new worlds again; read once, a development set since) or on its
-# fifth (FUSION_EVAL_SPLIT=unseen: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
+# fifth (FUSION_EVAL_SPLIT=unseen: new worlds again; read once, a development set since) or on its
+# sixth (FUSION_EVAL_SPLIT=untouched: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
 # oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
@@ -22,7 +23,7 @@
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
-#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind, sealed or unseen (the result file is
+#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind, sealed, unseen or untouched (the result file is
 #   then OUT/<split>.json).
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
@@ -50,7 +51,8 @@ case $split in
     blind) names="01 07 10 01-fast" result=blind ;;
     sealed) names="01 07 10 01-fast" result=sealed ;;
     unseen) names="01 07 10 01-fast" result=unseen ;;
-    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind, sealed or unseen, found '$split'" >&2; exit 2 ;;
+    untouched) names="01 07 10 01-fast" result=untouched ;;
+    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind, sealed, unseen or untouched, found '$split'" >&2; exit 2 ;;
 esac
 # NAME is a KITTI sequence, or one with a suffix (01-fast: KITTI 01's trajectory sped up): its
 # folder is $split-NAME-wW, its sequence and ground truth are the KITTI number's.

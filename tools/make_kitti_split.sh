@@ -104,11 +104,17 @@
 #   unseen     the fifth held-out split, defined before any run on it, for the terrain check and
 #              the terrain-free baselines: the same design in new worlds, unseen-NN-wW (seeds
 #              20000 + 100 w + NN) and unseen-01-fast-wW (seeds 20501 + 100 w); full-size images,
-#              16 rings. To be evaluated once with the shipped files (FUSION_EVAL_SPLIT=unseen
+#              16 rings. Evaluated once with the shipped files (docs/results.md, "The fifth
+#              held-out test"); what its runs showed guides the next work, so it is a DEVELOPMENT
+#              set from then on;
+#   untouched  the sixth held-out split, defined before any run on it, for the networks on the
+#              terrain-free layers and what came after the fifth: the same design in new worlds,
+#              untouched-NN-wW (seeds 21000 + 100 w + NN) and untouched-01-fast-wW (seeds 21501 +
+#              100 w); full-size images, 16 rings. To be evaluated once (FUSION_EVAL_SPLIT=untouched
 #              tools/evaluate_shipped.sh) and used for no decision.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
-#                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed" and "unseen" are never
+#                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed", "unseen" and "untouched" are never
 #                       in the default)
 #   FUSION_SKIP_IMAGES  1: make only the laser-only sequences of those parts (a first pass, so that laser
 #                       training can start while a second pass without it makes the ones with images)
@@ -124,7 +130,8 @@
 #          val-NN, val-drive, val-highway, val-04-fast-wW, val-04-faster-wW, val-turns, val-relief-wW,
 #          relief-laser-D, relief-camera-D, val16-*, gap-NN,
 #          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW, fresh-NN-wW, fresh-01-fast-wW,
-#          blind-NN-wW, blind-01-fast-wW, sealed-NN-wW, sealed-01-fast-wW, unseen-NN-wW, unseen-01-fast-wW
+#          blind-NN-wW, blind-01-fast-wW, sealed-NN-wW, sealed-01-fast-wW, unseen-NN-wW, unseen-01-fast-wW,
+#          untouched-NN-wW, untouched-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses data)" >&2
@@ -458,7 +465,8 @@ for part in $parts; do
         blind) held_out_split blind 18000 18501 ;;
         sealed) held_out_split sealed 19000 19501 ;;
         unseen) held_out_split unseen 20000 20501 ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh, blind, sealed or unseen, found '$part'" >&2; exit 2 ;;
+        untouched) held_out_split untouched 21000 21501 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh, blind, sealed, unseen or untouched, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"
