@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The terrain check's spreads (OdometerConfig::terrain_check, SpreadCalibration::terrain_check_share,
-# docs/embedding.md): the Odometer's default (the fusion model, both fallbacks, ICP refinement on
-# the layers, the contested frames' share, the cross-check) without and with the terrain check, on
+# docs/embedding.md): the Odometer's default (the fusion model, both fallbacks, ICP refinement, the
+# contested frames' share, the cross-check) with the networks and the refinement on the layers
+# (--network-scan layer --refine-scan layer: the default when the check was chosen, so that every
+# pair is checked) without and with the terrain check, on
 # the 16-ring validation worlds of tools/make_kitti_split.sh's val16 part (the check needs the rings
 # beside the layer) and on the worlds of any of its test, holdout, fresh, blind, sealed, unseen and untouched parts
 # under DATA_ROOT. Each run's ±2σ coverage and the confidence of its wrong frames by
@@ -20,8 +22,8 @@ study_begin "$@"
 splits=${FUSION_TERRAIN_SPLITS:-validation16}
 # shellcheck disable=SC2086
 study_worlds $splits
-study_runs terrain-off --terrain-check off
-study_runs terrain-on --terrain-check on
+study_runs terrain-off --network-scan layer --refine-scan layer --terrain-check off
+study_runs terrain-on --network-scan layer --refine-scan layer --terrain-check on
 for setting in off on; do study_edges "terrain-$setting" "edges_terrain_$setting.json"; done
 study_same_poses terrain-off terrain-on
 command="FUSION_TERRAIN_SPLITS=\"$splits\" experiments/terrain_check_spreads.sh DATA_ROOT OUT_ROOT"

@@ -261,6 +261,7 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
     OdometerConfig oc;
     oc.model_bytes = models().laser;
     oc.refinement_scan = what;
+    oc.network_scan = LayerScan::layer;
     oc.terrain_free_min_share = min_share;
     oc.terrain_check = terrain_check;
     oc.scan_refinement.gate = 1e300;

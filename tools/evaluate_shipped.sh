@@ -19,7 +19,10 @@
 # little on some frames), the same in bf16 (where the CPU has AVX512_BF16) and in int8 (where the
 # weight files are calibrated: export_weights.py --calibrate), laser, camera, icp; fusion and laser
 # run as the Odometer does by default (ICP refinement, scan_refinement.hpp), and again without it
-# (fusion_unrefined, laser_unrefined: --refine none, the networks' own motion).
+# (fusion_unrefined, laser_unrefined: --refine none, the networks' own motion); every one of them
+# reads the terrain-free layers where there is terrain (the default, OdometerConfig::network_scan),
+# and fusion_layer, fusion_unrefined_layer, laser_unrefined_layer read the layer (--network-scan
+# layer; the first with --refine-scan layer too: the default before).
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
@@ -37,7 +40,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 fusion=${FUSION_BIN:-build/tools/fusion}
 worlds=${FUSION_TEST_WORLDS:-2}
 mkdir -p "$out"
-models=(fusion fusion_unrefined laser laser_unrefined camera icp icp_gated icp_terrain_free icp_gated_terrain_free)
+models=(fusion fusion_unrefined laser laser_unrefined camera icp icp_gated icp_terrain_free icp_gated_terrain_free
+        fusion_layer fusion_unrefined_layer laser_unrefined_layer)
 info=$("$fusion" info "$w/fusion-v1-fusion.fwt")
 grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion_bf16)
 grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
@@ -88,11 +92,16 @@ for m in "${models[@]}"; do
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 laser|camera) "$fusion" run "$w/fusion-v1-$m.fwt" "$seq" --out "$run" ;;
                 laser_unrefined) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none ;;
+                fusion_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --network-scan layer --refine-scan layer \
+                                 --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+                fusion_unrefined_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine none --network-scan layer \
+                                 --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+                laser_unrefined_layer) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none --network-scan layer ;;
                 icp)         "$fusion" run icp "$seq" --out "$run" ;;
                 icp_gated)   "$fusion" run icp "$seq" --out "$run" --icp-gate ;;
                 icp_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-scan terrain-free ;;
                 icp_gated_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-gate --icp-scan terrain-free ;;
-                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, camera, icp, icp_gated, icp_terrain_free, icp_gated_terrain_free, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_layer, fusion_unrefined_layer, laser_unrefined_layer, camera, icp, icp_gated, icp_terrain_free, icp_gated_terrain_free, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
             echo "$m $s-w$k: $(tail -n 4 "$run.log" | head -n 1)"
             pairs+=("$(poses $s $k)" "$run/poses.txt")

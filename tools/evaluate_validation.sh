@@ -10,8 +10,13 @@
 #   FUSION_VAL_MODELS (fusion laser camera icp; fusion_unrefined and laser_unrefined: --refine none,
 #   the networks' own motion without the Odometer's ICP refinement;
 #   fusion_any_layer and laser_any_layer: --min-laser-bins 1; icp_gated: the gated baseline, --icp-gate;
-#   fusion_terrain_free, laser_terrain_free, icp_terrain_free, icp_gated_terrain_free: the same on the
-#   terrain-free layer, --refine-scan / --icp-scan terrain-free; fusion_where_terrain: --refine-scan where-terrain; fusion_reads_terrain_free, fusion_reads_where_terrain: the
+#   fusion, laser, fusion_unrefined and laser_unrefined read the terrain-free layers where there is
+#   terrain, the default (--network-scan and --refine-scan where-terrain); fusion_layer,
+#   fusion_unrefined_layer and laser_unrefined_layer read the layer (--network-scan layer, and
+#   --refine-scan layer: the default before);
+#   fusion_terrain_free, laser_terrain_free, icp_terrain_free, icp_gated_terrain_free: the networks on the
+#   layer and the refinement or ICP on the terrain-free layer, --network-scan layer, --refine-scan / --icp-scan
+#   terrain-free; fusion_where_terrain: the same with --refine-scan where-terrain; fusion_reads_terrain_free, fusion_reads_where_terrain: the
 #   networks and the refinement on the terrain-free layers, everywhere or where there is terrain
 #   (--network-scan and --refine-scan terrain-free or where-terrain), and the networks alone so:
 #   fusion_unrefined_reads_*, laser_unrefined_reads_*)  FUSION_VAL_NAMES (val-04 val-06 val-drive: the
@@ -49,10 +54,15 @@ for m in "${models[@]}"; do
             laser_any_layer) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --min-laser-bins 1 ;;
             icp)          "$fusion" run icp "$seq" --out "$run" ;;
             icp_gated)    "$fusion" run icp "$seq" --out "$run" --icp-gate ;;
-            fusion_terrain_free) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-scan terrain-free \
+            fusion_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --network-scan layer --refine-scan layer \
                               --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
-            laser_terrain_free) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine-scan terrain-free ;;
-            fusion_where_terrain) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-scan where-terrain \
+            fusion_unrefined_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine none --network-scan layer \
+                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+            laser_unrefined_layer) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none --network-scan layer ;;
+            fusion_terrain_free) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --network-scan layer --refine-scan terrain-free \
+                              --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+            laser_terrain_free) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --network-scan layer --refine-scan terrain-free ;;
+            fusion_where_terrain) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --network-scan layer --refine-scan where-terrain \
                               --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
             fusion_reads_terrain_free|fusion_reads_where_terrain)
                           scan=${m#fusion_reads_}; scan=${scan//_/-}
@@ -67,7 +77,7 @@ for m in "${models[@]}"; do
                           "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none --network-scan "$scan" ;;
             icp_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-scan terrain-free ;;
             icp_gated_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-gate --icp-scan terrain-free ;;
-            *) echo "$0: FUSION_VAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_any_layer, laser_any_layer, camera, icp, icp_gated, fusion_terrain_free, laser_terrain_free, fusion_where_terrain, fusion_reads_terrain_free, fusion_reads_where_terrain, fusion_unrefined_reads_terrain_free, fusion_unrefined_reads_where_terrain, laser_unrefined_reads_terrain_free, laser_unrefined_reads_where_terrain, icp_terrain_free or icp_gated_terrain_free, found '$m'" >&2; exit 2 ;;
+            *) echo "$0: FUSION_VAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_layer, fusion_unrefined_layer, laser_unrefined_layer, fusion_any_layer, laser_any_layer, camera, icp, icp_gated, fusion_terrain_free, laser_terrain_free, fusion_where_terrain, fusion_reads_terrain_free, fusion_reads_where_terrain, fusion_unrefined_reads_terrain_free, fusion_unrefined_reads_where_terrain, laser_unrefined_reads_terrain_free, laser_unrefined_reads_where_terrain, icp_terrain_free or icp_gated_terrain_free, found '$m'" >&2; exit 2 ;;
         esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
         pairs+=("$data/sim/$name/poses/$(basename "$seq").txt" "$run/poses.txt")
     done

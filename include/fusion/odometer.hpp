@@ -238,10 +238,13 @@ struct OdometerConfig {
   NetworkOptions network;            // threads, kernel path, precision (shared by every model)
   Decoding decoding = Decoding::flat_prior;  // = soft for a file without a prior
   Refinement refinement = Refinement::icp;
-  LayerScan refinement_scan = LayerScan::layer;  // what the refinement's ICP matches
-  // What the networks read (every model and fallback alike). The shipped models were trained on
-  // the layer (docs/embedding.md, "Terrain returns").
-  LayerScan network_scan = LayerScan::layer;
+  // What the refinement's ICP matches, and what the networks read (every model and fallback
+  // alike). Both default to the terrain-free layers where there is terrain: chosen on the 16-ring
+  // validation worlds, where it cut the relief worlds' drift by 40 % and moved the city, fast and
+  // turns groups by at most 1.5 % (docs/results.md, "The networks on the terrain-free layer"). The
+  // shipped models were trained on one-ring layers, terrain returns included.
+  LayerScan refinement_scan = LayerScan::terrain_free_where_terrain;
+  LayerScan network_scan = LayerScan::terrain_free_where_terrain;
   double terrain_free_min_share = 0.2;  // LayerScan::terrain_free_where_terrain
   ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
   IcpOptions icp;

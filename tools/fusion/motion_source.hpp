@@ -27,8 +27,8 @@ struct RunOptions {
   int threads = 2;
   int layer = -1;
   int min_laser_bins = 30;                      // OdometerConfig::min_laser_bins (its default)
-  std::string refine_scan = "layer";            // OdometerConfig::refinement_scan: layer, terrain-free or where-terrain
-  std::string network_scan = "layer";           // OdometerConfig::network_scan: the same choices
+  std::string refine_scan = "where-terrain";    // OdometerConfig::refinement_scan: layer, terrain-free or where-terrain (its default)
+  std::string network_scan = "where-terrain";   // OdometerConfig::network_scan: the same choices
   double frame_period = 0.1;                    // OdometerConfig::frame_period_s (its default)
   double contested_share = SpreadCalibration{}.contested_share;
   std::string cross_check = "on";               // OdometerConfig::cross_check: on (its default) or off

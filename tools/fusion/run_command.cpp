@@ -261,13 +261,13 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "(OdometerConfig::refinement); none when the network's own motion is to be measured")
       ->check(CLI::IsMember({"icp", "none"}))->capture_default_str();
   cmd->add_option("--refine-scan", opts->refine_scan,
-                  "what the refinement's ICP matches: layer (the networks' layer), terrain-free (the layer "
+                  "what the refinement's ICP matches: layer (the pre-processed layer), terrain-free (the layer "
                   "without the returns that the rings beside it show to be terrain), or where-terrain (the "
                   "terrain-free layers where terrain holds 20 % of a frame's layer; OdometerConfig::refinement_scan)")
       ->check(CLI::IsMember({"layer", "terrain-free", "where-terrain"}))->capture_default_str();
   cmd->add_option("--network-scan", opts->network_scan,
                   "what the networks read, the same choices as --refine-scan (OdometerConfig::network_scan; the "
-                  "shipped models were trained on the layer)")
+                  "shipped models were trained on one-ring layers, terrain returns included)")
       ->check(CLI::IsMember({"layer", "terrain-free", "where-terrain"}))->capture_default_str();
   const CLI::Validator finite_positive(
       [](std::string& v) {

@@ -39,11 +39,20 @@ MODEL_LABELS = {
     "camera": "camera model alone",
     "icp": "ICP (point-to-line)",
     "icp_gated": "ICP, gated (`--icp-gate`)",
-    "fusion_terrain_free": "fusion + ICP refinement on the terrain-free layer (`--refine-scan terrain-free`)",
+    "fusion_terrain_free": "fusion + ICP refinement on the terrain-free layer (`--network-scan layer --refine-scan terrain-free`)",
     "laser_terrain_free": "laser model + ICP refinement on the terrain-free layer",
-    "fusion_where_terrain": "fusion + ICP refinement on the terrain-free layer where there is terrain (`--refine-scan where-terrain`)",
+    "fusion_where_terrain": "fusion + ICP refinement on the terrain-free layer where there is terrain (`--network-scan layer --refine-scan where-terrain`)",
     "icp_terrain_free": "ICP (point-to-line) on the terrain-free layer (`--icp-scan terrain-free`)",
     "icp_gated_terrain_free": "ICP, gated, on the terrain-free layer",
+    "fusion_layer": "fusion + ICP refinement, both on the layer (`--network-scan layer --refine-scan layer`: the default before)",
+    "fusion_unrefined_layer": "fusion network alone on the layer (`--network-scan layer`)",
+    "laser_unrefined_layer": "laser network alone on the layer (`--network-scan layer`)",
+    "fusion_reads_terrain_free": "fusion + ICP refinement, both on the terrain-free layer (`--network-scan terrain-free --refine-scan terrain-free`)",
+    "fusion_reads_where_terrain": "fusion + ICP refinement, both on the terrain-free layer where there is terrain (`--network-scan where-terrain --refine-scan where-terrain`)",
+    "fusion_unrefined_reads_terrain_free": "fusion network alone on the terrain-free layer",
+    "fusion_unrefined_reads_where_terrain": "fusion network alone on the terrain-free layer where there is terrain",
+    "laser_unrefined_reads_terrain_free": "laser network alone on the terrain-free layer",
+    "laser_unrefined_reads_where_terrain": "laser network alone on the terrain-free layer where there is terrain",
 }
 
 
