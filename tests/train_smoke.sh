@@ -133,5 +133,18 @@ for bad in nometa:meta.json short:scans.f32; do
   echo "$msg" | grep -q "$word" || { echo "FAIL: the error does not name $word: $msg"; exit 1; }
   echo "refused: $msg"
 done
+echo "== caches of two laser scans (the layer and the terrain-free layer) are refused together"
+cp -r "$work/c07" "$work/tf07"
+PYTHONPATH="$tools" "$py" - "$work/tf07/meta.json" <<'EOF4'
+import json, sys
+meta = json.load(open(sys.argv[1]))
+meta["laser"]["scan"] = "terrain_free"
+json.dump(meta, open(sys.argv[1], "w"))
+EOF4
+if msg=$(train --kind laser --epochs 1 --out "$work/bad_mixed" --val "$work/tf07" 2>&1); then
+  echo "FAIL: caches of the layer and of the terrain-free layer were accepted together"; exit 1
+fi
+echo "$msg" | grep -q "expected caches of one laser scan (meta.json laser.scan), found layer" || { echo "FAIL: $msg"; exit 1; }
+echo "refused: $(echo "$msg" | tail -n 1)"
 end=$(date +%s%N)
 echo "OK: train smoke test in $(( (end - start) / 1000000 )) ms"

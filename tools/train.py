@@ -787,6 +787,15 @@ def train_main(argv=None) -> None:
         val_caches = td.open_caches(run["val"], need_s, need_i, cfg)
     except td.CacheError as e:
         fail(str(e))
+    if need_s:
+        # One input for one model: a network learns either the layer or the terrain-free layer
+        # (fusion prep --scan), and the Odometer feeds it one of them (OdometerConfig::network_scan).
+        scans = {c.scan for c in train_caches + val_caches}
+        if len(scans) > 1:
+            by_scan = {k: [c.path for c in train_caches + val_caches if c.scan == k][0] for k in sorted(scans)}
+            fail("--train / --val: expected caches of one laser scan (meta.json laser.scan), found "
+                 + " and ".join(f"{k} ({p}, ...)" for k, p in by_scan.items()))
+        print(f"laser scan of the caches: {scans.pop()}")
     train_set = td.PairSet(train_caches, need_s, need_i)
     val_set = td.PairSet(val_caches, need_s, need_i)
     if run["augment"]:

@@ -175,7 +175,8 @@ void write_frame_arrays(const KittiSequence& seq, const fs::path& dir, const Cac
       if (slot.error) std::rethrow_exception(slot.error);
       if (scans) {
         const LaserStats& st = slot.scan.stats;
-        scans->write(slot.scan.ranges.data(), kLaserBins * sizeof(float));
+        scans->write((o.terrain_free ? slot.scan.terrain_free : slot.scan.ranges).data(), kLaserBins * sizeof(float));
+        sum.terrain_points += st.terrain_points;
         const FrameRecord rec{st.layer, static_cast<std::uint32_t>(st.rings.size()),
                               static_cast<std::uint32_t>(std::min<std::size_t>(st.points_read, UINT32_MAX)),
                               static_cast<std::uint32_t>(st.bins_filled),
@@ -277,6 +278,7 @@ std::string meta_json(const KittiSequence& seq, const CacheOptions& o, const Cac
   j << "\n  },\n";
   j << "  \"laser\": {\"bins\": " << kLaserBins << ", \"bin_width_deg\": " << json_number(kLaserBinWidthDeg)
     << ", \"layer\": " << (o.laser.layer < 0 ? std::string("\"auto\"") : std::to_string(o.laser.layer))
+    << ", \"scan\": \"" << (o.terrain_free ? "terrain_free" : "layer") << "\", \"terrain_points\": " << sum.terrain_points
     << ", \"frames_without_layer\": " << sum.frames_without_layer << ", \"layers_used\": {";
   sep = "";
   for (const auto& [layer, frames_used] : sum.layers_used) {

@@ -168,6 +168,16 @@ std::vector<std::uint32_t> LaserModel::ring_subset(std::size_t rings, std::uint3
   return out;
 }
 
+void LaserModel::keep_layer_neighbours() {
+  std::size_t zero = 0;
+  for (std::size_t i = 0; i < beams.size(); ++i)
+    if (std::abs(beams[i].elevation) < std::abs(beams[zero].elevation)) zero = i;
+  if (zero == 0 || zero + 1 >= beams.size())
+    throw std::invalid_argument("layer neighbours: the laser nearest 0 deg is laser " + std::to_string(zero) + " of " +
+                                std::to_string(beams.size()) + " kept; expected one on each side of it");
+  beams = {beams[zero - 1], beams[zero], beams[zero + 1]};
+}
+
 LaserModel LaserModel::hdl64e_like(std::size_t rings, std::size_t columns) {
   if (columns < 16 || columns > 20000) throw std::invalid_argument("laser columns must be 16..20000, got " + std::to_string(columns));
   Rng r(kSensorCalibrationSeed);

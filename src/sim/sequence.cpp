@@ -119,6 +119,8 @@ void validate_options(const SimOptions& o) {
     bad("--drive " + std::string(drive_style_name(o.drive)) + ": applies to a procedural trajectory (--frames), not to --poses");
   if (o.frames > 100000) bad("--frames: at most 100000, got " + std::to_string(o.frames));
   if (o.rings < 1 || o.rings > 64) bad("--rings: expected 1..64, got " + std::to_string(o.rings));
+  if (o.layer_neighbours_only && o.rings < 3)
+    bad("--layer-neighbours-only: expected --rings of at least 3 (the layer and a ring on each side), got " + std::to_string(o.rings));
   if (o.threads < 1 || o.threads > 256) bad("--threads: expected 1..256, got " + std::to_string(o.threads));
   if (o.png_level < 0 || o.png_level > 9) bad("--png-level: expected 0..9, got " + std::to_string(o.png_level));
   if (!(o.noise >= 0.0 && o.noise <= 10.0)) bad("--noise: expected 0..10 (8-bit levels), got " + std::to_string(o.noise));
@@ -163,6 +165,7 @@ SimReport generate_sequence(const SimOptions& o, const std::function<void(const 
   if (o.image_downscale > 1) camera = camera.downscaled(o.image_downscale);
   camera.noise_sigma = o.noise;
   LaserModel laser = LaserModel::hdl64e_like(o.rings, o.laser_columns);
+  if (o.layer_neighbours_only) laser.keep_layer_neighbours();
   laser.firing_jitter = o.firing_jitter;
   laser.mark_ground = o.mark_ground;
   const bool with_camera = o.camera != CameraOutput::none;

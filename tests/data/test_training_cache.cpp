@@ -88,7 +88,30 @@ TEST_CASE("data/cache: files, contents, thread independence and meta.json") {
   CHECK(j["classes"]["rotation"]["width"].get<double>() == doctest::Approx(0.1 * 3.14159265358979323846 / 180));
   CHECK(j["camera"]["source_sizes"]["120x40"] == n);
   CHECK(j["laser"]["layer"] == "auto");
+  CHECK(j["laser"]["scan"] == "layer");
   CHECK_FALSE(fs::exists(tmp / "c1/meta.json.tmp"));
+
+  // --scan terrain-free: the layer without its terrain returns, the rest unchanged.
+  CacheOptions free = two;
+  free.terrain_free = true;
+  const CacheSummary s3 = write_training_cache(seq, tmp / "c3", free);
+  const auto free_scans = read_bytes(tmp / "c3/scans.f32");
+  REQUIRE(free_scans.size() == scans.size());
+  std::size_t terrain = 0, differing = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const LaserVector v = preprocess_scan(seq.read_scan(i).xyzr);
+    CHECK(std::memcmp(free_scans.data() + i * kLaserBins * 4, v.terrain_free.data(), kLaserBins * 4) == 0);
+    terrain += v.stats.terrain_points;
+    differing += v.terrain_free != v.ranges ? 1 : 0;
+  }
+  CHECK(differing > 0);  // the synthetic rings' random ranges hold terrain-like returns
+  CHECK(s3.terrain_points == terrain);
+  for (const char* f : {"images.u8", "frames.bin", "times.f64", "poses.f64", "pairs.bin"})
+    CHECK(read_bytes(tmp / (std::string("c3/") + f)) == read_bytes(tmp / (std::string("c2/") + f)));
+  std::ifstream in3(tmp / "c3/meta.json");
+  const nlohmann::json j3 = nlohmann::json::parse(in3);
+  CHECK(j3["laser"]["scan"] == "terrain_free");
+  CHECK(j3["laser"]["terrain_points"] == terrain);
 }
 
 TEST_CASE("data/cache: absent layers, missing sensors and a bad frame") {

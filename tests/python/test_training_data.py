@@ -81,3 +81,21 @@ def test_a_cache_with_invalid_bins_is_refused_naming_the_field(cache):
     set_translation_bins(cache, width=0.0)
     with pytest.raises(td.CacheError, match=r"meta.json: field classes.translation: expected .* found"):
         td.open_cache(cache, True, False, CONFIGS["tiny-channels"]())
+
+
+def set_laser_scan(cache_dir, scan):
+    path = f"{cache_dir}/meta.json"
+    with open(path) as fh:
+        meta = json.load(fh)
+    meta["laser"]["scan"] = scan
+    with open(path, "w") as fh:
+        json.dump(meta, fh)
+
+
+def test_the_laser_scan_of_a_cache_is_read_and_a_bad_one_refused(cache):
+    assert td.open_cache(cache, True, False).scan == "layer"  # a cache written before the field
+    set_laser_scan(cache, "terrain_free")
+    assert td.open_cache(cache, True, False).scan == "terrain_free"
+    set_laser_scan(cache, "obstacles")
+    with pytest.raises(td.CacheError, match=r"meta.json: field laser.scan: expected \"layer\" or \"terrain_free\", found 'obstacles'"):
+        td.open_cache(cache, True, False)

@@ -1,15 +1,19 @@
 // `fusion sim` end to end at reduced size (1/8 image, 16 lasers x 400 shots): the KITTI layout,
 // byte-identical output for 1 and 2 threads and for a partial (--first/--count) run, poses equal
-// to the requested trajectory, a realistic procedural drive, and clear errors on bad arguments.
+// to the requested trajectory, a realistic procedural drive, clear errors on bad arguments, and the
+// layer's three rings alone (--layer-neighbours-only) as the full layout has them.
 #include <doctest/doctest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "fusion/odometer/area_resize.hpp"
+#include "fusion/odometer/laser_scan.hpp"
 #include "fusion/data/camera_image.hpp"
 #include "fusion/sim/png.hpp"
 #include "fusion/sim/sequence.hpp"
@@ -265,4 +269,44 @@ TEST_CASE("sim: --camera network writes what fusion prep makes of the full frame
   CHECK(parse_camera_output("network") == CameraOutput::network);
   CHECK_THROWS_WITH_AS(parse_camera_output("half"), "--camera: expected full, network or none, found 'half'",
                        std::invalid_argument);
+}
+
+TEST_CASE("sim: --layer-neighbours-only writes the layer and its two neighbours as the full ring layout has them") {
+  TempDir all("rings_all"), three("rings_three");
+  SimOptions o = small_options(all.path);
+  o.frames = 3;
+  o.camera = CameraOutput::none;
+  o.laser_columns = 2000;  // the pre-processing's bins: what its ring and terrain tests read
+  generate_sequence(o);
+  o.out_dir = three.path.string();
+  o.layer_neighbours_only = true;
+  generate_sequence(o);
+  auto read_bin = [](const fs::path& p) {
+    const std::string bytes = slurp(p);
+    std::vector<float> v(bytes.size() / sizeof(float));
+    std::memcpy(v.data(), bytes.data(), v.size() * sizeof(float));
+    return v;
+  };
+  for (const char* name : {"000000", "000001", "000002"}) {
+    const fs::path rel = fs::path("sequences") / "03" / "velodyne" / (std::string(name) + ".bin");
+    const std::vector<float> a = read_bin(all.path / rel), b = read_bin(three.path / rel);
+    const fusion::LaserVector va = fusion::preprocess_scan(a), vb = fusion::preprocess_scan(b);
+    REQUIRE(va.stats.rings.size() == 16);
+    REQUIRE(vb.stats.rings.size() == 3);
+    CHECK(vb.stats.layer == 1);  // the middle one
+    CHECK(va.ranges == vb.ranges);
+    CHECK(va.terrain_free == vb.terrain_free);
+    CHECK(va.stats.terrain_points == vb.stats.terrain_points);
+    // Every point of the three rings is one of the full layout's, in the same order.
+    const std::size_t first = [&] {
+      const auto it = std::search(a.begin(), a.end(), b.begin(), b.begin() + 4);
+      return std::size_t(it - a.begin());
+    }();
+    REQUIRE(first < a.size());
+    CHECK(std::equal(b.begin(), b.end(), a.begin() + long(first)));
+  }
+  o.rings = 2;
+  CHECK(error_of(o).find("--layer-neighbours-only: expected --rings of at least 3") != std::string::npos);
+  o.rings = 1;
+  CHECK(error_of(o).find("--layer-neighbours-only") != std::string::npos);
 }

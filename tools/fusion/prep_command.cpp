@@ -1,4 +1,4 @@
-// fusion prep SEQUENCE_DIR OUT_DIR [--layer N] [--threads N] [--poses FILE] [--weights FWT]:
+// fusion prep SEQUENCE_DIR OUT_DIR [--layer N] [--scan layer|terrain-free] [--threads N] [--poses FILE] [--weights FWT]:
 // a KITTI sequence (odometry or raw layout) -> the training cache (docs/data.md, training_cache.hpp),
 // pre-processed by the same C++ code inference uses. Progress goes to stderr (a bar on a terminal,
 // a line per 10 % otherwise); a summary to stdout.
@@ -19,6 +19,7 @@ namespace {
 
 struct PrepOptions {
   std::string sequence, out, poses, weights;
+  std::string scan = "layer";
   int layer = -1;
   int threads = 2;
 };
@@ -30,6 +31,7 @@ void run_prep(const PrepOptions& o) {
   const KittiSequence seq = KittiSequence::open(o.sequence, so);
   CacheOptions co;
   co.laser.layer = o.layer;
+  co.terrain_free = o.scan == "terrain-free";
   co.threads = o.threads;
   if (!o.weights.empty()) {
     const WeightFile wf = WeightFile::load(o.weights);
@@ -55,6 +57,7 @@ void run_prep(const PrepOptions& o) {
     std::printf("  laser layers used (ring: frames):");
     for (const auto& [layer, n] : s.layers_used) std::printf(" %d: %zu", layer, n);
     std::printf("\n");
+    if (co.terrain_free) std::printf("  terrain-free layer: %zu terrain returns left out\n", s.terrain_points);
     if (s.frames_without_layer > 0)
       std::printf("  WARNING: %zu frames have no layer %s (their scans are all zeros)\n", s.frames_without_layer,
                   o.layer >= 0 ? ("(ring " + std::to_string(o.layer) + " absent)").c_str() : "(no usable point)");
@@ -76,6 +79,10 @@ void add_prep_command(CLI::App& app, const CliContext& context) {
   cmd->add_option("out", opts->out, "output folder")->required();
   cmd->add_option("--layer", opts->layer, "ring index in point order (default: median elevation closest to 0 deg)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--scan", opts->scan,
+                  "what scans.f32 holds: layer, or terrain-free (the layer without the returns the rings beside it "
+                  "show to be terrain; docs/data.md, step 5)")
+      ->check(CLI::IsMember({"layer", "terrain-free"}))->capture_default_str();
   cmd->add_option("--threads", opts->threads, "threads for the per-frame work")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--poses", opts->poses, "pose file (default: <sequence>/../../poses/NN.txt when it exists)");
   cmd->add_option("--weights", opts->weights, "take the class bins from this weight file (default: the paper's)");

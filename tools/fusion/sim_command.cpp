@@ -1,6 +1,6 @@
 // fusion sim --out DIR --sequence NN --seed S (--frames N | --poses FILE) [--rings N] [--threads N]
 //            [--drive mixed|turns] [--first F --count C] [--png-level L] [--noise SIGMA] [--camera full|network|none]
-//            [--no-firing-jitter] [--mark-ground] [--quiet]
+//            [--no-firing-jitter] [--layer-neighbours-only] [--mark-ground] [--quiet]
 // Writes a synthetic sequence in the KITTI odometry layout (include/fusion/sim/sequence.hpp),
 // with a progress bar on stderr, then what it wrote: frames per second, bytes per frame, the disk
 // use of the sequence, and what the paper's training split would cost at that rate.
@@ -51,11 +51,11 @@ void run_sim(SimCliOptions& c) {
   const sim::SimOptions& o = c.sim;
   sim::validate_options(o);
   if (!c.quiet)
-    std::fprintf(stderr, "fusion sim: sequence %s, seed %llu, %s, %zu rings, %d threads\n", sim::sequence_name(o.sequence).c_str(),
+    std::fprintf(stderr, "fusion sim: sequence %s, seed %llu, %s, %zu rings%s, %d threads\n", sim::sequence_name(o.sequence).c_str(),
                  static_cast<unsigned long long>(o.seed),
                  o.poses_file.empty() ? ("procedural trajectory (" + std::string(sim::drive_style_name(o.drive)) + ") of " + std::to_string(o.frames) + " frames").c_str()
                                       : ("poses " + o.poses_file).c_str(),
-                 o.rings, o.threads);
+                 o.rings, o.layer_neighbours_only ? " (the layer and its two neighbours simulated)" : "", o.threads);
   if (!c.quiet && o.camera != sim::CameraOutput::full)
     std::fprintf(stderr, "fusion sim: camera %s\n", o.camera == sim::CameraOutput::none ? "none (laser only)" : "network size (416x128)");
   sim::SimOptions run = o;
@@ -73,7 +73,7 @@ void run_sim(SimCliOptions& c) {
   std::printf("  per frame (thread time): camera %.0f ms, PNG %.0f ms, laser %.0f ms, writing %.0f ms\n", 1e3 * r.camera_cpu_s / n,
               1e3 * r.png_cpu_s / n, 1e3 * r.laser_cpu_s / n, 1e3 * r.write_cpu_s / n);
   std::printf("  velodyne: %s, %.0f kB/frame (%zu rings, %.0f points/frame)\n", human(double(r.velodyne_bytes)).c_str(),
-              double(r.velodyne_bytes) / n / 1e3, o.rings, double(r.points) / n);
+              double(r.velodyne_bytes) / n / 1e3, o.layer_neighbours_only ? std::size_t(3) : o.rings, double(r.points) / n);
   std::printf("  image_2:  %s, %.0f kB/frame (PNG level %d, noise %.1f)\n", human(double(r.image_bytes)).c_str(),
               double(r.image_bytes) / n / 1e3, o.png_level, o.noise);
   std::printf("  total:    %.0f kB/frame; disk use of %s now %s (+ %s)\n", per_frame / 1e3, r.sequence_dir.c_str(),
@@ -123,6 +123,9 @@ void add_sim_command(CLI::App& app, const CliContext& context) {
       ->check(CLI::IsMember({"full", "network", "none"}));
   cmd->add_flag("--no-firing-jitter", opts->no_firing_jitter,
                 "fire the laser at the same azimuths every turn (default: a random phase per turn, as a real HDL-64E drifts)");
+  cmd->add_flag("--layer-neighbours-only", o.layer_neighbours_only,
+                "of the --rings layout, simulate only the laser nearest 0 deg and the one on each side: the rings "
+                "the pre-processing's layer and terrain-free layer read, the same points at a fraction of the cost");
   cmd->add_flag("--mark-ground", opts->mark_ground,
                 "diagnosis: ground returns report reflectance 1.0 (no other return does), to count the terrain "
                 "in a laser layer (experiments/terrain_share.py)");

@@ -78,6 +78,7 @@ class Cache:
     images: Optional[np.memmap]          # [N, 128, 416, 3] u1 or None
     frames_without_layer: int = 0
     poses: Optional[np.ndarray] = None   # [N, 3, 4] <f8 (camera 0 of frame i in frame 0), when present
+    scan: str = "layer"                  # what scans holds: "layer" or "terrain_free" (fusion prep --scan)
 
 
 def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cache:
@@ -203,9 +204,12 @@ def open_cache(path: str, need_scans: bool, need_images: bool, cfg=None) -> Cach
                          f"finite delta_d and delta_theta, found {pairs[bad[0]]}")
     laser = meta.get("laser", {}) if isinstance(meta.get("laser"), dict) else {}
     poses = array("poses", np.dtype("<f8"), (n, 3, 4), in_memory=True) if "poses" in arrays else None
+    scan = laser.get("scan", "layer")  # caches written before the field held the layer
+    if scan not in ("layer", "terrain_free"):
+        raise CacheError(f"{meta_path}: field laser.scan: expected \"layer\" or \"terrain_free\", found {scan!r}")
     return Cache(path=path, name=str(meta.get("name", os.path.basename(os.path.normpath(path)))),
                  frames=n, pairs=pairs, scans=scans, images=images,
-                 frames_without_layer=int(laser.get("frames_without_layer", 0) or 0), poses=poses)
+                 frames_without_layer=int(laser.get("frames_without_layer", 0) or 0), poses=poses, scan=scan)
 
 
 def planar_motions(poses: np.ndarray, first: np.ndarray, stride: int):

@@ -53,6 +53,10 @@ static_assert(sizeof(FrameRecord) == 20);
 
 struct CacheOptions {
   LaserOptions laser;
+  // scans.f32 holds the terrain-free layer (laser_scan.hpp, step 5) instead of the layer; meta.json
+  // says which ("laser": {"scan": "terrain_free" | "layer"}). A scan of one laser has nothing to
+  // tell terrain by: its terrain-free layer is its layer.
+  bool terrain_free = false;
   int threads = 2;                   // OpenMP threads for the per-frame work
   std::size_t chunk_frames = 32;     // frames processed in parallel between two ordered writes
   OrdinalBins translation, rotation;  // classes of pairs.bin; default: paper_config(ModelKind::fusion)
@@ -64,6 +68,7 @@ struct CacheSummary {
   std::size_t frames = 0, pairs = 0;
   bool scans = false, images = false, times = false, poses = false;
   std::size_t frames_without_layer = 0;            // requested ring absent, or no usable point
+  std::size_t terrain_points = 0;                  // layer returns found to be terrain (every frame)
   std::map<int, std::size_t> layers_used;          // ring index -> frames
   std::map<std::string, std::size_t> image_sizes;  // "WxH" of the sources -> frames
   std::vector<std::string> files;                  // written, meta.json last

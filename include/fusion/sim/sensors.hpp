@@ -78,6 +78,9 @@ struct LaserModel {
   static LaserModel hdl64e_like(std::size_t rings = 64, std::size_t columns = 2000);
   // Which of the 64 lasers `rings` keeps (ascending laser numbers).
   static std::vector<std::uint32_t> ring_subset(std::size_t rings, std::uint32_t zero_laser);
+  // Keeps only the kept laser nearest 0° elevation and its neighbour on each side (the same beams,
+  // so the same shots); throws std::invalid_argument when it has no neighbour on a side.
+  void keep_layer_neighbours();
 };
 
 struct LaserPoint {

@@ -36,6 +36,11 @@ struct SimOptions {
   DriveStyle drive = DriveStyle::mixed;  // what the procedural trajectory is made of
   std::string poses_file;    // or a KITTI poses file, used as the full 6-DoF ground truth
   std::size_t rings = 64;    // lasers kept (1..64), always including the one nearest 0°
+  // Of those `rings`, simulate only the laser nearest 0° and the one on each side in elevation: the
+  // three that the pre-processing's layer and terrain test read (laser_scan.hpp, steps 3-5), with
+  // the same points as the full `rings` gives them (every shot's noise is hashed from its laser and
+  // column), at a fraction of the cost. Needs `rings` >= 3.
+  bool layer_neighbours_only = false;
   int threads = 2;
   std::size_t first = 0;     // first frame to render
   std::size_t count = 0;     // frames to render from `first`; 0 = to the end
