@@ -116,6 +116,10 @@
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed", "unseen" and "untouched" are never
 #                       in the default)
+#   FUSION_SCAN         terrain-free: instead of each one-ring cache NAME of those parts, the cache
+#                       tf-NAME of its terrain-free layers (one_terrain_free below; the training data of
+#                       networks that read the terrain-free layer), NAME's images linked where it has
+#                       them; the default, layer, makes the parts as described above
 #   FUSION_SKIP_IMAGES  1: make only the laser-only sequences of those parts (a first pass, so that laser
 #                       training can start while a second pass without it makes the ones with images)
 # Usage: tools/make_kitti_split.sh KITTI_TRAJECTORIES_DIR OUT_ROOT
@@ -160,6 +164,11 @@ fast_worlds=${FUSION_FAST_WORLDS:-2}
 fast_drives=${FUSION_FAST_DRIVES:-6}
 fast_camera_turns=${FUSION_FAST_CAMERA_TURNS:-3}
 threads=${FUSION_SIM_THREADS:-2}
+scan=${FUSION_SCAN:-layer}
+case $scan in
+    layer|terrain-free) ;;
+    *) echo "$0: FUSION_SCAN: expected layer or terrain-free, found '$scan'" >&2; exit 2 ;;
+esac
 train_seqs=(00 02 03 05 08 09)
 mkdir -p "$root/poses_in" "$root/sim" "$root/cache"
 
@@ -167,6 +176,7 @@ mkdir -p "$root/poses_in" "$root/sim" "$root/cache"
 # exists (--frames: a procedural drive of N frames, --turns: one of the turns style).
 one() {
     local name=$1 seq=$2 seed=$3 drive=$4 camera=$5 rings=$6
+    [[ $scan == terrain-free ]] && { one_terrain_free "$@"; return 0; }
     [[ -f "$root/cache/$name/meta.json" ]] && return 0
     [[ $camera != none && ${FUSION_SKIP_IMAGES:-0} == 1 ]] && return 0
     local start traj=()
@@ -181,6 +191,50 @@ one() {
         --rings "$rings" --camera "$camera" --noise 0 --threads "$threads" --quiet > /dev/null
     "$fusion" prep "$root/sim/$name/sequences/$seq" "$root/cache/$name" --threads "$threads" > /dev/null
     echo "$name: $(ls "$root/sim/$name/sequences/$seq/velodyne" | wc -l) frames, seed $seed, camera $camera, $rings rings, $(( $(date +%s) - start )) s"
+}
+
+# one_terrain_free NAME SEQ SEED DRIVE CAMERA RINGS (FUSION_SCAN=terrain-free): the cache tf-NAME of a
+# one-ring NAME, whose scans are the terrain-free layer: the same world (seed) and trajectory
+# simulated with the layer and its two neighbours of the 16-ring layout (--layer-neighbours-only: the
+# rings the terrain test reads, with the points 16 rings give them), laser only, and NAME's images
+# (which must exist: a part with images is made first without FUSION_SCAN) linked beside them; then
+# `fusion prep --scan terrain-free --layer 1`: the middle ring, the laser nearest 0°, is the layer, as
+# in every one-ring cache (left to the median elevations, a frame on a grade can take a neighbour,
+# which then lacks the ring beside it); the frames whose three rings were not all found take NAME's
+# layer (tools/terrain_free_fallback.py), so NAME's cache must exist. The three-ring scans are removed once cached (the same command
+# makes them again). Parts of 16 rings are skipped: the Odometer computes their terrain-free layers.
+one_terrain_free() {
+    local name=$1 seq=$2 seed=$3 drive=$4 camera=$5 rings=$6
+    local tf="tf-$name" images="$root/sim/$name/sequences/$seq/image_2" start traj=()
+    [[ $rings == 1 ]] || return 0
+    [[ -f "$root/cache/$tf/meta.json" && ! -f "$root/cache/$tf/.fallback" ]] && return 0
+    if [[ ! -f "$root/cache/$name/meta.json" ]]; then
+        echo "$0: $root/cache/$name: expected $name's cache (make its part without FUSION_SCAN first), found nothing" >&2
+        exit 1
+    fi
+    [[ $camera != none && ${FUSION_SKIP_IMAGES:-0} == 1 ]] && return 0
+    if [[ $camera != none && ! -d $images ]]; then
+        echo "$0: $images: expected $name's images (make its part without FUSION_SCAN first), found nothing" >&2
+        exit 1
+    fi
+    start=$(date +%s)
+    case $drive in
+        --frames=*) traj=(--frames "${drive#--frames=}") ;;
+        --turns=*)  traj=(--frames "${drive#--turns=}" --drive turns) ;;
+        *)          traj=(--poses "$drive") ;;
+    esac
+    rm -rf "$root/sim/$tf"
+    "$fusion" sim --out "$root/sim/$tf" --sequence "$((10#$seq))" --seed "$seed" "${traj[@]}" \
+        --rings 16 --layer-neighbours-only --camera none --noise 0 --threads "$threads" --quiet > /dev/null
+    [[ $camera == none ]] || ln -s "$images" "$root/sim/$tf/sequences/$seq/image_2"
+    "$fusion" prep "$root/sim/$tf/sequences/$seq" "$root/cache/$tf" --scan terrain-free --layer 1 --threads "$threads" > /dev/null
+    # The frames whose rings were not all found: NAME's layer (tools/terrain_free_fallback.py). The
+    # marker makes an interrupted fallback run again (it changes nothing the second time).
+    touch "$root/cache/$tf/.fallback"
+    /usr/bin/python3 tools/terrain_free_fallback.py "$root/cache/$tf" "$root/cache/$name" > /dev/null
+    rm -f "$root/cache/$tf/.fallback"
+    rm -rf "$root/sim/$tf/sequences/$seq/velodyne"
+    echo "$tf: $(wc -l < "$root/sim/$tf/poses/$seq.txt") frames, seed $seed, terrain-free layer of 3 of 16 rings$([[ $camera == none ]] || echo ", $name's images"), $(( $(date +%s) - start )) s"
 }
 
 # drive_poses NAME SEQ SEED STYLE FRAMES: the poses file of a procedural drive (fusion sim's STYLE),
