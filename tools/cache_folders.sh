@@ -7,7 +7,8 @@
 #                         in f16 with its translation prior, golden frames from test-07-w0
 #                         (OUT_DIR/fusion-v1-KIND_golden.bin) and, for a model with a camera, the int8
 #                         calibration on 64 pairs spread over five training caches (town, a drive,
-#                         highway, turns). Needs $py and $data.
+#                         highway, turns; their tf- caches when calibration_prefix=tf-, for a
+#                         model of the terrain-free layer). Needs $py and $data.
 caches() {
     local found=("$data"/cache/$1)
     if [[ ! -f "${found[0]}/meta.json" ]]; then
@@ -22,8 +23,9 @@ caches() {
 
 export_model() {
     local kind=$1 checkpoint=$2 out=$3 calibrate=()
-    [[ $kind != laser ]] && calibrate=(--calibrate $(caches 'camera-00-s0') $(caches 'camera-05-s1')
-        $(caches 'camera-drive-0') $(caches 'camera-long-0') $(caches 'turns-camera-0'))
+    local p=${calibration_prefix:-}
+    [[ $kind != laser ]] && calibrate=(--calibrate $(caches "${p}camera-00-s0") $(caches "${p}camera-05-s1")
+        $(caches "${p}camera-drive-0") $(caches "${p}camera-long-0") $(caches "${p}turns-camera-0"))
     mkdir -p "$out"
     $py tools/export_weights.py "$checkpoint" "$out/fusion-v1-$kind.fwt" --dtype f16 "${calibrate[@]}" \
         --translation-prior \

@@ -3,7 +3,9 @@
 # 0.1° bins), fine-tuned from the shipped fusion-v1 files in weights/, on the caches of
 # tools/make_kitti_split.sh. One command, resumable (run it again: each run resumes from its last.pt),
 # seeds fixed. The steps, each in RUNS_DIR/<run> with its log RUNS_DIR/<run>.log:
-#   import:      weights/fusion-v1-laser.fwt and weights/fusion-v1-camera.fwt back into checkpoints
+#   import:      the paper-head laser file inside weights/fusion-v1-laser.fwt (tools/paper_heads.py: the
+#                shipped files have extended heads, whose extension this recipe replaces) and
+#                weights/fusion-v1-camera.fwt back into checkpoints
 #                (tools/import_weights.py): the laser with its heads widened (each threshold of the
 #                file kept, the new ones beyond each edge extrapolated), the camera as it is. The
 #                files hold the folded network, so the laser trains without BatchNorm and without
@@ -37,6 +39,10 @@
 #   FUSION_WIDE_STAGES ("laser fusion export": the steps to run now; e.g. "laser" while the caches with
 #   images are still being made, then "fusion export")
 #   FUSION_TRAIN_DEVICE (auto: CUDA when present)
+#   FUSION_WIDE_SCAN (layer | terrain-free: every training and validation cache is its tf- cache, the
+#   terrain-free layers of tools/make_kitti_split.sh's FUSION_SCAN=terrain-free: networks that read
+#   the terrain-free layer, to run with fusion run --network-scan terrain-free)
+#   FUSION_WIDE_WORLDS (on | off: without the worlds part's caches)
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 DATA_ROOT RUNS_DIR   (DATA_ROOT as given to tools/make_kitti_split.sh)" >&2
@@ -47,11 +53,21 @@ runs=$(realpath -m -- "$2")
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 py=/usr/bin/python3
 source tools/cache_folders.sh   # caches PATTERN -> the cache folders matching it
-laser_train="$(caches 'laser-*') $(caches 'mirrored-laser-*') $(caches 'turns-laser-*') $(caches 'worlds-*')
- $(caches 'fast-laser-*') $(caches 'fast-drive-*') $(caches 'fast-turns-*')
- $(caches 'fast-mirrored-laser-*') $(caches 'fast-mirrored-drive-*') $(caches 'fast-mirrored-turns-*')"
+case ${FUSION_WIDE_SCAN:-layer} in
+    layer) p= ;;
+    terrain-free) p=tf- ;;
+    *) echo "$0: FUSION_WIDE_SCAN: expected layer or terrain-free, found '$FUSION_WIDE_SCAN'" >&2; exit 2 ;;
+esac
+case ${FUSION_WIDE_WORLDS:-on} in
+    on) worlds="$(caches "${p}worlds-*")" ;;
+    off) worlds= ;;
+    *) echo "$0: FUSION_WIDE_WORLDS: expected on or off, found '$FUSION_WIDE_WORLDS'" >&2; exit 2 ;;
+esac
+laser_train="$(caches "${p}laser-*") $(caches "${p}mirrored-laser-*") $(caches "${p}turns-laser-*") $worlds
+ $(caches "${p}fast-laser-*") $(caches "${p}fast-drive-*") $(caches "${p}fast-turns-*")
+ $(caches "${p}fast-mirrored-laser-*") $(caches "${p}fast-mirrored-drive-*") $(caches "${p}fast-mirrored-turns-*")"
 stages=" ${FUSION_WIDE_STAGES:-laser fusion export} "
-val="$(caches 'val-0[46]') $(caches 'val-drive') $(caches 'val-04-faster-w*') $(caches 'val-turns')"
+val="$(caches "${p}val-0[46]") $(caches "${p}val-drive") $(caches "${p}val-04-faster-w*") $(caches "${p}val-turns")"
 wide=(--config quarter-camera --heads wide --laser-batchnorm off --laser-difference-gain 0 --val $val
       --device "${FUSION_TRAIN_DEVICE:-auto}" --seed 0 --augment --mirror off)
 mkdir -p "$runs"
@@ -67,7 +83,8 @@ stage() {  # name epochs threads extra...   (the kind is the name up to a "_")
 
 start=$(date +%s)
 export PYTHONPATH=tools
-[[ -f "$runs/v1-laser-wide.pt" ]] || $py tools/import_weights.py weights/fusion-v1-laser.fwt "$runs/v1-laser-wide.pt" --heads wide
+[[ -f "$runs/v1-laser-paper.fwt" ]] || $py tools/paper_heads.py weights/fusion-v1-laser.fwt "$runs/v1-laser-paper.fwt"
+[[ -f "$runs/v1-laser-wide.pt" ]] || $py tools/import_weights.py "$runs/v1-laser-paper.fwt" "$runs/v1-laser-wide.pt" --heads wide
 [[ -f "$runs/v1-camera.pt" ]] || $py tools/import_weights.py weights/fusion-v1-camera.fwt "$runs/v1-camera.pt"
 warm=()
 [[ -f "$runs/laser_wide/last.pt" ]] || warm=(--warm-start "$runs/v1-laser-wide.pt")
@@ -82,13 +99,14 @@ if [[ $stages == *" laser "* ]]; then
     echo "laser_wide: $(( $(date +%s) - start )) s"
 fi
 if [[ $stages == *" fusion "* ]]; then
-    camera_train="$(caches 'camera-[0-9]*') $(caches 'camera-drive-*') $(caches 'camera-long-*') $(caches 'mirrored-camera-*')
-     $(caches 'turns-camera-*') $(caches 'fast-camera-*') $(caches 'fast-mirrored-camera-*')"
+    camera_train="$(caches "${p}camera-[0-9]*") $(caches "${p}camera-drive-*") $(caches "${p}camera-long-*") $(caches "${p}mirrored-camera-*")
+     $(caches "${p}turns-camera-*") $(caches "${p}fast-camera-*") $(caches "${p}fast-mirrored-camera-*")"
     stage fusion_wide "${FUSION_FUSION_EPOCHS:-8}" 2 --train $camera_train --lr 3e-4 --epoch-pairs 3000 --max-val-pairs 800 \
         --init-from "$runs/laser_wide/best.pt" "$runs/v1-camera.pt" --heads-from laser --freeze-branches
     echo "fusion_wide: $(( $(date +%s) - start )) s in all"
 fi
 [[ $stages == *" export "* ]] || exit 0
 
+calibration_prefix=$p   # int8 calibrated on the input the model reads
 for kind in fusion laser; do export_model "$kind" "$runs/${kind}_wide/best.pt" "$runs"; done
 echo "exported $runs/fusion-v1-{fusion,laser}.fwt: $(( $(date +%s) - start )) s in all"
