@@ -200,7 +200,8 @@ one() {
 # (which must exist: a part with images is made first without FUSION_SCAN) linked beside them; then
 # `fusion prep --scan terrain-free --layer 1`: the middle ring, the laser nearest 0°, is the layer, as
 # in every one-ring cache (left to the median elevations, a frame on a grade can take a neighbour,
-# which then lacks the ring beside it); the frames whose three rings were not all found take NAME's
+# which then lacks the ring beside it); the frames whose three rings were not all found (or merged
+# into a mixed or cropped one: --unusable-frames empty) take NAME's
 # layer (tools/terrain_free_fallback.py), so NAME's cache must exist. The three-ring scans are removed once cached (the same command
 # makes them again). Parts of 16 rings are skipped: the Odometer computes their terrain-free layers.
 one_terrain_free() {
@@ -227,7 +228,8 @@ one_terrain_free() {
     "$fusion" sim --out "$root/sim/$tf" --sequence "$((10#$seq))" --seed "$seed" "${traj[@]}" \
         --rings 16 --layer-neighbours-only --camera none --noise 0 --threads "$threads" --quiet > /dev/null
     [[ $camera == none ]] || ln -s "$images" "$root/sim/$tf/sequences/$seq/image_2"
-    "$fusion" prep "$root/sim/$tf/sequences/$seq" "$root/cache/$tf" --scan terrain-free --layer 1 --threads "$threads" > /dev/null
+    "$fusion" prep "$root/sim/$tf/sequences/$seq" "$root/cache/$tf" --scan terrain-free --layer 1 \
+        --unusable-frames empty --threads "$threads" > /dev/null
     # The frames whose rings were not all found: NAME's layer (tools/terrain_free_fallback.py). The
     # marker makes an interrupted fallback run again (it changes nothing the second time).
     touch "$root/cache/$tf/.fallback"

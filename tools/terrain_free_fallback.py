@@ -2,13 +2,14 @@
 
     /usr/bin/python3 tools/terrain_free_fallback.py TF_CACHE LAYER_CACHE
 
-TF_CACHE is `fusion prep --scan terrain-free --layer 1` of a three-ring sequence (`fusion sim
+TF_CACHE is `fusion prep --scan terrain-free --layer 1 --unusable-frames empty` of a three-ring sequence (`fusion sim
 --layer-neighbours-only`: the laser nearest 0° and its two neighbours), LAYER_CACHE the one-ring
 cache of the same world and trajectory (tools/make_kitti_split.sh's FUSION_SCAN=terrain-free makes
 the first beside the second). The pre-processing finds a scan's rings at its azimuth wrap-arounds
 (docs/data.md §2); where a ring has no return, or rings so sparse that they do not wrap, it finds
 fewer than three, ring 1 is then another laser or none, and the frame's terrain-free layer is not
-the middle laser's. Those frames get LAYER_CACHE's layer instead (scans.f32 and frames.bin rows):
+the middle laser's; and a scan whose rings merge into a mixed or a cropped one is written without
+a layer (prep --unusable-frames empty: layer -1). Those frames get LAYER_CACHE's layer instead (scans.f32 and frames.bin rows):
 a scan without a ring on each side of the layer has nothing to tell terrain by, and its
 terrain-free layer is the layer, as the Odometer computes it. The two caches must hold the same
 frames (count, times, poses, pairs, byte for byte). meta.json records the count in
@@ -76,7 +77,7 @@ def main() -> None:
         if len(a) != n:
             fail(f"{os.path.join(layer, what)}: expected {n} frames, found {len(a)}")
     # Frames already taken from the layer cache are those rows exactly: running again finds them so.
-    taken = np.flatnonzero(tf_frames["rings"] != RINGS)
+    taken = np.flatnonzero((tf_frames["rings"] != RINGS) | (tf_frames["layer"] != 1))
     tf_scans[taken] = layer_scans[taken]
     tf_frames[taken] = layer_frames[taken]
     for name, a in (("scans.f32", tf_scans), ("frames.bin", tf_frames)):
@@ -93,7 +94,7 @@ def main() -> None:
         json.dump(tf_meta, fh, indent=2)
         fh.write("\n")
     os.replace(tmp, os.path.join(tf, "meta.json"))
-    print(f"{tf}: {taken.size} of {n} frames without their three rings, their layer from {layer}")
+    print(f"{tf}: {taken.size} of {n} frames without their three rings or their layer, the layer from {layer}")
 
 
 if __name__ == "__main__":

@@ -86,15 +86,25 @@ struct Slot {
   RgbImage image;
   std::string source_size;
   std::exception_ptr error;
+  bool unusable = false;  // written without a layer (CacheOptions::empty_unusable_frames)
 };
 
 void process_frame(const KittiSequence& seq, std::size_t i, const CacheOptions& o, Slot& slot) {
   if (seq.has_scans()) {
     const PointCloud cloud = seq.read_scan(i);
     slot.scan = preprocess_scan(cloud.xyzr, o.laser);
-    const LaserStats& st = slot.scan.stats;
+    LaserStats& st = slot.scan.stats;
+    slot.unusable = false;
+    if (o.empty_unusable_frames && (st.mixed_lasers || st.cropped)) {
+      std::fill(slot.scan.ranges.begin(), slot.scan.ranges.end(), 0.0f);
+      std::fill(slot.scan.terrain_free.begin(), slot.scan.terrain_free.end(), 0.0f);
+      st.layer = -1;
+      st.bins_filled = 0;
+      st.terrain_points = 0;
+      slot.unusable = true;
+    }
     char found[200];
-    if (st.mixed_lasers) {
+    if (!slot.unusable && st.mixed_lasers) {
       std::snprintf(found, sizeof found, "%zu rings, azimuth coverage %.1f deg, layer %d with elevations spread over %.1f deg",
                     st.rings.size(), st.coverage_deg, st.layer, st.layer_elevation_spread_deg);
       throw DataError(seq.scan_path(i), "laser rings",
@@ -102,7 +112,7 @@ void process_frame(const KittiSequence& seq, std::size_t i, const CacheOptions& 
                           " deg; points stored laser by laser, docs/data.md)",
                       found);
     }
-    if (st.cropped) {
+    if (!slot.unusable && st.cropped) {
       std::snprintf(found, sizeof found, "a cropped scan: %zu rings, azimuth coverage %.1f deg", st.rings.size(), st.coverage_deg);
       throw DataError(seq.scan_path(i), "laser azimuth coverage",
                       "full 360-degree rings (a ring turning >= " + std::to_string(int(kFullTurnSweepDeg)) +
@@ -177,6 +187,7 @@ void write_frame_arrays(const KittiSequence& seq, const fs::path& dir, const Cac
         const LaserStats& st = slot.scan.stats;
         scans->write((o.terrain_free ? slot.scan.terrain_free : slot.scan.ranges).data(), kLaserBins * sizeof(float));
         sum.terrain_points += st.terrain_points;
+        sum.frames_unusable += slot.unusable ? 1 : 0;
         const FrameRecord rec{st.layer, static_cast<std::uint32_t>(st.rings.size()),
                               static_cast<std::uint32_t>(std::min<std::size_t>(st.points_read, UINT32_MAX)),
                               static_cast<std::uint32_t>(st.bins_filled),
@@ -279,6 +290,7 @@ std::string meta_json(const KittiSequence& seq, const CacheOptions& o, const Cac
   j << "  \"laser\": {\"bins\": " << kLaserBins << ", \"bin_width_deg\": " << json_number(kLaserBinWidthDeg)
     << ", \"layer\": " << (o.laser.layer < 0 ? std::string("\"auto\"") : std::to_string(o.laser.layer))
     << ", \"scan\": \"" << (o.terrain_free ? "terrain_free" : "layer") << "\", \"terrain_points\": " << sum.terrain_points
+    << ", \"frames_unusable\": " << sum.frames_unusable
     << ", \"frames_without_layer\": " << sum.frames_without_layer << ", \"layers_used\": {";
   sep = "";
   for (const auto& [layer, frames_used] : sum.layers_used) {

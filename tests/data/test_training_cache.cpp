@@ -1,6 +1,7 @@
 // The training cache (fusion prep): on a small synthetic sequence, every file holds what the
 // library's pre-processing gives frame by frame, the bytes do not depend on the thread count,
 // meta.json describes the arrays, and a bad frame fails the run without leaving a meta.json.
+#include <algorithm>
 #include <doctest/doctest.h>
 
 #include <cstring>
@@ -142,4 +143,48 @@ TEST_CASE("data/cache: absent layers, missing sensors and a bad frame") {
   CHECK_FALSE(fs::exists(tmp / "c/meta.json"));
   fusion::test::write_file(tmp / "file", "x", 1);
   CHECK_THROWS_AS(write_training_cache(seq, tmp / "file", o), DataError);
+}
+
+TEST_CASE("data/cache: a cropped scan stops the cache, or is written without a layer when asked") {
+  TempDir tmp;
+  fusion::test::SequenceSpec spec;
+  spec.frames = 4;
+  spec.images = false;
+  const std::string dir = fusion::test::make_odometry_sequence(tmp, spec);
+  fusion::test::ScanSpec cropped;
+  cropped.start_deg = -45.0;
+  cropped.sweep_deg = 90.0;  // a camera's field of view
+  cropped.per_ring = 300;
+  fusion::test::write_floats(dir + "/velodyne/000002.bin", fusion::test::synthetic_scan(cropped));
+  const KittiSequence seq = KittiSequence::open(dir);
+  CacheOptions o;
+  CHECK_THROWS_WITH_AS(write_training_cache(seq, tmp / "c", o),
+                       doctest::Contains("velodyne/000002.bin: laser azimuth coverage: expected full 360-degree rings"), DataError);
+  o.empty_unusable_frames = true;
+  o.terrain_free = true;
+  const CacheSummary s = write_training_cache(seq, tmp / "c", o);
+  CHECK(s.frames_unusable == 1);
+  CHECK(s.frames_without_layer == 1);
+  const auto scans = read_bytes(tmp / "c/scans.f32");
+  const auto frames = read_bytes(tmp / "c/frames.bin");
+  REQUIRE(scans.size() == 4 * kLaserBins * 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    FrameRecord rec;
+    std::memcpy(&rec, frames.data() + i * sizeof rec, sizeof rec);
+    std::vector<float> row(kLaserBins);
+    std::memcpy(row.data(), scans.data() + i * kLaserBins * 4, kLaserBins * 4);
+    if (i == 2) {
+      CHECK(rec.layer == -1);
+      CHECK(rec.bins_filled == 0);
+      CHECK(std::all_of(row.begin(), row.end(), [](float v) { return v == 0.0f; }));
+    } else {
+      const LaserVector v = preprocess_scan(seq.read_scan(i).xyzr);
+      CHECK(rec.layer == v.stats.layer);
+      CHECK(row == v.terrain_free);
+    }
+  }
+  std::ifstream in(tmp / "c/meta.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  CHECK(j["laser"]["frames_unusable"] == 1);
+  CHECK(j["laser"]["frames_without_layer"] == 1);
 }

@@ -32,7 +32,7 @@ def caches(tmp_path):
     frames = np.fromfile(f"{tf}/frames.bin", FRAME_DTYPE)
     frames["layer"], frames["rings"] = 1, 3
     frames["rings"][[2, 6]] = [2, 1]
-    frames["layer"][6] = -1
+    frames["layer"][[4, 6]] = -1  # frame 4: three rings, written without a layer (mixed or cropped)
     frames.tofile(f"{tf}/frames.bin")
     meta = json.load(open(f"{tf}/meta.json"))
     meta["laser"].update(scan="terrain_free", layer=1, frames_without_layer=1)
@@ -45,17 +45,17 @@ def test_frames_without_their_rings_take_the_layer_caches_rows(caches):
     before = np.fromfile(f"{tf}/scans.f32", "<f4").reshape(9, -1).copy()
     r = run(tf, layer)
     assert r.returncode == 0, r.stderr
-    assert "2 of 9 frames without their three rings" in r.stdout
+    assert "3 of 9 frames without their three rings or their layer" in r.stdout
     scans = np.fromfile(f"{tf}/scans.f32", "<f4").reshape(9, -1)
     layer_scans = np.fromfile(f"{layer}/scans.f32", "<f4").reshape(9, -1)
     for i in range(9):
-        assert np.array_equal(scans[i], layer_scans[i] if i in (2, 6) else before[i]), i
+        assert np.array_equal(scans[i], layer_scans[i] if i in (2, 4, 6) else before[i]), i
     frames = np.fromfile(f"{tf}/frames.bin", FRAME_DTYPE)
-    assert frames["layer"].tolist() == [1, 1, 11, 1, 1, 1, 11, 1, 1]
+    assert frames["layer"].tolist() == [1, 1, 11, 1, 11, 1, 11, 1, 1]
     meta = json.load(open(f"{tf}/meta.json"))
-    assert meta["laser"]["frames_from_layer_cache"] == 2
+    assert meta["laser"]["frames_from_layer_cache"] == 3
     assert meta["laser"]["frames_without_layer"] == 0
-    assert meta["laser"]["layers_used"] == {"1": 7, "11": 2}
+    assert meta["laser"]["layers_used"] == {"1": 6, "11": 3}
     # Again: nothing changes.
     files = {f: open(os.path.join(tf, f), "rb").read() for f in ("scans.f32", "frames.bin", "meta.json")}
     assert run(tf, layer).returncode == 0

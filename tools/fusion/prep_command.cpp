@@ -1,4 +1,5 @@
-// fusion prep SEQUENCE_DIR OUT_DIR [--layer N] [--scan layer|terrain-free] [--threads N] [--poses FILE] [--weights FWT]:
+// fusion prep SEQUENCE_DIR OUT_DIR [--layer N] [--scan layer|terrain-free] [--unusable-frames error|empty] [--threads N]
+//            [--poses FILE] [--weights FWT]:
 // a KITTI sequence (odometry or raw layout) -> the training cache (docs/data.md, training_cache.hpp),
 // pre-processed by the same C++ code inference uses. Progress goes to stderr (a bar on a terminal,
 // a line per 10 % otherwise); a summary to stdout.
@@ -20,6 +21,7 @@ namespace {
 struct PrepOptions {
   std::string sequence, out, poses, weights;
   std::string scan = "layer";
+  std::string unusable_frames = "error";
   int layer = -1;
   int threads = 2;
 };
@@ -32,6 +34,7 @@ void run_prep(const PrepOptions& o) {
   CacheOptions co;
   co.laser.layer = o.layer;
   co.terrain_free = o.scan == "terrain-free";
+  co.empty_unusable_frames = o.unusable_frames == "empty";
   co.threads = o.threads;
   if (!o.weights.empty()) {
     const WeightFile wf = WeightFile::load(o.weights);
@@ -58,6 +61,9 @@ void run_prep(const PrepOptions& o) {
     for (const auto& [layer, n] : s.layers_used) std::printf(" %d: %zu", layer, n);
     std::printf("\n");
     if (co.terrain_free) std::printf("  terrain-free layer: %zu terrain returns left out\n", s.terrain_points);
+    if (s.frames_unusable > 0)
+      std::printf("  %zu frames written without a layer (rings not recoverable or cropped; --unusable-frames empty)\n",
+                  s.frames_unusable);
     if (s.frames_without_layer > 0)
       std::printf("  WARNING: %zu frames have no layer %s (their scans are all zeros)\n", s.frames_without_layer,
                   o.layer >= 0 ? ("(ring " + std::to_string(o.layer) + " absent)").c_str() : "(no usable point)");
@@ -83,6 +89,10 @@ void add_prep_command(CLI::App& app, const CliContext& context) {
                   "what scans.f32 holds: layer, or terrain-free (the layer without the returns the rings beside it "
                   "show to be terrain; docs/data.md, step 5)")
       ->check(CLI::IsMember({"layer", "terrain-free"}))->capture_default_str();
+  cmd->add_option("--unusable-frames", opts->unusable_frames,
+                  "a scan whose rings cannot be recovered, or a cropped one: error (stop, naming the file) or empty "
+                  "(that frame without a layer: zeros, layer -1, counted in meta.json laser.frames_unusable)")
+      ->check(CLI::IsMember({"error", "empty"}))->capture_default_str();
   cmd->add_option("--threads", opts->threads, "threads for the per-frame work")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--poses", opts->poses, "pose file (default: <sequence>/../../poses/NN.txt when it exists)");
   cmd->add_option("--weights", opts->weights, "take the class bins from this weight file (default: the paper's)");

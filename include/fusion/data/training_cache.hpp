@@ -57,6 +57,11 @@ struct CacheOptions {
   // says which ("laser": {"scan": "terrain_free" | "layer"}). A scan of one laser has nothing to
   // tell terrain by: its terrain-free layer is its layer.
   bool terrain_free = false;
+  // A scan whose rings cannot be recovered (mixed lasers) or that is cropped stops the cache with a
+  // DataError naming the file; with this set, the frame is written without a layer instead (zeros,
+  // layer -1; counted in frames_unusable), for a caller that fills such frames from elsewhere
+  // (tools/terrain_free_fallback.py).
+  bool empty_unusable_frames = false;
   int threads = 2;                   // OpenMP threads for the per-frame work
   std::size_t chunk_frames = 32;     // frames processed in parallel between two ordered writes
   OrdinalBins translation, rotation;  // classes of pairs.bin; default: paper_config(ModelKind::fusion)
@@ -69,6 +74,7 @@ struct CacheSummary {
   bool scans = false, images = false, times = false, poses = false;
   std::size_t frames_without_layer = 0;            // requested ring absent, or no usable point
   std::size_t terrain_points = 0;                  // layer returns found to be terrain (every frame)
+  std::size_t frames_unusable = 0;                 // written without a layer (CacheOptions::empty_unusable_frames)
   std::map<int, std::size_t> layers_used;          // ring index -> frames
   std::map<std::string, std::size_t> image_sizes;  // "WxH" of the sources -> frames
   std::vector<std::string> files;                  // written, meta.json last
