@@ -110,8 +110,9 @@
 #   untouched  the sixth held-out split, defined before any run on it, for the networks on the
 #              terrain-free layers and what came after the fifth: the same design in new worlds,
 #              untouched-NN-wW (seeds 21000 + 100 w + NN) and untouched-01-fast-wW (seeds 21501 +
-#              100 w); full-size images, 16 rings. To be evaluated once (FUSION_EVAL_SPLIT=untouched
-#              tools/evaluate_shipped.sh) and used for no decision.
+#              100 w); full-size images, 16 rings. Evaluated once (FUSION_EVAL_SPLIT=untouched
+#              tools/evaluate_shipped.sh; docs/results.md, "The held-out test") and used for no
+#              decision.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed", "unseen" and "untouched" are never

@@ -119,11 +119,19 @@ def runs(data: dict) -> str:
     return "\n".join(lines)
 
 
+# Rows of the runs tables that are not the shipped configuration but the one it replaced: in the
+# full tables (runs), not in the headline (README).
+NOT_IN_HEADLINE = {"fusion_layer", "fusion_unrefined_layer", "laser_unrefined_layer"}
+
+
 def runs_headline(data: dict) -> str:
-    """t_rel % per sequence (columns) and model (rows), mean and range over worlds, the oracle last."""
+    """t_rel % per sequence (columns) and model (rows), mean and range over worlds, the oracle last;
+    the rows of NOT_IN_HEADLINE left out."""
     seqs, table = [], collections.OrderedDict()
     oracle = {}
     for model, seq, worlds in _run_rows(data):
+        if model in NOT_IN_HEADLINE:
+            continue
         if seq not in seqs:
             seqs.append(seq)
         table.setdefault(model, {})[seq] = spread([w["t_rel_percent"] for w in worlds], 2)
