@@ -173,6 +173,15 @@ esac
 train_seqs=(00 02 03 05 08 09)
 mkdir -p "$root/poses_in" "$root/sim" "$root/cache"
 
+# sim_trajectory DRIVE: `fusion sim`'s trajectory options for one()'s DRIVE, into the caller's traj array.
+sim_trajectory() {
+    case $1 in
+        --frames=*) traj=(--frames "${1#--frames=}") ;;
+        --turns=*)  traj=(--frames "${1#--turns=}" --drive turns) ;;
+        *)          traj=(--poses "$1") ;;
+    esac
+}
+
 # one NAME SEQ SEED POSES_FILE|--frames=N|--turns=N CAMERA RINGS: simulate and prep, unless its cache
 # exists (--frames: a procedural drive of N frames, --turns: one of the turns style).
 one() {
@@ -182,11 +191,7 @@ one() {
     [[ $camera != none && ${FUSION_SKIP_IMAGES:-0} == 1 ]] && return 0
     local start traj=()
     start=$(date +%s)
-    case $drive in
-        --frames=*) traj=(--frames "${drive#--frames=}") ;;
-        --turns=*)  traj=(--frames "${drive#--turns=}" --drive turns) ;;
-        *)          traj=(--poses "$drive") ;;
-    esac
+    sim_trajectory "$drive"
     rm -rf "$root/sim/$name"
     "$fusion" sim --out "$root/sim/$name" --sequence "$((10#$seq))" --seed "$seed" "${traj[@]}" \
         --rings "$rings" --camera "$camera" --noise 0 --threads "$threads" --quiet > /dev/null
@@ -202,9 +207,10 @@ one() {
 # `fusion prep --scan terrain-free --layer 1`: the middle ring, the laser nearest 0°, is the layer, as
 # in every one-ring cache (left to the median elevations, a frame on a grade can take a neighbour,
 # which then lacks the ring beside it); the frames whose three rings were not all found (or merged
-# into a mixed or cropped one: --unusable-frames empty) take NAME's
-# layer (tools/terrain_free_fallback.py), so NAME's cache must exist. The three-ring scans are removed once cached (the same command
-# makes them again). Parts of 16 rings are skipped: the Odometer computes their terrain-free layers.
+# into a mixed or cropped one: --unusable-frames empty) take NAME's layer
+# (tools/terrain_free_fallback.py), so NAME's cache must exist. The three-ring scans are removed once
+# cached (the same command makes them again). Parts of 16 rings are skipped: the Odometer computes
+# their terrain-free layers.
 one_terrain_free() {
     local name=$1 seq=$2 seed=$3 drive=$4 camera=$5 rings=$6
     local tf="tf-$name" images="$root/sim/$name/sequences/$seq/image_2" start traj=()
@@ -220,11 +226,7 @@ one_terrain_free() {
         exit 1
     fi
     start=$(date +%s)
-    case $drive in
-        --frames=*) traj=(--frames "${drive#--frames=}") ;;
-        --turns=*)  traj=(--frames "${drive#--turns=}" --drive turns) ;;
-        *)          traj=(--poses "$drive") ;;
-    esac
+    sim_trajectory "$drive"
     rm -rf "$root/sim/$tf"
     "$fusion" sim --out "$root/sim/$tf" --sequence "$((10#$seq))" --seed "$seed" "${traj[@]}" \
         --rings 16 --layer-neighbours-only --camera none --noise 0 --threads "$threads" --quiet > /dev/null
