@@ -240,9 +240,9 @@ struct OdometerConfig {
   Refinement refinement = Refinement::icp;
   // What the refinement's ICP matches, and what the networks read (every model and fallback
   // alike). Both default to the terrain-free layers where there is terrain: chosen on the 16-ring
-  // validation worlds, where it cut the relief worlds' drift by 40 % and moved the city, fast and
-  // turns groups by at most 1.5 % (docs/results.md, "The networks on the terrain-free layer"). The
-  // shipped models were trained on one-ring layers, terrain returns included.
+  // validation worlds, where it cut the relief worlds' drift by 40 % and the turns' by 25 %, and
+  // cost the city and fast groups at most 1.5 % (docs/results.md, "The networks on the
+  // terrain-free layer"). The shipped models were trained on one-ring layers, terrain included.
   LayerScan refinement_scan = LayerScan::terrain_free_where_terrain;
   LayerScan network_scan = LayerScan::terrain_free_where_terrain;
   double terrain_free_min_share = 0.2;  // LayerScan::terrain_free_where_terrain
