@@ -257,22 +257,27 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
     return points;
   };
   const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
-  auto run = [&](LayerScan what, double min_share = 0.2, bool terrain_check = false) {
+  // The second frame's estimate: scans as points, or the pre-processed layers `a`, `b` when given.
+  auto push_pair = [&](LayerScan network, LayerScan refinement, double min_share, bool terrain_check,
+                       std::span<const float> a = {}, std::span<const float> b = {}) {
     OdometerConfig oc;
     oc.model_bytes = models().laser;
-    oc.refinement_scan = what;
-    oc.network_scan = LayerScan::layer;
+    oc.network_scan = network;
+    oc.refinement_scan = refinement;
     oc.terrain_free_min_share = min_share;
     oc.terrain_check = terrain_check;
     oc.scan_refinement.gate = 1e300;
     oc.icp.max_correspondence_m = 3.0;
     Odometer odo(oc);
     SensorFrame f;
-    f.laser = LaserScanView::points(prev);
+    f.laser = a.empty() ? LaserScanView::points(prev) : LaserScanView::ranges(a);
     odo.push(f);
     f.timestamp_s = 0.1;
-    f.laser = LaserScanView::points(curr);
+    f.laser = b.empty() ? LaserScanView::points(curr) : LaserScanView::ranges(b);
     return odo.push(f);
+  };
+  auto run = [&](LayerScan what, double min_share = 0.2, bool terrain_check = false) {
+    return push_pair(LayerScan::layer, what, min_share, terrain_check);
   };
   const Estimate free = run(LayerScan::terrain_free), layer = run(LayerScan::layer);
   REQUIRE(free.status == FrameStatus::laser_only);
@@ -311,22 +316,7 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
   // The networks' scan: the terrain-free layers are what the network reads, as if given them
   // pre-processed; the refinement's choice is its own.
   auto read = [&](LayerScan network, LayerScan refinement, double min_share = 0.2, std::span<const float> a = {},
-                  std::span<const float> b = {}) {
-    OdometerConfig oc;
-    oc.model_bytes = models().laser;
-    oc.network_scan = network;
-    oc.refinement_scan = refinement;
-    oc.terrain_free_min_share = min_share;
-    oc.scan_refinement.gate = 1e300;
-    oc.icp.max_correspondence_m = 3.0;
-    Odometer odo(oc);
-    SensorFrame f;
-    f.laser = a.empty() ? LaserScanView::points(prev) : LaserScanView::ranges(a);
-    odo.push(f);
-    f.timestamp_s = 0.1;
-    f.laser = b.empty() ? LaserScanView::points(curr) : LaserScanView::ranges(b);
-    return odo.push(f);
-  };
+                  std::span<const float> b = {}) { return push_pair(network, refinement, min_share, true, a, b); };
   const std::vector<float> prev_free = preprocess_scan(prev).terrain_free, curr_free = preprocess_scan(curr).terrain_free;
   const Estimate given = read(LayerScan::layer, LayerScan::layer, 0.2, prev_free, curr_free);
   const Estimate net_free = read(LayerScan::terrain_free, LayerScan::layer);
