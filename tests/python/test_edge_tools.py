@@ -106,17 +106,18 @@ def test_edge_report_names_a_bad_file(tmp_path):
     assert r.returncode != 0 and "missing" in r.stderr
 
 
-def write_calibration_run(run, frames):
+def write_calibration_run(run, frames, reported=None):
     """RUN/frames.csv of estimated icp-origin frames, each (delta_d, delta_theta, delta_d_gt,
-    delta_theta_gt, translation spread, rotation spread)."""
+    delta_theta_gt, translation spread, rotation spread); `reported`: each frame's reported spreads
+    (translation_spread_m, rotation_spread_rad), else none are written."""
     run.mkdir()
     cols = ["frame", "delta_d", "delta_theta", "delta_d_gt", "delta_theta_gt", "status", "faults", "origin",
             "translation_ordinal_spread_m", "rotation_ordinal_spread_rad"]
     with open(run / "frames.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(cols)
+        w.writerow(cols + (["translation_spread_m", "rotation_spread_rad"] if reported else []))
         for i, (d, t, d_gt, t_gt, s_d, s_t) in enumerate(frames):
-            w.writerow([i, d, t, d_gt, t_gt, "fusion", "none", "icp", s_d, s_t])
+            w.writerow([i, d, t, d_gt, t_gt, "fusion", "none", "icp", s_d, s_t] + (list(reported[i]) if reported else []))
 
 
 def test_calibrate_spreads_recovers_the_factor_and_names_a_bad_file(tmp_path):
@@ -189,6 +190,39 @@ def test_calibrate_spreads_checks_a_fit_on_other_runs(tmp_path):
     (tmp_path / "broken.json").write_text(json.dumps({"icp_d": {"a": 0.5}}))
     r = run_tool("calibrate_spreads.py", tmp_path / "same", "--check", tmp_path / "broken.json")
     assert r.returncode != 0 and "icp_d" in r.stderr and "a and b" in r.stderr, r.stderr
+
+
+def test_calibrate_spreads_widened_keeps_the_widening_as_a_floor(tmp_path):
+    """--widened: a reported spread above the runs' calibration (a = 1, b = 0 here) is the Odometer's
+    widening and stays a floor. A tenth of the frames have errors 20 times their ordinal spread,
+    each with a reported spread that covers it: the plain fit needs a far larger factor to cover
+    them, the widened fit covers them by their floors and keeps the factor of the others (errors of
+    0.5 spread), and a frame whose reported spread is the calibrated one has no floor."""
+    import json
+    import random
+    import calibrate_spreads
+    rng = random.Random(4)
+    frames, reported = [], []
+    for i in range(3000):
+        s_d, s_t = rng.uniform(0.01, 0.1), rng.uniform(0.0005, 0.002)
+        wide = i % 10 == 0
+        k = 20.0 if wide else 0.5
+        frames.append((1.0 + k * s_d * rng.gauss(0, 1), k * s_t * rng.gauss(0, 1), 1.0, 0.0, s_d, s_t))
+        reported.append((21.0 * s_d * 3 if wide else s_d, 21.0 * s_t * 3 if wide else s_t))
+    write_calibration_run(tmp_path / "run", frames, reported)
+    (tmp_path / "runs_fit.json").write_text(json.dumps({k: {"a": 1.0, "b": 0.0} for k in ("icp_d", "icp_theta")}))
+    for args, name in (((), "plain.json"), (("--widened", tmp_path / "runs_fit.json"), "widened.json")):
+        r = run_tool("calibrate_spreads.py", tmp_path / "run", *args, "--json", tmp_path / name)
+        assert r.returncode == 0, r.stderr
+    plain = json.loads((tmp_path / "plain.json").read_text())["icp_d"]
+    widened = json.loads((tmp_path / "widened.json").read_text())["icp_d"]
+    assert plain["a"] > 1.0, plain
+    assert 0.3 < widened["a"] < 0.6, widened
+    assert calibrate_spreads.widening_floor(0.05, 0.05, 2.0, (1.0, 0.0)) == 0.0
+    assert calibrate_spreads.widening_floor(0.2, 0.05, 2.0, (1.0, 0.0)) == 0.2
+    (tmp_path / "no_icp.json").write_text(json.dumps({"network_d": {"a": 1.0, "b": 0.0}}))
+    r = run_tool("calibrate_spreads.py", tmp_path / "run", "--widened", tmp_path / "no_icp.json")
+    assert r.returncode != 0 and "icp_d" in r.stderr, r.stderr
 
 
 def test_distance_bias_bins_by_true_distance_and_skips_held_frames(tmp_path):
