@@ -21,18 +21,22 @@ hypot(a * s, b * Δd) with RUNS_FIT_JSON's factors is the Odometer's widening (t
 ICP motion, the cross-check's heading, the terrain check's motion) and stays a floor, so a frame
 covers when its error is within 2 max(hypot(a * s, b * Δd), floor). Prints the fit, each world's coverage, and the C++ defaults. With --check, nothing is
 fitted: the coverage of FIT_JSON's factors (an earlier --json) on these runs, pooled and per world,
-is printed (and written with --json, in the fit's own form): how a fit holds on worlds it never saw.
+is printed (and written with --json, in the fit's own form): how a fit holds on worlds it never saw;
+runs named SEQ-wN of the city (07, 10) and highway (01, 01-fast) are also pooled per configuration
+(the run's folder) and group, as the held-out criteria pool them ("groups").
 Standard library only.
 """
 import argparse
 import math
 import os
+import re
 
 from fusionpy import errors, json_file, run_files
 
 GRIDS = {"d": [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06], "theta": [0.0, 0.0001, 0.0002, 0.0003, 0.0004, 0.0005, 0.0006]}
 COLUMNS = {"d": ("delta_d", "delta_d_gt", "translation_ordinal_spread_m"),
            "theta": ("delta_theta", "delta_theta_gt", "rotation_ordinal_spread_rad")}
+GROUPS = {"city": ("07", "10"), "highway": ("01", "01-fast")}   # the held-out criteria's, by sequence
 REPORTED = {"d": "translation_spread_m", "theta": "rotation_spread_rad"}
 FIT_KEYS = {"network": {"d": "network_d", "theta": "network_theta"}, "icp": {"d": "icp_d", "theta": "icp_theta"}}
 
@@ -157,6 +161,18 @@ def check(data: dict, fit_path: str) -> dict:
                                "coverage_by_world": {names[w]: hits[w] / frames[w] for w in sorted(frames)}}
         print(f"all      {coord:5} every origin: pooled {100 * out[f'all_{coord}']['pooled_coverage']:.1f} %; by world " +
               ", ".join(f"{w} {100 * c:.1f} %" for w, c in out[f"all_{coord}"]["coverage_by_world"].items()))
+        # Pooled as the held-out criteria pool (experiments/holdout_criteria.py): per configuration
+        # (the run's folder, fusion/ or fusion_unrefined/) over the city's and the highway's runs.
+        for w in sorted(frames):
+            group = next((g for g, seqs in GROUPS.items() if re.sub(r"-w[0-9]+$", "", os.path.basename(os.path.normpath(w))) in seqs), None)
+            if group is None:
+                continue
+            key = f"{os.path.basename(os.path.dirname(os.path.normpath(w)))} {group}"
+            g = out.setdefault("groups", {}).setdefault(key, {}).setdefault(coord, {"frames": 0, "covered": 0})
+            g["frames"] += frames[w]
+            g["covered"] += hits[w]
+    for key, g in sorted(out.get("groups", {}).items()):
+        print(f"{key}: " + ", ".join(f"{c} {100 * v['covered'] / v['frames']:.1f} % of {v['frames']}" for c, v in g.items()))
     return out
 
 

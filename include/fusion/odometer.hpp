@@ -197,18 +197,19 @@ enum class LayerScan : std::uint8_t { layer = 0, terrain_free = 1, terrain_free_
 // coordinate: sigma = hypot(a * s, b * delta_d), s the head's ordinal spread in its unit
 // (ordinal_spread x bin width), delta_d the distance integrated (errors grow with speed), with a
 // pair (a, b) for where the motion came from, fitted on the validation and development worlds by
-// experiments/calibrate_spreads.py (experiments/spread_calibration.sh) so that +-2 sigma covers 95 %
-// of all their frames, the b kept being the one whose worst world is best covered
+// experiments/calibrate_spreads.py --widened so that +-2 sigma of the spread as reported (the
+// widening below included) covers 95 % of all their frames, the b kept being the one whose worst
+// world is best covered, with the default's terrain-free layers where there is terrain
 // (docs/embedding.md). A coordinate at an edge of its head
 // (motion_out_of_range) has no spread to scale: its deviation is out_of_range_fraction of the
 // motion integrated.
 struct SpreadCalibration {
   // origin network: a (dimensionless), b (m per m of delta_d; rad per m)
-  double network_translation = 0.926, network_translation_per_m = 0.01;
-  double network_rotation = 0.724, network_rotation_per_m = 0.0003;
+  double network_translation = 1.002, network_translation_per_m = 0.04;
+  double network_rotation = 0.787, network_rotation_per_m = 0.0006;
   // origin icp: the refinement
-  double icp_translation = 0.509, icp_translation_per_m = 0.01;
-  double icp_rotation = 0.782, icp_rotation_per_m = 0.0006;
+  double icp_translation = 0.409, icp_translation_per_m = 0.01;
+  double icp_rotation = 0.519, icp_rotation_per_m = 0.0004;
   double out_of_range_fraction = 0.25;
   // A contested frame: ICP converged but the refinement's gate kept the network's motion. Neither
   // motion is known to be the right one, so each spread is at least this share of the distance

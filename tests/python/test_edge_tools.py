@@ -225,6 +225,26 @@ def test_calibrate_spreads_widened_keeps_the_widening_as_a_floor(tmp_path):
     assert r.returncode != 0 and "icp_d" in r.stderr, r.stderr
 
 
+def test_calibrate_spreads_check_pools_city_and_highway_per_configuration(tmp_path):
+    """--check pools the runs named SEQ-wN as the held-out criteria do: per configuration folder, 07 and
+    10 as the city, 01 and 01-fast as the highway; a run of another sequence joins no group."""
+    import json
+    (tmp_path / "fusion").mkdir()
+    covered = [(1.0, 0.0, 1.0, 0.0, 0.05, 0.001)] * 10
+    missed = [(2.0, 0.0, 1.0, 0.0, 0.05, 0.001)] * 10
+    write_calibration_run(tmp_path / "fusion" / "07-w0", covered)
+    write_calibration_run(tmp_path / "fusion" / "10-w1", missed)
+    write_calibration_run(tmp_path / "fusion" / "01-fast-w0", covered)
+    write_calibration_run(tmp_path / "fusion" / "04-w0", missed)
+    (tmp_path / "fit.json").write_text(json.dumps({k: {"a": 1.0, "b": 0.0} for k in ("icp_d", "icp_theta")}))
+    runs = [tmp_path / "fusion" / n for n in ("07-w0", "10-w1", "01-fast-w0", "04-w0")]
+    r = run_tool("calibrate_spreads.py", *runs, "--check", tmp_path / "fit.json", "--json", tmp_path / "check.json")
+    assert r.returncode == 0, r.stderr
+    groups = json.loads((tmp_path / "check.json").read_text())["groups"]
+    assert groups == {"fusion city": {"d": {"frames": 20, "covered": 10}, "theta": {"frames": 20, "covered": 20}},
+                      "fusion highway": {"d": {"frames": 10, "covered": 10}, "theta": {"frames": 10, "covered": 10}}}, groups
+
+
 def test_distance_bias_bins_by_true_distance_and_skips_held_frames(tmp_path):
     import distance_bias
     run = tmp_path / "run"
