@@ -4,7 +4,7 @@
 # contested frames' share), the laser model reading every fusion frame, with three pairs of shares
 # (translation, rotation): none (0,0: its motion recorded, the spreads not widened), the default
 # (0,0.5) and both (0.5,0.5); on the validation worlds of tools/make_kitti_split.sh's val part and
-# on the worlds of any of its test, holdout, fresh, blind, sealed, unseen and untouched parts under DATA_ROOT. Each run's ±2σ
+# on the worlds of any of its test, holdout, fresh, blind, sealed, unseen, untouched and pristine parts under DATA_ROOT. Each run's ±2σ
 # coverage and the confidence of its wrong frames by tools/edge_report.py, summed per group by
 # experiments/widening_coverage.py: none against the default into OUT_ROOT/cross_check_spreads.json,
 # none against both into OUT_ROOT/cross_check_spreads_both.json. The shares change no motion: the
@@ -12,7 +12,7 @@
 #   OUT_ROOT/cross-<none|default|both>/<split>/<name>/   `fusion run` outputs
 # On 2 cores: about 10 s a validation world and setting, a minute for a full KITTI one.
 # Usage: experiments/cross_check_spreads.sh DATA_ROOT OUT_ROOT
-#   FUSION_CROSS_SPLITS: which of validation test holdout fresh blind sealed unseen untouched to run (default: validation)
+#   FUSION_CROSS_SPLITS: which of validation test holdout fresh blind sealed unseen untouched pristine to run (default: validation)
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck source=experiments/spread_study.sh

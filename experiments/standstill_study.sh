@@ -2,14 +2,14 @@
 # The standstill (OdometerConfig::standstill, docs/embedding.md "Standstill"): the Odometer's default
 # (the fusion model, both fallbacks, ICP refinement, the cross-check) with the standstill off and on,
 # on the validation worlds of tools/make_kitti_split.sh's val part and on the worlds of any of its
-# test, holdout, fresh, blind, sealed, unseen and untouched parts under DATA_ROOT. Each run's drift, the distance integrated
+# test, holdout, fresh, blind, sealed, unseen, untouched and pristine parts under DATA_ROOT. Each run's drift, the distance integrated
 # over the standing frames, the ±2σ coverage and the confidence of its wrong frames by
 # tools/edge_report.py, summed per group by experiments/widening_coverage.py into
 # OUT_ROOT/standstill_study.json.
 #   OUT_ROOT/standstill-<off|on>/<split>/<name>/   `fusion run` outputs
 # On 2 cores: about 10 s a validation world and setting, a minute for a full KITTI one.
 # Usage: experiments/standstill_study.sh DATA_ROOT OUT_ROOT
-#   FUSION_STANDSTILL_SPLITS: which of validation test holdout fresh blind sealed unseen untouched to run (default: validation)
+#   FUSION_STANDSTILL_SPLITS: which of validation test holdout fresh blind sealed unseen untouched pristine to run (default: validation)
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck source=experiments/spread_study.sh

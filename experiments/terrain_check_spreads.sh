@@ -5,7 +5,7 @@
 # (--network-scan layer --refine-scan layer: the default when the check was chosen, so that every
 # pair is checked) without and with the terrain check, on
 # the 16-ring validation worlds of tools/make_kitti_split.sh's val16 part (the check needs the rings
-# beside the layer) and on the worlds of any of its test, holdout, fresh, blind, sealed, unseen and untouched parts
+# beside the layer) and on the worlds of any of its test, holdout, fresh, blind, sealed, unseen, untouched and pristine parts
 # under DATA_ROOT. Each run's ±2σ coverage and the confidence of its wrong frames by
 # tools/edge_report.py, summed per group by experiments/widening_coverage.py into
 # OUT_ROOT/terrain_check_spreads.json. The check changes no motion: the script checks that the runs
@@ -13,7 +13,7 @@
 #   OUT_ROOT/terrain-<off|on>/<split>/<name>/   `fusion run` outputs
 # On 2 cores: about 20 s a validation world and setting, a minute or two for a full KITTI one.
 # Usage: experiments/terrain_check_spreads.sh DATA_ROOT OUT_ROOT
-#   FUSION_TERRAIN_SPLITS: which of validation16 test holdout fresh blind sealed unseen untouched to run (default: validation16)
+#   FUSION_TERRAIN_SPLITS: which of validation16 test holdout fresh blind sealed unseen untouched pristine to run (default: validation16)
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck source=experiments/spread_study.sh

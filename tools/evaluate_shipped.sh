@@ -8,7 +8,8 @@
 # third (FUSION_EVAL_SPLIT=blind: new worlds again; read once, a development set since) or on its
 # fourth (FUSION_EVAL_SPLIT=sealed: new worlds again; read once, a development set since) or on its
 # fifth (FUSION_EVAL_SPLIT=unseen: new worlds again; read once, a development set since) or on its
-# sixth (FUSION_EVAL_SPLIT=untouched: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
+# sixth (FUSION_EVAL_SPLIT=untouched: new worlds again; read once, a development set since) or on its
+# seventh (FUSION_EVAL_SPLIT=pristine: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
 # oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
@@ -26,7 +27,7 @@
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
-#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind, sealed, unseen or untouched (the result file is
+#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind, sealed, unseen, untouched or pristine (the result file is
 #   then OUT/<split>.json).
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
@@ -56,7 +57,8 @@ case $split in
     sealed) names="01 07 10 01-fast" result=sealed ;;
     unseen) names="01 07 10 01-fast" result=unseen ;;
     untouched) names="01 07 10 01-fast" result=untouched ;;
-    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind, sealed, unseen or untouched, found '$split'" >&2; exit 2 ;;
+    pristine) names="01 07 10 01-fast" result=pristine ;;
+    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind, sealed, unseen, untouched or pristine, found '$split'" >&2; exit 2 ;;
 esac
 # NAME is a KITTI sequence, or one with a suffix (01-fast: KITTI 01's trajectory sped up): its
 # folder is $split-NAME-wW, its sequence and ground truth are the KITTI number's.
