@@ -19,11 +19,12 @@ build), the fit is of the spread the Odometer reports rather than of the calibra
 frame's reported spread (frames.csv translation_spread_m, rotation_spread_rad) above
 hypot(a * s, b * Δd) with RUNS_FIT_JSON's factors is the Odometer's widening (toward a contested
 ICP motion, the cross-check's heading, the terrain check's motion) and stays a floor, so a frame
-covers when its error is within 2 max(hypot(a * s, b * Δd), floor). Prints the fit, each world's coverage, and the C++ defaults. With --check, nothing is
-fitted: the coverage of FIT_JSON's factors (an earlier --json) on these runs, pooled and per world,
-is printed (and written with --json, in the fit's own form): how a fit holds on worlds it never saw;
-runs named SEQ-wN of the city (07, 10) and highway (01, 01-fast) are also pooled per configuration
-(the run's folder) and group, as the held-out criteria pool them ("groups").
+covers when its error is within 2 max(hypot(a * s, b * Δd), floor). Prints the fit, each world's
+coverage, and the C++ defaults. With --check, nothing is fitted: the coverage of FIT_JSON's
+factors (an earlier --json) on these runs, pooled and per world, is printed (and written with
+--json, in the fit's own form): how a fit holds on worlds it never saw; runs named SEQ-wN of the
+city (07, 10) and highway (01, 01-fast) are also pooled per configuration (the run's folder) and
+group, as the held-out criteria pool them ("groups").
 Standard library only.
 """
 import argparse
@@ -164,7 +165,8 @@ def check(data: dict, fit_path: str) -> dict:
         # Pooled as the held-out criteria pool (experiments/holdout_criteria.py): per configuration
         # (the run's folder, fusion/ or fusion_unrefined/) over the city's and the highway's runs.
         for w in sorted(frames):
-            group = next((g for g, seqs in GROUPS.items() if re.sub(r"-w[0-9]+$", "", os.path.basename(os.path.normpath(w))) in seqs), None)
+            sequence = re.sub(r"-w[0-9]+$", "", os.path.basename(os.path.normpath(w)))
+            group = next((g for g, seqs in GROUPS.items() if sequence in seqs), None)
             if group is None:
                 continue
             key = f"{os.path.basename(os.path.dirname(os.path.normpath(w)))} {group}"
