@@ -33,11 +33,11 @@ import os
 import re
 
 from fusionpy import errors, json_file, run_files
+from fusionpy.held_out import GROUPS
 
 GRIDS = {"d": [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06], "theta": [0.0, 0.0001, 0.0002, 0.0003, 0.0004, 0.0005, 0.0006]}
 COLUMNS = {"d": ("delta_d", "delta_d_gt", "translation_ordinal_spread_m"),
            "theta": ("delta_theta", "delta_theta_gt", "rotation_ordinal_spread_rad")}
-GROUPS = {"city": ("07", "10"), "highway": ("01", "01-fast")}   # the held-out criteria's, by sequence
 REPORTED = {"d": "translation_spread_m", "theta": "rotation_spread_rad"}
 FIT_KEYS = {"network": {"d": "network_d", "theta": "network_theta"}, "icp": {"d": "icp_d", "theta": "icp_theta"}}
 

@@ -19,6 +19,7 @@ import os
 import sys
 
 from fusionpy import errors, json_file
+from fusionpy.held_out import GROUPS
 
 TOOL = "holdout_criteria"
 
@@ -119,7 +120,7 @@ def main() -> None:
                 check(f"{model_dir}: in-range frames flagged < 1 %", s is not None and s < 0.01,
                       f"{t['inside_flagged']} of {t['inside']} ({100 * s:.2f} %)")
     for model_dir in ("fusion", "fusion_unrefined"):
-        for group, names in (("city", ("07", "10")), ("highway", ("01", "01-fast"))):
+        for group, names in GROUPS.items():
             t = pooled_edges(shipped, model_dir, names)
             for coord, key in (("Δd", "d_within"), ("Δθ", "theta_within")):
                 s = share(t[key], t["covered_frames"])

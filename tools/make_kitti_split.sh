@@ -98,19 +98,19 @@
 #   sealed     the fourth held-out split, defined before any run on it, for the standstill and what
 #              came after the third: the same design in new worlds, sealed-NN-wW (seeds 19000 +
 #              100 w + NN) and sealed-01-fast-wW (seeds 19501 + 100 w); full-size images, 16 rings.
-#              Evaluated once with the shipped files (docs/results.md, "The fourth held-out
+#              Evaluated once with the shipped files (docs/earlier-held-out-tests.md, "The fourth held-out
 #              test"); its frames beyond the heads were read after, so it is a DEVELOPMENT set
 #              from then on;
 #   unseen     the fifth held-out split, defined before any run on it, for the terrain check and
 #              the terrain-free baselines: the same design in new worlds, unseen-NN-wW (seeds
 #              20000 + 100 w + NN) and unseen-01-fast-wW (seeds 20501 + 100 w); full-size images,
-#              16 rings. Evaluated once with the shipped files (docs/results.md, "The fifth
+#              16 rings. Evaluated once with the shipped files (docs/earlier-held-out-tests.md, "The fifth
 #              held-out test"); what its runs showed guides the next work, so it is a DEVELOPMENT
 #              set from then on;
 #   untouched  the sixth held-out split, defined before any run on it, for the networks on the
 #              terrain-free layers and what came after the fifth: the same design in new worlds,
 #              untouched-NN-wW (seeds 21000 + 100 w + NN) and untouched-01-fast-wW (seeds 21501 +
-#              100 w); full-size images, 16 rings. Evaluated once (docs/results.md, "The sixth
+#              100 w); full-size images, 16 rings. Evaluated once (docs/earlier-held-out-tests.md, "The sixth
 #              held-out test"); the spread refit was fitted on it, so it is a DEVELOPMENT set from
 #              then on;
 #   pristine   the seventh held-out split, defined before any run on it, for the spread refit and

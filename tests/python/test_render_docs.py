@@ -168,3 +168,23 @@ def test_edges_table_adds_the_standing_frames_and_the_ranking_where_the_reports_
     assert "| standing frames: m integrated | wrong frames: confidence AUROC |" in table.splitlines()[0]
     assert table.splitlines()[2].endswith("| 2.50 | 62: 0.94 | 1 of 4: 1.000 |")
     assert table.splitlines()[3].endswith("| 2.50 | – | – |")   # a run of an older report
+
+
+def test_splits_table_gives_each_split_its_means_the_better_gated_baseline_and_criteria_met():
+    def split(commit, default, gated_layer, gated_free=None):
+        models = {"fusion": {"sequences": {s: [world(default + i), world(default + i + 2, oracle=3.0)]
+                                           for i, s in enumerate(doc_tables.SPLIT_SEQUENCES)}},
+                  "fusion_unrefined": {"sequences": {"pooled": [world(9.0), world(11.0)]}},
+                  "icp_gated": {"sequences": {"pooled": [world(gated_layer), world(gated_layer)]}}}
+        if gated_free is not None:
+            models["icp_gated_terrain_free"] = {"sequences": {"pooled": [world(gated_free), world(gated_free)]}}
+        return {"commit": commit, "models": models}
+    criteria = {"checks": [{"criterion": "a", "pass": True, "detail": ""}, {"criterion": "b", "pass": False, "detail": ""}]}
+    table = doc_tables.splits({"old": split("abc1234", 1.0, 8.0), "old_criteria": criteria,
+                               "new": split("def5678", 2.0, 8.0, 6.5), "new_criteria": criteria})
+    rows = table.splitlines()
+    # The default's mean over two worlds: (d + i) and (d + i + 2) give d + i + 1 on sequence i.
+    assert rows[2] == "| `old` | abc1234 | 2.00 | 3.00 | 4.00 | 5.00 | 6.00 | 10.00 | 8.00 | 2.00 | 1 of 2 |"
+    assert rows[3] == "| `new` | def5678 | 3.00 | 4.00 | 5.00 | 6.00 | 7.00 | 10.00 | 6.50 | 2.00 | 1 of 2 |"
+    with pytest.raises(doc_tables.TableError, match="expected lone_criteria.json beside lone.json"):
+        doc_tables.splits({"lone": split("abc1234", 1.0, 8.0)})

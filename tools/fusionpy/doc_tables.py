@@ -15,6 +15,8 @@ marker to its function. The result files:
   contention     bench/contention.sh (FUSION_CONTENTION_JSON): raw rounds beside each neighbour
   wide_heads     experiments/wide_heads_table.py: paper against wide heads on the validation worlds
   criteria       experiments/holdout_criteria.py --json: each acceptance criterion, its figures, met or not
+  splits         several held-out splits side by side: each split's runs file (tools/collect_runs.py) and
+                 its criteria file (NAME_criteria.json, experiments/holdout_criteria.py --json)
   spread_check   experiments/calibrate_spreads.py --check --json (one or several fits): ±2σ coverage per configuration and sequence
   widening       experiments/widening_coverage.py --json: ±2σ coverage and the wrong frames' AUROC without and
                  with a widening of the spreads (the contested frames' share, the cross-check), or
@@ -392,6 +394,44 @@ def criteria(data: dict) -> str:
     return "\n".join(lines)
 
 
+# ---- splits (several runs files and their criteria files) ----------------------------------------
+
+SPLIT_SEQUENCES = ("01", "07", "10", "01-fast", "pooled")
+# The scan-matching baselines a claim is made against: the better of those a split ran.
+GATED_BASELINES = ("icp_gated", "icp_gated_terrain_free")
+
+
+def _world_mean(data: dict, model: str, seq: str):
+    worlds = field(data, "models", model, "sequences", seq)
+    return sum(w["t_rel_percent"] for w in worlds) / len(worlds)
+
+
+def splits(files: dict) -> str:
+    """One row per held-out split, in the marker's order: the commit its runs were made at, the
+    default's mean t_rel per sequence (mean over worlds), the network alone's, the better gated ICP
+    baseline's and the oracle's pooled figure, and its criteria met. `files` maps NAME to a runs
+    file and NAME_criteria to its criteria file."""
+    lines = ["| split | run at | default: " + " | ".join(SPLIT_SEQUENCES) +
+             " | network alone, pooled | better gated ICP, pooled | 2D oracle, pooled | criteria met |",
+             "|---|---|" + "---|" * len(SPLIT_SEQUENCES) + "---|---|---|---|"]
+    for name, data in files.items():
+        if name.endswith("_criteria"):
+            continue
+        if name + "_criteria" not in files:
+            raise TableError(f"expected {name}_criteria.json beside {name}.json, found none")
+        checks = field(files[name + "_criteria"], "checks")
+        gated = [_world_mean(data, m, "pooled") for m in GATED_BASELINES if m in field(data, "models")]
+        if not gated:
+            raise TableError(f"{name}: expected a model among {', '.join(GATED_BASELINES)}, found none")
+        oracle = field(data, "models", "fusion", "sequences", "pooled")
+        lines.append(f"| `{name}` | {field(data, 'commit')} | " +
+                     " | ".join(f"{_world_mean(data, 'fusion', s):.2f}" for s in SPLIT_SEQUENCES) +
+                     f" | {_world_mean(data, 'fusion_unrefined', 'pooled'):.2f} | {min(gated):.2f} | "
+                     f"{sum(w['oracle_t_rel_percent'] for w in oracle) / len(oracle):.2f} | "
+                     f"{sum(c['pass'] for c in checks)} of {len(checks)} |")
+    return "\n".join(lines)
+
+
 # ---- widening (experiments/widening_coverage.py) --------------------------------------------------
 
 def widening(data: dict) -> str:
@@ -436,5 +476,5 @@ def standstill_thresholds(data: dict) -> str:
 
 TABLES = {"runs": runs, "runs_headline": runs_headline, "edges": edges, "spreads": spreads, "spread_check": spread_check, "damaged": damaged,
           "layer_bins": layer_bins, "distance_bias": distance_bias, "peers": peers, "latency_headline": latency_headline, "contention": contention,
-          "wide_heads": wide_heads, "criteria": criteria, "widening": widening,
+          "wide_heads": wide_heads, "criteria": criteria, "splits": splits, "widening": widening,
           "standstill_thresholds": standstill_thresholds}
