@@ -346,6 +346,74 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
   CHECK(ranges_free.delta_d_network == given.delta_d_network);
 }
 
+TEST_CASE("odometer/refinement: where the terrain-free layers are too sparse for ICP, the layers are matched") {
+  // The yard's three lasers as above, but the bank all round except 0.7° ahead, the ring above
+  // passing over it to a far wall: the terrain-free layer keeps 7 points, too few for ICP (10),
+  // while the layer keeps every return.
+  const auto world = test_support::yard();
+  const double phi = 0.02, tx = 0.9 * std::cos(phi / 2), ty = 0.9 * std::sin(phi / 2);
+  auto scan = [&](double x, double y, double heading) {
+    const std::vector<float> walls = test_support::cast(world, x, y, heading);
+    const double elevations[3] = {-1.4, 0.2, 1.6};
+    std::vector<float> points;
+    for (int ring = 0; ring < 3; ++ring)
+      for (std::size_t b = 0; b < kLaserBins - 1; ++b) {
+        const std::size_t k = (b + 1800) % (kLaserBins - 1);
+        const double az = -180.0 + double(b) * 0.1, a = az * M_PI / 180.0;
+        const bool bank = std::fabs(az) > 0.35;
+        double r = walls[k], z = r * std::tan(elevations[ring] * M_PI / 180.0);
+        if (bank && ring == 2) r = 40.0, z = r * std::tan(elevations[ring] * M_PI / 180.0);  // far beyond it
+        if (bank && ring == 1) r = 12.0, z = -0.25;
+        if (bank && ring == 0) r = 9.0, z = -0.45;
+        if (!(r > 0.0)) continue;
+        points.insert(points.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(z), 0.5f});
+      }
+    return points;
+  };
+  const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
+  REQUIRE(preprocess_scan(prev, {}).stats.terrain_free_bins < 10);
+  auto push_pair = [&](LayerScan refinement, bool fallback) {
+    OdometerConfig oc;
+    oc.model_bytes = models().laser;
+    oc.network_scan = LayerScan::layer;
+    oc.refinement_scan = refinement;
+    oc.refinement_layer_fallback = fallback;
+    oc.terrain_check = true;
+    oc.scan_refinement.gate = 1e300;
+    oc.icp.max_correspondence_m = 3.0;
+    Odometer odo(oc);
+    SensorFrame f;
+    f.laser = LaserScanView::points(prev);
+    odo.push(f);
+    f.timestamp_s = 0.1;
+    f.laser = LaserScanView::points(curr);
+    return odo.push(f);
+  };
+  const Estimate layer = push_pair(LayerScan::layer, true);
+  const Estimate fell_back = push_pair(LayerScan::terrain_free, true);
+  const Estimate kept = push_pair(LayerScan::terrain_free, false);
+  REQUIRE(layer.refined);
+  CHECK_FALSE(layer.refinement_fell_back);
+  // On: the layers' match, as if they had been asked for, and no terrain check beside it.
+  REQUIRE(fell_back.status == FrameStatus::laser_only);
+  CHECK(fell_back.refinement_fell_back);
+  CHECK_FALSE(fell_back.refinement_terrain_free);
+  CHECK(fell_back.refined);
+  CHECK(fell_back.origin == MotionOrigin::icp);
+  CHECK(fell_back.delta_d_icp == layer.delta_d_icp);
+  CHECK(fell_back.delta_theta_icp == layer.delta_theta_icp);
+  CHECK(fell_back.delta_d == layer.delta_d);
+  CHECK_FALSE(fell_back.terrain_checked);
+  CHECK_FALSE(layer.terrain_checked);  // asked for the layers, the check ran and did not converge either
+  // Off: the network's motion stands.
+  CHECK_FALSE(kept.refinement_fell_back);
+  CHECK(kept.refinement_terrain_free);
+  CHECK_FALSE(kept.refined);
+  CHECK(kept.origin == MotionOrigin::network);
+  CHECK(kept.delta_d == kept.delta_d_network);
+  CHECK(kept.delta_theta == kept.delta_theta_network);
+}
+
 TEST_CASE("odometer/refinement: only for the 3601-bin layer, never on camera-only frames") {
   const ModelConfig short_layer = test::tiny_config(ModelKind::laser);  // laser_length != 3601
   REQUIRE(short_layer.laser_length != kLaserBins);

@@ -156,6 +156,9 @@ struct Estimate {
   // The networks read the pair's terrain-free layers (OdometerConfig::network_scan), and the
   // refinement matched them (refinement_scan): what each chose for this pair.
   bool network_terrain_free = false, refinement_terrain_free = false;
+  // ICP did not converge on the terrain-free layers and matched the layers instead
+  // (OdometerConfig::refinement_layer_fallback; refinement_terrain_free is then false).
+  bool refinement_fell_back = false;
   // Predicted standard deviations of delta_d and delta_theta as integrated (SpreadCalibration);
   // 0 when held.
   double translation_spread_m = 0.0;
@@ -246,6 +249,12 @@ struct OdometerConfig {
   // terrain-free layer"). The shipped models were trained on one-ring layers, terrain included.
   LayerScan refinement_scan = LayerScan::terrain_free_where_terrain;
   LayerScan network_scan = LayerScan::terrain_free_where_terrain;
+  // Where ICP on the terrain-free layers does not converge (the terrain removed left fewer than 10
+  // points or correspondences), the refinement matches the layers from the same start, gated as
+  // any match; without it such a frame keeps the network's motion. On the fast highway of the
+  // development worlds ICP failed so on up to 15 % of the frames (docs/results.md, "The layers
+  // where the terrain-free layers are too sparse").
+  bool refinement_layer_fallback = true;
   double terrain_free_min_share = 0.2;  // LayerScan::terrain_free_where_terrain
   ScanRefinementOptions scan_refinement;     // the gate (its defaults are the measured ones)
   IcpOptions icp;

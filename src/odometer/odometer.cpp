@@ -590,7 +590,13 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         auto match = [&](const PlanarMotion& start) {
           e.refinement_terrain_free = reads_terrain_free(s.config.refinement_scan);
           const std::vector<float>* scans = e.refinement_terrain_free ? s.match_scans : s.scans;
-          const IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
+          IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
+          if (!m.ok && e.refinement_terrain_free && s.config.refinement_layer_fallback) {
+            // Too few terrain-free points to converge: the layers, terrain included, from the same start.
+            m = s.icp->match(s.scans[prev], s.scans[cur], refinement_guess(start));
+            e.refinement_terrain_free = false;
+            e.refinement_fell_back = true;
+          }
           e.delta_d_icp = m.motion.delta_d;
           e.delta_theta_icp = m.motion.delta_theta;
           e.sigma_d_icp = std::sqrt(m.variance_d());
@@ -603,7 +609,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
           if (can_match) {
             const IcpResult m = match(network);
             // The terrain check: the same start on the terrain-free layers, where they differ.
-            if (s.config.terrain_check && !e.refinement_terrain_free &&
+            // (Not after a fallback: the terrain-free layers did not converge from this start.)
+            if (s.config.terrain_check && !e.refinement_terrain_free && !e.refinement_fell_back &&
                 (s.terrain_share[prev] > 0.0 || s.terrain_share[cur] > 0.0)) {
               const IcpResult t = s.icp->match(s.match_scans[prev], s.match_scans[cur], refinement_guess(network));
               if (t.ok && std::isfinite(t.motion.delta_d) && std::isfinite(t.motion.delta_theta)) {

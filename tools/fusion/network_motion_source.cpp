@@ -49,6 +49,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.spread_calibration.cross_check_rotation_share = o.cross_check_rotation_share;
     oc_.cross_check = o.cross_check == "on";
     oc_.terrain_check = o.terrain_check == "on";
+    oc_.refinement_layer_fallback = o.refine_fallback == "on";
     oc_.standstill = o.standstill == "on";
     oc_.standstill_max_image_change = o.standstill_max_image_change;
     oc_.standstill_max_laser_m = o.standstill_max_laser_m;
@@ -128,6 +129,7 @@ class NetworkMotionSource final : public MotionSource {
     if (e.refined) ++refined_count_;
     if (e.cross_checked) ++cross_checked_count_;
     if (e.terrain_checked) ++terrain_checked_count_;
+    if (e.refinement_fell_back) ++fell_back_count_;
     if (e.network_terrain_free) ++network_terrain_free_count_;
     if (e.faults & fault::motion_out_of_range) {
       ++out_of_range_count_;
@@ -149,6 +151,7 @@ class NetworkMotionSource final : public MotionSource {
     j["frames_refined"] = refined_count_;
     j["frames_cross_checked"] = cross_checked_count_;
     j["frames_terrain_checked"] = terrain_checked_count_;
+    j["frames_refinement_fell_back"] = fell_back_count_;
     j["frames_by_origin"] = {{"none", origin_count_[0]}, {"network", origin_count_[1]}, {"icp", origin_count_[2]},
                              {"constant_velocity", origin_count_[3]}, {"standstill", origin_count_[4]}};
     j["frames_out_of_range"] = out_of_range_count_;
@@ -240,6 +243,7 @@ class NetworkMotionSource final : public MotionSource {
   std::size_t refined_count_ = 0;
   std::size_t cross_checked_count_ = 0;
   std::size_t terrain_checked_count_ = 0;
+  std::size_t fell_back_count_ = 0;
   std::size_t network_terrain_free_count_ = 0;  // pairs whose networks read the terrain-free layers
   int threads_;
   OdometerConfig oc_;
