@@ -230,33 +230,41 @@ TEST_CASE("odometer/refinement: ICP started from the network's motion replaces i
   CHECK(std::fabs(plain.delta_d_network - 0.9) > 0.01);     // so the refinement did the work
 }
 
+// Three lasers (-1.4°, +0.2°, +1.6°) in the walled yard seen from (x, y, heading), each sweeping once
+// from -180° to 180° (one ring, as the pre-processing splits them), as points. Where |azimuth| >
+// bank_from_deg the layer hits a bank 12 m away and the ring below 9 m away, 0.2 m lower; the ring
+// above passes over it, to a wall 40 m away (far_wall_above) or to nothing.
+static std::vector<float> yard_with_bank(const std::vector<test_support::Segment>& world, double x, double y, double heading,
+                                         double bank_from_deg, bool far_wall_above) {
+  const std::vector<float> walls = test_support::cast(world, x, y, heading);
+  const double elevations[3] = {-1.4, 0.2, 1.6};
+  std::vector<float> points;
+  for (int ring = 0; ring < 3; ++ring)
+    for (std::size_t b = 0; b < kLaserBins - 1; ++b) {
+      const std::size_t k = (b + 1800) % (kLaserBins - 1);  // the bin at azimuth -180° + 0.1° b
+      const double az = -180.0 + double(b) * 0.1, a = az * M_PI / 180.0;
+      const bool bank = std::fabs(az) > bank_from_deg;
+      double r = walls[k], z = r * std::tan(elevations[ring] * M_PI / 180.0);
+      if (bank && ring == 2) {
+        if (!far_wall_above) continue;
+        r = 40.0, z = r * std::tan(elevations[ring] * M_PI / 180.0);
+      }
+      if (bank && ring == 1) r = 12.0, z = -0.25;
+      if (bank && ring == 0) r = 9.0, z = -0.45;
+      if (!(r > 0.0)) continue;
+      points.insert(points.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(z), 0.5f});
+    }
+  return points;
+}
+
 TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's returns out of ICP, not out of the network") {
-  // Three lasers (-1.4°, +0.2°, +1.6°) in the walled yard: every ring stops on the walls, except
-  // behind the car (150°-210°), where the layer hits a bank 12 m away and the ring below 9 m away,
-  // 0.2 m lower, and the ring above passes over it. The bank is the same in both frames: it moves
-  // with the car, as the terrain does on a grade, and pulls ICP on the layer towards no motion.
+  // Every ring stops on the walls, except behind the car (150°-210°), where the bank is and the
+  // ring above has no return. The bank is the same in both frames: it moves with the car, as the
+  // terrain does on a grade, and pulls ICP on the layer towards no motion.
   const auto world = test_support::yard();
   const double phi = 0.02, tx = 0.9 * std::cos(phi / 2), ty = 0.9 * std::sin(phi / 2);
-  auto scan = [&](double x, double y, double heading) {
-    const std::vector<float> walls = test_support::cast(world, x, y, heading);
-    const double elevations[3] = {-1.4, 0.2, 1.6};
-    std::vector<float> points;
-    for (int ring = 0; ring < 3; ++ring)
-      for (std::size_t b = 0; b < kLaserBins - 1; ++b) {
-        // Each laser sweeps once from -180° to 180° (one ring, as the pre-processing splits them).
-        const std::size_t k = (b + 1800) % (kLaserBins - 1);  // the bin at azimuth -180° + 0.1° b
-        const double az = -180.0 + double(b) * 0.1, a = az * M_PI / 180.0;
-        const bool bank = std::fabs(az) > 150.0;
-        double r = walls[k], z = r * std::tan(elevations[ring] * M_PI / 180.0);
-        if (bank && ring == 2) continue;
-        if (bank && ring == 1) r = 12.0, z = -0.25;
-        if (bank && ring == 0) r = 9.0, z = -0.45;
-        if (!(r > 0.0)) continue;
-        points.insert(points.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(z), 0.5f});
-      }
-    return points;
-  };
-  const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
+  const std::vector<float> prev = yard_with_bank(world, 0, 0, 0, 150.0, false),
+                           curr = yard_with_bank(world, tx, ty, phi, 150.0, false);
   // The second frame's estimate: scans as points, or the pre-processed layers `a`, `b` when given.
   auto push_pair = [&](LayerScan network, LayerScan refinement, double min_share, bool terrain_check,
                        std::span<const float> a = {}, std::span<const float> b = {}) {
@@ -347,30 +355,13 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
 }
 
 TEST_CASE("odometer/refinement: where the terrain-free layers are too sparse for ICP, the layers are matched") {
-  // The yard's three lasers as above, but the bank all round except 0.7° ahead, the ring above
-  // passing over it to a far wall: the terrain-free layer keeps 7 points, too few for ICP (10),
-  // while the layer keeps every return.
+  // The bank all round except 0.7° ahead, the ring above passing over it to a far wall (a ring
+  // must turn 10° to be one): the terrain-free layer keeps 7 points, too few for ICP (10), while
+  // the layer keeps every return.
   const auto world = test_support::yard();
   const double phi = 0.02, tx = 0.9 * std::cos(phi / 2), ty = 0.9 * std::sin(phi / 2);
-  auto scan = [&](double x, double y, double heading) {
-    const std::vector<float> walls = test_support::cast(world, x, y, heading);
-    const double elevations[3] = {-1.4, 0.2, 1.6};
-    std::vector<float> points;
-    for (int ring = 0; ring < 3; ++ring)
-      for (std::size_t b = 0; b < kLaserBins - 1; ++b) {
-        const std::size_t k = (b + 1800) % (kLaserBins - 1);
-        const double az = -180.0 + double(b) * 0.1, a = az * M_PI / 180.0;
-        const bool bank = std::fabs(az) > 0.35;
-        double r = walls[k], z = r * std::tan(elevations[ring] * M_PI / 180.0);
-        if (bank && ring == 2) r = 40.0, z = r * std::tan(elevations[ring] * M_PI / 180.0);  // far beyond it
-        if (bank && ring == 1) r = 12.0, z = -0.25;
-        if (bank && ring == 0) r = 9.0, z = -0.45;
-        if (!(r > 0.0)) continue;
-        points.insert(points.end(), {float(r * std::cos(a)), float(r * std::sin(a)), float(z), 0.5f});
-      }
-    return points;
-  };
-  const std::vector<float> prev = scan(0, 0, 0), curr = scan(tx, ty, phi);
+  const std::vector<float> prev = yard_with_bank(world, 0, 0, 0, 0.35, true),
+                           curr = yard_with_bank(world, tx, ty, phi, 0.35, true);
   REQUIRE(preprocess_scan(prev, {}).stats.terrain_free_bins < 10);
   auto push_pair = [&](LayerScan refinement, bool fallback) {
     OdometerConfig oc;
