@@ -10,7 +10,7 @@
 # fifth (FUSION_EVAL_SPLIT=unseen: new worlds again; read once, a development set since) or on its
 # sixth (FUSION_EVAL_SPLIT=untouched: new worlds again; read once, a development set since) or on its
 # seventh (FUSION_EVAL_SPLIT=pristine: new worlds again; read once) or on its eighth
-# (FUSION_EVAL_SPLIT=unopened: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
+# (FUSION_EVAL_SPLIT=unopened: new worlds again, defined before any run on them; read once), scored by `fusion eval`; the 2D
 # oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
@@ -24,7 +24,9 @@
 # (fusion_unrefined, laser_unrefined: --refine none, the networks' own motion); every one of them
 # reads the terrain-free layers where there is terrain (the default, OdometerConfig::network_scan),
 # and fusion_layer, fusion_unrefined_layer, laser_unrefined_layer read the layer (--network-scan
-# layer; the first with --refine-scan layer too: the default before).
+# layer; the first with --refine-scan layer too), and
+# fusion_no_fallback is the default without the refinement's layer fallback (--refine-fallback off:
+# the default before).
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
@@ -43,7 +45,7 @@ fusion=${FUSION_BIN:-build/tools/fusion}
 worlds=${FUSION_TEST_WORLDS:-2}
 mkdir -p "$out"
 models=(fusion fusion_unrefined laser laser_unrefined camera icp icp_gated icp_terrain_free icp_gated_terrain_free
-        fusion_layer fusion_unrefined_layer laser_unrefined_layer)
+        fusion_layer fusion_unrefined_layer laser_unrefined_layer fusion_no_fallback)
 info=$("$fusion" info "$w/fusion-v1-fusion.fwt")
 grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion_bf16)
 grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
@@ -98,6 +100,8 @@ for m in "${models[@]}"; do
                 laser_unrefined) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none ;;
                 fusion_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --network-scan layer --refine-scan layer \
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+                fusion_no_fallback) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-fallback off \
+                                 --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 fusion_unrefined_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine none --network-scan layer \
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 laser_unrefined_layer) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none --network-scan layer ;;
@@ -105,7 +109,7 @@ for m in "${models[@]}"; do
                 icp_gated)   "$fusion" run icp "$seq" --out "$run" --icp-gate ;;
                 icp_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-scan terrain-free ;;
                 icp_gated_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-gate --icp-scan terrain-free ;;
-                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_layer, fusion_unrefined_layer, laser_unrefined_layer, camera, icp, icp_gated, icp_terrain_free, icp_gated_terrain_free, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_layer, fusion_unrefined_layer, laser_unrefined_layer, fusion_no_fallback, camera, icp, icp_gated, icp_terrain_free, icp_gated_terrain_free, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
             echo "$m $s-w$k: $(tail -n 4 "$run.log" | head -n 1)"
             pairs+=("$(poses $s $k)" "$run/poses.txt")

@@ -117,12 +117,12 @@
 #              what came after the sixth: the same design in new worlds, pristine-NN-wW (seeds
 #              22000 + 100 w + NN) and pristine-01-fast-wW (seeds 22501 + 100 w); full-size images,
 #              16 rings. Evaluated once (FUSION_EVAL_SPLIT=pristine tools/evaluate_shipped.sh;
-#              docs/results.md, "The held-out test") and used for no decision;
+#              docs/earlier-held-out-tests.md, "The seventh held-out test") and used for no decision;
 #   unopened   the eighth held-out split, defined before any run on it, for the refinement's
 #              layer fallback and what came after the seventh: the same design in new worlds,
 #              unopened-NN-wW (seeds 23000 + 100 w + NN) and unopened-01-fast-wW (seeds 23501 +
-#              100 w); full-size images, 16 rings. To be evaluated once
-#              (FUSION_EVAL_SPLIT=unopened tools/evaluate_shipped.sh) and used for no decision.
+#              100 w); full-size images, 16 rings. Evaluated once (FUSION_EVAL_SPLIT=unopened
+#              tools/evaluate_shipped.sh; docs/results.md, "The held-out test") and used for no decision.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed", "unseen", "untouched", "pristine" and "unopened" are never

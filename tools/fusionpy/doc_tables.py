@@ -46,7 +46,8 @@ MODEL_LABELS = {
     "fusion_where_terrain": "fusion + ICP refinement on the terrain-free layer where there is terrain (`--network-scan layer --refine-scan where-terrain`)",
     "icp_terrain_free": "ICP (point-to-line) on the terrain-free layer (`--icp-scan terrain-free`)",
     "icp_gated_terrain_free": "ICP, gated, on the terrain-free layer",
-    "fusion_layer": "fusion + ICP refinement, both on the layer (`--network-scan layer --refine-scan layer`: the default before)",
+    "fusion_layer": "fusion + ICP refinement, both on the layer (`--network-scan layer --refine-scan layer`)",
+    "fusion_no_fallback": "fusion + ICP refinement without the layer fallback (`--refine-fallback off`)",
     "fusion_unrefined_layer": "fusion network alone on the layer (`--network-scan layer`)",
     "laser_unrefined_layer": "laser network alone on the layer (`--network-scan layer`)",
     "fusion_reads_terrain_free": "fusion + ICP refinement, both on the terrain-free layer (`--network-scan terrain-free --refine-scan terrain-free`)",
@@ -123,7 +124,7 @@ def runs(data: dict) -> str:
 
 # Rows of the runs tables that are not the shipped configuration but the one it replaced: in the
 # full tables (runs), not in the headline (README).
-NOT_IN_HEADLINE = {"fusion_layer", "fusion_unrefined_layer", "laser_unrefined_layer"}
+NOT_IN_HEADLINE = {"fusion_layer", "fusion_unrefined_layer", "laser_unrefined_layer", "fusion_no_fallback"}
 
 
 def runs_headline(data: dict) -> str:
