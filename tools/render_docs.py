@@ -7,10 +7,10 @@ A document marks each generated table with two HTML comments (invisible when ren
     ...the table, replaced on every run...
     <!-- end table -->
 
-KIND is one of fusionpy.doc_tables.TABLES (runs, runs_headline, edges, spreads, damaged, layer_bins,
-peers, latency_headline, contention); RESULT_FILE is relative to the repository root, or several
-separated by commas (the table then gets {file name without .json: its content}). To update a
-figure, rerun the command that writes its result file (each document says which), then this script.
+KIND is one of fusionpy.doc_tables.TABLES (its docstring says which result file each reads);
+RESULT_FILE is relative to the repository root, or several separated by commas (the table then
+gets {file name without .json: its content}). To update a figure, rerun the command that writes
+its result file (each document says which), then this script.
 
     render_docs.py [FILE.md ...]     rewrite the tables in place (default: README.md and docs/*.md)
     render_docs.py --check [FILE...] change nothing; exit 1 naming every table that differs from its file
