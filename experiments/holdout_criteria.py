@@ -19,7 +19,7 @@ import os
 import sys
 
 from fusionpy import errors, json_file
-from fusionpy.held_out import GROUPS
+from fusionpy.held_out import GROUPS, SEQUENCES
 
 TOOL = "holdout_criteria"
 
@@ -74,7 +74,7 @@ def main() -> None:
     def check(name, ok, detail):
         checks.append({"criterion": name, "pass": bool(ok), "detail": detail})
 
-    for seq in ("01", "01-fast"):
+    for seq in GROUPS["highway"]:
         alone, default = figures(models, "fusion_unrefined", seq), figures(models, "fusion", seq)
         # The best scan-matching baseline: plain and gated ICP, on the layer and (when the result
         # file has them: tools/evaluate_shipped.sh since the terrain-free layer) on the terrain-free layer.
@@ -88,7 +88,7 @@ def main() -> None:
               f"{default['t_rel_percent']:.2f} % against 1.5 x {oracle:.2f} %")
         check(f"highway {seq}: default <= the better ICP baseline", default["t_rel_percent"] <= strong,
               f"{default['t_rel_percent']:.2f} % against {strong:.2f} %")
-    for seq in ("07", "10"):
+    for seq in GROUPS["city"]:
         alone = figures(models, "fusion_unrefined", seq)
         oracle = alone["oracle_t_rel_percent"]
         check(f"city {seq}: network alone <= 1.25x oracle", alone["t_rel_percent"] <= 1.25 * oracle,
@@ -111,7 +111,7 @@ def main() -> None:
                 check(f"{model_dir}: frames beyond the {label} flagged or within 10 % >= 95 %", False,
                       "not measured: no report of the paper-head files' runs")
                 continue
-            t = pooled_edges(reports, model_dir, ("01", "07", "10", "01-fast"))
+            t = pooled_edges(reports, model_dir, SEQUENCES)
             s = share(t["flagged_or_within"], t["beyond"])
             check(f"{model_dir}: frames beyond the {label} flagged or within 10 % >= 95 %",
                   s is None or s >= 0.95, f"{t['flagged_or_within']} of {t['beyond']}" + ("" if s is None else f" ({100 * s:.1f} %)"))

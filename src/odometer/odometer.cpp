@@ -590,10 +590,11 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         auto match = [&](const PlanarMotion& start) {
           e.refinement_terrain_free = reads_terrain_free(s.config.refinement_scan);
           const std::vector<float>* scans = e.refinement_terrain_free ? s.match_scans : s.scans;
-          IcpResult m = s.icp->match(scans[prev], scans[cur], refinement_guess(start));
+          const IcpResult guess = refinement_guess(start);
+          IcpResult m = s.icp->match(scans[prev], scans[cur], guess);
           if (!m.ok && e.refinement_terrain_free && s.config.refinement_layer_fallback) {
             // Too few terrain-free points to converge: the layers, terrain included, from the same start.
-            m = s.icp->match(s.scans[prev], s.scans[cur], refinement_guess(start));
+            m = s.icp->match(s.scans[prev], s.scans[cur], guess);
             e.refinement_terrain_free = false;
             e.refinement_fell_back = true;
           }

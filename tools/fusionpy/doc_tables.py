@@ -28,7 +28,7 @@ import math
 import os
 import statistics
 
-from . import confidence_rank
+from . import confidence_rank, held_out
 
 # The runs' model names and how a table names them.
 MODEL_LABELS = {
@@ -397,7 +397,7 @@ def criteria(data: dict) -> str:
 
 # ---- splits (several runs files and their criteria files) ----------------------------------------
 
-SPLIT_SEQUENCES = ("01", "07", "10", "01-fast", "pooled")
+SPLIT_SEQUENCES = held_out.SEQUENCES + ("pooled",)
 # The scan-matching baselines a claim is made against: the better of those a split ran.
 GATED_BASELINES = ("icp_gated", "icp_gated_terrain_free")
 
