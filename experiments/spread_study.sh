@@ -6,7 +6,7 @@
 #                                   current folder
 #   study_worlds SPLIT...           sets worlds=(SPLIT/NAME ...): validation (the val part's worlds),
 #                                   validation16 (the same with 16 rings: the val16 part's)
-#                                   or test, holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened (every SPLIT-*-wW under $data/sim)
+#                                   or test, holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened, unvisited (every SPLIT-*-wW under $data/sim)
 #   study_runs DIR [OPTION...]      the Odometer's default (the fusion model, both fallbacks) with
 #                                   these options on every world, into DIR/SPLIT/NAME (unless done)
 #   study_same_poses DIR_A DIR_B    fails unless every world's poses are the same in both
@@ -40,9 +40,9 @@ study_worlds() {
                          val16-04-faster-w1 val16-turns val16-relief-w0 val16-relief-w1; do
                     [[ -d $data/sim/$v ]] && worlds+=("validation16/$v")
                 done ;;
-            test|holdout|fresh|blind|sealed|unseen|untouched|pristine|unopened)
+            test|holdout|fresh|blind|sealed|unseen|untouched|pristine|unopened|unvisited)
                 for d in "$data"/sim/"$split"-*-w?; do [[ -d $d ]] && worlds+=("$split/$(basename "$d")"); done ;;
-            *) echo "$0: expected the splits validation, validation16, test, holdout, fresh, blind, sealed, unseen, untouched, pristine or unopened, found '$split'" >&2; exit 2 ;;
+            *) echo "$0: expected the splits validation, validation16, test, holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened or unvisited, found '$split'" >&2; exit 2 ;;
         esac
     done
     [[ ${#worlds[@]} -gt 0 ]] ||

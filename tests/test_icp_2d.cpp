@@ -1,5 +1,6 @@
 // The ICP baseline on scans ray-cast in a 2D world (a walled yard with boxes) from two poses with
-// a known motion: it must recover the motion, and report failure on empty scans.
+// a known motion: it must recover the motion, report failure on empty scans, and with de-skewing
+// recover it from scans measured along the laser's sweep.
 #include <doctest/doctest.h>
 
 #include <array>
@@ -154,4 +155,92 @@ TEST_CASE("odometer/icp_2d variance of delta_d without a translation is the larg
   CHECK(r.variance_d() == doctest::Approx(mean + half));
   r.tx = 0.0, r.ty = 2.0;  // along y: the y variance
   CHECK(r.variance_d() == doctest::Approx(1e-4));
+}
+
+namespace {
+
+struct SweptPair {
+  std::vector<float> prev, curr;
+};
+
+// Two consecutive frames of a car moving by (tx, ty, phi) per frame through the yard, each scan
+// measured along its sweep; the pair spans `frames` frame periods (2: one frame missing).
+SweptPair swept_pair(double tx, double ty, double phi, int frames = 1) {
+  const auto world = test_support::yard();
+  // The second pose: `frames` steps of the per-frame motion (small turn: composed exactly).
+  double x = -4.0, y = 1.0, h = 0.0;
+  SweptPair p{test_support::cast_swept(world, x, y, h, tx, ty, phi), {}};
+  for (int k = 0; k < frames; ++k) {
+    x += std::cos(h) * tx - std::sin(h) * ty;
+    y += std::sin(h) * tx + std::cos(h) * ty;
+    h += phi;
+  }
+  p.curr = test_support::cast_swept(world, x, y, h, tx, ty, phi);
+  return p;
+}
+
+// The pair's true motion in the first velodyne frame, as a guess.
+IcpResult true_motion(double tx, double ty, double phi, int frames) {
+  IcpResult g;
+  double x = 0, y = 0, h = 0;
+  for (int k = 0; k < frames; ++k) {
+    x += std::cos(h) * tx - std::sin(h) * ty;
+    y += std::sin(h) * tx + std::cos(h) * ty;
+    h += phi;
+  }
+  g.tx = x;
+  g.ty = y;
+  g.phi = h;
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("odometer/icp_2d de-skews scans measured along the sweep") {
+  // 2.5 m a frame (90 km/h at 10 Hz) with a slight left turn.
+  const double tx = 2.5, ty = 0.02, phi = 0.01;
+  const SweptPair pair = swept_pair(tx, ty, phi);
+  const IcpResult truth = true_motion(tx, ty, phi, 1);
+  IcpOptions raw_options, deskew_options;
+  deskew_options.deskew = true;
+  Icp2d raw(raw_options), deskewed(deskew_options);
+  const IcpResult r = raw.match(pair.prev, pair.curr, truth);
+  const IcpResult d = deskewed.match(pair.prev, pair.curr, truth);
+  REQUIRE(r.ok);
+  REQUIRE(d.ok);
+  const double raw_t = std::hypot(r.tx - truth.tx, r.ty - truth.ty), raw_phi = std::fabs(r.phi - truth.phi);
+  const double de_t = std::hypot(d.tx - truth.tx, d.ty - truth.ty), de_phi = std::fabs(d.phi - truth.phi);
+  INFO("raw error ", raw_t, " m, ", raw_phi, " rad; de-skewed ", de_t, " m, ", de_phi, " rad");
+  CHECK(de_t < 0.002);
+  CHECK(de_phi < 2e-5);
+  CHECK(raw_phi > 4e-4);  // 0.02°: the steady heading bias a raw match takes at this speed
+  // The distortion is what the raw match gets wrong: well beyond the de-skewed errors.
+  CHECK(raw_t + 50.0 * raw_phi > 5.0 * (de_t + 50.0 * de_phi));
+}
+
+TEST_CASE("odometer/icp_2d de-skews a pair across a missing frame by one sweep's share of its motion") {
+  const double tx = 2.0, ty = -0.01, phi = -0.008;
+  const SweptPair pair = swept_pair(tx, ty, phi, 2);
+  const IcpResult truth = true_motion(tx, ty, phi, 2);
+  IcpOptions o;
+  o.deskew = true;
+  Icp2d icp(o);
+  const IcpResult half = icp.match(pair.prev, pair.curr, truth, 0.5);  // a sweep is half the pair's time
+  const IcpResult whole = icp.match(pair.prev, pair.curr, truth, 1.0);
+  REQUIRE(half.ok);
+  REQUIRE(whole.ok);
+  const double half_err = std::hypot(half.tx - truth.tx, half.ty - truth.ty) + 50.0 * std::fabs(half.phi - truth.phi);
+  const double whole_err = std::hypot(whole.tx - truth.tx, whole.ty - truth.ty) + 50.0 * std::fabs(whole.phi - truth.phi);
+  INFO("error with the sweep's share ", half_err, ", with the pair's whole motion ", whole_err);
+  CHECK(half_err < 0.005);
+  CHECK(whole_err > 10.0 * half_err);
+  // A share that is not finite and positive de-skews nothing: the raw match.
+  Icp2d raw;
+  const IcpResult r = raw.match(pair.prev, pair.curr, truth);
+  for (double bad : {0.0, -1.0, std::nan("")}) {
+    const IcpResult n = icp.match(pair.prev, pair.curr, truth, bad);
+    CHECK(n.tx == r.tx);
+    CHECK(n.ty == r.ty);
+    CHECK(n.phi == r.phi);
+  }
 }

@@ -10,7 +10,8 @@
 # fifth (FUSION_EVAL_SPLIT=unseen: new worlds again; read once, a development set since) or on its
 # sixth (FUSION_EVAL_SPLIT=untouched: new worlds again; read once, a development set since) or on its
 # seventh (FUSION_EVAL_SPLIT=pristine: new worlds again; read once) or on its eighth
-# (FUSION_EVAL_SPLIT=unopened: new worlds again, defined before any run on them; read once), scored by `fusion eval`; the 2D
+# (FUSION_EVAL_SPLIT=unopened: new worlds again, defined before any run on them; read once) or on
+# its ninth (FUSION_EVAL_SPLIT=unvisited: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
 # oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W
@@ -30,7 +31,7 @@
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
-#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind, sealed, unseen, untouched, pristine or unopened (the result file is
+#   FUSION_EVAL_SPLIT: test (default), holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened or unvisited (the result file is
 #   then OUT/<split>.json).
 set -euo pipefail
 if [[ $# -ne 3 ]]; then
@@ -62,7 +63,8 @@ case $split in
     untouched) names="01 07 10 01-fast" result=untouched ;;
     pristine) names="01 07 10 01-fast" result=pristine ;;
     unopened) names="01 07 10 01-fast" result=unopened ;;
-    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind, sealed, unseen, untouched, pristine or unopened, found '$split'" >&2; exit 2 ;;
+    unvisited) names="01 07 10 01-fast" result=unvisited ;;
+    *) echo "$0: FUSION_EVAL_SPLIT: expected test, holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened or unvisited, found '$split'" >&2; exit 2 ;;
 esac
 # NAME is a KITTI sequence, or one with a suffix (01-fast: KITTI 01's trajectory sped up): its
 # folder is $split-NAME-wW, its sequence and ground truth are the KITTI number's.

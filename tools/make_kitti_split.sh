@@ -122,10 +122,15 @@
 #              layer fallback and what came after the seventh: the same design in new worlds,
 #              unopened-NN-wW (seeds 23000 + 100 w + NN) and unopened-01-fast-wW (seeds 23501 +
 #              100 w); full-size images, 16 rings. Evaluated once (FUSION_EVAL_SPLIT=unopened
-#              tools/evaluate_shipped.sh; docs/results.md, "The held-out test") and used for no decision.
+#              tools/evaluate_shipped.sh; docs/results.md, "The held-out test") and used for no decision;
+#   unvisited  the ninth held-out split, defined before any run on it, for ICP's de-skewing and
+#              what came after the eighth: the same design in new worlds, unvisited-NN-wW (seeds
+#              24000 + 100 w + NN) and unvisited-01-fast-wW (seeds 24501 + 100 w); full-size
+#              images, 16 rings. To be evaluated once (FUSION_EVAL_SPLIT=unvisited
+#              tools/evaluate_shipped.sh).
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
-#                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed", "unseen", "untouched", "pristine" and "unopened" are never
+#                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed", "unseen", "untouched", "pristine", "unopened" and "unvisited" are never
 #                       in the default)
 #   FUSION_SCAN         terrain-free: instead of each one-ring cache NAME of those parts, the cache
 #                       tf-NAME of its terrain-free layers (one_terrain_free below; the training data of
@@ -147,7 +152,7 @@
 #          test-NN-wW, holdout-NN-wW, holdout-01-fast-wW, fresh-NN-wW, fresh-01-fast-wW,
 #          blind-NN-wW, blind-01-fast-wW, sealed-NN-wW, sealed-01-fast-wW, unseen-NN-wW, unseen-01-fast-wW,
 #          untouched-NN-wW, untouched-01-fast-wW, pristine-NN-wW, pristine-01-fast-wW, unopened-NN-wW,
-#          unopened-01-fast-wW
+#          unopened-01-fast-wW, unvisited-NN-wW, unvisited-01-fast-wW
 set -euo pipefail
 if [[ $# -ne 2 ]]; then
     echo "usage: $0 KITTI_TRAJECTORIES_DIR OUT_ROOT   (e.g. path/to/kitti/poses data)" >&2
@@ -538,7 +543,8 @@ for part in $parts; do
         untouched) held_out_split untouched 21000 21501 ;;
         pristine) held_out_split pristine 22000 22501 ;;
         unopened) held_out_split unopened 23000 23501 ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh, blind, sealed, unseen, untouched, pristine or unopened, found '$part'" >&2; exit 2 ;;
+        unvisited) held_out_split unvisited 24000 24501 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened or unvisited, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"

@@ -36,10 +36,13 @@ Icp2d::Icp2d(const IcpOptions& options, std::size_t capacity) : options_(options
   constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
   cos_.resize(capacity);
   sin_.resize(capacity);
+  sweep_time_.resize(capacity);
   for (std::size_t b = 0; b < capacity; ++b) {
-    const double a = double(b) * kLaserBinWidthDeg * kDegToRad;
+    const double deg = double(b) * kLaserBinWidthDeg;
+    const double a = deg * kDegToRad;
     cos_[b] = std::cos(a);
     sin_[b] = std::sin(a);
+    sweep_time_[b] = -(deg <= 180.0 ? deg : deg - 360.0) / 360.0;
   }
   for (Points* p : {&prev_, &curr_}) {
     p->x.resize(capacity);
@@ -57,17 +60,26 @@ Icp2d::Icp2d(const IcpOptions& options, std::size_t capacity) : options_(options
 }
 
 std::size_t Icp2d::memory_bytes() const {
-  return 2 * capacity_ * (2 * sizeof(double) + sizeof(std::uint32_t)) + 2 * capacity_ * sizeof(double) + next_.size() * sizeof(std::uint32_t) +
+  return 2 * capacity_ * (2 * sizeof(double) + sizeof(std::uint32_t)) + 3 * capacity_ * sizeof(double) + next_.size() * sizeof(std::uint32_t) +
          slot_key_.size() * (sizeof(std::int64_t) + 3 * sizeof(std::uint32_t));
 }
 
-void Icp2d::to_points(std::span<const float> ranges, Points& out) const {
+void Icp2d::to_points(std::span<const float> ranges, double tx, double ty, double phi, Points& out) const {
   out.size = 0;
+  const bool deskew = options_.deskew && std::isfinite(tx) && std::isfinite(ty) && std::isfinite(phi);
   for (std::size_t b = 0; b < ranges.size(); ++b) {
     const double r = ranges[b];
     if (!(r >= options_.min_range_m && r <= options_.max_range_m)) continue;
-    out.x[out.size] = r * cos_[b];
-    out.y[out.size] = r * sin_[b];
+    double x = r * cos_[b], y = r * sin_[b];
+    if (deskew) {  // p <- R(tau phi) p + tau t
+      const double tau = sweep_time_[b];
+      const double c = std::cos(tau * phi), s = std::sin(tau * phi);
+      const double rx = c * x - s * y, ry = s * x + c * y;
+      x = rx + tau * tx;
+      y = ry + tau * ty;
+    }
+    out.x[out.size] = x;
+    out.y[out.size] = y;
     out.bin[out.size] = static_cast<std::uint32_t>(b);
     ++out.size;
   }
@@ -101,12 +113,14 @@ std::uint32_t Icp2d::cell_head(std::int64_t key) const {
   return kNone;
 }
 
-IcpResult Icp2d::match(std::span<const float> prev, std::span<const float> curr, const IcpResult& guess) {
+IcpResult Icp2d::match(std::span<const float> prev, std::span<const float> curr, const IcpResult& guess,
+                        double sweep_share) {
   if (prev.size() > capacity_ || curr.size() > capacity_)
     throw std::invalid_argument("ICP: expected scans of at most " + std::to_string(capacity_) + " bins, found " +
                                 std::to_string(prev.size()) + " and " + std::to_string(curr.size()));
-  to_points(prev, prev_);
-  to_points(curr, curr_);
+  const double share = std::isfinite(sweep_share) && sweep_share > 0.0 ? sweep_share : 0.0;
+  to_points(prev, share * guess.tx, share * guess.ty, share * guess.phi, prev_);
+  to_points(curr, share * guess.tx, share * guess.ty, share * guess.phi, curr_);
   IcpResult res = guess;
   res.ok = false;
   res.iterations = 0;

@@ -587,14 +587,16 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
         PlanarMotion motion = network;
         // ICP on the layers of a frame whose network read the laser.
         const bool can_match = s.refine && use_laser && nc.has_laser();
+        // The share of the pair's motion that one laser sweep (one frame period) spans: ICP's de-skewing.
+        const double sweep_share = period / dt;
         auto match = [&](const PlanarMotion& start) {
           e.refinement_terrain_free = reads_terrain_free(s.config.refinement_scan);
           const std::vector<float>* scans = e.refinement_terrain_free ? s.match_scans : s.scans;
           const IcpResult guess = refinement_guess(start);
-          IcpResult m = s.icp->match(scans[prev], scans[cur], guess);
+          IcpResult m = s.icp->match(scans[prev], scans[cur], guess, sweep_share);
           if (!m.ok && e.refinement_terrain_free && s.config.refinement_layer_fallback) {
             // Too few terrain-free points to converge: the layers, terrain included, from the same start.
-            m = s.icp->match(s.scans[prev], s.scans[cur], guess);
+            m = s.icp->match(s.scans[prev], s.scans[cur], guess, sweep_share);
             e.refinement_terrain_free = false;
             e.refinement_fell_back = true;
           }
@@ -613,7 +615,8 @@ Estimate Odometer::push(const SensorFrame& frame) noexcept {
             // (Not after a fallback: the terrain-free layers did not converge from this start.)
             if (s.config.terrain_check && !e.refinement_terrain_free && !e.refinement_fell_back &&
                 (s.terrain_share[prev] > 0.0 || s.terrain_share[cur] > 0.0)) {
-              const IcpResult t = s.icp->match(s.match_scans[prev], s.match_scans[cur], refinement_guess(network));
+              const IcpResult t =
+                  s.icp->match(s.match_scans[prev], s.match_scans[cur], refinement_guess(network), sweep_share);
               if (t.ok && std::isfinite(t.motion.delta_d) && std::isfinite(t.motion.delta_theta)) {
                 e.terrain_checked = true;
                 e.delta_d_terrain_check = t.motion.delta_d;

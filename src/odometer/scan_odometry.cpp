@@ -16,6 +16,7 @@ void ScanOdometry::reset() {
   initialised_ = false;
   rejected_ = 0;
   last_match_ = IcpResult{};
+  last_dt_ = 0.0;
 }
 
 bool ScanOdometry::plausible(const IcpResult& m, double dt) const {
@@ -28,13 +29,17 @@ ScanOdometryStep ScanOdometry::step(std::span<const float> prev, std::span<const
   ScanOdometryStep r;
   if (!(dt > 0.0) || !std::isfinite(dt)) return r;
   const PlanarMotion prior{speed_mps_ * dt, yaw_rate_rad_s_ * dt};
+  // One sweep's share of a start's motion (de-skewing): of this pair's for the prior and the
+  // re-initialisation's starts, of the last match's pair for the last match.
+  const double share = options_.sweep_period_s / dt;
+  const double last_share = last_dt_ > 0.0 ? options_.sweep_period_s / last_dt_ : share;
   r.motion = prior;
   bool accepted = false;
   if (initialised_) {
     // From the prior, and from the last match itself (its own tx, ty, phi): the one that pairs more
     // points is gated.
-    r.icp = icp_.match(prev, curr, refinement_guess(prior));
-    const IcpResult again = icp_.match(prev, curr, last_match_);
+    r.icp = icp_.match(prev, curr, refinement_guess(prior), share);
+    const IcpResult again = icp_.match(prev, curr, last_match_, last_share);
     if (again.ok && (!r.icp.ok || again.correspondences > r.icp.correspondences)) r.icp = again;
     const double gate_d = options_.max_acceleration_mps2 * dt * dt + options_.gate_slack_m;
     const double gate_r = options_.max_yaw_acceleration_rad_s2 * dt * dt + options_.gate_slack_rad;
@@ -51,7 +56,7 @@ ScanOdometryStep ScanOdometry::step(std::span<const float> prev, std::span<const
     IcpResult best;
     bool found = false;
     auto consider = [&](const PlanarMotion& start) {
-      const IcpResult m = icp_.match(prev, curr, refinement_guess(start));
+      const IcpResult m = icp_.match(prev, curr, refinement_guess(start), share);
       if (plausible(m, dt) && (!found || m.correspondences > best.correspondences ||
                                (m.correspondences == best.correspondences && m.rms_m < best.rms_m))) {
         best = m;
@@ -61,7 +66,7 @@ ScanOdometryStep ScanOdometry::step(std::span<const float> prev, std::span<const
     if (initialised_) consider(prior);
     for (double d : options_.reinit_speeds_m) consider(PlanarMotion{d, 0.0});
     if (initialised_) {  // and from the last accepted match itself
-      const IcpResult m = icp_.match(prev, curr, last_match_);
+      const IcpResult m = icp_.match(prev, curr, last_match_, last_share);
       if (plausible(m, dt) && (!found || m.correspondences > best.correspondences ||
                                (m.correspondences == best.correspondences && m.rms_m < best.rms_m))) {
         best = m;
@@ -77,6 +82,7 @@ ScanOdometryStep ScanOdometry::step(std::span<const float> prev, std::span<const
   }
   if (accepted) {
     last_match_ = r.icp;
+    last_dt_ = dt;
     speed_mps_ = r.motion.delta_d / dt;
     yaw_rate_rad_s_ = r.motion.delta_theta / dt;
     initialised_ = true;

@@ -1,5 +1,5 @@
 // A 2D test world for the scan matcher: a walled yard with four boxes, and the 3601-bin layer
-// (docs/spec.md §3) ray-cast from a pose in it. Shared by test_icp_2d.cpp and test_scan_refinement.cpp.
+// (docs/spec.md §3) ray-cast from a pose in it, at one instant or along a laser's sweep. Shared by test_icp_2d.cpp and test_scan_refinement.cpp.
 #pragma once
 
 #include <algorithm>
@@ -39,6 +39,35 @@ inline std::vector<float> cast(const std::vector<Segment>& world, double x, doub
       if (std::fabs(den) < 1e-12) continue;
       const double t = ((s.x0 - x) * ey - (s.y0 - y) * ex) / den;
       const double u = ((s.x0 - x) * dy - (s.y0 - y) * dx) / den;
+      if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
+    }
+    if (best < 80) r[b] = float(best);
+  }
+  return r;
+}
+
+// The same layer measured along a clockwise sweep, as a spinning laser does (icp_2d.hpp,
+// "De-skewing"): bin b, at azimuth a in (-180°, 180°], is cast from the pose at tau = -a / 360° of a
+// frame from the frame time, the sensor moving by (tx, ty, phi) per frame in its own frame:
+//   pose(tau) = (x, y, phi0) o (tau tx, tau ty, tau phi)
+inline std::vector<float> cast_swept(const std::vector<Segment>& world, double x, double y, double phi0, double tx,
+                                     double ty, double phi) {
+  std::vector<float> r(kLaserBins, 0.0f);
+  for (std::size_t b = 0; b < kLaserBins; ++b) {
+    const double deg = double(b) * 0.1;
+    const double tau = -(deg <= 180.0 ? deg : deg - 360.0) / 360.0;
+    const double c = std::cos(phi0), s = std::sin(phi0);
+    const double px = x + tau * (c * tx - s * ty), py = y + tau * (s * tx + c * ty);
+    // Bin b's ray, cast from pose(tau).
+    const double a = phi0 + tau * phi + deg * M_PI / 180.0;
+    const double dx = std::cos(a), dy = std::sin(a);
+    double best = 1e9;
+    for (const Segment& sg : world) {
+      const double ex = sg.x1 - sg.x0, ey = sg.y1 - sg.y0;
+      const double den = dx * ey - dy * ex;
+      if (std::fabs(den) < 1e-12) continue;
+      const double t = ((sg.x0 - px) * ey - (sg.y0 - py) * ex) / den;
+      const double u = ((sg.x0 - px) * dy - (sg.y0 - py) * dx) / den;
       if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
     }
     if (best < 80) r[b] = float(best);

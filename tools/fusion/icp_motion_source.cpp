@@ -24,11 +24,24 @@
 namespace fusion::cli {
 namespace {
 
+IcpOptions icp_options(const RunOptions& o) {
+  IcpOptions io;
+  io.deskew = o.deskew == "on";
+  return io;
+}
+
+ScanOdometryOptions scan_odometry_options(const RunOptions& o) {
+  ScanOdometryOptions so;
+  so.icp = icp_options(o);
+  so.sweep_period_s = o.frame_period;
+  return so;
+}
+
 class IcpMotionSource final : public MotionSource {
  public:
   explicit IcpMotionSource(const RunOptions& o)
       : sequence_(o.sequence), poses_path_(o.poses), gated_(o.icp_gate), all_rings_(o.icp_scan == "all-rings"), terrain_free_(o.icp_scan == "terrain-free"),
-        strict_(o.strict), frame_period_(o.frame_period) {
+        strict_(o.strict), frame_period_(o.frame_period), icp_(icp_options(o)), odometry_(scan_odometry_options(o)) {
     options_.layer = o.layer;
   }
 
@@ -65,7 +78,7 @@ class IcpMotionSource final : public MotionSource {
       }
       if (dt > 0.0) last_velocity_ = PlanarMotion{motion.delta_d / dt, motion.delta_theta / dt};
     } else if (ok && prev_ok_) {
-      const IcpResult m = icp_.match(prev_, curr_, last_);
+      const IcpResult m = icp_.match(prev_, curr_, last_, frame_period_ / dt);
       if (m.ok) last_ = m;
       motion = last_.motion;
     }
@@ -81,6 +94,7 @@ class IcpMotionSource final : public MotionSource {
     j["model_kind"] = "icp";
     j["kernel_path"] = "none";
     j["icp_gate"] = gated_;
+    j["deskew"] = icp_.options().deskew;
     j["icp_scan"] = all_rings_ ? "all-rings" : terrain_free_ ? "terrain-free" : "layer";
     if (gated_)
       j["pairs_by_outcome"] = {{"matched", outcomes_[0]}, {"prior", outcomes_[1]}, {"reinitialised", outcomes_[2]}};

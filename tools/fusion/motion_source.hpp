@@ -34,6 +34,7 @@ struct RunOptions {
   std::string cross_check = "on";               // OdometerConfig::cross_check: on (its default) or off
   std::string terrain_check = "on";             // OdometerConfig::terrain_check: on (its default) or off
   std::string refine_fallback = "on";           // OdometerConfig::refinement_layer_fallback: on (its default) or off
+  std::string deskew = IcpOptions{}.deskew ? "on" : "off";  // IcpOptions::deskew, for the refinement and the baselines
   double cross_check_translation_share = SpreadCalibration{}.cross_check_translation_share;
   double cross_check_rotation_share = SpreadCalibration{}.cross_check_rotation_share;
   std::string standstill = "on";                // OdometerConfig::standstill: on (its default) or off

@@ -50,6 +50,7 @@ class NetworkMotionSource final : public MotionSource {
     oc_.cross_check = o.cross_check == "on";
     oc_.terrain_check = o.terrain_check == "on";
     oc_.refinement_layer_fallback = o.refine_fallback == "on";
+    oc_.icp.deskew = o.deskew == "on";
     oc_.standstill = o.standstill == "on";
     oc_.standstill_max_image_change = o.standstill_max_image_change;
     oc_.standstill_max_laser_m = o.standstill_max_laser_m;
@@ -146,6 +147,7 @@ class NetworkMotionSource final : public MotionSource {
                              {"camera_only", status_count_[2]}, {"held", status_count_[3]}};
     j["refinement"] = odometer_ && odometer_->refines() ? "icp" : "none";
     j["refinement_scan"] = refine_scan_;
+    j["deskew"] = oc_.icp.deskew;
     j["network_scan"] = network_scan_;
     j["frames_network_terrain_free"] = network_terrain_free_count_;
     j["frames_refined"] = refined_count_;

@@ -1,5 +1,5 @@
 // fusion run WEIGHTS|icp SEQUENCE_DIR --out DIR [--threads N] [--precision f32|bf16|int8] [--decode flat-prior|soft|hard]
-//            [--refine icp|none] [--refine-scan layer|terrain-free|where-terrain] [--network-scan layer|terrain-free|where-terrain] [--contested-share S] [--cross-check on|off] [--terrain-check on|off] [--refine-fallback on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
+//            [--refine icp|none] [--refine-scan layer|terrain-free|where-terrain] [--network-scan layer|terrain-free|where-terrain] [--contested-share S] [--cross-check on|off] [--terrain-check on|off] [--refine-fallback on|off] [--deskew on|off] [--cross-check-shares D,THETA] [--standstill on|off] [--standstill-limits IMAGE,LASER_M] [--layer N] [--laser-fallback W] [--camera-fallback W] [--amx on|off] [--json]
 // With `icp` in place of a weight file, the classical baseline (odometry/icp_2d.hpp: point-to-line
 // ICP on the same laser layer) produces the motions instead of the network.
 // A model over a KITTI-format sequence through the embedding API (fusion::Odometer: the same
@@ -303,6 +303,11 @@ void add_run_command(CLI::App& app, const CliContext& context) {
                   "on: where ICP on the terrain-free layers does not converge, the refinement matches the layers "
                   "from the same start (OdometerConfig::refinement_layer_fallback); off: such a frame keeps the "
                   "network's motion")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  cmd->add_option("--deskew", opts->deskew,
+                  "on: ICP moves each scan point to the frame-time sensor pose along its starting motion before "
+                  "matching (IcpOptions::deskew: raw scans are measured along the laser's sweep), for the "
+                  "refinement and for the `icp` baselines")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--terrain-check", opts->terrain_check,
                   "on: where the refinement matches the layers and a frame has terrain returns, ICP matches the "

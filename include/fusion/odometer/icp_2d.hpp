@@ -12,6 +12,19 @@
 //   delta_theta = -phi (the spec's delta_theta turns right, velodyne yaw turns left).
 // The lever arm between the velodyne and camera 0 is ignored (a few mm per frame when turning).
 //
+// De-skewing (IcpOptions::deskew). A spinning laser measures each point from where the sensor is at
+// that instant, and raw scans (KITTI's, the simulator's) are not motion-compensated. The laser spins
+// clockwise seen from above and faces forward at the frame time, so a point at azimuth a in
+// (-180°, 180°] was measured tau(a) = -a / 360° of a frame from it (the rear-left half a frame
+// before, the rear-right half a frame after). With the guess (R(phi), t) as the motion over one
+// frame, both scans' points are moved to their frame-time sensor pose, to first order in tau:
+//   p <- R(tau s phi) p + tau s t
+// where s (`sweep_share`) is the share of the guess's motion that one sweep spans: 1 for
+// consecutive frames, 1/2 for a pair across one missing frame (a sweep lasts one frame period
+// whatever the pair's time). At 25 m/s it moves the rear points by up to 1.25 m. Without it, the
+// distortion of the two scans does not cancel where the scene is not symmetric about the car, and
+// ICP's heading takes a steady bias (docs/results.md, "De-skewing the scans").
+//
 // Allocation-free after construction (the Odometer calls it inside push): the points of both scans
 // and the neighbour grid (an open-addressing table of cells of max_correspondence_m) live in
 // buffers sized for `capacity` bins. A longer scan is refused with std::invalid_argument.
@@ -48,9 +61,13 @@ struct IcpResult {
 class Icp2d {
  public:
   explicit Icp2d(const IcpOptions& options = {}, std::size_t capacity = kLaserBins);
-  // Matches scan `curr` against `prev` (each at most `capacity` ranges), starting from `guess`.
-  IcpResult match(std::span<const float> prev, std::span<const float> curr, const IcpResult& guess = {});
+  // Matches scan `curr` against `prev` (each at most `capacity` ranges), starting from `guess`;
+  // with IcpOptions::deskew, both scans de-skewed along `sweep_share` x the guess's motion (above;
+  // a share that is not finite and positive de-skews nothing).
+  IcpResult match(std::span<const float> prev, std::span<const float> curr, const IcpResult& guess = {},
+                  double sweep_share = 1.0);
   std::size_t memory_bytes() const;  // its buffers
+  const IcpOptions& options() const { return options_; }
 
  private:
   struct Points {
@@ -58,7 +75,8 @@ class Icp2d {
     std::vector<std::uint32_t> bin;  // azimuth bin of each point, increasing
     std::size_t size = 0;
   };
-  void to_points(std::span<const float> ranges, Points& out) const;
+  // The ranges' points, de-skewed along (tx, ty, phi), the motion over one sweep, when options_.deskew.
+  void to_points(std::span<const float> ranges, double tx, double ty, double phi, Points& out) const;
   void build_grid();                                      // cells of prev_
   std::uint32_t cell_head(std::int64_t key) const;        // first point of a cell, or kNone
 
@@ -66,6 +84,7 @@ class Icp2d {
   IcpOptions options_;
   std::size_t capacity_;
   std::vector<double> cos_, sin_;  // of each bin's azimuth
+  std::vector<double> sweep_time_;  // tau of each bin, in frames (de-skewing)
   Points prev_, curr_;
   // The grid: slot -> (key, first and last point of the cell); next_[point] chains a cell's points
   // in scan order. A slot is live when its generation is the current one.

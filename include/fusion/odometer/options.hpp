@@ -33,6 +33,9 @@ struct IcpOptions {
   double min_range_m = 1.0;           // ranges below (the car itself) are ignored
   double max_range_m = 80.0;
   double convergence = 1e-6;          // stop when the update is this small (m, rad)
+  // Each point moved to the frame-time sensor pose along the match's starting motion before
+  // matching (icp_2d.hpp, "De-skewing"): a spinning laser's raw scan is measured along its sweep.
+  bool deskew = false;
 };
 
 // The gate of the ICP refinement (scan_refinement.hpp).

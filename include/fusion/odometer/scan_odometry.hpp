@@ -13,6 +13,8 @@
 //           reinit_speeds_m per pair and the plausible result with the lowest residual is taken
 //           (outcome `reinitialised`), so that one wrong velocity cannot hold the odometry forever
 //
+// With IcpOptions::deskew, each start de-skews the scans along its own motion over one sweep
+// (sweep_period_s of the pair's dt; icp_2d.hpp).
 // The scans are any 3601-bin ranges: the network's layer (laser_scan.hpp) or the obstacle scan of
 // every ring (obstacle_scan.hpp, the all-rings variant). Allocation-free after construction.
 #pragma once
@@ -36,6 +38,7 @@ struct ScanOdometryOptions {
   std::size_t min_correspondences = 50;
   std::size_t reinit_after = 2;
   std::array<double, 8> reinit_speeds_m = {0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5};  // per pair, straight ahead
+  double sweep_period_s = 0.1;  // one laser revolution: what IcpOptions::deskew spreads a start's motion over
 };
 
 enum class ScanMatchOutcome { matched, prior, reinitialised };
@@ -62,6 +65,7 @@ class ScanOdometry {
   Icp2d icp_;
   double speed_mps_ = 0.0, yaw_rate_rad_s_ = 0.0;
   IcpResult last_match_;  // the last accepted match
+  double last_dt_ = 0.0;  // its pair's time
   bool initialised_ = false;
   std::size_t rejected_ = 0;
 };
