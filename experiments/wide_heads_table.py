@@ -1,6 +1,6 @@
 """The result file of experiments/wide_heads_validation.sh: per weights set and model, the drift of
 each validation sequence (`fusion eval --json` of tools/evaluate_validation.sh) and, per group of
-sequences (city, fast, turns), the mean t_rel and the edge figures of tools/edge_report.py pooled
+sequences (city, fast, turns; relief and more_turns when asked), the mean t_rel and the edge figures of tools/edge_report.py pooled
 over the group's runs (frames beyond the paper's heads, flagged, flagged or within 10 %, in-range
 frames flagged, ±2σ coverage of the estimated frames); the scan-matching baselines once, and the
 2D oracle's mean t_rel per group.
@@ -18,7 +18,9 @@ from fusionpy import doc_tables, errors, json_file
 GROUPS = {"city": ("val-04", "val-06", "val-drive", "val-highway"),     # val-highway: a city window (docs/results.md)
           "fast": ("val-04-fast-w0", "val-04-fast-w1", "val-04-faster-w0", "val-04-faster-w1"),
           "turns": ("val-turns",),
-          "relief": ("val-relief-w0", "val-relief-w1")}   # --groups: only with the val part's relief worlds
+          "relief": ("val-relief-w0", "val-relief-w1"),   # --groups: only with the val part's relief worlds
+          # --groups: only with the valturns part (16 rings: --prefix val16-)
+          "more_turns": ("val-turns-w1", "val-turns-w2", "val-turns-w3", "val-turns-w4")}
 DEFAULT_GROUPS = ("city", "fast", "turns")
 
 

@@ -17,6 +17,8 @@
 # Usage: experiments/wide_heads_validation.sh DATA_ROOT OUT NAME=WEIGHTS_DIR [NAME=WEIGHTS_DIR ...]
 #   DATA_ROOT as given to tools/make_kitti_split.sh (its val part)
 #   FUSION_WIDE_RINGS (1): 16 runs the val16 part's worlds instead (the same worlds with 16 rings)
+#   FUSION_WIDE_MORE_TURNS (off): on adds the group more_turns, the valturns part's four turns drives
+#   (16 rings only: with FUSION_WIDE_RINGS=16); only runs that group alone
 #   FUSION_WIDE_MODELS, FUSION_WIDE_BASELINES: other rows of tools/evaluate_validation.sh (e.g.
 #   fusion_terrain_free, icp_gated_terrain_free: the refinement and the baselines on the terrain-free layer)
 set -euo pipefail
@@ -40,6 +42,12 @@ case ${FUSION_WIDE_RELIEF:-off} in
     off) ;;
     on) names="$names val-relief-w0 val-relief-w1" groups="$groups relief" ;;
     *) echo "$0: FUSION_WIDE_RELIEF: expected on or off, found '$FUSION_WIDE_RELIEF'" >&2; exit 2 ;;
+esac
+case ${FUSION_WIDE_MORE_TURNS:-off} in
+    off) ;;
+    on) names="$names val-turns-w1 val-turns-w2 val-turns-w3 val-turns-w4" groups="$groups more_turns" ;;
+    only) names="val-turns-w1 val-turns-w2 val-turns-w3 val-turns-w4" groups="more_turns" ;;
+    *) echo "$0: FUSION_WIDE_MORE_TURNS: expected on, only or off, found '$FUSION_WIDE_MORE_TURNS'" >&2; exit 2 ;;
 esac
 case ${FUSION_WIDE_RINGS:-1} in
     1) prefix=val- ;;

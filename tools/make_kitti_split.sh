@@ -68,6 +68,10 @@
 #   val16      the val worlds again with 16 rings (val16-NAME: same seeds, same worlds), for what
 #              reads the rings beside the layer: the ICP baseline on every ring (fusion run icp
 #              --icp-scan all-rings) and the refinement's terrain test;
+#   valturns   four more sharp-turn validation drives, 16 rings (val16-turns-wW, W = 1..4: each a
+#              500-frame turns-style drive in a world of its own, seeds 25600 + 100 W, images at
+#              network size; not in the default parts): the turns group of ICP's de-skewing
+#              decision, one world being too few (docs/results.md, "De-skewing the scans");
 #   gap        diagnosis only (no training, no model selection): gap-NN, the whole of training
 #              trajectories 00 and 05 in one more world each (seeds 9000 + NN), laser only, 1 ring.
 #              A model's figures there against its figures on its own training worlds (laser-NN-w0)
@@ -527,6 +531,8 @@ for part in $parts; do
             for w in 0 1; do one "val16-04-faster-w$w" 04 "$((5504 + 100 * w))" "$root/poses_in/val-04-faster.txt" network 16; done
             one "val16-turns" 72 5600 "--turns=500" network 16
             for w in 0 1; do one "val16-relief-w$w" 73 "$((5820 + 100 * w))" "$root/poses_in/val-relief.txt" network 16; done ;;
+        valturns)
+            for w in 1 2 3 4; do one "val16-turns-w$w" 72 "$((25600 + 100 * w))" "--turns=500" network 16; done ;;
         gap)
             for s in 00 05; do one "gap-$s" "$s" "$((9000 + 10#$s))" "$(trajectory "$s")" none 1; done ;;
         test)
@@ -544,7 +550,7 @@ for part in $parts; do
         pristine) held_out_split pristine 22000 22501 ;;
         unopened) held_out_split unopened 23000 23501 ;;
         unvisited) held_out_split unvisited 24000 24501 ;;
-        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, relief, gap, test, holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened or unvisited, found '$part'" >&2; exit 2 ;;
+        *) echo "$0: FUSION_DATA_PARTS: expected laser, camera, mirrored, turns, fast, worlds, val, val16, valturns, relief, gap, test, holdout, fresh, blind, sealed, unseen, untouched, pristine, unopened or unvisited, found '$part'" >&2; exit 2 ;;
     esac
 done
 echo "disk: $(du -sh "$root/sim" | cut -f1) sequences, $(du -sh "$root/cache" | cut -f1) caches under $root"
