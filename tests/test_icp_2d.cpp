@@ -202,6 +202,7 @@ TEST_CASE("odometer/icp_2d de-skews scans measured along the sweep") {
   const SweptPair pair = swept_pair(tx, ty, phi);
   const IcpResult truth = true_motion(tx, ty, phi, 1);
   IcpOptions raw_options, deskew_options;
+  raw_options.deskew = false;
   deskew_options.deskew = true;
   Icp2d raw(raw_options), deskewed(deskew_options);
   const IcpResult r = raw.match(pair.prev, pair.curr, truth);
@@ -235,7 +236,9 @@ TEST_CASE("odometer/icp_2d de-skews a pair across a missing frame by one sweep's
   CHECK(half_err < 0.005);
   CHECK(whole_err > 10.0 * half_err);
   // A share that is not finite and positive de-skews nothing: the raw match.
-  Icp2d raw;
+  IcpOptions raw_options;
+  raw_options.deskew = false;
+  Icp2d raw(raw_options);
   const IcpResult r = raw.match(pair.prev, pair.curr, truth);
   for (double bad : {0.0, -1.0, std::nan("")}) {
     const IcpResult n = icp.match(pair.prev, pair.curr, truth, bad);

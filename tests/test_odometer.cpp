@@ -230,6 +230,54 @@ TEST_CASE("odometer/refinement: ICP started from the network's motion replaces i
   CHECK(std::fabs(plain.delta_d_network - 0.9) > 0.01);     // so the refinement did the work
 }
 
+TEST_CASE("odometer/refinement: ICP de-skews the layers along its start, one sweep's share of the pair") {
+  // The yard's layers measured along the sweep (yard_scans.hpp: cast_swept), the car moving 1.5 m a
+  // frame with a slight left turn; the laser model reads about 1.5 m and 0° (in_range_weights), and
+  // its motion starts ICP. The gate is opened wide as in the plumbing case above.
+  const auto world = test_support::yard();
+  auto run = [&](double step_m, int frames, double dt, bool deskew, double period) {
+    const double phi = 0.004 * frames;  // the pair's turn
+    double x = 0, y = 0, h = 0;
+    const double stx = step_m * std::cos(0.002), sty = step_m * std::sin(0.002);  // one frame's motion
+    const std::vector<float> prev = test_support::cast_swept(world, x, y, h, stx, sty, 0.004);
+    for (int k = 0; k < frames; ++k) {
+      x += std::cos(h) * stx - std::sin(h) * sty;
+      y += std::sin(h) * stx + std::cos(h) * sty;
+      h += 0.004;
+    }
+    const std::vector<float> curr = test_support::cast_swept(world, x, y, h, stx, sty, 0.004);
+    OdometerConfig oc;
+    oc.model_bytes = models().laser;
+    oc.scan_refinement.gate = 1e300;
+    oc.icp.max_correspondence_m = 3.0;
+    oc.icp.deskew = deskew;
+    oc.frame_period_s = period;
+    Odometer odo(oc);
+    SensorFrame f;
+    f.laser = LaserScanView::ranges(prev);
+    odo.push(f);
+    f.timestamp_s = dt;
+    f.laser = LaserScanView::ranges(curr);
+    const Estimate e = odo.push(f);
+    REQUIRE(e.refined);
+    const double truth_d = std::hypot(x, y);
+    INFO("step ", step_m, " m over ", frames, " frames: found ", e.delta_d, " m, ", e.delta_theta, " rad; true ",
+         truth_d, " m, ", -phi, " rad");
+    return std::fabs(e.delta_d - truth_d) + 20.0 * std::fabs(e.delta_theta + phi);  // metres, 5 cm per 0.14°
+  };
+  // Consecutive frames: de-skewing along the network's start brings ICP closer to the truth.
+  const double raw = run(1.5, 1, 0.1, false, 0.1), deskewed = run(1.5, 1, 0.1, true, 0.1);
+  INFO("consecutive: raw error ", raw, ", de-skewed ", deskewed);
+  CHECK(deskewed < 0.5 * raw);
+  // Across a missing frame (0.75 m a frame, 1.5 m in the pair, dt twice the period): one sweep is half
+  // the pair's motion. A frame period as long as the pair makes it the whole motion, twice too much.
+  const double missing_raw = run(0.75, 2, 0.2, false, 0.1), missing = run(0.75, 2, 0.2, true, 0.1);
+  const double whole_pair = run(0.75, 2, 0.2, true, 0.2);
+  INFO("across a missing frame: raw ", missing_raw, ", de-skewed by half ", missing, ", by the whole pair ", whole_pair);
+  CHECK(missing < 0.5 * missing_raw);
+  CHECK(missing < 0.5 * whole_pair);
+}
+
 // Three lasers (-1.4°, +0.2°, +1.6°) in the walled yard seen from (x, y, heading), each sweeping once
 // from -180° to 180° (one ring, as the pre-processing splits them), as points. Where |azimuth| >
 // bank_from_deg the layer hits a bank 12 m away and the ring below 9 m away, 0.2 m lower; the ring

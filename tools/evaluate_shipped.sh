@@ -27,7 +27,10 @@
 # and fusion_layer, fusion_unrefined_layer, laser_unrefined_layer read the layer (--network-scan
 # layer; the first with --refine-scan layer too), and
 # fusion_no_fallback is the default without the refinement's layer fallback (--refine-fallback off:
-# the default before).
+# the default before), fusion_no_deskew the default without ICP's de-skewing (--deskew off: the
+# default before). ICP de-skews its scans by default (IcpOptions::deskew); of the baselines only
+# icp_gated_terrain_free does, the rule of docs/results.md's "De-skewing the scans" having chosen it
+# for that one: icp, icp_gated and icp_terrain_free run with --deskew off, as they were.
 # Usage: tools/evaluate_shipped.sh WEIGHTS_DIR DATA_ROOT OUT
 #   FUSION_EVAL_MODELS: the rows to (re)run (default all of them); the table is made of every row
 #   whose eval_<model>_w<W>.json is in OUT, so rows of an earlier run with the same weights stay.
@@ -46,7 +49,7 @@ fusion=${FUSION_BIN:-build/tools/fusion}
 worlds=${FUSION_TEST_WORLDS:-2}
 mkdir -p "$out"
 models=(fusion fusion_unrefined laser laser_unrefined camera icp icp_gated icp_terrain_free icp_gated_terrain_free
-        fusion_layer fusion_unrefined_layer laser_unrefined_layer fusion_no_fallback)
+        fusion_layer fusion_unrefined_layer laser_unrefined_layer fusion_no_fallback fusion_no_deskew)
 info=$("$fusion" info "$w/fusion-v1-fusion.fwt")
 grep -q "bf16 precision (AVX512_BF16): available" <<< "$info" && models+=(fusion_bf16)
 grep -q "int8 precision: [a-z0-9]* kernels; this file is calibrated" <<< "$info" && models+=(fusion_int8)
@@ -104,14 +107,16 @@ for m in "${models[@]}"; do
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 fusion_no_fallback) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine-fallback off \
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
+                fusion_no_deskew) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --deskew off \
+                                 --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 fusion_unrefined_layer) "$fusion" run "$w/fusion-v1-fusion.fwt" "$seq" --out "$run" --refine none --network-scan layer \
                                  --laser-fallback "$w/fusion-v1-laser.fwt" --camera-fallback "$w/fusion-v1-camera.fwt" ;;
                 laser_unrefined_layer) "$fusion" run "$w/fusion-v1-laser.fwt" "$seq" --out "$run" --refine none --network-scan layer ;;
-                icp)         "$fusion" run icp "$seq" --out "$run" ;;
-                icp_gated)   "$fusion" run icp "$seq" --out "$run" --icp-gate ;;
-                icp_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-scan terrain-free ;;
+                icp)         "$fusion" run icp "$seq" --out "$run" --deskew off ;;
+                icp_gated)   "$fusion" run icp "$seq" --out "$run" --icp-gate --deskew off ;;
+                icp_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-scan terrain-free --deskew off ;;
                 icp_gated_terrain_free) "$fusion" run icp "$seq" --out "$run" --icp-gate --icp-scan terrain-free ;;
-                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_layer, fusion_unrefined_layer, laser_unrefined_layer, fusion_no_fallback, camera, icp, icp_gated, icp_terrain_free, icp_gated_terrain_free, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
+                *) echo "$0: FUSION_EVAL_MODELS: expected fusion, fusion_unrefined, laser, laser_unrefined, fusion_layer, fusion_unrefined_layer, laser_unrefined_layer, fusion_no_fallback, fusion_no_deskew, camera, icp, icp_gated, icp_terrain_free, icp_gated_terrain_free, fusion_bf16 or fusion_int8, found '$m'" >&2; exit 2 ;;
             esac > "$run.log" 2>&1 || { cat "$run.log"; exit 1; }
             echo "$m $s-w$k: $(tail -n 4 "$run.log" | head -n 1)"
             pairs+=("$(poses $s $k)" "$run/poses.txt")

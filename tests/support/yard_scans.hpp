@@ -26,23 +26,25 @@ inline std::vector<Segment> yard() {
   return w;
 }
 
+// The range along azimuth a (world frame) from (x, y) to the nearest segment, 0 beyond 80 m.
+inline float ray_range(const std::vector<Segment>& world, double x, double y, double a) {
+  const double dx = std::cos(a), dy = std::sin(a);
+  double best = 1e9;
+  for (const Segment& s : world) {
+    const double ex = s.x1 - s.x0, ey = s.y1 - s.y0;
+    const double den = dx * ey - dy * ex;
+    if (std::fabs(den) < 1e-12) continue;
+    const double t = ((s.x0 - x) * ey - (s.y0 - y) * ex) / den;
+    const double u = ((s.x0 - x) * dy - (s.y0 - y) * dx) / den;
+    if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
+  }
+  return best < 80 ? float(best) : 0.0f;
+}
+
 // Ranges [3601] seen from (x, y, heading phi), bins of 0.1° as the pre-processing makes them.
 inline std::vector<float> cast(const std::vector<Segment>& world, double x, double y, double phi) {
   std::vector<float> r(kLaserBins, 0.0f);
-  for (std::size_t b = 0; b < kLaserBins; ++b) {
-    const double a = phi + double(b) * 0.1 * M_PI / 180.0;
-    const double dx = std::cos(a), dy = std::sin(a);
-    double best = 1e9;
-    for (const Segment& s : world) {
-      const double ex = s.x1 - s.x0, ey = s.y1 - s.y0;
-      const double den = dx * ey - dy * ex;
-      if (std::fabs(den) < 1e-12) continue;
-      const double t = ((s.x0 - x) * ey - (s.y0 - y) * ex) / den;
-      const double u = ((s.x0 - x) * dy - (s.y0 - y) * dx) / den;
-      if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
-    }
-    if (best < 80) r[b] = float(best);
-  }
+  for (std::size_t b = 0; b < kLaserBins; ++b) r[b] = ray_range(world, x, y, phi + double(b) * 0.1 * M_PI / 180.0);
   return r;
 }
 
@@ -58,19 +60,7 @@ inline std::vector<float> cast_swept(const std::vector<Segment>& world, double x
     const double tau = -(deg <= 180.0 ? deg : deg - 360.0) / 360.0;
     const double c = std::cos(phi0), s = std::sin(phi0);
     const double px = x + tau * (c * tx - s * ty), py = y + tau * (s * tx + c * ty);
-    // Bin b's ray, cast from pose(tau).
-    const double a = phi0 + tau * phi + deg * M_PI / 180.0;
-    const double dx = std::cos(a), dy = std::sin(a);
-    double best = 1e9;
-    for (const Segment& sg : world) {
-      const double ex = sg.x1 - sg.x0, ey = sg.y1 - sg.y0;
-      const double den = dx * ey - dy * ex;
-      if (std::fabs(den) < 1e-12) continue;
-      const double t = ((sg.x0 - px) * ey - (sg.y0 - py) * ex) / den;
-      const double u = ((sg.x0 - px) * dy - (sg.y0 - py) * dx) / den;
-      if (t > 0 && u >= 0 && u <= 1) best = std::min(best, t);
-    }
-    if (best < 80) r[b] = float(best);
+    r[b] = ray_range(world, px, py, phi0 + tau * phi + deg * M_PI / 180.0);  // bin b's ray from pose(tau)
   }
   return r;
 }

@@ -48,6 +48,7 @@ MODEL_LABELS = {
     "icp_gated_terrain_free": "ICP, gated, on the terrain-free layer",
     "fusion_layer": "fusion + ICP refinement, both on the layer (`--network-scan layer --refine-scan layer`)",
     "fusion_no_fallback": "fusion + ICP refinement without the layer fallback (`--refine-fallback off`)",
+    "fusion_no_deskew": "fusion + ICP refinement without de-skewing (`--deskew off`)",
     "fusion_unrefined_layer": "fusion network alone on the layer (`--network-scan layer`)",
     "laser_unrefined_layer": "laser network alone on the layer (`--network-scan layer`)",
     "fusion_reads_terrain_free": "fusion + ICP refinement, both on the terrain-free layer (`--network-scan terrain-free --refine-scan terrain-free`)",
@@ -124,7 +125,8 @@ def runs(data: dict) -> str:
 
 # Rows of the runs tables that are not the shipped configuration but the one it replaced: in the
 # full tables (runs), not in the headline (README).
-NOT_IN_HEADLINE = {"fusion_layer", "fusion_unrefined_layer", "laser_unrefined_layer", "fusion_no_fallback"}
+NOT_IN_HEADLINE = {"fusion_layer", "fusion_unrefined_layer", "laser_unrefined_layer", "fusion_no_fallback",
+                   "fusion_no_deskew"}
 
 
 def runs_headline(data: dict) -> str:

@@ -35,7 +35,9 @@ struct IcpOptions {
   double convergence = 1e-6;          // stop when the update is this small (m, rad)
   // Each point moved to the frame-time sensor pose along the match's starting motion before
   // matching (icp_2d.hpp, "De-skewing"): a spinning laser's raw scan is measured along its sweep.
-  bool deskew = false;
+  // On by default, chosen on the validation worlds (docs/results.md, "De-skewing the scans"); off
+  // for scans that are motion-compensated already.
+  bool deskew = true;
 };
 
 // The gate of the ICP refinement (scan_refinement.hpp).
