@@ -60,6 +60,28 @@ const Models& models() {
   return m;
 }
 
+// The refinement cases' laser Odometer: the gate opened wide and the correspondence distance raised,
+// so that ICP converges from wherever the random network starts it and its match is taken: they
+// check the plumbing (which scans, which guess, what is integrated); test_scan_refinement.cpp the gate.
+OdometerConfig wide_gate_laser_config() {
+  OdometerConfig oc;
+  oc.model_bytes = models().laser;
+  oc.scan_refinement.gate = 1e300;
+  oc.icp.max_correspondence_m = 3.0;
+  return oc;
+}
+
+// A fresh Odometer pushed `first` at t = 0, then `second` at t = dt: the second frame's estimate.
+Estimate estimate_of_pair(const OdometerConfig& oc, LaserScanView first, LaserScanView second, double dt = 0.1) {
+  Odometer odo(oc);
+  SensorFrame f;
+  f.laser = first;
+  odo.push(f);
+  f.timestamp_s = dt;
+  f.laser = second;
+  return odo.push(f);
+}
+
 OdometerConfig config(bool laser_fallback, bool camera_fallback, int threads = 1) {
   OdometerConfig c;
   c.model_bytes = models().fusion;
@@ -189,26 +211,15 @@ TEST_CASE("odometer/decoding: flat-prior by default when the file holds a transl
 
 TEST_CASE("odometer/refinement: ICP started from the network's motion replaces it where they agree") {
   // Two layers ray-cast in a walled yard (pre-processed ranges) with a known motion; a laser model
-  // of the paper's 3601 bins with random weights. The gate is opened wide and the correspondence
-  // distance raised so that ICP converges from wherever the random network starts it: this checks
-  // the plumbing (which scans, which guess, what is integrated); test_scan_refinement.cpp the gate.
+  // of the paper's 3601 bins with random weights, the gate opened wide (wide_gate_laser_config).
   const auto world = test_support::yard();
   const double phi = 0.02, tx = 0.9 * std::cos(phi / 2), ty = 0.9 * std::sin(phi / 2);
   const std::vector<float> prev = test_support::cast(world, 0, 0, 0), curr = test_support::cast(world, tx, ty, phi);
   auto run = [&](Refinement refinement) {
-    OdometerConfig oc;
-    oc.model_bytes = models().laser;
+    OdometerConfig oc = wide_gate_laser_config();
     oc.refinement = refinement;
-    oc.scan_refinement.gate = 1e300;
-    oc.icp.max_correspondence_m = 3.0;
-    Odometer odo(oc);
-    CHECK(odo.refines() == (refinement == Refinement::icp));
-    SensorFrame f;
-    f.laser = LaserScanView::ranges(prev);
-    odo.push(f);
-    f.timestamp_s = 0.1;
-    f.laser = LaserScanView::ranges(curr);
-    return odo.push(f);
+    CHECK(Odometer(oc).refines() == (refinement == Refinement::icp));
+    return estimate_of_pair(oc, LaserScanView::ranges(prev), LaserScanView::ranges(curr));
   };
   const Estimate refined = run(Refinement::icp);
   REQUIRE(refined.status == FrameStatus::laser_only);
@@ -233,7 +244,7 @@ TEST_CASE("odometer/refinement: ICP started from the network's motion replaces i
 TEST_CASE("odometer/refinement: ICP de-skews the layers along its start, one sweep's share of the pair") {
   // The yard's layers measured along the sweep (yard_scans.hpp: cast_swept), the car moving 1.5 m a
   // frame with a slight left turn; the laser model reads about 1.5 m and 0° (in_range_weights), and
-  // its motion starts ICP. The gate is opened wide as in the plumbing case above.
+  // its motion starts ICP (wide_gate_laser_config).
   const auto world = test_support::yard();
   auto run = [&](double step_m, int frames, double dt, bool deskew, double period) {
     const double phi = 0.004 * frames;  // the pair's turn
@@ -246,19 +257,10 @@ TEST_CASE("odometer/refinement: ICP de-skews the layers along its start, one swe
       h += 0.004;
     }
     const std::vector<float> curr = test_support::cast_swept(world, x, y, h, stx, sty, 0.004);
-    OdometerConfig oc;
-    oc.model_bytes = models().laser;
-    oc.scan_refinement.gate = 1e300;
-    oc.icp.max_correspondence_m = 3.0;
+    OdometerConfig oc = wide_gate_laser_config();
     oc.icp.deskew = deskew;
     oc.frame_period_s = period;
-    Odometer odo(oc);
-    SensorFrame f;
-    f.laser = LaserScanView::ranges(prev);
-    odo.push(f);
-    f.timestamp_s = dt;
-    f.laser = LaserScanView::ranges(curr);
-    const Estimate e = odo.push(f);
+    const Estimate e = estimate_of_pair(oc, LaserScanView::ranges(prev), LaserScanView::ranges(curr), dt);
     REQUIRE(e.refined);
     const double truth_d = std::hypot(x, y);
     INFO("step ", step_m, " m over ", frames, " frames: found ", e.delta_d, " m, ", e.delta_theta, " rad; true ",
@@ -316,21 +318,13 @@ TEST_CASE("odometer/refinement: the terrain-free layer keeps the terrain's retur
   // The second frame's estimate: scans as points, or the pre-processed layers `a`, `b` when given.
   auto push_pair = [&](LayerScan network, LayerScan refinement, double min_share, bool terrain_check,
                        std::span<const float> a = {}, std::span<const float> b = {}) {
-    OdometerConfig oc;
-    oc.model_bytes = models().laser;
+    OdometerConfig oc = wide_gate_laser_config();
     oc.network_scan = network;
     oc.refinement_scan = refinement;
     oc.terrain_free_min_share = min_share;
     oc.terrain_check = terrain_check;
-    oc.scan_refinement.gate = 1e300;
-    oc.icp.max_correspondence_m = 3.0;
-    Odometer odo(oc);
-    SensorFrame f;
-    f.laser = a.empty() ? LaserScanView::points(prev) : LaserScanView::ranges(a);
-    odo.push(f);
-    f.timestamp_s = 0.1;
-    f.laser = b.empty() ? LaserScanView::points(curr) : LaserScanView::ranges(b);
-    return odo.push(f);
+    return estimate_of_pair(oc, a.empty() ? LaserScanView::points(prev) : LaserScanView::ranges(a),
+                            b.empty() ? LaserScanView::points(curr) : LaserScanView::ranges(b));
   };
   auto run = [&](LayerScan what, double min_share = 0.2, bool terrain_check = false) {
     return push_pair(LayerScan::layer, what, min_share, terrain_check);
@@ -412,21 +406,12 @@ TEST_CASE("odometer/refinement: where the terrain-free layers are too sparse for
                            curr = yard_with_bank(world, tx, ty, phi, 0.35, true);
   REQUIRE(preprocess_scan(prev, {}).stats.terrain_free_bins < 10);
   auto push_pair = [&](LayerScan refinement, bool fallback) {
-    OdometerConfig oc;
-    oc.model_bytes = models().laser;
+    OdometerConfig oc = wide_gate_laser_config();
     oc.network_scan = LayerScan::layer;
     oc.refinement_scan = refinement;
     oc.refinement_layer_fallback = fallback;
     oc.terrain_check = true;
-    oc.scan_refinement.gate = 1e300;
-    oc.icp.max_correspondence_m = 3.0;
-    Odometer odo(oc);
-    SensorFrame f;
-    f.laser = LaserScanView::points(prev);
-    odo.push(f);
-    f.timestamp_s = 0.1;
-    f.laser = LaserScanView::points(curr);
-    return odo.push(f);
+    return estimate_of_pair(oc, LaserScanView::points(prev), LaserScanView::points(curr));
   };
   const Estimate layer = push_pair(LayerScan::layer, true);
   const Estimate fell_back = push_pair(LayerScan::terrain_free, true);

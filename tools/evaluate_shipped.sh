@@ -11,7 +11,8 @@
 # sixth (FUSION_EVAL_SPLIT=untouched: new worlds again; read once, a development set since) or on its
 # seventh (FUSION_EVAL_SPLIT=pristine: new worlds again; read once) or on its eighth
 # (FUSION_EVAL_SPLIT=unopened: new worlds again, defined before any run on them; read once) or on
-# its ninth (FUSION_EVAL_SPLIT=unvisited: new worlds again, defined before any run on them), scored by `fusion eval`; the 2D
+# its ninth (FUSION_EVAL_SPLIT=unvisited: new worlds again, defined before any run on them; read
+# once), scored by `fusion eval`; the 2D
 # oracle of the same ground truth beside them.
 #   OUT/<model>/<seq>-w<W>/   `fusion run` outputs (poses.txt, frames.csv, summary.json)
 #   OUT/eval_<model>_w<W>.json `fusion eval --json` over the three sequences of world W

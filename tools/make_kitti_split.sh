@@ -126,12 +126,14 @@
 #              layer fallback and what came after the seventh: the same design in new worlds,
 #              unopened-NN-wW (seeds 23000 + 100 w + NN) and unopened-01-fast-wW (seeds 23501 +
 #              100 w); full-size images, 16 rings. Evaluated once (FUSION_EVAL_SPLIT=unopened
-#              tools/evaluate_shipped.sh; docs/results.md, "The held-out test") and used for no decision;
+#              tools/evaluate_shipped.sh; docs/earlier-held-out-tests.md, "The eighth held-out
+#              test") and used for no decision;
 #   unvisited  the ninth held-out split, defined before any run on it, for ICP's de-skewing and
 #              what came after the eighth: the same design in new worlds, unvisited-NN-wW (seeds
 #              24000 + 100 w + NN) and unvisited-01-fast-wW (seeds 24501 + 100 w); full-size
-#              images, 16 rings. To be evaluated once (FUSION_EVAL_SPLIT=unvisited
-#              tools/evaluate_shipped.sh).
+#              images, 16 rings. Evaluated once (FUSION_EVAL_SPLIT=unvisited
+#              tools/evaluate_shipped.sh; docs/results.md, "The held-out test") and used for no
+#              decision.
 # All with firing-azimuth jitter and 2 cm range noise (fusion sim's defaults), no camera noise.
 #   FUSION_DATA_PARTS   which parts (default "laser camera mirrored turns worlds fast val val16 gap test"; "test" alone reproduces the
 #                       docs/results.md's development table with the shipped weights; "holdout", "fresh", "blind", "sealed", "unseen", "untouched", "pristine", "unopened" and "unvisited" are never
